@@ -1,0 +1,276 @@
+"""Geometry of contact, paper §III, eqs. (4)–(12), with all derivatives of c.
+
+For a contact hypothesis (which link each finger touches; for a polygon, which
+vertex), the object's centre of mass c is a function of ζ = (θ_1, θ_2, ψ) (eq. (7)).
+This module evaluates c, its nine first and second partial derivatives, the contact
+points p_i, their distances d_i from the joints δ_i, and r_i — all analytically.
+
+Derivation (it differs from the paper's route through ∂²s_i, see docs/errata.md):
+the two contact conditions (6) are the linear system
+
+    N(θ) c = a(ζ),    N = (m̂_1, m̂_2)ᵀ,    a_i = δ_i·m̂_i + r_i,
+
+whose solution is (7): ``N⁻¹ = (−l̂_2, l̂_1)/(l̂_1·m̂_2)``.  With ϑ_i the body-frame
+angle of the object's outward normal at contact i, ``ϑ_i = ±φ_i + π/2 − ψ``, the
+distance is the support function ``r_i = h(ϑ_i)`` (eq. (12)), so
+
+    ∂r_i/∂θ_i = ±η_i h',   ∂r_i/∂ψ = −h',
+    ∂²r_i/∂θ_i² = η_i² h'', ∂²r_i/∂θ_i∂ψ = ∓η_i h'', ∂²r_i/∂ψ² = h'',
+
+with h' = γ_i·t̂_i and h'' = 1/κ_i − r_i (0 − r_i at a vertex).  Differentiating
+N c = a once and twice gives every partial of c by one 2×2 solve with N⁻¹.  The
+contact parameter follows from (11): ∂s_i/∂θ_i = ±η_i/(κ_i|γ'|), ∂s_i/∂ψ = −1/(κ_i|γ'|)
+(the paper's expressions after (12), in the curve's own parameter).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import numpy as np
+
+from analytic import tolerances as tol
+from analytic.errors import ContactValidityError, SingularConfigurationError
+from analytic.kinematics import SIDE, Frames, Link, frames, link_axes, palm_joints
+from analytic.shapes import Polygon, Support
+from analytic.system import System
+
+
+@dataclasses.dataclass(frozen=True)
+class Hypothesis:
+    """Which link each finger touches and, for a polygon, at which vertex (eq. (4)).
+
+    Attributes:
+        links: (link of F_1, link of F_2).
+        vertices: vertex index per finger for a polygon; None for smooth shapes (or to
+            take the supporting vertex at the evaluated state).
+    """
+
+    links: tuple[Link, Link] = (Link.LOWER, Link.LOWER)
+    vertices: tuple[int | None, int | None] = (None, None)
+
+    def __post_init__(self):
+        object.__setattr__(self, "links", tuple(Link(k) for k in self.links))
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.array([k == Link.LOWER for k in self.links])
+
+    def vertex_array(self):
+        if any(v is None for v in self.vertices):
+            return None
+        return np.asarray(self.vertices, dtype=int)
+
+
+def rotation(psi: float) -> np.ndarray:
+    """R(ψ), the body frame's orientation in the world frame."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.array([[c, -s], [s, c]])
+
+
+class Geometry(NamedTuple):
+    """Contact geometry at one configuration ζ under one hypothesis.
+
+    Index order of ζ: (θ_1, θ_2, ψ).  Arrays over contacts have the finger first.
+    """
+
+    zeta: np.ndarray  # (3,) (θ_1, θ_2, ψ), rad
+    hyp: Hypothesis
+    fr: Frames  # link frames, eqs. (1)–(4)
+    sup: Support  # support data in the body frame, eq. (11)–(12)
+    vartheta: np.ndarray  # (2,) body-frame angle of the object's outward normal, rad
+    r: np.ndarray  # (2,) eq. (12), m
+    r_z: np.ndarray  # (2, 3) ∂r_i/∂ζ, m/rad
+    r_zz: np.ndarray  # (2, 3, 3) ∂²r_i/∂ζ², m/rad²
+    q: np.ndarray  # (2,) γ_i·t̂_i, the tangential lever arm of contact i, m
+    c: np.ndarray  # (2,) eq. (7), m
+    c_z: np.ndarray  # (2, 3) ∂c/∂ζ, m/rad  (eq. (8): v = c_z ζ̇)
+    c_zz: np.ndarray  # (2, 3, 3) ∂²c/∂ζ², m/rad²  (eq. (10))
+    gamma_w: np.ndarray  # (2, 2) R(ψ) γ_i = p_i − c, m
+    p: np.ndarray  # (2, 2) contact points, eq. (5), m
+    d: np.ndarray  # (2,) distance from δ_i to p_i along the link, eq. (5), m
+    s_z: np.ndarray  # (2, 3) ∂s_i/∂ζ (curve parameter; NaN at a vertex)
+    l1m2: float  # l̂_1·m̂_2, the determinant of eq. (7)
+
+
+def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
+    """Evaluate eqs. (4)–(12) and all first and second partials of c at ζ.
+
+    Raises:
+        SingularConfigurationError: if |l̂_1·m̂_2| < ``tolerances.SINGULAR_LINKS``
+            (the links are parallel and (7) has no unique solution).
+    """
+    zeta = np.asarray(zeta, dtype=float)
+    theta, psi = zeta[:2], zeta[2]
+    fr = frames(system.hand, theta, hyp.lower)
+    lhat, mhat = fr.lhat, fr.mhat
+    l1m2 = float(lhat[0] @ mhat[1])
+    if not abs(l1m2) >= tol.SINGULAR_LINKS:
+        raise SingularConfigurationError(
+            f"eq. (7) is singular: l̂_1·m̂_2 = {l1m2:.3e} (|·| < {tol.SINGULAR_LINKS:g}); the "
+            f"contact links are parallel at θ = {theta.tolist()} rad",
+            l1m2,
+        )
+    Ninv = np.stack([-lhat[1], lhat[0]], axis=1) / l1m2  # eq. (7)
+
+    # Support data at the body-frame outward normal ϑ_i = ±φ_i + π/2 − ψ, eq. (11)–(12).
+    vartheta = SIDE * fr.phi + 0.5 * np.pi - psi
+    sup = system.obj.support(vartheta, hyp.vertex_array())
+    se = SIDE * fr.eta
+    r, h1, h2 = sup.h, sup.h1, sup.h2
+    r_z = np.zeros((2, 3))
+    r_z[[0, 1], [0, 1]] = se * h1
+    r_z[:, 2] = -h1
+    r_zz = np.zeros((2, 3, 3))
+    r_zz[[0, 1], [0, 1], [0, 1]] = fr.eta**2 * h2
+    r_zz[[0, 1], [0, 1], 2] = r_zz[[0, 1], 2, [0, 1]] = -se * h2
+    r_zz[:, 2, 2] = h2
+
+    # a_i = δ_i·m̂_i + r_i (eq. (6)) and the θ_i-derivatives of δ_i·m̂_i.
+    dm, ddm = fr.dmhat, fr.ddmhat
+    a = np.sum(fr.delta * mhat, axis=1) + r
+    ga1 = np.sum(fr.ddelta * mhat + fr.delta * dm, axis=1)
+    ga2 = np.sum(fr.dddelta * mhat + 2.0 * fr.ddelta * dm + fr.delta * ddm, axis=1)
+    c = Ninv @ a
+
+    # First partials: N c_q = a_q − N_q c; N_θi only has row i (m̂_i').
+    c_z = np.empty((2, 3))
+    rhs_t = ga1 + r_z[[0, 1], [0, 1]] - dm @ c  # row i of a_θi − N_θi c
+    c_z[:, 0] = Ninv[:, 0] * rhs_t[0]
+    c_z[:, 1] = Ninv[:, 1] * rhs_t[1]
+    c_z[:, 2] = Ninv @ r_z[:, 2]
+
+    # Second partials: N c_qp = a_qp − N_q c_p − N_p c_q − N_qp c.
+    c_zz = np.empty((2, 3, 3))
+    for i in range(2):
+        c_zz[:, i, i] = Ninv[:, i] * (ga2[i] + r_zz[i, i, i] - 2.0 * dm[i] @ c_z[:, i] - ddm[i] @ c)
+        c_zz[:, i, 2] = c_zz[:, 2, i] = Ninv[:, i] * (r_zz[i, i, 2] - dm[i] @ c_z[:, 2])
+    c_zz[:, 0, 1] = c_zz[:, 1, 0] = Ninv @ np.array([-dm[0] @ c_z[:, 1], -dm[1] @ c_z[:, 0]])
+    c_zz[:, 2, 2] = Ninv @ r_zz[:, 2, 2]
+
+    gamma_w = sup.gamma @ rotation(psi).T
+    p = c + gamma_w
+    d = SIDE * np.sum((p - fr.delta) * lhat, axis=1)
+    s_z = np.zeros((2, 3))
+    s_z[[0, 1], [0, 1]] = se * sup.ds
+    s_z[:, 2] = -sup.ds
+    return Geometry(
+        zeta, hyp, fr, sup, vartheta, r, r_z, r_zz, h1, c, c_z, c_zz, gamma_w, p, d, s_z, l1m2
+    )
+
+
+def object_velocity(geom: Geometry, dzeta) -> np.ndarray:
+    """v = (∂c/∂ζ) ζ̇, eq. (8), m/s."""
+    return geom.c_z @ np.asarray(dzeta, dtype=float)
+
+
+def accel_bias(geom: Geometry, dzeta) -> np.ndarray:
+    """a(ζ, ζ̇) = Σ ∂²c/∂ζ_k∂ζ_l ζ̇_k ζ̇_l, eq. (10), m/s²."""
+    dz = np.asarray(dzeta, dtype=float)
+    return geom.c_zz @ dz @ dz
+
+
+# --------------------------------------------------------------------------- validity
+
+
+def _slab_min(points: np.ndarray, base, axis, normal, length: float) -> float:
+    """Least signed distance along ``normal`` of the closed polygon ``points`` within
+    the slab 0 ≤ (x − base)·axis ≤ length (inf if the polygon misses the slab).
+
+    Exact for a polygon: the minimum of a linear function over polygon ∩ slab lies at
+    a vertex inside the slab or where an edge crosses the slab's sides.
+    """
+    t = (points - base) @ axis
+    n = (points - base) @ normal
+    cands = [n[(t >= 0.0) & (t <= length)]]
+    tn, nn = np.roll(t, -1), np.roll(n, -1)
+    for b in (0.0, length):
+        cross = (t - b) * (tn - b) < 0.0
+        lam = (b - t[cross]) / (tn[cross] - t[cross])
+        cands.append(n[cross] + lam * (nn[cross] - n[cross]))
+    allc = np.concatenate(cands)
+    return float(np.min(allc)) if allc.size else np.inf
+
+
+@dataclasses.dataclass(frozen=True)
+class Validity:
+    """Whether a geometry is a physical contact of its hypothesis.
+
+    Attributes:
+        d: (2,) contact distance along the link, m; valid in [0, contact length].
+        clearance: (2, 2) least signed distance of the object from each link segment
+            of each finger (row finger, column upper/lower), m; negative means the
+            object crosses that link (or lies on its far side).  The object's outline
+            is exact for polygons and inscribed (error ≤ r(1 − cos(π/n))) for curves.
+        support_margin: (2,) for polygons: h at the hypothesis vertex minus the true
+            support, m (< 0: other vertices cross the link); 0 for smooth shapes.
+        problems: human-readable list of violations; empty when valid.
+    """
+
+    d: np.ndarray
+    clearance: np.ndarray
+    support_margin: np.ndarray
+    problems: tuple[str, ...]
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def check_validity(system: System, geom: Geometry, outline_samples: int = 720) -> Validity:
+    """Check that both contacts lie on their links' contact surfaces, on the right side.
+
+    A contact off its contact surface (d_i < 0 or d_i > contact length: the paper's
+    unbounded-line links, shared/notes/paper-notes.md) or a link crossing the object
+    is reported, with the finger and the amount.
+    """
+    hand = system.hand
+    theta, psi = geom.zeta[:2], geom.zeta[2]
+    lengths = hand.contact_lengths
+    problems = []
+    for i in range(2):
+        link = geom.hyp.links[i]
+        L = lengths[link]
+        if geom.d[i] < -tol.GEOMETRY or geom.d[i] > L + tol.GEOMETRY:
+            problems.append(
+                f"contact {i + 1} lies off the {link.label} link's contact surface: "
+                f"d_{i + 1} = {geom.d[i]:.6g} m, allowed [0, {L:.6g}] m"
+            )
+    margin = np.zeros(2)
+    if isinstance(system.obj, Polygon) and geom.hyp.vertex_array() is not None:
+        margin = system.obj.support_margin(geom.vartheta, geom.hyp.vertex_array())
+        for i in np.nonzero(margin < -tol.GEOMETRY)[0]:
+            problems.append(
+                f"contact {i + 1}: vertex {geom.hyp.vertices[i]} is not the supporting vertex; "
+                f"the object crosses finger {i + 1}'s link by {-margin[i]:.3g} m"
+            )
+    world = system.obj.outline(outline_samples) @ rotation(psi).T + geom.c
+    clearance = np.empty((2, 2))
+    o = palm_joints(hand)
+    lu, mu = link_axes(hand.alpha + theta)
+    ll, ml = link_axes(hand.alpha + hand.beta + (1.0 + hand.epsilon) * theta)
+    j = o + SIDE[:, None] * hand.l_u * lu
+    for i in range(2):
+        s = SIDE[i]
+        clearance[i, 0] = _slab_min(world, o[i], s * lu[i], mu[i], lengths[0])
+        clearance[i, 1] = _slab_min(world, j[i], s * ll[i], ml[i], lengths[1])
+    # An inscribed outline lies inside the curve: it can only under-report a crossing.
+    for i in range(2):
+        for k in Link:
+            if clearance[i, k] < -tol.GEOMETRY:
+                problems.append(
+                    f"finger {i + 1}'s {k.label} link crosses the object by "
+                    f"{-clearance[i, k]:.3g} m"
+                )
+    return Validity(geom.d.copy(), clearance, margin, tuple(problems))
+
+
+def require_valid(system: System, geom: Geometry) -> Validity:
+    """:func:`check_validity`, raising :class:`ContactValidityError` on any problem."""
+    v = check_validity(system, geom)
+    if not v.ok:
+        raise ContactValidityError(
+            f"invalid contact at ζ = {geom.zeta.tolist()}: " + "; ".join(v.problems)
+        )
+    return v

@@ -1,0 +1,226 @@
+"""Parameters of the hand and of the manipulation problem: the single source of truth.
+
+Both models — the analytic one in this package and the MuJoCo one in
+``mujoco_model`` — read only these frozen dataclasses, never literals.  Every field
+carries its unit, its allowed range and its source in the field's ``metadata``;
+``__post_init__`` validates every field against them and raises
+:class:`~analytic.errors.ParameterError` naming the field and the range.  Vary a
+parameter with :func:`dataclasses.replace`, which validates again.
+
+Reference: the paper in ``shared/paper`` ("Dexterous Manipulation by Two Fingers
+with Coupled Joints"), Fig. 1–2 and §II, §V-A, §VII.  Notation table:
+
+=========== ================ ======================================================
+paper       field            meaning
+=========== ================ ======================================================
+‖o1 − o2‖   palm_width       distance between the two palm joints o_1, o_2 (m)
+ℓ^(u), ℓ^(l) l_u, l_l        upper / lower link lengths (m)
+α, β        alpha, beta      joint angles at θ = 0 (rad)
+ε           epsilon          coupling: the lower joint turns by εθ (-)
+m^(u), m^(l) m_u, m_l        link masses (kg)
+h^(u), h^(l) h_u, h_l        joint → link centre of mass, along the link (m)
+ρ^(u), ρ^(l) rho_u, rho_l    link inertias about their centres of mass (kg m²)
+μ           mu               Coulomb friction coefficient, both contacts (-)
+g           gravity          gravitational acceleration in the hand's plane (m/s²)
+=========== ================ ======================================================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Literal
+
+import numpy as np
+
+from analytic.errors import ParameterError
+
+INF = math.inf
+
+
+def spec(
+    default: Any,
+    *,
+    unit: str,
+    lo: float = -INF,
+    hi: float = INF,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    source: str = "",
+) -> Any:
+    """A dataclass field with unit, allowed range ``[lo, hi]`` and source metadata."""
+    return dataclasses.field(
+        default=default,
+        metadata=dict(
+            unit=unit, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, source=source
+        ),
+    )
+
+
+def range_text(meta: dict) -> str:
+    """The allowed range of a field as text, e.g. ``(0, inf) kg``."""
+    left = "(" if meta["lo_open"] or meta["lo"] == -INF else "["
+    right = ")" if meta["hi_open"] or meta["hi"] == INF else "]"
+    return f"{left}{meta['lo']:g}, {meta['hi']:g}{right} {meta['unit']}".rstrip()
+
+
+def check_scalar(owner: str, name: str, value: Any, meta: dict) -> float:
+    """Validate one scalar against its metadata; return it as a float.
+
+    Raises:
+        ParameterError: naming ``owner.name``, the value and the allowed range.
+    """
+    where = f"{owner}.{name}"
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"{where} must be a number in {range_text(meta)}, got {value!r}"
+        ) from None
+    bad_lo = x <= meta["lo"] if meta["lo_open"] else x < meta["lo"]
+    bad_hi = x >= meta["hi"] if meta["hi_open"] else x > meta["hi"]
+    if not math.isfinite(x):
+        raise ParameterError(f"{where} must be finite and in {range_text(meta)}, got {x!r}")
+    if bad_lo or bad_hi:
+        raise ParameterError(f"{where} = {x!r} is outside its allowed range {range_text(meta)}")
+    return x
+
+
+def validate_fields(obj: Any) -> None:
+    """Validate every field of a dataclass that carries range metadata (in place)."""
+    owner = type(obj).__name__
+    for f in dataclasses.fields(obj):
+        if "unit" not in f.metadata:
+            continue
+        value = getattr(obj, f.name)
+        if value is None and f.default is None:
+            continue  # optional field: resolved by the owner's __post_init__
+        object.__setattr__(obj, f.name, check_scalar(owner, f.name, value, f.metadata))
+
+
+def describe(obj: Any) -> dict[str, dict[str, Any]]:
+    """Every field with its value, unit, allowed range and source (for outputs)."""
+    out = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(value):
+            out[f.name] = describe(value)
+            continue
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        entry: dict[str, Any] = {"value": value}
+        if "unit" in f.metadata:
+            entry["unit"] = f.metadata["unit"]
+            entry["range"] = range_text(f.metadata)
+            entry["source"] = f.metadata["source"]
+        out[f.name] = entry
+    return out
+
+
+_BH = "Barrett BH8-282 SolidWorks mass properties (shared/notes/bh8-282.md)"
+_FIG2 = "paper, Fig. 2 caption"
+
+
+@dataclasses.dataclass(frozen=True)
+class Hand:
+    """The planar two-fingered hand with coupled joints (paper §II, §V-A).
+
+    Finger i has an upper link (palm joint o_i → joint j_i) and a lower link; the two
+    joint angles are α + θ_i and β + εθ_i.  Finger 2 is the mirror image of finger 1
+    about the y axis.  Defaults: the paper's Fig. 2 geometry (ℓ_u = ℓ_l = 0.065 m,
+    ‖o1 − o2‖ = 0.05 m, α = 0.428, β = 0.656), ε = 9/28 (paper, footnote 1), and
+    the BH8-282 link masses and inertias of ``shared/notes/bh8-282.md`` (the paper's
+    §VII names the BH8-282 without numbers; the inertia is about the link's centre
+    of mass, about the curl axis — Barrett's ``Lzz``).
+
+    The paper's links are unbounded lines; a physical link is not.  The *contact
+    surface* of a link is the segment from its joint δ_i (o_i or j_i) along the link
+    that contacts may occupy, ``0 ≤ d_i ≤ contact_length``.  It may be longer than
+    the link (a massless extension: the link's inertia is unchanged) — the paper's
+    disk scenario needs d ≈ 0.095 m on 0.065 m lower links.  The upper link's
+    contact surface cannot extend past j_i, where the lower link begins.
+    """
+
+    palm_width: float = spec(0.05, unit="m", lo=0.0, lo_open=True, source=_FIG2)
+    l_u: float = spec(0.065, unit="m", lo=0.0, lo_open=True, source=_FIG2)
+    l_l: float = spec(0.065, unit="m", lo=0.0, lo_open=True, source=_FIG2)
+    alpha: float = spec(0.428, unit="rad", lo=-math.pi, hi=math.pi, source=_FIG2)
+    beta: float = spec(0.656, unit="rad", lo=-math.pi, hi=math.pi, source=_FIG2)
+    epsilon: float = spec(
+        9.0 / 28.0, unit="-", lo=0.0, hi=10.0, lo_open=True,
+        source="paper, footnote 1 (45°/140° joint-range ratio; Barrett gearing gives 1/3)",
+    )
+    m_u: float = spec(0.062139, unit="kg", lo=0.0, lo_open=True, source=_BH)
+    m_l: float = spec(0.04166, unit="kg", lo=0.0, lo_open=True, source=_BH)
+    h_u: float = spec(0.023133, unit="m", lo=0.0, source=_BH)
+    h_l: float = spec(0.02295, unit="m", lo=0.0, source=_BH)
+    rho_u: float = spec(4.4441e-5, unit="kg m^2", lo=0.0, lo_open=True, source=_BH)
+    rho_l: float = spec(1.5809e-5, unit="kg m^2", lo=0.0, lo_open=True, source=_BH)
+    contact_length_u: float | None = spec(
+        None, unit="m", lo=0.0, lo_open=True,
+        source="model choice: the whole upper link (None means l_u)",
+    )
+    contact_length_l: float | None = spec(
+        None, unit="m", lo=0.0, lo_open=True,
+        source="model choice: the whole lower link (None means l_l); scenarios extend it",
+    )
+    theta_min: float | None = spec(
+        None, unit="rad", lo=-2 * math.pi, hi=2 * math.pi,
+        source="model choice: upper link not above the palm, α + θ ≥ 0 (None means −α)",
+    )
+    theta_max: float | None = spec(
+        None, unit="rad", lo=-2 * math.pi, hi=2 * math.pi,
+        source="model choice: upper link not above the palm, α + θ ≤ π (None means π − α)",
+    )
+
+    def __post_init__(self):
+        validate_fields(self)
+        if self.theta_min is None:
+            object.__setattr__(self, "theta_min", -self.alpha)
+        if self.theta_max is None:
+            object.__setattr__(self, "theta_max", math.pi - self.alpha)
+        if self.contact_length_u is None:
+            object.__setattr__(self, "contact_length_u", self.l_u)
+        if self.contact_length_l is None:
+            object.__setattr__(self, "contact_length_l", self.l_l)
+        if self.contact_length_u > self.l_u:
+            raise ParameterError(
+                f"Hand.contact_length_u = {self.contact_length_u!r} must be in (0, l_u = "
+                f"{self.l_u!r}] m: past j_i the lower link begins"
+            )
+        if self.h_u > self.l_u:
+            raise ParameterError(f"Hand.h_u = {self.h_u!r} must be in [0, l_u = {self.l_u!r}] m")
+        if self.h_l > self.l_l:
+            raise ParameterError(f"Hand.h_l = {self.h_l!r} must be in [0, l_l = {self.l_l!r}] m")
+        if not self.theta_min < self.theta_max:
+            raise ParameterError(
+                f"Hand.theta_min = {self.theta_min!r} must be below "
+                f"Hand.theta_max = {self.theta_max!r} rad"
+            )
+
+    @property
+    def contact_lengths(self) -> tuple[float, float]:
+        """(upper, lower) contact-surface lengths, m."""
+        return (self.contact_length_u, self.contact_length_l)
+
+
+Variant = Literal["exact", "paper"]
+VARIANTS = ("exact", "paper")
+
+
+def check_vector(owner: str, name: str, value: Any, length: int, unit: str) -> np.ndarray:
+    """A finite float vector of the given length, as a read-only array."""
+    try:
+        arr = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"{owner}.{name} must be {length} numbers ({unit}), got {value!r}"
+        ) from None
+    if arr.shape != (length,):
+        raise ParameterError(
+            f"{owner}.{name} must be {length} numbers ({unit}), got {arr.size}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{owner}.{name} must be finite ({unit}), got {arr.tolist()}")
+    arr.setflags(write=False)
+    return arr

@@ -1,0 +1,81 @@
+"""The whole manipulation problem: hand, object, friction, gravity and model variant."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from analytic.errors import ParameterError
+from analytic.params import VARIANTS, Hand, check_vector, spec, validate_fields
+from analytic.shapes import Shape
+
+
+@dataclasses.dataclass(frozen=True)
+class System:
+    """Everything the analytic model needs besides the state.
+
+    Attributes:
+        hand: the hand's parameters.
+        obj: the manipulated object (a :class:`~analytic.shapes.Shape`).
+        mu: Coulomb friction coefficient at both contacts, [0, inf).
+        gravity: (2,) gravitational acceleration in the hand's plane, m/s².  The paper
+            does not state it; (0, −9.81) is consistent with its gravity terms N_i and
+            with the disk's reported rotation (shared/notes/paper-notes.md).
+        variant: ``"exact"`` (default): the full moment arm (p_i − c) × f_i and the
+            full object-point velocity; ``"paper"``: the paper's disk-only torque arm
+            of (14)–(15), (22), (34) and normal velocity (17)/(27), with only its
+            evident typos fixed (docs/errata.md).
+    """
+
+    hand: Hand = dataclasses.field(default_factory=Hand)
+    obj: Shape | None = None
+    mu: float = spec(0.2, unit="-", lo=0.0, source="paper §VII (disk: 0.2, 6-gon: 0.7)")
+    gravity: tuple[float, float] = (0.0, -9.81)
+    variant: str = "exact"
+
+    def __post_init__(self):
+        validate_fields(self)
+        if not isinstance(self.hand, Hand):
+            raise ParameterError(f"System.hand must be a Hand, got {type(self.hand).__name__}")
+        if not isinstance(self.obj, Shape):
+            raise ParameterError(
+                f"System.obj must be a Disk, Ellipse, Polygon or other Shape, got {self.obj!r}"
+            )
+        g = check_vector("System", "gravity", self.gravity, 2, "m/s^2")
+        object.__setattr__(self, "gravity", tuple(float(x) for x in g))
+        if self.variant not in VARIANTS:
+            raise ParameterError(
+                f"System.variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}"
+            )
+
+    @property
+    def g(self) -> np.ndarray:
+        """Gravity as an array, m/s²."""
+        return np.array(self.gravity)
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """The manipulation task of paper §VI: move the object from (c_0, ψ_0) to (c_d, ψ_d).
+
+    Attributes:
+        c0, cd: (2,) initial and goal centre of mass, m.
+        psi0, psid: initial and goal orientation, rad.
+        kp, kv: PD gains of (50), K_p = k_p I (1/s²), K_v = k_v I (1/s).
+        duration: length of the manipulation, s.
+    """
+
+    c0: tuple[float, float] = (-0.02, -0.13)
+    psi0: float = spec(0.0, unit="rad", lo=-10.0, hi=10.0, source="scenario")
+    cd: tuple[float, float] = (0.025, -0.1)
+    psid: float = spec(-0.151, unit="rad", lo=-10.0, hi=10.0, source="scenario")
+    kp: float = spec(36.0, unit="1/s^2", lo=0.0, lo_open=True, source="scenario")
+    kv: float = spec(12.0, unit="1/s", lo=0.0, lo_open=True, source="scenario")
+    duration: float = spec(0.93, unit="s", lo=0.0, lo_open=True, source="scenario")
+
+    def __post_init__(self):
+        validate_fields(self)
+        for name in ("c0", "cd"):
+            v = check_vector("Task", name, getattr(self, name), 2, "m")
+            object.__setattr__(self, name, tuple(float(x) for x in v))

@@ -1,0 +1,117 @@
+"""The ``twofinger`` command line: a thin front end over compare/ and analytic/.
+
+Exit codes: 0 success, 1 the run failed (e.g. no IK solution), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from analytic.errors import ParameterError
+from compare import io, scenario
+
+
+def _cmd_list(args) -> int:
+    for name in scenario.builtin_names():
+        print(f"{name:16s} {scenario.load(name).description}")
+    return 0
+
+
+def _cmd_check(args) -> int:
+    from analytic.params import describe
+
+    scn = scenario.load(args.file)
+    sys_ = scn.system
+    out = {
+        "name": scn.name,
+        "source": scn.source,
+        "hand": describe(sys_.hand),
+        "object": {
+            "type": type(sys_.obj).__name__,
+            **describe(sys_.obj),
+            "m": sys_.obj.m,
+            "rho": sys_.obj.rho,
+            "area": sys_.obj.area,
+        },
+        "mu": sys_.mu,
+        "gravity": sys_.gravity,
+        "variant": sys_.variant,
+        "task": describe(scn.task),
+    }
+    print(json.dumps(io.to_jsonable(out), indent=2))
+    return 0
+
+
+def _fmt(values, digits: int) -> str:
+    return "[" + ", ".join(f"{float(x):.{digits}g}" for x in values) + "]"
+
+
+def _cmd_evaluate(args) -> int:
+    from compare.evaluate import evaluate
+
+    scn = scenario.load(args.scenario)
+    result = evaluate(scn)
+    result["versions"] = io.versions()
+    if args.summary:
+        io.write_json(args.summary, result)
+    s = result.get("start", {})
+    print(f"scenario {scn.name}: {result['status']} {result['message']}".rstrip())
+    if s:
+        for label, pose in (("start", s), ("goal", result["goal"])):
+            print(
+                f"  {label:5s}: theta = {_fmt(pose['theta'], 7)} rad, links {pose['links']}, "
+                f"d = {_fmt(pose['d'], 5)} m, valid = {pose['valid']}"
+            )
+        print("  at rest at the start, PD torque (50) and contact forces per mode hypothesis:")
+        for h in result["at_rest_start"]["exact"]:
+            print(
+                f"    {','.join(h['modes']):14s} tau = {_fmt(h['tau_pd'], 5)} N m, "
+                f"f_m = {_fmt(h['f_m'], 5)} N, f_l = {_fmt(h['f_l'], 5)} N"
+            )
+        print(
+            f"  paper - exact variant, max |difference| = {result['paper_minus_exact_max_abs']:.3e}"
+        )
+    if args.summary:
+        print(f"  summary written to {args.summary}")
+    return 0 if result["status"] == "ok" else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="twofinger",
+        description="The analytic two-finger coupled-joint hand model beside MuJoCo.",
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("list", help="list the built-in scenarios")
+    s.set_defaults(func=_cmd_list)
+    s = sub.add_parser("check-scenario", help="validate a scenario and print its parameters")
+    s.add_argument("file", help="a built-in scenario name or a TOML file")
+    s.set_defaults(func=_cmd_check)
+    s = sub.add_parser(
+        "evaluate",
+        help="evaluate the analytic equations at a scenario's start and goal",
+        description="Inverse kinematics at the start and goal poses, contact geometry and "
+        "validity, and at rest the contact forces, M, C, N and the PD torque (50) under "
+        "every contact-mode hypothesis, in both model variants.",
+    )
+    s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
+    s.add_argument("--summary", metavar="FILE.json", help="write the full summary as JSON")
+    s.set_defaults(func=_cmd_evaluate)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ParameterError as err:
+        print(f"twofinger: error: {err}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # output piped into a pager that quit
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

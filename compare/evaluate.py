@@ -1,0 +1,121 @@
+"""Evaluate the analytic equations at a scenario's start and goal poses.
+
+The most complete job available before the simulator: inverse kinematics at
+(c_0, ψ_0) and (c_d, ψ_d), the contact geometry and its validity, and — at rest at
+the start — the contact forces, 𝓜, 𝒞, 𝒩 and the PD torque of (50) under every
+contact-mode hypothesis of §V-B, in both model variants.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from analytic import dynamics, ik
+from analytic.contact import Mode, force_map
+from analytic.control import pd_torque
+from analytic.errors import TwofingerError
+from analytic.geometry import check_validity
+from analytic.params import describe
+from compare.scenario import Scenario
+
+#: The mode hypotheses of §V-B (both sliding with each sign pair, either sticking).
+HYPOTHESES = [
+    (Mode.SLIDE_POS, Mode.SLIDE_POS),
+    (Mode.SLIDE_POS, Mode.SLIDE_NEG),
+    (Mode.SLIDE_NEG, Mode.SLIDE_POS),
+    (Mode.SLIDE_NEG, Mode.SLIDE_NEG),
+    (Mode.STICK, Mode.SLIDE_POS),
+    (Mode.STICK, Mode.SLIDE_NEG),
+    (Mode.SLIDE_POS, Mode.STICK),
+    (Mode.SLIDE_NEG, Mode.STICK),
+]
+
+
+def _pose(system, c, psi):
+    sol = ik.solve(system, c, psi)
+    g = sol.geometry
+    v = check_validity(system, g)
+    return sol, {
+        "c": list(c),
+        "psi": psi,
+        "theta": sol.theta,
+        "links": [k.label for k in sol.hyp.links],
+        "vertices": list(sol.hyp.vertices),
+        "p": g.p,
+        "d": g.d,
+        "r": g.r,
+        "l1_dot_m2": g.l1m2,
+        "clearance": v.clearance,
+        "valid": v.ok,
+        "problems": list(v.problems),
+    }
+
+
+def _at_rest(system, sol, theta_d, task):
+    g = sol.geometry
+    rest = np.zeros(3)
+    out = []
+    for modes in HYPOTHESES:
+        fmap = force_map(system, g, rest, modes)
+        dyn = dynamics.hand_dynamics(system.hand, system.g, g, fmap, rest[:2])
+        tau = pd_torque(dyn, sol.theta, rest[:2], theta_d, task.kp, task.kv)
+        ddth = dyn.acceleration(tau)
+        fl = fmap.local(g, ddth)
+        out.append(
+            {
+                "modes": [m.value for m in modes],
+                "tau_pd": tau,
+                "ddtheta": ddth,
+                "f_l": fl[:, 0],
+                "f_m": fl[:, 1],
+                "ddpsi": fmap.e @ ddth + fmap.e1,
+                "pushes": bool(np.all(fl[:, 1] > 0)),
+                "Mc": dyn.Mc,
+                "Cc": dyn.Cc,
+                "Nc": dyn.Nc,
+            }
+        )
+    return out
+
+
+def evaluate(scn: Scenario) -> dict:
+    """A JSON-ready summary of the equations at the scenario's start and goal."""
+    system, task = scn.system, scn.task
+    t0 = time.perf_counter()
+    result = {
+        "scenario": scn.name,
+        "description": scn.description,
+        "source": scn.source,
+        "status": "ok",
+        "message": "",
+    }
+    result["parameters"] = {
+        "hand": describe(system.hand),
+        "object": {"type": type(system.obj).__name__, **describe(system.obj)},
+        "object_resolved": {"m": system.obj.m, "rho": system.obj.rho, "area": system.obj.area},
+        "mu": system.mu,
+        "gravity": system.gravity,
+        "variant": system.variant,
+        "task": describe(task),
+    }
+    try:
+        sol0, result["start"] = _pose(system, task.c0, task.psi0)
+        sold, result["goal"] = _pose(system, task.cd, task.psid)
+        variants = {}
+        for variant in ("exact", "paper"):
+            sysv = dataclasses.replace(system, variant=variant)
+            variants[variant] = _at_rest(sysv, sol0, sold.theta, task)
+        result["at_rest_start"] = variants
+        diffs = [
+            float(np.max(np.abs(np.r_[a["tau_pd"], a["f_m"]] - np.r_[b["tau_pd"], b["f_m"]])))
+            for a, b in zip(variants["exact"], variants["paper"], strict=True)
+        ]
+        result["paper_minus_exact_max_abs"] = max(diffs)
+    except TwofingerError as err:
+        result["status"] = "failed"
+        result["message"] = f"{type(err).__name__}: {err}"
+    result["timing_s"] = time.perf_counter() - t0
+    return result

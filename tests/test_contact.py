@@ -1,0 +1,89 @@
+"""Contact velocities (16)–(17) and mode rules of §IV, checked against their meaning."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from analytic import tolerances as tol
+from analytic.contact import Mode, contact_velocity, force_map
+from analytic.geometry import rotation
+from conftest import SYSTEMS, sample_states
+
+_J = np.array([[0.0, -1.0], [1.0, 0.0]])
+
+
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_exact_normal_velocity_vanishes_at_a_maintained_contact(name):
+    """With v = c_ζ ζ̇ (eq. (8)) the contact is kept, so (v_o − v_f)·m̂ = 0 exactly (E4).
+
+    The exact object-point velocity v + ψ̇ J(p − c) is also checked against the
+    velocity of the material point c + R(ψ)γ_i (fixed γ_i) by a central difference.
+    """
+    system = SYSTEMS[name]
+    for geom, dzeta in sample_states(system, 100, seed=51):
+        cv = contact_velocity(system, geom, dzeta)
+        scale = np.linalg.norm(cv.v_obj) + np.linalg.norm(cv.v_fin)
+        assert np.all(np.abs(cv.normal) <= 1e3 * tol.MACHINE * scale)
+        h = tol.FD_STEP
+        v = geom.c_z @ dzeta
+        gamma = geom.sup.gamma
+        for i in range(2):
+            xp = geom.c + h * v + rotation(geom.zeta[2] + h * dzeta[2]) @ gamma[i]
+            xm = geom.c - h * v + rotation(geom.zeta[2] - h * dzeta[2]) @ gamma[i]
+            np.testing.assert_allclose(
+                cv.v_obj[i], (xp - xm) / (2 * h), atol=tol.FINITE_DIFFERENCE * (scale + 1)
+            )
+
+
+def test_paper_normal_velocity_differs_off_a_disk():
+    """The paper's (17) drops ψ̇(γ_i·t̂_i)m̂_i: zero error for the disk, not the ellipse."""
+    for name, should_differ in (("disk", False), ("ellipse", True)):
+        system = dataclasses.replace(SYSTEMS[name], variant="paper")
+        worst = 0.0
+        for geom, dzeta in sample_states(system, 50, seed=52):
+            cv = contact_velocity(system, geom, dzeta)
+            expected_gap = dzeta[2] * geom.q  # the dropped term, m/s
+            np.testing.assert_allclose(cv.normal, -expected_gap, atol=1e-12)
+            worst = max(worst, float(np.max(np.abs(cv.normal))))
+        assert (worst > 1e-4) == should_differ, f"{name}: max |normal| {worst:.3e} m/s"
+
+
+def test_slip_sign_convention():
+    """σ_i (§IV-A): friction opposes slip; sliding friction dissipates, f_l·slip < 0."""
+    system = SYSTEMS["ellipse"]
+    checked = 0
+    for geom, dzeta in sample_states(system, 100, seed=53):
+        slip = contact_velocity(system, geom, dzeta).slip
+        modes = tuple(Mode.from_slip(s) for s in slip)
+        fmap = force_map(system, geom, dzeta, modes)
+        fl_fm = fmap.local(geom, np.zeros(2))
+        for i in range(2):
+            assert fl_fm[i, 0] == pytest.approx(system.mu * modes[i].sigma * fl_fm[i, 1])
+            if fl_fm[i, 1] > 0:  # a pushing contact
+                assert fl_fm[i, 0] * slip[i] < 0
+                checked += 1
+    assert checked > 20
+
+
+def test_both_sticking_and_open_contacts_are_not_modes():
+    system = SYSTEMS["disk"]
+    geom, dzeta = sample_states(system, 1, seed=54)[0]
+    with pytest.raises(ValueError, match="not a mode"):
+        force_map(system, geom, dzeta, (Mode.STICK, Mode.STICK))
+    with pytest.raises(ValueError, match="both contacts"):
+        force_map(system, geom, dzeta, (Mode.NONE, Mode.SLIDE_POS))
+
+
+def test_disk_variants_agree_and_c_independent_of_psi():
+    """Eq. (42): for a disk ∂c/∂ψ and the ψ-second partials vanish; variants agree."""
+    system = SYSTEMS["disk"]
+    paper = dataclasses.replace(system, variant="paper")
+    for geom, dzeta in sample_states(system, 30, seed=55):
+        assert np.all(geom.c_z[:, 2] == 0.0) and np.all(geom.c_zz[:, 2, :] == 0.0)
+        for modes in ((Mode.SLIDE_POS, Mode.SLIDE_NEG), (Mode.STICK, Mode.SLIDE_POS)):
+            a = force_map(system, geom, dzeta, modes)
+            b = force_map(paper, geom, dzeta, modes)
+            np.testing.assert_allclose(a.forces([1.0, -1.0]), b.forces([1.0, -1.0]), rtol=1e-14)
