@@ -23,10 +23,33 @@ from typing import NamedTuple
 
 import numpy as np
 
+from analytic import tolerances as tol
+from analytic.errors import SingularConfigurationError
 from analytic.geometry import Geometry, accel_bias, object_velocity
 from analytic.system import System
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
+_EYE = np.eye(2)
+
+
+def _inv2(A, what: str):
+    """Inverse of a 2×2 matrix (nested tuples); :class:`SingularConfigurationError` if
+    it is singular."""
+    (a, b), (c, d) = A
+    det = a * d - b * c
+    scale = max(abs(a), abs(b), abs(c), abs(d)) ** 2
+    if not abs(det) > tol.SINGULAR_MATRIX * scale:
+        raise SingularConfigurationError(
+            f"{what} is singular: det = {det:.3e} (scale {scale:.3e})", det
+        )
+    return ((d / det, -b / det), (-c / det, a / det))
+
+
+def _nonzero(x: float, scale: float, what: str) -> float:
+    """A denominator; :class:`SingularConfigurationError` if it vanishes."""
+    if not abs(x) > tol.SINGULAR_MATRIX * scale:
+        raise SingularConfigurationError(f"{what} vanishes: {x:.3e} (scale {scale:.3e})", x)
+    return x
 
 
 class Mode(enum.Enum):
@@ -42,7 +65,7 @@ class Mode(enum.Enum):
 
     @property
     def sigma(self) -> float:
-        return {Mode.SLIDE_POS: 1.0, Mode.SLIDE_NEG: -1.0}.get(self, 0.0)
+        return _SIGMA[self]
 
     @property
     def sliding(self) -> bool:
@@ -52,6 +75,9 @@ class Mode(enum.Enum):
     def from_slip(cls, slip: float) -> Mode:
         """The sliding mode for a relative slip velocity (v_o − v_f)·l̂ ≠ 0."""
         return cls.SLIDE_NEG if slip > 0.0 else cls.SLIDE_POS
+
+
+_SIGMA = {Mode.STICK: 0.0, Mode.SLIDE_POS: 1.0, Mode.SLIDE_NEG: -1.0, Mode.NONE: 0.0}
 
 
 class ContactVelocity(NamedTuple):
@@ -92,7 +118,7 @@ def contact_velocity(system: System, geom: Geometry, dzeta) -> ContactVelocity:
     v_fin = finger_jacobian(geom) * dzeta[:2, None]
     rel = v_obj - v_fin
     return ContactVelocity(
-        v_obj, v_fin, np.sum(rel * geom.fr.lhat, axis=1), np.sum(rel * geom.fr.mhat, axis=1)
+        v_obj, v_fin, (rel * geom.fr.lhat).sum(axis=1), (rel * geom.fr.mhat).sum(axis=1)
     )
 
 
@@ -134,9 +160,7 @@ class ForceMap(NamedTuple):
     def local(self, geom: Geometry, ddtheta) -> np.ndarray:
         """(2, 2) rows (f_kl, f_km): forces in each link's (l̂, m̂) frame, N."""
         f = self.forces(ddtheta)
-        return np.stack(
-            [np.sum(f * geom.fr.lhat, axis=1), np.sum(f * geom.fr.mhat, axis=1)], axis=1
-        )
+        return np.stack([(f * geom.fr.lhat).sum(axis=1), (f * geom.fr.mhat).sum(axis=1)], axis=1)
 
 
 def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
@@ -149,26 +173,63 @@ def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
 
     where N = (m̂_1, m̂_2)ᵀ; the paper's λ_i = μσ_i r_i.
     """
-    obj, mu, g = system.obj, system.mu, system.g
+    obj, mu = system.obj, system.mu
     m, rho = obj.m, obj.rho
-    fr = geom.fr
-    sigma = np.array([modes[0].sigma, modes[1].sigma])
-    W = (fr.mhat + (mu * sigma)[:, None] * fr.lhat).T  # columns w_i, eq. (19)
-    N = fr.mhat
-    A = N @ W  # eq. (21)
-    lam = np.sum(moment_arms(system, geom) * W.T, axis=1)
-    c_th, c_psi = geom.c_z[:, :2], geom.c_z[:, 2]
-    AiN = np.linalg.solve(A, N)
-    L = np.eye(2) - (m / rho) * np.outer(AiN @ c_psi, lam)  # eq. (22)
-    P = m * np.linalg.solve(L, AiN)
-    a = accel_bias(geom, dzeta)
-    K, k1, k2 = P @ c_th, P @ a, -P @ g  # eqs. (24)–(26)
-    B = W.T[:, :, None] * K[:, None, :]
-    e = lam @ K / rho  # ψ̈ = λ·f_m/ρ, eq. (15) generalised
-    e1 = lam @ (k1 + k2) / rho
-    D = c_th + np.outer(c_psi, e)
-    dv = a + c_psi * e1
-    return ForceMap(tuple(modes), B, W.T * k1[:, None], W.T * k2[:, None], e, e1, D, dv)
+    # Plain floats: 2×2 algebra costs less than the numpy calls it would take.
+    (l1, l2), (m1, m2) = geom.fr.lhat.tolist(), geom.fr.mhat.tolist()
+    (k1_, k2_) = moment_arms(system, geom).tolist()
+    s1, s2 = mu * modes[0].sigma, mu * modes[1].sigma
+    w1 = (m1[0] + s1 * l1[0], m1[1] + s1 * l1[1])  # eq. (19)
+    w2 = (m2[0] + s2 * l2[0], m2[1] + s2 * l2[1])
+    lam = (_dot(k1_, w1), _dot(k2_, w2))  # λ_i = k_i·w_i (the paper: μσ_i r_i)
+    A = ((1.0, _dot(m1, w2)), (_dot(m2, w1), 1.0))  # eq. (21), m̂_i·w_i = 1
+    AiN = _mul2(_inv2(A, "A of eq. (21) (the friction-cone edges w_1, w_2 are parallel)"),
+                (m1, m2))  # fmt: skip
+    (cx, cy) = geom.c_z.tolist()
+    u = _vec2(AiN, (cx[2], cy[2]))  # A⁻¹ N c_ψ
+    q = m / rho
+    L = ((1.0 - q * u[0] * lam[0], -q * u[0] * lam[1]),
+         (-q * u[1] * lam[0], 1.0 - q * u[1] * lam[1]))  # eq. (22)  # fmt: skip
+    Li = _inv2(L, "L of eq. (22)")
+    P = _mul2(((m * Li[0][0], m * Li[0][1]), (m * Li[1][0], m * Li[1][1])), AiN)
+    acc = accel_bias(geom, dzeta).tolist()
+    g = system.gravity
+    K = _mul2(P, ((cx[0], cx[1]), (cy[0], cy[1])))  # eq. (24)
+    kv = _vec2(P, acc)  # eq. (25)
+    kg = _vec2(P, (-g[0], -g[1]))  # eq. (26)
+    e = (lam[0] * K[0][0] + lam[1] * K[1][0], lam[0] * K[0][1] + lam[1] * K[1][1])
+    e1 = (_dot(lam, kv) + _dot(lam, kg)) / rho  # ψ̈ = λ·f_m/ρ, eq. (15) generalised
+    e = (e[0] / rho, e[1] / rho)
+    W = (w1, w2)
+    B = np.array([[[w[0] * K[k][0], w[0] * K[k][1]], [w[1] * K[k][0], w[1] * K[k][1]]]
+                  for k, w in enumerate(W)])  # fmt: skip
+    D = np.array([[cx[0] + cx[2] * e[0], cx[1] + cx[2] * e[1]],
+                  [cy[0] + cy[2] * e[0], cy[1] + cy[2] * e[1]]])  # fmt: skip
+    dv = np.array([acc[0] + cx[2] * e1, acc[1] + cy[2] * e1])
+    sv = np.array([[w[0] * kv[k], w[1] * kv[k]] for k, w in enumerate(W)])
+    tg = np.array([[w[0] * kg[k], w[1] * kg[k]] for k, w in enumerate(W)])
+    return ForceMap(tuple(modes), B, sv, tg, np.array(e), e1, D, dv)
+
+
+def _dot(u, v) -> float:
+    return u[0] * v[0] + u[1] * v[1]
+
+
+def _dot3(u, v) -> float:
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+def _mul2(X, Y):
+    """Product of two 2×2 matrices given as nested tuples/lists."""
+    return (
+        (X[0][0] * Y[0][0] + X[0][1] * Y[1][0], X[0][0] * Y[0][1] + X[0][1] * Y[1][1]),
+        (X[1][0] * Y[0][0] + X[1][1] * Y[1][0], X[1][0] * Y[0][1] + X[1][1] * Y[1][1]),
+    )
+
+
+def _vec2(X, v):
+    """A 2×2 matrix (nested tuples) times a 2-vector."""
+    return (X[0][0] * v[0] + X[0][1] * v[1], X[1][0] * v[0] + X[1][1] * v[1])
 
 
 def rolling_rate(geom: Geometry, i: int) -> tuple[np.ndarray, np.ndarray, float]:
@@ -177,11 +238,22 @@ def rolling_rate(geom: Geometry, i: int) -> tuple[np.ndarray, np.ndarray, float]
     Returns ``(b_θ, e, b_ψ)`` with ``e = −b_θ/b_ψ`` so that rolling at i means
     ψ̇ = e·θ̇ (eq. (29); the paper's e of (31)).
     """
-    lhat = geom.fr.lhat[i]
-    b_th = geom.c_z[:, :2].T @ lhat
-    b_th[i] -= geom.fr.ddelta[i] @ lhat
-    b_psi = geom.c_z[:, 2] @ lhat + geom.r[i]
-    return b_th, -b_th / b_psi, b_psi
+    b_th, b_psi = _rolling_coefficients(geom, i)
+    return np.array(b_th), np.array([-b_th[0] / b_psi, -b_th[1] / b_psi]), b_psi
+
+
+def _rolling_coefficients(geom: Geometry, i: int) -> tuple[tuple[float, float], float]:
+    """(b_θ, b_ψ) of :func:`rolling_rate` as floats."""
+    lh = geom.fr.lhat[i].tolist()
+    cx, cy = geom.c_z.tolist()
+    b_th = [cx[0] * lh[0] + cy[0] * lh[1], cx[1] * lh[0] + cy[1] * lh[1]]
+    b_th[i] -= _dot(geom.fr.ddelta[i].tolist(), lh)  # −(δ_i'·l̂_i) θ̇_i, eq. (28)
+    r = float(geom.r[i])
+    b_psi = _nonzero(
+        cx[2] * lh[0] + cy[2] * lh[1] + r, abs(cx[2]) + abs(cy[2]) + abs(r),
+        f"the ψ̇ coefficient of the rolling condition (28)–(29) at contact {i + 1}",
+    )  # fmt: skip
+    return (b_th[0], b_th[1]), b_psi
 
 
 def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -> ForceMap:
@@ -200,44 +272,50 @@ def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -
     which for k_i = r_i l̂_i is the paper's b, b_1, b_2 with the denominator of (39)
     (the printed (38) has r_i l̂_i·w_i − r_iμσ_i, E5); then (41).
     """
-    obj, mu, g = system.obj, system.mu, system.g
+    obj, mu, g = system.obj, system.mu, system.gravity
     m, rho = obj.m, obj.rho
     fr = geom.fr
     j = 1 - i
-    dzeta = np.asarray(dzeta, dtype=float)
-    th_dot, psid = dzeta[:2], dzeta[2]
-    _, e, b_psi = rolling_rate(geom, i)
-    a = accel_bias(geom, dzeta)
-    v = object_velocity(geom, dzeta)
-    r_dot = geom.r_z[i] @ dzeta
-    lh, dl = fr.lhat[i], fr.dlhat[i]
-    e1 = (
-        -(
-            a @ lh
-            + (v @ dl) * th_dot[i]
-            + r_dot * psid
-            - (fr.dddelta[i] @ lh + fr.ddelta[i] @ dl) * th_dot[i] ** 2
-        )
-        / b_psi
-    )  # eq. (31), corrected
-    c_th, c_psi = geom.c_z[:, :2], geom.c_z[:, 2]
-    D = c_th + np.outer(c_psi, e)  # eq. (32)
-    dv = a + e1 * c_psi
-    w_j = fr.mhat[j] + mu * sigma_j * fr.lhat[j]  # eq. (33)
-    k = moment_arms(system, geom)
-    den = k[i] @ w_j - k[j] @ w_j
-    b = (m * D.T @ k[i] - rho * e) / den  # eq. (38), corrected denominator
-    b1 = (m * k[i] @ dv - rho * e1) / den  # eq. (39)
-    b2 = -m * (k[i] @ g) / den  # eq. (40)
-    B = np.empty((2, 2, 2))
-    s = np.empty((2, 2))
-    t = np.empty((2, 2))
-    B[j], s[j], t[j] = np.outer(w_j, b), b1 * w_j, b2 * w_j  # eq. (41)
-    B[i], s[i], t[i] = m * D - B[j], m * dv - s[j], -m * g - t[j]
-    modes = [None, None]
-    modes[i] = Mode.STICK
-    modes[j] = Mode.SLIDE_POS if sigma_j > 0 else Mode.SLIDE_NEG
-    return ForceMap(tuple(modes), B, s, t, e, e1, D, dv)
+    dz = [float(x) for x in dzeta]
+    th_i, psid = dz[i], dz[2]
+    b_th, b_psi = _rolling_coefficients(geom, i)
+    e = (-b_th[0] / b_psi, -b_th[1] / b_psi)  # eq. (31): ψ̇ = e·θ̇
+    a = accel_bias(geom, dz).tolist()
+    cx, cy = geom.c_z.tolist()
+    v = (_dot3(cx, dz), _dot3(cy, dz))  # eq. (8)
+    r_dot = _dot3(geom.r_z[i].tolist(), dz)
+    lh, dl = fr.lhat[i].tolist(), fr.dlhat[i].tolist()
+    d1, d2 = fr.ddelta[i].tolist(), fr.dddelta[i].tolist()
+    e1 = -(
+        _dot(a, lh) + _dot(v, dl) * th_i + r_dot * psid
+        - (_dot(d2, lh) + _dot(d1, dl)) * th_i**2
+    ) / b_psi  # eq. (31), corrected (E6)  # fmt: skip
+    D = ((cx[0] + cx[2] * e[0], cx[1] + cx[2] * e[1]),
+         (cy[0] + cy[2] * e[0], cy[1] + cy[2] * e[1]))  # eq. (32)  # fmt: skip
+    dv = (a[0] + e1 * cx[2], a[1] + e1 * cy[2])
+    lj, mj = fr.lhat[j].tolist(), fr.mhat[j].tolist()
+    w = (mj[0] + mu * sigma_j * lj[0], mj[1] + mu * sigma_j * lj[1])  # eq. (33)
+    k = moment_arms(system, geom).tolist()
+    ki = k[i]
+    scale = (abs(ki[0]) + abs(ki[1]) + abs(k[j][0]) + abs(k[j][1])) * (abs(w[0]) + abs(w[1]))
+    den = _nonzero(
+        _dot(ki, w) - _dot(k[j], w), scale,
+        f"the denominator of eqs. (38)–(40) (rolling at contact {i + 1})",
+    )  # fmt: skip
+    b = ((m * (D[0][0] * ki[0] + D[1][0] * ki[1]) - rho * e[0]) / den,
+         (m * (D[0][1] * ki[0] + D[1][1] * ki[1]) - rho * e[1]) / den)  # (38)  # fmt: skip
+    b1 = (m * _dot(ki, dv) - rho * e1) / den  # eq. (39)
+    b2 = -m * _dot(ki, g) / den  # eq. (40)
+    Bj = ((w[0] * b[0], w[0] * b[1]), (w[1] * b[0], w[1] * b[1]))  # eq. (41)
+    Bi = tuple(tuple(m * D[r][c] - Bj[r][c] for c in (0, 1)) for r in (0, 1))
+    sj, tj = (b1 * w[0], b1 * w[1]), (b2 * w[0], b2 * w[1])
+    si, ti = (m * dv[0] - sj[0], m * dv[1] - sj[1]), (-m * g[0] - tj[0], -m * g[1] - tj[1])
+    pair = (lambda x, y: (x, y)) if i == 0 else (lambda x, y: (y, x))
+    modes = pair(Mode.STICK, Mode.SLIDE_POS if sigma_j > 0 else Mode.SLIDE_NEG)
+    return ForceMap(
+        modes, np.array(pair(Bi, Bj)), np.array(pair(si, sj)), np.array(pair(ti, tj)),
+        np.array(e), e1, np.array(D), np.array(dv),
+    )  # fmt: skip
 
 
 def force_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:

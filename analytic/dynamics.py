@@ -28,7 +28,7 @@ import numpy as np
 
 from analytic.contact import ForceMap, finger_jacobian
 from analytic.geometry import Geometry
-from analytic.kinematics import SIDE, link_axes, palm_joints
+from analytic.kinematics import SIDE, link_frames, palm_joints
 from analytic.params import Hand
 
 
@@ -61,27 +61,23 @@ def coriolis(hand: Hand, theta) -> np.ndarray:
     )
 
 
-def _link_normals(hand: Hand, theta):
-    theta = np.asarray(theta, dtype=float)
-    _, mu = link_axes(hand.alpha + theta)
-    _, ml = link_axes(hand.alpha + hand.beta + (1.0 + hand.epsilon) * theta)
-    return mu, ml
+def gravity_torque(hand: Hand, theta, g, mhat_links=None) -> np.ndarray:
+    """N(θ_i) = dU_i/dθ_i (eq. (45), corrected, E2), N m, per finger.  θ: (2,).
 
-
-def gravity_torque(hand: Hand, theta, g) -> np.ndarray:
-    """N(θ_i) = dU_i/dθ_i (eq. (45), corrected, E2), N m, per finger.  θ: (2,)."""
-    mu, ml = _link_normals(hand, theta)
-    g = np.asarray(g, dtype=float)
-    return -((hand.m_u * hand.h_u + hand.m_l * hand.l_u) * mu @ g) - (
-        (1.0 + hand.epsilon) * hand.m_l * hand.h_l * ml @ g
+    ``mhat_links`` (from :func:`analytic.kinematics.link_frames`) saves recomputing them.
+    """
+    if mhat_links is None:
+        mhat_links = link_frames(hand, theta)[1]
+    mg = mhat_links @ np.asarray(g, dtype=float)  # (finger, link)
+    return -(hand.m_u * hand.h_u + hand.m_l * hand.l_u) * mg[:, 0] - (
+        (1.0 + hand.epsilon) * hand.m_l * hand.h_l * mg[:, 1]
     )
 
 
 def link_com(hand: Hand, theta) -> tuple[np.ndarray, np.ndarray]:
     """(2, 2) centres of mass of the upper and of the lower links, m.  θ: (2,)."""
-    theta = np.asarray(theta, dtype=float)
-    lu, _ = link_axes(hand.alpha + theta)
-    ll, _ = link_axes(hand.alpha + hand.beta + (1.0 + hand.epsilon) * theta)
+    l_all, _ = link_frames(hand, theta)
+    lu, ll = l_all[:, 0], l_all[:, 1]
     o = palm_joints(hand)
     s = SIDE[:, None]
     return o + s * hand.h_u * lu, o + s * (hand.l_u * lu + hand.h_l * ll)
@@ -131,10 +127,11 @@ def hand_dynamics(hand: Hand, g, geom: Geometry, fmap: ForceMap, dtheta) -> Hand
     """𝓜, 𝒞, 𝒩 of eqs. (46)–(49) for the mode of ``fmap``."""
     theta = geom.zeta[:2]
     dtheta = np.asarray(dtheta, dtype=float)
-    M, C, N = mass(hand, theta), coriolis(hand, theta), gravity_torque(hand, theta, g)
+    M, C = mass(hand, theta), coriolis(hand, theta)
+    N = gravity_torque(hand, theta, g, geom.fr.mhat_links)
     J = finger_jacobian(geom)
-    JB = np.einsum("ki,kij->kj", J, fmap.B)
-    Mc = np.diag(M) + JB
-    Cc = C * dtheta**2 + np.sum(J * fmap.s, axis=1)
-    Nc = N + np.sum(J * fmap.t, axis=1)
+    Mc = np.einsum("ki,kij->kj", J, fmap.B)  # rows J_kᵀ B_k
+    Mc[(0, 1), (0, 1)] += M
+    Cc = C * dtheta**2 + np.einsum("ki,ki->k", J, fmap.s)
+    Nc = N + np.einsum("ki,ki->k", J, fmap.t)
     return HandDynamics(Mc, Cc, Nc, M, C, N, J)

@@ -26,13 +26,14 @@ contact parameter follows from (11): ∂s_i/∂θ_i = ±η_i/(κ_i|γ'|), ∂s_i
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import NamedTuple
 
 import numpy as np
 
 from analytic import tolerances as tol
 from analytic.errors import ContactValidityError, SingularConfigurationError
-from analytic.kinematics import SIDE, Frames, Link, frames, link_axes, palm_joints
+from analytic.kinematics import SIDE, Frames, Link, finger_rows, frames, palm_joints
 from analytic.shapes import Polygon, Support
 from analytic.system import System
 
@@ -102,62 +103,89 @@ def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
             (the links are parallel and (7) has no unique solution).
     """
     zeta = np.asarray(zeta, dtype=float)
-    theta, psi = zeta[:2], zeta[2]
-    fr = frames(system.hand, theta, hyp.lower)
-    lhat, mhat = fr.lhat, fr.mhat
-    l1m2 = float(lhat[0] @ mhat[1])
+    theta, psi = zeta[:2], float(zeta[2])
+    rows = finger_rows(system.hand, theta, hyp.links)
+    F1, F2 = rows
+    l1m2 = F1[2] * F2[4] + F1[3] * F2[5]  # l̂_1·m̂_2
     if not abs(l1m2) >= tol.SINGULAR_LINKS:
         raise SingularConfigurationError(
             f"eq. (7) is singular: l̂_1·m̂_2 = {l1m2:.3e} (|·| < {tol.SINGULAR_LINKS:g}); the "
             f"contact links are parallel at θ = {theta.tolist()} rad",
             l1m2,
         )
-    Ninv = np.stack([-lhat[1], lhat[0]], axis=1) / l1m2  # eq. (7)
+    # Plain floats from here on (two fingers: numpy calls would cost more than the
+    # arithmetic).  Columns of N⁻¹ = (−l̂_2, l̂_1)/(l̂_1·m̂_2), eq. (7).
+    col = ((-F2[2] / l1m2, -F2[3] / l1m2), (F1[2] / l1m2, F1[3] / l1m2))
 
-    # Support data at the body-frame outward normal ϑ_i = ±φ_i + π/2 − ψ, eq. (11)–(12).
-    vartheta = SIDE * fr.phi + 0.5 * np.pi - psi
+    # Support data at the body-frame outward normal ϑ_i = ±φ_i + π/2 − ψ, eqs. (11)–(12).
+    vartheta = np.array([F1[0], -F2[0]]) + (0.5 * math.pi - psi)
     sup = system.obj.support(vartheta, hyp.vertex_array())
-    se = SIDE * fr.eta
-    r, h1, h2 = sup.h, sup.h1, sup.h2
-    r_z = np.zeros((2, 3))
-    r_z[[0, 1], [0, 1]] = se * h1
-    r_z[:, 2] = -h1
-    r_zz = np.zeros((2, 3, 3))
-    r_zz[[0, 1], [0, 1], [0, 1]] = fr.eta**2 * h2
-    r_zz[[0, 1], [0, 1], 2] = r_zz[[0, 1], 2, [0, 1]] = -se * h2
-    r_zz[:, 2, 2] = h2
+    r, h1, h2 = sup.h.tolist(), sup.h1.tolist(), sup.h2.tolist()
 
-    # a_i = δ_i·m̂_i + r_i (eq. (6)) and the θ_i-derivatives of δ_i·m̂_i.
-    dm, ddm = fr.dmhat, fr.ddmhat
-    a = np.sum(fr.delta * mhat, axis=1) + r
-    ga1 = np.sum(fr.ddelta * mhat + fr.delta * dm, axis=1)
-    ga2 = np.sum(fr.dddelta * mhat + 2.0 * fr.ddelta * dm + fr.delta * ddm, axis=1)
-    c = Ninv @ a
+    def dot(u, v):
+        return u[0] * v[0] + u[1] * v[1]
 
-    # First partials: N c_q = a_q − N_q c; N_θi only has row i (m̂_i').
-    c_z = np.empty((2, 3))
-    rhs_t = ga1 + r_z[[0, 1], [0, 1]] - dm @ c  # row i of a_θi − N_θi c
-    c_z[:, 0] = Ninv[:, 0] * rhs_t[0]
-    c_z[:, 1] = Ninv[:, 1] * rhs_t[1]
-    c_z[:, 2] = Ninv @ r_z[:, 2]
+    def comb(w0, w1):  # N⁻¹ (w0, w1)
+        return (col[0][0] * w0 + col[1][0] * w1, col[0][1] * w0 + col[1][1] * w1)
 
-    # Second partials: N c_qp = a_qp − N_q c_p − N_p c_q − N_qp c.
-    c_zz = np.empty((2, 3, 3))
-    for i in range(2):
-        c_zz[:, i, i] = Ninv[:, i] * (ga2[i] + r_zz[i, i, i] - 2.0 * dm[i] @ c_z[:, i] - ddm[i] @ c)
-        c_zz[:, i, 2] = c_zz[:, 2, i] = Ninv[:, i] * (r_zz[i, i, 2] - dm[i] @ c_z[:, 2])
-    c_zz[:, 0, 1] = c_zz[:, 1, 0] = Ninv @ np.array([-dm[0] @ c_z[:, 1], -dm[1] @ c_z[:, 0]])
-    c_zz[:, 2, 2] = Ninv @ r_zz[:, 2, 2]
+    a, ga1, ga2, r_t, r_tt, r_tp, m1, m2 = [], [], [], [], [], [], [], []
+    for i, F in enumerate(rows):
+        se, eta = (1.0 - 2.0 * i) * F[1], F[1]
+        m, dm, ddm, dl, d1, d2 = F[4:6], F[16:18], F[18:20], F[20:22], F[22:24], F[24:26]
+        r_t.append(se * h1[i])  # ∂r_i/∂θ_i = ±η_i h'
+        r_tt.append(eta * eta * h2[i])  # ∂²r_i/∂θ_i² = η_i² h''
+        r_tp.append(-se * h2[i])  # ∂²r_i/∂θ_i∂ψ = ∓η_i h''
+        a.append(dot(dl, m) + r[i])  # eq. (6): a_i = δ_i·m̂_i + r_i
+        ga1.append(dot(d1, m) + dot(dl, dm))  # (δ_i·m̂_i)'
+        ga2.append(dot(d2, m) + 2.0 * dot(d1, dm) + dot(dl, ddm))  # (δ_i·m̂_i)''
+        m1.append(dm)
+        m2.append(ddm)
+    c = comb(a[0], a[1])  # eq. (7)
 
-    gamma_w = sup.gamma @ rotation(psi).T
-    p = c + gamma_w
-    d = SIDE * np.sum((p - fr.delta) * lhat, axis=1)
-    s_z = np.zeros((2, 3))
-    s_z[[0, 1], [0, 1]] = se * sup.ds
-    s_z[:, 2] = -sup.ds
-    return Geometry(
-        zeta, hyp, fr, sup, vartheta, r, r_z, r_zz, h1, c, c_z, c_zz, gamma_w, p, d, s_z, l1m2
+    # N c_q = a_q − N_q c, N c_qp = a_qp − N_q c_p − N_p c_q − N_qp c; row i of N_θi is
+    # m̂_i', so ∂c/∂θ_i is column i of N⁻¹ times a scalar.
+    def scaled(i, x):  # column i of N⁻¹ times x
+        return (col[i][0] * x, col[i][1] * x)
+
+    c_t = [scaled(i, ga1[i] + r_t[i] - dot(m1[i], c)) for i in (0, 1)]
+    c_p = comb(-h1[0], -h1[1])
+    c_tt = [scaled(i, ga2[i] + r_tt[i] - 2.0 * dot(m1[i], c_t[i]) - dot(m2[i], c)) for i in (0, 1)]
+    c_tp = [scaled(i, r_tp[i] - dot(m1[i], c_p)) for i in (0, 1)]
+    c_12 = comb(-dot(m1[0], c_t[1]), -dot(m1[1], c_t[0]))
+    c_pp = comb(h2[0], h2[1])
+
+    c_z = np.array([[c_t[0][k], c_t[1][k], c_p[k]] for k in (0, 1)])
+    c_zz = np.array(
+        [
+            [
+                [c_tt[0][k], c_12[k], c_tp[0][k]],
+                [c_12[k], c_tt[1][k], c_tp[1][k]],
+                [c_tp[0][k], c_tp[1][k], c_pp[k]],
+            ]
+            for k in (0, 1)
+        ]
     )
+    r_z = np.array([[r_t[0], 0.0, -h1[0]], [0.0, r_t[1], -h1[1]]])
+    r_zz = np.array(
+        [
+            [[r_tt[0], 0.0, r_tp[0]], [0.0, 0.0, 0.0], [r_tp[0], 0.0, h2[0]]],
+            [[0.0, 0.0, 0.0], [0.0, r_tt[1], r_tp[1]], [0.0, r_tp[1], h2[1]]],
+        ]
+    )
+    fr = frames(system.hand, theta, hyp.links, rows)
+    cs, sn = math.cos(psi), math.sin(psi)
+    gw = [(cs * x - sn * y, sn * x + cs * y) for x, y in sup.gamma.tolist()]  # R(ψ)γ_i
+    p = [(c[0] + x, c[1] + y) for x, y in gw]  # eq. (5)
+    # d_i = ±(p_i − δ_i)·l̂_i
+    d = [(1.0 - 2.0 * i) * dot((p[i][0] - F[20], p[i][1] - F[21]), F[2:4])
+         for i, F in enumerate(rows)]  # fmt: skip
+    gamma_w, p, d, c = np.array(gw), np.array(p), np.array(d), np.array(c)
+    ds = sup.ds.tolist()
+    s_z = np.array([[F1[1] * ds[0], 0.0, -ds[0]], [0.0, -F2[1] * ds[1], -ds[1]]])
+    return Geometry(
+        zeta, hyp, fr, sup, vartheta, sup.h, r_z, r_zz, sup.h1, c, c_z, c_zz, gamma_w, p, d,
+        s_z, l1m2,
+    )  # fmt: skip
 
 
 def object_velocity(geom: Geometry, dzeta) -> np.ndarray:
@@ -226,7 +254,7 @@ def check_validity(system: System, geom: Geometry, outline_samples: int = 720) -
     is reported, with the finger and the amount.
     """
     hand = system.hand
-    theta, psi = geom.zeta[:2], geom.zeta[2]
+    psi = geom.zeta[2]
     lengths = hand.contact_lengths
     problems = []
     for i in range(2):
@@ -248,8 +276,8 @@ def check_validity(system: System, geom: Geometry, outline_samples: int = 720) -
     world = system.obj.outline(outline_samples) @ rotation(psi).T + geom.c
     clearance = np.empty((2, 2))
     o = palm_joints(hand)
-    lu, mu = link_axes(hand.alpha + theta)
-    ll, ml = link_axes(hand.alpha + hand.beta + (1.0 + hand.epsilon) * theta)
+    lu, ll = geom.fr.lhat_links[:, 0], geom.fr.lhat_links[:, 1]
+    mu, ml = geom.fr.mhat_links[:, 0], geom.fr.mhat_links[:, 1]
     j = o + SIDE[:, None] * hand.l_u * lu
     for i in range(2):
         s = SIDE[i]

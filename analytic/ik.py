@@ -8,7 +8,7 @@ Given the object's pose, finger i's contact condition (6) involves θ_i alone:
 where h is the object's support function (the least distance from the link's line to
 the object, signed: > 0 while the object is clear of the line on its m̂ side).  So
 the two fingers decouple into two scalar root problems per link.  Each link's θ range
-(``Hand.theta_min``..``theta_max``) is scanned for sign changes of g_i, every root is
+(``Hand.theta_range``) is scanned for sign changes of g_i, every root is
 refined with Brent's method, and the pairs of roots are kept whose full geometry is
 valid (:func:`analytic.geometry.check_validity`: contact on the contact surface, no
 link crossing the object).  Exactly one valid pair is a solution; none or several is
@@ -69,7 +69,7 @@ def finger_roots(system: System, c, psi: float, finger: int) -> list[FingerRoot]
     """All roots of g_i on both links of finger ``finger`` (0 or 1), any d_i."""
     hand = system.hand
     c = np.asarray(c, dtype=float)
-    grid = np.linspace(hand.theta_min, hand.theta_max, SCAN_SAMPLES)
+    grid = np.linspace(*hand.theta_range, SCAN_SAMPLES)
     roots = []
     for link in Link:
         vals = np.array([_gap(system, c, psi, finger, link, t)[0] for t in grid])

@@ -16,6 +16,7 @@ The joint (3) is ``j_i = o_i ± ℓ_u l̂_i^(u)``, so ``j_i' = ℓ_u m̂_i^(u)``
 from __future__ import annotations
 
 import enum
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -67,10 +68,25 @@ def link_axes(phi) -> tuple[np.ndarray, np.ndarray]:
     ``l̂_i = (−cos φ_i, ∓sin φ_i)``, ``m̂_i = (±sin φ_i, −cos φ_i)``; m̂_i points from
     the link towards the object.
     """
+    phi = np.asarray(phi, dtype=float)
     c, s = np.cos(phi), np.sin(phi)
-    lhat = np.stack([-c, -SIDE * s], axis=-1)
-    mhat = np.stack([SIDE * s, -c], axis=-1)
+    side_s = SIDE.reshape((2,) + (1,) * (phi.ndim - 1)) * s  # finger axis first
+    lhat = np.empty((*phi.shape, 2))
+    mhat = np.empty((*phi.shape, 2))
+    lhat[..., 0] = -c
+    lhat[..., 1] = -side_s
+    mhat[..., 0] = side_s
+    mhat[..., 1] = -c
     return lhat, mhat
+
+
+def link_frames(hand: Hand, theta) -> tuple[np.ndarray, np.ndarray]:
+    """l̂ and m̂ of both links of both fingers, (2 fingers, 2 links (upper, lower), 2)."""
+    theta = np.asarray(theta, dtype=float)
+    phi = np.empty((2, 2))
+    phi[:, 0] = hand.alpha + theta
+    phi[:, 1] = hand.alpha + hand.beta + (1.0 + hand.epsilon) * theta
+    return link_axes(phi)
 
 
 def finger_joint(hand: Hand, theta) -> np.ndarray:
@@ -90,6 +106,8 @@ class Frames(NamedTuple):
     eta: np.ndarray  # (2,) dφ/dθ
     lhat: np.ndarray  # (2, 2) eq. (2)
     mhat: np.ndarray  # (2, 2) eq. (2)
+    lhat_links: np.ndarray  # (2, 2, 2) l̂ of (finger, link: upper/lower)
+    mhat_links: np.ndarray  # (2, 2, 2) m̂ of (finger, link: upper/lower)
     dlhat: np.ndarray  # (2, 2) ∂l̂/∂θ = ±η m̂
     dmhat: np.ndarray  # (2, 2) ∂m̂/∂θ = ∓η l̂
     ddmhat: np.ndarray  # (2, 2) ∂²m̂/∂θ² = −η² m̂
@@ -98,28 +116,49 @@ class Frames(NamedTuple):
     dddelta: np.ndarray  # (2, 2) δ_i'', m/rad²
 
 
-def frames(hand: Hand, theta, lower) -> Frames:
-    """Link frames and base points for the contact links ``lower`` (eqs. (1)–(4))."""
-    theta = np.asarray(theta, dtype=float)
-    lower = np.asarray(lower, dtype=bool)
-    phi, eta = link_angle(hand, theta, lower)
-    lhat, mhat = link_axes(phi)
-    lu, mu = link_axes(hand.alpha + theta)  # the upper links
-    sel = lower[:, None]
-    o = palm_joints(hand)
-    delta = np.where(sel, o + SIDE[:, None] * hand.l_u * lu, o)
-    ddelta = np.where(sel, hand.l_u * mu, 0.0)
-    dddelta = np.where(sel, -SIDE[:, None] * hand.l_u * lu, 0.0)
-    s_eta = (SIDE * eta)[:, None]
+def finger_rows(hand: Hand, theta, lower) -> tuple[list[float], list[float]]:
+    """Per finger, the flat list of :class:`Frames` entries, in plain floats.
+
+    The equations on two fingers are too small for numpy to pay off (each numpy call
+    costs ~0.5 µs); the hot path evaluates them on floats, once per finger.  Layout:
+    ``[φ, η, l̂(2), m̂(2), l̂^(u)(2), l̂^(l)(2), m̂^(u)(2), m̂^(l)(2), l̂'(2), m̂'(2),
+    m̂''(2), δ(2), δ'(2), δ''(2)]``, the fields of :class:`Frames` in order.
+    """
+    al, eps, lu_len, w = hand.alpha, hand.epsilon, hand.l_u, 0.5 * hand.palm_width
+    rows = []
+    for i in (0, 1):
+        s = 1.0 - 2.0 * i  # the paper's ±
+        th = float(theta[i])
+        pu = al + th  # eq. (1), upper
+        pl = pu + hand.beta + eps * th  # eq. (1), lower
+        cu, su, cl, sl = math.cos(pu), math.sin(pu), math.cos(pl), math.sin(pl)
+        lux, luy, llx, lly = -cu, -s * su, -cl, -s * sl  # eq. (2): l̂ = (−cos φ, ∓sin φ)
+        mux, muy, mlx, mly = s * su, -cu, s * sl, -cl  # m̂ = J l̂ = (±sin φ, −cos φ)
+        ox = -s * w
+        if lower[i]:  # δ = j_i = o_i ± ℓ_u l̂^(u) (eq. (3)), δ' = ℓ_u m̂^(u), δ'' = ∓ℓ_u l̂^(u)
+            eta, phi, lx, ly, mx, my = 1.0 + eps, pl, llx, lly, mlx, mly
+            k = s * lu_len
+            delta = (ox + k * lux, k * luy, lu_len * mux, lu_len * muy, -k * lux, -k * luy)
+        else:
+            eta, phi, lx, ly, mx, my = 1.0, pu, lux, luy, mux, muy
+            delta = (ox, 0.0, 0.0, 0.0, 0.0, 0.0)
+        se, e2 = s * eta, eta * eta
+        rows.append([
+            phi, eta, lx, ly, mx, my, lux, luy, llx, lly, mux, muy, mlx, mly,
+            se * mx, se * my, -se * lx, -se * ly, -e2 * mx, -e2 * my, *delta,
+        ])  # fmt: skip
+    return rows[0], rows[1]
+
+
+def frames(hand: Hand, theta, lower, rows=None) -> Frames:
+    """Link frames and base points for the contact links ``lower`` (eqs. (1)–(4)).
+
+    δ_i = o_i ± ℓ_u l̂_i^(u) on a lower link (eq. (3)), with δ_i' = ℓ_u m̂_i^(u) and
+    δ_i'' = ∓ℓ_u l̂_i^(u); δ_i = o_i, δ_i' = δ_i'' = 0 on an upper link.
+    """
+    a = np.array(rows if rows is not None else finger_rows(hand, theta, lower))
     return Frames(
-        phi,
-        eta,
-        lhat,
-        mhat,
-        dlhat=s_eta * mhat,
-        dmhat=-s_eta * lhat,
-        ddmhat=-(eta**2)[:, None] * mhat,
-        delta=delta,
-        ddelta=ddelta,
-        dddelta=dddelta,
-    )
+        a[:, 0], a[:, 1], a[:, 2:4], a[:, 4:6],
+        a[:, 6:10].reshape(2, 2, 2), a[:, 10:14].reshape(2, 2, 2),
+        a[:, 14:16], a[:, 16:18], a[:, 18:20], a[:, 20:22], a[:, 22:24], a[:, 24:26],
+    )  # fmt: skip

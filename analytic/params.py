@@ -51,9 +51,7 @@ def spec(
     """A dataclass field with unit, allowed range ``[lo, hi]`` and source metadata."""
     return dataclasses.field(
         default=default,
-        metadata=dict(
-            unit=unit, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, source=source
-        ),
+        metadata=dict(unit=unit, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, source=source),
     )
 
 
@@ -71,6 +69,8 @@ def check_scalar(owner: str, name: str, value: Any, meta: dict) -> float:
         ParameterError: naming ``owner.name``, the value and the allowed range.
     """
     where = f"{owner}.{name}"
+    if isinstance(value, bool | str | bytes):  # float() would accept True and "1.0"
+        raise ParameterError(f"{where} must be a number in {range_text(meta)}, got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -147,7 +147,11 @@ class Hand:
     alpha: float = spec(0.428, unit="rad", lo=-math.pi, hi=math.pi, source=_FIG2)
     beta: float = spec(0.656, unit="rad", lo=-math.pi, hi=math.pi, source=_FIG2)
     epsilon: float = spec(
-        9.0 / 28.0, unit="-", lo=0.0, hi=10.0, lo_open=True,
+        9.0 / 28.0,
+        unit="-",
+        lo=0.0,
+        hi=10.0,
+        lo_open=True,
         source="paper, footnote 1 (45°/140° joint-range ratio; Barrett gearing gives 1/3)",
     )
     m_u: float = spec(0.062139, unit="kg", lo=0.0, lo_open=True, source=_BH)
@@ -157,51 +161,65 @@ class Hand:
     rho_u: float = spec(4.4441e-5, unit="kg m^2", lo=0.0, lo_open=True, source=_BH)
     rho_l: float = spec(1.5809e-5, unit="kg m^2", lo=0.0, lo_open=True, source=_BH)
     contact_length_u: float | None = spec(
-        None, unit="m", lo=0.0, lo_open=True,
+        None,
+        unit="m",
+        lo=0.0,
+        lo_open=True,
         source="model choice: the whole upper link (None means l_u)",
     )
     contact_length_l: float | None = spec(
-        None, unit="m", lo=0.0, lo_open=True,
+        None,
+        unit="m",
+        lo=0.0,
+        lo_open=True,
         source="model choice: the whole lower link (None means l_l); scenarios extend it",
     )
     theta_min: float | None = spec(
-        None, unit="rad", lo=-2 * math.pi, hi=2 * math.pi,
+        None,
+        unit="rad",
+        lo=-2 * math.pi,
+        hi=2 * math.pi,
         source="model choice: upper link not above the palm, α + θ ≥ 0 (None means −α)",
     )
     theta_max: float | None = spec(
-        None, unit="rad", lo=-2 * math.pi, hi=2 * math.pi,
+        None,
+        unit="rad",
+        lo=-2 * math.pi,
+        hi=2 * math.pi,
         source="model choice: upper link not above the palm, α + θ ≤ π (None means π − α)",
     )
 
     def __post_init__(self):
         validate_fields(self)
-        if self.theta_min is None:
-            object.__setattr__(self, "theta_min", -self.alpha)
-        if self.theta_max is None:
-            object.__setattr__(self, "theta_max", math.pi - self.alpha)
-        if self.contact_length_u is None:
-            object.__setattr__(self, "contact_length_u", self.l_u)
-        if self.contact_length_l is None:
-            object.__setattr__(self, "contact_length_l", self.l_l)
-        if self.contact_length_u > self.l_u:
+        # Defaults that follow other fields are resolved here, not written back, so that
+        # dataclasses.replace(hand, alpha=...) moves them along.
+        lo, hi = self.theta_range
+        cu, _ = self.contact_lengths
+        if cu > self.l_u:
             raise ParameterError(
-                f"Hand.contact_length_u = {self.contact_length_u!r} must be in (0, l_u = "
+                f"Hand.contact_length_u = {cu!r} must be in (0, l_u = "
                 f"{self.l_u!r}] m: past j_i the lower link begins"
             )
         if self.h_u > self.l_u:
             raise ParameterError(f"Hand.h_u = {self.h_u!r} must be in [0, l_u = {self.l_u!r}] m")
         if self.h_l > self.l_l:
             raise ParameterError(f"Hand.h_l = {self.h_l!r} must be in [0, l_l = {self.l_l!r}] m")
-        if not self.theta_min < self.theta_max:
+        if not lo < hi:
             raise ParameterError(
-                f"Hand.theta_min = {self.theta_min!r} must be below "
-                f"Hand.theta_max = {self.theta_max!r} rad"
+                f"Hand.theta_min = {lo!r} must be below Hand.theta_max = {hi!r} rad"
             )
 
     @property
     def contact_lengths(self) -> tuple[float, float]:
-        """(upper, lower) contact-surface lengths, m."""
-        return (self.contact_length_u, self.contact_length_l)
+        """(upper, lower) contact-surface lengths, m (None fields resolved to the links)."""
+        cu, cl = self.contact_length_u, self.contact_length_l
+        return (self.l_u if cu is None else cu, self.l_l if cl is None else cl)
+
+    @property
+    def theta_range(self) -> tuple[float, float]:
+        """(θ_min, θ_max), rad (None fields resolved to (−α, π − α))."""
+        lo, hi = self.theta_min, self.theta_max
+        return (-self.alpha if lo is None else lo, math.pi - self.alpha if hi is None else hi)
 
 
 Variant = Literal["exact", "paper"]
@@ -217,9 +235,7 @@ def check_vector(owner: str, name: str, value: Any, length: int, unit: str) -> n
             f"{owner}.{name} must be {length} numbers ({unit}), got {value!r}"
         ) from None
     if arr.shape != (length,):
-        raise ParameterError(
-            f"{owner}.{name} must be {length} numbers ({unit}), got {arr.size}"
-        )
+        raise ParameterError(f"{owner}.{name} must be {length} numbers ({unit}), got {arr.size}")
     if not np.all(np.isfinite(arr)):
         raise ParameterError(f"{owner}.{name} must be finite ({unit}), got {arr.tolist()}")
     arr.setflags(write=False)

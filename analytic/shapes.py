@@ -71,7 +71,10 @@ class Shape:
         None, unit="kg/m^2", lo=0.0, lo_open=True, source="scenario (areal density)"
     )
     inertia: float | None = spec(
-        None, unit="kg m^2", lo=0.0, lo_open=True,
+        None,
+        unit="kg m^2",
+        lo=0.0,
+        lo_open=True,
         source="scenario; computed from the shape at uniform density when not given",
     )
 
@@ -130,8 +133,12 @@ class Shape:
 
 
 def _unit(vartheta: np.ndarray) -> np.ndarray:
+    """(…, 2) unit vectors e(ϑ) = (cos ϑ, sin ϑ)."""
     vartheta = np.asarray(vartheta, dtype=float)
-    return np.stack([np.cos(vartheta), np.sin(vartheta)], axis=-1)
+    e = np.empty((*vartheta.shape, 2))
+    e[..., 0] = np.cos(vartheta)
+    e[..., 1] = np.sin(vartheta)
+    return e
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -279,10 +286,11 @@ class Disk(SmoothCurve):
 
     def support(self, vartheta, vertex=None) -> Support:
         vartheta = np.asarray(vartheta, dtype=float)
-        e = _unit(vartheta)
-        r = np.full(vartheta.shape, self.radius)
         zero = np.zeros(vartheta.shape)
-        return Support(self.radius * e, r, zero, zero, np.mod(vartheta, 2 * math.pi), zero + 1.0)
+        return Support(
+            self.radius * _unit(vartheta), zero + self.radius, zero, zero,
+            vartheta % (2 * math.pi), zero + 1.0,
+        )  # fmt: skip
 
     @property
     def size(self) -> float:
@@ -357,7 +365,17 @@ def _segments_cross(p, q, a, b) -> bool:
 
 
 def _shoelace(z: np.ndarray) -> tuple[float, np.ndarray, float]:
-    """Signed area, centroid and polar second moment about the origin of a polygon."""
+    """Signed area, centroid and polar second moment about the origin of a polygon.
+
+    The area and centroid are accumulated relative to the first vertex, so a small
+    polygon far from the origin keeps its precision.
+    """
+    z0 = z[0]
+    area, centroid = _shoelace_about_origin(z - z0)[:2]
+    return area, centroid + z0, _shoelace_about_origin(z)[2]
+
+
+def _shoelace_about_origin(z: np.ndarray) -> tuple[float, np.ndarray, float]:
     zn = np.roll(z, -1, axis=0)
     x0, y0, x1, y1 = z[:, 0], z[:, 1], zn[:, 0], zn[:, 1]
     cr = x0 * y1 - x1 * y0

@@ -36,3 +36,9 @@ GEOMETRY = 1e-9
 
 #: Root-finding tolerance of inverse kinematics on θ_i, in rad.
 IK_XTOL = 1e-13
+
+#: A 2×2 matrix (A of (21), L of (22)) or a scalar denominator ((29), (38)) is treated
+#: as singular when |det| (or |denominator|) falls below this fraction of the product
+#: of its entries' scales: a relative condition number of 1e12, beyond which float64
+#: results carry fewer than ~4 correct digits.  Dimensionless.
+SINGULAR_MATRIX = 1e-12

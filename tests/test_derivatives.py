@@ -117,7 +117,7 @@ def test_link_frame_derivatives(lower):
     """l̂', m̂', m̂'' and δ', δ'' (eqs. (1)–(4)) against differences in θ."""
     rng = np.random.default_rng(3)
     for _ in range(100):
-        theta = rng.uniform(HAND.theta_min, HAND.theta_max, size=2)
+        theta = rng.uniform(*HAND.theta_range, size=2)
         fr = frames(HAND, theta, lower)
         for i in range(2):  # each finger depends on its own θ_i only
 
@@ -143,7 +143,7 @@ def test_joint_matches_eq3():
     """δ_i of a lower link equals j_i of eq. (3) as printed (∓cos, −sin form)."""
     rng = np.random.default_rng(4)
     for _ in range(100):
-        theta = rng.uniform(HAND.theta_min, HAND.theta_max, size=2)
+        theta = rng.uniform(*HAND.theta_range, size=2)
         fr = frames(HAND, theta, (True, True))
         np.testing.assert_allclose(fr.delta, finger_joint(HAND, theta), rtol=0, atol=1e-15)
 
@@ -169,7 +169,7 @@ def test_dM_dtheta_is_2C_and_N_is_dU_dtheta():
     """C = ½ dM/dθ and N = dU/dθ (eq. (45)); U from the link COM heights, any g."""
     rng = np.random.default_rng(5)
     for _ in range(100):
-        theta = rng.uniform(HAND.theta_min, HAND.theta_max, size=2)
+        theta = rng.uniform(*HAND.theta_range, size=2)
         g = rng.normal(size=2) * 9.81
         M_scale = dynamics.mass(HAND, 0.0)
         assert_fd(

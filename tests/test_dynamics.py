@@ -53,7 +53,7 @@ def test_mass_equals_link_kinetic_energy(epsilon):
     hand = dataclasses.replace(HAND, epsilon=epsilon)
     rng = np.random.default_rng(21)
     for _ in range(100):
-        theta = rng.uniform(hand.theta_min, hand.theta_max, size=2)
+        theta = rng.uniform(*hand.theta_range, size=2)
         dtheta = rng.normal(size=2)
         T = dynamics.kinetic(hand, theta, dtheta)
         np.testing.assert_allclose(
@@ -118,7 +118,7 @@ def test_printed_mass_does_not_conserve_energy():
 
 def test_mass_positive_over_joint_range():
     """M(θ) > 0 on the whole joint range, and above its analytic lower bound."""
-    theta = np.linspace(HAND.theta_min, HAND.theta_max, 10001)
+    theta = np.linspace(*HAND.theta_range, 10001)
     M = dynamics.mass(HAND, theta)
     e1 = 1 + HAND.epsilon
     bound = (
