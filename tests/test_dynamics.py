@@ -190,3 +190,31 @@ def test_hand_dynamics_assembles_finger_equations():
             expected = dyn.M * ddtheta + dyn.C * dzeta[:2] ** 2 + dyn.N + np.sum(dyn.J * f, 1)
             np.testing.assert_allclose(dyn.torque(ddtheta), expected, rtol=tol.MACHINE * 100)
             np.testing.assert_allclose(dyn.acceleration(dyn.torque(ddtheta)), ddtheta, rtol=1e-9)
+
+
+@pytest.mark.parametrize("modes", MODE_PAIRS, ids=lambda m: f"{m[0].value},{m[1].value}")
+def test_pd_law_gives_the_error_dynamics(modes):
+    """τ of (50) fed to the forward dynamics of (48) leaves θ̈_e + K_v θ̇_e + K_p θ_e = 0
+    ((51)/(52)); and with (2, 2) gain matrices the same law holds componentwise."""
+    from analytic.control import pd_torque
+
+    system = SYSTEMS["ellipse"]
+    rng = np.random.default_rng(61)
+    for geom, dzeta in sample_states(system, 30, seed=62):
+        dzeta = dzeta.copy()
+        for i, mode in enumerate(modes):
+            if mode == Mode.STICK:
+                dzeta[2] = rolling_rate(geom, i)[1] @ dzeta[:2]
+        fmap = force_map(system, geom, dzeta, modes)
+        dyn = hand_dynamics(system.hand, system.g, geom, fmap, dzeta[:2])
+        theta, dtheta = geom.zeta[:2], dzeta[:2]
+        theta_d = theta + rng.normal(size=2) * 0.1
+        Kp, Kv = np.diag(rng.uniform(10, 100, 2)), np.diag(rng.uniform(5, 20, 2))
+        for kp, kv in ((36.0, 12.0), (Kp, Kv)):
+            tau = pd_torque(dyn, theta, dtheta, theta_d, kp, kv)
+            ddtheta = dyn.acceleration(tau)
+            kp_m = kp * np.eye(2) if np.ndim(kp) == 0 else kp
+            kv_m = kv * np.eye(2) if np.ndim(kv) == 0 else kv
+            residual = ddtheta + kv_m @ dtheta + kp_m @ (theta - theta_d)
+            scale = np.abs(ddtheta).max() + np.abs(kp_m @ (theta - theta_d)).max()
+            assert np.abs(residual).max() <= 1e3 * tol.MACHINE * scale
