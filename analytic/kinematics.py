@@ -44,24 +44,6 @@ def palm_joints(hand: Hand) -> np.ndarray:
     return np.array([[-w, 0.0], [w, 0.0]])
 
 
-def link_angle(hand: Hand, theta, lower) -> tuple[np.ndarray, np.ndarray]:
-    """φ_i of eq. (1) and η_i = dφ_i/dθ_i.
-
-    Args:
-        theta: (2,) joint parameters θ_i, rad.
-        lower: (2,) bool, True where the link is the lower link L_i.
-
-    Returns:
-        phi (2,) rad and eta (2,) (1 on U_i, 1 + ε on L_i).
-    """
-    theta = np.asarray(theta, dtype=float)
-    lower = np.asarray(lower, dtype=bool)
-    eps = hand.epsilon
-    phi = hand.alpha + theta + np.where(lower, hand.beta + eps * theta, 0.0)
-    eta = np.where(lower, 1.0 + eps, 1.0)
-    return phi, eta
-
-
 def link_axes(phi) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors l̂_i, m̂_i of eq. (2), as (2, 2) arrays (row i = finger i).
 

@@ -87,3 +87,38 @@ def test_disk_variants_agree_and_c_independent_of_psi():
             a = force_map(system, geom, dzeta, modes)
             b = force_map(paper, geom, dzeta, modes)
             np.testing.assert_allclose(a.forces([1.0, -1.0]), b.forces([1.0, -1.0]), rtol=1e-14)
+
+
+def test_contacts_beyond_the_physical_links_are_reported():
+    """The paper's links are unbounded: its disk start puts the contacts at d ≈ 0.084 and
+    0.095 m, beyond 0.065 m links.  With contact surfaces as long as the links the
+    geometry is reported invalid, naming the contact, d and the allowed range."""
+    from analytic import Disk, Hand, System
+    from analytic.errors import ContactValidityError
+    from analytic.geometry import check_validity, contact_geometry, require_valid
+
+    long = SYSTEMS["disk"]
+    short = System(hand=Hand(), obj=Disk(radius=0.03, density=40.0), mu=0.2)
+    from analytic.ik import solve
+
+    sol = solve(long, [-0.02, -0.13], 0.0)
+    geom = contact_geometry(short, [*sol.theta, 0.0], sol.hyp)
+    v = check_validity(short, geom)
+    assert not v.ok and len(v.problems) == 2
+    assert "contact 1 lies off the lower link's contact surface" in v.problems[0]
+    assert "allowed [0, 0.065] m" in v.problems[0]
+    with pytest.raises(ContactValidityError, match=r"d_2 = 0\.0952"):
+        require_valid(short, geom)
+    assert check_validity(long, contact_geometry(long, [*sol.theta, 0.0], sol.hyp)).ok
+
+
+def test_a_polygon_vertex_that_does_not_support_is_reported():
+    """A hypothesis vertex that is not the supporting one: the object crosses the link."""
+    from analytic.geometry import Hypothesis, check_validity, contact_geometry
+
+    system = SYSTEMS["pentagon"]
+    geom, _ = sample_states(system, 1, seed=56)[0]
+    k = geom.hyp.vertices
+    wrong = Hypothesis(geom.hyp.links, ((k[0] + 2) % 5, k[1]))
+    v = check_validity(system, contact_geometry(system, geom.zeta, wrong))
+    assert not v.ok and any("is not the supporting vertex" in p for p in v.problems)
