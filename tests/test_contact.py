@@ -122,3 +122,17 @@ def test_a_polygon_vertex_that_does_not_support_is_reported():
     wrong = Hypothesis(geom.hyp.links, ((k[0] + 2) % 5, k[1]))
     v = check_validity(system, contact_geometry(system, geom.zeta, wrong))
     assert not v.ok and any("is not the supporting vertex" in p for p in v.problems)
+
+
+def test_parallel_links_are_a_reported_singularity():
+    """Eq. (7) divides by l̂_1·m̂_2: parallel lower links raise, carrying the value."""
+    from analytic.errors import SingularConfigurationError
+    from analytic.geometry import Hypothesis, contact_geometry
+
+    system = SYSTEMS["disk"]
+    hand = system.hand
+    theta1 = 0.6  # φ_1 + φ_2 = π makes the lower links parallel
+    theta2 = (np.pi - 2 * (hand.alpha + hand.beta)) / (1 + hand.epsilon) - theta1
+    with pytest.raises(SingularConfigurationError, match=r"eq\. \(7\) is singular") as err:
+        contact_geometry(system, [theta1, theta2, 0.0], Hypothesis())
+    assert abs(err.value.value) < 1e-12
