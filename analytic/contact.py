@@ -183,13 +183,14 @@ def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
     w2 = (m2[0] + s2 * l2[0], m2[1] + s2 * l2[1])
     lam = (_dot(k1_, w1), _dot(k2_, w2))  # λ_i = k_i·w_i (the paper: μσ_i r_i)
     A = ((1.0, _dot(m1, w2)), (_dot(m2, w1), 1.0))  # eq. (21), m̂_i·w_i = 1
-    AiN = _mul2(_inv2(A, "A of eq. (21) (the friction-cone edges w_1, w_2 are parallel)"),
-                (m1, m2))  # fmt: skip
+    AiN = _mul2(_inv2(A, "A of eq. (21) (the friction-cone edges w_1, w_2 are parallel)"), (m1, m2))
     (cx, cy) = geom.c_z.tolist()
     u = _vec2(AiN, (cx[2], cy[2]))  # A⁻¹ N c_ψ
     q = m / rho
-    L = ((1.0 - q * u[0] * lam[0], -q * u[0] * lam[1]),
-         (-q * u[1] * lam[0], 1.0 - q * u[1] * lam[1]))  # eq. (22)  # fmt: skip
+    L = (
+        (1.0 - q * u[0] * lam[0], -q * u[0] * lam[1]),
+        (-q * u[1] * lam[0], 1.0 - q * u[1] * lam[1]),
+    )  # eq. (22)
     Li = _inv2(L, "L of eq. (22)")
     P = _mul2(((m * Li[0][0], m * Li[0][1]), (m * Li[1][0], m * Li[1][1])), AiN)
     acc = accel_bias(geom, dzeta).tolist()
@@ -201,10 +202,15 @@ def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
     e1 = (_dot(lam, kv) + _dot(lam, kg)) / rho  # ψ̈ = λ·f_m/ρ, eq. (15) generalised
     e = (e[0] / rho, e[1] / rho)
     W = (w1, w2)
-    B = np.array([[[w[0] * K[k][0], w[0] * K[k][1]], [w[1] * K[k][0], w[1] * K[k][1]]]
-                  for k, w in enumerate(W)])  # fmt: skip
-    D = np.array([[cx[0] + cx[2] * e[0], cx[1] + cx[2] * e[1]],
-                  [cy[0] + cy[2] * e[0], cy[1] + cy[2] * e[1]]])  # fmt: skip
+    B = np.array(
+        [
+            [[w[0] * K[k][0], w[0] * K[k][1]], [w[1] * K[k][0], w[1] * K[k][1]]]
+            for k, w in enumerate(W)
+        ]
+    )
+    D = np.array(
+        [[cx[0] + cx[2] * e[0], cx[1] + cx[2] * e[1]], [cy[0] + cy[2] * e[0], cy[1] + cy[2] * e[1]]]
+    )
     dv = np.array([acc[0] + cx[2] * e1, acc[1] + cy[2] * e1])
     sv = np.array([[w[0] * kv[k], w[1] * kv[k]] for k, w in enumerate(W)])
     tg = np.array([[w[0] * kg[k], w[1] * kg[k]] for k, w in enumerate(W)])
@@ -250,10 +256,49 @@ def _rolling_coefficients(geom: Geometry, i: int) -> tuple[tuple[float, float], 
     b_th[i] -= _dot(geom.fr.ddelta[i].tolist(), lh)  # −(δ_i'·l̂_i) θ̇_i, eq. (28)
     r = float(geom.r[i])
     b_psi = _nonzero(
-        cx[2] * lh[0] + cy[2] * lh[1] + r, abs(cx[2]) + abs(cy[2]) + abs(r),
+        cx[2] * lh[0] + cy[2] * lh[1] + r,
+        abs(cx[2]) + abs(cy[2]) + abs(r),
         f"the ψ̇ coefficient of the rolling condition (28)–(29) at contact {i + 1}",
-    )  # fmt: skip
+    )
     return (b_th[0], b_th[1]), b_psi
+
+
+def _rolling_kinematics(geom: Geometry, dzeta, i: int):
+    """(e, e_1, b_ψ, a) of eq. (31) for rolling at contact i, as floats (see rolling_map).
+
+    ψ̈ = e·θ̈ + e_1 is the angular acceleration that keeps the slip at i zero; e_1 is
+    evaluated at the given ζ̇ (its ψ̇ need not satisfy (29)).
+    """
+    fr = geom.fr
+    dz = [float(x) for x in dzeta]
+    th_i, psid = dz[i], dz[2]
+    b_th, b_psi = _rolling_coefficients(geom, i)
+    e = (-b_th[0] / b_psi, -b_th[1] / b_psi)  # eq. (31): ψ̇ = e·θ̇
+    a = accel_bias(geom, dz).tolist()
+    cx, cy = geom.c_z.tolist()
+    v = (_dot3(cx, dz), _dot3(cy, dz))  # eq. (8)
+    r_dot = _dot3(geom.r_z[i].tolist(), dz)
+    lh, dl = fr.lhat[i].tolist(), fr.dlhat[i].tolist()
+    d1, d2 = fr.ddelta[i].tolist(), fr.dddelta[i].tolist()
+    e1 = (
+        -(_dot(a, lh) + _dot(v, dl) * th_i + r_dot * psid - (_dot(d2, lh) + _dot(d1, dl)) * th_i**2)
+        / b_psi
+    )  # eq. (31), corrected (E6)
+    return e, e1, b_psi, a
+
+
+def slip_acceleration(geom: Geometry, dzeta, ddtheta, ddpsi: float) -> np.ndarray:
+    """(2,) d/dt of the slip velocities (v_o − v_f)·l̂_i, m/s².
+
+    With slip_i = b_θ·θ̇ + b_ψ ψ̇ (eq. (28)), its derivative is b_ψ (ψ̈ − ψ̈_roll,i),
+    where ψ̈_roll,i = e·θ̈ + e_1 is the angular acceleration that would keep contact i
+    rolling (eq. (31)) — so this reuses the rolling kinematics.
+    """
+    out = np.empty(2)
+    for i in (0, 1):
+        e, e1, b_psi, _ = _rolling_kinematics(geom, dzeta, i)
+        out[i] = b_psi * (ddpsi - e[0] * ddtheta[0] - e[1] * ddtheta[1] - e1)
+    return out
 
 
 def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -> ForceMap:
@@ -276,22 +321,12 @@ def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -
     m, rho = obj.m, obj.rho
     fr = geom.fr
     j = 1 - i
-    dz = [float(x) for x in dzeta]
-    th_i, psid = dz[i], dz[2]
-    b_th, b_psi = _rolling_coefficients(geom, i)
-    e = (-b_th[0] / b_psi, -b_th[1] / b_psi)  # eq. (31): ψ̇ = e·θ̇
-    a = accel_bias(geom, dz).tolist()
+    e, e1, _, a = _rolling_kinematics(geom, dzeta, i)
     cx, cy = geom.c_z.tolist()
-    v = (_dot3(cx, dz), _dot3(cy, dz))  # eq. (8)
-    r_dot = _dot3(geom.r_z[i].tolist(), dz)
-    lh, dl = fr.lhat[i].tolist(), fr.dlhat[i].tolist()
-    d1, d2 = fr.ddelta[i].tolist(), fr.dddelta[i].tolist()
-    e1 = -(
-        _dot(a, lh) + _dot(v, dl) * th_i + r_dot * psid
-        - (_dot(d2, lh) + _dot(d1, dl)) * th_i**2
-    ) / b_psi  # eq. (31), corrected (E6)  # fmt: skip
-    D = ((cx[0] + cx[2] * e[0], cx[1] + cx[2] * e[1]),
-         (cy[0] + cy[2] * e[0], cy[1] + cy[2] * e[1]))  # eq. (32)  # fmt: skip
+    D = (
+        (cx[0] + cx[2] * e[0], cx[1] + cx[2] * e[1]),
+        (cy[0] + cy[2] * e[0], cy[1] + cy[2] * e[1]),
+    )  # eq. (32)
     dv = (a[0] + e1 * cx[2], a[1] + e1 * cy[2])
     lj, mj = fr.lhat[j].tolist(), fr.mhat[j].tolist()
     w = (mj[0] + mu * sigma_j * lj[0], mj[1] + mu * sigma_j * lj[1])  # eq. (33)
@@ -299,11 +334,14 @@ def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -
     ki = k[i]
     scale = (abs(ki[0]) + abs(ki[1]) + abs(k[j][0]) + abs(k[j][1])) * (abs(w[0]) + abs(w[1]))
     den = _nonzero(
-        _dot(ki, w) - _dot(k[j], w), scale,
+        _dot(ki, w) - _dot(k[j], w),
+        scale,
         f"the denominator of eqs. (38)–(40) (rolling at contact {i + 1})",
-    )  # fmt: skip
-    b = ((m * (D[0][0] * ki[0] + D[1][0] * ki[1]) - rho * e[0]) / den,
-         (m * (D[0][1] * ki[0] + D[1][1] * ki[1]) - rho * e[1]) / den)  # (38)  # fmt: skip
+    )
+    b = (
+        (m * (D[0][0] * ki[0] + D[1][0] * ki[1]) - rho * e[0]) / den,
+        (m * (D[0][1] * ki[0] + D[1][1] * ki[1]) - rho * e[1]) / den,
+    )  # (38)
     b1 = (m * _dot(ki, dv) - rho * e1) / den  # eq. (39)
     b2 = -m * _dot(ki, g) / den  # eq. (40)
     Bj = ((w[0] * b[0], w[0] * b[1]), (w[1] * b[0], w[1] * b[1]))  # eq. (41)
@@ -313,9 +351,15 @@ def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -
     pair = (lambda x, y: (x, y)) if i == 0 else (lambda x, y: (y, x))
     modes = pair(Mode.STICK, Mode.SLIDE_POS if sigma_j > 0 else Mode.SLIDE_NEG)
     return ForceMap(
-        modes, np.array(pair(Bi, Bj)), np.array(pair(si, sj)), np.array(pair(ti, tj)),
-        np.array(e), e1, np.array(D), np.array(dv),
-    )  # fmt: skip
+        modes,
+        np.array(pair(Bi, Bj)),
+        np.array(pair(si, sj)),
+        np.array(pair(ti, tj)),
+        np.array(e),
+        e1,
+        np.array(D),
+        np.array(dv),
+    )
 
 
 def force_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:

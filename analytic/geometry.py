@@ -177,15 +177,32 @@ def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
     gw = [(cs * x - sn * y, sn * x + cs * y) for x, y in sup.gamma.tolist()]  # R(ψ)γ_i
     p = [(c[0] + x, c[1] + y) for x, y in gw]  # eq. (5)
     # d_i = ±(p_i − δ_i)·l̂_i
-    d = [(1.0 - 2.0 * i) * dot((p[i][0] - F[20], p[i][1] - F[21]), F[2:4])
-         for i, F in enumerate(rows)]  # fmt: skip
+    d = [
+        (1.0 - 2.0 * i) * dot((p[i][0] - F[20], p[i][1] - F[21]), F[2:4])
+        for i, F in enumerate(rows)
+    ]
     gamma_w, p, d, c = np.array(gw), np.array(p), np.array(d), np.array(c)
     ds = sup.ds.tolist()
     s_z = np.array([[F1[1] * ds[0], 0.0, -ds[0]], [0.0, -F2[1] * ds[1], -ds[1]]])
     return Geometry(
-        zeta, hyp, fr, sup, vartheta, sup.h, r_z, r_zz, sup.h1, c, c_z, c_zz, gamma_w, p, d,
-        s_z, l1m2,
-    )  # fmt: skip
+        zeta,
+        hyp,
+        fr,
+        sup,
+        vartheta,
+        sup.h,
+        r_z,
+        r_zz,
+        sup.h1,
+        c,
+        c_z,
+        c_zz,
+        gamma_w,
+        p,
+        d,
+        s_z,
+        l1m2,
+    )
 
 
 def object_velocity(geom: Geometry, dzeta) -> np.ndarray:

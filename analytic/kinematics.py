@@ -125,10 +125,31 @@ def finger_rows(hand: Hand, theta, lower) -> tuple[list[float], list[float]]:
             eta, phi, lx, ly, mx, my = 1.0, pu, lux, luy, mux, muy
             delta = (ox, 0.0, 0.0, 0.0, 0.0, 0.0)
         se, e2 = s * eta, eta * eta
-        rows.append([
-            phi, eta, lx, ly, mx, my, lux, luy, llx, lly, mux, muy, mlx, mly,
-            se * mx, se * my, -se * lx, -se * ly, -e2 * mx, -e2 * my, *delta,
-        ])  # fmt: skip
+        rows.append(
+            [
+                phi,
+                eta,
+                lx,
+                ly,
+                mx,
+                my,
+                lux,
+                luy,
+                llx,
+                lly,
+                mux,
+                muy,
+                mlx,
+                mly,
+                se * mx,
+                se * my,
+                -se * lx,
+                -se * ly,
+                -e2 * mx,
+                -e2 * my,
+                *delta,
+            ]
+        )
     return rows[0], rows[1]
 
 
@@ -140,7 +161,16 @@ def frames(hand: Hand, theta, lower, rows=None) -> Frames:
     """
     a = np.array(rows if rows is not None else finger_rows(hand, theta, lower))
     return Frames(
-        a[:, 0], a[:, 1], a[:, 2:4], a[:, 4:6],
-        a[:, 6:10].reshape(2, 2, 2), a[:, 10:14].reshape(2, 2, 2),
-        a[:, 14:16], a[:, 16:18], a[:, 18:20], a[:, 20:22], a[:, 22:24], a[:, 24:26],
-    )  # fmt: skip
+        a[:, 0],
+        a[:, 1],
+        a[:, 2:4],
+        a[:, 4:6],
+        a[:, 6:10].reshape(2, 2, 2),
+        a[:, 10:14].reshape(2, 2, 2),
+        a[:, 14:16],
+        a[:, 16:18],
+        a[:, 18:20],
+        a[:, 20:22],
+        a[:, 22:24],
+        a[:, 24:26],
+    )

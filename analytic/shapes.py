@@ -288,9 +288,13 @@ class Disk(SmoothCurve):
         vartheta = np.asarray(vartheta, dtype=float)
         zero = np.zeros(vartheta.shape)
         return Support(
-            self.radius * _unit(vartheta), zero + self.radius, zero, zero,
-            vartheta % (2 * math.pi), zero + 1.0,
-        )  # fmt: skip
+            self.radius * _unit(vartheta),
+            zero + self.radius,
+            zero,
+            zero,
+            vartheta % (2 * math.pi),
+            zero + 1.0,
+        )
 
     @property
     def size(self) -> float:

@@ -42,3 +42,8 @@ IK_XTOL = 1e-13
 #: of its entries' scales: a relative condition number of 1e12, beyond which float64
 #: results carry fewer than ~4 correct digits.  Dimensionless.
 SINGULAR_MATRIX = 1e-12
+
+#: A normal force counts as pushing, and a sticking force as inside the cone, only
+#: beyond this fraction of the force scale (max |f| + m|g|): forces are computed to
+#: ~1e-12 relative, so anything smaller is rounding, not physics.  Dimensionless.
+CONSISTENCY = 1e-9

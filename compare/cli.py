@@ -78,6 +78,38 @@ def _cmd_evaluate(args) -> int:
     return 0 if result["status"] == "ok" else 1
 
 
+def _cmd_simulate(args) -> int:
+    from analytic.errors import TwofingerError
+    from analytic.simulate import SimOptions
+    from compare.runs import run_analytic
+
+    scn = scenario.load(args.scenario)
+    if args.variant:
+        import dataclasses
+
+        scn = dataclasses.replace(scn, system=dataclasses.replace(scn.system, variant=args.variant))
+    options = SimOptions(sample_rate=args.rate)
+    print(
+        f"simulating {scn.name} ({args.model}, {scn.system.variant} variant, "
+        f"{scn.task.duration:g} s) ...",
+        flush=True,
+    )
+    try:
+        run = run_analytic(scn, options)
+    except TwofingerError as err:  # infeasible start: nothing was simulated
+        print(f"twofinger: error: infeasible start: {type(err).__name__}: {err}", file=sys.stderr)
+        return 2
+    res = run.result
+    print(f"  {res.status}: {res.message} ({run.wall_time:.3f} s, {res.nfev} evaluations)")
+    print(f"  initial modes {res.modes[0].label}")
+    for e in res.events:
+        print(f"  t = {e.t:.4f} s  {e.kind:15s} {e.before} -> {e.after or 'end'}")
+    if args.out:
+        io.write_parquet(args.out, run.columns, run.metadata)
+        print(f"  {len(run.columns['t'])} rows written to {args.out}")
+    return 0 if res.success else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="twofinger",
@@ -99,6 +131,27 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
     s.add_argument("--summary", metavar="FILE.json", help="write the full summary as JSON")
     s.set_defaults(func=_cmd_evaluate)
+    s = sub.add_parser(
+        "simulate",
+        help="run a scenario through a model and write its trajectory",
+        description="The θ-driven run of the paper's §VII: IK for θ_0 and θ_d, the PD error "
+        "dynamics (51)/(52), the object's motion with contact modes switching over time. "
+        "Writes the trajectory as a parquet table (fixed-rate samples plus every event "
+        "time) with the resolved parameters, versions and status in its metadata.",
+    )
+    s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
+    s.add_argument(
+        "--model",
+        choices=["analytic"],
+        default="analytic",
+        help="which model runs it (the MuJoCo model comes in a later release)",
+    )
+    s.add_argument("--out", metavar="FILE.parquet", help="write the trajectory table")
+    s.add_argument("--rate", type=float, default=1000.0, help="sample rate, Hz (default 1000)")
+    s.add_argument(
+        "--variant", choices=["exact", "paper"], help="override the scenario's model variant"
+    )
+    s.set_defaults(func=_cmd_simulate)
     return p
 
 

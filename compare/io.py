@@ -59,6 +59,38 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> Path:
     return path
 
 
+def write_parquet(path, columns: dict, metadata: dict) -> Path:
+    """Atomically write a table of equal-length columns with JSON metadata.
+
+    ``metadata`` values are stored as JSON strings under their keys in the parquet
+    schema metadata (read back with :func:`read_parquet`).
+    """
+    import io as _io
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.table({k: np.asarray(v) for k, v in columns.items()})
+    meta = {k: json.dumps(to_jsonable(v)) for k, v in metadata.items()}
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
+    buf = _io.BytesIO()
+    pq.write_table(table, buf)
+    return write_atomic(path, buf.getvalue())
+
+
+def read_parquet(path) -> tuple[dict, dict]:
+    """(columns as numpy arrays, metadata decoded from JSON) of a table we wrote."""
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    meta = {
+        k.decode(): json.loads(v)
+        for k, v in (table.schema.metadata or {}).items()
+        if not k.startswith(b"ARROW")
+    }
+    return {name: table[name].to_numpy() for name in table.column_names}, meta
+
+
 def write_json(path, obj) -> Path:
     """Atomically write ``obj`` as indented JSON."""
     return write_atomic(path, json.dumps(to_jsonable(obj), indent=2, sort_keys=False) + "\n")

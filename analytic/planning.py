@@ -1,0 +1,198 @@
+"""Planning, paper §VI: inverse kinematics for θ_0 and θ_d, the task run, and the
+gain search that makes the object reach ψ_d as θ reaches θ_d.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from analytic import ik
+from analytic.simulate import PDDriver, SimOptions, SimResult, simulate
+from analytic.system import System, Task
+
+
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """IK at the start and at the goal, and the initial state."""
+
+    start: ik.IKSolution
+    goal: ik.IKSolution
+    y0: np.ndarray  # (6,) at rest: (θ_0, 0, ψ_0, 0)
+
+
+def plan(system: System, task: Task) -> Plan:
+    """θ_0 from (c_0, ψ_0) and θ_d from (c_d, ψ_d) (§VI); the object starts at rest.
+
+    Raises:
+        InverseKinematicsError: no unique valid contact at the start or the goal.
+    """
+    start = ik.solve(system, task.c0, task.psi0)
+    goal = ik.solve(system, task.cd, task.psid)
+    y0 = np.array([start.theta[0], start.theta[1], 0.0, 0.0, task.psi0, 0.0])
+    return Plan(start, goal, y0)
+
+
+def run_task(
+    system: System,
+    task: Task,
+    options: SimOptions | None = None,
+    kp=None,
+    kv=None,
+    the_plan: Plan | None = None,
+) -> tuple[Plan, SimResult]:
+    """The θ-driven run of §VII: PD error dynamics (51)/(52) towards θ_d."""
+    p = the_plan or plan(system, task)
+    driver = PDDriver(p.goal.theta, task.kp if kp is None else kp, task.kv if kv is None else kv)
+    result = simulate(system, driver, p.y0, (0.0, task.duration), hyp=p.start.hyp, options=options)
+    return p, result
+
+
+@dataclasses.dataclass(frozen=True)
+class GainSearchResult:
+    """Outcome of the §VI gain search.
+
+    Attributes:
+        kp, kv: the gains found (or the best tried), 1/s² and 1/s.
+        lam: the bisection parameter λ of λ(K⁻) + (1 − λ)(K⁺) (None without a bracket).
+        deviation: ψ(T) − ψ_d achieved, rad.
+        iterations: bisection steps taken.
+        status: "converged", "no-bracket", "max-iterations" or "failed".
+        message: explanation.
+        history: every (kp, kv, deviation or None, run status) tried, in order.
+    """
+
+    kp: float
+    kv: float
+    lam: float | None
+    deviation: float
+    iterations: int
+    status: str
+    message: str
+    history: tuple
+
+
+def default_gain_candidates(task: Task, n: int = 12, seed: int = 0) -> list[tuple[float, float]]:
+    """Seeded "random values" of (K_p, K_v) (§VI): the task's gains first, then pairs
+    with natural frequency in [0.5, 2]× the task's and damping ratio in [0.7, 1.5]."""
+    rng = np.random.default_rng(seed)
+    w0 = np.sqrt(task.kp)
+    out = [(task.kp, task.kv)]
+    for _ in range(n - 1):
+        w = w0 * rng.uniform(0.5, 2.0)
+        zeta = rng.uniform(0.7, 1.5)
+        out.append((float(w * w), float(2.0 * zeta * w)))
+    return out
+
+
+def gain_search(
+    system: System,
+    task: Task,
+    candidates=None,
+    tol: float = 1e-4,
+    max_iter: int = 40,
+    options: SimOptions | None = None,
+) -> GainSearchResult:
+    """Bisection on λ between two gain pairs that bracket ψ(T) − ψ_d (paper §VI).
+
+    The deviation is read at the end of the run, T = ``task.duration``, when θ has
+    (nearly) reached θ_d.  A candidate whose run does not finish (contact loss, …)
+    gives no deviation.  ``tol`` is in rad.
+    """
+    p = plan(system, task)
+    history = []
+
+    def deviation(kp, kv):
+        _, res = run_task(system, task, options, kp=kp, kv=kv, the_plan=p)
+        dev = float(res.y[-1, 4] - task.psid) if res.success else None
+        history.append((float(kp), float(kv), dev, res.status))
+        return dev
+
+    cands = candidates or default_gain_candidates(task)
+    neg = pos = None
+    for kp, kv in cands:
+        dev = deviation(kp, kv)
+        if dev is None:
+            continue
+        if abs(dev) <= tol:
+            return GainSearchResult(
+                kp,
+                kv,
+                None,
+                dev,
+                0,
+                "converged",
+                "a candidate already meets the tolerance",
+                tuple(history),
+            )
+        if dev < 0 and neg is None:
+            neg = (kp, kv, dev)
+        if dev > 0 and pos is None:
+            pos = (kp, kv, dev)
+        if neg and pos:
+            break
+    if not (neg and pos):
+        tried = [h for h in history if h[2] is not None]
+        best = min(tried, key=lambda h: abs(h[2])) if tried else (task.kp, task.kv, np.nan, "")
+        sign = (
+            "no candidate finished"
+            if not tried
+            else ("all deviations " + ("negative" if neg else "positive"))
+        )
+        return GainSearchResult(
+            best[0],
+            best[1],
+            None,
+            best[2],
+            0,
+            "no-bracket",
+            f"no bracket: {sign} over {len(history)} candidates",
+            tuple(history),
+        )
+    lo, hi = 0.0, 1.0  # λ = 0: K⁺, λ = 1: K⁻ ; deviation(λ) goes from + to −
+    best = None
+    for it in range(1, max_iter + 1):
+        lam = 0.5 * (lo + hi)
+        kp = lam * neg[0] + (1 - lam) * pos[0]
+        kv = lam * neg[1] + (1 - lam) * pos[1]
+        dev = deviation(kp, kv)
+        if dev is None:
+            return GainSearchResult(
+                kp,
+                kv,
+                lam,
+                np.nan,
+                it,
+                "failed",
+                f"the run at λ = {lam:.6g} did not finish ({history[-1][3]})",
+                tuple(history),
+            )
+        best = (kp, kv, lam, dev)
+        if abs(dev) <= tol:
+            return GainSearchResult(
+                kp,
+                kv,
+                lam,
+                dev,
+                it,
+                "converged",
+                f"|ψ(T) − ψ_d| = {abs(dev):.3g} rad ≤ {tol:g} rad",
+                tuple(history),
+            )
+        if dev > 0:
+            lo = lam
+        else:
+            hi = lam
+    kp, kv, lam, dev = best
+    return GainSearchResult(
+        kp,
+        kv,
+        lam,
+        dev,
+        max_iter,
+        "max-iterations",
+        f"{max_iter} bisections left |ψ(T) − ψ_d| = {abs(dev):.3g} rad "
+        "(the deviation may be discontinuous in λ: a mode sequence change)",
+        tuple(history),
+    )

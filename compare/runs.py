@@ -1,0 +1,96 @@
+"""Runs of a scenario through a model, with everything needed to reproduce them."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+from analytic.params import describe
+from analytic.planning import run_task
+from analytic.simulate import SimOptions, SimResult, trajectory
+from compare import io
+from compare.scenario import Scenario
+
+
+@dataclasses.dataclass
+class AnalyticRun:
+    """A θ-driven analytic run of a scenario (paper §VII) and its table."""
+
+    scenario: Scenario
+    result: SimResult
+    columns: dict
+    metadata: dict
+    wall_time: float
+
+
+def resolved_parameters(scn: Scenario) -> dict:
+    """The scenario's fully resolved parameters, with units, ranges and sources."""
+    s = scn.system
+    return {
+        "hand": describe(s.hand),
+        "hand_resolved": {
+            "theta_range": s.hand.theta_range,
+            "contact_lengths": s.hand.contact_lengths,
+        },
+        "object": {"type": type(s.obj).__name__, **describe(s.obj)},
+        "object_resolved": {"m": s.obj.m, "rho": s.obj.rho, "area": s.obj.area},
+        "mu": s.mu,
+        "gravity": s.gravity,
+        "variant": s.variant,
+        "task": describe(scn.task),
+    }
+
+
+def event_records(result: SimResult) -> list[dict]:
+    return [
+        {
+            "t": e.t,
+            "kind": e.kind,
+            "contact": None if e.contact is None else e.contact + 1,
+            "guard": e.guard,
+            "before": e.before,
+            "after": e.after,
+            "message": e.message,
+            "info": e.info,
+        }
+        for e in result.events
+    ]
+
+
+def run_analytic(scn: Scenario, options: SimOptions | None = None) -> AnalyticRun:
+    """Plan (IK at start and goal), run the θ-driven simulation, tabulate it.
+
+    Raises:
+        InverseKinematicsError, InitialModeError, ContactValidityError: an infeasible
+            start, before any simulation.
+    """
+    t0 = time.perf_counter()
+    plan, result = run_task(scn.system, scn.task, options)
+    wall = time.perf_counter() - t0
+    columns = trajectory(scn.system, result)
+    metadata = {
+        "twofinger.scenario": {
+            "name": scn.name,
+            "source": scn.source,
+            "description": scn.description,
+        },
+        "twofinger.model": "analytic",
+        "twofinger.variant": scn.system.variant,
+        "twofinger.parameters": resolved_parameters(scn),
+        "twofinger.plan": {
+            "theta0": plan.start.theta,
+            "theta_d": plan.goal.theta,
+            "links0": [k.label for k in plan.start.hyp.links],
+            "vertices0": list(plan.start.hyp.vertices),
+        },
+        "twofinger.status": {
+            "status": result.status,
+            "message": result.message,
+            "nfev": result.nfev,
+        },
+        "twofinger.events": event_records(result),
+        "twofinger.initial_modes": [v.text() for v in result.initial_verdicts],
+        "twofinger.options": dataclasses.asdict(result.options),
+        "twofinger.versions": io.versions(),
+    }
+    return AnalyticRun(scn, result, columns, metadata, wall)
