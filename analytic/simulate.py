@@ -353,7 +353,7 @@ def _sample(segments, events, status, message, nfev, options, verdicts, driver):
         while k + 1 < len(segments) and tt >= segments[k + 1].t0:
             k += 1
         seg = segments[k]
-        ys.append(seg.sol(min(max(tt, seg.t0), seg.t1)))
+        ys.append(seg.sol(min(max(tt, seg.t0), seg.t1)))  # W and D ride along
         modes.append(seg.mode)
     ys = np.array(ys)
     # At an event time the dense output of the new segment starts from the reset state.
@@ -372,6 +372,29 @@ def _sample(segments, events, status, message, nfev, options, verdicts, driver):
         verdicts,
         driver,
     )
+
+
+def state_at(result: SimResult, t: float) -> tuple[np.ndarray, HybridMode]:
+    """The state (6,) and hybrid mode at time t, from the dense outputs (after a reset
+    at an event time)."""
+    segs = result.segments
+    k = 0
+    while k + 1 < len(segs) and t >= segs[k + 1].t0:
+        k += 1
+    seg = segs[k]
+    return seg.sol(min(max(t, seg.t0), seg.t1))[:6], seg.mode
+
+
+def recorded_torque(system: System, result: SimResult) -> Callable[[float], np.ndarray]:
+    """τ(t) of a run as a function of time (N m), evaluated from its dense output in
+    the mode of the time — to drive a :class:`TorqueDriver` with a θ-driven run's
+    torques (the forward-dynamics consistency check)."""
+
+    def tau(t: float) -> np.ndarray:
+        y, mode = state_at(result, t)
+        return evaluate(system, result.driver, mode, t, y).tau
+
+    return tau
 
 
 def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:

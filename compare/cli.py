@@ -110,6 +110,15 @@ def _cmd_simulate(args) -> int:
     return 0 if res.success else 1
 
 
+def _cmd_reproduce(args) -> int:
+    from compare.reproduction import reproduce
+
+    print(f"running the paper's scenarios, writing to {args.out}/ ...", flush=True)
+    path = reproduce(args.out)
+    print(f"  wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="twofinger",
@@ -152,6 +161,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--variant", choices=["exact", "paper"], help="override the scenario's model variant"
     )
     s.set_defaults(func=_cmd_simulate)
+    s = sub.add_parser(
+        "reproduce",
+        help="re-plot the paper's Fig. 3, 4, 6 from our runs and compare its numbers",
+    )
+    s.add_argument("--out", default="reports", help="output folder (default reports/)")
+    s.set_defaults(func=_cmd_reproduce)
     return p
 
 

@@ -92,3 +92,65 @@ def test_unreachable_pose_exits_1(tmp_path):
     assert proc.returncode == 1
     summary = json.loads(out.read_text())
     assert summary["status"] == "failed" and "no IK solution" in summary["message"]
+
+
+REQUIRED_COLUMNS = (
+    "t theta1 theta2 dtheta1 dtheta2 psi dpsi cx cy vx vy mode1 mode2 link1 link2 "
+    "p1x p1y p2x p2y f1l f1m f2l f2m tau1 tau2"
+).split()
+
+
+def test_simulate_writes_parquet_with_metadata(tmp_path):
+    """`twofinger simulate paper-disk --out F.parquet`: the issue's columns at 1 kHz plus
+    every event time, the resolved parameters, variant, versions and status."""
+    import numpy as np
+
+    from compare.io import read_parquet
+
+    out = tmp_path / "pd.parquet"
+    proc = run("simulate", "paper-disk", "--model", "analytic", "--out", str(out))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    cols, meta = read_parquet(out)
+    assert set(REQUIRED_COLUMNS) <= set(cols)
+    t = cols["t"]
+    assert t[0] == 0.0 and t[-1] == pytest.approx(0.93)
+    assert np.all(np.diff(t) > 0)
+    events = meta["twofinger.events"]
+    assert all(any(abs(tt - e["t"]) < 1e-12 for tt in t) for e in events)
+    assert np.all(np.diff(t) <= 1e-3 + 1e-12)  # at least the fixed rate
+    assert set(np.unique(cols["mode1"])) <= {"stick", "slide+", "slide-", "none"}
+    assert set(np.unique(cols["link1"])) <= {"upper", "lower"}
+    assert meta["twofinger.status"]["status"] == "finished"
+    assert meta["twofinger.variant"] == "exact"
+    assert meta["twofinger.parameters"]["mu"] == 0.2
+    assert "numpy" in meta["twofinger.versions"]
+    for name in REQUIRED_COLUMNS:
+        if cols[name].dtype.kind == "f":
+            assert np.all(np.isfinite(cols[name])), name
+
+
+def test_simulate_is_deterministic(tmp_path):
+    """The same run twice gives byte-identical parquet files."""
+    a, b = tmp_path / "a.parquet", tmp_path / "b.parquet"
+    for path in (a, b):
+        assert run("simulate", "ellipse", "--out", str(path)).returncode == 0
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_simulate_infeasible_start_is_a_clear_error(tmp_path):
+    """No IK solution, or no consistent initial mode: exit 2 before any simulation."""
+    far = tmp_path / "far.toml"
+    far.write_text(
+        "[object]\nshape = 'disk'\nradius = 0.03\ndensity = 40\n[task]\nc0 = [0.0, -1.0]\n"
+    )
+    up = tmp_path / "up.toml"
+    up.write_text(
+        "[hand]\ncontact_length_l = 0.13\n[object]\nshape = 'disk'\nradius = 0.03\n"
+        "density = 40\n[physics]\ngravity = [0.0, 9.81]\n"
+    )
+    for path, needle in ((far, "no IK solution"), (up, "consistent initial contact modes")):
+        out = tmp_path / "x.parquet"
+        proc = run("simulate", str(path), "--out", str(out))
+        assert proc.returncode == 2, proc.stdout + proc.stderr
+        assert needle in proc.stderr and "Traceback" not in proc.stderr
+        assert not out.exists()
