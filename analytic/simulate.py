@@ -287,9 +287,12 @@ def simulate(
                 events=[make_event(g) for g in gs],
                 dense_output=True,
             )
-        except (TwofingerError, FloatingPointError, np.linalg.LinAlgError) as err:
+        except _TROUBLE as err:
             status = "failed"
             message = f"numerical trouble near t = {last_t[0]:.6g} s: {err}"
+            partial = _partial_segment(rhs, t, y, last_t[0], mode_now, options)
+            if partial is not None:
+                segments.append(partial)
             break
         if sol.status == -1:
             status, message = (
@@ -339,7 +342,43 @@ def simulate(
         if t >= t_end:
             break
 
+    if not segments:  # failed at once: the table holds the initial state only
+        segments.append(Segment(t0, t0, mode, _Hold(np.concatenate([y0, [0.0, 0.0]]))))
     return _sample(segments, events, status, message, nfev, options, verdicts, driver)
+
+
+_TROUBLE = (TwofingerError, FloatingPointError, np.linalg.LinAlgError)
+
+
+def _partial_segment(rhs, t, y, t_fail, mode, options) -> Segment | None:
+    """The flow up to shortly before a failure at t_fail, so the run keeps its partial
+    trajectory (no events: the failure itself is what ends it)."""
+    t_stop = t + 0.99 * (t_fail - t)
+    if not t_stop > t:
+        return None
+    try:
+        sol = solve_ivp(
+            rhs,
+            (t, t_stop),
+            y,
+            method=options.method,
+            rtol=options.rtol,
+            atol=options.atol,
+            dense_output=True,
+        )
+    except _TROUBLE:
+        return None
+    return Segment(t, float(sol.t[-1]), mode, sol.sol) if sol.success else None
+
+
+class _Hold:
+    """A constant 'dense output' for a run that failed before its first step."""
+
+    def __init__(self, y):
+        self.y = np.asarray(y, dtype=float)
+
+    def __call__(self, t):
+        return self.y
 
 
 def _sample(segments, events, status, message, nfev, options, verdicts, driver):
