@@ -28,7 +28,9 @@ Consistency of a mode at an instant (used by the resets and by the initial-mode
 selection of §V-B): every normal force pushes (f_im > 0); a sticking contact's force
 lies inside the friction cone (|f_il| ≤ μ f_im); a sliding contact slides the way
 its σ says — its slip is of sign −σ_i, or, when the slip is zero, its slip
-*acceleration* is.
+*acceleration* is.  The exception is the onset of sliding at the cone's edge (the
+cone reset): there the sticking and the sliding forces coincide, so the slip
+acceleration vanishes (its sign is rounding) and the direction is that of f_il.
 """
 
 from __future__ import annotations
@@ -178,12 +180,20 @@ class Verdict:
 
 
 def check_consistency(
-    system: System, driver: Driver, mode: HybridMode, t: float, y, slip_tol: float
+    system: System,
+    driver: Driver,
+    mode: HybridMode,
+    t: float,
+    y,
+    slip_tol: float,
+    onset: int | None = None,
 ) -> Verdict:
     """Is ``mode`` consistent at (t, y)?  See the module docstring for the rules.
 
     ``slip_tol`` (m/s) is the slip speed below which a contact counts as not slipping,
-    so that its sliding direction is read from the slip acceleration.
+    so that its sliding direction is read from the slip acceleration.  ``onset``: a
+    contact that starts sliding at its friction cone's edge; its slip acceleration is
+    zero up to rounding there, so its direction is not read from it.
     """
     try:
         ins = evaluate(system, driver, mode, t, y)
@@ -208,7 +218,7 @@ def check_consistency(
             if abs(ins.slip[i]) > slip_tol:
                 if np.sign(ins.slip[i]) != direction:
                     reasons.append(f"contact {i + 1} slips the other way ({ins.slip[i]:.3g} m/s)")
-            elif not acc[i] * direction > 0.0:
+            elif i != onset and not acc[i] * direction > 0.0:
                 reasons.append(
                     f"contact {i + 1} would not start sliding that way (slip acceleration "
                     f"{acc[i]:.4g} m/s²)"
@@ -343,7 +353,7 @@ def resolve(
         return _reset_slip(system, driver, mode, i, t, y, slip_tol)
     if guard.kind == "cone":
         new = mode.replace(i, Mode.SLIDE_POS if guard.data > 0 else Mode.SLIDE_NEG)
-        v = check_consistency(system, driver, new, t, y, slip_tol)
+        v = check_consistency(system, driver, new, t, y, slip_tol, onset=i)
         if not v.ok:
             return Reset(
                 None,

@@ -20,7 +20,10 @@ restarts.  Two more integrals ride along for the energy balance: the actuator wo
 
 Chattering and Zeno behaviour: guards are direction-aware, so a sliding contact
 restarted at zero slip (after a reversal) does not re-trigger; a sticking contact
-starts strictly inside the cone.  A contact counts as not slipping below
+starts strictly inside the cone.  At the start of a segment a guard counts as on
+the side it crosses from, so one that the reset leaves at zero and that crosses at
+once (the old vertex, when an impact reverses the object's rotation on the link)
+fires at once rather than being missed.  A contact counts as not slipping below
 ``SimOptions.slip_tol`` (m/s), and then its sliding direction is taken from the
 slip acceleration.  If more than ``SimOptions.zeno_events`` events fall within
 ``SimOptions.zeno_window`` seconds, the run stops with status ``"zeno"`` rather
@@ -268,9 +271,17 @@ def simulate(
                 ]
             )
 
-        def make_event(g, m=mode_now):
+        def make_event(g, m=mode_now, t_start=t):
+            # A reset leaves the state on the zeros of some guards of the new mode (the
+            # old vertex after an impact, the joint after a link transition), with signs
+            # that are rounding.  scipy only sees a crossing that starts on the closed
+            # side of zero, so at the segment's start a guard counts as on the side it
+            # crosses from: one that is crossed at once fires at once, not never.
             def fn(tt, yy):
-                return g.fn(instant(m, tt, yy))
+                value = g.fn(instant(m, tt, yy))
+                if tt == t_start and g.direction:
+                    value = min(value, 0.0) if g.direction > 0 else max(value, 0.0)
+                return value
 
             fn.terminal, fn.direction = True, g.direction
             return fn

@@ -45,12 +45,29 @@ def _mode_sequence(cols) -> tuple[list[str], list[float]]:
     return seq, times
 
 
-def _variant_run(scn, **system_changes) -> AnalyticRun | str:
+def _variant_run(scn, task_changes=None, **system_changes) -> AnalyticRun | str:
     s = dataclasses.replace(scn.system, **system_changes)
+    task = dataclasses.replace(scn.task, **(task_changes or {}))
     try:
-        return run_analytic(dataclasses.replace(scn, system=s))
+        return run_analytic(dataclasses.replace(scn, system=s, task=task))
     except TwofingerError as err:
         return f"{type(err).__name__}: {err}"
+
+
+def _summary(alt: AnalyticRun | str) -> str:
+    """Status, the contact events and ψ's minimum of a variant run."""
+    if not isinstance(alt, AnalyticRun):
+        return alt
+    ev = [
+        f"{e.kind} (F{e.contact + 1}) at {e.t:.3f} s"
+        for e in alt.result.events
+        if e.contact is not None
+    ]
+    n = int(np.argmin(alt.columns["psi"]))
+    return (
+        f"{alt.result.status}; events: {', '.join(ev) or 'none'}; ψ min "
+        f"{alt.columns['psi'][n]:.3f} at {alt.columns['t'][n]:.3f} s"
+    )
 
 
 def _disk_checks(scn, run: AnalyticRun) -> list[tuple[str, str]]:
@@ -94,20 +111,45 @@ def _disk_checks(scn, run: AnalyticRun) -> list[tuple[str, str]]:
             )
         )
     for g in ((0.0, 0.0), (0.0, -1.62)):
-        alt = _variant_run(scn, gravity=g)
-        if isinstance(alt, AnalyticRun):
-            ev = [
-                f"{e.kind} (contact {e.contact + 1}) at {e.t:.3f} s"
-                for e in alt.result.events
-                if e.contact is not None
-            ]
-            text = (
-                f"{alt.result.status}; events: {', '.join(ev) or 'none'}; ψ min "
-                f"{alt.columns['psi'].min():.3f}"
+        out.append(
+            (
+                f"gravity g = {g} m/s² (the paper does not say)",
+                _summary(_variant_run(scn, gravity=g)),
             )
-        else:
-            text = alt
-        out.append((f"gravity g = {g} m/s² (the paper does not say)", text))
+        )
+    # Why F1 and not F2 sticks first: F2's slip comes close to zero but turns back.
+    n = (cols["t"] > 0.1) & (cols["t"] < first)  # after the start, where every slip is 0
+    k = int(np.argmin(np.abs(cols["slip2"][n])))
+    out.append(
+        (
+            "F2's slip while both slide",
+            f"its magnitude has a minimum of {abs(cols['slip2'][n][k]):.4f} m/s at "
+            f"{cols['t'][n][k]:.3f} s and then grows again: our run sits just short of an F2 "
+            "stick.  While both slide ψ̈ ∝ μ(f_1m − f_2m)/(m r), a small difference of two "
+            "≈ 3–4.6 N forces, so small changes in unstated inputs move the F2 threshold",
+        )
+    )
+    probes = [
+        ("K_p = 32 instead of 36", {"kp": 32.0}, {}),
+        ("gravity tilted 0.7° towards +x", {},
+         {"gravity": (9.81 * np.sin(np.radians(0.7)), -9.81 * np.cos(np.radians(0.7)))}),
+        ("μ = 0.30 instead of 0.2", {}, {"mu": 0.3}),
+    ]  # fmt: skip
+    for what, task_changes, sys_changes in probes:
+        out.append(
+            (f"sensitivity: {what}", _summary(_variant_run(scn, task_changes, **sys_changes)))
+        )
+    out.append(
+        (
+            "conclusion",
+            "each of these small changes makes F2 stick first (at 0.25–0.31 s) with ψ's minimum "
+            "at −0.51 to −0.54, like the paper's −0.519; none of them puts the F2 transition at "
+            "the paper's 0.3727 s.  We found no single reading of the paper (friction or torque "
+            "sign, the printed rolling typos, swapped gains, ρ = m r², finger numbering, ε, α/β, "
+            "palm width) that reproduces all three numbers; a sweep of these is recorded in the "
+            "closing note of the issue that added this report",
+        )
+    )
     return out
 
 
