@@ -144,10 +144,13 @@ def _disk_checks(scn, run: AnalyticRun) -> list[tuple[str, str]]:
             "conclusion",
             "each of these small changes makes F2 stick first (at 0.25–0.31 s) with ψ's minimum "
             "at −0.51 to −0.54, like the paper's −0.519; none of them puts the F2 transition at "
-            "the paper's 0.3727 s.  We found no single reading of the paper (friction or torque "
-            "sign, the printed rolling typos, swapped gains, ρ = m r², finger numbering, ε, α/β, "
-            "palm width) that reproduces all three numbers; a sweep of these is recorded in the "
-            "closing note of the issue that added this report",
+            "the paper's 0.3727 s.  A one-off sweep (not re-run here) found no single reading "
+            "of the paper that reproduces all three numbers: flipping the friction sign or "
+            "Euler's equation makes the initial mode ambiguous (5 consistent) or ψ run away; "
+            "the printed rolling typos of (34), (38), (31) leave the first transition (F1, "
+            "0.490 s) unchanged; K_p ↔ K_v swapped, ρ = m r², ε = 1/3, α ↔ β, other palm "
+            "widths, mirrored finger numbering and other IK roots for θ_d all give F1 first "
+            "or ψ far off",
         )
     )
     return out
