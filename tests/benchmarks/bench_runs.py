@@ -13,6 +13,7 @@ import statistics
 import sys
 import time
 
+from analytic.errors import TwofingerError
 from analytic.planning import plan, run_task
 from compare import scenario
 
@@ -29,7 +30,12 @@ def main(argv=None) -> int:
     print(f"{'scenario':16s} {'wall (s)':>9s} {'nfev':>6s} {'events':>6s} {'status':>9s} budget")
     for name in names:
         scn = scenario.load(name)
-        p = plan(scn.system, scn.task)
+        try:
+            p = plan(scn.system, scn.task)
+            run_task(scn.system, scn.task, the_plan=p)
+        except TwofingerError as err:
+            print(f"{name:16s} infeasible start: {type(err).__name__}: {str(err).splitlines()[0]}")
+            continue
         times = []
         for _ in range(args.repeat):
             t0 = time.perf_counter()
