@@ -477,6 +477,11 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
     impulses λ_i m̂_i and λ_j m̂_j at the two contacts, the post-impact velocity
     keeping both contacts (v⁺ = ∂c/∂ζ ζ̇⁺ under the new vertex), which is one linear
     3×3 solve for (λ_i, λ_j, ψ̇⁺).  Both report the kinetic energy lost.
+
+    If a contact sticks after the impact, rolling (29) fixes ψ̇⁺ instead: the impact
+    then has a tangential impulse at that contact too, and the exact variant reports
+    the impulses (normal ones, and ``tangential_impulse``) of that solve.  The energy
+    lost and ``psi_dot`` are those of the state the run continues from.
     """
     new = mode.replace(i, vertex=new_vertex)
     zeta, dzeta = y[[0, 1, 4]], y[[2, 3, 5]]
@@ -521,6 +526,17 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
             if mk == Mode.STICK:
                 yy = _project_stick(system, cand, k, y_new)
         if check_consistency(system, driver, cand, t, yy, slip_tol).ok:
+            if yy[5] != y_new[5]:
+                k = cand.modes.index(Mode.STICK)
+                sticking = f"contact {k + 1} sticking (ψ̇⁺ by rolling (29))"
+                if system.variant == "paper":
+                    info["rule"] += f", {sticking}"
+                else:
+                    lam = _sticking_impulses(system, g_new, v_minus, dzeta, yy[[2, 3, 5]], k)
+                    info["rule"] = f"plastic impact, {sticking}"
+                    info["impulses"], info["tangential_impulse"] = lam[:2].tolist(), float(lam[2])
+                info["energy_lost"] = e_minus - object_energy(system, g_new, yy[[2, 3, 5]])
+                info["psi_dot"] = (float(dzeta[2]), float(yy[5]))
             return Reset(
                 cand,
                 yy,
@@ -536,3 +552,22 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
         f"contact {i + 1}: after the impact at vertex {new_vertex} no contact mode is consistent",
         info,
     )
+
+
+def _sticking_impulses(system, g_new, v_minus, dzeta_minus, dzeta_plus, k) -> np.ndarray:
+    """(λ_1, λ_2, τ_k): normal impulses λ_j m̂_j and the tangential impulse τ_k l̂_k
+    at the sticking contact k that take the object from v⁻, ψ̇⁻ to the state ζ̇⁺:
+    m(v⁺ − v⁻) = Σ λ_j m̂_j + τ_k l̂_k, ρ(ψ̇⁺ − ψ̇⁻) = Σ (p_j − c) × (λ_j m̂_j) +
+    (p_k − c) × τ_k l̂_k."""
+    fr, arms = g_new.fr, g_new.gamma_w
+
+    def cross(a, u):
+        return a[0] * u[1] - a[1] * u[0]
+
+    A = np.zeros((3, 3))
+    A[:2, 0], A[:2, 1], A[:2, 2] = fr.mhat[0], fr.mhat[1], fr.lhat[k]
+    A[2] = [cross(arms[0], fr.mhat[0]), cross(arms[1], fr.mhat[1]), cross(arms[k], fr.lhat[k])]
+    b = np.zeros(3)
+    b[:2] = system.obj.m * (object_velocity(g_new, dzeta_plus) - v_minus)
+    b[2] = system.obj.rho * (dzeta_plus[2] - dzeta_minus[2])
+    return np.linalg.solve(A, b)

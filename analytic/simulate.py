@@ -23,11 +23,18 @@ restarted at zero slip (after a reversal) does not re-trigger; a sticking contac
 starts strictly inside the cone.  At the start of a segment a guard counts as on
 the side it crosses from, so one that the reset leaves at zero and that crosses at
 once (the old vertex, when an impact reverses the object's rotation on the link)
-fires at once rather than being missed.  A contact counts as not slipping below
-``SimOptions.slip_tol`` (m/s), and then its sliding direction is taken from the
-slip acceleration.  If more than ``SimOptions.zeno_events`` events fall within
-``SimOptions.zeno_window`` seconds, the run stops with status ``"zeno"`` rather
-than grinding on.
+fires at once rather than being missed.  A slip that crosses zero and turns back
+within one integrator step is invisible to scipy's step-end sign test; so every
+extremum of a sliding contact's slip (its slip acceleration crossing zero as the
+slip turns away from zero) is a non-terminal event, and a slip found past zero
+there by more than ``SimOptions.slip_tol`` is located on the dense output and
+resolved like the slip guard (``Event.info["grazing"]``).  A slip that only
+touches zero (within ``slip_tol``) is no crossing: the contact keeps sliding.  The
+force guards (normal, cone) are tested at step ends only.  A contact counts as not
+slipping below ``SimOptions.slip_tol`` (m/s), and then its sliding direction is
+taken from the slip acceleration.  If ``SimOptions.zeno_events`` events fall
+within ``SimOptions.zeno_window`` seconds, the run stops with status ``"zeno"``
+rather than grinding on.
 """
 
 from __future__ import annotations
@@ -38,7 +45,9 @@ from collections.abc import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
+from analytic.contact import slip_acceleration
 from analytic.dynamics import HandDynamics, kinetic, potential
 from analytic.errors import ParameterError, TwofingerError
 from analytic.geometry import Hypothesis, check_validity
@@ -251,6 +260,7 @@ def simulate(
     last_t = [t0]
     while True:
         gs = guards(system, mode_now)
+        turns = [i for i, mk in enumerate(mode_now.modes) if mk.sliding]
 
         def rhs(tt, yy, m=mode_now):
             nonlocal nfev
@@ -286,6 +296,15 @@ def simulate(
             fn.terminal, fn.direction = True, g.direction
             return fn
 
+        def make_turn(i, m=mode_now):
+            # σ = +1: the slip is negative; it turns back from zero where its rate falls.
+            def fn(tt, yy):
+                ins = instant(m, tt, yy)
+                return slip_acceleration(ins.geom, yy[[2, 3, 5]], ins.ddtheta, ins.ddpsi)[i]
+
+            fn.terminal, fn.direction = False, -m.modes[i].sigma
+            return fn
+
         try:
             sol = solve_ivp(
                 rhs,
@@ -295,7 +314,7 @@ def simulate(
                 rtol=options.rtol,
                 atol=options.atol,
                 max_step=options.max_step or math.inf,
-                events=[make_event(g) for g in gs],
+                events=[make_event(g) for g in gs] + [make_turn(i) for i in turns],
                 dense_output=True,
             )
         except _TROUBLE as err:
@@ -313,15 +332,23 @@ def simulate(
             if sol.t[-1] > t:
                 segments.append(Segment(t, float(sol.t[-1]), mode_now, sol.sol))
             break
-        hits = [(float(te[0]), k) for k, te in enumerate(sol.t_events) if len(te)]
-        t_stop = min(hits)[0] if hits else float(sol.t[-1])
+        hits = [
+            (float(te[0]), k, sol.y_events[k][0])
+            for k, te in enumerate(sol.t_events[: len(gs)])
+            if len(te)
+        ]
+        t_stop = min(h[0] for h in hits) if hits else float(sol.t[-1])
+        graze = _grazing_crossing(system, driver, mode_now, gs, turns, sol, t, t_stop, options)
+        if graze is not None:
+            hits, t_stop = [graze], graze[0]
         segments.append(Segment(t, t_stop, mode_now, sol.sol))
         if not hits:
             break
-        t_e, k = min(hits)
+        t_e, k, y_e = min(hits, key=lambda h: (h[0], h[1]))
         g = gs[k]
-        y_e = sol.y_events[k][0]
         reset = resolve(system, driver, mode_now, g, t_e, y_e[:6], options.slip_tol)
+        if graze is not None:
+            reset = reset._replace(info={**reset.info, "grazing": True})
         events.append(
             Event(
                 t_e,
@@ -359,6 +386,37 @@ def simulate(
 
 
 _TROUBLE = (TwofingerError, FloatingPointError, np.linalg.LinAlgError)
+_EPS = np.finfo(float).eps
+
+
+def _grazing_crossing(system, driver, mode, gs, turns, sol, t0, t_stop, options):
+    """The first slip zero crossing that the step-end sign test missed, as a hit
+    (t, index of the slip guard, state (8,)), or None.
+
+    At every extremum of a sliding contact's slip (the turn events of ``turns``) the
+    slip is checked; past zero by more than ``slip_tol``, the crossing lies between
+    the last step point on the sliding side and the extremum.
+    """
+    best = None
+    for n, i in enumerate(turns):
+        sigma = mode.modes[i].sigma
+        k = next(k for k, g in enumerate(gs) if g.kind == "slip" and g.contact == i)
+
+        def slip(tt, i=i):
+            return float(evaluate(system, driver, mode, tt, sol.sol(tt)[:6]).slip[i])
+
+        for tx in sol.t_events[len(gs) + n]:
+            if not (t0 < tx <= t_stop and sigma * slip(tx) > options.slip_tol):
+                continue
+            lo = next(
+                (tt for tt in reversed(sol.sol.ts) if t0 <= tt < tx and sigma * slip(tt) < 0.0),
+                None,
+            )
+            tc = t0 if lo is None else brentq(slip, lo, tx, xtol=1e-15, rtol=4 * _EPS)
+            if best is None or tc < best[0]:
+                best = (float(tc), k, sol.sol(tc))
+            break
+    return best
 
 
 def _partial_segment(rhs, t, y, t_fail, mode, options) -> Segment | None:
