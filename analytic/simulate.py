@@ -86,10 +86,17 @@ class SimOptions:
     zeno_events: int = spec(8, unit="events", lo=2, source="default")
     max_events: int = spec(500, unit="events", lo=1, source="default")
     sample_rate: float = spec(1000.0, unit="Hz", lo=0.0, lo_open=True, source="default")
+    max_nfev: int = spec(
+        200_000,
+        unit="evaluations",
+        lo=1,
+        source="default: a cap on integrator work (a jamming run's forces can grow without "
+        "bound while its steps shrink); paper-disk needs ~400",
+    )
 
     def __post_init__(self):
         validate_fields(self)
-        for name in ("zeno_events", "max_events"):
+        for name in ("zeno_events", "max_events", "max_nfev"):
             object.__setattr__(self, name, int(getattr(self, name)))
 
 
@@ -258,6 +265,7 @@ def simulate(
     status, message = "finished", f"reached t = {t_end:g} s"
     t, y, mode_now = t0, np.concatenate([y0, [0.0, 0.0]]), mode
     last_t = [t0]
+    salvaging = False
     while True:
         gs = guards(system, mode_now)
         turns = [i for i, mk in enumerate(mode_now.modes) if mk.sliding]
@@ -265,6 +273,10 @@ def simulate(
         def rhs(tt, yy, m=mode_now):
             nonlocal nfev
             nfev += 1
+            if nfev > options.max_nfev and not salvaging:
+                raise WorkLimitError(
+                    f"{options.max_nfev} right-hand-side evaluations reached (SimOptions.max_nfev)"
+                )
             ins = instant(m, tt, yy)
             last_t[0] = tt
             dth = yy[2:4]
@@ -320,6 +332,7 @@ def simulate(
         except _TROUBLE as err:
             status = "failed"
             message = f"numerical trouble near t = {last_t[0]:.6g} s: {err}"
+            salvaging = True  # the partial flow may exceed the work limit once
             partial = _partial_segment(rhs, t, y, last_t[0], mode_now, options)
             if partial is not None:
                 segments.append(partial)
@@ -365,7 +378,7 @@ def simulate(
             status, message = "stopped", f"t = {t_e:.6g} s: {reset.message}"
             break
         if len(events) >= options.max_events:
-            status, message = "zeno", f"more than {options.max_events} events by t = {t_e:.6g} s"
+            status, message = "zeno", f"{options.max_events} events by t = {t_e:.6g} s"
             break
         recent = [e for e in events if e.t > t_e - options.zeno_window]
         if len(recent) >= options.zeno_events:
@@ -383,6 +396,10 @@ def simulate(
     if not segments:  # failed at once: the table holds the initial state only
         segments.append(Segment(t0, t0, mode, _Hold(np.concatenate([y0, [0.0, 0.0]]))))
     return _sample(segments, events, status, message, nfev, options, verdicts, driver)
+
+
+class WorkLimitError(TwofingerError):
+    """The run used more right-hand-side evaluations than ``SimOptions.max_nfev``."""
 
 
 _TROUBLE = (TwofingerError, FloatingPointError, np.linalg.LinAlgError)

@@ -43,3 +43,15 @@ def test_failure_before_the_first_step_keeps_the_initial_state():
     res = simulate(scn.system, driver, p.y0, (0.0, 0.5), hyp=p.start.hyp)
     assert res.status == "failed"
     assert len(res.t) >= 1 and np.allclose(res.y[0], p.y0)
+
+
+def test_work_limit_stops_a_run_with_its_partial_trajectory():
+    from analytic.simulate import SimOptions
+
+    scn = scenario.load("paper-disk")
+    p = plan(scn.system, scn.task)
+    driver = PDDriver(p.goal.theta, scn.task.kp, scn.task.kv)
+    res = simulate(scn.system, driver, p.y0, (0.0, scn.task.duration), hyp=p.start.hyp,
+                   options=SimOptions(max_nfev=100))  # fmt: skip
+    assert res.status == "failed" and "SimOptions.max_nfev" in res.message
+    assert 0.0 < res.t[-1] < scn.task.duration
