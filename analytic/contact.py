@@ -248,19 +248,39 @@ def rolling_rate(geom: Geometry, i: int) -> tuple[np.ndarray, np.ndarray, float]
     return np.array(b_th), np.array([-b_th[0] / b_psi, -b_th[1] / b_psi]), b_psi
 
 
-def _rolling_coefficients(geom: Geometry, i: int) -> tuple[tuple[float, float], float]:
-    """(b_θ, b_ψ) of :func:`rolling_rate` as floats."""
-    lh = geom.fr.lhat[i].tolist()
+def _slip_terms(geom: Geometry, dzeta, i: int):
+    """The slip of contact i and its rate as plain floats, without any division.
+
+    slip_i = b_θ·θ̇ + b_ψ ψ̇ (eq. (28)) and d(slip_i)/dt = b_θ·θ̈ + b_ψ ψ̈ + q, where
+    ``q = ḃ·ζ̇ = a·l̂_i + (v·l̂_i')θ̇_i + ṙ_i ψ̇ − (δ_i''·l̂_i + δ_i'·l̂_i')θ̇_i²`` — the
+    bracket of the paper's e_1 in (31), with its δ_i·l̂_i' corrected (E6).
+
+    Returns (b_θ, b_ψ, b_ψ's scale, q, a).
+    """
+    fr = geom.fr
+    dz = [float(x) for x in dzeta]
+    th_i, psid = dz[i], dz[2]
+    lh, dl = fr.lhat[i].tolist(), fr.dlhat[i].tolist()
+    d1, d2 = fr.ddelta[i].tolist(), fr.dddelta[i].tolist()
     cx, cy = geom.c_z.tolist()
     b_th = [cx[0] * lh[0] + cy[0] * lh[1], cx[1] * lh[0] + cy[1] * lh[1]]
-    b_th[i] -= _dot(geom.fr.ddelta[i].tolist(), lh)  # −(δ_i'·l̂_i) θ̇_i, eq. (28)
+    b_th[i] -= _dot(d1, lh)  # −(δ_i'·l̂_i) θ̇_i, eq. (28)
     r = float(geom.r[i])
-    b_psi = _nonzero(
-        cx[2] * lh[0] + cy[2] * lh[1] + r,
-        abs(cx[2]) + abs(cy[2]) + abs(r),
-        f"the ψ̇ coefficient of the rolling condition (28)–(29) at contact {i + 1}",
+    b_psi = cx[2] * lh[0] + cy[2] * lh[1] + r
+    a = accel_bias(geom, dz).tolist()
+    v = (_dot3(cx, dz), _dot3(cy, dz))  # eq. (8)
+    r_dot = _dot3(geom.r_z[i].tolist(), dz)
+    q = _dot(a, lh) + _dot(v, dl) * th_i + r_dot * psid - (_dot(d2, lh) + _dot(d1, dl)) * th_i**2
+    return (b_th[0], b_th[1]), b_psi, abs(cx[2]) + abs(cy[2]) + abs(r), q, a
+
+
+def _rolling_coefficients(geom: Geometry, i: int) -> tuple[tuple[float, float], float]:
+    """(b_θ, b_ψ) of :func:`rolling_rate` as floats; b_ψ must not vanish."""
+    b_th, b_psi, scale, _, _ = _slip_terms(geom, np.zeros(3), i)
+    _nonzero(
+        b_psi, scale, f"the ψ̇ coefficient of the rolling condition (28)–(29) at contact {i + 1}"
     )
-    return (b_th[0], b_th[1]), b_psi
+    return b_th, b_psi
 
 
 def _rolling_kinematics(geom: Geometry, dzeta, i: int):
@@ -269,35 +289,21 @@ def _rolling_kinematics(geom: Geometry, dzeta, i: int):
     ψ̈ = e·θ̈ + e_1 is the angular acceleration that keeps the slip at i zero; e_1 is
     evaluated at the given ζ̇ (its ψ̇ need not satisfy (29)).
     """
-    fr = geom.fr
-    dz = [float(x) for x in dzeta]
-    th_i, psid = dz[i], dz[2]
-    b_th, b_psi = _rolling_coefficients(geom, i)
+    b_th, b_psi, scale, q, a = _slip_terms(geom, dzeta, i)
+    _nonzero(
+        b_psi, scale, f"the ψ̇ coefficient of the rolling condition (28)–(29) at contact {i + 1}"
+    )
     e = (-b_th[0] / b_psi, -b_th[1] / b_psi)  # eq. (31): ψ̇ = e·θ̇
-    a = accel_bias(geom, dz).tolist()
-    cx, cy = geom.c_z.tolist()
-    v = (_dot3(cx, dz), _dot3(cy, dz))  # eq. (8)
-    r_dot = _dot3(geom.r_z[i].tolist(), dz)
-    lh, dl = fr.lhat[i].tolist(), fr.dlhat[i].tolist()
-    d1, d2 = fr.ddelta[i].tolist(), fr.dddelta[i].tolist()
-    e1 = (
-        -(_dot(a, lh) + _dot(v, dl) * th_i + r_dot * psid - (_dot(d2, lh) + _dot(d1, dl)) * th_i**2)
-        / b_psi
-    )  # eq. (31), corrected (E6)
-    return e, e1, b_psi, a
+    return e, -q / b_psi, b_psi, a  # eq. (31), corrected (E6)
 
 
 def slip_acceleration(geom: Geometry, dzeta, ddtheta, ddpsi: float) -> np.ndarray:
-    """(2,) d/dt of the slip velocities (v_o − v_f)·l̂_i, m/s².
-
-    With slip_i = b_θ·θ̇ + b_ψ ψ̇ (eq. (28)), its derivative is b_ψ (ψ̈ − ψ̈_roll,i),
-    where ψ̈_roll,i = e·θ̈ + e_1 is the angular acceleration that would keep contact i
-    rolling (eq. (31)) — so this reuses the rolling kinematics.
-    """
+    """(2,) d/dt of the slip velocities (v_o − v_f)·l̂_i, m/s²: b_θ·θ̈ + b_ψ ψ̈ + ḃ·ζ̇
+    (the derivative of (28)); defined even where b_ψ vanishes."""
     out = np.empty(2)
     for i in (0, 1):
-        e, e1, b_psi, _ = _rolling_kinematics(geom, dzeta, i)
-        out[i] = b_psi * (ddpsi - e[0] * ddtheta[0] - e[1] * ddtheta[1] - e1)
+        b_th, b_psi, _, q, _ = _slip_terms(geom, dzeta, i)
+        out[i] = b_th[0] * ddtheta[0] + b_th[1] * ddtheta[1] + b_psi * ddpsi + q
     return out
 
 

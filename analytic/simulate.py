@@ -265,7 +265,7 @@ def simulate(
     status, message = "finished", f"reached t = {t_end:g} s"
     t, y, mode_now = t0, np.concatenate([y0, [0.0, 0.0]]), mode
     last_t = [t0]
-    salvaging = False
+    salvaging = [False]
     while True:
         gs = guards(system, mode_now)
         turns = [i for i, mk in enumerate(mode_now.modes) if mk.sliding]
@@ -273,7 +273,7 @@ def simulate(
         def rhs(tt, yy, m=mode_now):
             nonlocal nfev
             nfev += 1
-            if nfev > options.max_nfev and not salvaging:
+            if nfev > options.max_nfev and not salvaging[0]:
                 raise WorkLimitError(
                     f"{options.max_nfev} right-hand-side evaluations reached (SimOptions.max_nfev)"
                 )
@@ -332,7 +332,7 @@ def simulate(
         except _TROUBLE as err:
             status = "failed"
             message = f"numerical trouble near t = {last_t[0]:.6g} s: {err}"
-            salvaging = True  # the partial flow may exceed the work limit once
+            salvaging[0] = True  # the partial flow may exceed the work limit once
             partial = _partial_segment(rhs, t, y, last_t[0], mode_now, options)
             if partial is not None:
                 segments.append(partial)

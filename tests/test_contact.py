@@ -136,3 +136,27 @@ def test_parallel_links_are_a_reported_singularity():
     with pytest.raises(SingularConfigurationError, match=r"eq\. \(7\) is singular") as err:
         contact_geometry(system, [theta1, theta2, 0.0], Hypothesis())
     assert abs(err.value.value) < 1e-12
+
+
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_slip_acceleration_is_the_rate_of_the_slip(name):
+    """d(slip)/dt of (28) against a central difference of the slip along a trajectory
+    ζ(t ± h) = ζ ± h ζ̇ + ½h² ζ̈, ζ̇(t ± h) = ζ̇ ± h ζ̈ (error O(h²) from the unknown ζ⃛)."""
+    from analytic.contact import slip_acceleration
+    from analytic.geometry import contact_geometry
+
+    system = SYSTEMS[name]
+    rng = np.random.default_rng(57)
+    h = 1e-5
+    for geom, dzeta in sample_states(system, 50, seed=58):
+        dd = rng.normal(size=3) * 5.0
+        acc = slip_acceleration(geom, dzeta, dd[:2], dd[2])
+
+        def slip(sign):
+            z = geom.zeta + sign * h * dzeta + 0.5 * h * h * dd
+            g = contact_geometry(system, z, geom.hyp)
+            return contact_velocity(system, g, dzeta + sign * h * dd).slip
+
+        fd = (slip(+1) - slip(-1)) / (2 * h)
+        scale = np.abs(acc).max() + np.abs(dzeta).max() ** 2 * system.obj.size + 1.0
+        np.testing.assert_allclose(acc, fd, atol=tol.FINITE_DIFFERENCE * scale)
