@@ -131,10 +131,13 @@ def _disk_checks(scn, run: AnalyticRun) -> list[tuple[str, str]]:
     )
     probes = [
         ("K_p = 32 instead of 36", {"kp": 32.0}, {}),
-        ("gravity tilted 0.7° towards +x", {},
-         {"gravity": (9.81 * np.sin(np.radians(0.7)), -9.81 * np.cos(np.radians(0.7)))}),
+        (
+            "gravity tilted 0.7° towards +x",
+            {},
+            {"gravity": (9.81 * np.sin(np.radians(0.7)), -9.81 * np.cos(np.radians(0.7)))},
+        ),
         ("μ = 0.30 instead of 0.2", {}, {"mu": 0.3}),
-    ]  # fmt: skip
+    ]
     for what, task_changes, sys_changes in probes:
         out.append(
             (f"sensitivity: {what}", _summary(_variant_run(scn, task_changes, **sys_changes)))
@@ -270,7 +273,46 @@ def _hexagon_section(outdir: Path) -> list[str]:
         f"{', '.join(f'{x:.3f}' for x in times) or 'none'} |",
         f"| events | — | {ev_text or 'none'} |",
         f"| duration | {P['duration']} s | {scn.task.duration} s |",
+        "",
+        "What we checked to explain the differences:",
+        "",
+        *[f"- **{what}**: {text}." for what, text in _hexagon_checks(scn)],
     ]
+
+
+def _hexagon_checks(scn) -> list[tuple[str, str]]:
+    out = [
+        (
+            "the 6-gon itself",
+            "the paper gives only m, ρ and the density; our vertices match all three "
+            "exactly but are a design of ours (compare/scenarios/derive_paper_hexagon.py), "
+            "so the contact vertices, lever arms and link angles differ from the paper's. "
+            "Of 1041 seeded designs × orientations × ψ_d that start from a unique ⟨S,S⟩ "
+            "at μ = 0.7, 11 reached 1.5 s: most ran a contact off the 0.13 m contact "
+            "surface, chattered with an edge flush on a link (no edge-contact mode), or "
+            "found no consistent mode after an impact",
+        )
+    ]
+    out.append(
+        (
+            "model variant: paper (disk-only torque arm)",
+            _summary(_variant_run(scn, variant="paper")),
+        )
+    )
+    for dpsi in (-0.04, 0.04):
+        psid = scn.task.psid + dpsi
+        out.append(
+            (f"ψ_d = {psid:.2f} (open in the paper)", _summary(_variant_run(scn, {"psid": psid})))
+        )
+    out.append(
+        (
+            "why ψ_d matters at the start",
+            "at rest θ̈(0) = K_p(θ_d − θ_0), so the initial mode depends on the goal; ⟨S,S⟩ is "
+            "consistent only in a narrow band of θ_d − θ_0 (finger 1 opening while finger 2 "
+            "closes), which ψ_d selects",
+        )
+    )
+    return out
 
 
 def _save(fig, path: Path) -> None:

@@ -45,7 +45,7 @@ finger 1 opening while finger 2 closes.  ψ_d is what places it there.
 
 ``main()`` prints the derivation and the checks (and runs the ψ_d window, ~5 s);
 nothing runs at import.  From the repository root:
-``/tmp/venv/bin/python compare/scenarios/derive_paper_hexagon.py``.
+``.venv/bin/python compare/scenarios/derive_paper_hexagon.py``.
 """
 
 from __future__ import annotations
