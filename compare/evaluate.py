@@ -14,24 +14,16 @@ import time
 import numpy as np
 
 from analytic import dynamics, ik
-from analytic.contact import Mode, force_map
+from analytic.contact import force_map
 from analytic.control import pd_torque
 from analytic.errors import TwofingerError
 from analytic.geometry import check_validity
+from analytic.hybrid import MODE_PAIRS
 from analytic.params import describe
 from compare.scenario import Scenario
 
 #: The mode hypotheses of §V-B (both sliding with each sign pair, either sticking).
-HYPOTHESES = [
-    (Mode.SLIDE_POS, Mode.SLIDE_POS),
-    (Mode.SLIDE_POS, Mode.SLIDE_NEG),
-    (Mode.SLIDE_NEG, Mode.SLIDE_POS),
-    (Mode.SLIDE_NEG, Mode.SLIDE_NEG),
-    (Mode.STICK, Mode.SLIDE_POS),
-    (Mode.STICK, Mode.SLIDE_NEG),
-    (Mode.SLIDE_POS, Mode.STICK),
-    (Mode.SLIDE_NEG, Mode.STICK),
-]
+HYPOTHESES = MODE_PAIRS
 
 
 def _pose(system, c, psi):
