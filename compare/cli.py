@@ -119,6 +119,18 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+def _cmd_export(args) -> int:
+    from mujoco_model.build import to_xml
+
+    scn = scenario.load(args.scenario)
+    io.write_atomic(args.out, to_xml(scn.system, scn.mujoco))
+    print(
+        f"{scn.name}: MJCF written to {args.out} (open it with `python -m mujoco.viewer "
+        f"--mjcf={args.out}` on a machine with a display)"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="twofinger",
@@ -167,6 +179,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument("--out", default="reports", help="output folder (default reports/)")
     s.set_defaults(func=_cmd_reproduce)
+    s = sub.add_parser(
+        "export-mjcf",
+        help="write a scenario's MuJoCo model as standalone MJCF",
+        description="The MJCF MuJoCo loads on its own: the hand with ε-coupled joints, "
+        "BH8-282 link inertias, link contact boxes on the analytic link lines, and the "
+        "object as a planar free body, with the scenario's contact and solver settings.",
+    )
+    s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
+    s.add_argument("--out", required=True, metavar="FILE.xml", help="where to write the MJCF")
+    s.set_defaults(func=_cmd_export)
     return p
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 from analytic import Disk, Ellipse, Hand, Polygon, System
 from analytic.errors import ParameterError
 from analytic.system import Task
+from mujoco_model.settings import MujocoSettings
 
 SCENARIO_DIR = Path(__file__).parent / "scenarios"
 
@@ -30,6 +31,7 @@ class Scenario:
     system: System
     task: Task
     source: str  # the file it came from
+    mujoco: MujocoSettings = dataclasses.field(default_factory=MujocoSettings)
 
 
 def builtin_names() -> list[str]:
@@ -84,7 +86,7 @@ def load(name_or_path: str) -> Scenario:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise ParameterError(f"{path}: not valid TOML: {err}") from None
-    allowed = {"name", "description", "hand", "object", "physics", "task"}
+    allowed = {"name", "description", "hand", "object", "physics", "task", "mujoco"}
     unknown = sorted(set(data) - allowed)
     if unknown:
         raise ParameterError(f"{path}: unknown table(s)/key(s) {', '.join(unknown)}")
@@ -98,10 +100,12 @@ def load(name_or_path: str) -> Scenario:
     system = System(hand=hand, obj=_shape(data["object"]), **physics)
     task_kw = _fields(Task, data.get("task", {}), "[task]")
     task = Task(**task_kw)
+    mj = MujocoSettings(**_fields(MujocoSettings, data.get("mujoco", {}), "[mujoco]"))
     return Scenario(
         name=str(data.get("name", path.stem)),
         description=str(data.get("description", "")),
         system=system,
         task=task,
         source=str(path),
+        mujoco=mj,
     )

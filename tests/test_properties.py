@@ -165,7 +165,11 @@ def _matches(sol, theta, hyp) -> bool:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
-@settings(max_examples=15, suppress_health_check=[HealthCheck.too_slow], **DETERMINISTIC)
+@settings(
+    max_examples=15,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+    **DETERMINISTIC,
+)
 @given(theta=joint_angles(end_offset=1e-12), psi=PSI)
 def test_ik_inverts_forward_geometry(name, theta, psi):
     """IK at the pose (c, ψ) of a valid forward state returns that state's θ and

@@ -1,0 +1,275 @@
+"""Build the MuJoCo model of the hand and the object from the analytic parameters.
+
+The one place that knows MJCF: everything is generated with ``mujoco.MjSpec`` from a
+:class:`analytic.System` and :class:`MujocoSettings` (mujoco_model/README.md gives
+the derivation step by step).  Public names users can script against:
+
+- joints ``f1_upper, f1_lower, f2_upper, f2_lower`` (hinges whose angles *are* the
+  paper's θ_i and εθ_i) and ``object_x, object_y, object_rot`` (c and ψ);
+- actuators ``f1_motor, f2_motor`` (the paper's τ_i, on the upper joints);
+- link contact geoms ``f1_upper_link, f1_lower_link, f2_upper_link, f2_lower_link``;
+  object geoms whose names start with ``object``.
+
+The world frame is the paper's (x from o_1 to o_2, y up, z out of the plane), the
+bodies are world-aligned at qpos = 0, which is θ = 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from analytic.kinematics import SIDE, link_frames, palm_joints
+from analytic.shapes import Disk, Polygon, SmoothCurve
+from analytic.system import System
+from mujoco_model.polygon import convex_pieces
+from mujoco_model.settings import MujocoSettings
+
+JOINTS = ("f1_upper", "f1_lower", "f2_upper", "f2_lower", "object_x", "object_y", "object_rot")
+ACTUATORS = ("f1_motor", "f2_motor")
+LINK_GEOMS = (("f1_upper_link", "f1_lower_link"), ("f2_upper_link", "f2_lower_link"))
+
+# Collision filtering: links (contype 0, conaffinity 1) touch only the object
+# (contype 1, conaffinity 0) — no finger–palm or link–link contacts.
+_LINK_BITS = (0, 1)
+_OBJECT_BITS = (1, 0)
+
+_INTEGRATOR = {
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
+_CONE = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+
+
+def _zquat(direction) -> list[float]:
+    """Quaternion of the rotation about z taking x to ``direction`` (planar)."""
+    a = math.atan2(direction[1], direction[0])
+    return [math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)]
+
+
+def _inertial(body, mass: float, com, izz: float) -> None:
+    """Explicit inertial: ``izz`` about the COM's z axis.  The in-plane axes never act in
+    a planar model; they get izz too, so A + B ≥ C holds with a wide margin even after
+    the 6-digit rounding of MuJoCo's XML writer."""
+    body.explicitinertial = True
+    body.mass = mass
+    body.ipos = [com[0], com[1], 0.0]
+    body.inertia = [izz, izz, izz]
+
+
+def _contact(geom, system: System, settings: MujocoSettings, bits) -> None:
+    geom.contype, geom.conaffinity = bits
+    geom.condim = 3
+    geom.friction = [system.mu, 0.0, 0.0]
+    geom.solref = list(settings.solref_contact)
+    geom.solimp = list(settings.solimp_contact)
+    geom.margin = 0.0  # the surface is where the analytic one is: no inflation
+    geom.gap = settings.contact_gap  # reported while within the gap, forces only at contact
+    geom.mass = 0.0  # inertia comes from the explicit inertials
+
+
+def _visual(body, kind, size, pos=(0, 0, 0), quat=(1, 0, 0, 0), rgba=(0.3, 0.3, 0.35, 1)):
+    g = body.add_geom(type=kind, size=list(size), pos=list(pos), quat=list(quat))
+    g.contype = g.conaffinity = 0
+    g.group = 1
+    g.mass = 0.0
+    g.rgba = list(rgba)
+    return g
+
+
+def _add_link(body, name, system, settings, u, mhat, length_contact, length_link, mass, h, rho):
+    """A link along unit u from the body origin: inertial, contact box, visual capsule.
+
+    The box's contact face lies exactly on the analytic link line (the box extends to
+    the far side, −m̂), from the joint to the contact-surface length.
+    """
+    _inertial(body, mass, h * u, rho)
+    t, hz = settings.link_thickness, settings.half_height
+    centre = 0.5 * length_contact * u - 0.5 * t * mhat
+    g = body.add_geom(
+        name=name,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.5 * length_contact, 0.5 * t, hz],
+        pos=[centre[0], centre[1], 0.0],
+        quat=_zquat(u),
+    )
+    _contact(g, system, settings, _LINK_BITS)
+    g.rgba = [0.55, 0.55, 0.6, 0.5]
+    mid = 0.5 * length_link * u - 0.5 * t * mhat
+    _visual(
+        body,
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        (0.5 * t, 0.5 * length_link, 0),
+        pos=(mid[0], mid[1], 0),
+        quat=_zrot_capsule(u),
+    )
+
+
+def _zrot_capsule(u) -> list[float]:
+    """Capsules lie along their z axis: rotate z onto the in-plane direction u."""
+    # First turn z onto x (about y by +90°), then x onto u (about z).
+    qy = np.array([math.cos(math.pi / 4), 0.0, math.sin(math.pi / 4), 0.0])
+    qz = np.array(_zquat(u))
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, qz, qy)
+    return out.tolist()
+
+
+def object_prisms(system: System, settings: MujocoSettings) -> list[np.ndarray]:
+    """The object as convex polygons (body frame, m), each to become a prism mesh.
+
+    Smooth curves are sampled at equal steps of the outward-normal angle ϑ, with the
+    step set so that the chord error R(1 − cos(Δϑ/2)) stays below
+    ``settings.curve_error`` for the largest radius of curvature R on the curve.
+    Concave polygons are split into convex pieces (MuJoCo collides a mesh's convex
+    hull).
+    """
+    obj = system.obj
+    if isinstance(obj, Polygon):
+        return convex_pieces(np.asarray(obj.z))
+    if isinstance(obj, SmoothCurve):
+        n = prism_samples(system, settings)
+        sup = obj.support(np.linspace(0.0, 2 * math.pi, n, endpoint=False))
+        return [np.asarray(sup.gamma)]
+    raise TypeError(f"no MuJoCo geometry for {type(obj).__name__}")
+
+
+def prism_samples(system: System, settings: MujocoSettings) -> int:
+    """Vertices of a smooth object's prism: equal steps Δϑ = 2π/n of the outward
+    normal with R_max (1 − cos(Δϑ/2)) ≤ ``curve_error`` (R_max: the largest radius of
+    curvature, 1/κ = h + h'').  The prism's facet normals then lie within Δϑ/2 of the
+    curve's, and its vertices within R_max·Δϑ/2 of the support point."""
+    probe = system.obj.support(np.linspace(0.0, 2 * math.pi, 4096, endpoint=False))
+    r_max = float(np.max(probe.h + probe.h2))
+    dtheta = 2.0 * math.acos(max(-1.0, 1.0 - settings.curve_error / r_max))
+    return max(16, math.ceil(2 * math.pi / dtheta))
+
+
+def curve_chord_error(system: System, settings: MujocoSettings) -> float:
+    """Largest distance between a smooth object's boundary and its prism (m), measured
+    on a dense sampling of the true curve (0 for disks and polygons)."""
+    obj = system.obj
+    if isinstance(obj, Disk | Polygon):
+        return 0.0
+    (pts,) = object_prisms(system, settings)
+    vt = np.linspace(0.0, 2 * math.pi, 20000, endpoint=False)
+    e = np.stack([np.cos(vt), np.sin(vt)], axis=1)
+    h_true = obj.support(vt).h
+    h_poly = np.max(e @ pts.T, axis=1)
+    return float(np.max(h_true - h_poly))
+
+
+def _add_object(spec, system: System, settings: MujocoSettings) -> None:
+    body = spec.worldbody.add_body(name="object")
+    # The body is never rotated: slide axes live in its frame (stack notes).
+    body.add_joint(name="object_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+    body.add_joint(name="object_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0])
+    body.add_joint(name="object_rot", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
+    _inertial(body, system.obj.m, (0.0, 0.0), system.obj.rho)
+    hz = settings.half_height
+    rgba = [0.2, 0.45, 0.8, 0.8]
+    if isinstance(system.obj, Disk):
+        g = body.add_geom(
+            name="object", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[system.obj.radius, hz, 0]
+        )
+        _contact(g, system, settings, _OBJECT_BITS)
+        g.rgba = rgba
+        return
+    for k, piece in enumerate(object_prisms(system, settings)):
+        name = "object" if k == 0 else f"object_{k}"
+        verts = np.concatenate(
+            [np.c_[piece, np.full(len(piece), -hz)], np.c_[piece, np.full(len(piece), hz)]]
+        )
+        spec.add_mesh(name=f"{name}_mesh", uservert=verts.ravel().tolist())
+        g = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{name}_mesh")
+        _contact(g, system, settings, _OBJECT_BITS)
+        g.rgba = rgba
+
+
+def build_spec(system: System, settings: MujocoSettings | None = None) -> mujoco.MjSpec:
+    """The MjSpec of the hand and object of ``system`` (MJCF via ``spec.to_xml()``)."""
+    settings = settings or MujocoSettings()
+    hand = system.hand
+    spec = mujoco.MjSpec()
+    spec.modelname = "twofinger"
+    spec.compiler.degree = False  # radians everywhere (MuJoCo 4 defaults to degrees)
+    opt = spec.option
+    opt.timestep = settings.timestep
+    opt.integrator = _INTEGRATOR[settings.integrator]
+    opt.cone = _CONE[settings.cone]
+    opt.impratio = settings.impratio
+    opt.noslip_iterations = settings.noslip_iterations
+    opt.gravity = [system.gravity[0], system.gravity[1], 0.0]
+
+    o = palm_joints(hand)
+    l_all, m_all = link_frames(hand, [0.0, 0.0])  # at θ = 0, i.e. qpos = 0
+    _visual(
+        spec.worldbody,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        (0.5 * hand.palm_width, 0.004, 0.004),
+        pos=(0, 0.004, 0),
+    )
+    lengths = hand.contact_lengths
+    for i in (0, 1):
+        s, f = SIDE[i], f"f{i + 1}"
+        u_up, u_lo = s * l_all[i, 0], s * l_all[i, 1]  # from the joint along the link
+        upper = spec.worldbody.add_body(name=f"{f}_upper", pos=[o[i, 0], o[i, 1], 0.0])
+        j = upper.add_joint(name=f"{f}_upper", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, s])
+        j.armature = settings.armature
+        _add_link(
+            upper,
+            LINK_GEOMS[i][0],
+            system,
+            settings,
+            u_up,
+            m_all[i, 0],
+            lengths[0],
+            hand.l_u,
+            hand.m_u,
+            hand.h_u,
+            hand.rho_u,
+        )
+        jp = hand.l_u * u_up
+        lower = upper.add_body(name=f"{f}_lower", pos=[jp[0], jp[1], 0.0])
+        j = lower.add_joint(name=f"{f}_lower", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, s])
+        j.armature = settings.armature
+        _add_link(
+            lower,
+            LINK_GEOMS[i][1],
+            system,
+            settings,
+            u_lo,
+            m_all[i, 1],
+            lengths[1],
+            hand.l_l,
+            hand.m_l,
+            hand.h_l,
+            hand.rho_l,
+        )
+        eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=f"{f}_lower", name2=f"{f}_upper")
+        eq.name = f"{f}_coupling"
+        eq.data[0:5] = [0.0, hand.epsilon, 0.0, 0.0, 0.0]  # lower = ε · upper
+        eq.solref = list(settings.solref_coupling)
+        eq.solimp = list(settings.solimp_coupling)
+        act = spec.add_actuator(
+            name=f"{f}_motor", target=f"{f}_upper", trntype=mujoco.mjtTrn.mjTRN_JOINT
+        )
+        act.gear[0] = 1.0  # generalized force along θ_i: τ_i δθ_i is its virtual work
+    _add_object(spec, system, settings)
+    return spec
+
+
+def build_model(system: System, settings: MujocoSettings | None = None) -> mujoco.MjModel:
+    """Compile :func:`build_spec`."""
+    return build_spec(system, settings).compile()
+
+
+def to_xml(system: System, settings: MujocoSettings | None = None) -> str:
+    """Standalone MJCF text (meshes inline) that MuJoCo loads on its own."""
+    spec = build_spec(system, settings)
+    spec.compile()
+    return spec.to_xml()

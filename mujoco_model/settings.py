@@ -1,0 +1,102 @@
+"""MuJoCo contact and solver settings of a scenario: part of the experiment, recorded
+with every output.  Plain data (no MuJoCo import), validated like the parameters.
+
+The defaults follow shared/notes/stack.md (measured on MuJoCo 4.0): a stiff contact
+(solref time constant 2·dt) and an elliptic cone with a high impratio and noslip
+iterations, which is where sticking stops creeping; a near-exact ε coupling
+(equality solref 2·dt, solimp 0.9999); the Euler integrator, with which a force on
+one of two coupled joints keeps the coupling error smallest.  mujoco_model/README.md
+records the measurements behind them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from analytic.errors import ParameterError
+from analytic.params import spec, validate_fields
+
+INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+CONES = ("pyramidal", "elliptic")
+
+
+@dataclasses.dataclass(frozen=True)
+class MujocoSettings:
+    """Solver and contact settings of the MuJoCo model.
+
+    Attributes:
+        timestep: s.
+        integrator: one of Euler, RK4, implicit, implicitfast.
+        cone: friction cone, pyramidal or elliptic.
+        impratio: ratio of frictional to normal constraint impedance (elliptic cones).
+        noslip_iterations: post-solve iterations that remove slip where sticking.
+        solref_contact, solimp_contact: contact softness (MuJoCo's solref/solimp).
+        solref_coupling, solimp_coupling: softness of the ε joint equalities.
+        link_thickness: thickness of the link boxes behind their contact faces, m.
+        half_height: half of the prisms' extent along z, m (the model is planar).
+        curve_error: largest distance between a smooth object and its prism, m.
+        armature: joint armature on the finger joints, kg m² (0 keeps M exact).
+        contact_gap: detection distance beyond touching (MuJoCo 4's ``gap``), m.
+    """
+
+    timestep: float = spec(1e-4, unit="s", lo=0.0, hi=0.01, lo_open=True, source="stack.md")
+    integrator: str = "Euler"
+    cone: str = "elliptic"
+    impratio: float = spec(10.0, unit="-", lo=1.0, source="stack.md: 10..100 stops creep")
+    noslip_iterations: int = spec(3, unit="-", lo=0, hi=1000, source="stack.md")
+    solref_contact: tuple[float, float] = (2e-4, 1.0)
+    solimp_contact: tuple[float, ...] = (0.99, 0.999, 0.001, 0.5, 2.0)
+    solref_coupling: tuple[float, float] = (2e-4, 1.0)
+    solimp_coupling: tuple[float, ...] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+    link_thickness: float = spec(0.004, unit="m", lo=0.0, lo_open=True, source="model choice")
+    half_height: float = spec(0.01, unit="m", lo=0.0, lo_open=True, source="model choice")
+    curve_error: float = spec(1e-7, unit="m", lo=1e-9, hi=1e-3, source="model choice")
+    armature: float = spec(0.0, unit="kg m^2", lo=0.0, source="model choice")
+    contact_gap: float = spec(
+        1e-3,
+        unit="m",
+        lo=0.0,
+        hi=0.01,
+        source="model choice: contacts are reported (inactive, no force) up to this "
+        "distance, so a touching contact is always in mjData.contact (MuJoCo 4 gap)",
+    )
+
+    def __post_init__(self):
+        validate_fields(self)
+        object.__setattr__(self, "noslip_iterations", int(self.noslip_iterations))
+        if self.integrator not in INTEGRATORS:
+            raise ParameterError(
+                f"MujocoSettings.integrator must be one of {', '.join(INTEGRATORS)}, "
+                f"got {self.integrator!r}"
+            )
+        if self.cone not in CONES:
+            raise ParameterError(
+                f"MujocoSettings.cone must be one of {', '.join(CONES)}, got {self.cone!r}"
+            )
+        for name, n in (
+            ("solref_contact", 2),
+            ("solref_coupling", 2),
+            ("solimp_contact", 5),
+            ("solimp_coupling", 5),
+        ):
+            value = tuple(float(x) for x in getattr(self, name))
+            if len(value) != n:
+                raise ParameterError(f"MujocoSettings.{name} must be {n} numbers, got {value}")
+            object.__setattr__(self, name, value)
+        for name in ("solref_contact", "solref_coupling"):
+            tc, damp = getattr(self, name)
+            # MuJoCo clamps a time constant below 2·dt (refsafe); a stiffer request would
+            # silently not be what the user asked for.
+            if tc > 0 and tc < 2.0 * self.timestep * (1 - 1e-12):
+                raise ParameterError(
+                    f"MujocoSettings.{name}[0] = {tc:g} s is below MuJoCo's safe limit "
+                    f"2·timestep = {2 * self.timestep:g} s (it would be clamped)"
+                )
+            if not damp > 0:
+                raise ParameterError(f"MujocoSettings.{name}[1] (damping ratio) must be > 0")
+        for name in ("solimp_contact", "solimp_coupling"):
+            d0, d1 = getattr(self, name)[:2]
+            if not (0 < d0 < 1 and 0 < d1 < 1):
+                raise ParameterError(
+                    f"MujocoSettings.{name}: dmin and dmax must be in (0, 1), got {d0}, {d1}"
+                )

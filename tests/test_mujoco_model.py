@@ -1,0 +1,212 @@
+"""The MuJoCo model against the analytic one at sampled states, before any trajectory.
+
+Oracles: MuJoCo's own inertia matrix (``mj_fullM``) and bias forces (``qfrc_bias``)
+reduced along the coupling direction w = [1, ε] must equal the corrected M(θ), C(θ)θ̇²
+and N(θ) of eq. (45); contact geometry reported by MuJoCo at the analytic IK start
+must be the analytic one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from analytic import dynamics, ik
+from compare import scenario
+from mujoco_model.build import build_model, build_spec, prism_samples, to_xml
+from mujoco_model.plant import Indices, finger_contacts, set_state
+from mujoco_model.settings import MujocoSettings
+
+#: MuJoCo's composite-rigid-body algorithm and our closed forms agree to rounding; the
+#: relative error seen is ≤ 2e-14.  1e-9 is the issue's bar.
+DYNAMICS_RTOL = 1e-9
+
+#: A touching contact's distance as MuJoCo computes it: 0 up to its collision
+#: routines' rounding (seen ≤ 2.3e-7 m for the ellipse's 1e-7 m prism), within a µm.
+CONTACT_DIST = 1e-6
+
+#: Direction of a mesh edge: float32 vertices (6e-8 relative, ~2e-9 m on these objects)
+#: over edges ≥ 1 cm turn it by ≤ ~4e-7 rad.
+MESH_ANGLE = 1e-6
+
+NAMES = scenario.builtin_names()
+
+
+def _reduced(model, data, ix, f, eps):
+    w = np.zeros(model.nv)
+    w[ix.dof[f"{f}_upper"]], w[ix.dof[f"{f}_lower"]] = 1.0, eps
+    return w
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_reduced_inertia_bias_and_coriolis_equal_the_analytic(name):
+    """[1, ε] M_mj [1, ε]ᵀ = M(θ); [1, ε]·qfrc_bias(θ̇ = 0) = N(θ); and with θ̇,
+    [1, ε]·(qfrc_bias(θ̇) − qfrc_bias(0)) = C(θ) θ̇² — at 100 seeded configurations."""
+    scn = scenario.load(name)
+    hand, eps = scn.system.hand, scn.system.hand.epsilon
+    model = build_model(scn.system, scn.mujoco)
+    data = mujoco.MjData(model)
+    ix = Indices.of(model)
+    rng = np.random.default_rng(71)
+    M = np.zeros((model.nv, model.nv))
+    for _ in range(100):
+        theta = rng.uniform(*hand.theta_range, size=2)
+        dtheta = rng.normal(size=2) * 3.0
+        set_state(model, data, eps, theta, (0.0, 0.0), (0.0, -0.5), 0.0)  # object far away
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, M, data.qM) if hasattr(data, "qM") else mujoco.mj_fullM(
+            model, data, M
+        )
+        bias0 = data.qfrc_bias.copy()
+        set_state(model, data, eps, theta, dtheta, (0.0, -0.5), 0.0)
+        mujoco.mj_forward(model, data)
+        bias = data.qfrc_bias.copy()
+        Ma = dynamics.mass(hand, theta)
+        Na = dynamics.gravity_torque(hand, theta, scn.system.g)
+        Ca = dynamics.coriolis(hand, theta) * dtheta**2
+        for i, f in enumerate(("f1", "f2")):
+            w = _reduced(model, data, ix, f, eps)
+            assert w @ M @ w == pytest.approx(Ma[i], rel=DYNAMICS_RTOL)
+            scale = abs(Na[i]) + Ma[i] * 9.81
+            assert abs(w @ bias0 - Na[i]) <= DYNAMICS_RTOL * scale
+            assert abs(w @ (bias - bias0) - Ca[i]) <= DYNAMICS_RTOL * (abs(Ca[i]) + scale)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_object_mass_and_inertia_are_the_analytic(name):
+    scn = scenario.load(name)
+    model = build_model(scn.system, scn.mujoco)
+    body = model.body("object")
+    assert body.mass[0] == pytest.approx(scn.system.obj.m, rel=1e-15)
+    assert body.inertia[2] == pytest.approx(scn.system.obj.rho, rel=1e-15)
+    np.testing.assert_allclose(body.ipos, 0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_contacts_at_the_analytic_start(name):
+    """Object placed by IK at (c_0, ψ_0): MuJoCo reports the analytic link, a distance
+    within a µm of zero, the contact point p_i and a normal along m̂_i.
+
+    Smooth shapes are prisms whose facet normals lie within Δϑ/2 of the curve's
+    (mujoco_model.build.prism_samples): the normal may be off by that angle and the
+    point by R_max Δϑ/2.  At a polygon vertex whose neighbouring edge is nearly flush
+    with the link, MuJoCo may report that edge's normal instead of the link's — the
+    test then accepts either, as both are normals of the pair.  Mesh vertices are
+    float32 in MuJoCo (relative rounding 6e-8): polygon points agree to 1e-8 m and
+    edge normals to MESH_ANGLE.
+    """
+    scn = scenario.load(name)
+    system = scn.system
+    model = build_model(system, scn.mujoco)
+    data = mujoco.MjData(model)
+    sol = ik.solve(system, scn.task.c0, scn.task.psi0)
+    geom = sol.geometry
+    set_state(model, data, system.hand.epsilon, sol.theta, (0, 0), scn.task.c0, scn.task.psi0)
+    mujoco.mj_forward(model, data)
+    fc = finger_contacts(model, data)
+    obj = system.obj
+    if hasattr(obj, "z"):
+        angle_tol, point_tol = 1e-9, 1e-8
+    elif type(obj).__name__ == "Disk":
+        angle_tol, point_tol = 1e-9, 1e-8
+    else:
+        dth = 2 * math.pi / prism_samples(system, scn.mujoco)
+        r_max = float(
+            np.max(
+                obj.support(np.linspace(0, 2 * np.pi, 4096)).h
+                + obj.support(np.linspace(0, 2 * np.pi, 4096)).h2
+            )
+        )
+        angle_tol, point_tol = 0.5 * dth, r_max * 0.5 * dth
+    for i in (0, 1):
+        assert fc[i].link == int(sol.hyp.links[i]), f"finger {i + 1}: wrong link"
+        assert abs(fc[i].dist) <= CONTACT_DIST
+        assert np.linalg.norm(fc[i].point - geom.p[i]) <= point_tol
+        normals = [geom.fr.mhat[i]]
+        if hasattr(obj, "z"):
+            z, k = obj.z, sol.hyp.vertices[i]
+            c, s = math.cos(scn.task.psi0), math.sin(scn.task.psi0)
+            for nb in ((k - 1) % len(z), (k + 1) % len(z)):
+                e = z[nb] - z[k]
+                e = np.array([c * e[0] - s * e[1], s * e[0] + c * e[1]])
+                n = np.array([-e[1], e[0]]) / np.linalg.norm(e)
+                normals.append(n if n @ geom.fr.mhat[i] > 0 else -n)
+        angles = [math.acos(min(1.0, abs(float(fc[i].normal @ n)))) for n in normals]
+        assert angles[0] <= angle_tol or min(angles[1:], default=9) <= MESH_ANGLE, angles
+
+
+def test_concave_object_does_not_collide_with_its_hull():
+    """A probe sphere in the 6-gon's notch (inside the hull, outside the polygon)
+    touches nothing; the same probe inside the polygon penetrates (control)."""
+    scn = scenario.load("paper-hexagon")
+    z = np.asarray(scn.system.obj.z)
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(z)
+    reflex = next(k for k in range(len(z)) if k not in hull.vertices)
+    inward = np.mean(z[hull.vertices], axis=0) - z[reflex]
+    notch = z[reflex] - 2e-3 * inward / np.linalg.norm(inward)  # just outside, in the notch
+    inside = z[reflex] + 3e-3 * inward / np.linalg.norm(inward)
+    for where, expect_contact in ((notch, False), (inside, True)):
+        spec = build_spec(scn.system, scn.mujoco)
+        probe = spec.worldbody.add_body(name="probe", pos=[where[0], where[1], 0.0])
+        g = probe.add_geom(name="probe", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[5e-4, 0, 0])
+        g.contype, g.conaffinity = 0, 1
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        set_state(model, data, scn.system.hand.epsilon, (1.5, 1.5), (0, 0), (0, 0), 0.0)
+        mujoco.mj_forward(model, data)
+        pid = model.geom("probe").id
+        dists = [c.dist for c in data.contact[: data.ncon] if pid in (c.geom1, c.geom2)]
+        assert (min(dists, default=1.0) < 0) == expect_contact, (where, dists)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_one_second_under_random_torques_without_warnings(name):
+    scn = scenario.load(name)
+    system = scn.system
+    model = build_model(system, scn.mujoco)
+    data = mujoco.MjData(model)
+    sol = ik.solve(system, scn.task.c0, scn.task.psi0)
+    set_state(model, data, system.hand.epsilon, sol.theta, (0, 0), scn.task.c0, scn.task.psi0)
+    rng = np.random.default_rng(72)
+    amp, freq, phase = rng.uniform(0.1, 0.5, 2), rng.uniform(0.5, 3, 2), rng.uniform(0, 6, 2)
+    steps = round(1.0 / model.opt.timestep)
+    for k in range(steps):
+        t = k * model.opt.timestep
+        data.ctrl[:] = amp * np.sin(2 * np.pi * freq * t + phase)
+        mujoco.mj_step(model, data)
+    warnings = {
+        mujoco.mjtWarning(w).name: data.warning[w].number
+        for w in range(len(data.warning))
+        if data.warning[w].number
+    }
+    assert not warnings, warnings
+    assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_exported_mjcf_loads_on_its_own(name, tmp_path):
+    """The standalone MJCF reloads; MuJoCo's writer keeps 6 significant digits, so the
+    reloaded inertia matches the built one to ~1e-6, not to rounding."""
+    scn = scenario.load(name)
+    path = tmp_path / "m.xml"
+    path.write_text(to_xml(scn.system, scn.mujoco))
+    loaded = mujoco.MjModel.from_xml_path(str(path))
+    built = build_model(scn.system, scn.mujoco)
+    assert loaded.nq == built.nq == 7 and loaded.nu == 2 and loaded.neq == 2
+    for n in ("f1_upper", "f1_lower", "object"):
+        assert loaded.body(n).mass[0] == pytest.approx(built.body(n).mass[0], rel=1e-5)
+    assert loaded.opt.timestep == built.opt.timestep == scn.mujoco.timestep
+
+
+def test_settings_reject_a_solref_below_the_safe_limit():
+    from analytic.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="safe limit"):
+        MujocoSettings(timestep=1e-4, solref_contact=(1e-4, 1.0))
+    with pytest.raises(ParameterError, match="integrator"):
+        MujocoSettings(integrator="leapfrog")
