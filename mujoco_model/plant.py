@@ -1,7 +1,10 @@
-"""The MuJoCo plant: map the paper's state to qpos/qvel and read the contacts back.
+"""The MuJoCo plant: the paper's state in and out, stepping, and contact readings.
 
 State mapping: the finger joints are ``(θ_i, εθ_i)`` and their rates; the object's
-joints are ``(c_x, c_y, ψ)`` and ``(v_x, v_y, ψ̇)``.
+joints are ``(c_x, c_y, ψ)`` and ``(v_x, v_y, ψ̇)``.  Contact forces are reported as
+the force *on the object* in the link's (l̂_i, m̂_i) frame of the paper, like the
+analytic ``f_il, f_im``; slip is ``(v_object − v_link)·l̂_i`` at the contact point, as in
+the analytic (16)–(17).
 """
 
 from __future__ import annotations
@@ -11,7 +14,15 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from mujoco_model.build import JOINTS, LINK_GEOMS
+from analytic.errors import TwofingerError
+from analytic.kinematics import link_frames
+from analytic.system import System
+from mujoco_model.build import JOINTS, LINK_GEOMS, build_model
+from mujoco_model.settings import MujocoSettings
+
+
+class PlantError(TwofingerError):
+    """A MuJoCo warning or a non-finite state during a run (message has the time)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -22,16 +33,19 @@ class Indices:
     dof: dict
     link_geoms: tuple  # ((f1 upper, f1 lower), (f2 upper, f2 lower)) geom ids
     object_geoms: frozenset
+    link_bodies: tuple  # ((f1 upper, f1 lower), (f2 upper, f2 lower)) body ids
+    object_body: int
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> Indices:
         qpos = {n: int(model.joint(n).qposadr[0]) for n in JOINTS}
         dof = {n: int(model.joint(n).dofadr[0]) for n in JOINTS}
         links = tuple(tuple(model.geom(n).id for n in pair) for pair in LINK_GEOMS)
+        bodies = tuple(tuple(int(model.geom_bodyid[g]) for g in pair) for pair in links)
         obj = frozenset(
             g for g in range(model.ngeom) if (model.geom(g).name or "").startswith("object")
         )
-        return cls(qpos, dof, links, obj)
+        return cls(qpos, dof, links, obj, bodies, int(model.body("object").id))
 
 
 def set_state(model, data, epsilon: float, theta, dtheta, c, psi, v=(0.0, 0.0), dpsi=0.0):
@@ -53,7 +67,7 @@ def set_state(model, data, epsilon: float, theta, dtheta, c, psi, v=(0.0, 0.0), 
 
 @dataclasses.dataclass(frozen=True)
 class FingerContact:
-    """The contact of one finger as MuJoCo sees it (grouped over its z points).
+    """The geometric contact of one finger (grouped over its points along z).
 
     Attributes:
         link: 0 upper, 1 lower, or None without contact.
@@ -70,28 +84,301 @@ class FingerContact:
     count: int
 
 
+def _finger_rows(model, data, ix: Indices, i: int) -> dict:
+    """{link: [(contact index, dist, pos (2,), normal link→object (2,), sign)]}."""
+    rows: dict = {}
+    for k in range(data.ncon):
+        c = data.contact[k]
+        g1, g2 = int(c.geom1), int(c.geom2)
+        for link, gid in enumerate(ix.link_geoms[i]):
+            if gid in (g1, g2) and (g1 in ix.object_geoms or g2 in ix.object_geoms):
+                sign = 1.0 if g1 == gid else -1.0  # frame normal points geom1 → geom2
+                n = sign * np.array(c.frame[:2])
+                rows.setdefault(link, []).append((k, float(c.dist), np.array(c.pos[:2]), n, sign))
+    return rows
+
+
 def finger_contacts(model, data) -> list[FingerContact]:
     """Per finger, its closest link–object contact (after mj_forward or mj_step)."""
     ix = Indices.of(model)
     out = []
     for i in (0, 1):
-        best = {}
-        for c in data.contact[: data.ncon]:
-            g1, g2 = int(c.geom1), int(c.geom2)
-            for link, gid in enumerate(ix.link_geoms[i]):
-                if {g1, g2} & {gid} and {g1, g2} & ix.object_geoms:
-                    n = np.array(c.frame[:2])  # geom1 → geom2
-                    if g1 != gid:
-                        n = -n
-                    best.setdefault(link, []).append((float(c.dist), np.array(c.pos[:2]), n))
-        if not best:
+        rows = _finger_rows(model, data, ix, i)
+        if not rows:
             out.append(FingerContact(None, np.full(2, np.nan), np.full(2, np.nan), np.inf, 0))
             continue
-        link = min(best, key=lambda k: min(d for d, _, _ in best[k]))
-        rows = best[link]
-        dmin = min(d for d, _, _ in rows)
-        near = [r for r in rows if r[0] <= dmin + 1e-9]
-        point = np.mean([p for _, p, _ in near], axis=0)
-        normal = np.mean([n for _, _, n in near], axis=0)
+        link = min(rows, key=lambda k: min(r[1] for r in rows[k]))
+        dmin = min(r[1] for r in rows[link])
+        near = [r for r in rows[link] if r[1] <= dmin + 1e-9]
+        point = np.mean([r[2] for r in near], axis=0)
+        normal = np.mean([r[3] for r in near], axis=0)
         out.append(FingerContact(link, point, normal / np.linalg.norm(normal), dmin, len(near)))
     return out
+
+
+@dataclasses.dataclass(frozen=True)
+class ModeThresholds:
+    """How a MuJoCo contact reading becomes a mode (stick / slide+ / slide− / none).
+
+    A finger is ``none`` without an active contact pushing with more than
+    ``min_normal_force`` (N).  Otherwise it sticks while its slip speed is below
+    ``stick_speed`` (m/s) — MuJoCo's sticking creeps at µm/s with the default settings
+    (mujoco_model/README.md), sliding is orders faster — and slides (σ = −sign(slip))
+    above it.  Single-step flicker is left to the comparison's filters.
+    """
+
+    stick_speed: float = 1e-3
+    min_normal_force: float = 1e-6
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactReading:
+    """One finger's contact as MuJoCo solved it.
+
+    Attributes:
+        link: 0 upper, 1 lower, None.
+        point: (2,) contact point (force-weighted over the finger's active contacts), m.
+        normal: (2,) unit normal link → object (MuJoCo's).
+        f_l, f_m: force on the object in the paper's (l̂_i, m̂_i) frame, N.
+        slip: (v_object − v_link)·l̂_i at the point, m/s.
+        penetration: max(0, −dist), m.
+        dist: signed distance of the closest contact point, m.
+        mode: "stick", "slide+", "slide-" or "none".
+        cone_violation: max(0, |f_l| − μ f_m), N (the elliptic cone allows none).
+        force_at_distance: normal force carried at positive distance, N.
+        signorini: f_m · dist, N m (0 for an ideal contact).
+    """
+
+    link: int | None
+    point: np.ndarray
+    normal: np.ndarray
+    f_l: float
+    f_m: float
+    slip: float
+    penetration: float
+    dist: float
+    mode: str
+    cone_violation: float
+    force_at_distance: float
+    signorini: float
+
+
+@dataclasses.dataclass(frozen=True)
+class PlantState:
+    """The paper's state read from MuJoCo, plus the coupling residuals."""
+
+    t: float
+    theta: np.ndarray  # (2,) upper joint angles, rad
+    dtheta: np.ndarray  # (2,) rad/s
+    c: np.ndarray  # (2,) m
+    v: np.ndarray  # (2,) m/s
+    psi: float
+    dpsi: float
+    coupling: np.ndarray  # (2,) q_lower − ε q_upper, rad
+
+
+class Plant:
+    """The MuJoCo model of a scenario's system, with the paper's state and readings."""
+
+    def __init__(
+        self,
+        system: System,
+        settings: MujocoSettings | None = None,
+        thresholds: ModeThresholds | None = None,
+    ):
+        self.system = system
+        self.settings = settings or MujocoSettings()
+        self.thresholds = thresholds or ModeThresholds()
+        self.model = build_model(system, self.settings)
+        self.data = mujoco.MjData(self.model)
+        self.ix = Indices.of(self.model)
+        self._jacp = np.zeros((3, self.model.nv))
+        self._f6 = np.zeros(6)
+        self._warnings = np.zeros(len(self.data.warning), dtype=int)
+
+    # -------------------------------------------------------------------- state
+    def set_state(self, theta, dtheta, c, psi, v=(0.0, 0.0), dpsi=0.0, t: float = 0.0):
+        """Set the paper's state (the finger's lower joints exactly coupled) and forward."""
+        set_state(self.model, self.data, self.system.hand.epsilon, theta, dtheta, c, psi, v, dpsi)
+        self.data.time = t
+        mujoco.mj_forward(self.model, self.data)
+
+    def state(self) -> PlantState:
+        q, dq, ix = self.data.qpos, self.data.qvel, self.ix
+        eps = self.system.hand.epsilon
+        theta = np.array([q[ix.qpos["f1_upper"]], q[ix.qpos["f2_upper"]]])
+        lower = np.array([q[ix.qpos["f1_lower"]], q[ix.qpos["f2_lower"]]])
+        return PlantState(
+            float(self.data.time),
+            theta,
+            np.array([dq[ix.dof["f1_upper"]], dq[ix.dof["f2_upper"]]]),
+            np.array([q[ix.qpos["object_x"]], q[ix.qpos["object_y"]]]),
+            np.array([dq[ix.dof["object_x"]], dq[ix.dof["object_y"]]]),
+            float(q[ix.qpos["object_rot"]]),
+            float(dq[ix.dof["object_rot"]]),
+            lower - eps * theta,
+        )
+
+    # -------------------------------------------------------------------- stepping
+    def step(self, tau, n: int = 1) -> None:
+        """Apply joint torques τ (N m) for ``n`` steps.
+
+        Raises:
+            PlantError: a MuJoCo warning was raised or the state is not finite; the
+                message names the warning and the time.
+        """
+        self.data.ctrl[:] = tau
+        for _ in range(n):
+            t = self.data.time
+            mujoco.mj_step(self.model, self.data)
+            if self.data.time < t:  # MuJoCo reset the unstable state: report when it was
+                self._check(t)
+        self._check(self.data.time)
+
+    def _check(self, t: float) -> None:
+        counts = np.array([w.number for w in self.data.warning])
+        new = np.nonzero(counts > self._warnings)[0]
+        self._warnings = counts
+        t = float(t)
+        if new.size:
+            names = ", ".join(mujoco.mjtWarning(int(k)).name for k in new)
+            raise PlantError(f"MuJoCo warning {names} at t = {t:.6g} s")
+        if not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
+            raise PlantError(f"MuJoCo state became non-finite at t = {t:.6g} s")
+
+    # -------------------------------------------------------------------- contacts
+    def _point_velocity(self, body: int, point) -> np.ndarray:
+        mujoco.mj_jac(
+            self.model, self.data, self._jacp, None, np.array([point[0], point[1], 0.0]), body
+        )
+        return (self._jacp @ self.data.qvel)[:2]
+
+    def contacts(self) -> list[ContactReading]:
+        """Both fingers' contacts as MuJoCo solved them (valid after mj_step or forward:
+        MuJoCo's contact data belongs to the state before the last integration)."""
+        m, d, ix = self.model, self.data, self.ix
+        theta = self.state().theta
+        l_all, m_all = link_frames(self.system.hand, theta)
+        mu = self.system.mu
+        out = []
+        for i in (0, 1):
+            rows = _finger_rows(m, d, ix, i)
+            if not rows:
+                out.append(_none())
+                continue
+            link = min(rows, key=lambda k: min(r[1] for r in rows[k]))
+            force = np.zeros(2)
+            weighted = np.zeros(2)
+            fn_total, dist_min, normals, at_distance, signorini = 0.0, np.inf, [], 0.0, 0.0
+            for k, dist, pos, n, sign in rows[link]:
+                dist_min = min(dist_min, dist)
+                normals.append(n)
+                if d.contact[k].efc_address < 0:
+                    continue  # within the gap: reported, no force
+                mujoco.mj_contactForce(m, d, k, self._f6)
+                frame = np.array(d.contact[k].frame).reshape(3, 3)
+                f_world = sign * (frame.T @ self._f6[:3])[:2]  # on the object
+                force += f_world
+                fn = float(self._f6[0])
+                fn_total += fn
+                weighted += fn * pos
+                if dist > 0:
+                    at_distance += fn
+                signorini += fn * dist
+            lh, mh = l_all[i, link], m_all[i, link]
+            f_l, f_m = float(force @ lh), float(force @ mh)
+            point = weighted / fn_total if fn_total > 0 else np.mean([r[2] for r in rows[link]], 0)
+            normal = np.mean(normals, axis=0)
+            normal /= np.linalg.norm(normal)
+            slip = float(
+                (
+                    self._point_velocity(ix.object_body, point)
+                    - self._point_velocity(ix.link_bodies[i][link], point)
+                )
+                @ lh
+            )
+            out.append(
+                ContactReading(
+                    link,
+                    point,
+                    normal,
+                    f_l,
+                    f_m,
+                    slip,
+                    max(0.0, -dist_min),
+                    dist_min,
+                    self._mode(f_m, slip),
+                    max(0.0, abs(f_l) - mu * f_m),
+                    at_distance,
+                    signorini,
+                )
+            )
+        return out
+
+    def _mode(self, f_m: float, slip: float) -> str:
+        th = self.thresholds
+        if not f_m > th.min_normal_force:
+            return "none"
+        if abs(slip) <= th.stick_speed:
+            return "stick"
+        return "slide-" if slip > 0 else "slide+"  # σ = −sign(slip), §IV-A
+
+    # -------------------------------------------------------------------- manifest
+    def manifest(self) -> dict:
+        """Every MuJoCo option and contact parameter in effect (attach to outputs)."""
+        return manifest(self.model, self.settings)
+
+
+def _none() -> ContactReading:
+    nan2 = np.full(2, np.nan)
+    return ContactReading(None, nan2, nan2, 0.0, 0.0, 0.0, 0.0, np.inf, "none", 0.0, 0.0, 0.0)
+
+
+def manifest(model: mujoco.MjModel, settings: MujocoSettings) -> dict:
+    """Options, per-geom contact parameters, equalities and versions of a compiled model."""
+    opt = model.opt
+    geoms = {}
+    for g in range(model.ngeom):
+        name = model.geom(g).name
+        if not name or model.geom_contype[g] == model.geom_conaffinity[g] == 0:
+            continue
+        geoms[name] = {
+            "type": mujoco.mjtGeom(int(model.geom_type[g])).name,
+            "friction": model.geom_friction[g].tolist(),
+            "solref": model.geom_solref[g].tolist(),
+            "solimp": model.geom_solimp[g].tolist(),
+            "margin": float(model.geom_margin[g]),
+            "gap": float(model.geom_gap[g]),
+            "condim": int(model.geom_condim[g]),
+            "contype": int(model.geom_contype[g]),
+            "conaffinity": int(model.geom_conaffinity[g]),
+        }
+    eqs = {
+        model.eq(k).name: {
+            "polycoef": model.eq_data[k][:5].tolist(),
+            "solref": model.eq_solref[k].tolist(),
+            "solimp": model.eq_solimp[k].tolist(),
+        }
+        for k in range(model.neq)
+    }
+    return {
+        "mujoco_version": mujoco.__version__,
+        "settings": dataclasses.asdict(settings),
+        "option": {
+            "timestep": opt.timestep,
+            "integrator": mujoco.mjtIntegrator(opt.integrator).name,
+            "cone": mujoco.mjtCone(opt.cone).name,
+            "solver": mujoco.mjtSolver(opt.solver).name,
+            "impratio": opt.impratio,
+            "iterations": opt.iterations,
+            "tolerance": opt.tolerance,
+            "noslip_iterations": opt.noslip_iterations,
+            "noslip_tolerance": opt.noslip_tolerance,
+            "gravity": opt.gravity.tolist(),
+            "disableflags": int(opt.disableflags),
+            "enableflags": int(opt.enableflags),
+        },
+        "geoms": geoms,
+        "equalities": eqs,
+        "armature": {n: float(model.dof_armature[model.joint(n).dofadr[0]]) for n in JOINTS[:4]},
+    }

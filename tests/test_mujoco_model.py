@@ -210,3 +210,43 @@ def test_settings_reject_a_solref_below_the_safe_limit():
         MujocoSettings(timestep=1e-4, solref_contact=(1e-4, 1.0))
     with pytest.raises(ParameterError, match="integrator"):
         MujocoSettings(integrator="leapfrog")
+
+
+def test_plant_state_round_trip_and_readings():
+    """set_state → state() returns the paper's state; a squeezed disk sticks with the
+    forces pushing, inside the elliptic cone, and no force at positive distance."""
+    from mujoco_model.plant import Plant
+
+    scn = scenario.load("paper-disk")
+    plant = Plant(scn.system, scn.mujoco)
+    sol = ik.solve(scn.system, scn.task.c0, scn.task.psi0)
+    plant.set_state(sol.theta, (0.1, -0.2), scn.task.c0, 0.3, v=(0.01, 0.02), dpsi=0.5)
+    st = plant.state()
+    np.testing.assert_allclose(st.theta, sol.theta, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(st.dtheta, (0.1, -0.2), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(st.c, scn.task.c0, rtol=0, atol=1e-15)
+    assert (st.psi, st.dpsi) == (0.3, 0.5)
+    np.testing.assert_allclose(st.coupling, 0.0, atol=1e-15)
+    plant.set_state(sol.theta, (0, 0), scn.task.c0, scn.task.psi0)
+    plant.step([0.35, 0.37], n=2000)  # 0.2 s of a squeeze
+    for r in plant.contacts():
+        assert r.link == 1 and r.mode == "stick"
+        assert r.f_m > 1.0 and r.cone_violation == 0.0 and r.force_at_distance == 0.0
+        assert r.penetration < 1e-6
+    assert np.all(np.abs(plant.state().coupling) < 1e-6)
+    man = plant.manifest()
+    assert man["option"]["cone"] == "mjCONE_ELLIPTIC" and "f1_lower_link" in man["geoms"]
+    assert man["equalities"]["f1_coupling"]["polycoef"][1] == scn.system.hand.epsilon
+
+
+def test_plant_reports_a_mujoco_warning_with_its_time():
+    from mujoco_model.plant import Plant, PlantError
+
+    scn = scenario.load("paper-disk")
+    plant = Plant(scn.system, scn.mujoco)
+    sol = ik.solve(scn.system, scn.task.c0, scn.task.psi0)
+    plant.set_state(sol.theta, (0, 0), scn.task.c0, scn.task.psi0)
+    plant.step([0.3, 0.3], n=10)
+    plant.data.qvel[0] = np.nan  # a diverging state
+    with pytest.raises(PlantError, match=r"mjWARN_BADQVEL at t = 0\.001"):
+        plant.step([0.3, 0.3])
