@@ -36,6 +36,22 @@ LINK_GEOMS = (("f1_upper_link", "f1_lower_link"), ("f2_upper_link", "f2_lower_li
 _LINK_BITS = (0, 1)
 _OBJECT_BITS = (1, 0)
 
+#: Contact sensors, one per link (body1 = link, body2 = object, so normals point from
+#: the link into the object): data "found force dist pos normal tangent linvel"
+#: (bitfield 251), reduce "mindist", 4 slots (a box face meets a prism at two z points
+#: per vertex; an edge flush with the link gives four).  A slot's 17 numbers:
+SENSOR_SLOT = {
+    "found": 0,
+    "force": slice(1, 4),
+    "dist": 4,
+    "pos": slice(5, 8),
+    "normal": slice(8, 11),
+    "tangent": slice(11, 14),
+    "linvel": slice(14, 17),
+}
+SENSOR_SLOTS = 4
+_SENSOR_DATA, _SENSOR_MINDIST = 251, 1
+
 _INTEGRATOR = {
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
     "RK4": mujoco.mjtIntegrator.mjINT_RK4,
@@ -260,6 +276,17 @@ def build_spec(system: System, settings: MujocoSettings | None = None) -> mujoco
         )
         act.gear[0] = 1.0  # generalized force along θ_i: τ_i δθ_i is its virtual work
     _add_object(spec, system, settings)
+    for i in (0, 1):
+        for link in ("upper", "lower"):
+            sen = spec.add_sensor(
+                name=f"f{i + 1}_{link}_contact",
+                type=mujoco.mjtSensor.mjSENS_CONTACT,
+                objtype=mujoco.mjtObj.mjOBJ_BODY,
+                objname=f"f{i + 1}_{link}",
+                reftype=mujoco.mjtObj.mjOBJ_BODY,
+                refname="object",
+            )
+            sen.intprm[0:3] = [_SENSOR_DATA, _SENSOR_MINDIST, SENSOR_SLOTS]
     return spec
 
 

@@ -15,9 +15,8 @@ import mujoco
 import numpy as np
 
 from analytic.errors import TwofingerError
-from analytic.kinematics import link_frames
 from analytic.system import System
-from mujoco_model.build import JOINTS, LINK_GEOMS, build_model
+from mujoco_model.build import JOINTS, LINK_GEOMS, SENSOR_SLOT, SENSOR_SLOTS, build_model
 from mujoco_model.settings import MujocoSettings
 
 
@@ -192,8 +191,6 @@ class Plant:
         self.model = build_model(system, self.settings)
         self.data = mujoco.MjData(self.model)
         self.ix = Indices.of(self.model)
-        self._jacp = np.zeros((3, self.model.nv))
-        self._f6 = np.zeros(6)
         self._warnings = np.zeros(len(self.data.warning), dtype=int)
 
     # -------------------------------------------------------------------- state
@@ -247,72 +244,63 @@ class Plant:
             raise PlantError(f"MuJoCo state became non-finite at t = {t:.6g} s")
 
     # -------------------------------------------------------------------- contacts
-    def _point_velocity(self, body: int, point) -> np.ndarray:
-        mujoco.mj_jac(
-            self.model, self.data, self._jacp, None, np.array([point[0], point[1], 0.0]), body
-        )
-        return (self._jacp @ self.data.qvel)[:2]
-
     def contacts(self) -> list[ContactReading]:
-        """Both fingers' contacts as MuJoCo solved them (valid after mj_step or forward:
-        MuJoCo's contact data belongs to the state before the last integration)."""
+        """Both fingers' contacts as MuJoCo solved them, from the contact sensors.
+
+        After ``mj_step`` they describe the state *before* that step's integration
+        (MuJoCo computes contacts and forces, then integrates).
+        """
+        r = decode_contacts(
+            self.data.sensordata[None], self.state().theta[None], self.system, self.thresholds
+        )
+        return [
+            ContactReading(
+                None if r["link"][0, i] < 0 else int(r["link"][0, i]),
+                r["point"][0, i],
+                r["normal"][0, i],
+                float(r["f_l"][0, i]),
+                float(r["f_m"][0, i]),
+                float(r["slip"][0, i]),
+                float(r["penetration"][0, i]),
+                float(r["dist"][0, i]),
+                str(r["mode"][0, i]),
+                float(r["cone_violation"][0, i]),
+                float(r["force_at_distance"][0, i]),
+                float(r["signorini"][0, i]),
+            )
+            for i in (0, 1)
+        ]
+
+    def run(self, ctrl) -> dict:
+        """Step with ``ctrl`` (nstep, 2) N m from the current state, recording the state
+        and the contact sensors every step; the readings are decoded once, vectorized.
+
+        Returns arrays over the steps: ``t`` (time after each step), ``qpos``, ``qvel``,
+        and the contact readings of :func:`decode_contacts` for the state *before* each
+        step's integration (when MuJoCo computed them).
+
+        Raises:
+            PlantError: a MuJoCo warning or a reset of a diverging state, with its time.
+        """
+        ctrl = np.asarray(ctrl, dtype=float).reshape(-1, 2)
         m, d, ix = self.model, self.data, self.ix
-        theta = self.state().theta
-        l_all, m_all = link_frames(self.system.hand, theta)
-        mu = self.system.mu
-        out = []
-        for i in (0, 1):
-            rows = _finger_rows(m, d, ix, i)
-            if not rows:
-                out.append(_none())
-                continue
-            link = min(rows, key=lambda k: min(r[1] for r in rows[k]))
-            force = np.zeros(2)
-            weighted = np.zeros(2)
-            fn_total, dist_min, normals, at_distance, signorini = 0.0, np.inf, [], 0.0, 0.0
-            for k, dist, pos, n, sign in rows[link]:
-                dist_min = min(dist_min, dist)
-                normals.append(n)
-                if d.contact[k].efc_address < 0:
-                    continue  # within the gap: reported, no force
-                mujoco.mj_contactForce(m, d, k, self._f6)
-                frame = np.array(d.contact[k].frame).reshape(3, 3)
-                f_world = sign * (frame.T @ self._f6[:3])[:2]  # on the object
-                force += f_world
-                fn = float(self._f6[0])
-                fn_total += fn
-                weighted += fn * pos
-                if dist > 0:
-                    at_distance += fn
-                signorini += fn * dist
-            lh, mh = l_all[i, link], m_all[i, link]
-            f_l, f_m = float(force @ lh), float(force @ mh)
-            point = weighted / fn_total if fn_total > 0 else np.mean([r[2] for r in rows[link]], 0)
-            normal = np.mean(normals, axis=0)
-            normal /= np.linalg.norm(normal)
-            slip = float(
-                (
-                    self._point_velocity(ix.object_body, point)
-                    - self._point_velocity(ix.link_bodies[i][link], point)
-                )
-                @ lh
-            )
-            out.append(
-                ContactReading(
-                    link,
-                    point,
-                    normal,
-                    f_l,
-                    f_m,
-                    slip,
-                    max(0.0, -dist_min),
-                    dist_min,
-                    self._mode(f_m, slip),
-                    max(0.0, abs(f_l) - mu * f_m),
-                    at_distance,
-                    signorini,
-                )
-            )
+        n = len(ctrl)
+        ups = [ix.qpos["f1_upper"], ix.qpos["f2_upper"]]
+        t = np.empty(n)
+        qpos, qvel = np.empty((n, m.nq)), np.empty((n, m.nv))
+        sensors, theta = np.empty((n, m.nsensordata)), np.empty((n, 2))
+        for k in range(n):
+            d.ctrl[:] = ctrl[k]
+            tk = d.time
+            theta[k] = d.qpos[ups]
+            mujoco.mj_step(m, d)
+            if d.time < tk:  # MuJoCo reset a diverging state
+                self._check(tk)
+                raise PlantError(f"MuJoCo reset a diverging state at t = {tk:.6g} s")
+            t[k], qpos[k], qvel[k], sensors[k] = d.time, d.qpos, d.qvel, d.sensordata
+        self._check(d.time)
+        out = {"t": t, "qpos": qpos, "qvel": qvel}
+        out.update(decode_contacts(sensors, theta, self.system, self.thresholds))
         return out
 
     def _mode(self, f_m: float, slip: float) -> str:
@@ -327,11 +315,6 @@ class Plant:
     def manifest(self) -> dict:
         """Every MuJoCo option and contact parameter in effect (attach to outputs)."""
         return manifest(self.model, self.settings)
-
-
-def _none() -> ContactReading:
-    nan2 = np.full(2, np.nan)
-    return ContactReading(None, nan2, nan2, 0.0, 0.0, 0.0, 0.0, np.inf, "none", 0.0, 0.0, 0.0)
 
 
 def manifest(model: mujoco.MjModel, settings: MujocoSettings) -> dict:
@@ -381,4 +364,82 @@ def manifest(model: mujoco.MjModel, settings: MujocoSettings) -> dict:
         "geoms": geoms,
         "equalities": eqs,
         "armature": {n: float(model.dof_armature[model.joint(n).dofadr[0]]) for n in JOINTS[:4]},
+    }
+
+
+def decode_contacts(sensordata, theta, system: System, thresholds: ModeThresholds) -> dict:
+    """Per-finger contact readings from the contact sensors, vectorized over steps.
+
+    Args:
+        sensordata: (T, 4 · SENSOR_SLOTS · 17) rows of ``mjData.sensordata`` (one
+            sensor per link, mujoco_model.build.SENSOR_SLOT).
+        theta: (T, 2) finger joint angles of the same states, rad (for l̂_i, m̂_i).
+
+    Returns (T, 2) arrays ``link`` (−1 none, 0 upper, 1 lower), ``f_l, f_m`` (force on
+    the object in the link frame, N), ``slip`` (m/s), ``dist`` (m), ``penetration``,
+    ``mode`` (str), ``cone_violation``, ``force_at_distance``, ``signorini``; and
+    (T, 2, 2) ``point``, ``normal``.  The finger's link is the one carrying more normal
+    force (the nearer one when neither pushes).
+    """
+    S = np.asarray(sensordata, dtype=float).reshape(-1, 2, 2, SENSOR_SLOTS, 17)
+    T = S.shape[0]
+    count = S[..., 0, SENSOR_SLOT["found"]]  # matched contacts, (T, finger, link)
+    valid = np.arange(SENSOR_SLOTS) < np.minimum(count, SENSOR_SLOTS)[..., None]
+    fc, dist = S[..., SENSOR_SLOT["force"]], S[..., SENSOR_SLOT["dist"]]
+    n, t1 = S[..., SENSOR_SLOT["normal"]], S[..., SENSOR_SLOT["tangent"]]
+    lv, pos = S[..., SENSOR_SLOT["linvel"]], S[..., SENSOR_SLOT["pos"]]
+    t2 = np.cross(n, t1)
+
+    def world(a):  # contact-frame vector → world (xy)
+        return (a[..., 0:1] * n + a[..., 1:2] * t1 + a[..., 2:3] * t2)[..., :2]
+
+    fn = np.where(valid, fc[..., 0], 0.0)
+    f_w = np.where(valid[..., None], world(fc), 0.0)
+    v_w = world(lv)  # object relative to link at the contact point
+    FN = fn.sum(axis=-1)  # (T, finger, link)
+    dmin = np.where(valid, dist, np.inf).min(axis=-1)
+    any_valid = valid.any(axis=-1)
+    score = np.where(any_valid, FN - 1e-12 * np.where(np.isfinite(dmin), dmin, 0.0), -np.inf)
+    link = np.argmax(score, axis=-1)  # (T, finger)
+    has = np.take_along_axis(any_valid, link[..., None], -1)[..., 0]
+    pick = np.arange(T)[:, None], np.arange(2)[None, :], link
+    w_force = fn[pick]  # (T, finger, slot)
+    w = np.where(w_force.sum(-1, keepdims=True) > 0, w_force, valid[pick].astype(float))
+    w = w / np.maximum(w.sum(-1, keepdims=True), 1e-300)
+    point = (w[..., None] * pos[pick][..., :2]).sum(-2)
+    normal = (w[..., None] * n[pick][..., :2]).sum(-2)
+    normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-300)
+    F = f_w[pick].sum(-2)
+    v_rel = (w[..., None] * v_w[pick]).sum(-2)
+    # The paper's link frames at θ (eq. (2)) for the chosen link.
+    hand, side = system.hand, np.array([1.0, -1.0])
+    phi = hand.alpha + theta + link * (hand.beta + hand.epsilon * theta)
+    lh = np.stack([-np.cos(phi), -side * np.sin(phi)], axis=-1)
+    mh = np.stack([side * np.sin(phi), -np.cos(phi)], axis=-1)
+    f_l, f_m = (F * lh).sum(-1), (F * mh).sum(-1)
+    slip = (v_rel * lh).sum(-1)
+    d_link = dmin[pick[0], pick[1], link]
+    at_distance = np.where(valid[pick] & (dist[pick] > 0), fn[pick], 0.0).sum(-1)
+    signorini = np.where(valid[pick], fn[pick] * dist[pick], 0.0).sum(-1)
+    pushing = f_m > thresholds.min_normal_force
+    mode = np.where(
+        ~(has & pushing),
+        "none",
+        np.where(
+            np.abs(slip) <= thresholds.stick_speed, "stick", np.where(slip > 0, "slide-", "slide+")
+        ),
+    )
+    return {
+        "link": np.where(has, link, -1),
+        "f_l": np.where(has, f_l, 0.0),
+        "f_m": np.where(has, f_m, 0.0),
+        "slip": np.where(has, slip, 0.0),
+        "dist": np.where(has, d_link, np.inf),
+        "penetration": np.where(has, np.maximum(0, -d_link), 0.0),
+        "point": np.where(has[..., None], point, np.nan),
+        "normal": np.where(has[..., None], normal, np.nan),
+        "mode": mode,
+        "cone_violation": np.where(has, np.maximum(0.0, np.abs(f_l) - system.mu * f_m), 0.0),
+        "force_at_distance": at_distance,
+        "signorini": signorini,
     }

@@ -250,3 +250,47 @@ def test_plant_reports_a_mujoco_warning_with_its_time():
     plant.data.qvel[0] = np.nan  # a diverging state
     with pytest.raises(PlantError, match=r"mjWARN_BADQVEL at t = 0\.001"):
         plant.step([0.3, 0.3])
+
+
+def test_sensor_readings_equal_the_contact_arrays():
+    """The contact sensors' decoding (forces in the link frame, slip) equals the same
+    quantities computed from mjData.contact with mj_contactForce and mj_jac."""
+    from analytic.kinematics import link_frames
+    from mujoco_model.plant import Plant
+
+    scn = scenario.load("paper-hexagon")
+    plant = Plant(scn.system, scn.mujoco)
+    sol = ik.solve(scn.system, scn.task.c0, scn.task.psi0)
+    plant.set_state(sol.theta, (0.0, 0.0), scn.task.c0, scn.task.psi0)
+    m, d, ix = plant.model, plant.data, plant.ix
+    f6, jac_o, jac_l = np.zeros(6), np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    for k in range(300):
+        plant.step([0.5 * np.sin(0.01 * k), 0.4])
+        if k % 50:
+            continue
+        mujoco.mj_forward(m, d)  # contacts, forces, sensors and qvel of one state
+        readings = plant.contacts()
+        theta = plant.state().theta
+        l_all, m_all = link_frames(scn.system.hand, theta)
+        for i in (0, 1):
+            r = readings[i]
+            if r.link is None:
+                continue
+            gid = ix.link_geoms[i][r.link]
+            force, fsum, vel = np.zeros(2), 0.0, 0.0
+            for c_id in range(d.ncon):
+                c = d.contact[c_id]
+                if gid not in (c.geom1, c.geom2) or c.efc_address < 0:
+                    continue
+                mujoco.mj_contactForce(m, d, c_id, f6)
+                sign = 1.0 if c.geom1 == gid else -1.0
+                force += sign * (np.array(c.frame).reshape(3, 3).T @ f6[:3])[:2]
+                mujoco.mj_jac(m, d, jac_o, None, c.pos, ix.object_body)
+                mujoco.mj_jac(m, d, jac_l, None, c.pos, ix.link_bodies[i][r.link])
+                vel += f6[0] * float(((jac_o - jac_l) @ d.qvel)[:2] @ l_all[i, r.link])
+                fsum += f6[0]
+            scale = np.linalg.norm(force) + 1e-9
+            assert r.f_l == pytest.approx(force @ l_all[i, r.link], abs=1e-9 * scale)
+            assert r.f_m == pytest.approx(force @ m_all[i, r.link], abs=1e-9 * scale)
+            if fsum > 0:
+                assert r.slip == pytest.approx(vel / fsum, abs=1e-9)

@@ -1,6 +1,8 @@
 """Benchmark: steps per second of the MuJoCo plant stepping paper-disk while reading
-both contacts every step, against a raw ``mj_step`` loop on the same model, side by
-side in one run (median of repeats).  Budget: plant ≥ 0.8× the raw loop.  Not a test.
+both contacts every step (``Plant.run``: the contact sensors are recorded each step and
+decoded, vectorized, at the end — included in the timing), against a raw ``mj_step``
+loop on the same model, side by side in one run (median of repeats).  Budget: plant
+≥ 0.8× the raw loop.  Not a test.
 
     python tests/benchmarks/bench_plant.py [--steps 5000] [--repeat 5]
 """
@@ -33,6 +35,7 @@ def main(argv=None) -> int:
         plant.set_state(sol.theta, (0, 0), scn.task.c0, scn.task.psi0)
         plant.data.ctrl[:] = tau
 
+    ctrl = [tau] * args.steps
     raw, full = [], []
     for _ in range(args.repeat):
         reset()
@@ -43,14 +46,12 @@ def main(argv=None) -> int:
         raw.append(args.steps / (time.perf_counter() - t0))
         reset()
         t0 = time.perf_counter()
-        for _ in range(args.steps):
-            plant.step(tau)
-            plant.contacts()
+        plant.run(ctrl)  # records state + contact sensors every step, decodes them all
         full.append(args.steps / (time.perf_counter() - t0))
     r, f = statistics.median(raw), statistics.median(full)
     print(f"paper-disk squeeze, {args.steps} steps × {args.repeat} repeats (median)")
     print(f"raw mj_step loop              {r:10.0f} steps/s")
-    print(f"plant.step + plant.contacts() {f:10.0f} steps/s   ratio {f / r:.2f} (budget ≥ 0.8)")
+    print(f"plant.run (contacts decoded) {f:10.0f} steps/s   ratio {f / r:.2f} (budget ≥ 0.8)")
     return 0
 
 
