@@ -1,12 +1,15 @@
 """MuJoCo contact and solver settings of a scenario: part of the experiment, recorded
 with every output.  Plain data (no MuJoCo import), validated like the parameters.
 
-The defaults follow shared/notes/stack.md (measured on MuJoCo 4.0): a stiff contact
-(solref time constant 2·dt) and an elliptic cone with a high impratio and noslip
-iterations, which is where sticking stops creeping; a near-exact ε coupling
-(equality solref 2·dt, solimp 0.9999); the Euler integrator, with which a force on
-one of two coupled joints keeps the coupling error smallest.  mujoco_model/README.md
-records the measurements behind them.
+The defaults are measured (tests/benchmarks/bench_settings.py, table in
+mujoco_model/README.md): dt = 1e-4 s with a stiff contact (solref time constant 2·dt)
+keeps penetration at ~7 nm on the paper-disk grasp; an elliptic cone with impratio 100
+cuts sticking creep to ~2e-5 mm/s (10× less than impratio 10, at no cost per step);
+noslip iterations change nothing in this planar model (MuJoCo's 2D noslip block is
+degenerate when the out-of-plane friction direction has no DOF to act on), so they
+are off; a near-exact ε coupling (equality solref 2·dt, solimp 0.9999: 5e-8 rad);
+the Euler integrator, with which a force on one of two coupled joints keeps the
+coupling error smallest (stack notes).
 """
 
 from __future__ import annotations
@@ -42,8 +45,12 @@ class MujocoSettings:
     timestep: float = spec(1e-4, unit="s", lo=0.0, hi=0.01, lo_open=True, source="stack.md")
     integrator: str = "Euler"
     cone: str = "elliptic"
-    impratio: float = spec(10.0, unit="-", lo=1.0, source="stack.md: 10..100 stops creep")
-    noslip_iterations: int = spec(3, unit="-", lo=0, hi=1000, source="stack.md")
+    impratio: float = spec(
+        100.0, unit="-", lo=1.0, source="measured: creep 1.6e-5 mm/s at 100, 1.6e-4 at 10"
+    )
+    noslip_iterations: int = spec(
+        0, unit="-", lo=0, hi=1000, source="measured: no effect in this planar model"
+    )
     solref_contact: tuple[float, float] = (2e-4, 1.0)
     solimp_contact: tuple[float, ...] = (0.99, 0.999, 0.001, 0.5, 2.0)
     solref_coupling: tuple[float, float] = (2e-4, 1.0)

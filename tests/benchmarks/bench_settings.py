@@ -56,12 +56,12 @@ TARGET_COUPLING = 1e-6
 #: (timestep s, contact solref time constant s, impratio, noslip_iterations).  The
 #: first is the default; the others vary one or two of its settings at a time.
 POINTS = (
-    (1e-4, 2e-4, 10.0, 3),  # default
+    (1e-4, 2e-4, 100.0, 0),  # default (MujocoSettings())
     (1e-4, 2e-4, 1.0, 3),
     (1e-4, 2e-4, 100.0, 3),
     (1e-4, 2e-4, 10.0, 0),
     (1e-4, 2e-4, 1.0, 0),
-    (1e-4, 2e-4, 100.0, 0),
+    (1e-4, 2e-4, 10.0, 3),  # the stack notes' starting point
     (1e-4, 5e-4, 10.0, 3),
     (1e-4, 2e-3, 10.0, 3),
     (1e-4, 2e-3, 100.0, 3),
