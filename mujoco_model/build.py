@@ -36,21 +36,23 @@ LINK_GEOMS = (("f1_upper_link", "f1_lower_link"), ("f2_upper_link", "f2_lower_li
 _LINK_BITS = (0, 1)
 _OBJECT_BITS = (1, 0)
 
-#: Contact sensors, one per link (body1 = link, body2 = object, so normals point from
-#: the link into the object): data "found force dist pos normal tangent linvel"
-#: (bitfield 251), reduce "mindist", 4 slots (a box face meets a prism at two z points
-#: per vertex; an edge flush with the link gives four).  A slot's 17 numbers:
-SENSOR_SLOT = {
+#: Two contact sensors per link (body1 = link, body2 = object, so normals point from
+#: the link into the object):
+#: - "{finger}_{link}_force": reduce "netforce", data "found force pos" — the net
+#:   force of all the link's contacts, in the world frame, at their force-weighted
+#:   centroid (7 numbers);
+#: - "{finger}_{link}_near": reduce "mindist", data "found dist normal tangent linvel"
+#:   — the closest contact's distance, frame and relative velocity (11 numbers).
+SENSOR_NET = {"found": 0, "force": slice(1, 4), "pos": slice(4, 7)}
+SENSOR_NEAR = {
     "found": 0,
-    "force": slice(1, 4),
-    "dist": 4,
-    "pos": slice(5, 8),
-    "normal": slice(8, 11),
-    "tangent": slice(11, 14),
-    "linvel": slice(14, 17),
+    "dist": 1,
+    "normal": slice(2, 5),
+    "tangent": slice(5, 8),
+    "linvel": slice(8, 11),
 }
-SENSOR_SLOTS = 4
-_SENSOR_DATA, _SENSOR_MINDIST = 251, 1
+SENSOR_BLOCK = 18  # per link: 7 + 11
+_NET, _NEAR = (19, 3, 1), (233, 1, 1)  # (data bitfield, reduce, num)
 
 _INTEGRATOR = {
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -278,15 +280,16 @@ def build_spec(system: System, settings: MujocoSettings | None = None) -> mujoco
     _add_object(spec, system, settings)
     for i in (0, 1):
         for link in ("upper", "lower"):
-            sen = spec.add_sensor(
-                name=f"f{i + 1}_{link}_contact",
-                type=mujoco.mjtSensor.mjSENS_CONTACT,
-                objtype=mujoco.mjtObj.mjOBJ_BODY,
-                objname=f"f{i + 1}_{link}",
-                reftype=mujoco.mjtObj.mjOBJ_BODY,
-                refname="object",
-            )
-            sen.intprm[0:3] = [_SENSOR_DATA, _SENSOR_MINDIST, SENSOR_SLOTS]
+            for tag, prm in (("force", _NET), ("near", _NEAR)):
+                sen = spec.add_sensor(
+                    name=f"f{i + 1}_{link}_{tag}",
+                    type=mujoco.mjtSensor.mjSENS_CONTACT,
+                    objtype=mujoco.mjtObj.mjOBJ_BODY,
+                    objname=f"f{i + 1}_{link}",
+                    reftype=mujoco.mjtObj.mjOBJ_BODY,
+                    refname="object",
+                )
+                sen.intprm[0:3] = list(prm)
     return spec
 
 

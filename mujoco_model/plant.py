@@ -16,7 +16,14 @@ import numpy as np
 
 from analytic.errors import TwofingerError
 from analytic.system import System
-from mujoco_model.build import JOINTS, LINK_GEOMS, SENSOR_SLOT, SENSOR_SLOTS, build_model
+from mujoco_model.build import (
+    JOINTS,
+    LINK_GEOMS,
+    SENSOR_BLOCK,
+    SENSOR_NEAR,
+    SENSOR_NET,
+    build_model,
+)
 from mujoco_model.settings import MujocoSettings
 
 
@@ -282,22 +289,28 @@ class Plant:
         Raises:
             PlantError: a MuJoCo warning or a reset of a diverging state, with its time.
         """
+        from mujoco import rollout
+
         ctrl = np.asarray(ctrl, dtype=float).reshape(-1, 2)
         m, d, ix = self.model, self.data, self.ix
-        n = len(ctrl)
-        ups = [ix.qpos["f1_upper"], ix.qpos["f2_upper"]]
-        t = np.empty(n)
-        qpos, qvel = np.empty((n, m.nq)), np.empty((n, m.nv))
-        sensors, theta = np.empty((n, m.nsensordata)), np.empty((n, 2))
-        for k in range(n):
-            d.ctrl[:] = ctrl[k]
-            tk = d.time
-            theta[k] = d.qpos[ups]
-            mujoco.mj_step(m, d)
-            if d.time < tk:  # MuJoCo reset a diverging state
-                self._check(tk)
-                raise PlantError(f"MuJoCo reset a diverging state at t = {tk:.6g} s")
-            t[k], qpos[k], qvel[k], sensors[k] = d.time, d.qpos, d.qvel, d.sensordata
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        x0 = np.empty(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d, x0, spec)
+        t_start = float(d.time)
+        state, sensors = rollout.rollout(m, d, x0, ctrl[None])  # the mj_step loop, in C
+        state, sensors = state[0], sensors[0]
+        nq, nv = m.nq, m.nv
+        t, qpos, qvel = state[:, 0], state[:, 1 : 1 + nq], state[:, 1 + nq : 1 + nq + nv]
+        ups = [1 + ix.qpos["f1_upper"], 1 + ix.qpos["f2_upper"]]
+        theta = np.vstack([x0[ups], state[:-1, ups]])  # θ before each step
+        mujoco.mj_setState(m, d, state[-1], spec)
+        mujoco.mj_forward(m, d)
+        steps = np.diff(np.r_[t_start, t])
+        if np.any(steps <= 0):  # MuJoCo reset a diverging state inside the rollout
+            k = int(np.argmax(steps <= 0))
+            raise PlantError(
+                f"MuJoCo reset a diverging state at t = {t_start + k * m.opt.timestep:.6g} s"
+            )
         self._check(d.time)
         out = {"t": t, "qpos": qpos, "qvel": qvel}
         out.update(decode_contacts(sensors, theta, self.system, self.thresholds))
@@ -371,75 +384,77 @@ def decode_contacts(sensordata, theta, system: System, thresholds: ModeThreshold
     """Per-finger contact readings from the contact sensors, vectorized over steps.
 
     Args:
-        sensordata: (T, 4 · SENSOR_SLOTS · 17) rows of ``mjData.sensordata`` (one
-            sensor per link, mujoco_model.build.SENSOR_SLOT).
+        sensordata: (T, 4 · SENSOR_BLOCK) rows of ``mjData.sensordata`` (per link: the
+            net-force sensor, then the nearest-contact sensor; mujoco_model.build).
         theta: (T, 2) finger joint angles of the same states, rad (for l̂_i, m̂_i).
 
-    Returns (T, 2) arrays ``link`` (−1 none, 0 upper, 1 lower), ``f_l, f_m`` (force on
-    the object in the link frame, N), ``slip`` (m/s), ``dist`` (m), ``penetration``,
-    ``mode`` (str), ``cone_violation``, ``force_at_distance``, ``signorini``; and
-    (T, 2, 2) ``point``, ``normal``.  The finger's link is the one carrying more normal
-    force (the nearer one when neither pushes).
+    Returns (T, 2) arrays ``link`` (−1 none, 0 upper, 1 lower), ``f_l, f_m`` (net
+    force on the object in the link frame, N), ``slip`` (at the nearest contact, m/s),
+    ``dist`` (m), ``penetration``, ``mode`` (str), ``cone_violation``,
+    ``force_at_distance`` (the net normal force when the nearest point is apart),
+    ``signorini`` (net normal force × nearest distance); and (T, 2, 2) ``point`` (the
+    force-weighted centroid, or the nearest point), ``normal``.  The finger's link is
+    the one carrying more normal force (the nearer one when neither pushes).
     """
-    S = np.asarray(sensordata, dtype=float).reshape(-1, 2, 2, SENSOR_SLOTS, 17)
-    T = S.shape[0]
-    count = S[..., 0, SENSOR_SLOT["found"]]  # matched contacts, (T, finger, link)
-    valid = np.arange(SENSOR_SLOTS) < np.minimum(count, SENSOR_SLOTS)[..., None]
-    fc, dist = S[..., SENSOR_SLOT["force"]], S[..., SENSOR_SLOT["dist"]]
-    n, t1 = S[..., SENSOR_SLOT["normal"]], S[..., SENSOR_SLOT["tangent"]]
-    lv, pos = S[..., SENSOR_SLOT["linvel"]], S[..., SENSOR_SLOT["pos"]]
-    t2 = np.cross(n, t1)
+    S = np.asarray(sensordata, dtype=float).reshape(-1, 2, 2, SENSOR_BLOCK)
+    net, near = S[..., :7], S[..., 7:]
+    found = near[..., SENSOR_NEAR["found"]] > 0  # (T, finger, link)
+    n = near[..., SENSOR_NEAR["normal"]]
+    t1 = near[..., SENSOR_NEAR["tangent"]]
+    lv = near[..., SENSOR_NEAR["linvel"]]
+    dist = np.where(found, near[..., SENSOR_NEAR["dist"]], np.inf)
+    F = net[..., SENSOR_NET["force"]][..., :2]  # world frame, on the object
+    FN = np.where(found, (F * n[..., :2]).sum(-1), 0.0)
+    # Relative velocity (object w.r.t. link) of the nearest contact, in the world.
+    t2 = np.stack(
+        [
+            n[..., 1] * t1[..., 2] - n[..., 2] * t1[..., 1],
+            n[..., 2] * t1[..., 0] - n[..., 0] * t1[..., 2],
+        ],
+        axis=-1,
+    )
+    v_rel = lv[..., 0:1] * n[..., :2] + lv[..., 1:2] * t1[..., :2] + lv[..., 2:3] * t2
+    point = np.where((net[..., 0] > 0)[..., None], net[..., SENSOR_NET["pos"]][..., :2], np.nan)
+    # The finger's link: more normal force wins, else the nearer one.
+    lower = (FN[..., 1] > FN[..., 0]) | ((FN[..., 1] == FN[..., 0]) & (dist[..., 1] < dist[..., 0]))
+    lower = (lower & found[..., 1]) | (~found[..., 0] & found[..., 1])
+    has = found.any(-1)
 
-    def world(a):  # contact-frame vector → world (xy)
-        return (a[..., 0:1] * n + a[..., 1:2] * t1 + a[..., 2:3] * t2)[..., :2]
+    def pick(a):
+        sel = lower.reshape(lower.shape + (1,) * (a.ndim - 3))
+        return np.where(sel, a[:, :, 1], a[:, :, 0])
 
-    fn = np.where(valid, fc[..., 0], 0.0)
-    f_w = np.where(valid[..., None], world(fc), 0.0)
-    v_w = world(lv)  # object relative to link at the contact point
-    FN = fn.sum(axis=-1)  # (T, finger, link)
-    dmin = np.where(valid, dist, np.inf).min(axis=-1)
-    any_valid = valid.any(axis=-1)
-    score = np.where(any_valid, FN - 1e-12 * np.where(np.isfinite(dmin), dmin, 0.0), -np.inf)
-    link = np.argmax(score, axis=-1)  # (T, finger)
-    has = np.take_along_axis(any_valid, link[..., None], -1)[..., 0]
-    pick = np.arange(T)[:, None], np.arange(2)[None, :], link
-    w_force = fn[pick]  # (T, finger, slot)
-    w = np.where(w_force.sum(-1, keepdims=True) > 0, w_force, valid[pick].astype(float))
-    w = w / np.maximum(w.sum(-1, keepdims=True), 1e-300)
-    point = (w[..., None] * pos[pick][..., :2]).sum(-2)
-    normal = (w[..., None] * n[pick][..., :2]).sum(-2)
-    normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-300)
-    F = f_w[pick].sum(-2)
-    v_rel = (w[..., None] * v_w[pick]).sum(-2)
+    F, FN, v_rel, d_link = pick(F), pick(FN), pick(v_rel), pick(dist)
+    normal, point = pick(n[..., :2]), pick(point)
     # The paper's link frames at θ (eq. (2)) for the chosen link.
     hand, side = system.hand, np.array([1.0, -1.0])
-    phi = hand.alpha + theta + link * (hand.beta + hand.epsilon * theta)
-    lh = np.stack([-np.cos(phi), -side * np.sin(phi)], axis=-1)
-    mh = np.stack([side * np.sin(phi), -np.cos(phi)], axis=-1)
-    f_l, f_m = (F * lh).sum(-1), (F * mh).sum(-1)
-    slip = (v_rel * lh).sum(-1)
-    d_link = dmin[pick[0], pick[1], link]
-    at_distance = np.where(valid[pick] & (dist[pick] > 0), fn[pick], 0.0).sum(-1)
-    signorini = np.where(valid[pick], fn[pick] * dist[pick], 0.0).sum(-1)
-    pushing = f_m > thresholds.min_normal_force
-    mode = np.where(
-        ~(has & pushing),
-        "none",
-        np.where(
-            np.abs(slip) <= thresholds.stick_speed, "stick", np.where(slip > 0, "slide-", "slide+")
-        ),
+    phi = hand.alpha + theta + lower * (hand.beta + hand.epsilon * theta)
+    c, s_ = np.cos(phi), side * np.sin(phi)
+    f_l = -F[..., 0] * c - F[..., 1] * s_  # F · l̂, l̂ = (−cos φ, ∓sin φ)
+    f_m = F[..., 0] * s_ - F[..., 1] * c  # F · m̂, m̂ = (±sin φ, −cos φ)
+    slip = -v_rel[..., 0] * c - v_rel[..., 1] * s_
+    code = np.where(
+        ~(has & (f_m > thresholds.min_normal_force)),
+        0,
+        np.where(np.abs(slip) <= thresholds.stick_speed, 1, np.where(slip > 0, 2, 3)),
     )
+    zero = np.zeros_like(f_l)
+    finite_d = np.where(np.isfinite(d_link), d_link, 0.0)
     return {
-        "link": np.where(has, link, -1),
-        "f_l": np.where(has, f_l, 0.0),
-        "f_m": np.where(has, f_m, 0.0),
-        "slip": np.where(has, slip, 0.0),
+        "link": np.where(has, lower.astype(int), -1),
+        "f_l": np.where(has, f_l, zero),
+        "f_m": np.where(has, f_m, zero),
+        "slip": np.where(has, slip, zero),
         "dist": np.where(has, d_link, np.inf),
-        "penetration": np.where(has, np.maximum(0, -d_link), 0.0),
+        "penetration": np.where(has, np.maximum(0.0, -finite_d), zero),
         "point": np.where(has[..., None], point, np.nan),
         "normal": np.where(has[..., None], normal, np.nan),
-        "mode": mode,
-        "cone_violation": np.where(has, np.maximum(0.0, np.abs(f_l) - system.mu * f_m), 0.0),
-        "force_at_distance": at_distance,
-        "signorini": signorini,
+        "mode": _MODE_NAMES[code],
+        "cone_violation": np.where(has, np.maximum(0.0, np.abs(f_l) - system.mu * f_m), zero),
+        "force_at_distance": np.where(has & (finite_d > 0), FN, zero),
+        "signorini": np.where(has, FN * finite_d, zero),
     }
+
+
+#: Contact modes by code (σ = −sign(slip), §IV-A): 0 none, 1 stick, 2 slide−, 3 slide+.
+_MODE_NAMES = np.array(["none", "stick", "slide-", "slide+"])
