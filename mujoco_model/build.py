@@ -277,6 +277,15 @@ def build_spec(system: System, settings: MujocoSettings | None = None) -> mujoco
             name=f"{f}_motor", target=f"{f}_upper", trntype=mujoco.mjtTrn.mjTRN_JOINT
         )
         act.gear[0] = 1.0  # generalized force along θ_i: τ_i δθ_i is its virtual work
+        # Prescribed-finger mode (off unless switched on, mujoco_model.plant): a one-joint
+        # equality pins the upper joint to eq_data[0]; the contact solve then sees a rigid
+        # finger moving with its true velocity.
+        pin = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=f"{f}_upper")
+        pin.name = f"{f}_prescribe"
+        pin.data[0:5] = [0.0, 0.0, 0.0, 0.0, 0.0]
+        pin.solref = list(settings.solref_coupling)
+        pin.solimp = list(settings.solimp_coupling)
+        pin.active = False
     _add_object(spec, system, settings)
     for i in (0, 1):
         for link in ("upper", "lower"):

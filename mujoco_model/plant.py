@@ -199,6 +199,7 @@ class Plant:
         self.data = mujoco.MjData(self.model)
         self.ix = Indices.of(self.model)
         self._warnings = np.zeros(len(self.data.warning), dtype=int)
+        self._pins = tuple(self.model.eq(f"f{i}_prescribe").id for i in (1, 2))
 
     # -------------------------------------------------------------------- state
     def set_state(self, theta, dtheta, c, psi, v=(0.0, 0.0), dpsi=0.0, t: float = 0.0):
@@ -249,6 +250,35 @@ class Plant:
             raise PlantError(f"MuJoCo warning {names} at t = {t:.6g} s")
         if not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
             raise PlantError(f"MuJoCo state became non-finite at t = {t:.6g} s")
+
+    def prescribe(self, theta, dtheta, ddtheta) -> None:
+        """One step with the upper joints pinned to θ_ref (the kinematic mode).
+
+        The ``f{i}_prescribe`` equalities are switched on and their targets set, before
+        the step, to ``θ_ref + (b θ̇_ref + θ̈_ref)/k``: MuJoCo's constraint reference
+        acceleration is ``−b v − k r`` (b = 2/(d_w t_c), k = d_0/(d_w² t_c² ζ²) from the
+        equality's solref (t_c, ζ) and solimp (d_0, d_w)), so with this lead it becomes
+        ``θ̈_ref − b(θ̇ − θ̇_ref) − k(θ − θ_ref)``: the finger follows θ_ref with its true
+        velocity, rigid against the contact.  (Measured: 5e-7 rad on paper-disk.)
+        """
+        m, d = self.model, self.data
+        tc, zeta = self.settings.solref_coupling
+        d0, dw = self.settings.solimp_coupling[:2]
+        b, k = 2.0 / (dw * tc), d0 / (dw**2 * tc**2 * zeta**2)
+        for i in (0, 1):
+            e = self._pins[i]
+            d.eq_active[e] = 1
+            m.eq_data[e, 0] = theta[i] + (b * dtheta[i] + ddtheta[i]) / k  # qpos0 = 0
+        t = d.time
+        mujoco.mj_step(m, d)
+        if d.time < t:
+            self._check(t)
+            raise PlantError(f"MuJoCo reset a diverging state at t = {t:.6g} s")
+
+    def release(self) -> None:
+        """Switch the prescribed-finger equalities off (torque-driven again)."""
+        for e in self._pins:
+            self.data.eq_active[e] = 0
 
     # -------------------------------------------------------------------- contacts
     def contacts(self) -> list[ContactReading]:

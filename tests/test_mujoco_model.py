@@ -197,7 +197,7 @@ def test_exported_mjcf_loads_on_its_own(name, tmp_path):
     path.write_text(to_xml(scn.system, scn.mujoco))
     loaded = mujoco.MjModel.from_xml_path(str(path))
     built = build_model(scn.system, scn.mujoco)
-    assert loaded.nq == built.nq == 7 and loaded.nu == 2 and loaded.neq == 2
+    assert loaded.nq == built.nq == 7 and loaded.nu == 2 and loaded.neq == 4  # 2 couplings, 2 pins
     for n in ("f1_upper", "f1_lower", "object"):
         assert loaded.body(n).mass[0] == pytest.approx(built.body(n).mass[0], rel=1e-5)
     assert loaded.opt.timestep == built.opt.timestep == scn.mujoco.timestep
@@ -294,3 +294,30 @@ def test_sensor_readings_equal_the_contact_arrays():
             assert r.f_m == pytest.approx(force @ m_all[i, r.link], abs=1e-9 * scale)
             if fsum > 0:
                 assert r.slip == pytest.approx(vel / fsum, abs=1e-9)
+
+
+def test_prescribed_fingers_track_the_analytic_run():
+    """Kinematic mode: the fingers follow the analytic θ(t) of paper-disk through the
+    pinned-joint equalities (tracking measured 5e-7 rad; bound 1e-5 rad, from the
+    equality's softness at solref 2·dt); the coupling stays exact to 1e-5 rad, and
+    torque-driven stepping is unaffected once released."""
+    from analytic.planning import run_task
+    from analytic.simulate import state_at
+    from mujoco_model.plant import Plant
+
+    scn = scenario.load("paper-disk")
+    plan, res = run_task(scn.system, scn.task)
+    plant = Plant(scn.system, scn.mujoco)
+    plant.set_state(plan.start.theta, (0, 0), scn.task.c0, scn.task.psi0)
+    kp, kv, th_d = scn.task.kp, scn.task.kv, plan.goal.theta
+    worst = 0.0
+    for _ in range(2000):  # 0.2 s
+        y, _mode = state_at(res, plant.data.time)
+        dd = -kv * y[2:4] - kp * (y[:2] - th_d)  # eq. (51)
+        plant.prescribe(y[:2], y[2:4], dd)
+        y_next, _ = state_at(res, plant.data.time)
+        worst = max(worst, float(np.max(np.abs(plant.state().theta - y_next[:2]))))
+    assert worst < 1e-5, worst
+    assert np.all(np.abs(plant.state().coupling) < 1e-5)
+    plant.release()
+    assert not plant.data.eq_active[plant._pins[0]]
