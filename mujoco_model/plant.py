@@ -488,3 +488,29 @@ def decode_contacts(sensordata, theta, system: System, thresholds: ModeThreshold
 
 #: Contact modes by code (σ = −sign(slip), §IV-A): 0 none, 1 stick, 2 slide−, 3 slide+.
 _MODE_NAMES = np.array(["none", "stick", "slide-", "slide+"])
+
+
+def smooth_modes(modes, window: int = 11) -> np.ndarray:
+    """Majority mode over a centred window of ``window`` steps (per finger).
+
+    MuJoCo's contacts flicker within a few steps (a sliding flat face hops, a rigid
+    finger rattles the object — mujoco_model/README.md); a single step's mode is not a
+    mode change.  Ties keep the step's own mode.  ``modes``: (T,) or (T, k) strings.
+    """
+    modes = np.asarray(modes)
+    if window < 1 or window % 2 == 0:
+        raise ValueError(f"window must be an odd number of steps ≥ 1, got {window}")
+    codes = np.searchsorted(_MODE_NAMES_SORTED, modes)
+    onehot = np.eye(len(_MODE_NAMES_SORTED), dtype=int)[codes]  # (T, ..., 4)
+    csum = np.concatenate([np.zeros((1, *onehot.shape[1:]), dtype=int), np.cumsum(onehot, 0)])
+    T, h = len(modes), window // 2
+    lo = np.clip(np.arange(T) - h, 0, T)
+    hi = np.clip(np.arange(T) + h + 1, 0, T)
+    counts = csum[hi] - csum[lo]
+    best = counts.argmax(-1)
+    own = np.take_along_axis(counts, codes[..., None], -1)[..., 0]
+    keep = own == counts.max(-1)
+    return np.where(keep, modes, _MODE_NAMES_SORTED[best])
+
+
+_MODE_NAMES_SORTED = np.sort(_MODE_NAMES)

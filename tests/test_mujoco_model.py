@@ -8,6 +8,7 @@ must be the analytic one.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
@@ -321,3 +322,65 @@ def test_prescribed_fingers_track_the_analytic_run():
     assert np.all(np.abs(plant.state().coupling) < 1e-5)
     plant.release()
     assert not plant.data.eq_active[plant._pins[0]]
+
+
+def _contact_free_error(solimp_d: float) -> float:
+    scn = scenario.load("paper-disk")
+    hand, eps = scn.system.hand, scn.system.hand.epsilon
+    settings = dataclasses.replace(
+        scn.mujoco, solimp_coupling=(solimp_d, solimp_d, 0.001, 0.5, 2.0)
+    )
+    model = build_model(scn.system, settings)
+    data = mujoco.MjData(model)
+    ix = Indices.of(model)
+    rng = np.random.default_rng(73)
+    worst = 0.0
+    for _ in range(100):
+        theta = rng.uniform(*hand.theta_range, size=2)
+        dtheta = rng.normal(size=2)
+        tau = rng.normal(size=2) * 0.2
+        set_state(model, data, eps, theta, dtheta, (0.0, -0.5), 0.0)
+        data.ctrl[:] = tau
+        mujoco.mj_forward(model, data)
+        acc = np.array([data.qacc[ix.dof["f1_upper"]], data.qacc[ix.dof["f2_upper"]]])
+        M = dynamics.mass(hand, theta)
+        expect = (
+            tau
+            - dynamics.coriolis(hand, theta) * dtheta**2
+            - dynamics.gravity_torque(hand, theta, scn.system.g)
+        ) / M
+        rel = np.abs(acc - expect) / (np.abs(expect) + np.abs(tau) / M)
+        worst = max(worst, float(rel.max()))
+    return worst
+
+
+def test_contact_free_acceleration_equals_the_analytic_forward_dynamics():
+    """Object far away, random τ and θ̇: MuJoCo's upper-joint acceleration equals
+    θ̈ = (τ − C θ̇² − N)/M of eq. (45) up to the coupling's softness.
+
+    Derivation of the tolerance: at an exactly coupled state (r = v = 0, so the
+    reference acceleration is 0) MuJoCo's soft equality leaves a fraction (1 − d) of the
+    unconstrained constraint acceleration a_0, d the impedance (solimp).  θ̈ is therefore
+    off by O((1 − d)·a_0/θ̈) relative; a_0/θ̈ is the light lower link's tendency to
+    swing freely, ≲ 50 here.  d cannot exceed 0.9999 (MuJoCo clamps the impedance to
+    mjMAXIMP), so the error cannot be made smaller; the test checks the bound
+    50 (1 − d) at the default d = 0.9999 and that the error grows in proportion to
+    1 − d (d = 0.999: ten times larger, within a factor 2).
+    """
+    e4, e3 = _contact_free_error(0.9999), _contact_free_error(0.999)
+    print(f"contact-free θ̈ relative error: {e4:.2e} at d = 0.9999, {e3:.2e} at d = 0.999")
+    assert e4 <= 50 * 1e-4
+    assert 5 * e4 <= e3 <= 20 * e4
+
+
+def test_smooth_modes_removes_single_step_flicker():
+    from mujoco_model.plant import smooth_modes
+
+    raw = np.array(["slide+"] * 10 + ["none"] + ["slide+"] * 5 + ["stick"] * 20)
+    out = smooth_modes(raw, window=5)
+    assert out[10] == "slide+"  # a one-step loss is not a mode change
+    assert list(out[20:]) == ["stick"] * 16  # a real change survives
+    two = smooth_modes(np.stack([raw, raw[::-1]], axis=1), window=5)
+    assert two.shape == (36, 2) and two[10, 0] == "slide+"
+    with pytest.raises(ValueError, match="odd"):
+        smooth_modes(raw, window=4)
