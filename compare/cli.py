@@ -6,6 +6,7 @@ Exit codes: 0 success, 1 the run failed (e.g. no IK solution), 2 bad input.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 
@@ -39,6 +40,7 @@ def _cmd_check(args) -> int:
         "gravity": sys_.gravity,
         "variant": sys_.variant,
         "task": describe(scn.task),
+        "mujoco": dataclasses.asdict(scn.mujoco),
     }
     print(json.dumps(io.to_jsonable(out), indent=2))
     return 0

@@ -208,6 +208,20 @@ class Plant:
         self.data.time = t
         mujoco.mj_forward(self.model, self.data)
 
+    def place(self, c, psi: float, t: float = 0.0):
+        """Put the object at (c, ψ) at rest with the fingers touching it, by the analytic
+        inverse kinematics; returns the IK solution.
+
+        Raises:
+            InverseKinematicsError: the links cannot reach the object there (before any
+                stepping).
+        """
+        from analytic import ik
+
+        sol = ik.solve(self.system, c, psi)
+        self.set_state(sol.theta, (0.0, 0.0), c, psi, t=t)
+        return sol
+
     def state(self) -> PlantState:
         q, dq, ix = self.data.qpos, self.data.qvel, self.ix
         eps = self.system.hand.epsilon

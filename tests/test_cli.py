@@ -154,3 +154,25 @@ def test_simulate_infeasible_start_is_a_clear_error(tmp_path):
         assert proc.returncode == 2, proc.stdout + proc.stderr
         assert needle in proc.stderr and "Traceback" not in proc.stderr
         assert not out.exists()
+
+
+def test_export_mjcf_for_every_builtin_scenario(tmp_path):
+    import mujoco
+
+    for name in scenario.builtin_names():
+        out = tmp_path / f"{name}.xml"
+        proc = run("export-mjcf", name, "--out", str(out))
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        model = mujoco.MjModel.from_xml_path(str(out))
+        assert model.nu == 2 and model.joint("object_rot").id >= 0
+
+
+def test_export_mjcf_rejects_unsafe_settings(tmp_path):
+    path = tmp_path / "soft.toml"
+    path.write_text(
+        "[object]\nshape = 'disk'\nradius = 0.03\ndensity = 40\n"
+        "[mujoco]\ntimestep = 1e-4\nsolref_contact = [1e-4, 1.0]\n"
+    )
+    proc = run("export-mjcf", str(path), "--out", str(tmp_path / "x.xml"))
+    assert proc.returncode == 2 and "safe limit" in proc.stderr
+    assert not (tmp_path / "x.xml").exists()

@@ -384,3 +384,16 @@ def test_smooth_modes_removes_single_step_flicker():
     assert two.shape == (36, 2) and two[10, 0] == "slide+"
     with pytest.raises(ValueError, match="odd"):
         smooth_modes(raw, window=4)
+
+
+def test_plant_place_uses_the_analytic_ik_and_refuses_unreachable_poses():
+    from analytic.errors import InverseKinematicsError
+    from mujoco_model.plant import Plant
+
+    scn = scenario.load("ellipse")
+    plant = Plant(scn.system, scn.mujoco)
+    sol = plant.place(scn.task.c0, scn.task.psi0)
+    np.testing.assert_allclose(plant.state().theta, sol.theta, atol=1e-15)
+    assert all(abs(fc.dist) <= CONTACT_DIST for fc in finger_contacts(plant.model, plant.data))
+    with pytest.raises(InverseKinematicsError, match="no IK solution"):
+        plant.place((0.0, -1.0), 0.0)
