@@ -1,0 +1,61 @@
+"""Divergence metrics on inputs with known answers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from compare import metrics
+
+
+def test_summarize_known_answers():
+    t = np.linspace(0.0, 2.0, 20001)
+    s = metrics.summarize(t, np.sin(np.pi * t))
+    assert s.max == pytest.approx(1.0, abs=1e-8) and s.t_max == pytest.approx(0.5, abs=1e-4)
+    assert s.rms == pytest.approx(1 / math.sqrt(2), rel=1e-8)  # sin² averages ½
+    assert s.integral == pytest.approx(4 / np.pi, rel=1e-7)  # ∫|sin πt| over 2 s
+    assert s.final == pytest.approx(0.0, abs=1e-12)
+    c = metrics.summarize(t, np.full_like(t, -3.0))
+    assert (c.max, c.rms, c.final) == (3.0, pytest.approx(3.0), -3.0)
+    assert c.integral == pytest.approx(6.0)
+
+
+def test_summarize_rejects_bad_series():
+    with pytest.raises(ValueError, match="NaN"):
+        metrics.summarize([0, 1], [0.0, np.nan])
+    with pytest.raises(ValueError, match="equal"):
+        metrics.summarize([0, 1, 2], [0.0, 1.0])
+
+
+def test_onset_with_hold_rejects_spikes():
+    t = np.arange(0.0, 1.0, 0.01)
+    e = np.where(t > 0.5, 1.0, 0.0)
+    e[20] = 5.0  # a one-sample spike at 0.2 s
+    assert metrics.onset(t, e, tol=0.5) == pytest.approx(0.2)
+    assert metrics.onset(t, e, tol=0.5, hold=0.05) == pytest.approx(0.51)
+    assert metrics.onset(t, e, tol=10.0) is None
+
+
+def test_attribute_takes_the_latest_preceding_event():
+    ev = [{"t": 0.1, "kind": "stick"}, {"t": 0.3, "kind": "slip"}, {"t": 0.6, "kind": "x"}]
+    assert metrics.attribute(0.35, ev)["kind"] == "slip"
+    assert metrics.attribute(0.3, ev)["kind"] == "slip"
+    assert metrics.attribute(0.05, ev) is None
+    assert metrics.attribute(0.35, ev, window=0.01) is None
+    assert metrics.attribute(None, ev) is None
+
+
+def test_confusion_and_transitions():
+    a = ["slide+"] * 3 + ["stick"] * 2
+    b = ["slide+"] * 2 + ["stick"] * 3
+    c = metrics.confusion(a, b)
+    assert c["slide+"]["slide+"] == 2 and c["slide+"]["stick"] == 1 and c["stick"]["stick"] == 2
+    assert sum(sum(r.values()) for r in c.values()) == 5
+    t = np.arange(5) * 0.1
+    assert metrics.transitions(t, a) == [(pytest.approx(0.3), "slide+", "stick")]
+    m = metrics.match_transitions(metrics.transitions(t, a), metrics.transitions(t, b), 0.15)
+    assert m[0]["matched"] and m[0]["offset"] == pytest.approx(-0.1)
+    none = metrics.match_transitions(metrics.transitions(t, a), [], 0.15)
+    assert none[0]["matched"] is False
