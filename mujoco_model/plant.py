@@ -289,6 +289,26 @@ class Plant:
             self._check(t)
             raise PlantError(f"MuJoCo reset a diverging state at t = {t:.6g} s")
 
+    def run_prescribed(self, reference, nstep: int) -> dict:
+        """``nstep`` prescribed-finger steps; ``reference(t)`` gives (θ, θ̇, θ̈) at the
+        start of each step.  Records like :meth:`run` (state after each step, contact
+        readings of the state before it)."""
+        m, d, ix = self.model, self.data, self.ix
+        ups = [ix.qpos["f1_upper"], ix.qpos["f2_upper"]]
+        t = np.empty(nstep)
+        qpos, qvel = np.empty((nstep, m.nq)), np.empty((nstep, m.nv))
+        sensors, theta = np.empty((nstep, m.nsensordata)), np.empty((nstep, 2))
+        first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
+        for k in range(nstep):
+            th, dth, ddth = reference(d.time)
+            theta[k] = d.qpos[ups]
+            self.prescribe(th, dth, ddth)
+            t[k], qpos[k], qvel[k], sensors[k] = d.time, d.qpos, d.qvel, d.sensordata
+        self._check(d.time)
+        out = {"t": t, "qpos": qpos, "qvel": qvel, **first}
+        out.update(decode_contacts(sensors, theta, self.system, self.thresholds))
+        return out
+
     def release(self) -> None:
         """Switch the prescribed-finger equalities off (torque-driven again)."""
         for e in self._pins:
@@ -341,6 +361,7 @@ class Plant:
         x0 = np.empty(mujoco.mj_stateSize(m, spec))
         mujoco.mj_getState(m, d, x0, spec)
         t_start = float(d.time)
+        first = {"t0": t_start, "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
         state, sensors = rollout.rollout(m, d, x0, ctrl[None])  # the mj_step loop, in C
         state, sensors = state[0], sensors[0]
         nq, nv = m.nq, m.nv
@@ -356,7 +377,7 @@ class Plant:
                 f"MuJoCo reset a diverging state at t = {t_start + k * m.opt.timestep:.6g} s"
             )
         self._check(d.time)
-        out = {"t": t, "qpos": qpos, "qvel": qvel}
+        out = {"t": t, "qpos": qpos, "qvel": qvel, **first}
         out.update(decode_contacts(sensors, theta, self.system, self.thresholds))
         return out
 

@@ -1,0 +1,33 @@
+"""The MuJoCo side of the comparison modes (issue 5, first slice)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from compare import scenario
+from compare.mujoco_runs import run_mujoco
+from compare.runs import run_analytic
+
+
+@pytest.fixture(scope="module")
+def disk_ref():
+    return run_analytic(scenario.load("paper-disk"))
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "replay"])
+def test_mujoco_run_on_the_analytic_grid(disk_ref, mode):
+    col, _plant = run_mujoco(disk_ref, mode)
+    assert np.array_equal(col["t"], disk_ref.columns["t"])
+    for name in ("theta1", "theta2", "psi", "cx", "cy", "f1m", "f2m", "slip1", "coupling1"):
+        assert np.all(np.isfinite(col[name])), name
+    assert col["theta1"][0] == pytest.approx(disk_ref.columns["theta1"][0], abs=1e-12)
+    if mode == "kinematic":  # the fingers follow θ_ref (pinned joints, 5e-7 rad measured)
+        err = np.abs(col["theta1"] - disk_ref.columns["theta1"]).max()
+        assert err < 1e-4, err
+    assert np.all(np.abs(col["coupling1"]) < 1e-4)
+
+
+def test_unknown_mode_is_an_error(disk_ref):
+    with pytest.raises(ValueError, match="kinematic, replay"):
+        run_mujoco(disk_ref, "telepathic")
