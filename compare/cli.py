@@ -133,6 +133,54 @@ def _cmd_export(args) -> int:
     return 0
 
 
+def _cmd_compare(args) -> int:
+    from analytic.errors import TwofingerError
+    from compare.comparison import compare
+
+    scn = scenario.load(args.scenario)
+    print(f"comparing {scn.name} ({args.mode}) ...", flush=True)
+    try:
+        out = compare(scn, args.mode)
+    except TwofingerError as err:
+        print(f"twofinger: error: infeasible start: {type(err).__name__}: {err}", file=sys.stderr)
+        return 2
+    s = out["summary"]
+    print(
+        f"  analytic: {s['status']['analytic']}; mujoco: {s['status']['mujoco']} "
+        f"{s['status']['mujoco_message']}".rstrip()
+    )
+    for name, v in s.get("divergence", {}).get("signals", {}).items():
+        cause = v["cause"]
+        why = f"after {cause['kind']} ({cause['source']}, t = {cause['t']:.3f} s)" if cause else ""
+        onset = "none" if v["onset"] is None else f"{v['onset']:.3f} s"
+        print(f"  {name:7s} max {v['max']:.3g}  onset {onset} {why}".rstrip())
+    if args.summary:
+        io.write_json(args.summary, s)
+        print(f"  summary written to {args.summary}")
+    if args.trajectories:
+        from pathlib import Path
+
+        meta = {"twofinger.scenario": scn.name, "twofinger.mode": args.mode}
+        io.write_parquet(
+            Path(args.trajectories) / "analytic.parquet",
+            out["analytic"],
+            {**meta, "twofinger.model": "analytic"},
+        )
+        if out["mujoco"] is not None:
+            io.write_parquet(
+                Path(args.trajectories) / "mujoco.parquet",
+                out["mujoco"],
+                {
+                    **meta,
+                    "twofinger.model": "mujoco",
+                    "twofinger.manifest": s["mujoco"]["manifest"],
+                },
+            )
+        print(f"  trajectories written to {args.trajectories}/")
+    ok = s["status"]["analytic"] == "finished" and s["status"]["mujoco"] == "finished"
+    return 0 if ok else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="twofinger",
@@ -191,6 +239,19 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
     s.add_argument("--out", required=True, metavar="FILE.xml", help="where to write the MJCF")
     s.set_defaults(func=_cmd_export)
+    s = sub.add_parser(
+        "compare",
+        help="run a scenario through both models and summarise where they diverge",
+        description="The analytic run and MuJoCo on the same task: 'kinematic' (MuJoCo's "
+        "fingers follow the analytic θ(t)) or 'replay' (the analytic τ(t) open loop). "
+        "Prints per-signal divergence onsets and their causes; writes a JSON summary "
+        "and, optionally, both trajectories as parquet.",
+    )
+    s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
+    s.add_argument("--mode", choices=["kinematic", "replay"], default="kinematic")
+    s.add_argument("--summary", metavar="FILE.json", help="write the summary as JSON")
+    s.add_argument("--trajectories", metavar="DIR", help="write both runs' tables there")
+    s.set_defaults(func=_cmd_compare)
     return p
 
 

@@ -176,3 +176,20 @@ def test_export_mjcf_rejects_unsafe_settings(tmp_path):
     proc = run("export-mjcf", str(path), "--out", str(tmp_path / "x.xml"))
     assert proc.returncode == 2 and "safe limit" in proc.stderr
     assert not (tmp_path / "x.xml").exists()
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "replay"])
+def test_compare_writes_summary_and_trajectories(tmp_path, mode):
+    from compare.io import read_parquet
+
+    summ, traj = tmp_path / "s.json", tmp_path / "traj"
+    proc = run(
+        "compare", "paper-disk", "--mode", mode, "--summary", str(summ), "--trajectories", str(traj)
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    s = json.loads(summ.read_text())
+    assert s["mode"] == mode and s["status"]["mujoco"] == "finished"
+    assert {"theta1", "psi", "c", "f1m", "slip2"} <= set(s["divergence"]["signals"])
+    assert "option" in s["mujoco"]["manifest"]
+    cols, meta = read_parquet(traj / "mujoco.parquet")
+    assert meta["twofinger.model"] == "mujoco" and len(cols["t"]) == 932

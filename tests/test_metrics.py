@@ -59,3 +59,28 @@ def test_confusion_and_transitions():
     assert m[0]["matched"] and m[0]["offset"] == pytest.approx(-0.1)
     none = metrics.match_transitions(metrics.transitions(t, a), [], 0.15)
     assert none[0]["matched"] is False
+
+
+def test_divergence_of_a_run_with_itself_is_nil_and_a_known_shift_is_found():
+    from compare.comparison import divergence
+
+    t = np.linspace(0.0, 1.0, 1001)
+    a = {"t": t, "theta1": t, "theta2": -t, "psi": 0.1 * t, "cx": 0 * t, "cy": 0 * t}
+    for n in (1, 2):
+        a.update(
+            {
+                f"f{n}m": 1 + 0 * t,
+                f"f{n}l": 0 * t,
+                f"slip{n}": 0 * t,
+                f"mode{n}": np.where(t < 0.5, "slide+", "stick"),
+            }
+        )
+    ev = [{"t": 0.5, "kind": "stick", "contact": 1}]
+    same = divergence(a, a, ev, {1: a["mode1"], 2: a["mode2"]}, size=0.03)
+    assert all(v["onset"] is None and v["max"] == 0 for v in same["signals"].values())
+    assert same["modes"]["contact1"]["agreement"] == 1.0
+    b = dict(a, psi=a["psi"] + np.where(t > 0.6, 0.05, 0.0))
+    d = divergence(a, b, ev, {1: a["mode1"], 2: a["mode2"]}, size=0.03)
+    assert d["signals"]["psi"]["onset"] == pytest.approx(0.601)
+    assert d["signals"]["psi"]["cause"]["kind"] == "stick"
+    assert d["signals"]["theta1"]["onset"] is None

@@ -1,0 +1,153 @@
+"""A comparison run: one scenario through the analytic model and MuJoCo, and where and
+why they part (issue 5).  ``compare(scenario, mode)`` returns the two tables and a
+JSON-ready summary; I/O is left to the CLI.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from compare import io, metrics
+from compare.mujoco_runs import run_mujoco
+from compare.runs import AnalyticRun, event_records, resolved_parameters, run_analytic
+from compare.scenario import Scenario
+from mujoco_model.plant import smooth_modes
+
+#: Divergence tolerances per signal, with their reason.  An onset is the first time the
+#: error exceeds the tolerance for at least ONSET_HOLD.
+TOLERANCES = {
+    # MuJoCo's pinned fingers track to ~5e-7 rad; the coupling's softness ~1e-6 rad.
+    "theta": (1e-4, "rad", "well above the prescribed-finger tracking (5e-7 rad)"),
+    # The object's orientation: the scale of the analytic run's own rotation (~0.3 rad).
+    "psi": (0.01, "rad", "1 % of a radian, ~3 % of the paper-disk rotation"),
+    # The object's position, relative to its size (disk radius 0.03 m → 0.3 mm).
+    "c": (0.01, "object sizes", "1 % of the object's size"),
+    # Normal forces are a few N: MuJoCo's soft contact and its rattle move them by more.
+    "f_m": (0.1, "N", "~3 % of the squeeze"),
+    "f_l": (0.1, "N", "~3 % of the squeeze"),
+    # Slip: the analytic sticking slip is 0; MuJoCo's static creep is 1.6e-5 mm/s.
+    "slip": (1e-3, "m/s", "the ModeThresholds stick speed"),
+}
+ONSET_HOLD = 0.005  # s: shorter excursions are not an onset (sub-step rattle)
+
+
+def _signals(a: dict, b: dict, size: float) -> dict[str, np.ndarray]:
+    """Error series b − a of the compared signals."""
+    out = {
+        "theta1": b["theta1"] - a["theta1"],
+        "theta2": b["theta2"] - a["theta2"],
+        "psi": b["psi"] - a["psi"],
+        "c": np.hypot(b["cx"] - a["cx"], b["cy"] - a["cy"]) / size,
+    }
+    for n in (1, 2):
+        out[f"f{n}m"] = b[f"f{n}m"] - a[f"f{n}m"]
+        out[f"f{n}l"] = b[f"f{n}l"] - a[f"f{n}l"]
+        out[f"slip{n}"] = b[f"slip{n}"] - a[f"slip{n}"]
+    return out
+
+
+def _tolerance(name: str) -> float:
+    """The TOLERANCES entry of a signal name (theta1 → theta, f2m → f_m, slip1 → slip)."""
+    if name.startswith("f") and name[1].isdigit():
+        return TOLERANCES["f_" + name[2]][0]
+    return TOLERANCES[name.rstrip("12")][0]
+
+
+def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float) -> dict:
+    """Per-signal summaries, onsets attributed to the nearest preceding event of either
+    model, and the mode alignment per contact."""
+    t = np.asarray(a["t"])
+    # The start is a cause too: an onset before any event comes from the initial
+    # state and the models' own differences (contact model, softness).
+    events = [{"t": float(t[0]), "kind": "start", "contact": None, "source": "both"}]
+    events += [dict(e, source="analytic") for e in a_events]
+    for n in (1, 2):
+        for tt, fr, to in metrics.transitions(t, b_modes[n]):
+            events.append({"t": tt, "kind": f"{fr}→{to}", "contact": n, "source": "mujoco"})
+    events.sort(key=lambda e: e["t"])
+    signals = {}
+    for name, err in _signals(a, b, size).items():
+        tol = _tolerance(name)
+        s = metrics.summarize(t, err)
+        t_on = metrics.onset(t, err, tol, hold=ONSET_HOLD)
+        cause = metrics.attribute(t_on, events)
+        signals[name] = {
+            **dataclasses.asdict(s),
+            "tolerance": tol,
+            "onset": t_on,
+            "cause": None
+            if cause is None
+            else {k: cause[k] for k in ("t", "kind", "contact", "source")},
+        }
+    modes = {}
+    for n in (1, 2):
+        ta = metrics.transitions(t, a[f"mode{n}"])
+        tb = metrics.transitions(t, b_modes[n])
+        conf = metrics.confusion(a[f"mode{n}"], b_modes[n])
+        agree = sum(conf[m][m] for m in metrics.MODES) / len(t)
+        stick = np.asarray(a[f"mode{n}"]) == "stick"
+        creep = float(np.mean(np.abs(b[f"slip{n}"][stick]))) if stick.any() else None
+        modes[f"contact{n}"] = {
+            "agreement": agree,
+            "confusion": conf,
+            "transitions": metrics.match_transitions(ta, tb, window=0.05),
+            "mujoco_slip_while_analytic_sticks": creep,
+        }
+    return {"signals": signals, "modes": modes, "events": events}
+
+
+def compare(scn: Scenario, mode: str) -> dict:
+    """Run ``scn`` through both models in comparison ``mode``; return tables and summary.
+
+    Raises:
+        InverseKinematicsError, InitialModeError: an infeasible start (nothing ran).
+    """
+    timings = {}
+    t0 = time.perf_counter()
+    ref: AnalyticRun = run_analytic(scn)
+    timings["analytic_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    status, message = "finished", ""
+    try:
+        mj, plant = run_mujoco(ref, mode)
+    except Exception as err:  # a failed MuJoCo run is a finding: record it
+        from analytic.errors import TwofingerError
+
+        if not isinstance(err, TwofingerError):
+            raise
+        status, message, mj, plant = "failed", str(err), None, None
+    timings["mujoco_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    summary = {
+        "scenario": scn.name,
+        "mode": mode,
+        "status": {
+            "analytic": ref.result.status,
+            "analytic_message": ref.result.message,
+            "mujoco": status,
+            "mujoco_message": message,
+        },
+        "parameters": resolved_parameters(scn),
+        "analytic": {
+            "events": event_records(ref.result),
+            "final": {
+                k: float(ref.columns[k][-1]) for k in ("theta1", "theta2", "cx", "cy", "psi")
+            },
+        },
+    }
+    if mj is not None:
+        b_modes = {n: smooth_modes(mj[f"mode{n}"]) for n in (1, 2)}
+        summary["mujoco"] = {
+            "final": {k: float(mj[k][-1]) for k in ("theta1", "theta2", "cx", "cy", "psi")},
+            "manifest": plant.manifest(),
+        }
+        summary["divergence"] = divergence(
+            ref.columns, mj, summary["analytic"]["events"], b_modes, scn.system.obj.size
+        )
+    timings["metrics_s"] = time.perf_counter() - t0
+    summary["timings"] = timings
+    summary["versions"] = io.versions()
+    return {"analytic": ref.columns, "mujoco": mj, "summary": summary}
