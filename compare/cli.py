@@ -157,6 +157,14 @@ def _cmd_compare(args) -> int:
     if args.summary:
         io.write_json(args.summary, s)
         print(f"  summary written to {args.summary}")
+    if args.rrd:
+        from compare.recording import write_recording
+
+        write_recording(args.rrd, scn, args.mode, out["analytic"], out["mujoco"], s)
+        print(
+            f"  recording written to {args.rrd} (open it with `twofinger view {args.rrd}` "
+            f"or `rerun {args.rrd} --web-viewer`)"
+        )
     if args.trajectories:
         from pathlib import Path
 
@@ -179,6 +187,20 @@ def _cmd_compare(args) -> int:
         print(f"  trajectories written to {args.trajectories}/")
     ok = s["status"]["analytic"] == "finished" and s["status"]["mujoco"] == "finished"
     return 0 if ok else 1
+
+
+def _cmd_view(args) -> int:
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    if not Path(args.file).is_file():
+        print(f"twofinger: error: no such recording {args.file!r}", file=sys.stderr)
+        return 2
+    exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    cmd = [exe, args.file] + (["--web-viewer", "--renderer", "webgl"] if args.web else [])
+    print("running: " + " ".join(cmd), flush=True)
+    return subprocess.call(cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -250,8 +272,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
     s.add_argument("--mode", choices=["kinematic", "replay"], default="kinematic")
     s.add_argument("--summary", metavar="FILE.json", help="write the summary as JSON")
+    s.add_argument("--rrd", metavar="FILE.rrd", help="write the Rerun recording")
     s.add_argument("--trajectories", metavar="DIR", help="write both runs' tables there")
     s.set_defaults(func=_cmd_compare)
+    s = sub.add_parser(
+        "view",
+        help="open a recording in the Rerun viewer",
+        description="The native viewer needs a display and GPU; --web serves the web viewer "
+        "on localhost (WebGL), for machines without them.",
+    )
+    s.add_argument("file", help="an .rrd written by `twofinger compare --rrd`")
+    s.add_argument("--web", action="store_true", help="serve the web viewer on localhost")
+    s.set_defaults(func=_cmd_view)
     return p
 
 

@@ -41,6 +41,13 @@ def to_jsonable(obj):
     return obj
 
 
+def _public(path) -> None:
+    """Give a temporary file the permissions a plain open() would (mkstemp uses 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
+
+
 def write_atomic(path: str | os.PathLike, data: str | bytes) -> Path:
     """Write ``data`` to ``path`` via a temporary file and a rename: never half-written."""
     path = Path(path)
@@ -52,6 +59,7 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> Path:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        _public(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

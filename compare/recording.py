@@ -1,0 +1,196 @@
+"""One Rerun recording per comparison run (the only module that imports rerun).
+
+Entity layout (the y axis is flipped for Rerun's y-down 2D views):
+
+- ``/scene/analytic/**``, ``/scene/mujoco/**``: each model's hand, object outline,
+  contact points and the path of c, at 50 frames/s; ``/scene`` overlays both.
+- ``/analytic/series/*``, ``/mujoco/series/*``: the compared signals (θ, ψ, c,
+  contact forces, slips, τ); ``/diff/*``: their errors (MuJoCo − analytic).
+- ``/analytic/modes/contact{1,2}``, ``/mujoco/modes/contact{1,2}``: mode codes
+  (0 none, 1 stick, 2 slide−, 3 slide+) as a timeline.
+- ``/events``: every event of either model as a text log.
+- ``/info/*``: scenario, resolved parameters, MuJoCo manifest, summary (static).
+
+Whole series go in with ``send_columns`` (per-step logging is ~1000× slower); the
+blueprint is saved in the file, so opening it shows the divergence layout.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from analytic.geometry import rotation
+from analytic.kinematics import SIDE, finger_joint, link_frames, palm_joints
+from compare import io
+
+SERIES = ("theta1", "theta2", "psi", "cx", "cy", "f1m", "f2m", "f1l", "f2l", "slip1", "slip2")
+MODE_CODE = {"none": 0, "stick": 1, "slide-": 2, "slide+": 3}
+FRAME_RATE = 50.0  # Hz, 2D scene
+COLOURS = {"analytic": (40, 110, 220), "mujoco": (230, 110, 30)}
+
+
+def _flip(xy) -> np.ndarray:
+    xy = np.asarray(xy, dtype=float)
+    return np.stack([xy[..., 0], -xy[..., 1]], axis=-1)
+
+
+def _hand_strips(system, theta) -> list[np.ndarray]:
+    hand = system.hand
+    o = palm_joints(hand)
+    j = finger_joint(hand, theta)
+    l_all, _ = link_frames(hand, theta)
+    strips = [o]
+    for i in (0, 1):
+        tip = j[i] + SIDE[i] * hand.contact_lengths[1] * l_all[i, 1]
+        strips.append(np.array([o[i], j[i], tip]))
+    return [_flip(s) for s in strips]
+
+
+def blueprint() -> rrb.Blueprint:
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial2DView(
+                    origin="/scene", name="overlay: analytic (blue), MuJoCo (orange)"
+                ),
+                rrb.Horizontal(
+                    rrb.Spatial2DView(origin="/scene/analytic", name="analytic"),
+                    rrb.Spatial2DView(origin="/scene/mujoco", name="MuJoCo"),
+                ),
+            ),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="/diff", name="errors (MuJoCo − analytic)"),
+                rrb.TimeSeriesView(
+                    name="ψ", contents=["/analytic/series/psi", "/mujoco/series/psi"]
+                ),
+                rrb.TimeSeriesView(
+                    name="normal forces",
+                    contents=[
+                        "/analytic/series/f1m",
+                        "/analytic/series/f2m",
+                        "/mujoco/series/f1m",
+                        "/mujoco/series/f2m",
+                    ],
+                ),
+                rrb.TimeSeriesView(
+                    name="contact modes (0 none 1 stick 2 slide− 3 slide+)",
+                    contents=["/analytic/modes/**", "/mujoco/modes/**"],
+                ),
+                rrb.TextLogView(origin="/events", name="events"),
+            ),
+        ),
+        collapse_panels=True,
+    )
+
+
+def write_recording(
+    path, scn, mode: str, analytic: dict, mujoco: dict | None, summary: dict
+) -> Path:
+    """Write the comparison's ``.rrd`` atomically (a temporary file, then a rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        rec = rr.RecordingStream("twofinger", recording_id=f"{scn.name}-{mode}")
+        rec.save(tmp, default_blueprint=blueprint())
+        _write(rec, scn, mode, analytic, mujoco, summary)
+        rec.flush()
+        rec.disconnect()
+        io._public(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _write(rec, scn, mode, analytic, mujoco, summary) -> None:
+    text = json.dumps(io.to_jsonable(summary.get("parameters", {})), indent=2)
+    rec.log(
+        "/info/scenario", rr.TextDocument(f"{scn.name} ({mode}): {scn.description}"), static=True
+    )
+    rec.log("/info/parameters", rr.TextDocument(text, media_type="text/markdown"), static=True)
+    if mujoco is not None:
+        man = json.dumps(io.to_jsonable(summary["mujoco"]["manifest"]), indent=2)
+        rec.log("/info/mujoco_manifest", rr.TextDocument(man), static=True)
+    status = json.dumps(io.to_jsonable(summary["status"]), indent=2)
+    rec.log("/info/status", rr.TextDocument(status), static=True)
+    runs = {"analytic": analytic, "mujoco": mujoco}
+    for name, cols in runs.items():
+        if cols is None:
+            continue
+        times = [rr.TimeColumn("sim_time", duration=np.asarray(cols["t"], dtype=float))]
+        for sig in SERIES:
+            rec.send_columns(
+                f"/{name}/series/{sig}",
+                indexes=times,
+                columns=rr.Scalars.columns(scalars=np.asarray(cols[sig], float)),
+            )
+        for sig in ("tau1", "tau2"):
+            if sig in cols:
+                rec.send_columns(
+                    f"/{name}/series/{sig}",
+                    indexes=times,
+                    columns=rr.Scalars.columns(scalars=np.asarray(cols[sig], float)),
+                )
+        for n in (1, 2):
+            codes = np.array([MODE_CODE[str(m)] for m in cols[f"mode{n}"]], dtype=float)
+            rec.send_columns(
+                f"/{name}/modes/contact{n}",
+                indexes=times,
+                columns=rr.Scalars.columns(scalars=codes),
+            )
+        rec.log(f"/{name}/series", rr.SeriesLines(colors=[COLOURS[name]]), static=True)
+    if mujoco is not None:
+        times = [rr.TimeColumn("sim_time", duration=np.asarray(analytic["t"], dtype=float))]
+        for sig in SERIES:
+            err = np.asarray(mujoco[sig], float) - np.asarray(analytic[sig], float)
+            rec.send_columns(f"/diff/{sig}", indexes=times, columns=rr.Scalars.columns(scalars=err))
+    for e in summary.get("divergence", {}).get("events", summary["analytic"]["events"]):
+        rec.set_time("sim_time", duration=float(e["t"]))
+        who = e.get("source", "analytic")
+        c = e.get("contact")
+        rec.log("/events", rr.TextLog(f"[{who}] {e['kind']}" + (f" contact {c}" if c else "")))
+    _scene(rec, scn, runs)
+
+
+def _scene(rec, scn, runs) -> None:
+    system = scn.system
+    outline = system.obj.outline(128)
+    for name, cols in runs.items():
+        if cols is None:
+            continue
+        colour = COLOURS[name]
+        t = np.asarray(cols["t"], dtype=float)
+        path = _flip(np.stack([cols["cx"], cols["cy"]], axis=1))
+        step = max(1, round(1.0 / (FRAME_RATE * (t[1] - t[0]))))
+        for k in range(0, len(t), step):
+            rec.set_time("sim_time", duration=float(t[k]))
+            theta = np.array([cols["theta1"][k], cols["theta2"][k]])
+            rec.log(
+                f"/scene/{name}/hand",
+                rr.LineStrips2D(_hand_strips(system, theta), colors=[colour], radii=0.0008),
+            )
+            c = np.array([cols["cx"][k], cols["cy"][k]])
+            pts = outline @ rotation(cols["psi"][k]).T + c
+            rec.log(
+                f"/scene/{name}/object",
+                rr.LineStrips2D([_flip(np.vstack([pts, pts[:1]]))], colors=[colour], radii=0.0004),
+            )
+            p = np.array([[cols["p1x"][k], cols["p1y"][k]], [cols["p2x"][k], cols["p2y"][k]]])
+            ok = np.all(np.isfinite(p), axis=1)
+            rec.log(
+                f"/scene/{name}/contacts", rr.Points2D(_flip(p[ok]), colors=[colour], radii=0.0012)
+            )
+            rec.log(
+                f"/scene/{name}/path",
+                rr.LineStrips2D([path[: k + 1]], colors=[colour], radii=0.0002),
+            )
