@@ -140,7 +140,7 @@ def _cmd_compare(args) -> int:
     scn = scenario.load(args.scenario)
     print(f"comparing {scn.name} ({args.mode}) ...", flush=True)
     try:
-        out = compare(scn, args.mode)
+        out = compare(scn, args.mode, control_rate=args.control_rate, mode_source=args.mode_source)
     except TwofingerError as err:
         print(f"twofinger: error: infeasible start: {type(err).__name__}: {err}", file=sys.stderr)
         return 2
@@ -154,6 +154,11 @@ def _cmd_compare(args) -> int:
         why = f"after {cause['kind']} ({cause['source']}, t = {cause['t']:.3f} s)" if cause else ""
         onset = "none" if v["onset"] is None else f"{v['onset']:.3f} s"
         print(f"  {name:7s} max {v['max']:.3g}  onset {onset} {why}".rstrip())
+    for name, g in s.get("goal", {}).items():
+        print(
+            f"  goal ({name}): |c − c_d| = {g['c_error'] * 1e3:.2f} mm, "
+            f"ψ − ψ_d = {g['psi_error']:+.4f} rad"
+        )
     if args.summary:
         io.write_json(args.summary, s)
         print(f"  summary written to {args.summary}")
@@ -270,7 +275,20 @@ def build_parser() -> argparse.ArgumentParser:
         "and, optionally, both trajectories as parquet.",
     )
     s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
-    s.add_argument("--mode", choices=["kinematic", "replay"], default="kinematic")
+    s.add_argument("--mode", choices=["kinematic", "replay", "closed-loop"], default="kinematic")
+    s.add_argument(
+        "--control-rate",
+        type=float,
+        default=1000.0,
+        help="closed-loop: PD law rate, Hz (default 1000)",
+    )
+    s.add_argument(
+        "--mode-source",
+        choices=["analytic", "mujoco"],
+        default="analytic",
+        help="closed-loop: contact mode for 𝓜, 𝒞, 𝒩 from the analytic "
+        "prediction or from MuJoCo's contacts",
+    )
     s.add_argument("--summary", metavar="FILE.json", help="write the summary as JSON")
     s.add_argument("--rrd", metavar="FILE.rrd", help="write the Rerun recording")
     s.add_argument("--trajectories", metavar="DIR", help="write both runs' tables there")

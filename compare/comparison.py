@@ -99,7 +99,9 @@ def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float) -> 
     return {"signals": signals, "modes": modes, "events": events}
 
 
-def compare(scn: Scenario, mode: str) -> dict:
+def compare(
+    scn: Scenario, mode: str, control_rate: float = 1000.0, mode_source: str = "analytic"
+) -> dict:
     """Run ``scn`` through both models in comparison ``mode``; return tables and summary.
 
     Raises:
@@ -112,7 +114,7 @@ def compare(scn: Scenario, mode: str) -> dict:
     t0 = time.perf_counter()
     status, message = "finished", ""
     try:
-        mj, plant = run_mujoco(ref, mode)
+        mj, plant = run_mujoco(ref, mode, rate=control_rate, mode_source=mode_source)
     except Exception as err:  # a failed MuJoCo run is a finding: record it
         from analytic.errors import TwofingerError
 
@@ -124,6 +126,7 @@ def compare(scn: Scenario, mode: str) -> dict:
     summary = {
         "scenario": scn.name,
         "mode": mode,
+        "options": {"control_rate": control_rate, "mode_source": mode_source},
         "status": {
             "analytic": ref.result.status,
             "analytic_message": ref.result.message,
@@ -147,6 +150,15 @@ def compare(scn: Scenario, mode: str) -> dict:
         summary["divergence"] = divergence(
             ref.columns, mj, summary["analytic"]["events"], b_modes, scn.system.obj.size
         )
+        summary["goal"] = {
+            name: {
+                "c_error": float(
+                    np.hypot(cols["cx"][-1] - scn.task.cd[0], cols["cy"][-1] - scn.task.cd[1])
+                ),
+                "psi_error": float(cols["psi"][-1] - scn.task.psid),
+            }
+            for name, cols in (("analytic", ref.columns), ("mujoco", mj))
+        }
     timings["metrics_s"] = time.perf_counter() - t0
     summary["timings"] = timings
     summary["versions"] = io.versions()

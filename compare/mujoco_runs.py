@@ -3,6 +3,9 @@
 - ``kinematic``: MuJoCo's fingers follow the analytic θ(t) (pinned upper joints,
   :meth:`mujoco_model.plant.Plant.prescribe`); the object answers to contact alone.
 - ``replay``: the analytic τ(t) is applied open loop from the same initial state.
+- ``closed-loop``: the paper's PD law (50) on MuJoCo's measured state at a control rate,
+  with the analytic 𝓜, 𝒞, 𝒩 of the contact mode — the analytic run's predicted mode
+  at that time, or the mode MuJoCo's contacts show (``mode_source``).
 
 Both return the MuJoCo run as columns on the analytic run's sample times, named like
 the analytic table (``analytic.simulate.trajectory``).
@@ -16,7 +19,11 @@ from analytic.simulate import recorded_torque, state_at
 from compare.runs import AnalyticRun
 from mujoco_model.plant import Plant
 
-MODES = ("kinematic", "replay")
+MODES = ("kinematic", "replay", "closed-loop")
+
+#: Closed-loop control rate (Hz) and where its contact mode comes from.
+CONTROL_RATE = 1000.0
+MODE_SOURCES = ("analytic", "mujoco")
 
 
 def _columns(plant: Plant, out: dict, t_grid: np.ndarray) -> dict:
@@ -62,8 +69,63 @@ def _columns(plant: Plant, out: dict, t_grid: np.ndarray) -> dict:
     return col
 
 
-def run_mujoco(ref: AnalyticRun, mode: str) -> tuple[dict, Plant]:
+def _closed_loop(ref: AnalyticRun, plant: Plant, nstep: int, rate: float, source: str):
+    """PD law (50) on MuJoCo's state every 1/rate s, zero-order hold in between."""
+    from analytic.contact import Mode, force_map
+    from analytic.control import pd_torque
+    from analytic.dynamics import hand_dynamics
+    from analytic.errors import TwofingerError
+    from analytic.geometry import contact_geometry
+
+    scn, res = ref.scenario, ref.result
+    system, task = scn.system, scn.task
+    theta_d = res.driver.theta_d
+    dt = plant.model.opt.timestep
+    per = max(1, round(1.0 / (rate * dt)))
+    hyp = res.modes[0].hyp
+    records, fallbacks = [], 0
+    k = 0
+    tau = np.zeros(2)
+    last_modes = res.modes[0].modes
+    while k < nstep:
+        st = plant.state()
+        if source == "analytic":
+            _, hm = state_at(res, min(st.t, float(res.t[-1])))
+            modes, hyp = hm.modes, hm.hyp
+        else:
+            r = plant.contacts()
+            modes = tuple(Mode(x.mode) if x.mode != "none" else Mode.SLIDE_POS for x in r)
+            if modes == (Mode.STICK, Mode.STICK):
+                modes = last_modes  # both sticking is not an analytic mode
+        zeta = np.array([st.theta[0], st.theta[1], st.psi])
+        dzeta = np.array([st.dtheta[0], st.dtheta[1], st.dpsi])
+        try:
+            geom = contact_geometry(system, zeta, hyp)
+            fmap = force_map(system, geom, dzeta, modes)
+            dyn = hand_dynamics(system.hand, system.g, geom, fmap, dzeta[:2])
+            tau = pd_torque(dyn, st.theta, st.dtheta, theta_d, task.kp, task.kv)
+            last_modes = modes
+        except TwofingerError:
+            fallbacks += 1  # keep the last torque (recorded)
+        n = min(per, nstep - k)
+        records.append(plant.run(np.tile(tau, (n, 1))))
+        k += n
+    out = {
+        key: np.concatenate([r[key] for r in records])
+        for key in records[0]
+        if key not in ("t0", "qpos0", "qvel0")
+    }
+    out.update({key: records[0][key] for key in ("t0", "qpos0", "qvel0")})
+    out["fallbacks"] = fallbacks
+    return out
+
+
+def run_mujoco(
+    ref: AnalyticRun, mode: str, rate: float = CONTROL_RATE, mode_source: str = "analytic"
+) -> tuple[dict, Plant]:
     """The MuJoCo side of a comparison in ``mode``, on the analytic run's time grid."""
+    if mode_source not in MODE_SOURCES:
+        raise ValueError(f"mode_source must be one of {', '.join(MODE_SOURCES)}")
     if mode not in MODES:
         raise ValueError(f"comparison mode must be one of {', '.join(MODES)}, got {mode!r}")
     scn, res = ref.scenario, ref.result
@@ -84,6 +146,8 @@ def run_mujoco(ref: AnalyticRun, mode: str) -> tuple[dict, Plant]:
         tau = recorded_torque(scn.system, res)
         ctrl = np.array([tau(k * dt) for k in range(nstep)])
         out = plant.run(ctrl)
+    elif mode == "closed-loop":
+        out = _closed_loop(ref, plant, nstep, rate, mode_source)
     else:
         driver = res.driver
 

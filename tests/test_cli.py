@@ -178,7 +178,7 @@ def test_export_mjcf_rejects_unsafe_settings(tmp_path):
     assert not (tmp_path / "x.xml").exists()
 
 
-@pytest.mark.parametrize("mode", ["kinematic", "replay"])
+@pytest.mark.parametrize("mode", ["kinematic", "replay", "closed-loop"])
 def test_compare_writes_summary_and_trajectories(tmp_path, mode):
     from compare.io import read_parquet
 

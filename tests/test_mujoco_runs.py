@@ -29,5 +29,22 @@ def test_mujoco_run_on_the_analytic_grid(disk_ref, mode):
 
 
 def test_unknown_mode_is_an_error(disk_ref):
-    with pytest.raises(ValueError, match="kinematic, replay"):
+    with pytest.raises(ValueError, match="kinematic, replay, closed-loop"):
         run_mujoco(disk_ref, "telepathic")
+
+
+@pytest.mark.parametrize("source", ["analytic", "mujoco"])
+def test_closed_loop_reaches_near_the_goal(disk_ref, source):
+    """The PD law (50) on MuJoCo's state at 1 kHz brings the disk near c_d (measured:
+    1.3 mm with the analytic mode prediction; MuJoCo-sensed modes do worse)."""
+    col, _plant = run_mujoco(disk_ref, "closed-loop", mode_source=source)
+    cd = disk_ref.scenario.task.cd
+    err = np.hypot(col["cx"][-1] - cd[0], col["cy"][-1] - cd[1])
+    assert np.all(np.isfinite(col["theta1"]))
+    if source == "analytic":
+        assert err < 5e-3, err
+
+
+def test_unknown_mode_source_is_an_error(disk_ref):
+    with pytest.raises(ValueError, match="mode_source"):
+        run_mujoco(disk_ref, "closed-loop", mode_source="oracle")
