@@ -314,6 +314,12 @@ def main(argv=None) -> int:
         return 2
     except BrokenPipeError:  # output piped into a pager that quit
         return 0
+    except OSError as err:  # an output path that cannot be written
+        print(
+            f"twofinger: error: cannot write {err.filename or ''}: {err.strerror or err}",
+            file=sys.stderr,
+        )
+        return 2
 
 
 if __name__ == "__main__":

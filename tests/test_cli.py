@@ -193,3 +193,11 @@ def test_compare_writes_summary_and_trajectories(tmp_path, mode):
     assert "option" in s["mujoco"]["manifest"]
     cols, meta = read_parquet(traj / "mujoco.parquet")
     assert meta["twofinger.model"] == "mujoco" and len(cols["t"]) == 932
+
+
+def test_unwritable_output_is_a_clear_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    proc = run("simulate", "paper-disk", "--out", str(blocker / "sub" / "t.parquet"))
+    assert proc.returncode == 2 and "cannot write" in proc.stderr
+    assert "Traceback" not in proc.stderr
