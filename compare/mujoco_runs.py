@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from analytic.simulate import recorded_torque, state_at
+from analytic.simulate import state_at
 from compare.runs import AnalyticRun
 from mujoco_model.plant import Plant
 
@@ -143,8 +143,12 @@ def run_mujoco(
     t_end = float(res.t[-1])
     nstep = round((t_end - float(res.t[0])) / dt)
     if mode == "replay":
-        tau = recorded_torque(scn.system, res)
-        ctrl = np.array([tau(k * dt) for k in range(nstep)])
+        # τ(t) from the analytic table (1 kHz plus every event time), linearly
+        # interpolated to the MuJoCo steps: a jump at an event is spread over the
+        # preceding sample interval (≤ 1 ms).
+        ts = np.asarray(ref.columns["t"])
+        tk = float(res.t[0]) + dt * np.arange(nstep)
+        ctrl = np.stack([np.interp(tk, ts, ref.columns[f"tau{n}"]) for n in (1, 2)], axis=1)
         out = plant.run(ctrl)
     elif mode == "closed-loop":
         out = _closed_loop(ref, plant, nstep, rate, mode_source)
