@@ -208,6 +208,14 @@ def _cmd_view(args) -> int:
     return subprocess.call(cmd)
 
 
+def _cmd_report(args) -> int:
+    from compare.report import write_reports
+
+    print(f"running every built-in scenario in every mode, writing {args.out}/ ...", flush=True)
+    print(f"  wrote {write_reports(args.out)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="twofinger",
@@ -302,6 +310,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("file", help="an .rrd written by `twofinger compare --rrd`")
     s.add_argument("--web", action="store_true", help="serve the web viewer on localhost")
     s.set_defaults(func=_cmd_view)
+    s = sub.add_parser("report", help="regenerate reports/ from runs of every scenario and mode")
+    s.add_argument("--out", default="reports", help="output folder (default reports/)")
+    s.set_defaults(func=_cmd_report)
     return p
 
 
