@@ -63,6 +63,8 @@ def _columns(plant: Plant, out: dict, t_grid: np.ndarray) -> dict:
         col[f"slip{n}"] = out["slip"][k_read, i]
         col[f"p{n}x"], col[f"p{n}y"] = out["point"][k_read, i, 0], out["point"][k_read, i, 1]
         col[f"penetration{n}"] = out["penetration"][k_read, i]
+        col[f"tau{n}"] = out["ctrl"][k_read, i]  # the torque applied from that state on
+        col[f"tau{n}"] = out["ctrl"][k_read, i]  # the torque applied from that state on
     eps = plant.system.hand.epsilon
     col["coupling1"] = q[:, ix.qpos["f1_lower"]] - eps * col["theta1"]
     col["coupling2"] = q[:, ix.qpos["f2_lower"]] - eps * col["theta2"]

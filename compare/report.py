@@ -57,11 +57,9 @@ def _section(name: str, mode: str, out: dict, outdir: Path) -> list[str]:
     )
     if out["mujoco"] is None:
         return [*lines, ""]
-    mj = dict(out["mujoco"])
-    for n in (1, 2):  # MuJoCo's applied torques are not in its table yet: show the analytic
-        mj.setdefault(f"tau{n}", np.asarray(out["analytic"][f"tau{n}"]))
+    # (kinematic runs have no motor torque: their τ is NaN and not drawn)
     fig = plots.fig_timeseries(
-        mj, [], f"{name} {mode}: MuJoCo (dotted: analytic)", overlay=out["analytic"]
+        out["mujoco"], [], f"{name} {mode}: MuJoCo (dotted: analytic)", overlay=out["analytic"]
     )
     _save(fig, outdir / f"{tag}_series.png")
     _save(

@@ -305,7 +305,8 @@ class Plant:
             self.prescribe(th, dth, ddth)
             t[k], qpos[k], qvel[k], sensors[k] = d.time, d.qpos, d.qvel, d.sensordata
         self._check(d.time)
-        out = {"t": t, "qpos": qpos, "qvel": qvel, **first}
+        # The pins drive the fingers: no motor torque.
+        out = {"t": t, "qpos": qpos, "qvel": qvel, "ctrl": np.full((nstep, 2), np.nan), **first}
         out.update(decode_contacts(sensors, theta, self.system, self.thresholds))
         return out
 
@@ -377,7 +378,13 @@ class Plant:
                 f"MuJoCo reset a diverging state at t = {t_start + k * m.opt.timestep:.6g} s"
             )
         self._check(d.time)
-        out = {"t": t, "qpos": qpos, "qvel": qvel, **first}
+        out = {
+            "t": t,
+            "qpos": qpos,
+            "qvel": qvel,
+            "ctrl": ctrl,
+            **first,
+        }
         out.update(decode_contacts(sensors, theta, self.system, self.thresholds))
         return out
 
