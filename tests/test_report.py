@@ -1,0 +1,17 @@
+"""`twofinger report` on a reduced set (one scenario, one mode) — the full run is the
+same code over every built-in scenario and mode."""
+
+from __future__ import annotations
+
+from compare import report, scenario
+
+
+def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
+    monkeypatch.setattr(scenario, "builtin_names", lambda: ["paper-disk"])
+    monkeypatch.setattr(report, "MODES", ("kinematic",))
+    index = report.write_reports(tmp_path)
+    text = (tmp_path / "paper-disk.md").read_text()
+    assert "### kinematic" in text and "| psi |" in text and "after" in text
+    assert (tmp_path / "paper-disk-kinematic_series.png").stat().st_size > 10_000
+    assert "[paper-disk](paper-disk.md)" in index.read_text()
+    assert (tmp_path / "reproduction.md").exists()
