@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from compare import io, metrics
-from compare.mujoco_runs import run_mujoco
+from compare.mujoco_runs import local_errors, run_mujoco
 from compare.runs import AnalyticRun, event_records, resolved_parameters, run_analytic
 from compare.scenario import Scenario
 from mujoco_model.plant import smooth_modes
@@ -32,6 +32,9 @@ TOLERANCES = {
     "slip": (1e-3, "m/s", "the ModeThresholds stick speed"),
 }
 ONSET_HOLD = 0.005  # s: shorter excursions are not an onset (sub-step rattle)
+#: Local one-step error: MuJoCo re-seeded from the analytic state every interval and
+#: driven by the analytic τ for one interval (model mismatch without accumulated drift).
+LOCAL_INTERVAL = 0.01  # s
 
 
 def _signals(a: dict, b: dict, size: float) -> dict[str, np.ndarray]:
@@ -158,6 +161,16 @@ def compare(
                 "psi_error": float(cols["psi"][-1] - scn.task.psid),
             }
             for name, cols in (("analytic", ref.columns), ("mujoco", mj))
+        }
+        le = local_errors(ref, LOCAL_INTERVAL)
+        ok = np.isfinite(le["psi"])
+        summary["local_error"] = {
+            "interval_s": LOCAL_INTERVAL,
+            "seeds": int(le["t"].size),
+            "diverged": int((~ok).sum()),
+            "theta_max": float(np.max(le["theta"][ok])) if ok.any() else None,
+            "psi_max": float(np.max(np.abs(le["psi"][ok]))) if ok.any() else None,
+            "c_max": float(np.max(le["c"][ok])) if ok.any() else None,
         }
     timings["metrics_s"] = time.perf_counter() - t0
     summary["timings"] = timings

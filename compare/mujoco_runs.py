@@ -17,7 +17,7 @@ import numpy as np
 
 from analytic.simulate import state_at
 from compare.runs import AnalyticRun
-from mujoco_model.plant import Plant
+from mujoco_model.plant import Plant, PlantError
 
 MODES = ("kinematic", "replay", "closed-loop")
 
@@ -163,3 +163,50 @@ def run_mujoco(
 
         out = plant.run_prescribed(reference, nstep)
     return _columns(plant, out, np.asarray(ref.columns["t"])), plant
+
+
+def local_errors(ref: AnalyticRun, interval: float = 0.01) -> dict:
+    """Local one-step error: every ``interval`` s, re-seed MuJoCo from the analytic state
+    (θ, θ̇, c, v, ψ, ψ̇), apply the analytic τ(t) for one interval, and compare with
+    the analytic state at its end.  This separates the models' mismatch over one
+    interval from the drift that accumulates in a long open-loop run.
+
+    Returns arrays over the seeds: ``t`` (seed times, s), ``theta`` (max |Δθ|, rad),
+    ``psi`` (Δψ, rad), ``c`` (|Δc|, m).
+    """
+    scn, res = ref.scenario, ref.result
+    cols = ref.columns
+    plant = Plant(scn.system, scn.mujoco)
+    dt = plant.model.opt.timestep
+    n = max(1, round(interval / dt))
+    ts = np.asarray(cols["t"])
+    seeds = np.arange(float(ts[0]), float(ts[-1]) - n * dt, interval)
+    out = {"t": [], "theta": [], "psi": [], "c": []}
+    for t0 in seeds:
+        y, _ = state_at(res, t0)
+        k = int(np.argmin(np.abs(ts - t0)))
+        plant.set_state(
+            y[:2],
+            y[2:4],
+            (cols["cx"][k], cols["cy"][k]),
+            y[4],
+            v=(cols["vx"][k], cols["vy"][k]),
+            dpsi=y[5],
+            t=t0,
+        )
+        tk = t0 + dt * np.arange(n)
+        ctrl = np.stack([np.interp(tk, ts, cols[f"tau{m}"]) for m in (1, 2)], axis=1)
+        try:
+            plant.run(ctrl)
+        except PlantError:  # a diverging interval is recorded as NaN
+            for key, val in (("t", t0), ("theta", np.nan), ("psi", np.nan), ("c", np.nan)):
+                out[key].append(val)
+            continue
+        st = plant.state()
+        y1, _ = state_at(res, t0 + n * dt)
+        k1 = int(np.argmin(np.abs(ts - (t0 + n * dt))))
+        out["t"].append(t0)
+        out["theta"].append(float(np.max(np.abs(st.theta - y1[:2]))))
+        out["psi"].append(float(st.psi - y1[4]))
+        out["c"].append(float(np.hypot(st.c[0] - cols["cx"][k1], st.c[1] - cols["cy"][k1])))
+    return {key: np.asarray(v, dtype=float) for key, v in out.items()}

@@ -48,3 +48,18 @@ def test_closed_loop_reaches_near_the_goal(disk_ref, source):
 def test_unknown_mode_source_is_an_error(disk_ref):
     with pytest.raises(ValueError, match="mode_source"):
         run_mujoco(disk_ref, "closed-loop", mode_source="oracle")
+
+
+def test_local_one_step_error_is_small_where_the_open_loop_run_drifts(disk_ref):
+    """Re-seeded every 10 ms, MuJoCo under the analytic τ stays within ~1e-4 rad and
+    ~0.1 mm of the analytic state over one interval (measured 7.5e-5 rad, 26 µm),
+    while the open-loop replay drifts by tens of mm: the replay's divergence is
+    accumulated drift, not a per-interval mismatch."""
+    from compare.mujoco_runs import local_errors
+
+    le = local_errors(disk_ref, 0.01)
+    assert le["t"].size >= 90 and np.all(np.isfinite(le["psi"]))
+    assert np.max(le["theta"]) < 1e-3 and np.max(le["c"]) < 1e-3
+    col, _ = run_mujoco(disk_ref, "replay")
+    drift = np.hypot(col["cx"] - disk_ref.columns["cx"], col["cy"] - disk_ref.columns["cy"])
+    assert drift.max() > 10 * np.max(le["c"])
