@@ -102,6 +102,33 @@ def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float) -> 
     return {"signals": signals, "modes": modes, "events": events}
 
 
+def residuals(a: dict, b: dict) -> dict:
+    """Physics-law residuals of both sides over the run (their maxima).
+
+    MuJoCo: penetration, friction-cone violation, normal force carried at positive
+    distance, coupling residual q_lower − ε q_upper.  Analytic: the energy balance
+    (work − ΔE − dissipation − impact losses) and the least normal force (a pulling
+    contact would be negative — the simulator stops before).
+    """
+
+    def mx(name):
+        return float(np.nanmax(np.abs(np.asarray(b[name], dtype=float))))
+
+    return {
+        "mujoco": {
+            "penetration_m": max(mx("penetration1"), mx("penetration2")),
+            "cone_violation_N": max(mx("cone_violation1"), mx("cone_violation2")),
+            "force_at_distance_N": max(mx("force_at_distance1"), mx("force_at_distance2")),
+            "coupling_rad": max(mx("coupling1"), mx("coupling2")),
+        },
+        "analytic": {
+            "energy_residual_J": float(np.max(np.abs(a["energy_residual"]))),
+            "work_J": float(np.max(np.abs(a["work"]))),
+            "min_normal_force_N": float(min(np.min(a["f1m"]), np.min(a["f2m"]))),
+        },
+    }
+
+
 def compare(
     scn: Scenario, mode: str, control_rate: float = 1000.0, mode_source: str = "analytic"
 ) -> dict:
@@ -162,6 +189,7 @@ def compare(
             }
             for name, cols in (("analytic", ref.columns), ("mujoco", mj))
         }
+        summary["residuals"] = residuals(ref.columns, mj)
         le = local_errors(ref, LOCAL_INTERVAL)
         ok = np.isfinite(le["psi"])
         summary["local_error"] = {

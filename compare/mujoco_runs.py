@@ -63,6 +63,8 @@ def _columns(plant: Plant, out: dict, t_grid: np.ndarray) -> dict:
         col[f"slip{n}"] = out["slip"][k_read, i]
         col[f"p{n}x"], col[f"p{n}y"] = out["point"][k_read, i, 0], out["point"][k_read, i, 1]
         col[f"penetration{n}"] = out["penetration"][k_read, i]
+        col[f"cone_violation{n}"] = out["cone_violation"][k_read, i]
+        col[f"force_at_distance{n}"] = out["force_at_distance"][k_read, i]
         col[f"tau{n}"] = out["ctrl"][k_read, i]  # the torque applied from that state on
         col[f"tau{n}"] = out["ctrl"][k_read, i]  # the torque applied from that state on
     eps = plant.system.hand.epsilon

@@ -84,3 +84,21 @@ def test_divergence_of_a_run_with_itself_is_nil_and_a_known_shift_is_found():
     assert d["signals"]["psi"]["onset"] == pytest.approx(0.601)
     assert d["signals"]["psi"]["cause"]["kind"] == "stick"
     assert d["signals"]["theta1"]["onset"] is None
+
+
+def test_residuals_report_the_maxima_of_each_side():
+    from compare.comparison import residuals
+
+    t = np.linspace(0, 1, 11)
+    b = {
+        f"{k}{n}": np.zeros_like(t)
+        for k in ("penetration", "cone_violation", "force_at_distance", "coupling")
+        for n in (1, 2)
+    }
+    b["penetration2"][3] = 2e-6
+    b["coupling1"][5] = -3e-6  # the magnitude counts
+    a = {"energy_residual": np.full_like(t, 1e-12), "work": t, "f1m": t + 1, "f2m": t + 0.5}
+    r = residuals(a, b)
+    assert r["mujoco"]["penetration_m"] == 2e-6 and r["mujoco"]["coupling_rad"] == 3e-6
+    assert r["mujoco"]["cone_violation_N"] == 0.0
+    assert r["analytic"]["min_normal_force_N"] == 0.5 and r["analytic"]["work_J"] == 1.0
