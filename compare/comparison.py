@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from analytic.errors import TwofingerError
 from compare import io, metrics
 from compare.mujoco_runs import local_errors, run_mujoco
 from compare.runs import AnalyticRun, event_records, resolved_parameters, run_analytic
@@ -145,11 +146,7 @@ def compare(
     status, message = "finished", ""
     try:
         mj, plant = run_mujoco(ref, mode, rate=control_rate, mode_source=mode_source)
-    except Exception as err:  # a failed MuJoCo run is a finding: record it
-        from analytic.errors import TwofingerError
-
-        if not isinstance(err, TwofingerError):
-            raise
+    except TwofingerError as err:  # a failed MuJoCo run is a finding: record it
         status, message, mj, plant = "failed", str(err), None, None
     timings["mujoco_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()

@@ -22,9 +22,6 @@ from analytic.hybrid import MODE_PAIRS
 from analytic.params import describe
 from compare.scenario import Scenario
 
-#: The mode hypotheses of §V-B (both sliding with each sign pair, either sticking).
-HYPOTHESES = MODE_PAIRS
-
 
 def _pose(system, c, psi):
     sol = ik.solve(system, c, psi)
@@ -50,7 +47,7 @@ def _at_rest(system, sol, theta_d, task):
     g = sol.geometry
     rest = np.zeros(3)
     out = []
-    for modes in HYPOTHESES:
+    for modes in MODE_PAIRS:  # the hypotheses of §V-B
         fmap = force_map(system, g, rest, modes)
         dyn = dynamics.hand_dynamics(system.hand, system.g, g, fmap, rest[:2])
         tau = pd_torque(dyn, sol.theta, rest[:2], theta_d, task.kp, task.kv)

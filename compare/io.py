@@ -99,6 +99,18 @@ def read_parquet(path) -> tuple[dict, dict]:
     return {name: table[name].to_numpy() for name in table.column_names}, meta
 
 
+def write_png(path, fig, dpi: int = 100) -> Path:
+    """Atomically write a matplotlib figure as PNG (no timestamp metadata) and close it."""
+    import io as _io
+
+    import matplotlib.pyplot as plt
+
+    buf = _io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    plt.close(fig)
+    return write_atomic(path, buf.getvalue())
+
+
 def write_json(path, obj) -> Path:
     """Atomically write ``obj`` as indented JSON."""
     return write_atomic(path, json.dumps(to_jsonable(obj), indent=2, sort_keys=False) + "\n")

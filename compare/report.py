@@ -24,12 +24,7 @@ ERROR_SIGNALS = ("theta1", "theta2", "psi", "cx", "cy")
 
 
 def _save(fig, path: Path) -> None:
-    import io as _io
-
-    buf = _io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
-    plt.close(fig)
-    io.write_atomic(path, buf.getvalue())
+    io.write_png(path, fig, dpi=100)
 
 
 def _errors_figure(a: dict, b: dict, title: str):

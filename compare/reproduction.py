@@ -316,11 +316,4 @@ def _hexagon_checks(scn) -> list[tuple[str, str]]:
 
 
 def _save(fig, path: Path) -> None:
-    import io as _io
-
-    import matplotlib.pyplot as plt
-
-    buf = _io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
-    plt.close(fig)
-    io.write_atomic(path, buf.getvalue())
+    io.write_png(path, fig, dpi=110)

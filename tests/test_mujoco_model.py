@@ -397,3 +397,14 @@ def test_plant_place_uses_the_analytic_ik_and_refuses_unreachable_poses():
     assert all(abs(fc.dist) <= CONTACT_DIST for fc in finger_contacts(plant.model, plant.data))
     with pytest.raises(InverseKinematicsError, match="no IK solution"):
         plant.place((0.0, -1.0), 0.0)
+
+
+def test_smooth_prism_stays_within_its_chord_error():
+    """The ellipse's prism is within ``curve_error`` of the true curve (measured on a
+    dense sampling of its support function; 1.0e-7 m for 1658 vertices)."""
+    from mujoco_model.build import curve_chord_error
+
+    scn = scenario.load("ellipse")
+    err = curve_chord_error(scn.system, scn.mujoco)
+    assert 0.0 < err <= scn.mujoco.curve_error * (1 + 1e-6)
+    assert curve_chord_error(scenario.load("paper-disk").system, scn.mujoco) == 0.0
