@@ -109,7 +109,10 @@ class PDDriver(Driver):
         self.Kv = np.asarray(kv, dtype=float) * (np.eye(2) if np.ndim(kv) == 0 else 1.0)
 
     def accelerations(self, t, y, dyn):
-        return -self.Kv @ y[2:4] - self.Kp @ (y[:2] - self.theta_d)
+        """θ̈ of (51)/(52); ``y`` is one state (6,) or states as columns (6, n)."""
+        y = np.asarray(y)
+        theta_d = self.theta_d.reshape((2,) + (1,) * (y.ndim - 1))
+        return -self.Kv @ y[2:4] - self.Kp @ (y[:2] - theta_d)
 
 
 class TorqueDriver(Driver):
@@ -508,6 +511,20 @@ def state_at(result: SimResult, t: float) -> tuple[np.ndarray, HybridMode]:
         k += 1
     seg = segs[k]
     return seg.sol(min(max(t, seg.t0), seg.t1))[:6], seg.mode
+
+
+def states_at(result: SimResult, t) -> np.ndarray:
+    """The states (n, 6) at the sorted times ``t`` (n,): :func:`state_at` evaluated one
+    dense output per segment at once."""
+    t = np.asarray(t, dtype=float)
+    segs = result.segments
+    starts = np.array([seg.t0 for seg in segs])
+    k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segs) - 1)
+    out = np.empty((t.size, 6))
+    for j in np.unique(k):
+        sel, seg = k == j, segs[j]
+        out[sel] = seg.sol(np.clip(t[sel], seg.t0, seg.t1))[:6].T
+    return out
 
 
 def recorded_torque(system: System, result: SimResult) -> Callable[[float], np.ndarray]:

@@ -12,7 +12,7 @@ import numpy as np
 
 from analytic.errors import TwofingerError
 from compare import io, metrics
-from compare.mujoco_runs import local_errors, run_mujoco
+from compare.mujoco_runs import MujocoRunError, local_errors, run_mujoco
 from compare.runs import AnalyticRun, event_records, resolved_parameters, run_analytic
 from compare.scenario import Scenario
 from mujoco_model.plant import smooth_modes
@@ -60,9 +60,10 @@ def _tolerance(name: str) -> float:
     return TOLERANCES[name.rstrip("12")][0]
 
 
-def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float) -> dict:
+def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float, b_events=()) -> dict:
     """Per-signal summaries, onsets attributed to the nearest preceding event of either
-    model, and the mode alignment per contact."""
+    model (the analytic ``a_events``, MuJoCo's mode transitions and its ``b_events``,
+    e.g. a failure), and the mode alignment per contact."""
     t = np.asarray(a["t"])
     # The start is a cause too: an onset before any event comes from the initial
     # state and the models' own differences (contact model, softness).
@@ -71,6 +72,7 @@ def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float) -> 
     for n in (1, 2):
         for tt, fr, to in metrics.transitions(t, b_modes[n]):
             events.append({"t": tt, "kind": f"{fr}→{to}", "contact": n, "source": "mujoco"})
+    events += [dict(e, source="mujoco") for e in b_events]
     events.sort(key=lambda e: e["t"])
     signals = {}
     for name, err in _signals(a, b, size).items():
@@ -143,10 +145,12 @@ def compare(
     ref: AnalyticRun = run_analytic(scn)
     timings["analytic_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    status, message = "finished", ""
+    status, message, failed_at = "finished", "", None
     try:
         mj, plant = run_mujoco(ref, mode, rate=control_rate, mode_source=mode_source)
-    except TwofingerError as err:  # a failed MuJoCo run is a finding: record it
+    except MujocoRunError as err:  # a diverging MuJoCo run is a finding: record it
+        status, message, failed_at, mj, plant = "failed", str(err), err.t, err.columns, err.plant
+    except TwofingerError as err:
         status, message, mj, plant = "failed", str(err), None, None
     timings["mujoco_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
@@ -159,6 +163,7 @@ def compare(
             "analytic_message": ref.result.message,
             "mujoco": status,
             "mujoco_message": message,
+            "mujoco_failed_at": failed_at,
         },
         "parameters": resolved_parameters(scn),
         "analytic": {
@@ -169,24 +174,34 @@ def compare(
         },
     }
     if mj is not None:
-        b_modes = {n: smooth_modes(mj[f"mode{n}"]) for n in (1, 2)}
+        n = len(mj["t"])  # a failed MuJoCo run is compared up to its failure
+        a = {k: v[:n] for k, v in ref.columns.items()}
+        b_events = []
+        if failed_at is not None:
+            b_events.append({"t": failed_at, "kind": "mujoco-failure", "contact": None})
+        b_modes = {k: smooth_modes(mj[f"mode{k}"]) for k in (1, 2)}
         summary["mujoco"] = {
             "final": {k: float(mj[k][-1]) for k in ("theta1", "theta2", "cx", "cy", "psi")},
             "manifest": plant.manifest(),
         }
         summary["divergence"] = divergence(
-            ref.columns, mj, summary["analytic"]["events"], b_modes, scn.system.obj.size
+            a, mj, summary["analytic"]["events"], b_modes, scn.system.obj.size, b_events
         )
         summary["goal"] = {
-            name: {
+            name: None
+            if cols is None
+            else {
                 "c_error": float(
                     np.hypot(cols["cx"][-1] - scn.task.cd[0], cols["cy"][-1] - scn.task.cd[1])
                 ),
                 "psi_error": float(cols["psi"][-1] - scn.task.psid),
             }
-            for name, cols in (("analytic", ref.columns), ("mujoco", mj))
+            for name, cols in (
+                ("analytic", ref.columns),
+                ("mujoco", mj if failed_at is None else None),
+            )
         }
-        summary["residuals"] = residuals(ref.columns, mj)
+        summary["residuals"] = residuals(a, mj)
         le = local_errors(ref, LOCAL_INTERVAL)
         ok = np.isfinite(le["psi"])
         summary["local_error"] = {

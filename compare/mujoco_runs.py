@@ -15,11 +15,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from analytic.simulate import state_at
+from analytic.simulate import state_at, states_at
 from compare.runs import AnalyticRun
 from mujoco_model.plant import Plant, PlantError
 
 MODES = ("kinematic", "replay", "closed-loop")
+
+
+class MujocoRunError(PlantError):
+    """The MuJoCo side diverged mid-run.
+
+    Attributes:
+        t: when (s); columns: the run up to then on the analytic grid (or None);
+        plant: the plant it ran on.
+    """
+
+    def __init__(self, message: str, t, columns: dict | None, plant: Plant):
+        super().__init__(message, t)
+        self.columns, self.plant = columns, plant
+
 
 #: Closed-loop control rate (Hz) and where its contact mode comes from.
 CONTROL_RATE = 1000.0
@@ -66,7 +80,6 @@ def _columns(plant: Plant, out: dict, t_grid: np.ndarray) -> dict:
         col[f"cone_violation{n}"] = out["cone_violation"][k_read, i]
         col[f"force_at_distance{n}"] = out["force_at_distance"][k_read, i]
         col[f"tau{n}"] = out["ctrl"][k_read, i]  # the torque applied from that state on
-        col[f"tau{n}"] = out["ctrl"][k_read, i]  # the torque applied from that state on
     eps = plant.system.hand.epsilon
     col["coupling1"] = q[:, ix.qpos["f1_lower"]] - eps * col["theta1"]
     col["coupling2"] = q[:, ix.qpos["f2_lower"]] - eps * col["theta2"]
@@ -86,13 +99,13 @@ def _closed_loop(ref: AnalyticRun, plant: Plant, nstep: int, rate: float, source
     theta_d = res.driver.theta_d
     dt = plant.model.opt.timestep
     per = max(1, round(1.0 / (rate * dt)))
-    hyp = res.modes[0].hyp
-    records, fallbacks = [], 0
-    k = 0
-    tau = np.zeros(2)
-    last_modes = res.modes[0].modes
-    while k < nstep:
+    fallbacks = 0
+    last = {"tau": np.zeros(2), "modes": res.modes[0].modes, "hyp": res.modes[0].hyp}
+
+    def policy(plant: Plant) -> np.ndarray:
+        nonlocal fallbacks
         st = plant.state()
+        hyp = last["hyp"]
         if source == "analytic":
             _, hm = state_at(res, min(st.t, float(res.t[-1])))
             modes, hyp = hm.modes, hm.hyp
@@ -100,26 +113,20 @@ def _closed_loop(ref: AnalyticRun, plant: Plant, nstep: int, rate: float, source
             r = plant.contacts()
             modes = tuple(Mode(x.mode) if x.mode != "none" else Mode.SLIDE_POS for x in r)
             if modes == (Mode.STICK, Mode.STICK):
-                modes = last_modes  # both sticking is not an analytic mode
+                modes = last["modes"]  # both sticking is not an analytic mode
         zeta = np.array([st.theta[0], st.theta[1], st.psi])
         dzeta = np.array([st.dtheta[0], st.dtheta[1], st.dpsi])
         try:
             geom = contact_geometry(system, zeta, hyp)
             fmap = force_map(system, geom, dzeta, modes)
             dyn = hand_dynamics(system.hand, system.g, geom, fmap, dzeta[:2])
-            tau = pd_torque(dyn, st.theta, st.dtheta, theta_d, task.kp, task.kv)
-            last_modes = modes
+            last["tau"] = pd_torque(dyn, st.theta, st.dtheta, theta_d, task.kp, task.kv)
+            last["modes"], last["hyp"] = modes, hyp
         except TwofingerError:
             fallbacks += 1  # keep the last torque (recorded)
-        n = min(per, nstep - k)
-        records.append(plant.run(np.tile(tau, (n, 1))))
-        k += n
-    out = {
-        key: np.concatenate([r[key] for r in records])
-        for key in records[0]
-        if key not in ("t0", "qpos0", "qvel0")
-    }
-    out.update({key: records[0][key] for key in ("t0", "qpos0", "qvel0")})
+        return last["tau"]
+
+    out = plant.run_feedback(policy, nstep, per)
     out["fallbacks"] = fallbacks
     return out
 
@@ -146,6 +153,23 @@ def run_mujoco(
     dt = plant.model.opt.timestep
     t_end = float(res.t[-1])
     nstep = round((t_end - float(res.t[0])) / dt)
+    try:
+        out = _stepped(ref, plant, mode, nstep, rate, mode_source)
+    except PlantError as err:
+        # A diverging MuJoCo run is a finding: keep what it did up to then, on the
+        # analytic grid, for the summary and the recording.
+        cols = None
+        if err.partial is not None and len(err.partial["t"]):
+            grid = np.asarray(ref.columns["t"])
+            grid = grid[grid <= float(err.partial["t"][-1]) + 0.5 * dt]
+            cols = _columns(plant, err.partial, grid) if grid.size else None
+        raise MujocoRunError(str(err), err.t, cols, plant) from err
+    return _columns(plant, out, np.asarray(ref.columns["t"])), plant
+
+
+def _stepped(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_source):
+    res, dt = ref.result, plant.model.opt.timestep
+    t_end = float(res.t[-1])
     if mode == "replay":
         # τ(t) from the analytic table (1 kHz plus every event time), linearly
         # interpolated to the MuJoCo steps: a jump at an event is spread over the
@@ -157,14 +181,11 @@ def run_mujoco(
     elif mode == "closed-loop":
         out = _closed_loop(ref, plant, nstep, rate, mode_source)
     else:
-        driver = res.driver
-
-        def reference(t):
-            y, _ = state_at(res, min(t, t_end))
-            return y[:2], y[2:4], driver.accelerations(t, y, None)
-
-        out = plant.run_prescribed(reference, nstep)
-    return _columns(plant, out, np.asarray(ref.columns["t"])), plant
+        tk = float(res.t[0]) + dt * np.arange(nstep)
+        y = states_at(res, np.minimum(tk, t_end))
+        ddtheta = res.driver.accelerations(tk, y.T, None).T  # the θ-driven run's (51)/(52)
+        out = plant.run_prescribed(y[:, :2], y[:, 2:4], ddtheta)
+    return out
 
 
 def local_errors(ref: AnalyticRun, interval: float = 0.01) -> dict:

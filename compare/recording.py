@@ -3,13 +3,21 @@
 Entity layout (the y axis is flipped for Rerun's y-down 2D views):
 
 - ``/scene/analytic/**``, ``/scene/mujoco/**``: each model's hand, object outline,
-  contact points and the path of c, at 50 frames/s; ``/scene`` overlays both.
+  contact points, contact-force arrows (force on the object, 20 mm per N) and the path
+  of c, at 50 frames/s; ``/scene`` overlays both.
 - ``/analytic/series/*``, ``/mujoco/series/*``: the compared signals (θ, ψ, c,
   contact forces, slips, τ); ``/diff/*``: their errors (MuJoCo − analytic).
 - ``/analytic/modes/contact{1,2}``, ``/mujoco/modes/contact{1,2}``: mode codes
   (0 none, 1 stick, 2 slide−, 3 slide+) as a timeline.
-- ``/events``: every event of either model as a text log.
-- ``/info/*``: scenario, resolved parameters, MuJoCo manifest, summary (static).
+- ``/analytic/residuals/energy_residual`` (J); ``/mujoco/residuals/*``: penetration
+  (m), cone violation (N), force at a distance (N) and coupling residual (rad) per
+  contact / finger — the physics laws each side should keep.
+- ``/events``: every event of either model (and a MuJoCo failure) as a text log.
+- ``/info/*``: scenario, resolved parameters, MuJoCo manifest, status (with a failure
+  and its time), the divergence summary (static).
+
+A MuJoCo run that diverged mid-way is recorded up to its failure; its errors cover
+that span.
 
 Whole series go in with ``send_columns`` (per-step logging is ~1000× slower); the
 blueprint is saved in the file, so opening it shows the divergence layout.
@@ -33,6 +41,15 @@ from compare import io
 SERIES = ("theta1", "theta2", "psi", "cx", "cy", "f1m", "f2m", "f1l", "f2l", "slip1", "slip2")
 MODE_CODE = {"none": 0, "stick": 1, "slide-": 2, "slide+": 3}
 FRAME_RATE = 50.0  # Hz, 2D scene
+FORCE_SCALE = 0.02  # m of arrow per N of contact force, 2D scene
+RESIDUALS = {
+    "analytic": ("energy_residual",),
+    "mujoco": tuple(
+        f"{name}{n}"
+        for name in ("penetration", "cone_violation", "force_at_distance", "coupling")
+        for n in (1, 2)
+    ),
+}
 COLOURS = {"analytic": (40, 110, 220), "mujoco": (230, 110, 30)}
 
 
@@ -53,6 +70,20 @@ def _hand_strips(system, theta) -> list[np.ndarray]:
     return [_flip(s) for s in strips]
 
 
+def _contact_forces(system, cols, k: int) -> np.ndarray:
+    """(2, 2) world-frame forces on the object at sample ``k``: f_l l̂ + f_m m̂ of the
+    contact link (NaN where a contact has no link)."""
+    theta = np.array([cols["theta1"][k], cols["theta2"][k]])
+    lhat, mhat = link_frames(system.hand, theta)
+    f = np.full((2, 2), np.nan)
+    for i in (0, 1):
+        link = {"upper": 0, "lower": 1}.get(str(cols[f"link{i + 1}"][k]))
+        if link is not None:
+            fl, fm = cols[f"f{i + 1}l"][k], cols[f"f{i + 1}m"][k]
+            f[i] = fl * lhat[i, link] + fm * mhat[i, link]
+    return f
+
+
 def blueprint() -> rrb.Blueprint:
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -66,7 +97,13 @@ def blueprint() -> rrb.Blueprint:
                 ),
             ),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="/diff", name="errors (MuJoCo − analytic)"),
+                rrb.Tabs(
+                    rrb.TimeSeriesView(origin="/diff", name="errors (MuJoCo − analytic)"),
+                    rrb.TimeSeriesView(
+                        name="physics residuals",
+                        contents=["/analytic/residuals/**", "/mujoco/residuals/**"],
+                    ),
+                ),
                 rrb.TimeSeriesView(
                     name="ψ", contents=["/analytic/series/psi", "/mujoco/series/psi"]
                 ),
@@ -123,6 +160,10 @@ def _write(rec, scn, mode, analytic, mujoco, summary) -> None:
         rec.log("/info/mujoco_manifest", rr.TextDocument(man), static=True)
     status = json.dumps(io.to_jsonable(summary["status"]), indent=2)
     rec.log("/info/status", rr.TextDocument(status), static=True)
+    if "divergence" in summary:
+        div = {k: summary.get(k) for k in ("divergence", "goal", "residuals", "local_error")}
+        text = json.dumps(io.to_jsonable(div), indent=2)
+        rec.log("/info/divergence", rr.TextDocument(text), static=True)
     runs = {"analytic": analytic, "mujoco": mujoco}
     for name, cols in runs.items():
         if cols is None:
@@ -134,10 +175,11 @@ def _write(rec, scn, mode, analytic, mujoco, summary) -> None:
                 indexes=times,
                 columns=rr.Scalars.columns(scalars=np.asarray(cols[sig], float)),
             )
-        for sig in ("tau1", "tau2"):
+        for sig in ("tau1", "tau2", *RESIDUALS[name]):
             if sig in cols:
+                kind = "residuals" if sig in RESIDUALS[name] else "series"
                 rec.send_columns(
-                    f"/{name}/series/{sig}",
+                    f"/{name}/{kind}/{sig}",
                     indexes=times,
                     columns=rr.Scalars.columns(scalars=np.asarray(cols[sig], float)),
                 )
@@ -150,11 +192,16 @@ def _write(rec, scn, mode, analytic, mujoco, summary) -> None:
             )
         rec.log(f"/{name}/series", rr.SeriesLines(colors=[COLOURS[name]]), static=True)
     if mujoco is not None:
-        times = [rr.TimeColumn("sim_time", duration=np.asarray(analytic["t"], dtype=float))]
+        n = len(mujoco["t"])  # a failed MuJoCo run is shorter
+        times = [rr.TimeColumn("sim_time", duration=np.asarray(mujoco["t"], dtype=float))]
         for sig in SERIES:
-            err = np.asarray(mujoco[sig], float) - np.asarray(analytic[sig], float)
+            err = np.asarray(mujoco[sig], float) - np.asarray(analytic[sig][:n], float)
             rec.send_columns(f"/diff/{sig}", indexes=times, columns=rr.Scalars.columns(scalars=err))
-    for e in summary.get("divergence", {}).get("events", summary["analytic"]["events"]):
+    events = summary.get("divergence", {}).get("events", summary["analytic"]["events"])
+    failed_at = summary["status"].get("mujoco_failed_at")
+    if failed_at is not None and not any(e["kind"] == "mujoco-failure" for e in events):
+        events = [*events, {"t": failed_at, "kind": "mujoco-failure", "source": "mujoco"}]
+    for e in events:
         rec.set_time("sim_time", duration=float(e["t"]))
         who = e.get("source", "analytic")
         c = e.get("contact")
@@ -171,7 +218,7 @@ def _scene(rec, scn, runs) -> None:
         colour = COLOURS[name]
         t = np.asarray(cols["t"], dtype=float)
         path = _flip(np.stack([cols["cx"], cols["cy"]], axis=1))
-        step = max(1, round(1.0 / (FRAME_RATE * (t[1] - t[0]))))
+        step = max(1, round(1.0 / (FRAME_RATE * (t[1] - t[0])))) if len(t) > 1 else 1
         for k in range(0, len(t), step):
             rec.set_time("sim_time", duration=float(t[k]))
             theta = np.array([cols["theta1"][k], cols["theta2"][k]])
@@ -189,6 +236,14 @@ def _scene(rec, scn, runs) -> None:
             ok = np.all(np.isfinite(p), axis=1)
             rec.log(
                 f"/scene/{name}/contacts", rr.Points2D(_flip(p[ok]), colors=[colour], radii=0.0012)
+            )
+            f = _contact_forces(system, cols, k)
+            ok &= np.all(np.isfinite(f), axis=1)
+            rec.log(
+                f"/scene/{name}/forces",
+                rr.Arrows2D(
+                    origins=_flip(p[ok]), vectors=_flip(FORCE_SCALE * f[ok]), colors=[colour]
+                ),
             )
             rec.log(
                 f"/scene/{name}/path",

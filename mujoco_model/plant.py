@@ -28,7 +28,25 @@ from mujoco_model.settings import MujocoSettings
 
 
 class PlantError(TwofingerError):
-    """A MuJoCo warning or a non-finite state during a run (message has the time)."""
+    """A MuJoCo warning or a non-finite state during a run (message has the time).
+
+    Attributes:
+        t: when it happened (s), or None.
+        partial: the run's record up to that step (as :meth:`Plant.run` returns it), or
+            None when nothing was recorded.
+    """
+
+    def __init__(self, message: str, t: float | None = None, partial: dict | None = None):
+        super().__init__(message)
+        self.t, self.partial = t, partial
+
+
+def _truncated(out: dict, k: int) -> dict:
+    """The first ``k`` steps of a run record."""
+    return {
+        key: val[:k] if isinstance(val, np.ndarray) and key not in ("qpos0", "qvel0") else val
+        for key, val in out.items()
+    }
 
 
 @dataclasses.dataclass(frozen=True)
@@ -261,9 +279,17 @@ class Plant:
         t = float(t)
         if new.size:
             names = ", ".join(mujoco.mjtWarning(int(k)).name for k in new)
-            raise PlantError(f"MuJoCo warning {names} at t = {t:.6g} s")
+            raise PlantError(f"MuJoCo warning {names} at t = {t:.6g} s", t)
         if not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
-            raise PlantError(f"MuJoCo state became non-finite at t = {t:.6g} s")
+            raise PlantError(f"MuJoCo state became non-finite at t = {t:.6g} s", t)
+
+    def _pin_targets(self, theta, dtheta, ddtheta):
+        """Equality targets that make the pinned joints follow θ_ref (see
+        :meth:`prescribe`); arrays broadcast."""
+        tc, zeta = self.settings.solref_coupling
+        d0, dw = self.settings.solimp_coupling[:2]
+        b, k = 2.0 / (dw * tc), d0 / (dw**2 * tc**2 * zeta**2)
+        return np.asarray(theta) + (b * np.asarray(dtheta) + np.asarray(ddtheta)) / k
 
     def prescribe(self, theta, dtheta, ddtheta) -> None:
         """One step with the upper joints pinned to θ_ref (the kinematic mode).
@@ -276,38 +302,87 @@ class Plant:
         velocity, rigid against the contact.  (Measured: 5e-7 rad on paper-disk.)
         """
         m, d = self.model, self.data
-        tc, zeta = self.settings.solref_coupling
-        d0, dw = self.settings.solimp_coupling[:2]
-        b, k = 2.0 / (dw * tc), d0 / (dw**2 * tc**2 * zeta**2)
+        target = self._pin_targets(theta, dtheta, ddtheta)
         for i in (0, 1):
-            e = self._pins[i]
-            d.eq_active[e] = 1
-            m.eq_data[e, 0] = theta[i] + (b * dtheta[i] + ddtheta[i]) / k  # qpos0 = 0
+            d.eq_active[self._pins[i]] = 1
+            m.eq_data[self._pins[i], 0] = target[i]  # qpos0 = 0
         t = d.time
         mujoco.mj_step(m, d)
         if d.time < t:
             self._check(t)
-            raise PlantError(f"MuJoCo reset a diverging state at t = {t:.6g} s")
+            raise PlantError(f"MuJoCo reset a diverging state at t = {t:.6g} s", float(t))
 
-    def run_prescribed(self, reference, nstep: int) -> dict:
-        """``nstep`` prescribed-finger steps; ``reference(t)`` gives (θ, θ̇, θ̈) at the
-        start of each step.  Records like :meth:`run` (state after each step, contact
-        readings of the state before it)."""
-        m, d, ix = self.model, self.data, self.ix
-        ups = [ix.qpos["f1_upper"], ix.qpos["f2_upper"]]
-        t = np.empty(nstep)
-        qpos, qvel = np.empty((nstep, m.nq)), np.empty((nstep, m.nv))
-        sensors, theta = np.empty((nstep, m.nsensordata)), np.empty((nstep, 2))
+    def run_prescribed(self, theta, dtheta, ddtheta) -> dict:
+        """Prescribed-finger steps (:meth:`prescribe`), one per row of the references
+        θ, θ̇, θ̈ (nstep, 2) at the start of each step.  Records like :meth:`run`
+        (state after each step, contact readings of the state before it); the pins
+        drive the fingers, so ``ctrl`` is NaN.
+        """
+        target = self._pin_targets(theta, dtheta, ddtheta)
+        e1, e2 = self._pins
+        self.data.eq_active[e1] = self.data.eq_active[e2] = 1
+        eq = self.model.eq_data
+
+        def pin(k):
+            eq[e1, 0], eq[e2, 0] = target[k]  # qpos0 = 0
+
+        return self._record(len(target), pin, 1, np.full((len(target), 2), np.nan))
+
+    def run_feedback(self, policy, nstep: int, every: int) -> dict:
+        """``nstep`` torque-driven steps; every ``every`` steps ``policy(plant)`` returns
+        τ (2,) N m from the current state, held until the next call (zero-order hold).
+        Records like :meth:`run`."""
+        ctrl = np.empty((nstep, 2))
+        d = self.data
+
+        def control(k):
+            d.ctrl[:] = policy(self)
+            ctrl[k : k + every] = d.ctrl
+
+        return self._record(nstep, control, every, ctrl)
+
+    def _record(self, nstep: int, before, every: int, ctrl) -> dict:
+        """The stepping loop of :meth:`run_prescribed` and :meth:`run_feedback`: the
+        bare minimum per step (``before(k)`` every ``every`` steps, ``mj_step``, one
+        state and one sensor copy); divergence is detected afterwards from the recorded
+        times and states and reported with its time; readings decoded once at the end.
+        """
+        m, d = self.model, self.data
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.empty((nstep, mujoco.mj_stateSize(m, spec)))
+        sensors = np.empty((nstep, m.nsensordata))
         first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
+        step, get = mujoco.mj_step, mujoco.mj_getState
         for k in range(nstep):
-            th, dth, ddth = reference(d.time)
-            theta[k] = d.qpos[ups]
-            self.prescribe(th, dth, ddth)
-            t[k], qpos[k], qvel[k], sensors[k] = d.time, d.qpos, d.qvel, d.sensordata
-        self._check(d.time)
-        # The pins drive the fingers: no motor torque.
-        out = {"t": t, "qpos": qpos, "qvel": qvel, "ctrl": np.full((nstep, 2), np.nan), **first}
-        out.update(decode_contacts(sensors, theta, self.system, self.thresholds))
+            if k % every == 0:
+                before(k)
+            step(m, d)
+            get(m, d, state[k], spec)
+            sensors[k] = d.sensordata
+        return self._finish(state, sensors, first, ctrl)
+
+    def _finish(self, state, sensors, first, ctrl) -> dict:
+        """Decode a stepped record (FULLPHYSICS states after each step, sensors before
+        it); a reset of a diverging state inside it raises :class:`PlantError` with the
+        time and the record up to that step."""
+        m, d, ix = self.model, self.data, self.ix
+        nq, nv = m.nq, m.nv
+        t, qpos, qvel = state[:, 0], state[:, 1 : 1 + nq], state[:, 1 + nq : 1 + nq + nv]
+        ups = [ix.qpos["f1_upper"], ix.qpos["f2_upper"]]
+        theta_before = np.vstack([first["qpos0"][ups], qpos[:-1, ups]])
+        out = {"t": t, "qpos": qpos, "qvel": qvel, "ctrl": ctrl, **first}
+        out.update(decode_contacts(sensors, theta_before, self.system, self.thresholds))
+        steps = np.diff(np.r_[first["t0"], t])
+        if np.any(steps <= 0):  # MuJoCo reset a diverging state
+            k = int(np.argmax(steps <= 0))
+            when = first["t0"] + k * m.opt.timestep
+            raise PlantError(
+                f"MuJoCo reset a diverging state at t = {when:.6g} s", when, _truncated(out, k)
+            )
+        try:
+            self._check(d.time)
+        except PlantError as err:
+            raise PlantError(str(err), err.t, out) from None
         return out
 
     def release(self) -> None:
@@ -357,36 +432,15 @@ class Plant:
         from mujoco import rollout
 
         ctrl = np.asarray(ctrl, dtype=float).reshape(-1, 2)
-        m, d, ix = self.model, self.data, self.ix
+        m, d = self.model, self.data
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         x0 = np.empty(mujoco.mj_stateSize(m, spec))
         mujoco.mj_getState(m, d, x0, spec)
-        t_start = float(d.time)
-        first = {"t0": t_start, "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
+        first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
         state, sensors = rollout.rollout(m, d, x0, ctrl[None])  # the mj_step loop, in C
-        state, sensors = state[0], sensors[0]
-        nq, nv = m.nq, m.nv
-        t, qpos, qvel = state[:, 0], state[:, 1 : 1 + nq], state[:, 1 + nq : 1 + nq + nv]
-        ups = [1 + ix.qpos["f1_upper"], 1 + ix.qpos["f2_upper"]]
-        theta = np.vstack([x0[ups], state[:-1, ups]])  # θ before each step
-        mujoco.mj_setState(m, d, state[-1], spec)
+        mujoco.mj_setState(m, d, state[0, -1], spec)
         mujoco.mj_forward(m, d)
-        steps = np.diff(np.r_[t_start, t])
-        if np.any(steps <= 0):  # MuJoCo reset a diverging state inside the rollout
-            k = int(np.argmax(steps <= 0))
-            raise PlantError(
-                f"MuJoCo reset a diverging state at t = {t_start + k * m.opt.timestep:.6g} s"
-            )
-        self._check(d.time)
-        out = {
-            "t": t,
-            "qpos": qpos,
-            "qvel": qvel,
-            "ctrl": ctrl,
-            **first,
-        }
-        out.update(decode_contacts(sensors, theta, self.system, self.thresholds))
-        return out
+        return self._finish(state[0], sensors[0], first, ctrl)
 
     def _mode(self, f_m: float, slip: float) -> str:
         th = self.thresholds

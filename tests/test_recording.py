@@ -55,6 +55,9 @@ def test_recording_has_scene_events_info_and_a_blueprint(recorded):
         "/events",
         "/info/status",
         "/info/mujoco_manifest",
+        "/info/divergence",
+        "/scene/analytic/forces",
+        "/scene/mujoco/forces",
     ):
         assert list(reader.stream().filter(content=entity)), entity
     assert reader.blueprints()  # the layout travels in the file
@@ -66,3 +69,34 @@ def test_failed_write_leaves_no_file(tmp_path):
     with pytest.raises(KeyError):
         write_recording(target, scn, "kinematic", {"t": [0.0, 0.1]}, None, {})
     assert not target.exists() and not list(tmp_path.glob(".*.tmp"))
+
+
+def test_physics_residual_series_are_recorded(recorded):
+    path, out = recorded
+    np.testing.assert_array_equal(
+        _scalars(path, "/analytic/residuals/energy_residual"), out["analytic"]["energy_residual"]
+    )
+    for name in ("penetration1", "cone_violation2", "force_at_distance1", "coupling2"):
+        np.testing.assert_array_equal(
+            _scalars(path, f"/mujoco/residuals/{name}"), out["mujoco"][name]
+        )
+
+
+def test_force_arrows_obey_newton_on_the_analytic_object():
+    """The scene's arrows (f_l l̂ + f_m m̂ of the contact link, world frame) are the
+    forces on the object: with gravity they equal m v̇, v̇ by central differences of
+    the recorded velocity (1 ms samples; their O(h²) error is ~1e-6 of the forces,
+    bound 1e-4)."""
+    from compare.recording import _contact_forces
+    from compare.runs import run_analytic
+
+    scn = scenario.load("paper-disk")
+    cols = run_analytic(scn).columns
+    t, m, g = cols["t"], scn.system.obj.m, np.asarray(scn.system.g)
+    worst, scale = 0.0, 0.0
+    for k in range(50, 450, 10):  # inside the first segment (F1 sticks at 0.49 s)
+        force = _contact_forces(scn.system, cols, k).sum(axis=0) + m * g
+        dv = [(cols[v][k + 1] - cols[v][k - 1]) / (t[k + 1] - t[k - 1]) for v in ("vx", "vy")]
+        worst = max(worst, float(np.max(np.abs(force - m * np.array(dv)))))
+        scale = max(scale, float(np.max(np.abs(force))))
+    assert worst < 1e-4 * scale, (worst, scale)

@@ -55,3 +55,23 @@ def test_work_limit_stops_a_run_with_its_partial_trajectory():
                    options=SimOptions(max_nfev=100))  # fmt: skip
     assert res.status == "failed" and "SimOptions.max_nfev" in res.message
     assert 0.0 < res.t[-1] < scn.task.duration
+
+
+def test_states_at_matches_state_at_across_events():
+    """The vectorized dense-output lookup (used to drive MuJoCo's pinned fingers) is
+    :func:`state_at` at every time, including event times and a time past the end
+    (clamped); and the PD driver's θ̈ on columns is its θ̈ on single states."""
+    from analytic.planning import run_task
+    from analytic.simulate import state_at, states_at
+
+    scn = scenario.load("paper-disk")
+    _, res = run_task(scn.system, scn.task)
+    events = [e.t for e in res.events]
+    t = np.sort(np.r_[np.linspace(0.0, float(res.t[-1]), 97), events, float(res.t[-1]) + 1.0])
+    many = states_at(res, t)
+    one = np.array([state_at(res, x)[0] for x in t])
+    np.testing.assert_array_equal(many, one)  # the same dense outputs: bitwise
+    dd_many = res.driver.accelerations(t, many.T, None).T
+    dd_one = np.array([res.driver.accelerations(x, y, None) for x, y in zip(t, one, strict=True)])
+    np.testing.assert_allclose(dd_many, dd_one, rtol=0, atol=1e-12)
+    assert events, "paper-disk has a stick event"
