@@ -155,6 +155,9 @@ def _cmd_compare(args) -> int:
         onset = "none" if v["onset"] is None else f"{v['onset']:.3f} s"
         print(f"  {name:7s} max {v['max']:.3g}  onset {onset} {why}".rstrip())
     for name, g in s.get("goal", {}).items():
+        if g is None:
+            print(f"  goal ({name}): not reached (the run failed)")
+            continue
         print(
             f"  goal ({name}): |c − c_d| = {g['c_error'] * 1e3:.2f} mm, "
             f"ψ − ψ_d = {g['psi_error']:+.4f} rad"
@@ -173,7 +176,11 @@ def _cmd_compare(args) -> int:
     if args.trajectories:
         from pathlib import Path
 
-        meta = {"twofinger.scenario": scn.name, "twofinger.mode": args.mode}
+        meta = {
+            "twofinger.scenario": scn.name,
+            "twofinger.mode": args.mode,
+            "twofinger.status": s["status"],
+        }
         io.write_parquet(
             Path(args.trajectories) / "analytic.parquet",
             out["analytic"],

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -193,6 +194,37 @@ def test_compare_writes_summary_and_trajectories(tmp_path, mode):
     assert "option" in s["mujoco"]["manifest"]
     cols, meta = read_parquet(traj / "mujoco.parquet")
     assert meta["twofinger.model"] == "mujoco" and len(cols["t"]) == 932
+
+
+def test_a_mujoco_run_failing_mid_way_still_writes_marked_outputs(tmp_path):
+    """A closed loop that diverges in MuJoCo (the pentagon started 0.07° outside a
+    friction-cone edge: τ(0) = 59 N m, MuJoCo resets at 2 ms) exits 1 and still writes
+    a complete summary, recording and MuJoCo table, each marked with the failure and
+    its time."""
+    from rerun.chunk import RrdReader
+
+    from compare.io import read_parquet
+
+    data = Path(__file__).parent / "data" / "pentagon-cone-edge.toml"
+    summ, rrd, traj = tmp_path / "s.json", tmp_path / "r.rrd", tmp_path / "traj"
+    proc = run(
+        "compare", str(data), "--mode", "closed-loop", "--summary", str(summ), "--rrd", str(rrd),
+        "--trajectories", str(traj),
+    )  # fmt: skip
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr and "not reached" in proc.stdout
+    st = json.loads(summ.read_text())["status"]
+    assert st["mujoco"] == "failed" and "diverging" in st["mujoco_message"]
+    assert 0.0 < st["mujoco_failed_at"] < 0.01
+    reader = RrdReader(str(rrd))  # complete and readable: closed
+    rb = next(iter(reader.stream().filter(content="/info/status"))).to_record_batch()
+    status = json.loads(rb.column("TextDocument:text").to_pylist()[0][0])
+    assert status == st
+    assert list(reader.stream().filter(content="/events"))
+    cols, meta = read_parquet(traj / "mujoco.parquet")
+    assert meta["twofinger.status"]["mujoco"] == "failed"
+    assert 0 < len(cols["t"]) and cols["t"][-1] <= st["mujoco_failed_at"] + 1e-9
+    assert not list(tmp_path.rglob(".*.tmp"))  # nothing half-written left behind
 
 
 def test_unwritable_output_is_a_clear_error(tmp_path):
