@@ -201,6 +201,70 @@ def _cmd_compare(args) -> int:
     return 0 if ok else 1
 
 
+def _cmd_baseline(args) -> int:
+    import difflib
+
+    from compare import baseline
+    from compare.mujoco_runs import MODES
+
+    names = args.scenarios or scenario.builtin_names()
+    for name in names:
+        if name not in scenario.builtin_names():
+            raise ParameterError(
+                f"baseline scenario {name!r} is not built in; one of "
+                f"{', '.join(scenario.builtin_names())}"
+            )
+    directory = args.dir or baseline.default_dir()
+    failed = 0
+    for name in names:
+        scn = scenario.load(name)
+        for mode in args.mode or MODES:
+            path = baseline.path_for(directory, name, mode)
+            old = baseline.load(path) if path.exists() else None
+            if args.action == "update":
+                print(f"{name} / {mode}: running it and its probe ensemble ...", flush=True)
+                doc, out = baseline.build(scn, mode)
+                if old is None:
+                    print("  new baseline")
+                else:
+                    devs = baseline.check(old, out)
+                    print(f"  {len(devs)} quantities moved beyond the committed bands")
+                    for d in devs[:20]:
+                        print(f"    {d}")
+                    diff = list(
+                        difflib.unified_diff(
+                            baseline.dumps(old).splitlines(),
+                            baseline.dumps(doc).splitlines(),
+                            str(path),
+                            str(path) + " (new)",
+                            n=0,
+                            lineterm="",
+                        )
+                    )
+                    changed = sum(1 for x in diff if x.startswith("+") and not x.startswith("+++"))
+                    print(f"  text diff: {changed} lines changed")
+                    for line in diff[:60]:
+                        print(f"    {line}")
+                    if len(diff) > 60:
+                        print(f"    ... {len(diff) - 60} more diff lines")
+                baseline.write(doc, path)
+                print(f"  written to {path}")
+            else:
+                if old is None:
+                    print(f"{name} / {mode}: no baseline at {path}", file=sys.stderr)
+                    failed += 1
+                    continue
+                out = baseline.run(scn, mode)
+                devs = baseline.check(old, out)
+                if not devs:
+                    print(f"{name} / {mode}: agrees with its baseline")
+                    continue
+                failed += 1
+                rrd = baseline.keep_recording(args.rrd_dir, scn, mode, out)
+                print(baseline.report(name, mode, devs) + f"\n  recording: {rrd}")
+    return 1 if failed else 0
+
+
 def _cmd_view(args) -> int:
     import shutil
     import subprocess
@@ -257,7 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--model",
         choices=["analytic"],
         default="analytic",
-        help="which model runs it (the MuJoCo model comes in a later release)",
+        help="which model runs it (MuJoCo runs against it with `twofinger compare`)",
     )
     s.add_argument("--out", metavar="FILE.parquet", help="write the trajectory table")
     s.add_argument("--rate", type=float, default=1000.0, help="sample rate, Hz (default 1000)")
@@ -285,9 +349,10 @@ def build_parser() -> argparse.ArgumentParser:
         "compare",
         help="run a scenario through both models and summarise where they diverge",
         description="The analytic run and MuJoCo on the same task: 'kinematic' (MuJoCo's "
-        "fingers follow the analytic θ(t)) or 'replay' (the analytic τ(t) open loop). "
-        "Prints per-signal divergence onsets and their causes; writes a JSON summary "
-        "and, optionally, both trajectories as parquet.",
+        "fingers follow the analytic θ(t)), 'replay' (the analytic τ(t) open loop) or "
+        "'closed-loop' (the PD law (50) on MuJoCo's state). Prints per-signal divergence "
+        "onsets and their causes; writes a JSON summary, a Rerun recording and, "
+        "optionally, both trajectories as parquet.",
     )
     s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
     s.add_argument("--mode", choices=["kinematic", "replay", "closed-loop"], default="kinematic")
@@ -317,6 +382,30 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("file", help="an .rrd written by `twofinger compare --rrd`")
     s.add_argument("--web", action="store_true", help="serve the web viewer on localhost")
     s.set_defaults(func=_cmd_view)
+    s = sub.add_parser(
+        "baseline",
+        help="regenerate or check the agreement baselines (tests/baselines/)",
+        description="Agreement baselines: per built-in scenario × comparison mode, the "
+        "summary metrics, labels and golden series with their tolerance bands. 'update' "
+        "reruns them on purpose (with the probe ensemble that sets the MuJoCo bands) and "
+        "prints what changed against the committed ones; 'check' runs the comparisons "
+        "and reports every quantity outside its band.",
+    )
+    s.add_argument("action", choices=["update", "check"])
+    s.add_argument("scenarios", nargs="*", help="built-in scenario names (default: all)")
+    s.add_argument(
+        "--mode",
+        action="append",
+        choices=["kinematic", "replay", "closed-loop"],
+        help="only this comparison mode (repeatable; default: all three)",
+    )
+    s.add_argument("--dir", help="baseline folder (default: the source tree's tests/baselines)")
+    s.add_argument(
+        "--rrd-dir",
+        default="agreement-failures",
+        help="check: where the recordings of failing runs go (default agreement-failures/)",
+    )
+    s.set_defaults(func=_cmd_baseline)
     s = sub.add_parser("report", help="regenerate reports/ from runs of every scenario and mode")
     s.add_argument("--out", default="reports", help="output folder (default reports/)")
     s.set_defaults(func=_cmd_report)

@@ -133,9 +133,17 @@ def residuals(a: dict, b: dict) -> dict:
 
 
 def compare(
-    scn: Scenario, mode: str, control_rate: float = 1000.0, mode_source: str = "analytic"
+    scn: Scenario,
+    mode: str,
+    control_rate: float = 1000.0,
+    mode_source: str = "analytic",
+    mujoco_side: Scenario | None = None,
 ) -> dict:
     """Run ``scn`` through both models in comparison ``mode``; return tables and summary.
+
+    ``mujoco_side``: build MuJoCo's model from this scenario's system and settings
+    instead of ``scn``'s (a model-mismatch study: the summary then records its
+    parameters under ``mujoco.parameters``).
 
     Raises:
         InverseKinematicsError, InitialModeError: an infeasible start (nothing ran).
@@ -147,7 +155,9 @@ def compare(
     t0 = time.perf_counter()
     status, message, failed_at = "finished", "", None
     try:
-        mj, plant = run_mujoco(ref, mode, rate=control_rate, mode_source=mode_source)
+        mj, plant = run_mujoco(
+            ref, mode, rate=control_rate, mode_source=mode_source, side=mujoco_side
+        )
     except MujocoRunError as err:  # a diverging MuJoCo run is a finding: record it
         status, message, failed_at, mj, plant = "failed", str(err), err.t, err.columns, err.plant
     except TwofingerError as err:
@@ -184,6 +194,8 @@ def compare(
             "final": {k: float(mj[k][-1]) for k in ("theta1", "theta2", "cx", "cy", "psi")},
             "manifest": plant.manifest(),
         }
+        if mujoco_side is not None:
+            summary["mujoco"]["parameters"] = resolved_parameters(mujoco_side)
         summary["divergence"] = divergence(
             a, mj, summary["analytic"]["events"], b_modes, scn.system.obj.size, b_events
         )
@@ -201,8 +213,8 @@ def compare(
                 ("mujoco", mj if failed_at is None else None),
             )
         }
-        summary["residuals"] = residuals(a, mj)
-        le = local_errors(ref, LOCAL_INTERVAL)
+        summary["residuals"] = residuals(ref.columns, mj)  # the analytic side in full
+        le = local_errors(ref, LOCAL_INTERVAL, side=mujoco_side)
         ok = np.isfinite(le["psi"])
         summary["local_error"] = {
             "interval_s": LOCAL_INTERVAL,

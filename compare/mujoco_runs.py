@@ -17,6 +17,7 @@ import numpy as np
 
 from analytic.simulate import state_at, states_at
 from compare.runs import AnalyticRun
+from compare.scenario import Scenario
 from mujoco_model.plant import Plant, PlantError
 
 MODES = ("kinematic", "replay", "closed-loop")
@@ -40,8 +41,11 @@ CONTROL_RATE = 1000.0
 MODE_SOURCES = ("analytic", "mujoco")
 
 
-def _columns(plant: Plant, out: dict, t_grid: np.ndarray) -> dict:
-    """Resample a plant record onto the analytic grid (nearest step at or before)."""
+def _columns(plant: Plant, out: dict, t_grid: np.ndarray, epsilon: float) -> dict:
+    """Resample a plant record onto the analytic grid (nearest step at or before).
+
+    The coupling residual is q_lower − ε q_upper with the *analytic* model's ε: the
+    paper's coupling law that MuJoCo's equality should keep."""
     ix = plant.ix
     dt = plant.model.opt.timestep
     # States at t_all[k]: the initial one, then the one after each step; readings k
@@ -80,7 +84,7 @@ def _columns(plant: Plant, out: dict, t_grid: np.ndarray) -> dict:
         col[f"cone_violation{n}"] = out["cone_violation"][k_read, i]
         col[f"force_at_distance{n}"] = out["force_at_distance"][k_read, i]
         col[f"tau{n}"] = out["ctrl"][k_read, i]  # the torque applied from that state on
-    eps = plant.system.hand.epsilon
+    eps = epsilon
     col["coupling1"] = q[:, ix.qpos["f1_lower"]] - eps * col["theta1"]
     col["coupling2"] = q[:, ix.qpos["f2_lower"]] - eps * col["theta2"]
     return col
@@ -132,15 +136,23 @@ def _closed_loop(ref: AnalyticRun, plant: Plant, nstep: int, rate: float, source
 
 
 def run_mujoco(
-    ref: AnalyticRun, mode: str, rate: float = CONTROL_RATE, mode_source: str = "analytic"
+    ref: AnalyticRun,
+    mode: str,
+    rate: float = CONTROL_RATE,
+    mode_source: str = "analytic",
+    side: Scenario | None = None,
 ) -> tuple[dict, Plant]:
-    """The MuJoCo side of a comparison in ``mode``, on the analytic run's time grid."""
+    """The MuJoCo side of a comparison in ``mode``, on the analytic run's time grid.
+
+    ``side``: the scenario MuJoCo's model is built from (system and settings), when it
+    is not the analytic run's own — a model-mismatch study.
+    """
     if mode_source not in MODE_SOURCES:
         raise ValueError(f"mode_source must be one of {', '.join(MODE_SOURCES)}")
     if mode not in MODES:
         raise ValueError(f"comparison mode must be one of {', '.join(MODES)}, got {mode!r}")
-    scn, res = ref.scenario, ref.result
-    plant = Plant(scn.system, scn.mujoco)
+    res, side = ref.result, side or ref.scenario
+    plant = Plant(side.system, side.mujoco)
     y0 = res.y[0]
     plant.set_state(
         y0[:2],
@@ -153,6 +165,7 @@ def run_mujoco(
     dt = plant.model.opt.timestep
     t_end = float(res.t[-1])
     nstep = round((t_end - float(res.t[0])) / dt)
+    eps = ref.scenario.system.hand.epsilon
     try:
         out = _stepped(ref, plant, mode, nstep, rate, mode_source)
     except PlantError as err:
@@ -162,9 +175,9 @@ def run_mujoco(
         if err.partial is not None and len(err.partial["t"]):
             grid = np.asarray(ref.columns["t"])
             grid = grid[grid <= float(err.partial["t"][-1]) + 0.5 * dt]
-            cols = _columns(plant, err.partial, grid) if grid.size else None
+            cols = _columns(plant, err.partial, grid, eps) if grid.size else None
         raise MujocoRunError(str(err), err.t, cols, plant) from err
-    return _columns(plant, out, np.asarray(ref.columns["t"])), plant
+    return _columns(plant, out, np.asarray(ref.columns["t"]), eps), plant
 
 
 def _stepped(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_source):
@@ -188,7 +201,7 @@ def _stepped(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_s
     return out
 
 
-def local_errors(ref: AnalyticRun, interval: float = 0.01) -> dict:
+def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None = None) -> dict:
     """Local one-step error: every ``interval`` s, re-seed MuJoCo from the analytic state
     (θ, θ̇, c, v, ψ, ψ̇), apply the analytic τ(t) for one interval, and compare with
     the analytic state at its end.  This separates the models' mismatch over one
@@ -197,9 +210,9 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01) -> dict:
     Returns arrays over the seeds: ``t`` (seed times, s), ``theta`` (max |Δθ|, rad),
     ``psi`` (Δψ, rad), ``c`` (|Δc|, m).
     """
-    scn, res = ref.scenario, ref.result
+    res, side = ref.result, side or ref.scenario
     cols = ref.columns
-    plant = Plant(scn.system, scn.mujoco)
+    plant = Plant(side.system, side.mujoco)
     dt = plant.model.opt.timestep
     n = max(1, round(interval / dt))
     ts = np.asarray(cols["t"])

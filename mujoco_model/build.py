@@ -103,11 +103,12 @@ def _add_link(body, name, system, settings, u, mhat, length_contact, length_link
     """A link along unit u from the body origin: inertial, contact box, visual capsule.
 
     The box's contact face lies exactly on the analytic link line (the box extends to
-    the far side, −m̂), from the joint to the contact-surface length.
+    the far side, −m̂), from the joint to the contact-surface length; ``face_offset``
+    moves it along m̂.
     """
     _inertial(body, mass, h * u, rho)
     t, hz = settings.link_thickness, settings.half_height
-    centre = 0.5 * length_contact * u - 0.5 * t * mhat
+    centre = 0.5 * length_contact * u + (settings.face_offset - 0.5 * t) * mhat
     g = body.add_geom(
         name=name,
         type=mujoco.mjtGeom.mjGEOM_BOX,

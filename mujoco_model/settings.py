@@ -36,6 +36,9 @@ class MujocoSettings:
         solref_contact, solimp_contact: contact softness (MuJoCo's solref/solimp).
         solref_coupling, solimp_coupling: softness of the ε joint equalities.
         link_thickness: thickness of the link boxes behind their contact faces, m.
+        face_offset: the contact faces' offset from the analytic link lines along m̂
+            (towards the object), m; 0 puts them on the lines.  Nonzero only to probe
+            how agreement depends on the link geometry.
         half_height: half of the prisms' extent along z, m (the model is planar).
         curve_error: largest distance between a smooth object and its prism, m.
         armature: joint armature on the finger joints, kg m² (0 keeps M exact).
@@ -56,6 +59,9 @@ class MujocoSettings:
     solref_coupling: tuple[float, float] = (2e-4, 1.0)
     solimp_coupling: tuple[float, ...] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
     link_thickness: float = spec(0.004, unit="m", lo=0.0, lo_open=True, source="model choice")
+    face_offset: float = spec(
+        0.0, unit="m", lo=-0.01, hi=0.01, source="model choice: on the analytic line"
+    )
     half_height: float = spec(0.01, unit="m", lo=0.0, lo_open=True, source="model choice")
     curve_error: float = spec(1e-7, unit="m", lo=1e-9, hi=1e-3, source="model choice")
     armature: float = spec(0.0, unit="kg m^2", lo=0.0, source="model choice")

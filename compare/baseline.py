@@ -1,0 +1,400 @@
+"""Agreement baselines: what a comparison run measured, with reasoned tolerance bands.
+
+A baseline is one JSON file per scenario × comparison mode (``tests/baselines/``),
+one metric per line so that a change reads as a text diff:
+
+- ``metrics``: numbers from the summary (errors per signal, onsets, mode agreement,
+  final poses, goal errors, physics residuals, local one-step errors, event times),
+  each ``{"value", "band", "tier"}``; ``None`` (no onset, a failed run's goal) is a
+  value too, and a change to or from it is a change.
+- ``labels``: names (statuses, attributed causes, the analytic event sequence), each
+  ``{"value", "stable"}``; compared exactly when stable.
+- ``series``: a few golden series of the main signals decimated to 50 Hz, each with a
+  band per point.
+
+The bands come in named :data:`TIERS`, each with its reason.  The MuJoCo-dependent
+ones are measured, not chosen: :func:`build` reruns the scenario with the object's
+start moved by :data:`PROBE_SHIFT` (a few hundred ulps, the size of the rounding
+differences between platforms and builds) in each direction and takes
+:data:`PROBE_FACTOR` × the spread a metric shows over that ensemble — MuJoCo's rattling
+contacts amplify such differences, and the band says how much.  A label that differs
+within the ensemble is not stable, and is recorded but not compared.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from compare import io
+from compare.comparison import compare
+from compare.scenario import Scenario
+
+FORMAT = "twofinger-baseline/1"
+#: The probe ensemble: the object's start c0 moved by this much (m) in ±x and ±y.
+#: 1e-14 m is ~360 ulps of 0.13 m: more than the rounding differences between
+#: platforms (a few ulps per operation), small enough to stay a rounding-level change.
+PROBE_SHIFT = 1e-14
+#: Band = PROBE_FACTOR × the ensemble's spread (max − min), at least the tier's floor.
+PROBE_FACTOR = 3.0
+#: Golden series: signals and their decimation.  States are sampled; forces are
+#: averaged over each 20 ms window (MuJoCo's contact force comes in impulses: with the
+#: disk rattling, most steps carry none, and a sample says little).
+SERIES = ("theta1", "theta2", "psi", "cx", "cy")
+MEAN_SERIES = ("f1m", "f2m")
+SERIES_RATE = 50.0  # Hz
+
+
+@dataclasses.dataclass(frozen=True)
+class Tier:
+    """A band rule: at least ``rel`` × |value| + ``abs`` (SI units of the metric)."""
+
+    rel: float
+    abs: float
+    reason: str
+    probed: bool  # widened to PROBE_FACTOR × the probe ensemble's spread
+
+    def floor(self, value: float) -> float:
+        return self.rel * abs(value) + self.abs
+
+
+TIERS = {
+    "exact": Tier(0.0, 0.0, "a count or a status: any change is a change", False),
+    "analytic": Tier(
+        1e-7,
+        1e-9,
+        "the analytic run alone: DOP853 at rtol 1e-10 (forward-dynamics replay agrees to "
+        "3e-10 rad, event times to 1e-10 s); a platform's rounding moves it by far less",
+        True,
+    ),
+    "mujoco": Tier(
+        1e-6,
+        1e-12,
+        "depends on MuJoCo: its solver stops at tolerance 1e-8 (floor 100× that, "
+        "relative), and its contacts amplify rounding-level differences — the band is "
+        f"{PROBE_FACTOR:g}× the spread over the probe ensemble (start moved by "
+        f"{PROBE_SHIFT:g} m)",
+        True,
+    ),
+    "onset": Tier(
+        0.0,
+        0.0,
+        "a time on the 1 ms sample grid, set by an error crossing its tolerance: "
+        f"{PROBE_FACTOR:g}× the probe ensemble's spread, at least one sample",
+        True,
+    ),
+}
+ONSET_FLOOR = 1e-3 + 1e-9  # s: one sample of the 1 kHz grid (plus rounding)
+
+
+# ---------------------------------------------------------------------------- extract
+def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, dict, dict]:
+    """The baseline's quantities from one comparison: (metrics, labels, series).
+
+    ``metrics`` maps a name to (value or None, tier); ``labels`` a name to a string;
+    ``series`` a name to an array on the decimated grid ``series["t"]``.
+    """
+    m: dict[str, tuple] = {}
+    lab: dict[str, str] = {}
+    st = summary["status"]
+    lab["status.analytic"] = st["analytic"]
+    lab["status.mujoco"] = st["mujoco"]
+    m["status.mujoco_failed_at"] = (st.get("mujoco_failed_at"), "onset")
+    an = summary["analytic"]
+    for k, v in an["final"].items():
+        m[f"analytic.final.{k}"] = (v, "analytic")
+    lab["analytic.events"] = (
+        " ".join(f"{e['kind']}/{e['contact'] or '-'}" for e in an["events"]) or "(none)"
+    )
+    m["analytic.events.count"] = (len(an["events"]), "exact")
+    for j, e in enumerate(an["events"]):
+        m[f"analytic.events.{j}.t"] = (e["t"], "analytic")
+    for k, v in summary.get("mujoco", {}).get("final", {}).items():
+        m[f"mujoco.final.{k}"] = (v, "mujoco")
+    div = summary.get("divergence", {})
+    for sig, d in div.get("signals", {}).items():
+        for key in ("max", "rms", "integral", "final"):
+            m[f"divergence.{sig}.{key}"] = (d[key], "mujoco")
+        m[f"divergence.{sig}.onset"] = (d["onset"], "onset")
+        cause = d["cause"]
+        lab[f"divergence.{sig}.cause"] = (
+            "(none)" if cause is None else f"{cause['kind']} ({cause['source']})"
+        )
+    for c, d in div.get("modes", {}).items():
+        m[f"modes.{c}.agreement"] = (d["agreement"], "mujoco")
+        m[f"modes.{c}.mujoco_slip_while_analytic_sticks"] = (
+            d["mujoco_slip_while_analytic_sticks"],
+            "mujoco",
+        )
+        m[f"modes.{c}.matched_transitions"] = (
+            sum(bool(x["matched"]) for x in d["transitions"]),
+            "mujoco",
+        )
+    mj_events = [e for e in div.get("events", []) if e.get("source") == "mujoco"]
+    m["mujoco.transitions.count"] = (len(mj_events), "mujoco")
+    for who, g in summary.get("goal", {}).items():
+        for key in ("c_error", "psi_error"):
+            m[f"goal.{who}.{key}"] = (None if g is None else g[key], _tier_of(who))
+    for who, r in summary.get("residuals", {}).items():
+        for key, v in r.items():
+            m[f"residuals.{who}.{key}"] = (v, _tier_of(who))
+    for key, v in summary.get("local_error", {}).items():
+        if key not in ("interval_s", "seeds"):
+            m[f"local_error.{key}"] = (v, "mujoco")
+    series = _decimate(analytic, mujoco)
+    return m, lab, series
+
+
+def _tier_of(who: str) -> str:
+    return "analytic" if who == "analytic" else "mujoco"
+
+
+def _decimate(analytic: dict, mujoco: dict | None) -> dict:
+    """Golden series on a 50 Hz grid: states sampled, forces as means over the window
+    ending at each grid time.  A failed MuJoCo run is NaN after its end."""
+    t = np.asarray(analytic["t"], dtype=float)
+    grid = np.arange(t[0], t[-1] + 1e-12, 1.0 / SERIES_RATE)
+    k = np.clip(np.searchsorted(t, grid - 1e-9), 0, len(t) - 1)
+    start = np.r_[0, k[:-1] + 1]
+    out = {"t": t[k]}
+    for name, cols in (("analytic", analytic), ("mujoco", mujoco)):
+        if cols is None:
+            continue
+        n = len(cols["t"])
+        ok = k < n
+        for sig in SERIES + MEAN_SERIES:
+            x = np.asarray(cols[sig], dtype=float)
+            v = np.full(k.size, np.nan)
+            if sig in SERIES:
+                v[ok] = x[k[ok]]
+            else:
+                for j in np.nonzero(ok)[0]:
+                    v[j] = np.nanmean(x[start[j] : k[j] + 1]) if k[j] >= start[j] else x[k[j]]
+            out[f"{name}.{sig}"] = v
+    return out
+
+
+# ---------------------------------------------------------------------------- build
+def probe_scenarios(scn: Scenario) -> list[Scenario]:
+    """The probe ensemble: ``scn`` with c0 moved by ±PROBE_SHIFT in x and in y."""
+    out = []
+    for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        c0 = np.asarray(scn.task.c0, dtype=float) + PROBE_SHIFT * np.array([dx, dy])
+        task = dataclasses.replace(scn.task, c0=tuple(float(x) for x in c0))
+        out.append(dataclasses.replace(scn, task=task))
+    return out
+
+
+def run(scn: Scenario, mode: str, **kwargs) -> dict:
+    """One comparison, as the baseline and the agreement tests run it."""
+    return compare(scn, mode, **kwargs)
+
+
+def build(scn: Scenario, mode: str, progress=None) -> tuple[dict, dict]:
+    """Run ``scn`` in ``mode`` and its probe ensemble; return (baseline doc, nominal
+    comparison output)."""
+    nominal = run(scn, mode)
+    members = [extract(nominal["summary"], nominal["analytic"], nominal["mujoco"])]
+    for k, probe in enumerate(probe_scenarios(scn)):
+        if progress:
+            progress(k + 1)
+        out = run(probe, mode)
+        members.append(extract(out["summary"], out["analytic"], out["mujoco"]))
+    (metrics, labels, series), rest = members[0], members[1:]
+    doc = {
+        "format": FORMAT,
+        "scenario": scn.name,
+        "mode": mode,
+        "generated_with": {
+            "versions": nominal["summary"]["versions"],
+            "options": nominal["summary"]["options"],
+            "mujoco_settings": dataclasses.asdict(scn.mujoco),
+            "probe": {"shift_m": PROBE_SHIFT, "members": len(rest), "factor": PROBE_FACTOR},
+        },
+        "tiers": {name: tier.reason for name, tier in TIERS.items()},
+        "metrics": {},
+        "labels": {},
+        "series": {"t": series["t"].tolist()},
+    }
+    for name, (value, tier) in metrics.items():
+        others = [mem[0].get(name, (None, tier))[0] for mem in rest]
+        doc["metrics"][name] = {"value": value, "band": _band(value, others, tier), "tier": tier}
+    for name, value in labels.items():
+        stable = all(mem[1].get(name) == value for mem in rest)
+        doc["labels"][name] = {"value": value, "stable": stable}
+    for name, value in series.items():
+        if name == "t":
+            continue
+        tier = _tier_of(name.split(".")[0])
+        others = [mem[2].get(name) for mem in rest]
+        stack = np.array([value, *[o for o in others if o is not None]])
+        spread = np.nanmax(stack, axis=0) - np.nanmin(stack, axis=0) if len(stack) > 1 else 0
+        band = np.maximum(PROBE_FACTOR * spread, TIERS[tier].floor(value))
+        band = np.where(np.isfinite(value), band, np.nan)
+        doc["series"][name] = {"tier": tier, "value": value.tolist(), "band": band.tolist()}
+    return doc, nominal
+
+
+def _band(value, others, tier: str) -> float | None:
+    """The metric's band: its tier's floor, widened to PROBE_FACTOR × the ensemble's
+    spread for probed tiers; None when the value is None."""
+    if value is None:
+        return None
+    rule = TIERS[tier]
+    floor = ONSET_FLOOR if tier == "onset" else rule.floor(float(value))
+    if not rule.probed:
+        return floor
+    vals = [float(value)] + [float(o) for o in others if o is not None]
+    return max(floor, PROBE_FACTOR * (max(vals) - min(vals)))
+
+
+# ---------------------------------------------------------------------------- check
+@dataclasses.dataclass(frozen=True)
+class Deviation:
+    """One quantity outside its band: what moved, from what to what."""
+
+    name: str
+    old: object
+    new: object
+    band: float | None
+    tier: str
+    at: float | None = None  # the time of the worst point of a series, s
+
+    @property
+    def severity(self) -> float:
+        """|new − old| / band (inf for a change of kind: a label, None, a failure)."""
+        try:
+            delta = abs(float(self.new) - float(self.old))
+        except (TypeError, ValueError):
+            return math.inf
+        return math.inf if not self.band else delta / self.band
+
+    def __str__(self) -> str:
+        where = f" at t = {self.at:.3f} s" if self.at is not None else ""
+        band = f" (band ±{self.band:.3g}, tier {self.tier})" if self.band is not None else ""
+        return f"{self.name}{where}: {_fmt(self.old)} → {_fmt(self.new)}{band}"
+
+
+def _fmt(v) -> str:
+    return f"{v:.6g}" if isinstance(v, float) else repr(v) if isinstance(v, str) else str(v)
+
+
+def check(doc: dict, out: dict) -> list[Deviation]:
+    """Compare one comparison's output with a baseline; the deviations, most severe
+    first (ties in baseline order)."""
+    metrics, labels, series = extract(out["summary"], out["analytic"], out["mujoco"])
+    devs = []
+    for name, ref in doc["metrics"].items():
+        new = metrics.get(name, (None, ref["tier"]))[0]
+        old, band = ref["value"], ref["band"]
+        if (old is None) != (new is None):
+            devs.append(Deviation(name, old, new, band, ref["tier"]))
+        elif old is not None and not abs(float(new) - float(old)) <= band:
+            devs.append(Deviation(name, old, new, band, ref["tier"]))
+    for name in metrics.keys() - doc["metrics"].keys():
+        devs.append(Deviation(name, None, metrics[name][0], None, metrics[name][1]))
+    for name, ref in doc["labels"].items():
+        if ref["stable"] and labels.get(name) != ref["value"]:
+            devs.append(Deviation(name, ref["value"], labels.get(name), None, "exact"))
+    t = np.asarray(doc["series"]["t"])
+    for name, ref in doc["series"].items():
+        if name == "t":
+            continue
+        old, band = np.asarray(ref["value"], float), np.asarray(ref["band"], float)
+        new = series.get(name)
+        if new is None or new.shape != old.shape:
+            devs.append(Deviation(f"series.{name}", "present", "missing", None, ref["tier"]))
+            continue
+        same_nan = np.isnan(old) == np.isnan(new)
+        excess = np.where(np.isfinite(old) & np.isfinite(new), np.abs(new - old) - band, -1.0)
+        bad = (~same_nan) | (excess > 0)
+        if bad.any():
+            ratio = np.where(same_nan, np.abs(new - old) / np.where(band > 0, band, np.inf), np.inf)
+            k = int(np.nanargmax(np.where(bad, ratio, -1.0)))
+            dev = Deviation(
+                f"series.{name}",
+                float(old[k]),
+                float(new[k]),
+                float(band[k]),
+                ref["tier"],
+                float(t[k]),
+            )
+            devs.append(dev)
+    order = {d.name: j for j, d in enumerate(devs)}
+    return sorted(devs, key=lambda d: (-d.severity, order[d.name]))
+
+
+def report(scenario: str, mode: str, devs: list[Deviation], limit: int = 12) -> str:
+    """A failure message: which quantities moved, from what to what."""
+    head = f"{scenario} / {mode}: {len(devs)} quantities moved beyond their bands"
+    lines = [f"  {d}" for d in devs[:limit]]
+    if len(devs) > limit:
+        lines.append(f"  ... and {len(devs) - limit} more")
+    return "\n".join([head, *lines])
+
+
+def keep_recording(directory, scn: Scenario, mode: str, out: dict) -> Path:
+    """Write the ``.rrd`` of a run that left its baseline, for a person to open."""
+    from compare.recording import write_recording
+
+    path = Path(directory) / f"{scn.name}--{mode}.rrd"
+    return write_recording(path, scn, mode, out["analytic"], out["mujoco"], out["summary"])
+
+
+# ---------------------------------------------------------------------------- files
+def default_dir() -> Path:
+    """The committed baselines: ``tests/baselines/`` of the source tree."""
+    return Path(__file__).resolve().parent.parent / "tests" / "baselines"
+
+
+def path_for(directory, scenario: str, mode: str) -> Path:
+    return Path(directory) / f"{scenario}--{mode}.json"
+
+
+def dumps(doc: dict) -> str:
+    """The baseline as text: one metric, label or series per line (diffable)."""
+    doc = _nan_to_null(io.to_jsonable(doc))
+    out = ["{"]
+    keys = list(doc)
+    for j, key in enumerate(keys):
+        comma = "," if j + 1 < len(keys) else ""
+        val = doc[key]
+        if key in ("metrics", "labels", "series", "tiers", "generated_with"):
+            out.append(f"  {json.dumps(key)}: {{")
+            items = list(val.items())
+            for i, (name, v) in enumerate(items):
+                c = "," if i + 1 < len(items) else ""
+                out.append(
+                    f"    {json.dumps(name)}: {json.dumps(v, sort_keys=True, ensure_ascii=False)}{c}"
+                )
+            out.append(f"  }}{comma}")
+        else:
+            out.append(f"  {json.dumps(key)}: {json.dumps(val, ensure_ascii=False)}{comma}")
+    out.append("}")
+    return "\n".join(out) + "\n"
+
+
+def _nan_to_null(obj):
+    """``to_jsonable`` writes a non-finite float as a string; a baseline uses null."""
+    if isinstance(obj, dict):
+        return {k: _nan_to_null(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_nan_to_null(v) for v in obj]
+    if (isinstance(obj, float) and not math.isfinite(obj)) or obj in ("nan", "inf", "-inf"):
+        return None
+    return obj
+
+
+def load(path) -> dict:
+    doc = json.loads(Path(path).read_text())
+    if doc.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a {FORMAT} baseline (format {doc.get('format')!r})")
+    return doc
+
+
+def write(doc: dict, path) -> Path:
+    return io.write_atomic(path, dumps(doc))

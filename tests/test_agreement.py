@@ -1,0 +1,43 @@
+"""Agreement regression: every built-in scenario × comparison mode against its committed
+baseline (``tests/baselines/``, regenerated on purpose by ``twofinger baseline update``).
+
+A failure names each quantity that left its band, from what to what, and leaves the
+run's recording in ``agreement-failures/`` (or ``$TWOFINGER_FAILURE_DIR``)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from compare import baseline, scenario
+from compare.mujoco_runs import MODES
+
+FAILURE_DIR = Path(
+    os.environ.get(
+        "TWOFINGER_FAILURE_DIR", Path(__file__).resolve().parent.parent / "agreement-failures"
+    )
+)
+CASES = [(name, mode) for name in scenario.builtin_names() for mode in MODES]
+
+
+def test_every_case_has_a_baseline_and_no_baseline_is_stale():
+    have = {p.name for p in baseline.default_dir().glob("*.json")}
+    want = {baseline.path_for("", n, m).name for n, m in CASES}
+    assert have == want, f"missing {sorted(want - have)}, stale {sorted(have - want)}"
+
+
+@pytest.mark.agreement
+@pytest.mark.parametrize(("name", "mode"), CASES, ids=[f"{n}-{m}" for n, m in CASES])
+def test_agreement_with_baseline(name, mode):
+    doc = baseline.load(baseline.path_for(baseline.default_dir(), name, mode))
+    scn = scenario.load(name)
+    out = baseline.run(scn, mode)
+    devs = baseline.check(doc, out)
+    if devs:
+        rrd = baseline.keep_recording(FAILURE_DIR, scn, mode, out)
+        pytest.fail(
+            baseline.report(name, mode, devs) + f"\n  recording of the failing run: {rrd}",
+            pytrace=False,
+        )

@@ -1,0 +1,79 @@
+"""Proof that the agreement regression can fail: perturb one thing the agreement
+depends on — in the MuJoCo model only, so the analytic reference stays put — and
+check that the regression against the committed baseline flags it, naming the right
+quantity far outside its band (≥ MIN_SEVERITY × the band)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from compare import baseline, scenario
+
+#: A perturbation must move its quantity by at least this many bands: flagged
+#: unmistakably, not by a hair.
+MIN_SEVERITY = 10.0
+
+
+def _hand(scn, **kw):
+    hand = dataclasses.replace(scn.system.hand, **kw)
+    return dataclasses.replace(scn, system=dataclasses.replace(scn.system, hand=hand))
+
+
+def _settings(scn, **kw):
+    return dataclasses.replace(scn, mujoco=dataclasses.replace(scn.mujoco, **kw))
+
+
+PERTURBATIONS = {
+    # ε = 9/28 (Barrett's gearing) in the analytic model, 1/3 in MuJoCo's equalities:
+    # MuJoCo's lower joints no longer keep the paper's coupling law.
+    "epsilon-in-mujoco-only": (
+        "replay",
+        lambda s: _hand(s, epsilon=1.0 / 3.0),
+        "residuals.mujoco.coupling_rad",
+    ),
+    # μ 10 % higher in MuJoCo: the contacts slip differently under the same PD law.
+    "mu-plus-10-percent": (
+        "closed-loop",
+        lambda s: dataclasses.replace(
+            s, system=dataclasses.replace(s.system, mu=1.1 * s.system.mu)
+        ),
+        "divergence.slip1.rms",
+    ),
+    # The link boxes' contact faces a box thickness towards the object (the face on
+    # the wrong side of the box): the object starts 4 mm deep in both links.
+    "contact-face-offset-by-thickness": (
+        "kinematic",
+        lambda s: _settings(s, face_offset=s.mujoco.link_thickness),
+        "residuals.mujoco.penetration_m",
+    ),
+    # The ε equalities 100× softer (time constant 20 ms instead of 0.2 ms).
+    "soft-coupling": (
+        "closed-loop",
+        lambda s: _settings(s, solref_coupling=(0.02, 1.0)),
+        "residuals.mujoco.coupling_rad",
+    ),
+}
+
+
+@pytest.mark.agreement
+@pytest.mark.parametrize("name", list(PERTURBATIONS))
+def test_the_regression_flags_a_perturbation_naming_the_right_quantity(name):
+    mode, perturb, expected = PERTURBATIONS[name]
+    scn = scenario.load("paper-disk")
+    doc = baseline.load(baseline.path_for(baseline.default_dir(), scn.name, mode))
+    devs = baseline.check(doc, baseline.run(scn, mode, mujoco_side=perturb(scn)))
+    message = baseline.report(scn.name, mode, devs, limit=len(devs))
+    hit = [d for d in devs if d.name == expected]
+    assert hit, f"{name}: {expected} not flagged\n{message}"
+    assert hit[0].severity >= MIN_SEVERITY, f"{name}: {hit[0]} only\n{message}"
+    assert str(hit[0]) in message  # the failure message names it, from what to what
+
+
+@pytest.mark.agreement
+def test_the_unperturbed_run_passes_the_same_check():
+    """The control: the same check on the unperturbed model flags nothing."""
+    scn = scenario.load("paper-disk")
+    doc = baseline.load(baseline.path_for(baseline.default_dir(), scn.name, "replay"))
+    assert baseline.check(doc, baseline.run(scn, "replay", mujoco_side=scn)) == []
