@@ -368,9 +368,8 @@ def dumps(doc: dict) -> str:
             items = list(val.items())
             for i, (name, v) in enumerate(items):
                 c = "," if i + 1 < len(items) else ""
-                out.append(
-                    f"    {json.dumps(name)}: {json.dumps(v, sort_keys=True, ensure_ascii=False)}{c}"
-                )
+                text = json.dumps(v, sort_keys=True, ensure_ascii=False)
+                out.append(f"    {json.dumps(name)}: {text}{c}")
             out.append(f"  }}{comma}")
         else:
             out.append(f"  {json.dumps(key)}: {json.dumps(val, ensure_ascii=False)}{comma}")
