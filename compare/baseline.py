@@ -9,15 +9,17 @@ one metric per line so that a change reads as a text diff:
   value too, and a change to or from it is a change.
 - ``labels``: names (statuses, attributed causes, the analytic event sequence), each
   ``{"value", "stable"}``; compared exactly when stable.
-- ``series``: a few golden series of the main signals decimated to 50 Hz, each with a
-  band per point.
+- ``series``: golden series — θ, ψ, c sampled at 50 Hz, the normal forces as 100 ms
+  means — each with a band per point.
 
 The bands come in named :data:`TIERS`, each with its reason.  The MuJoCo-dependent
 ones are measured, not chosen: :func:`build` reruns the scenario with the object's
-start moved by :data:`PROBE_SHIFT` (a few hundred ulps, the size of the rounding
-differences between platforms and builds) in each direction and takes
-:data:`PROBE_FACTOR` × the spread a metric shows over that ensemble — MuJoCo's rattling
-contacts amplify such differences, and the band says how much.  A label that differs
+start moved by :data:`PROBE_SHIFT` and ten times that (a few hundred to a few
+thousand ulps: rounding-level differences, as between platforms and builds) in eight
+directions each, and again in fresh processes with numpy's and OpenBLAS's kernels held
+to older CPUs' (:data:`PLATFORM_VARIANTS`), and takes :data:`PROBE_FACTOR` × the
+spread a metric shows over that ensemble — MuJoCo's rattling contacts amplify such
+differences, and the band says how much.  A label that differs
 within the ensemble is not stable, and is recorded but not compared.
 """
 
@@ -26,27 +28,49 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from compare import io
 from compare.comparison import compare
-from compare.scenario import Scenario
+from compare.scenario import Scenario, builtin_names
 
 FORMAT = "twofinger-baseline/1"
-#: The probe ensemble: the object's start c0 moved by this much (m) in ±x and ±y.
-#: 1e-14 m is ~360 ulps of 0.13 m: more than the rounding differences between
-#: platforms (a few ulps per operation), small enough to stay a rounding-level change.
+#: The probe ensemble: the object's start c0 moved by PROBE_SHIFT and 10× that (m),
+#: each in eight directions.  1e-14 m is ~360 ulps of 0.13 m: more than the rounding
+#: differences between platforms (a few ulps per operation), small enough to stay a
+#: rounding-level change.
 PROBE_SHIFT = 1e-14
+PROBE_MEMBERS = 16
+#: Platform variants, also in the ensemble: the nominal run again in a fresh process
+#: with numpy's SIMD dispatch and OpenBLAS's kernels held to older CPUs' (AVX2 and
+#: Haswell; SSE4 and Sandybridge) — a real platform-level rounding change on one
+#: machine (it moves the analytic ψ by ~5e-14 rad and the kinematic disk's MuJoCo ψ
+#: by ~0.02 rad).  Names a machine lacks are ignored.
+PLATFORM_VARIANTS = (
+    {"NPY_DISABLE_CPU_FEATURES": "AVX512_SPR AVX512_ICL X86_V4", "OPENBLAS_CORETYPE": "Haswell"},
+    {
+        "NPY_DISABLE_CPU_FEATURES": "AVX512_SPR AVX512_ICL X86_V4 X86_V3",
+        "OPENBLAS_CORETYPE": "Sandybridge",
+    },
+)
 #: Band = PROBE_FACTOR × the ensemble's spread (max − min), at least the tier's floor.
 PROBE_FACTOR = 3.0
-#: Golden series: signals and their decimation.  States are sampled; forces are
-#: averaged over each 20 ms window (MuJoCo's contact force comes in impulses: with the
-#: disk rattling, most steps carry none, and a sample says little).
+#: Golden series: states sampled at SERIES_RATE; normal forces as means over
+#: FORCE_WINDOW (MuJoCo's contact force comes in impulses — with the disk rattling,
+#: most steps carry none — so a sample, or a short window, says little).
 SERIES = ("theta1", "theta2", "psi", "cx", "cy")
 MEAN_SERIES = ("f1m", "f2m")
 SERIES_RATE = 50.0  # Hz
+FORCE_WINDOW = 0.1  # s
+#: The state signals, whose final error is a metric; a rattling force's or slip's
+#: final sample is not (it catches the rattle's phase), only its max, RMS and integral.
+STATE_SIGNALS = ("theta1", "theta2", "psi", "c")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -77,7 +101,7 @@ TIERS = {
         "depends on MuJoCo: its solver stops at tolerance 1e-8 (floor 100× that, "
         "relative), and its contacts amplify rounding-level differences — the band is "
         f"{PROBE_FACTOR:g}× the spread over the probe ensemble (start moved by "
-        f"{PROBE_SHIFT:g} m)",
+        f"{PROBE_SHIFT:g} and {10 * PROBE_SHIFT:g} m, 8 directions each)",
         True,
     ),
     "onset": Tier(
@@ -118,7 +142,8 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
     div = summary.get("divergence", {})
     for sig, d in div.get("signals", {}).items():
         for key in ("max", "rms", "integral", "final"):
-            m[f"divergence.{sig}.{key}"] = (d[key], "mujoco")
+            if key != "final" or sig in STATE_SIGNALS:
+                m[f"divergence.{sig}.{key}"] = (d[key], "mujoco")
         m[f"divergence.{sig}.onset"] = (d["onset"], "onset")
         cause = d["cause"]
         lab[f"divergence.{sig}.cause"] = (
@@ -136,6 +161,9 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
         )
     mj_events = [e for e in div.get("events", []) if e.get("source") == "mujoco"]
     m["mujoco.transitions.count"] = (len(mj_events), "mujoco")
+    lab["mujoco.transitions"] = (
+        " ".join(f"{e['kind']}/{e['contact'] or '-'}" for e in mj_events) or "(none)"
+    )
     for who, g in summary.get("goal", {}).items():
         for key in ("c_error", "psi_error"):
             m[f"goal.{who}.{key}"] = (None if g is None else g[key], _tier_of(who))
@@ -154,36 +182,44 @@ def _tier_of(who: str) -> str:
 
 
 def _decimate(analytic: dict, mujoco: dict | None) -> dict:
-    """Golden series on a 50 Hz grid: states sampled, forces as means over the window
-    ending at each grid time.  A failed MuJoCo run is NaN after its end."""
+    """Golden series: states sampled on the SERIES_RATE grid ``t``, normal forces as
+    means over the FORCE_WINDOW windows ending at the times ``t_force``.  A failed
+    MuJoCo run is NaN after its end."""
     t = np.asarray(analytic["t"], dtype=float)
-    grid = np.arange(t[0], t[-1] + 1e-12, 1.0 / SERIES_RATE)
-    k = np.clip(np.searchsorted(t, grid - 1e-9), 0, len(t) - 1)
-    start = np.r_[0, k[:-1] + 1]
-    out = {"t": t[k]}
+
+    def on(grid):
+        return np.clip(np.searchsorted(t, grid - 1e-9), 0, len(t) - 1)
+
+    k = on(np.arange(t[0], t[-1] + 1e-12, 1.0 / SERIES_RATE))
+    kf = on(np.arange(t[0] + FORCE_WINDOW, t[-1] + 1e-12, FORCE_WINDOW))
+    start = np.r_[0, kf[:-1] + 1]
+    out = {"t": t[k], "t_force": t[kf]}
     for name, cols in (("analytic", analytic), ("mujoco", mujoco)):
         if cols is None:
             continue
         n = len(cols["t"])
-        ok = k < n
-        for sig in SERIES + MEAN_SERIES:
-            x = np.asarray(cols[sig], dtype=float)
+        for sig in SERIES:
             v = np.full(k.size, np.nan)
-            if sig in SERIES:
-                v[ok] = x[k[ok]]
-            else:
-                for j in np.nonzero(ok)[0]:
-                    v[j] = np.nanmean(x[start[j] : k[j] + 1]) if k[j] >= start[j] else x[k[j]]
+            v[k < n] = np.asarray(cols[sig], dtype=float)[k[k < n]]
+            out[f"{name}.{sig}"] = v
+        for sig in MEAN_SERIES:
+            x = np.asarray(cols[sig], dtype=float)
+            v = np.full(kf.size, np.nan)
+            for j in np.nonzero(kf < n)[0]:
+                v[j] = np.mean(x[start[j] : kf[j] + 1])
             out[f"{name}.{sig}"] = v
     return out
 
 
 # ---------------------------------------------------------------------------- build
-def probe_scenarios(scn: Scenario) -> list[Scenario]:
-    """The probe ensemble: ``scn`` with c0 moved by ±PROBE_SHIFT in x and in y."""
+def probe_scenarios(scn: Scenario, shift: float = PROBE_SHIFT) -> list[Scenario]:
+    """The probe ensemble: ``scn`` with c0 moved by ``shift`` and 10 × ``shift`` (m),
+    each in eight directions."""
     out = []
-    for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-        c0 = np.asarray(scn.task.c0, dtype=float) + PROBE_SHIFT * np.array([dx, dy])
+    for k in range(PROBE_MEMBERS):
+        a = 2.0 * math.pi * (k % 8) / 8
+        r = shift * (1.0 if k < 8 else 10.0)
+        c0 = np.asarray(scn.task.c0, dtype=float) + r * np.array([math.cos(a), math.sin(a)])
         task = dataclasses.replace(scn.task, c0=tuple(float(x) for x in c0))
         out.append(dataclasses.replace(scn, task=task))
     return out
@@ -195,8 +231,8 @@ def run(scn: Scenario, mode: str, **kwargs) -> dict:
 
 
 def build(scn: Scenario, mode: str, progress=None) -> tuple[dict, dict]:
-    """Run ``scn`` in ``mode`` and its probe ensemble; return (baseline doc, nominal
-    comparison output)."""
+    """Run ``scn`` in ``mode``, its probe ensemble and (for a built-in scenario) its
+    platform variants; return (baseline doc, nominal comparison output)."""
     nominal = run(scn, mode)
     members = [extract(nominal["summary"], nominal["analytic"], nominal["mujoco"])]
     for k, probe in enumerate(probe_scenarios(scn)):
@@ -204,6 +240,8 @@ def build(scn: Scenario, mode: str, progress=None) -> tuple[dict, dict]:
             progress(k + 1)
         out = run(probe, mode)
         members.append(extract(out["summary"], out["analytic"], out["mujoco"]))
+    variants = PLATFORM_VARIANTS if scn.name in builtin_names() else ()
+    members += [platform_member(scn.name, mode, env) for env in variants]
     (metrics, labels, series), rest = members[0], members[1:]
     doc = {
         "format": FORMAT,
@@ -213,12 +251,17 @@ def build(scn: Scenario, mode: str, progress=None) -> tuple[dict, dict]:
             "versions": nominal["summary"]["versions"],
             "options": nominal["summary"]["options"],
             "mujoco_settings": dataclasses.asdict(scn.mujoco),
-            "probe": {"shift_m": PROBE_SHIFT, "members": len(rest), "factor": PROBE_FACTOR},
+            "probe": {
+                "shift_m": PROBE_SHIFT,
+                "members": len(rest),
+                "factor": PROBE_FACTOR,
+                "platform_variants": list(variants),
+            },
         },
         "tiers": {name: tier.reason for name, tier in TIERS.items()},
         "metrics": {},
         "labels": {},
-        "series": {"t": series["t"].tolist()},
+        "series": {"t": series["t"].tolist(), "t_force": series["t_force"].tolist()},
     }
     for name, (value, tier) in metrics.items():
         others = [mem[0].get(name, (None, tier))[0] for mem in rest]
@@ -227,7 +270,7 @@ def build(scn: Scenario, mode: str, progress=None) -> tuple[dict, dict]:
         stable = all(mem[1].get(name) == value for mem in rest)
         doc["labels"][name] = {"value": value, "stable": stable}
     for name, value in series.items():
-        if name == "t":
+        if name in ("t", "t_force"):
             continue
         tier = _tier_of(name.split(".")[0])
         others = [mem[2].get(name) for mem in rest]
@@ -237,6 +280,34 @@ def build(scn: Scenario, mode: str, progress=None) -> tuple[dict, dict]:
         band = np.where(np.isfinite(value), band, np.nan)
         doc["series"][name] = {"tier": tier, "value": value.tolist(), "band": band.tolist()}
     return doc, nominal
+
+
+def platform_member(name: str, mode: str, env: dict) -> tuple[dict, dict, dict]:
+    """:func:`extract` of the built-in scenario's run in a fresh process with ``env``
+    added (a platform variant)."""
+    code = f"from compare.baseline import _print_member; _print_member({name!r}, {mode!r})"
+    with tempfile.TemporaryDirectory() as cwd:  # MuJoCo may write MUJOCO_LOG.TXT there
+        proc = subprocess.run(
+            [sys.executable, "-c", code],
+            env={**os.environ, **env},
+            cwd=cwd,
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+    if proc.returncode != 0:
+        raise RuntimeError(f"platform variant {env} of {name} / {mode} failed:\n{proc.stderr}")
+    m, lab, ser = json.loads(proc.stdout.splitlines()[-1])
+    series = {k: np.asarray(v, dtype=float) for k, v in ser.items()}
+    return {k: tuple(v) for k, v in m.items()}, lab, series
+
+
+def _print_member(name: str, mode: str) -> None:
+    from compare.scenario import load
+
+    out = run(load(name), mode)
+    m, lab, ser = extract(out["summary"], out["analytic"], out["mujoco"])
+    print(json.dumps(_nan_to_null(io.to_jsonable([m, lab, ser]))))
 
 
 def _band(value, others, tier: str) -> float | None:
@@ -300,15 +371,17 @@ def check(doc: dict, out: dict) -> list[Deviation]:
     for name, ref in doc["labels"].items():
         if ref["stable"] and labels.get(name) != ref["value"]:
             devs.append(Deviation(name, ref["value"], labels.get(name), None, "exact"))
-    t = np.asarray(doc["series"]["t"])
     for name, ref in doc["series"].items():
-        if name == "t":
+        if name in ("t", "t_force"):
             continue
+        t = doc["series"].get("t_force" if name.endswith(MEAN_SERIES) else "t")
         old, band = np.asarray(ref["value"], float), np.asarray(ref["band"], float)
         new = series.get(name)
-        if new is None or new.shape != old.shape:
-            devs.append(Deviation(f"series.{name}", "present", "missing", None, ref["tier"]))
+        if new is None or t is None or new.shape != old.shape:
+            what = "missing" if new is None else f"{new.size} points"
+            devs.append(Deviation(f"series.{name}", f"{old.size} points", what, None, "exact"))
             continue
+        t = np.asarray(t)
         same_nan = np.isnan(old) == np.isnan(new)
         excess = np.where(np.isfinite(old) & np.isfinite(new), np.abs(new - old) - band, -1.0)
         bad = (~same_nan) | (excess > 0)
@@ -328,12 +401,20 @@ def check(doc: dict, out: dict) -> list[Deviation]:
     return sorted(devs, key=lambda d: (-d.severity, order[d.name]))
 
 
-def report(scenario: str, mode: str, devs: list[Deviation], limit: int = 12) -> str:
-    """A failure message: which quantities moved, from what to what."""
+def report(
+    scenario: str, mode: str, devs: list[Deviation], limit: int = 12, doc=None, out=None
+) -> str:
+    """A failure message: which quantities moved, from what to what (and, given the
+    baseline and the run, the package versions that differ between them)."""
     head = f"{scenario} / {mode}: {len(devs)} quantities moved beyond their bands"
     lines = [f"  {d}" for d in devs[:limit]]
     if len(devs) > limit:
         lines.append(f"  ... and {len(devs) - limit} more")
+    if doc is not None and out is not None:
+        old, new = doc["generated_with"]["versions"], out["summary"]["versions"]
+        moved = [f"{k} {old.get(k)} → {new.get(k)}" for k in new if old.get(k) != new.get(k)]
+        if moved:
+            lines.append("  versions differ from the baseline's: " + "; ".join(moved))
     return "\n".join([head, *lines])
 
 

@@ -261,7 +261,7 @@ def _cmd_baseline(args) -> int:
                     continue
                 failed += 1
                 rrd = baseline.keep_recording(args.rrd_dir, scn, mode, out)
-                print(baseline.report(name, mode, devs) + f"\n  recording: {rrd}")
+                print(baseline.report(name, mode, devs, doc=old, out=out) + f"\n  recording: {rrd}")
     return 1 if failed else 0
 
 

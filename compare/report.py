@@ -41,6 +41,54 @@ def _errors_figure(a: dict, b: dict, title: str):
     return fig
 
 
+MODE_LEVELS = ("none", "stick", "slide-", "slide+")
+
+
+def _modes_figure(a: dict, b: dict, title: str):
+    """Mode alignment: each contact's mode over time, analytic against MuJoCo (MuJoCo's
+    as the comparison reads it, smoothed over 11 samples)."""
+    from mujoco_model.plant import smooth_modes
+
+    fig, axes = plt.subplots(2, 1, figsize=(6.4, 3.6), sharex=True)
+    level = {m: k for k, m in enumerate(MODE_LEVELS)}
+    for i, ax in enumerate(axes):
+        n = i + 1
+        for cols, label, style, smooth in (
+            (a, "analytic", "-", False),
+            (b, "MuJoCo", "--", True),
+        ):
+            modes = smooth_modes(cols[f"mode{n}"]) if smooth else cols[f"mode{n}"]
+            y = [level[str(m)] for m in modes]
+            ax.step(cols["t"], y, style, where="post", label=label, lw=1.2)
+        ax.set_yticks(range(len(MODE_LEVELS)), MODE_LEVELS)
+        ax.set_ylabel(f"contact {n}")
+        ax.grid(alpha=0.3)
+    axes[0].set_title(title)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("t (s)")
+    fig.tight_layout()
+    return fig
+
+
+def _onset(v: dict) -> str:
+    if v["onset"] is None:
+        return "—"
+    c = v["cause"]
+    return f"{v['onset']:.3f} s" + (f" ({c['kind']}, {c['source']})" if c else "")
+
+
+def _overview_row(name: str, mode: str, s: dict) -> str:
+    st = s["status"]
+    status = st["mujoco"] + (
+        f" at {st['mujoco_failed_at']:.3f} s" if st.get("mujoco_failed_at") is not None else ""
+    )
+    sig = s.get("divergence", {}).get("signals", {})
+    onsets = " / ".join(_onset(sig[k]) if k in sig else "—" for k in ("theta1", "psi", "c"))
+    goal = s.get("goal", {}).get("mujoco")
+    g = "—" if not goal else f"{goal['c_error'] * 1e3:.2f} mm, {goal['psi_error']:+.3f} rad"
+    return f"| [{name}]({name}.md) | {mode} | {status} | {onsets} | {g} |"
+
+
 def _section(name: str, mode: str, out: dict, outdir: Path) -> list[str]:
     s = out["summary"]
     tag = f"{name}-{mode}"
@@ -61,7 +109,12 @@ def _section(name: str, mode: str, out: dict, outdir: Path) -> list[str]:
         _errors_figure(out["analytic"], out["mujoco"], f"{name} {mode}: errors"),
         outdir / f"{tag}_errors.png",
     )
-    lines += ["", f"![series]({tag}_series.png)", "", f"![errors]({tag}_errors.png)", ""]
+    _save(
+        _modes_figure(out["analytic"], out["mujoco"], f"{name} {mode}: contact modes"),
+        outdir / f"{tag}_modes.png",
+    )
+    lines += ["", f"![series]({tag}_series.png)", "", f"![errors]({tag}_errors.png)"]
+    lines += ["", f"![modes]({tag}_modes.png)", ""]
     lines += [
         "| signal | max | RMS | final | tolerance | onset (s) | after |",
         "|---|---|---|---|---|---|---|",
@@ -91,11 +144,15 @@ def _section(name: str, mode: str, out: dict, outdir: Path) -> list[str]:
         )
     g = s.get("goal", {})
     if g:
+        ga, gb = g["analytic"], g["mujoco"]
+        mj = (
+            "not reached (the run failed)"
+            if gb is None
+            else f"{gb['c_error'] * 1e3:.2f} mm, {gb['psi_error']:+.3f} rad"
+        )
         lines.append(
-            f"- goal: analytic |c − c_d| = {g['analytic']['c_error'] * 1e3:.2f} mm, "
-            f"ψ − ψ_d = {g['analytic']['psi_error']:+.3f} rad; MuJoCo "
-            f"{g['mujoco']['c_error'] * 1e3:.2f} mm, {g['mujoco']['psi_error']:+.3f} "
-            "rad."
+            f"- goal: analytic |c − c_d| = {ga['c_error'] * 1e3:.2f} mm, "
+            f"ψ − ψ_d = {ga['psi_error']:+.3f} rad; MuJoCo {mj}."
         )
     return [*lines, ""]
 
@@ -120,6 +177,16 @@ def write_reports(outdir: str | Path = "reports") -> Path:
         "",
         "- [Reproduction of the paper's figures](reproduction.md)",
     ]
+    overview = [
+        "",
+        "## Overview",
+        "",
+        "Divergence onsets of θ1 / ψ / c, each with the event it follows (MuJoCo's mode "
+        "transitions, the analytic run's events, or the start); MuJoCo's goal errors.",
+        "",
+        "| scenario | mode | MuJoCo | onsets θ1 / ψ / c | MuJoCo goal: ‖c − c_d‖, ψ − ψ_d |",
+        "|---|---|---|---|---|",
+    ]
     for name in scenario.builtin_names():
         scn = scenario.load(name)
         page = [f"# {name}", "", scn.description, ""]
@@ -128,11 +195,13 @@ def write_reports(outdir: str | Path = "reports") -> Path:
                 out = compare(scn, mode)
             except TwofingerError as err:
                 page += [f"### {mode}", "", f"Infeasible start: {err}", ""]
+                overview.append(f"| [{name}]({name}.md) | {mode} | infeasible start | — | — |")
                 continue
             page += _section(name, mode, out, outdir)
+            overview.append(_overview_row(name, mode, out["summary"]))
         io.write_atomic(outdir / f"{name}.md", "\n".join(page) + "\n")
         index.append(f"- [{name}]({name}.md): {scn.description}")
     reproduce(outdir)
     path = outdir / "index.md"
-    io.write_atomic(path, "\n".join(index) + "\n")
+    io.write_atomic(path, "\n".join(index + overview) + "\n")
     return path

@@ -38,6 +38,7 @@ def test_agreement_with_baseline(name, mode):
     if devs:
         rrd = baseline.keep_recording(FAILURE_DIR, scn, mode, out)
         pytest.fail(
-            baseline.report(name, mode, devs) + f"\n  recording of the failing run: {rrd}",
+            baseline.report(name, mode, devs, doc=doc, out=out)
+            + f"\n  recording of the failing run: {rrd}",
             pytrace=False,
         )

@@ -15,12 +15,12 @@ def _doc(metrics=None, labels=None, series=None, t=(0.0, 0.02)):
         "format": baseline.FORMAT,
         "metrics": metrics or {},
         "labels": labels or {},
-        "series": {"t": list(t), **(series or {})},
+        "series": {"t": list(t), "t_force": [0.1], **(series or {})},
     }
 
 
 def _patch_extract(monkeypatch, metrics=None, labels=None, series=None):
-    series = {"t": np.array([0.0, 0.02]), **(series or {})}
+    series = {"t": np.array([0.0, 0.02]), "t_force": np.array([0.1]), **(series or {})}
     monkeypatch.setattr(baseline, "extract", lambda *a: (metrics or {}, labels or {}, series))
 
 
@@ -119,3 +119,12 @@ def test_a_file_of_another_format_is_rejected(tmp_path):
     p.write_text('{"format": "something-else"}')
     with pytest.raises(ValueError, match="not a twofinger-baseline/1 baseline"):
         baseline.load(p)
+
+
+def test_the_failure_message_names_versions_that_differ():
+    dev = baseline.Deviation("x", 1.0, 2.0, 0.1, "mujoco")
+    doc = {"generated_with": {"versions": {"mujoco": "4.0.1", "numpy": "2.4.6"}}}
+    out = {"summary": {"versions": {"mujoco": "4.0.2", "numpy": "2.4.6"}}}
+    text = baseline.report("s", "m", [dev], doc=doc, out=out)
+    assert "versions differ from the baseline's: mujoco 4.0.1 → 4.0.2" in text
+    assert "numpy" not in text

@@ -233,3 +233,33 @@ def test_unwritable_output_is_a_clear_error(tmp_path):
     proc = run("simulate", "paper-disk", "--out", str(blocker / "sub" / "t.parquet"))
     assert proc.returncode == 2 and "cannot write" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_baseline_check_and_update_name_what_moved(tmp_path):
+    """`twofinger baseline check` on a baseline whose value was edited fails, names the
+    metric from what to what and leaves the run's recording; `baseline update` then
+    prints the diff against it and rewrites it, after which `check` passes."""
+    from compare import baseline
+
+    src = baseline.path_for(baseline.default_dir(), "paper-disk", "replay")
+    doc = baseline.load(src)
+    old = doc["metrics"]["divergence.theta1.max"]["value"]
+    doc["metrics"]["divergence.theta1.max"]["value"] = 2 * old
+    edited = baseline.write(doc, baseline.path_for(tmp_path, "paper-disk", "replay"))
+    args = ("paper-disk", "--mode", "replay", "--dir", str(tmp_path))
+    proc = run("baseline", "check", *args, "--rrd-dir", str(tmp_path / "fail"))
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert f"divergence.theta1.max: {2 * old:.6g} → {old:.6g}" in proc.stdout
+    assert (tmp_path / "fail" / "paper-disk--replay.rrd").stat().st_size > 0
+    proc = run("baseline", "update", *args)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "1 quantities moved" in proc.stdout and "divergence.theta1.max" in proc.stdout
+    assert "text diff: 1 lines changed" in proc.stdout
+    assert baseline.load(edited)["metrics"]["divergence.theta1.max"]["value"] == old
+    proc = run("baseline", "check", *args)
+    assert proc.returncode == 0 and "agrees with its baseline" in proc.stdout
+
+
+def test_baseline_of_an_unknown_scenario_exits_2():
+    proc = run("baseline", "check", "no-such-scenario")
+    assert proc.returncode == 2 and "paper-disk" in proc.stderr and "Traceback" not in proc.stderr

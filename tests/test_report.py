@@ -13,5 +13,9 @@ def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
     text = (tmp_path / "paper-disk.md").read_text()
     assert "### kinematic" in text and "| psi |" in text and "after" in text
     assert (tmp_path / "paper-disk-kinematic_series.png").stat().st_size > 10_000
-    assert "[paper-disk](paper-disk.md)" in index.read_text()
+    assert (tmp_path / "paper-disk-kinematic_modes.png").stat().st_size > 10_000
+    overview = index.read_text()
+    assert "[paper-disk](paper-disk.md)" in overview
+    (row,) = [x for x in overview.splitlines() if x.startswith("| [paper-disk]")]
+    assert row.count("|") == 6 and "| kinematic | finished |" in row  # one table row
     assert (tmp_path / "reproduction.md").exists()

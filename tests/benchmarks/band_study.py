@@ -1,0 +1,74 @@
+"""Out-of-sample check of the agreement bands: are they wide enough for rounding-level
+differences they were not fitted to, and how wide are they?  Not a test.
+
+For every scenario × mode (or those given), runs probes *outside* the baseline's
+ensemble — the start moved by 3× PROBE_SHIFT at angles half-way between the
+ensemble's — and checks each against the committed baseline.  A band that is too
+narrow shows up as a deviation here (a false alarm a platform change could raise).
+
+    python tests/benchmarks/band_study.py [SCENARIO ...] [--probes 4]
+
+``--probes 0`` checks the nominal run only: run it so under a platform the ensemble did
+not include, e.g. ``NPY_DISABLE_CPU_FEATURES=AVX512_SPR OPENBLAS_CORETYPE=SkylakeX``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+
+import numpy as np
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenarios", nargs="*")
+    ap.add_argument("--probes", type=int, default=4)
+    args = ap.parse_args(argv)
+    from compare import baseline, scenario
+    from compare.mujoco_runs import MODES
+
+    total, alarms = 0, 0
+    for name in args.scenarios or scenario.builtin_names():
+        scn = scenario.load(name)
+        for mode in MODES:
+            doc = baseline.load(baseline.path_for(baseline.default_dir(), name, mode))
+            found = []
+            probes = [scn] if args.probes == 0 else []
+            for k in range(args.probes):
+                a = 2 * math.pi * (k + 0.5) / args.probes
+                c0 = np.asarray(scn.task.c0) + 3 * baseline.PROBE_SHIFT * np.array(
+                    [math.cos(a), math.sin(a)]
+                )
+                probes.append(
+                    dataclasses.replace(
+                        scn, task=dataclasses.replace(scn.task, c0=tuple(map(float, c0)))
+                    )
+                )
+            for probe in probes:
+                devs = baseline.check(doc, baseline.run(probe, mode))
+                found += [str(d) for d in devs]
+                total += 1
+                alarms += bool(devs)
+            wide = [
+                (n, m["band"] / abs(m["value"]))
+                for n, m in doc["metrics"].items()
+                if m["tier"] == "mujoco" and m["value"] and m["band"] is not None
+            ]
+            loose = sum(r > 0.1 for _, r in wide)
+            unstable = sum(not v["stable"] for v in doc["labels"].values())
+            print(
+                f"{name:14s} {mode:12s} out-of-sample deviations {len(found):3d}; MuJoCo "
+                f"metrics with band > 10 % of value {loose}/{len(wide)}; unstable labels "
+                f"{unstable}/{len(doc['labels'])}"
+            )
+            for line in found[:5]:
+                print(f"    {line}")
+    print(f"{alarms} of {total} out-of-sample probes raised a deviation")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
