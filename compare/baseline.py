@@ -5,8 +5,9 @@ one metric per line so that a change reads as a text diff:
 
 - ``metrics``: numbers from the summary (errors per signal, onsets, mode agreement,
   final poses, goal errors, physics residuals, local one-step errors, event times),
-  each ``{"value", "band", "tier"}``; ``None`` (no onset, a failed run's goal) is a
-  value too, and a change to or from it is a change.
+  each ``{"value", "band", "tier"}``; ``None`` (a failed run's goal) is a value too,
+  and a change to or from it is a change; an onset or failure that did not happen is
+  recorded as the run's end plus one sample.
 - ``labels``: names (statuses, attributed causes, the analytic event sequence), each
   ``{"value", "stable"}``; compared exactly when stable.
 - ``series``: golden series — θ, ψ, c sampled at 50 Hz, the normal forces as 100 ms
@@ -14,10 +15,10 @@ one metric per line so that a change reads as a text diff:
 
 The bands come in named :data:`TIERS`, each with its reason.  The MuJoCo-dependent
 ones are measured, not chosen: :func:`build` reruns the scenario with the object's
-start moved by :data:`PROBE_SHIFT` and ten times that (a few hundred to a few
-thousand ulps: rounding-level differences, as between platforms and builds) in eight
-directions each, and again in fresh processes with numpy's and OpenBLAS's kernels held
-to older CPUs' (:data:`PLATFORM_VARIANTS`), and takes :data:`PROBE_FACTOR` × the
+start moved by :data:`PROBE_SHIFT` to 1000 times that (rounding-level differences, as
+between platforms and builds) in eight directions each, and again in fresh processes
+with numpy's and OpenBLAS's kernels held to older CPUs' (:data:`PLATFORM_VARIANTS`),
+and takes :data:`PROBE_FACTOR` × the
 spread a metric shows over that ensemble — MuJoCo's rattling contacts amplify such
 differences, and the band says how much.  A label that differs
 within the ensemble is not stable, and is recorded but not compared.
@@ -41,12 +42,14 @@ from compare.comparison import compare
 from compare.scenario import Scenario, builtin_names
 
 FORMAT = "twofinger-baseline/1"
-#: The probe ensemble: the object's start c0 moved by PROBE_SHIFT and 10× that (m),
+#: The probe ensemble: the object's start c0 moved by PROBE_SHIFT × 10^j, j = 0…3 (m),
 #: each in eight directions.  1e-14 m is ~360 ulps of 0.13 m: more than the rounding
-#: differences between platforms (a few ulps per operation), small enough to stay a
-#: rounding-level change.
+#: differences between platforms (a few ulps per operation); 1e-11 m is still a
+#: rounding-level change (the analytic run moves by ~1e-11 relative).  32 members:
+#: MuJoCo's rattling metrics can be bimodal, and a rare mode needs many draws.
 PROBE_SHIFT = 1e-14
-PROBE_MEMBERS = 16
+PROBE_SCALES = 4
+PROBE_MEMBERS = 8 * PROBE_SCALES
 #: Platform variants, also in the ensemble: the nominal run again in a fresh process
 #: with numpy's SIMD dispatch and OpenBLAS's kernels held to older CPUs' (AVX2 and
 #: Haswell; SSE4 and Sandybridge) — a real platform-level rounding change on one
@@ -101,14 +104,25 @@ TIERS = {
         "depends on MuJoCo: its solver stops at tolerance 1e-8 (floor 100× that, "
         "relative), and its contacts amplify rounding-level differences — the band is "
         f"{PROBE_FACTOR:g}× the spread over the probe ensemble (start moved by "
-        f"{PROBE_SHIFT:g} and {10 * PROBE_SHIFT:g} m, 8 directions each)",
+        f"{PROBE_SHIFT:g} to {PROBE_SHIFT * 10 ** (PROBE_SCALES - 1):g} m, 8 directions "
+        "each; and two platform variants)",
         True,
     ),
     "onset": Tier(
         0.0,
         0.0,
         "a time on the 1 ms sample grid, set by an error crossing its tolerance: "
-        f"{PROBE_FACTOR:g}× the probe ensemble's spread, at least one sample",
+        f"{PROBE_FACTOR:g}× the probe ensemble's spread, at least one sample; 'never' is "
+        "recorded as the run's end plus one sample",
+        True,
+    ),
+    "penetration": Tier(
+        0.0,
+        1e-5,
+        "penetration below 10 µm is MuJoCo's contact regularisation at the chosen "
+        "solref/solimp (the settings' target, mujoco_model/README.md), not a modelling "
+        "difference; its maximum is one impact's spike, which the ensemble samples "
+        f"poorly; at least {PROBE_FACTOR:g}× the ensemble's spread",
         True,
     ),
 }
@@ -124,10 +138,15 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
     """
     m: dict[str, tuple] = {}
     lab: dict[str, str] = {}
+    never = float(analytic["t"][-1]) + 1e-3  # an onset or failure that did not happen
+
+    def when(t):
+        return never if t is None else t
+
     st = summary["status"]
     lab["status.analytic"] = st["analytic"]
     lab["status.mujoco"] = st["mujoco"]
-    m["status.mujoco_failed_at"] = (st.get("mujoco_failed_at"), "onset")
+    m["status.mujoco_failed_at"] = (when(st.get("mujoco_failed_at")), "onset")
     an = summary["analytic"]
     for k, v in an["final"].items():
         m[f"analytic.final.{k}"] = (v, "analytic")
@@ -144,7 +163,7 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
         for key in ("max", "rms", "integral", "final"):
             if key != "final" or sig in STATE_SIGNALS:
                 m[f"divergence.{sig}.{key}"] = (d[key], "mujoco")
-        m[f"divergence.{sig}.onset"] = (d["onset"], "onset")
+        m[f"divergence.{sig}.onset"] = (when(d["onset"]), "onset")
         cause = d["cause"]
         lab[f"divergence.{sig}.cause"] = (
             "(none)" if cause is None else f"{cause['kind']} ({cause['source']})"
@@ -169,7 +188,8 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
             m[f"goal.{who}.{key}"] = (None if g is None else g[key], _tier_of(who))
     for who, r in summary.get("residuals", {}).items():
         for key, v in r.items():
-            m[f"residuals.{who}.{key}"] = (v, _tier_of(who))
+            tier = "penetration" if key == "penetration_m" else _tier_of(who)
+            m[f"residuals.{who}.{key}"] = (v, tier)
     for key, v in summary.get("local_error", {}).items():
         if key not in ("interval_s", "seeds"):
             m[f"local_error.{key}"] = (v, "mujoco")
@@ -213,12 +233,12 @@ def _decimate(analytic: dict, mujoco: dict | None) -> dict:
 
 # ---------------------------------------------------------------------------- build
 def probe_scenarios(scn: Scenario, shift: float = PROBE_SHIFT) -> list[Scenario]:
-    """The probe ensemble: ``scn`` with c0 moved by ``shift`` and 10 × ``shift`` (m),
-    each in eight directions."""
+    """The probe ensemble: ``scn`` with c0 moved by ``shift`` × 10^j (m), j = 0 …
+    PROBE_SCALES − 1, each in eight directions."""
     out = []
     for k in range(PROBE_MEMBERS):
         a = 2.0 * math.pi * (k % 8) / 8
-        r = shift * (1.0 if k < 8 else 10.0)
+        r = shift * 10.0 ** (k // 8)
         c0 = np.asarray(scn.task.c0, dtype=float) + r * np.array([math.cos(a), math.sin(a)])
         task = dataclasses.replace(scn.task, c0=tuple(float(x) for x in c0))
         out.append(dataclasses.replace(scn, task=task))

@@ -84,9 +84,11 @@ def _overview_row(name: str, mode: str, s: dict) -> str:
     )
     sig = s.get("divergence", {}).get("signals", {})
     onsets = " / ".join(_onset(sig[k]) if k in sig else "—" for k in ("theta1", "psi", "c"))
-    goal = s.get("goal", {}).get("mujoco")
-    g = "—" if not goal else f"{goal['c_error'] * 1e3:.2f} mm, {goal['psi_error']:+.3f} rad"
-    return f"| [{name}]({name}.md) | {mode} | {status} | {onsets} | {g} |"
+    goals = [
+        "—" if not g else f"{g['c_error'] * 1e3:.2f} mm, {g['psi_error']:+.3f} rad"
+        for g in (s.get("goal", {}).get(k) for k in ("analytic", "mujoco"))
+    ]
+    return f"| [{name}]({name}.md) | {mode} | {status} | {onsets} | {' | '.join(goals)} |"
 
 
 def _section(name: str, mode: str, out: dict, outdir: Path) -> list[str]:
@@ -182,10 +184,11 @@ def write_reports(outdir: str | Path = "reports") -> Path:
         "## Overview",
         "",
         "Divergence onsets of θ1 / ψ / c, each with the event it follows (MuJoCo's mode "
-        "transitions, the analytic run's events, or the start); MuJoCo's goal errors.",
+        "transitions, the analytic run's events, or the start); the goal errors "
+        "‖c − c_d‖, ψ − ψ_d of both models.",
         "",
-        "| scenario | mode | MuJoCo | onsets θ1 / ψ / c | MuJoCo goal: ‖c − c_d‖, ψ − ψ_d |",
-        "|---|---|---|---|---|",
+        "| scenario | mode | MuJoCo | onsets θ1 / ψ / c | analytic goal | MuJoCo goal |",
+        "|---|---|---|---|---|---|",
     ]
     for name in scenario.builtin_names():
         scn = scenario.load(name)
@@ -195,7 +198,7 @@ def write_reports(outdir: str | Path = "reports") -> Path:
                 out = compare(scn, mode)
             except TwofingerError as err:
                 page += [f"### {mode}", "", f"Infeasible start: {err}", ""]
-                overview.append(f"| [{name}]({name}.md) | {mode} | infeasible start | — | — |")
+                overview.append(f"| [{name}]({name}.md) | {mode} | infeasible start | — | — | — |")
                 continue
             page += _section(name, mode, out, outdir)
             overview.append(_overview_row(name, mode, out["summary"]))

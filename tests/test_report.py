@@ -17,5 +17,5 @@ def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
     overview = index.read_text()
     assert "[paper-disk](paper-disk.md)" in overview
     (row,) = [x for x in overview.splitlines() if x.startswith("| [paper-disk]")]
-    assert row.count("|") == 6 and "| kinematic | finished |" in row  # one table row
+    assert row.count("|") == 7 and "| kinematic | finished |" in row  # one table row
     assert (tmp_path / "reproduction.md").exists()
