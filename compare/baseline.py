@@ -163,6 +163,8 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
         for key in ("max", "rms", "integral", "final"):
             if key != "final" or sig in STATE_SIGNALS:
                 m[f"divergence.{sig}.{key}"] = (d[key], "mujoco")
+        if sig in ("p1", "p2"):  # the share of samples where MuJoCo's contact has a point
+            m[f"divergence.{sig}.coverage"] = (d["coverage"], "mujoco")
         m[f"divergence.{sig}.onset"] = (when(d["onset"]), "onset")
         cause = d["cause"]
         lab[f"divergence.{sig}.cause"] = (

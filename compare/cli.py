@@ -91,6 +91,8 @@ def _cmd_simulate(args) -> int:
 
         scn = dataclasses.replace(scn, system=dataclasses.replace(scn.system, variant=args.variant))
     options = SimOptions(sample_rate=args.rate)
+    if args.out:
+        io.check_writable(args.out)
     print(
         f"simulating {scn.name} ({args.model}, {scn.system.variant} variant, "
         f"{scn.task.duration:g} s) ...",
@@ -138,6 +140,11 @@ def _cmd_compare(args) -> int:
     from compare.comparison import compare
 
     scn = scenario.load(args.scenario)
+    for out_path in (args.summary, args.rrd):
+        if out_path:
+            io.check_writable(out_path)
+    if args.trajectories:
+        io.check_writable(args.trajectories, directory=True)
     print(f"comparing {scn.name} ({args.mode}) ...", flush=True)
     try:
         out = compare(scn, args.mode, control_rate=args.control_rate, mode_source=args.mode_source)
@@ -153,6 +160,9 @@ def _cmd_compare(args) -> int:
         cause = v["cause"]
         why = f"after {cause['kind']} ({cause['source']}, t = {cause['t']:.3f} s)" if cause else ""
         onset = "none" if v["onset"] is None else f"{v['onset']:.3f} s"
+        if v["max"] is None:
+            print(f"  {name:7s} no samples to compare (MuJoCo's contact never carried force)")
+            continue
         print(f"  {name:7s} max {v['max']:.3g}  onset {onset} {why}".rstrip())
     for name, g in s.get("goal", {}).items():
         if g is None:

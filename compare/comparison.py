@@ -31,6 +31,10 @@ TOLERANCES = {
     "f_l": (0.1, "N", "~3 % of the squeeze"),
     # Slip: the analytic sticking slip is 0; MuJoCo's static creep is 1.6e-5 mm/s.
     "slip": (1e-3, "m/s", "the ModeThresholds stick speed"),
+    # Contact points, relative to the object's size, as c.
+    "p": (0.01, "object sizes", "1 % of the object's size, as c"),
+    # Joint torques (replay and closed loop): the paper-disk's τ(0) is 0.75 N m.
+    "tau": (0.01, "N m", "~1.3 % of the paper-disk's initial torque"),
 }
 ONSET_HOLD = 0.005  # s: shorter excursions are not an onset (sub-step rattle)
 #: Local one-step error: MuJoCo re-seeded from the analytic state every interval and
@@ -38,8 +42,12 @@ ONSET_HOLD = 0.005  # s: shorter excursions are not an onset (sub-step rattle)
 LOCAL_INTERVAL = 0.01  # s
 
 
-def _signals(a: dict, b: dict, size: float) -> dict[str, np.ndarray]:
-    """Error series b − a of the compared signals."""
+def error_series(a: dict, b: dict, size: float) -> dict[str, np.ndarray]:
+    """Error series b − a of the compared signals.
+
+    ``p1``, ``p2``: contact-point distance / object size, NaN where MuJoCo's contact
+    carries no force (no point); ``tau1``, ``tau2`` only where MuJoCo's fingers are
+    torque-driven (not in the kinematic mode)."""
     out = {
         "theta1": b["theta1"] - a["theta1"],
         "theta2": b["theta2"] - a["theta2"],
@@ -50,6 +58,12 @@ def _signals(a: dict, b: dict, size: float) -> dict[str, np.ndarray]:
         out[f"f{n}m"] = b[f"f{n}m"] - a[f"f{n}m"]
         out[f"f{n}l"] = b[f"f{n}l"] - a[f"f{n}l"]
         out[f"slip{n}"] = b[f"slip{n}"] - a[f"slip{n}"]
+    for n in (1, 2):
+        dp = np.hypot(b[f"p{n}x"] - a[f"p{n}x"], b[f"p{n}y"] - a[f"p{n}y"])
+        out[f"p{n}"] = dp / size
+    if all(np.all(np.isfinite(b[f"tau{n}"])) for n in (1, 2)):
+        for n in (1, 2):
+            out[f"tau{n}"] = b[f"tau{n}"] - a[f"tau{n}"]
     return out
 
 
@@ -75,13 +89,20 @@ def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float, b_e
     events += [dict(e, source="mujoco") for e in b_events]
     events.sort(key=lambda e: e["t"])
     signals = {}
-    for name, err in _signals(a, b, size).items():
+    for name, err in error_series(a, b, size).items():
         tol = _tolerance(name)
-        s = metrics.summarize(t, err)
-        t_on = metrics.onset(t, err, tol, hold=ONSET_HOLD)
+        ok = np.isfinite(err)  # a contact point exists only where MuJoCo's carries force
+        if ok.sum() < 2:
+            signals[name] = {"coverage": float(ok.mean()), "tolerance": tol, "onset": None}
+            signals[name].update(dict.fromkeys(("max", "rms", "integral", "final", "t_max")))
+            signals[name]["cause"] = None
+            continue
+        s = metrics.summarize(t[ok], err[ok])
+        t_on = metrics.onset(t[ok], err[ok], tol, hold=ONSET_HOLD)
         cause = metrics.attribute(t_on, events)
         signals[name] = {
             **dataclasses.asdict(s),
+            "coverage": float(ok.mean()),
             "tolerance": tol,
             "onset": t_on,
             "cause": None

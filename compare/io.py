@@ -48,6 +48,20 @@ def _public(path) -> None:
     os.chmod(path, 0o666 & ~umask)
 
 
+def check_writable(path: str | os.PathLike, directory: bool = False) -> None:
+    """Fail before a run, not after it, on an output that cannot be written: create the
+    folder and a probe file there (removed at once).
+
+    Raises:
+        OSError: naming the path (the CLI turns it into exit code 2).
+    """
+    folder = Path(path) if directory else Path(path).parent
+    folder.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".twofinger-probe.", suffix=".tmp")
+    os.close(fd)
+    os.unlink(tmp)
+
+
 def write_atomic(path: str | os.PathLike, data: str | bytes) -> Path:
     """Write ``data`` to ``path`` via a temporary file and a rename: never half-written."""
     path = Path(path)

@@ -6,7 +6,9 @@ Entity layout (the y axis is flipped for Rerun's y-down 2D views):
   contact points, contact-force arrows (force on the object, 20 mm per N) and the path
   of c, at 50 frames/s; ``/scene`` overlays both.
 - ``/analytic/series/*``, ``/mujoco/series/*``: the compared signals (θ, ψ, c,
-  contact forces, slips, τ); ``/diff/*``: their errors (MuJoCo − analytic).
+  contact forces, slips, τ); ``/diff/*``: their errors as the summary computes them
+  (:func:`compare.comparison.error_series`: MuJoCo − analytic; c and the contact
+  points as distances in object sizes, NaN where MuJoCo's contact has no point).
 - ``/analytic/modes/contact{1,2}``, ``/mujoco/modes/contact{1,2}``: mode codes
   (0 none, 1 stick, 2 slide−, 3 slide+) as a timeline.
 - ``/analytic/residuals/energy_residual`` (J); ``/mujoco/residuals/*``: penetration
@@ -37,6 +39,7 @@ import rerun.blueprint as rrb
 from analytic.geometry import rotation
 from analytic.kinematics import SIDE, finger_joint, link_frames, palm_joints
 from compare import io
+from compare.comparison import error_series
 
 SERIES = ("theta1", "theta2", "psi", "cx", "cy", "f1m", "f2m", "f1l", "f2l", "slip1", "slip2")
 MODE_CODE = {"none": 0, "stick": 1, "slide-": 2, "slide+": 3}
@@ -194,8 +197,8 @@ def _write(rec, scn, mode, analytic, mujoco, summary) -> None:
     if mujoco is not None:
         n = len(mujoco["t"])  # a failed MuJoCo run is shorter
         times = [rr.TimeColumn("sim_time", duration=np.asarray(mujoco["t"], dtype=float))]
-        for sig in SERIES:
-            err = np.asarray(mujoco[sig], float) - np.asarray(analytic[sig][:n], float)
+        a = {k: np.asarray(v)[:n] for k, v in analytic.items()}
+        for sig, err in error_series(a, mujoco, scn.system.obj.size).items():
             rec.send_columns(f"/diff/{sig}", indexes=times, columns=rr.Scalars.columns(scalars=err))
     events = summary.get("divergence", {}).get("events", summary["analytic"]["events"])
     failed_at = summary["status"].get("mujoco_failed_at")

@@ -118,16 +118,19 @@ def _section(name: str, mode: str, out: dict, outdir: Path) -> list[str]:
     lines += ["", f"![series]({tag}_series.png)", "", f"![errors]({tag}_errors.png)"]
     lines += ["", f"![modes]({tag}_modes.png)", ""]
     lines += [
-        "| signal | max | RMS | final | tolerance | onset (s) | after |",
-        "|---|---|---|---|---|---|---|",
+        "| signal | max | RMS | final | coverage | tolerance | onset (s) | after |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for sig, v in s["divergence"]["signals"].items():
+        if v["max"] is None:
+            lines.append(f"| {sig} | — | — | — | 0 % | {v['tolerance']:g} | — | — |")
+            continue
         c = v["cause"]
         after = f"{c['kind']} ({c['source']}, {c['t']:.3f} s)" if c else "—"
         onset = "—" if v["onset"] is None else f"{v['onset']:.3f}"
         lines.append(
             f"| {sig} | {v['max']:.3g} | {v['rms']:.3g} | {v['final']:.3g} | "
-            f"{v['tolerance']:g} | {onset} | {after} |"
+            f"{100 * v['coverage']:.0f} % | {v['tolerance']:g} | {onset} | {after} |"
         )
     lines.append("")
     for cname, m in s["divergence"]["modes"].items():

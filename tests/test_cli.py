@@ -227,6 +227,15 @@ def test_a_mujoco_run_failing_mid_way_still_writes_marked_outputs(tmp_path):
     assert not list(tmp_path.rglob(".*.tmp"))  # nothing half-written left behind
 
 
+def test_compare_refuses_an_unwritable_output_before_running(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    proc = run("compare", "paper-disk", "--rrd", str(blocker / "sub" / "x.rrd"))
+    assert proc.returncode == 2 and "cannot write" in proc.stderr
+    assert "comparing" not in proc.stdout  # refused before the run, not after it
+    assert "Traceback" not in proc.stderr
+
+
 def test_unwritable_output_is_a_clear_error(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")

@@ -73,6 +73,9 @@ def test_divergence_of_a_run_with_itself_is_nil_and_a_known_shift_is_found():
                 f"f{n}l": 0 * t,
                 f"slip{n}": 0 * t,
                 f"mode{n}": np.where(t < 0.5, "slide+", "stick"),
+                f"p{n}x": 0.01 * t,
+                f"p{n}y": 0 * t,
+                f"tau{n}": 0.5 + 0 * t,
             }
         )
     ev = [{"t": 0.5, "kind": "stick", "contact": 1}]
@@ -84,6 +87,17 @@ def test_divergence_of_a_run_with_itself_is_nil_and_a_known_shift_is_found():
     assert d["signals"]["psi"]["onset"] == pytest.approx(0.601)
     assert d["signals"]["psi"]["cause"]["kind"] == "stick"
     assert d["signals"]["theta1"]["onset"] is None
+    # A contact point missing in MuJoCo half of the time is compared where it exists:
+    # shifted by 0.6 mm (2 % of the 0.03 m size) after t = 0.8, absent before 0.25.
+    p = np.where(t < 0.25, np.nan, a["p1x"] + np.where(t > 0.8, 6e-4, 0.0))
+    d = divergence(a, dict(a, p1x=p), ev, {1: a["mode1"], 2: a["mode2"]}, size=0.03)
+    assert d["signals"]["p1"]["coverage"] == pytest.approx(751 / 1001)
+    assert d["signals"]["p1"]["max"] == pytest.approx(0.02)
+    assert d["signals"]["p1"]["onset"] == pytest.approx(0.801)
+    # A MuJoCo side with no motor torque (NaN: the kinematic mode) has no τ signal.
+    nan = np.full_like(t, np.nan)
+    d = divergence(a, dict(a, tau1=nan, tau2=nan), ev, {1: a["mode1"], 2: a["mode2"]}, 0.03)
+    assert "tau1" not in d["signals"] and "tau1" in same["signals"]
 
 
 def test_residuals_report_the_maxima_of_each_side():

@@ -63,3 +63,29 @@ def test_local_one_step_error_is_small_where_the_open_loop_run_drifts(disk_ref):
     col, _ = run_mujoco(disk_ref, "replay")
     drift = np.hypot(col["cx"] - disk_ref.columns["cx"], col["cy"] - disk_ref.columns["cy"])
     assert drift.max() > 10 * np.max(le["c"])
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "replay"])
+def test_contact_point_and_torque_errors(disk_ref, mode):
+    """The error series of the contact points (defined where MuJoCo's contact carries
+    force) and of τ (only when MuJoCo is torque-driven).  In replay MuJoCo applies the
+    analytic τ(t) itself, linearly interpolated to its steps: the τ error is the
+    interpolation's, ≤ the largest jump across one 1 ms sample interval."""
+    from compare.comparison import divergence, error_series
+
+    col, _plant = run_mujoco(disk_ref, mode)
+    a = disk_ref.columns
+    err = error_series(a, col, 0.03)
+    for n in (1, 2):
+        p = err[f"p{n}"]
+        has = np.isfinite(col[f"p{n}x"]) & (col[f"f{n}m"] > 0)
+        assert np.array_equal(np.isfinite(p), np.isfinite(col[f"p{n}x"]))
+        assert has.any() and np.all(p[has] >= 0)
+    if mode == "kinematic":
+        assert "tau1" not in err  # pinned fingers: no motor torque to compare
+    else:
+        jump = max(np.max(np.abs(np.diff(a[f"tau{n}"]))) for n in (1, 2))
+        assert max(np.max(np.abs(err[f"tau{n}"])) for n in (1, 2)) <= jump + 1e-12
+    div = divergence(a, col, [], {1: col["mode1"], 2: col["mode2"]}, 0.03)
+    p1 = div["signals"]["p1"]
+    assert 0 < p1["coverage"] <= 1 and p1["max"] == pytest.approx(np.nanmax(err["p1"]))
