@@ -14,11 +14,14 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mode", default="kinematic")
     ap.add_argument("--scenario", default="paper-disk")
+    ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     import mujoco
@@ -40,14 +43,26 @@ def main(argv=None) -> int:
         t_rrd = time.perf_counter() - t1
         size = path.stat().st_size
     total = time.perf_counter() - t0
-    plant = Plant(scn.system, scn.mujoco)
-    plant.place(scn.task.c0, scn.task.psi0)
-    plant.data.ctrl[:] = (0.35, 0.37)  # a squeeze: both contacts active, as in the run
+    # The MuJoCo part against a raw mj_step loop over the same number of steps,
+    # alternated REPEATS times in this run (the machines are shared and noisy): medians.
+    from compare.mujoco_runs import run_mujoco
+    from compare.runs import run_analytic
+
+    ref = run_analytic(scn)
     n = round(scn.task.duration / scn.mujoco.timestep)
-    t1 = time.perf_counter()
-    for _ in range(n):
-        mujoco.mj_step(plant.model, plant.data)
-    t_raw = time.perf_counter() - t1
+    t_mj, t_raws = [], []
+    for _ in range(args.repeats):
+        t1 = time.perf_counter()
+        run_mujoco(ref, args.mode)
+        t_mj.append(time.perf_counter() - t1)
+        plant = Plant(scn.system, scn.mujoco)
+        plant.place(scn.task.c0, scn.task.psi0)
+        plant.data.ctrl[:] = (0.35, 0.37)  # a squeeze: both contacts active, as in the run
+        t1 = time.perf_counter()
+        for _ in range(n):
+            mujoco.mj_step(plant.model, plant.data)
+        t_raws.append(time.perf_counter() - t1)
+    t_part, t_raw = float(np.median(t_mj)), float(np.median(t_raws))
     print(f"{args.scenario} --mode {args.mode}: total {total:.2f} s (budget 5 s)")
     print(
         f"  imports {t_imports:.2f} s, analytic {tm['analytic_s']:.2f} s, MuJoCo "
@@ -55,8 +70,8 @@ def main(argv=None) -> int:
     )
     print(f"  .rrd {size / 1e6:.2f} MB")
     print(
-        f"  MuJoCo part {tm['mujoco_s']:.3f} s vs raw mj_step loop over {n} steps "
-        f"{t_raw:.3f} s: {tm['mujoco_s'] / t_raw:.2f}× (budget 1.25×)"
+        f"  MuJoCo part {t_part:.3f} s vs raw mj_step loop over {n} steps {t_raw:.3f} s "
+        f"(medians of {args.repeats}, alternated): {t_part / t_raw:.2f}× (budget 1.25×)"
     )
     return 0
 
