@@ -42,3 +42,31 @@ def test_agreement_with_baseline(name, mode):
             + f"\n  recording of the failing run: {rrd}",
             pytrace=False,
         )
+
+
+@pytest.mark.parametrize(("name", "mode"), CASES, ids=[f"{n}-{m}" for n, m in CASES])
+def test_baseline_files_are_well_formed(name, mode):
+    """A hand-edited or truncated baseline is caught before it is trusted: every band
+    belongs to a known tier, is ≥ 0 and at least the tier's floor; every series has a
+    band per point on its grid; the file is what `baseline.dumps` writes."""
+    path = baseline.path_for(baseline.default_dir(), name, mode)
+    doc = baseline.load(path)
+    assert doc["scenario"] == name and doc["mode"] == mode
+    assert path.read_text() == baseline.dumps(doc)
+    for key, m in doc["metrics"].items():
+        assert m["tier"] in baseline.TIERS, key
+        if m["value"] is None:
+            assert m["band"] is None, key
+            continue
+        floor = (
+            baseline.ONSET_FLOOR
+            if m["tier"] == "onset"
+            else baseline.TIERS[m["tier"]].floor(float(m["value"]))
+        )
+        assert m["band"] >= floor * (1 - 1e-12), key
+    assert all(isinstance(v["stable"], bool) for v in doc["labels"].values())
+    for key, ser in doc["series"].items():
+        if key in ("t", "t_force"):
+            continue
+        grid = doc["series"]["t_force" if key.endswith(baseline.MEAN_SERIES) else "t"]
+        assert len(ser["value"]) == len(ser["band"]) == len(grid), key
