@@ -321,16 +321,13 @@ def simulate(
             return fn
 
         try:
-            sol = solve_ivp(
+            sol = _integrate(
                 rhs,
-                (t, t_end),
+                t,
+                t_end,
                 y,
-                method=options.method,
-                rtol=options.rtol,
-                atol=options.atol,
-                max_step=options.max_step or math.inf,
-                events=[make_event(g) for g in gs] + [make_turn(i) for i in turns],
-                dense_output=True,
+                options,
+                [make_event(g) for g in gs] + [make_turn(i) for i in turns],
             )
         except _TROUBLE as err:
             status = "failed"
@@ -439,6 +436,22 @@ def _grazing_crossing(system, driver, mode, gs, turns, sol, t0, t_stop, options)
     return best
 
 
+def _integrate(rhs, t0, t1, y, options, events=None):
+    """One segment of continuous flow with the run's integrator settings (dense output
+    for :func:`state_at`)."""
+    return solve_ivp(
+        rhs,
+        (t0, t1),
+        y,
+        method=options.method,
+        rtol=options.rtol,
+        atol=options.atol,
+        max_step=options.max_step or math.inf,
+        events=events,
+        dense_output=True,
+    )
+
+
 def _partial_segment(rhs, t, y, t_fail, mode, options) -> Segment | None:
     """The flow up to shortly before a failure at t_fail, so the run keeps its partial
     trajectory (no events: the failure itself is what ends it)."""
@@ -446,15 +459,7 @@ def _partial_segment(rhs, t, y, t_fail, mode, options) -> Segment | None:
     if not t_stop > t:
         return None
     try:
-        sol = solve_ivp(
-            rhs,
-            (t, t_stop),
-            y,
-            method=options.method,
-            rtol=options.rtol,
-            atol=options.atol,
-            dense_output=True,
-        )
+        sol = _integrate(rhs, t, t_stop, y, options)
     except _TROUBLE:
         return None
     return Segment(t, float(sol.t[-1]), mode, sol.sol) if sol.success else None

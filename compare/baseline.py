@@ -40,6 +40,7 @@ import numpy as np
 from compare import io
 from compare.comparison import compare
 from compare.scenario import Scenario, builtin_names
+from compare.scenario import load as load_scenario
 
 FORMAT = "twofinger-baseline/1"
 #: The probe ensemble: the object's start c0 moved by PROBE_SHIFT × 10^j, j = 0…3 (m),
@@ -49,7 +50,6 @@ FORMAT = "twofinger-baseline/1"
 #: MuJoCo's rattling metrics can be bimodal, and a rare mode needs many draws.
 PROBE_SHIFT = 1e-14
 PROBE_SCALES = 4
-PROBE_MEMBERS = 8 * PROBE_SCALES
 #: Platform variants, also in the ensemble: the nominal run again in a fresh process
 #: with numpy's SIMD dispatch and OpenBLAS's kernels held to older CPUs' (AVX2 and
 #: Haswell; SSE4 and Sandybridge) — a real platform-level rounding change on one
@@ -234,12 +234,15 @@ def _decimate(analytic: dict, mujoco: dict | None) -> dict:
 
 
 # ---------------------------------------------------------------------------- build
-def probe_scenarios(scn: Scenario, shift: float = PROBE_SHIFT) -> list[Scenario]:
-    """The probe ensemble: ``scn`` with c0 moved by ``shift`` × 10^j (m), j = 0 …
-    PROBE_SCALES − 1, each in eight directions."""
+def probe_scenarios(
+    scn: Scenario, shift: float = PROBE_SHIFT, scales: int = PROBE_SCALES, turn: float = 0.0
+) -> list[Scenario]:
+    """``scn`` with c0 moved by ``shift`` × 10^j (m), j = 0 … ``scales`` − 1, each in
+    eight directions (45° apart, the first at ``turn`` × 45°): the probe ensemble with
+    the defaults; out-of-sample probes with other values."""
     out = []
-    for k in range(PROBE_MEMBERS):
-        a = 2.0 * math.pi * (k % 8) / 8
+    for k in range(8 * scales):
+        a = 2.0 * math.pi * (k % 8 + turn) / 8
         r = shift * 10.0 ** (k // 8)
         c0 = np.asarray(scn.task.c0, dtype=float) + r * np.array([math.cos(a), math.sin(a)])
         task = dataclasses.replace(scn.task, c0=tuple(float(x) for x in c0))
@@ -247,20 +250,13 @@ def probe_scenarios(scn: Scenario, shift: float = PROBE_SHIFT) -> list[Scenario]
     return out
 
 
-def run(scn: Scenario, mode: str, **kwargs) -> dict:
-    """One comparison, as the baseline and the agreement tests run it."""
-    return compare(scn, mode, **kwargs)
-
-
-def build(scn: Scenario, mode: str, progress=None) -> tuple[dict, dict]:
+def build(scn: Scenario, mode: str) -> tuple[dict, dict]:
     """Run ``scn`` in ``mode``, its probe ensemble and (for a built-in scenario) its
     platform variants; return (baseline doc, nominal comparison output)."""
-    nominal = run(scn, mode)
+    nominal = compare(scn, mode)
     members = [extract(nominal["summary"], nominal["analytic"], nominal["mujoco"])]
-    for k, probe in enumerate(probe_scenarios(scn)):
-        if progress:
-            progress(k + 1)
-        out = run(probe, mode)
+    for probe in probe_scenarios(scn):
+        out = compare(probe, mode)
         members.append(extract(out["summary"], out["analytic"], out["mujoco"]))
     variants = PLATFORM_VARIANTS if scn.name in builtin_names() else ()
     members += [platform_member(scn.name, mode, env) for env in variants]
@@ -325,9 +321,7 @@ def platform_member(name: str, mode: str, env: dict) -> tuple[dict, dict, dict]:
 
 
 def _print_member(name: str, mode: str) -> None:
-    from compare.scenario import load
-
-    out = run(load(name), mode)
+    out = compare(load_scenario(name), mode)
     m, lab, ser = extract(out["summary"], out["analytic"], out["mujoco"])
     print(json.dumps(_nan_to_null(io.to_jsonable([m, lab, ser]))))
 
@@ -419,8 +413,7 @@ def check(doc: dict, out: dict) -> list[Deviation]:
                 float(t[k]),
             )
             devs.append(dev)
-    order = {d.name: j for j, d in enumerate(devs)}
-    return sorted(devs, key=lambda d: (-d.severity, order[d.name]))
+    return sorted(devs, key=lambda d: -d.severity)  # stable: ties keep baseline order
 
 
 def report(

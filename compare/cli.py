@@ -215,6 +215,7 @@ def _cmd_baseline(args) -> int:
     import difflib
 
     from compare import baseline
+    from compare.comparison import compare
     from compare.mujoco_runs import MODES
 
     names = args.scenarios or scenario.builtin_names()
@@ -264,7 +265,7 @@ def _cmd_baseline(args) -> int:
                     print(f"{name} / {mode}: no baseline at {path}", file=sys.stderr)
                     failed += 1
                     continue
-                out = baseline.run(scn, mode)
+                out = compare(scn, mode)
                 devs = baseline.check(old, out)
                 if not devs:
                     print(f"{name} / {mode}: agrees with its baseline")

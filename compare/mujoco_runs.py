@@ -1,7 +1,7 @@
 """MuJoCo runs of a scenario against its analytic run: the comparison modes.
 
 - ``kinematic``: MuJoCo's fingers follow the analytic θ(t) (pinned upper joints,
-  :meth:`mujoco_model.plant.Plant.prescribe`); the object answers to contact alone.
+  :meth:`mujoco_model.plant.Plant.run_prescribed`); the object answers to contact alone.
 - ``replay``: the analytic τ(t) is applied open loop from the same initial state.
 - ``closed-loop``: the paper's PD law (50) on MuJoCo's measured state at a control rate,
   with the analytic 𝓜, 𝒞, 𝒩 of the contact mode — the analytic run's predicted mode
@@ -84,9 +84,8 @@ def _columns(plant: Plant, out: dict, t_grid: np.ndarray, epsilon: float) -> dic
         col[f"cone_violation{n}"] = out["cone_violation"][k_read, i]
         col[f"force_at_distance{n}"] = out["force_at_distance"][k_read, i]
         col[f"tau{n}"] = out["ctrl"][k_read, i]  # the torque applied from that state on
-    eps = epsilon
-    col["coupling1"] = q[:, ix.qpos["f1_lower"]] - eps * col["theta1"]
-    col["coupling2"] = q[:, ix.qpos["f2_lower"]] - eps * col["theta2"]
+    col["coupling1"] = q[:, ix.qpos["f1_lower"]] - epsilon * col["theta1"]
+    col["coupling2"] = q[:, ix.qpos["f2_lower"]] - epsilon * col["theta2"]
     return col
 
 
@@ -103,11 +102,9 @@ def _closed_loop(ref: AnalyticRun, plant: Plant, nstep: int, rate: float, source
     theta_d = res.driver.theta_d
     dt = plant.model.opt.timestep
     per = max(1, round(1.0 / (rate * dt)))
-    fallbacks = 0
     last = {"tau": np.zeros(2), "modes": res.modes[0].modes, "hyp": res.modes[0].hyp}
 
     def policy(plant: Plant) -> np.ndarray:
-        nonlocal fallbacks
         st = plant.state()
         hyp = last["hyp"]
         if source == "analytic":
@@ -127,12 +124,10 @@ def _closed_loop(ref: AnalyticRun, plant: Plant, nstep: int, rate: float, source
             last["tau"] = pd_torque(dyn, st.theta, st.dtheta, theta_d, task.kp, task.kv)
             last["modes"], last["hyp"] = modes, hyp
         except TwofingerError:
-            fallbacks += 1  # keep the last torque (recorded)
+            pass  # no analytic dynamics at this state: hold the last torque
         return last["tau"]
 
-    out = plant.run_feedback(policy, nstep, per)
-    out["fallbacks"] = fallbacks
-    return out
+    return plant.run_feedback(policy, nstep, per)
 
 
 def run_mujoco(

@@ -74,8 +74,9 @@ def _hand_strips(system, theta) -> list[np.ndarray]:
 
 
 def _contact_forces(system, cols, k: int) -> np.ndarray:
-    """(2, 2) world-frame forces on the object at sample ``k``: f_l l̂ + f_m m̂ of the
-    contact link (NaN where a contact has no link)."""
+    """(2, 2) world-frame forces on the object at sample ``k``: f_l l̂ + f_m m̂ in the
+    contact link's frame (l̂, m̂ of eq. (2); the components of §IV), NaN where a
+    contact has no link."""
     theta = np.array([cols["theta1"][k], cols["theta2"][k]])
     lhat, mhat = link_frames(system.hand, theta)
     f = np.full((2, 2), np.nan)

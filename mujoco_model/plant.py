@@ -284,39 +284,29 @@ class Plant:
             raise PlantError(f"MuJoCo state became non-finite at t = {t:.6g} s", t)
 
     def _pin_targets(self, theta, dtheta, ddtheta):
-        """Equality targets that make the pinned joints follow θ_ref (see
-        :meth:`prescribe`); arrays broadcast."""
+        """Equality targets that make the pinned upper joints follow θ_ref; arrays
+        broadcast.
+
+        The ``f{i}_prescribe`` targets carry a lead, ``θ_ref + (b θ̇_ref + θ̈_ref)/k``:
+        MuJoCo's constraint reference acceleration is ``−b v − k r`` (b = 2/(d_w t_c),
+        k = d_0/(d_w² t_c² ζ²) from the equality's solref (t_c, ζ) and solimp (d_0,
+        d_w)), so with this lead it becomes ``θ̈_ref − b(θ̇ − θ̇_ref) − k(θ − θ_ref)``:
+        the finger follows θ_ref with its true velocity, rigid against the contact.
+        (Measured: 5e-7 rad on paper-disk.)
+        """
         tc, zeta = self.settings.solref_coupling
         d0, dw = self.settings.solimp_coupling[:2]
         b, k = 2.0 / (dw * tc), d0 / (dw**2 * tc**2 * zeta**2)
         return np.asarray(theta) + (b * np.asarray(dtheta) + np.asarray(ddtheta)) / k
 
-    def prescribe(self, theta, dtheta, ddtheta) -> None:
-        """One step with the upper joints pinned to θ_ref (the kinematic mode).
-
-        The ``f{i}_prescribe`` equalities are switched on and their targets set, before
-        the step, to ``θ_ref + (b θ̇_ref + θ̈_ref)/k``: MuJoCo's constraint reference
-        acceleration is ``−b v − k r`` (b = 2/(d_w t_c), k = d_0/(d_w² t_c² ζ²) from the
-        equality's solref (t_c, ζ) and solimp (d_0, d_w)), so with this lead it becomes
-        ``θ̈_ref − b(θ̇ − θ̇_ref) − k(θ − θ_ref)``: the finger follows θ_ref with its true
-        velocity, rigid against the contact.  (Measured: 5e-7 rad on paper-disk.)
-        """
-        m, d = self.model, self.data
-        target = self._pin_targets(theta, dtheta, ddtheta)
-        for i in (0, 1):
-            d.eq_active[self._pins[i]] = 1
-            m.eq_data[self._pins[i], 0] = target[i]  # qpos0 = 0
-        t = d.time
-        mujoco.mj_step(m, d)
-        if d.time < t:
-            self._check(t)
-            raise PlantError(f"MuJoCo reset a diverging state at t = {t:.6g} s", float(t))
-
     def run_prescribed(self, theta, dtheta, ddtheta) -> dict:
-        """Prescribed-finger steps (:meth:`prescribe`), one per row of the references
-        θ, θ̇, θ̈ (nstep, 2) at the start of each step.  Records like :meth:`run`
-        (state after each step, contact readings of the state before it); the pins
-        drive the fingers, so ``ctrl`` is NaN.
+        """The kinematic mode: one step per row of the references θ, θ̇, θ̈ (nstep, 2)
+        at the start of each step, with the upper joints pinned to θ_ref through the
+        ``f{i}_prescribe`` equalities (switched on here; targets by
+        :meth:`_pin_targets`, written before each step: the constraint is assembled
+        from ``eq_data`` in ``mj_step1``).  Records like :meth:`run` (state after each
+        step, contact readings of the state before it); the pins drive the fingers, so
+        ``ctrl`` is NaN.
         """
         target = self._pin_targets(theta, dtheta, ddtheta)
         e1, e2 = self._pins
@@ -441,14 +431,6 @@ class Plant:
         mujoco.mj_setState(m, d, state[0, -1], spec)
         mujoco.mj_forward(m, d)
         return self._finish(state[0], sensors[0], first, ctrl)
-
-    def _mode(self, f_m: float, slip: float) -> str:
-        th = self.thresholds
-        if not f_m > th.min_normal_force:
-            return "none"
-        if abs(slip) <= th.stick_speed:
-            return "stick"
-        return "slide-" if slip > 0 else "slide+"  # σ = −sign(slip), §IV-A
 
     # -------------------------------------------------------------------- manifest
     def manifest(self) -> dict:

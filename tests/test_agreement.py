@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from compare import baseline, scenario
+from compare.comparison import compare
 from compare.mujoco_runs import MODES
 
 FAILURE_DIR = Path(
@@ -33,7 +34,7 @@ def test_every_case_has_a_baseline_and_no_baseline_is_stale():
 def test_agreement_with_baseline(name, mode):
     doc = baseline.load(baseline.path_for(baseline.default_dir(), name, mode))
     scn = scenario.load(name)
-    out = baseline.run(scn, mode)
+    out = compare(scn, mode)
     devs = baseline.check(doc, out)
     if devs:
         rrd = baseline.keep_recording(FAILURE_DIR, scn, mode, out)

@@ -10,6 +10,7 @@ import dataclasses
 import pytest
 
 from compare import baseline, scenario
+from compare.comparison import compare
 
 #: A perturbation must move its quantity by at least this many bands: flagged
 #: unmistakably, not by a hair.
@@ -63,7 +64,7 @@ def test_the_regression_flags_a_perturbation_naming_the_right_quantity(name):
     mode, perturb, expected = PERTURBATIONS[name]
     scn = scenario.load("paper-disk")
     doc = baseline.load(baseline.path_for(baseline.default_dir(), scn.name, mode))
-    devs = baseline.check(doc, baseline.run(scn, mode, mujoco_side=perturb(scn)))
+    devs = baseline.check(doc, compare(scn, mode, mujoco_side=perturb(scn)))
     message = baseline.report(scn.name, mode, devs, limit=len(devs))
     hit = [d for d in devs if d.name == expected]
     assert hit, f"{name}: {expected} not flagged\n{message}"
@@ -76,4 +77,4 @@ def test_the_unperturbed_run_passes_the_same_check():
     """The control: the same check on the unperturbed model flags nothing."""
     scn = scenario.load("paper-disk")
     doc = baseline.load(baseline.path_for(baseline.default_dir(), scn.name, "replay"))
-    assert baseline.check(doc, baseline.run(scn, "replay", mujoco_side=scn)) == []
+    assert baseline.check(doc, compare(scn, "replay", mujoco_side=scn)) == []

@@ -73,5 +73,6 @@ def test_states_at_matches_state_at_across_events():
     np.testing.assert_array_equal(many, one)  # the same dense outputs: bitwise
     dd_many = res.driver.accelerations(t, many.T, None).T
     dd_one = np.array([res.driver.accelerations(x, y, None) for x, y in zip(t, one, strict=True)])
+    # Same formula; a 2×2 matmul on columns may round differently (θ̈ ~ 10 rad/s²).
     np.testing.assert_allclose(dd_many, dd_one, rtol=0, atol=1e-12)
     assert events, "paper-disk has a stick event"

@@ -6,28 +6,25 @@ ensemble — the start moved by 3× PROBE_SHIFT at angles half-way between the
 ensemble's — and checks each against the committed baseline.  A band that is too
 narrow shows up as a deviation here (a false alarm a platform change could raise).
 
-    python tests/benchmarks/band_study.py [SCENARIO ...] [--probes 4]
+    python tests/benchmarks/band_study.py [SCENARIO ...] [--nominal]
 
-``--probes 0`` checks the nominal run only: run it so under a platform the ensemble did
+``--nominal`` checks the nominal run only: run it so under a platform the ensemble did
 not include, e.g. ``NPY_DISABLE_CPU_FEATURES=AVX512_SPR OPENBLAS_CORETYPE=SkylakeX``.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import math
 import sys
-
-import numpy as np
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenarios", nargs="*")
-    ap.add_argument("--probes", type=int, default=4)
+    ap.add_argument("--nominal", action="store_true", help="the nominal run only")
     args = ap.parse_args(argv)
     from compare import baseline, scenario
+    from compare.comparison import compare
     from compare.mujoco_runs import MODES
 
     total, alarms = 0, 0
@@ -36,19 +33,14 @@ def main(argv=None) -> int:
         for mode in MODES:
             doc = baseline.load(baseline.path_for(baseline.default_dir(), name, mode))
             found = []
-            probes = [scn] if args.probes == 0 else []
-            for k in range(args.probes):
-                a = 2 * math.pi * (k + 0.5) / args.probes
-                c0 = np.asarray(scn.task.c0) + 3 * baseline.PROBE_SHIFT * np.array(
-                    [math.cos(a), math.sin(a)]
-                )
-                probes.append(
-                    dataclasses.replace(
-                        scn, task=dataclasses.replace(scn.task, c0=tuple(map(float, c0)))
-                    )
-                )
+            # Held out: 3× the smallest shift, directions half-way between the ensemble's.
+            probes = (
+                [scn]
+                if args.nominal
+                else baseline.probe_scenarios(scn, 3 * baseline.PROBE_SHIFT, scales=1, turn=0.5)
+            )
             for probe in probes:
-                devs = baseline.check(doc, baseline.run(probe, mode))
+                devs = baseline.check(doc, compare(probe, mode))
                 found += [str(d) for d in devs]
                 total += 1
                 alarms += bool(devs)
