@@ -27,6 +27,7 @@ within the ensemble is not stable, and is recorded but not compared.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import json
 import math
 import os
@@ -62,6 +63,8 @@ PLATFORM_VARIANTS = (
         "OPENBLAS_CORETYPE": "Sandybridge",
     },
 )
+#: Provenance keys that name the host, not a package: left out of a baseline.
+HOST_KEYS = ("platform",)
 #: Band = PROBE_FACTOR × the ensemble's spread (max − min), at least the tier's floor.
 PROBE_FACTOR = 3.0
 #: Golden series: states sampled at SERIES_RATE; normal forces as means over
@@ -266,7 +269,11 @@ def build(scn: Scenario, mode: str) -> tuple[dict, dict]:
         "scenario": scn.name,
         "mode": mode,
         "generated_with": {
-            "versions": nominal["summary"]["versions"],
+            # Package versions only: a host string (kernel release, hostname) would make
+            # every machine's `update` differ from the committed file.
+            "versions": {
+                k: v for k, v in nominal["summary"]["versions"].items() if k not in HOST_KEYS
+            },
             "options": nominal["summary"]["options"],
             "mujoco_settings": dataclasses.asdict(scn.mujoco),
             "probe": {
@@ -427,7 +434,11 @@ def report(
         lines.append(f"  ... and {len(devs) - limit} more")
     if doc is not None and out is not None:
         old, new = doc["generated_with"]["versions"], out["summary"]["versions"]
-        moved = [f"{k} {old.get(k)} → {new.get(k)}" for k in new if old.get(k) != new.get(k)]
+        moved = [
+            f"{k} {old.get(k)} → {new.get(k)}"
+            for k in new
+            if k not in HOST_KEYS and old.get(k) != new.get(k)
+        ]
         if moved:
             lines.append("  versions differ from the baseline's: " + "; ".join(moved))
     return "\n".join([head, *lines])
@@ -471,6 +482,35 @@ def dumps(doc: dict) -> str:
             out.append(f"  {json.dumps(key)}: {json.dumps(val, ensure_ascii=False)}{comma}")
     out.append("}")
     return "\n".join(out) + "\n"
+
+
+def quantity_diff(old: dict, new: dict, name: str = "baseline") -> list[str]:
+    """Unified diff (no context) of two baselines' quantities — metrics, labels,
+    series, tiers — leaving out ``generated_with``, which records how a file was made
+    (package versions) and is reported on its own by :func:`provenance_changes`."""
+
+    def body(doc):
+        return dumps({k: v for k, v in doc.items() if k != "generated_with"}).splitlines()
+
+    return list(difflib.unified_diff(body(old), body(new), name, name + " (new)", n=0, lineterm=""))
+
+
+def provenance_changes(old: dict, new: dict) -> list[str]:
+    """``generated_with`` entries that differ between two baselines, as text."""
+    a, b = old.get("generated_with", {}), new.get("generated_with", {})
+    out = []
+    for key in sorted(set(a) | set(b)):
+        if a.get(key) != b.get(key):
+            if isinstance(a.get(key), dict) and isinstance(b.get(key), dict):
+                sub = sorted(set(a[key]) | set(b[key]))
+                out += [
+                    f"{key}.{k}: {a[key].get(k)} → {b[key].get(k)}"
+                    for k in sub
+                    if a[key].get(k) != b[key].get(k)
+                ]
+            else:
+                out.append(f"{key}: {a.get(key)} → {b.get(key)}")
+    return out
 
 
 def _nan_to_null(obj):

@@ -212,8 +212,6 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_baseline(args) -> int:
-    import difflib
-
     from compare import baseline
     from compare.comparison import compare
     from compare.mujoco_runs import MODES
@@ -242,18 +240,11 @@ def _cmd_baseline(args) -> int:
                     print(f"  {len(devs)} quantities moved beyond the committed bands")
                     for d in devs[:20]:
                         print(f"    {d}")
-                    diff = list(
-                        difflib.unified_diff(
-                            baseline.dumps(old).splitlines(),
-                            baseline.dumps(doc).splitlines(),
-                            str(path),
-                            str(path) + " (new)",
-                            n=0,
-                            lineterm="",
-                        )
-                    )
+                    diff = baseline.quantity_diff(old, doc, str(path))
                     changed = sum(1 for x in diff if x.startswith("+") and not x.startswith("+++"))
                     print(f"  text diff: {changed} lines changed")
+                    for line in baseline.provenance_changes(old, doc):
+                        print(f"    made with: {line}")
                     for line in diff[:60]:
                         print(f"    {line}")
                     if len(diff) > 60:

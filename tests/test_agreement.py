@@ -54,6 +54,8 @@ def test_baseline_files_are_well_formed(name, mode):
     doc = baseline.load(path)
     assert doc["scenario"] == name and doc["mode"] == mode
     assert path.read_text() == baseline.dumps(doc)
+    # No host string: a file made on one machine must read the same on any other.
+    assert not set(baseline.HOST_KEYS) & set(doc["generated_with"]["versions"])
     for key, m in doc["metrics"].items():
         assert m["tier"] in baseline.TIERS, key
         if m["value"] is None:

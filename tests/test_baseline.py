@@ -128,3 +128,21 @@ def test_the_failure_message_names_versions_that_differ():
     text = baseline.report("s", "m", [dev], doc=doc, out=out)
     assert "versions differ from the baseline's: mujoco 4.0.1 → 4.0.2" in text
     assert "numpy" not in text
+
+
+def test_the_quantity_diff_ignores_provenance_and_names_it_apart():
+    """`baseline update`'s line count is about quantities: a baseline made with other
+    package versions (another machine) differs there only in ``generated_with``."""
+    old = {
+        "format": baseline.FORMAT,
+        "generated_with": {"versions": {"numpy": "2.4.6"}},
+        "metrics": {"a": {"value": 1.0, "band": 0.1, "tier": "mujoco"}},
+    }
+    new = {**old, "generated_with": {"versions": {"numpy": "2.5.0"}}}
+    assert baseline.quantity_diff(old, new) == []
+    assert baseline.provenance_changes(old, new) == ["versions.numpy: 2.4.6 → 2.5.0"]
+    moved = {**new, "metrics": {"a": {"value": 2.0, "band": 0.1, "tier": "mujoco"}}}
+    diff = baseline.quantity_diff(old, moved)
+    assert [x for x in diff if x.startswith("+") and not x.startswith("+++")] == [
+        '+    "a": {"band": 0.1, "tier": "mujoco", "value": 2.0}'
+    ]

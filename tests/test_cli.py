@@ -244,6 +244,7 @@ def test_unwritable_output_is_a_clear_error(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_baseline_check_and_update_name_what_moved(tmp_path):
     """`twofinger baseline check` on a baseline whose value was edited fails, names the
     metric from what to what and leaves the run's recording; `baseline update` then
