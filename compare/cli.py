@@ -12,6 +12,7 @@ import sys
 
 from analytic.errors import ParameterError
 from compare import io, scenario
+from compare.modes import MODES
 
 
 def _cmd_list(args) -> int:
@@ -214,7 +215,6 @@ def _cmd_compare(args) -> int:
 def _cmd_baseline(args) -> int:
     from compare import baseline
     from compare.comparison import compare
-    from compare.mujoco_runs import MODES
 
     names = args.scenarios or scenario.builtin_names()
     for name in names:
@@ -351,13 +351,15 @@ def build_parser() -> argparse.ArgumentParser:
         "compare",
         help="run a scenario through both models and summarise where they diverge",
         description="The analytic run and MuJoCo on the same task: 'kinematic' (MuJoCo's "
-        "fingers follow the analytic θ(t)), 'replay' (the analytic τ(t) open loop) or "
+        "fingers follow the analytic θ(t), contact faces on normal-only pads), "
+        "'kinematic-rigid' (the same with rigid faces), 'replay' (the analytic τ(t) open "
+        "loop) or "
         "'closed-loop' (the PD law (50) on MuJoCo's state). Prints per-signal divergence "
         "onsets and their causes; writes a JSON summary, a Rerun recording and, "
         "optionally, both trajectories as parquet.",
     )
     s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
-    s.add_argument("--mode", choices=["kinematic", "replay", "closed-loop"], default="kinematic")
+    s.add_argument("--mode", choices=MODES, default="kinematic")
     s.add_argument(
         "--control-rate",
         type=float,
@@ -398,8 +400,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--mode",
         action="append",
-        choices=["kinematic", "replay", "closed-loop"],
-        help="only this comparison mode (repeatable; default: all three)",
+        choices=MODES,
+        help="only this comparison mode (repeatable; default: all)",
     )
     s.add_argument("--dir", help="baseline folder (default: the source tree's tests/baselines)")
     s.add_argument(

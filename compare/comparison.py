@@ -12,6 +12,7 @@ import numpy as np
 
 from analytic.errors import TwofingerError
 from compare import io, metrics
+from compare.modes import DRIVES
 from compare.mujoco_runs import MujocoRunError, local_errors, run_mujoco
 from compare.runs import AnalyticRun, event_records, resolved_parameters, run_analytic
 from compare.scenario import Scenario
@@ -126,6 +127,68 @@ def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float, b_e
     return {"signals": signals, "modes": modes, "events": events}
 
 
+#: The early window of :func:`early_agreement`: from START_SKIP after the start to the
+#: first analytic event (a mode or link change, an impact), where both models should
+#: be in the same contact state throughout.
+START_SKIP = 0.005  # s
+
+
+def first_change(a_events: list, t_end: float) -> float:
+    """Time of the analytic run's first event (its run's end when there is none)."""
+    return min([float(e["t"]) for e in a_events] + [float(t_end)])
+
+
+def early_agreement(a: dict, b: dict, a_events: list, mu: float, stick_speed: float) -> dict:
+    """How closely MuJoCo holds the analytic contact state before the first analytic
+    event (skipping the first START_SKIP): per contact the share of 1 kHz samples in
+    which MuJoCo's contact carries no force, the share whose raw (unsmoothed) mode
+    equals the analytic one, the largest normal force against the analytic peak; the
+    largest |Δc| (m), |Δψ| (rad) and |Δθ| (rad); MuJoCo's largest penetration; the
+    drive's pad excursion per step (kinematic); and the separation of sliding contacts:
+    MuJoCo's normal relative velocity v_n (+ apart) against μ |v_t| at the samples
+    where its contact is within reach and slides (a convex soft contact separates a
+    sliding contact at up to μ |v_t|: MuJoCo's manual, "Soft contact model").
+    """
+    t = np.asarray(a["t"])
+    t1 = first_change(a_events, t[-1])
+    w = (t >= t[0] + START_SKIP) & (t < t1)
+    if not w.any():
+        return {"window_s": [float(t[0] + START_SKIP), t1], "samples": 0}
+    peak = max(float(np.max(a["f1m"])), float(np.max(a["f2m"])))
+    out = {"window_s": [float(t[0] + START_SKIP), t1], "samples": int(w.sum())}
+    for n in (1, 2):
+        mb = np.asarray(b[f"mode{n}"])[w]
+        ma = np.asarray(a[f"mode{n}"])[w]
+        slip = np.abs(np.asarray(b[f"slip{n}"])[w])
+        vn = np.asarray(b[f"normal_speed{n}"])[w]
+        sliding = (np.asarray(b[f"link{n}"])[w] != "none") & (slip > stick_speed)
+        ratio = vn[sliding] / (mu * slip[sliding])
+        out[f"contact{n}"] = {
+            "no_force": float(np.mean(mb == "none")),
+            "raw_mode_agreement": float(np.mean(mb == ma)),
+            "max_f_m_over_analytic_peak": float(np.max(np.asarray(b[f"f{n}m"])[w]) / peak),
+            "separating_share": float(np.mean(ratio > 0)) if ratio.size else None,
+            "normal_speed_over_mu_slip_median": float(np.median(ratio)) if ratio.size else None,
+        }
+    err = {
+        "c_m": np.hypot(b["cx"] - a["cx"], b["cy"] - a["cy"]),
+        "psi_rad": b["psi"] - a["psi"],
+        "theta_rad": np.maximum(
+            np.abs(b["theta1"] - a["theta1"]), np.abs(b["theta2"] - a["theta2"])
+        ),
+    }
+    for k, e in err.items():
+        out[f"{k}_max"] = float(np.max(np.abs(e[w])))
+    out["penetration_max_m"] = float(
+        max(np.max(b["penetration1"][w]), np.max(b["penetration2"][w]))
+    )
+    if "pad1" in b:
+        out["pad_excursion_max_m"] = float(
+            max(np.max(np.abs(b["pad1"][w])), np.max(np.abs(b["pad2"][w])))
+        )
+    return out
+
+
 def residuals(a: dict, b: dict) -> dict:
     """Physics-law residuals of both sides over the run (their maxima).
 
@@ -176,13 +239,14 @@ def compare(
     t0 = time.perf_counter()
     status, message, failed_at = "finished", "", None
     try:
-        mj, plant = run_mujoco(
+        mj, plant, start = run_mujoco(
             ref, mode, rate=control_rate, mode_source=mode_source, side=mujoco_side
         )
     except MujocoRunError as err:  # a diverging MuJoCo run is a finding: record it
         status, message, failed_at, mj, plant = "failed", str(err), err.t, err.columns, err.plant
+        start = None
     except TwofingerError as err:
-        status, message, mj, plant = "failed", str(err), None, None
+        status, message, mj, plant, start = "failed", str(err), None, None, None
     timings["mujoco_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     summary = {
@@ -214,11 +278,16 @@ def compare(
         summary["mujoco"] = {
             "final": {k: float(mj[k][-1]) for k in ("theta1", "theta2", "cx", "cy", "psi")},
             "manifest": plant.manifest(),
+            "drive": DRIVES.get(mode),
+            "start": start,
         }
         if mujoco_side is not None:
             summary["mujoco"]["parameters"] = resolved_parameters(mujoco_side)
         summary["divergence"] = divergence(
             a, mj, summary["analytic"]["events"], b_modes, scn.system.obj.size, b_events
+        )
+        summary["early"] = early_agreement(
+            a, mj, summary["analytic"]["events"], scn.system.mu, plant.thresholds.stick_speed
         )
         summary["goal"] = {
             name: None

@@ -1,7 +1,11 @@
 """MuJoCo runs of a scenario against its analytic run: the comparison modes.
 
 - ``kinematic``: MuJoCo's fingers follow the analytic θ(t) (pinned upper joints,
-  :meth:`mujoco_model.plant.Plant.run_prescribed`); the object answers to contact alone.
+  :meth:`mujoco_model.plant.Plant.run_prescribed`), their contact faces on normal-only
+  pads that give MuJoCo's sliding contact the normal mobility it needs; the object
+  answers to contact alone.
+- ``kinematic-rigid``: the same with the faces fixed to the links — the rigid drive,
+  under which MuJoCo's sliding contacts separate (the artefact the summary measures).
 - ``replay``: the analytic τ(t) is applied open loop from the same initial state.
 - ``closed-loop``: the paper's PD law (50) on MuJoCo's measured state at a control rate,
   with the analytic 𝓜, 𝒞, 𝒩 of the contact mode — the analytic run's predicted mode
@@ -16,11 +20,10 @@ from __future__ import annotations
 import numpy as np
 
 from analytic.simulate import state_at, states_at
+from compare.modes import MODES
 from compare.runs import AnalyticRun
 from compare.scenario import Scenario
 from mujoco_model.plant import Plant, PlantError
-
-MODES = ("kinematic", "replay", "closed-loop")
 
 
 class MujocoRunError(PlantError):
@@ -79,6 +82,10 @@ def _columns(plant: Plant, out: dict, t_grid: np.ndarray, epsilon: float) -> dic
         )
         col[f"f{n}l"], col[f"f{n}m"] = out["f_l"][k_read, i], out["f_m"][k_read, i]
         col[f"slip{n}"] = out["slip"][k_read, i]
+        col[f"normal_speed{n}"] = out["normal_speed"][k_read, i]
+        if "pad" in out:  # the pad of the finger's contacting link (upper without one)
+            link = np.clip(out["link"][k_read, i], 0, 1)
+            col[f"pad{n}"] = np.take_along_axis(out["pad"][k_read, i], link[:, None], 1)[:, 0]
         col[f"p{n}x"], col[f"p{n}y"] = out["point"][k_read, i, 0], out["point"][k_read, i, 1]
         col[f"penetration{n}"] = out["penetration"][k_read, i]
         col[f"cone_violation{n}"] = out["cone_violation"][k_read, i]
@@ -136,8 +143,9 @@ def run_mujoco(
     rate: float = CONTROL_RATE,
     mode_source: str = "analytic",
     side: Scenario | None = None,
-) -> tuple[dict, Plant]:
-    """The MuJoCo side of a comparison in ``mode``, on the analytic run's time grid.
+) -> tuple[dict, Plant, dict]:
+    """The MuJoCo side of a comparison in ``mode``, on the analytic run's time grid:
+    (columns, the plant, its pre-loaded start — :func:`preload`).
 
     ``side``: the scenario MuJoCo's model is built from (system and settings), when it
     is not the analytic run's own — a model-mismatch study.
@@ -147,7 +155,7 @@ def run_mujoco(
     if mode not in MODES:
         raise ValueError(f"comparison mode must be one of {', '.join(MODES)}, got {mode!r}")
     res, side = ref.result, side or ref.scenario
-    plant = Plant(side.system, side.mujoco)
+    plant = Plant(side.system, side.mujoco, pads=mode == "kinematic")
     y0 = res.y[0]
     plant.set_state(
         y0[:2],
@@ -158,11 +166,12 @@ def run_mujoco(
         dpsi=y0[5],
     )
     dt = plant.model.opt.timestep
-    t_end = float(res.t[-1])
-    nstep = round((t_end - float(res.t[0])) / dt)
+    nstep = round((float(res.t[-1]) - float(res.t[0])) / dt)
     eps = ref.scenario.system.hand.epsilon
     try:
-        out = _stepped(ref, plant, mode, nstep, rate, mode_source)
+        first, run = _drive(ref, plant, mode, nstep, rate, mode_source)
+        start = preload(ref, plant, first)
+        out = run()
     except PlantError as err:
         # A diverging MuJoCo run is a finding: keep what it did up to then, on the
         # analytic grid, for the summary and the recording.
@@ -172,28 +181,57 @@ def run_mujoco(
             grid = grid[grid <= float(err.partial["t"][-1]) + 0.5 * dt]
             cols = _columns(plant, err.partial, grid, eps) if grid.size else None
         raise MujocoRunError(str(err), err.t, cols, plant) from err
-    return _columns(plant, out, np.asarray(ref.columns["t"]), eps), plant
+    return _columns(plant, out, np.asarray(ref.columns["t"]), eps), plant, start
 
 
-def _stepped(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_source):
+def preload(ref: AnalyticRun, plant: Plant, first) -> dict:
+    """Start MuJoCo carrying the analytic contact forces: the object's centre moved by
+    the offset with which MuJoCo's contact solve at t = 0, under the first step's drive
+    (``first()``), gives the analytic normal forces (:meth:`Plant.preload`).  Without
+    it MuJoCo's contacts start a hair apart or unloaded and build their force over the
+    first steps — a difference of the start, not of the models.
+
+    Returns the offset (m), the forces reached and aimed at (N), and ``converged``.
+    """
+    from analytic.kinematics import link_frames
+
+    cols = ref.columns
+    links = [1 if cols[f"link{n}"][0] == "lower" else 0 for n in (1, 2)]
+    _, mhat = link_frames(ref.scenario.system.hand, ref.result.y[0][:2])
+    inward = -(mhat[0, links[0]] + mhat[1, links[1]])  # deeper into both contacts
+    f_m = [float(cols["f1m"][0]), float(cols["f2m"][0])]
+    got = plant.preload(f_m, inward, first)
+    return {
+        "offset_m": got["offset"].tolist(),
+        "f_m_N": got["f_m"].tolist(),
+        "target_f_m_N": f_m,
+        "converged": got["converged"],
+    }
+
+
+def _drive(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_source):
+    """(first, run): ``first()`` sets the first step's drive on the plant (for the
+    pre-loaded start); ``run()`` steps the whole run and returns the plant record."""
     res, dt = ref.result, plant.model.opt.timestep
     t_end = float(res.t[-1])
+    tk = float(res.t[0]) + dt * np.arange(nstep)
+    ts = np.asarray(ref.columns["t"])
+    # τ(t) from the analytic table (1 kHz plus every event time), linearly interpolated
+    # to the MuJoCo steps: a jump at an event is spread over the preceding sample
+    # interval (≤ 1 ms).
+    ctrl = np.stack([np.interp(tk, ts, ref.columns[f"tau{n}"]) for n in (1, 2)], axis=1)
+
+    def torque0():
+        plant.data.ctrl[:] = ctrl[0]  # the PD law on the analytic start is the analytic τ(0)
+
     if mode == "replay":
-        # τ(t) from the analytic table (1 kHz plus every event time), linearly
-        # interpolated to the MuJoCo steps: a jump at an event is spread over the
-        # preceding sample interval (≤ 1 ms).
-        ts = np.asarray(ref.columns["t"])
-        tk = float(res.t[0]) + dt * np.arange(nstep)
-        ctrl = np.stack([np.interp(tk, ts, ref.columns[f"tau{n}"]) for n in (1, 2)], axis=1)
-        out = plant.run(ctrl)
-    elif mode == "closed-loop":
-        out = _closed_loop(ref, plant, nstep, rate, mode_source)
-    else:
-        tk = float(res.t[0]) + dt * np.arange(nstep)
-        y = states_at(res, np.minimum(tk, t_end))
-        ddtheta = res.driver.accelerations(tk, y.T, None).T  # the θ-driven run's (51)/(52)
-        out = plant.run_prescribed(y[:, :2], y[:, 2:4], ddtheta)
-    return out
+        return torque0, lambda: plant.run(ctrl)
+    if mode == "closed-loop":
+        return torque0, lambda: _closed_loop(ref, plant, nstep, rate, mode_source)
+    y = states_at(res, np.minimum(tk, t_end))
+    ddtheta = res.driver.accelerations(tk, y.T, None).T  # the θ-driven run's (51)/(52)
+    refs = (y[:, :2], y[:, 2:4], ddtheta)
+    return lambda: plant.prescribe(*refs)(0), lambda: plant.run_prescribed(*refs)
 
 
 def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None = None) -> dict:

@@ -16,6 +16,7 @@ bodies are world-aligned at qpos = 0, which is θ = 0.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
@@ -29,6 +30,9 @@ from mujoco_model.settings import MujocoSettings
 
 JOINTS = ("f1_upper", "f1_lower", "f2_upper", "f2_lower", "object_x", "object_y", "object_rot")
 ACTUATORS = ("f1_motor", "f2_motor")
+#: The kinematic drive's pad joints (slides along m̂), present only in a model built
+#: with ``pads=True``.
+PAD_JOINTS = ("f1_upper_pad", "f1_lower_pad", "f2_upper_pad", "f2_lower_pad")
 LINK_GEOMS = (("f1_upper_link", "f1_lower_link"), ("f2_upper_link", "f2_lower_link"))
 
 # Collision filtering: links (contype 0, conaffinity 1) touch only the object
@@ -99,32 +103,60 @@ def _visual(body, kind, size, pos=(0, 0, 0), quat=(1, 0, 0, 0), rgba=(0.3, 0.3, 
     return g
 
 
-def _add_link(body, name, system, settings, u, mhat, length_contact, length_link, mass, h, rho):
-    """A link along unit u from the body origin: inertial, contact box, visual capsule.
+@dataclasses.dataclass(frozen=True)
+class _Link:
+    """One link of a finger, as the builder needs it (lengths m, mass kg, inertia about
+    the COM kg m²)."""
+
+    name: str  # the contact geom's name
+    u: np.ndarray  # unit direction from the joint along the link
+    mhat: np.ndarray  # the link normal m̂ towards the object
+    length_contact: float
+    length_link: float
+    mass: float
+    h: float  # joint → COM along the link
+    rho: float
+
+
+def _add_link(body, link: _Link, system: System, settings: MujocoSettings, pad: bool) -> None:
+    """A link along ``link.u`` from the body origin: inertial, contact box, visual capsule.
 
     The box's contact face lies exactly on the analytic link line (the box extends to
     the far side, −m̂), from the joint to the contact-surface length; ``face_offset``
-    moves it along m̂.
+    moves it along m̂.  With ``pad`` the box sits on a child body ``{body}_pad`` of
+    mass ``settings.pad_mass`` that slides along m̂ (joint ``{body}_pad``, at 0 the
+    face is on the line): the kinematic drive's normal-only compliance
+    (mujoco_model/README.md, "Kinematic drives"); the link's own inertia is unchanged.
     """
-    _inertial(body, mass, h * u, rho)
+    _inertial(body, link.mass, link.h * link.u, link.rho)
     t, hz = settings.link_thickness, settings.half_height
-    centre = 0.5 * length_contact * u + (settings.face_offset - 0.5 * t) * mhat
-    g = body.add_geom(
-        name=name,
+    holder = body
+    if pad:
+        holder = body.add_body(name=f"{body.name}_pad")
+        holder.add_joint(
+            name=f"{body.name}_pad",
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=[link.mhat[0], link.mhat[1], 0.0],
+        )
+        # A point mass along m̂; the tiny rotational inertia never acts (no hinge).
+        _inertial(holder, settings.pad_mass, (0.0, 0.0), 1e-12)
+    centre = 0.5 * link.length_contact * link.u + (settings.face_offset - 0.5 * t) * link.mhat
+    g = holder.add_geom(
+        name=link.name,
         type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[0.5 * length_contact, 0.5 * t, hz],
+        size=[0.5 * link.length_contact, 0.5 * t, hz],
         pos=[centre[0], centre[1], 0.0],
-        quat=_zquat(u),
+        quat=_zquat(link.u),
     )
     _contact(g, system, settings, _LINK_BITS)
     g.rgba = [0.55, 0.55, 0.6, 0.5]
-    mid = 0.5 * length_link * u - 0.5 * t * mhat
+    mid = 0.5 * link.length_link * link.u - 0.5 * t * link.mhat
     _visual(
         body,
         mujoco.mjtGeom.mjGEOM_CAPSULE,
-        (0.5 * t, 0.5 * length_link, 0),
+        (0.5 * t, 0.5 * link.length_link, 0),
         pos=(mid[0], mid[1], 0),
-        quat=_zrot_capsule(u),
+        quat=_zrot_capsule(link.u),
     )
 
 
@@ -209,8 +241,14 @@ def _add_object(spec, system: System, settings: MujocoSettings) -> None:
         g.rgba = rgba
 
 
-def build_spec(system: System, settings: MujocoSettings | None = None) -> mujoco.MjSpec:
-    """The MjSpec of the hand and object of ``system`` (MJCF via ``spec.to_xml()``)."""
+def build_spec(
+    system: System, settings: MujocoSettings | None = None, pads: bool = False
+) -> mujoco.MjSpec:
+    """The MjSpec of the hand and object of ``system`` (MJCF via ``spec.to_xml()``).
+
+    ``pads``: put each link's contact box on a normal-only pad (:func:`_add_link`), for
+    the compliant kinematic drive; the torque-driven comparisons use the plain model.
+    """
     settings = settings or MujocoSettings()
     hand = system.hand
     spec = mujoco.MjSpec()
@@ -239,36 +277,19 @@ def build_spec(system: System, settings: MujocoSettings | None = None) -> mujoco
         upper = spec.worldbody.add_body(name=f"{f}_upper", pos=[o[i, 0], o[i, 1], 0.0])
         j = upper.add_joint(name=f"{f}_upper", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, s])
         j.armature = settings.armature
-        _add_link(
-            upper,
-            LINK_GEOMS[i][0],
-            system,
-            settings,
-            u_up,
-            m_all[i, 0],
-            lengths[0],
-            hand.l_u,
-            hand.m_u,
-            hand.h_u,
-            hand.rho_u,
+        geoms = LINK_GEOMS[i]
+        up = _Link(
+            geoms[0], u_up, m_all[i, 0], lengths[0], hand.l_u, hand.m_u, hand.h_u, hand.rho_u
         )
+        _add_link(upper, up, system, settings, pads)
         jp = hand.l_u * u_up
         lower = upper.add_body(name=f"{f}_lower", pos=[jp[0], jp[1], 0.0])
         j = lower.add_joint(name=f"{f}_lower", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, s])
         j.armature = settings.armature
-        _add_link(
-            lower,
-            LINK_GEOMS[i][1],
-            system,
-            settings,
-            u_lo,
-            m_all[i, 1],
-            lengths[1],
-            hand.l_l,
-            hand.m_l,
-            hand.h_l,
-            hand.rho_l,
+        lo = _Link(
+            geoms[1], u_lo, m_all[i, 1], lengths[1], hand.l_l, hand.m_l, hand.h_l, hand.rho_l
         )
+        _add_link(lower, lo, system, settings, pads)
         eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=f"{f}_lower", name2=f"{f}_upper")
         eq.name = f"{f}_coupling"
         eq.data[0:5] = [0.0, hand.epsilon, 0.0, 0.0, 0.0]  # lower = ε · upper
@@ -295,7 +316,7 @@ def build_spec(system: System, settings: MujocoSettings | None = None) -> mujoco
                     name=f"f{i + 1}_{link}_{tag}",
                     type=mujoco.mjtSensor.mjSENS_CONTACT,
                     objtype=mujoco.mjtObj.mjOBJ_BODY,
-                    objname=f"f{i + 1}_{link}",
+                    objname=f"f{i + 1}_{link}" + ("_pad" if pads else ""),
                     reftype=mujoco.mjtObj.mjOBJ_BODY,
                     refname="object",
                 )
@@ -303,13 +324,15 @@ def build_spec(system: System, settings: MujocoSettings | None = None) -> mujoco
     return spec
 
 
-def build_model(system: System, settings: MujocoSettings | None = None) -> mujoco.MjModel:
+def build_model(
+    system: System, settings: MujocoSettings | None = None, pads: bool = False
+) -> mujoco.MjModel:
     """Compile :func:`build_spec`."""
-    return build_spec(system, settings).compile()
+    return build_spec(system, settings, pads).compile()
 
 
-def to_xml(system: System, settings: MujocoSettings | None = None) -> str:
+def to_xml(system: System, settings: MujocoSettings | None = None, pads: bool = False) -> str:
     """Standalone MJCF text (meshes inline) that MuJoCo loads on its own."""
-    spec = build_spec(system, settings)
+    spec = build_spec(system, settings, pads)
     spec.compile()
     return spec.to_xml()

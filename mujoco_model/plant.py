@@ -19,6 +19,7 @@ from analytic.system import System
 from mujoco_model.build import (
     JOINTS,
     LINK_GEOMS,
+    PAD_JOINTS,
     SENSOR_BLOCK,
     SENSOR_NEAR,
     SENSOR_NET,
@@ -59,6 +60,8 @@ class Indices:
     object_geoms: frozenset
     link_bodies: tuple  # ((f1 upper, f1 lower), (f2 upper, f2 lower)) body ids
     object_body: int
+    pad_qpos: np.ndarray  # (4,) qpos of the pad slides (f1 upper … f2 lower), or (0,)
+    pad_dof: np.ndarray
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> Indices:
@@ -69,7 +72,12 @@ class Indices:
         obj = frozenset(
             g for g in range(model.ngeom) if (model.geom(g).name or "").startswith("object")
         )
-        return cls(qpos, dof, links, obj, bodies, int(model.body("object").id))
+        names = [
+            n for n in PAD_JOINTS if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) >= 0
+        ]
+        pad_q = np.array([int(model.joint(n).qposadr[0]) for n in names], dtype=int)
+        pad_v = np.array([int(model.joint(n).dofadr[0]) for n in names], dtype=int)
+        return cls(qpos, dof, links, obj, bodies, int(model.body("object").id), pad_q, pad_v)
 
 
 def set_state(model, data, epsilon: float, theta, dtheta, c, psi, v=(0.0, 0.0), dpsi=0.0):
@@ -165,6 +173,8 @@ class ContactReading:
         normal: (2,) unit normal link → object (MuJoCo's).
         f_l, f_m: force on the object in the paper's (l̂_i, m̂_i) frame, N.
         slip: (v_object − v_link)·l̂_i at the point, m/s.
+        normal_speed: the nearest contact's relative velocity along its normal (object
+            w.r.t. link; + separating), m/s.
         penetration: max(0, −dist), m.
         dist: signed distance of the closest contact point, m.
         mode: "stick", "slide+", "slide-" or "none".
@@ -179,6 +189,7 @@ class ContactReading:
     f_l: float
     f_m: float
     slip: float
+    normal_speed: float
     penetration: float
     dist: float
     mode: str
@@ -209,11 +220,16 @@ class Plant:
         system: System,
         settings: MujocoSettings | None = None,
         thresholds: ModeThresholds | None = None,
+        pads: bool = False,
     ):
+        """``pads``: build the model with the kinematic drive's normal-only pads
+        (:func:`mujoco_model.build.build_spec`); they are held at the link faces
+        between steps by :meth:`run_prescribed`."""
         self.system = system
         self.settings = settings or MujocoSettings()
         self.thresholds = thresholds or ModeThresholds()
-        self.model = build_model(system, self.settings)
+        self.pads = pads
+        self.model = build_model(system, self.settings, pads)
         self.data = mujoco.MjData(self.model)
         self.ix = Indices.of(self.model)
         self._warnings = np.zeros(len(self.data.warning), dtype=int)
@@ -223,6 +239,8 @@ class Plant:
     def set_state(self, theta, dtheta, c, psi, v=(0.0, 0.0), dpsi=0.0, t: float = 0.0):
         """Set the paper's state (the finger's lower joints exactly coupled) and forward."""
         set_state(self.model, self.data, self.system.hand.epsilon, theta, dtheta, c, psi, v, dpsi)
+        self.data.qpos[self.ix.pad_qpos] = 0.0  # pads (if any) at the link faces
+        self.data.qvel[self.ix.pad_dof] = 0.0
         self.data.time = t
         mujoco.mj_forward(self.model, self.data)
 
@@ -300,23 +318,47 @@ class Plant:
         return np.asarray(theta) + (b * np.asarray(dtheta) + np.asarray(ddtheta)) / k
 
     def run_prescribed(self, theta, dtheta, ddtheta) -> dict:
-        """The kinematic mode: one step per row of the references θ, θ̇, θ̈ (nstep, 2)
+        """The kinematic modes: one step per row of the references θ, θ̇, θ̈ (nstep, 2)
         at the start of each step, with the upper joints pinned to θ_ref through the
         ``f{i}_prescribe`` equalities (switched on here; targets by
         :meth:`_pin_targets`, written before each step: the constraint is assembled
         from ``eq_data`` in ``mj_step1``).  Records like :meth:`run` (state after each
         step, contact readings of the state before it); the pins drive the fingers, so
         ``ctrl`` is NaN.
+
+        With pads (``Plant(..., pads=True)``) each pad is put back on its link face,
+        at rest relative to the link, before every step: within a step it may move
+        along m̂ (the normal mobility MuJoCo's sliding contact needs), across steps the
+        face follows the prescribed link.  The record's ``pad`` (nstep, 2, 2) is each
+        pad's excursion at the end of its step (m; + towards the object): the drive's
+        yield per step.
         """
+        pin = self.prescribe(theta, dtheta, ddtheta)
+        return self._record(len(theta), pin, 1, np.full((len(theta), 2), np.nan))
+
+    def prescribe(self, theta, dtheta, ddtheta):
+        """Switch the pins on for the references (nstep, 2) and return ``pin(k)``, which
+        writes step k's targets (and puts the pads back): what :meth:`run_prescribed`
+        calls before every step, and what a start set up for it calls once."""
         target = self._pin_targets(theta, dtheta, ddtheta)
         e1, e2 = self._pins
         self.data.eq_active[e1] = self.data.eq_active[e2] = 1
-        eq = self.model.eq_data
+        eq, d = self.model.eq_data, self.data
+        pq, pv = self.ix.pad_qpos, self.ix.pad_dof
 
-        def pin(k):
-            eq[e1, 0], eq[e2, 0] = target[k]  # qpos0 = 0
+        if pq.size:
 
-        return self._record(len(target), pin, 1, np.full((len(target), 2), np.nan))
+            def pin(k):
+                eq[e1, 0], eq[e2, 0] = target[k]  # qpos0 = 0
+                d.qpos[pq] = 0.0
+                d.qvel[pv] = 0.0
+
+        else:
+
+            def pin(k):
+                eq[e1, 0], eq[e2, 0] = target[k]
+
+        return pin
 
     def run_feedback(self, policy, nstep: int, every: int) -> dict:
         """``nstep`` torque-driven steps; every ``every`` steps ``policy(plant)`` returns
@@ -361,6 +403,8 @@ class Plant:
         ups = [ix.qpos["f1_upper"], ix.qpos["f2_upper"]]
         theta_before = np.vstack([first["qpos0"][ups], qpos[:-1, ups]])
         out = {"t": t, "qpos": qpos, "qvel": qvel, "ctrl": ctrl, **first}
+        if ix.pad_qpos.size:
+            out["pad"] = qpos[:, ix.pad_qpos].reshape(-1, 2, 2)
         out.update(decode_contacts(sensors, theta_before, self.system, self.thresholds))
         steps = np.diff(np.r_[first["t0"], t])
         if np.any(steps <= 0):  # MuJoCo reset a diverging state
@@ -374,6 +418,62 @@ class Plant:
         except PlantError as err:
             raise PlantError(str(err), err.t, out) from None
         return out
+
+    def preload(self, f_m, direction, prepare=None, tol: float = 1e-4) -> dict:
+        """Move the object's centre so that MuJoCo's contact solve at the current state
+        gives both fingers the normal forces ``f_m`` (2,) N — a start that carries the
+        analytic contact forces instead of building them over the first steps.
+
+        MuJoCo's soft contact force depends on the penetration (its solref/solimp law)
+        and on what presses the bodies together; rather than inverting that law, the
+        offset δc (2,) m solves ``f_m^MuJoCo(c + δc) = f_m``, each evaluation an
+        ``mj_forward`` of the state after ``prepare()`` has set the first step's drive
+        (pins or torques): first along ``direction`` (2,), into both contacts, for the
+        mean force (scipy's brentq on a bracket grown from 1 µm — a contact a hair
+        apart carries no force and has no gradient), then in the plane for both forces
+        (scipy's least_squares).  Only c moves: ψ, the velocities and the fingers stay.
+
+        Returns ``{"offset": δc, "f_m": reached (2,), "target": f_m, "converged"}``.
+        """
+        from scipy.optimize import brentq, least_squares
+
+        m, d, ix = self.model, self.data, self.ix
+        qx, qy = ix.qpos["object_x"], ix.qpos["object_y"]
+        c0 = d.qpos[[qx, qy]].copy()
+        target = np.asarray(f_m, dtype=float)
+        prepare = prepare or (lambda: None)
+
+        def forces(dc):
+            d.qpos[[qx, qy]] = c0 + dc
+            prepare()
+            mujoco.mj_forward(m, d)
+            r = decode_contacts(
+                d.sensordata[None], self.state().theta[None], self.system, self.thresholds
+            )
+            return r["f_m"][0]
+
+        u = np.asarray(direction, dtype=float)
+        u = u / np.linalg.norm(u)
+        x0 = np.zeros(2)
+        hi = 1e-6
+        while hi < 1e-2 and forces(hi * u).mean() < target.mean():
+            hi *= 4.0
+        if forces(hi * u).mean() >= target.mean():
+            s0 = brentq(lambda a: forces(a * u).mean() - target.mean(), 0.0, hi, xtol=1e-13)
+            x0 = s0 * u
+        sol = least_squares(
+            lambda dc: forces(dc) - target,
+            x0,
+            x_scale=1e-6,
+            diff_step=1e-8,  # 10 nm steps (x is ≪ 1 m): the force is smooth in penetration
+            xtol=1e-14,
+            ftol=1e-14,
+            gtol=1e-14,
+            max_nfev=60,
+        )
+        reached = forces(sol.x)  # leaves the state at the solution, forwarded
+        ok = bool(np.all(np.abs(reached - target) <= tol * np.maximum(1.0, np.abs(target))))
+        return {"offset": sol.x, "f_m": reached, "target": target, "converged": ok}
 
     def release(self) -> None:
         """Switch the prescribed-finger equalities off (torque-driven again)."""
@@ -398,6 +498,7 @@ class Plant:
                 float(r["f_l"][0, i]),
                 float(r["f_m"][0, i]),
                 float(r["slip"][0, i]),
+                float(r["normal_speed"][0, i]),
                 float(r["penetration"][0, i]),
                 float(r["dist"][0, i]),
                 str(r["mode"][0, i]),
@@ -498,6 +599,8 @@ def decode_contacts(sensordata, theta, system: System, thresholds: ModeThreshold
 
     Returns (T, 2) arrays ``link`` (−1 none, 0 upper, 1 lower), ``f_l, f_m`` (net
     force on the object in the link frame, N), ``slip`` (at the nearest contact, m/s),
+    ``normal_speed`` (the nearest contact's relative velocity along its normal, object
+    w.r.t. link, m/s; + separating),
     ``dist`` (m), ``penetration``, ``mode`` (str), ``cone_violation``,
     ``force_at_distance`` (the net normal force when the nearest point is apart),
     ``signorini`` (net normal force × nearest distance); and (T, 2, 2) ``point`` (the
@@ -532,6 +635,7 @@ def decode_contacts(sensordata, theta, system: System, thresholds: ModeThreshold
         sel = lower.reshape(lower.shape + (1,) * (a.ndim - 3))
         return np.where(sel, a[:, :, 1], a[:, :, 0])
 
+    v_normal = pick(lv[..., 0])  # along the nearest contact's normal, + separating
     F, FN, v_rel, d_link = pick(F), pick(FN), pick(v_rel), pick(dist)
     normal, point = pick(n[..., :2]), pick(point)
     # The paper's link frames at θ (eq. (2)) for the chosen link.
@@ -553,6 +657,7 @@ def decode_contacts(sensordata, theta, system: System, thresholds: ModeThreshold
         "f_l": np.where(has, f_l, zero),
         "f_m": np.where(has, f_m, zero),
         "slip": np.where(has, slip, zero),
+        "normal_speed": np.where(has, v_normal, zero),
         "dist": np.where(has, d_link, np.inf),
         "penetration": np.where(has, np.maximum(0.0, -finite_d), zero),
         "point": np.where(has[..., None], point, np.nan),

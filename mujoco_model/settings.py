@@ -43,6 +43,10 @@ class MujocoSettings:
         curve_error: largest distance between a smooth object and its prism, m.
         armature: joint armature on the finger joints, kg m² (0 keeps M exact).
         contact_gap: detection distance beyond touching (MuJoCo 4's ``gap``), m.
+        pad_mass: mass of each link's normal-only pad in the compliant kinematic drive,
+            kg (mujoco_model/README.md, "Kinematic drives": MuJoCo's sliding contact
+            needs normal mobility; a pad of mass m_p carries a force F at a penetration
+            of about F·t_c²/m_p, t_c the contact time constant).
     """
 
     timestep: float = spec(1e-4, unit="s", lo=0.0, hi=0.01, lo_open=True, source="stack.md")
@@ -72,6 +76,15 @@ class MujocoSettings:
         hi=0.01,
         source="model choice: contacts are reported (inactive, no force) up to this "
         "distance, so a touching contact is always in mjData.contact (MuJoCo 4 gap)",
+    )
+
+    pad_mass: float = spec(
+        0.01,
+        unit="kg",
+        lo=0.0,
+        hi=10.0,
+        lo_open=True,
+        source="measured: twofinger converge (reports/converge-paper-disk.md)",
     )
 
     def __post_init__(self):

@@ -86,10 +86,12 @@ def test_object_mass_and_inertia_are_the_analytic(name):
     np.testing.assert_allclose(body.ipos, 0.0, atol=1e-15)
 
 
+@pytest.mark.parametrize("pads", [False, True], ids=["faces", "pads"])
 @pytest.mark.parametrize("name", NAMES)
-def test_contacts_at_the_analytic_start(name):
+def test_contacts_at_the_analytic_start(name, pads):
     """Object placed by IK at (c_0, ψ_0): MuJoCo reports the analytic link, a distance
-    within a µm of zero, the contact point p_i and a normal along m̂_i.
+    within a µm of zero, the contact point p_i and a normal along m̂_i — with the link
+    faces on the links or on the kinematic drive's pads (at rest, on the same lines).
 
     Smooth shapes are prisms whose facet normals lie within Δϑ/2 of the curve's
     (mujoco_model.build.prism_samples): the normal may be off by that angle and the
@@ -101,7 +103,7 @@ def test_contacts_at_the_analytic_start(name):
     """
     scn = scenario.load(name)
     system = scn.system
-    model = build_model(system, scn.mujoco)
+    model = build_model(system, scn.mujoco, pads)
     data = mujoco.MjData(model)
     sol = ik.solve(system, scn.task.c0, scn.task.psi0)
     geom = sol.geometry
@@ -253,14 +255,17 @@ def test_plant_reports_a_mujoco_warning_with_its_time():
         plant.step([0.3, 0.3])
 
 
-def test_sensor_readings_equal_the_contact_arrays():
-    """The contact sensors' decoding (forces in the link frame, slip) equals the same
-    quantities computed from mjData.contact with mj_contactForce and mj_jac."""
+@pytest.mark.parametrize("pads", [False, True], ids=["faces", "pads"])
+def test_sensor_readings_equal_the_contact_arrays(pads):
+    """The contact sensors' decoding (forces in the link frame, slip, normal speed)
+    equals the same quantities computed from mjData.contact with mj_contactForce and
+    mj_jac — also with the faces on the kinematic drive's pads, whose bodies the
+    sensors then read."""
     from analytic.kinematics import link_frames
     from mujoco_model.plant import Plant
 
     scn = scenario.load("paper-hexagon")
-    plant = Plant(scn.system, scn.mujoco)
+    plant = Plant(scn.system, scn.mujoco, pads=pads)
     sol = ik.solve(scn.system, scn.task.c0, scn.task.psi0)
     plant.set_state(sol.theta, (0.0, 0.0), scn.task.c0, scn.task.psi0)
     m, d, ix = plant.model, plant.data, plant.ix
@@ -279,17 +284,24 @@ def test_sensor_readings_equal_the_contact_arrays():
                 continue
             gid = ix.link_geoms[i][r.link]
             force, fsum, vel = np.zeros(2), 0.0, 0.0
+            nearest = (np.inf, 0.0)  # (dist, normal relative velocity) of the nearest
             for c_id in range(d.ncon):
                 c = d.contact[c_id]
-                if gid not in (c.geom1, c.geom2) or c.efc_address < 0:
+                if gid not in (c.geom1, c.geom2):
                     continue
-                mujoco.mj_contactForce(m, d, c_id, f6)
-                sign = 1.0 if c.geom1 == gid else -1.0
-                force += sign * (np.array(c.frame).reshape(3, 3).T @ f6[:3])[:2]
                 mujoco.mj_jac(m, d, jac_o, None, c.pos, ix.object_body)
                 mujoco.mj_jac(m, d, jac_l, None, c.pos, ix.link_bodies[i][r.link])
-                vel += f6[0] * float(((jac_o - jac_l) @ d.qvel)[:2] @ l_all[i, r.link])
+                v_rel = ((jac_o - jac_l) @ d.qvel)[:2]
+                sign = 1.0 if c.geom1 == gid else -1.0
+                if c.dist < nearest[0]:
+                    nearest = (c.dist, float(v_rel @ (sign * np.array(c.frame[:2]))))
+                if c.efc_address < 0:
+                    continue
+                mujoco.mj_contactForce(m, d, c_id, f6)
+                force += sign * (np.array(c.frame).reshape(3, 3).T @ f6[:3])[:2]
+                vel += f6[0] * float(v_rel @ l_all[i, r.link])
                 fsum += f6[0]
+            assert r.normal_speed == pytest.approx(nearest[1], abs=1e-9)
             scale = np.linalg.norm(force) + 1e-9
             assert r.f_l == pytest.approx(force @ l_all[i, r.link], abs=1e-9 * scale)
             assert r.f_m == pytest.approx(force @ m_all[i, r.link], abs=1e-9 * scale)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from compare import scenario
+from compare.modes import MODES
 from compare.mujoco_runs import run_mujoco
 from compare.runs import run_analytic
 
@@ -17,7 +18,7 @@ def disk_ref():
 
 @pytest.mark.parametrize("mode", ["kinematic", "replay"])
 def test_mujoco_run_on_the_analytic_grid(disk_ref, mode):
-    col, _plant = run_mujoco(disk_ref, mode)
+    col, _plant, _start = run_mujoco(disk_ref, mode)
     assert np.array_equal(col["t"], disk_ref.columns["t"])
     for name in ("theta1", "theta2", "psi", "cx", "cy", "f1m", "f2m", "slip1", "coupling1"):
         assert np.all(np.isfinite(col[name])), name
@@ -29,7 +30,7 @@ def test_mujoco_run_on_the_analytic_grid(disk_ref, mode):
 
 
 def test_unknown_mode_is_an_error(disk_ref):
-    with pytest.raises(ValueError, match="kinematic, replay, closed-loop"):
+    with pytest.raises(ValueError, match=", ".join(MODES)):
         run_mujoco(disk_ref, "telepathic")
 
 
@@ -37,7 +38,7 @@ def test_unknown_mode_is_an_error(disk_ref):
 def test_closed_loop_reaches_near_the_goal(disk_ref, source):
     """The PD law (50) on MuJoCo's state at 1 kHz brings the disk near c_d (measured:
     1.3 mm with the analytic mode prediction; MuJoCo-sensed modes do worse)."""
-    col, _plant = run_mujoco(disk_ref, "closed-loop", mode_source=source)
+    col, _plant, _start = run_mujoco(disk_ref, "closed-loop", mode_source=source)
     cd = disk_ref.scenario.task.cd
     err = np.hypot(col["cx"][-1] - cd[0], col["cy"][-1] - cd[1])
     assert np.all(np.isfinite(col["theta1"]))
@@ -60,7 +61,7 @@ def test_local_one_step_error_is_small_where_the_open_loop_run_drifts(disk_ref):
     le = local_errors(disk_ref, 0.01)
     assert le["t"].size >= 90 and np.all(np.isfinite(le["psi"]))
     assert np.max(le["theta"]) < 1e-3 and np.max(le["c"]) < 1e-3
-    col, _ = run_mujoco(disk_ref, "replay")
+    col, _, _ = run_mujoco(disk_ref, "replay")
     drift = np.hypot(col["cx"] - disk_ref.columns["cx"], col["cy"] - disk_ref.columns["cy"])
     assert drift.max() > 10 * np.max(le["c"])
 
@@ -73,7 +74,7 @@ def test_contact_point_and_torque_errors(disk_ref, mode):
     interpolation's, ≤ the largest jump across one 1 ms sample interval."""
     from compare.comparison import divergence, error_series
 
-    col, _plant = run_mujoco(disk_ref, mode)
+    col, _plant, _start = run_mujoco(disk_ref, mode)
     a = disk_ref.columns
     err = error_series(a, col, 0.03)
     for n in (1, 2):
@@ -89,3 +90,52 @@ def test_contact_point_and_torque_errors(disk_ref, mode):
     div = divergence(a, col, [], {1: col["mode1"], 2: col["mode2"]}, 0.03)
     p1 = div["signals"]["p1"]
     assert 0 < p1["coverage"] <= 1 and p1["max"] == pytest.approx(np.nanmax(err["p1"]))
+
+
+#: Pre-loaded start: least_squares stops at 1e-14 relative steps; the solver's own
+#: tolerance (MuJoCo's 1e-8) bounds what the forces can repeat to, times the forces.
+PRELOAD_TOL = 1e-6  # N
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_the_start_carries_the_analytic_contact_forces(disk_ref, mode):
+    """In every mode MuJoCo's first reading (the state before its first step) has the
+    analytic normal forces: the object's start moved by the pre-load offset — tens of
+    nm for rigid faces and light fingers, tens of µm on the pads, whose light mass
+    needs that penetration for the force (mujoco_model/README.md)."""
+    col, _plant, start = run_mujoco(disk_ref, mode)
+    a = disk_ref.columns
+    assert start["converged"]
+    for n in (1, 2):
+        assert col[f"f{n}m"][0] == pytest.approx(a[f"f{n}m"][0], abs=PRELOAD_TOL)
+        assert col[f"mode{n}"][0] != "none"
+    offset = np.hypot(*start["offset_m"])
+    assert (1e-6 < offset < 1e-4) if mode == "kinematic" else (offset < 1e-6), offset
+
+
+def test_the_pad_drive_holds_contact_where_the_rigid_drive_separates(disk_ref):
+    """Before the first analytic mode change (paper-disk: both contacts slide until
+    0.49 s) the pad drive keeps MuJoCo's contacts loaded and in the analytic mode, with
+    ψ within 5 mrad (measured: 0 % without force, 99.6 % raw-mode agreement, forces
+    ≤ 1.0 × the analytic peak, Δψ 2.1 mrad); the rigid drive's contacts carry no force
+    in most samples (measured 97 %), and where they are within reach and slide they
+    separate at a sizeable share of μ|v_t| (measured median v_n ≈ 0.24 μ|v_t|).  The
+    thresholds are issue 10's acceptance numbers, not fits to the measurement."""
+    from compare.comparison import early_agreement
+    from compare.runs import event_records
+
+    a, ev = disk_ref.columns, event_records(disk_ref.result)
+    mu = disk_ref.scenario.system.mu
+    pad, _, _ = run_mujoco(disk_ref, "kinematic")
+    e = early_agreement(a, pad, ev, mu, 1e-3)
+    for n in (1, 2):
+        c = e[f"contact{n}"]
+        assert c["no_force"] <= 0.01 and c["raw_mode_agreement"] >= 0.95, c
+        assert c["max_f_m_over_analytic_peak"] <= 2.0, c
+    assert e["psi_rad_max"] <= 5e-3 and e["pad_excursion_max_m"] > 0
+    rigid, _, _ = run_mujoco(disk_ref, "kinematic-rigid")
+    e = early_agreement(a, rigid, ev, mu, 1e-3)
+    for n in (1, 2):
+        c = e[f"contact{n}"]
+        assert c["no_force"] > 0.5 and c["normal_speed_over_mu_slip_median"] > 0.1, c
+    assert "pad_excursion_max_m" not in e
