@@ -157,14 +157,28 @@ def _cmd_compare(args) -> int:
         f"  analytic: {s['status']['analytic']}; mujoco: {s['status']['mujoco']} "
         f"{s['status']['mujoco_message']}".rstrip()
     )
+    if s.get("mujoco", {}).get("drive"):
+        print(f"  drive: {s['mujoco']['drive']}")
+    if s.get("early", {}).get("samples"):
+        e = s["early"]
+        c1, c2 = e["contact1"], e["contact2"]
+        print(
+            f"  before the first analytic event ({e['window_s'][0]:.3f}–{e['window_s'][1]:.3f} "
+            f"s): no force {100 * c1['no_force']:.1f} / {100 * c2['no_force']:.1f} %, raw "
+            f"modes agree {100 * c1['raw_mode_agreement']:.1f} / "
+            f"{100 * c2['raw_mode_agreement']:.1f} %, |Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, "
+            f"|Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad"
+        )
     for name, v in s.get("divergence", {}).get("signals", {}).items():
-        cause = v["cause"]
-        why = f"after {cause['kind']} ({cause['source']}, t = {cause['t']:.3f} s)" if cause else ""
+        cause, mech = v["cause"], v.get("mechanism")
         onset = "none" if v["onset"] is None else f"{v['onset']:.3f} s"
         if v["max"] is None:
             print(f"  {name:7s} no samples to compare (MuJoCo's contact never carried force)")
             continue
-        print(f"  {name:7s} max {v['max']:.3g}  onset {onset} {why}".rstrip())
+        why = f": {mech['mechanism']} — {mech['text']}" if mech else ""
+        if cause:
+            why += f" (last event: {cause['kind']}, {cause['source']}, t = {cause['t']:.3f} s)"
+        print(f"  {name:7s} max {v['max']:.3g}  onset {onset}{why}".rstrip())
     for name, g in s.get("goal", {}).items():
         if g is None:
             print(f"  goal ({name}): not reached (the run failed)")

@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from analytic.errors import TwofingerError
-from compare import io, metrics
+from compare import explain, io, metrics
 from compare.modes import DRIVES
 from compare.mujoco_runs import MujocoRunError, local_errors, run_mujoco
 from compare.runs import AnalyticRun, event_records, resolved_parameters, run_analytic
@@ -75,20 +75,37 @@ def _tolerance(name: str) -> float:
     return TOLERANCES[name.rstrip("12")][0]
 
 
-def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float, b_events=()) -> dict:
+def divergence(
+    a: dict,
+    b: dict,
+    a_events: list,
+    b_modes: dict,
+    size: float,
+    b_events=(),
+    mu: float = 0.0,
+    stick_speed: float = 1e-3,
+    dpsi_dmu=None,
+) -> dict:
     """Per-signal summaries, onsets attributed to the nearest preceding event of either
     model (the analytic ``a_events``, MuJoCo's mode transitions and its ``b_events``,
-    e.g. a failure), and the mode alignment per contact."""
+    e.g. a failure) and explained by a physical mechanism with its number
+    (:func:`compare.explain.explain`: ``mu``, MuJoCo's ``stick_speed`` and the analytic
+    ``dpsi_dmu`` feed it), and the mode alignment per contact."""
     t = np.asarray(a["t"])
-    # The start is a cause too: an onset before any event comes from the initial
-    # state and the models' own differences (contact model, softness).
-    events = [{"t": float(t[0]), "kind": "start", "contact": None, "source": "both"}]
+    # An onset before any event has no event cause: its mechanism explains it (the
+    # start is not a cause).
+    events = []
     events += [dict(e, source="analytic") for e in a_events]
     for n in (1, 2):
         for tt, fr, to in metrics.transitions(t, b_modes[n]):
             events.append({"t": tt, "kind": f"{fr}→{to}", "contact": n, "source": "mujoco"})
     events += [dict(e, source="mujoco") for e in b_events]
     events.sort(key=lambda e: e["t"])
+    # Mechanisms come from the tables; of the events only the analytic run's and a
+    # MuJoCo failure count (MuJoCo's own mode flicker is what they explain).
+    mechanisms_of = [
+        e for e in events if e["source"] == "analytic" or e["kind"] == "mujoco-failure"
+    ]
     signals = {}
     for name, err in error_series(a, b, size).items():
         tol = _tolerance(name)
@@ -101,6 +118,11 @@ def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float, b_e
         s = metrics.summarize(t[ok], err[ok])
         t_on = metrics.onset(t[ok], err[ok], tol, hold=ONSET_HOLD)
         cause = metrics.attribute(t_on, events)
+        why = (
+            explain.explain(name, t_on, a, b, mechanisms_of, mu, stick_speed, dpsi_dmu)
+            if "normal_speed1" in b
+            else None
+        )
         signals[name] = {
             **dataclasses.asdict(s),
             "coverage": float(ok.mean()),
@@ -109,6 +131,7 @@ def divergence(a: dict, b: dict, a_events: list, b_modes: dict, size: float, b_e
             "cause": None
             if cause is None
             else {k: cause[k] for k in ("t", "kind", "contact", "source")},
+            "mechanism": why,
         }
     modes = {}
     for n in (1, 2):
@@ -187,6 +210,36 @@ def early_agreement(a: dict, b: dict, a_events: list, mu: float, stick_speed: fl
             max(np.max(np.abs(b["pad1"][w])), np.max(np.abs(b["pad2"][w])))
         )
     return out
+
+
+#: Relative step of the ∂ψ/∂μ difference: ψ's response is smooth in μ while the modes
+#: stay; 1e-4 keeps the truncation (∝ step) below 1e-4 relative and the rounding (DOP853
+#: at rtol 1e-10, ∝ 1/step) below 1e-6 relative.
+DMU_REL = 1e-4
+
+
+def psi_sensitivity(ref: AnalyticRun) -> np.ndarray:
+    """∂ψ/∂μ (rad) of the analytic run on its grid, by a second run at μ(1 + DMU_REL);
+    NaN from the first event of either run on (the difference is only the derivative
+    while both runs are in the same modes)."""
+    scn = ref.scenario
+    if scn.system.mu == 0:
+        return np.full(len(ref.columns["t"]), np.nan)
+    dmu = DMU_REL * scn.system.mu
+    other = dataclasses.replace(scn, system=dataclasses.replace(scn.system, mu=scn.system.mu + dmu))
+    t = np.asarray(ref.columns["t"])
+    try:
+        run = run_analytic(other)
+    except TwofingerError:
+        return np.full(len(t), np.nan)
+    t1 = min(
+        first_change(event_records(ref.result), t[-1]),
+        first_change(event_records(run.result), run.columns["t"][-1]),
+    )
+    d = explain.psi_sensitivity(
+        ref.columns["psi"], np.interp(t, run.columns["t"], run.columns["psi"]), dmu
+    )
+    return np.where(t < t1, d, np.nan)
 
 
 def residuals(a: dict, b: dict) -> dict:
@@ -284,7 +337,15 @@ def compare(
         if mujoco_side is not None:
             summary["mujoco"]["parameters"] = resolved_parameters(mujoco_side)
         summary["divergence"] = divergence(
-            a, mj, summary["analytic"]["events"], b_modes, scn.system.obj.size, b_events
+            a,
+            mj,
+            summary["analytic"]["events"],
+            b_modes,
+            scn.system.obj.size,
+            b_events,
+            mu=scn.system.mu,
+            stick_speed=plant.thresholds.stick_speed,
+            dpsi_dmu=psi_sensitivity(ref)[:n],
         )
         summary["early"] = early_agreement(
             a, mj, summary["analytic"]["events"], scn.system.mu, plant.thresholds.stick_speed

@@ -198,7 +198,8 @@ def test_compare_writes_summary_and_trajectories(tmp_path, mode):
 
 def test_a_mujoco_run_failing_mid_way_still_writes_marked_outputs(tmp_path):
     """A closed loop that diverges in MuJoCo (the pentagon started 0.07° outside a
-    friction-cone edge: τ(0) = 59 N m, MuJoCo resets at 2 ms) exits 1 and still writes
+    friction-cone edge, τ(0) = 59 N m, on a 1 ms step: MuJoCo resets at 44 ms) exits 1
+    and still writes
     a complete summary, recording and MuJoCo table, each marked with the failure and
     its time."""
     from rerun.chunk import RrdReader
@@ -215,7 +216,7 @@ def test_a_mujoco_run_failing_mid_way_still_writes_marked_outputs(tmp_path):
     assert "Traceback" not in proc.stderr and "not reached" in proc.stdout
     st = json.loads(summ.read_text())["status"]
     assert st["mujoco"] == "failed" and "diverging" in st["mujoco_message"]
-    assert 0.0 < st["mujoco_failed_at"] < 0.01
+    assert 0.0 < st["mujoco_failed_at"] < 0.1
     reader = RrdReader(str(rrd))  # complete and readable: closed
     rb = next(iter(reader.stream().filter(content="/info/status"))).to_record_batch()
     status = json.loads(rb.column("TextDocument:text").to_pylist()[0][0])

@@ -1,0 +1,221 @@
+"""Why the models part: a physical mechanism, with the number that shows it, for every
+divergence onset.  Pure functions on the two tables (numpy in, dicts out), unit-tested
+on constructed tables with known answers (tests/test_explain.py).
+
+The mechanisms, checked in this order over the LOOKBACK before an onset (the first
+that holds is named):
+
+1. ``mujoco-failure``: MuJoCo's run diverged (its time).
+2. ``slip-induced separation``: MuJoCo's contact carries no force in at least
+   LOST_SHARE of the samples while the analytic one does, and where it is within reach
+   and slides it moves apart (median normal velocity v_n > SEPARATION_RATIO · μ|v_t|):
+   MuJoCo's convex soft contact ties normal motion to slip (its manual, "Soft contact
+   model": "the only way to initiate slip is to generate some motion in the normal
+   direction").  Number: the share without force, and v_n / (μ|v_t|).
+3. ``contact lost``: the same share without force, without that separation.
+4. ``mode mismatch``: both contacts carry force, but MuJoCo's raw mode differs from
+   the analytic one in at least MISMATCH_SHARE of the samples.  Number: MuJoCo's slip
+   speed against the analytic one.
+5. ``mode change``: an event of the analytic run (a mode or link change, an impact)
+   within the LOOKBACK.  Number: its time.
+6. ``penetration``: MuJoCo's penetration above PENETRATION (the regularisation floor of
+   the agreement baselines).  Number: the penetration.
+7. ``coupling compliance``: MuJoCo's coupling residual q_lower − ε q_upper above
+   COUPLING.  Number: the residual.
+8. ``friction-force error``: ψ parting while both models' contacts slide — ψ̈ is a
+   small difference of two friction torques there, so a tiny friction-force error is
+   a large ψ error.  Number: the relative μ (friction-force) error that would produce
+   the ψ gap under the analytic model's own sensitivity ∂ψ/∂μ.
+9. ``force error``: otherwise — the normal-force error at the onset (N), the
+   remaining cause for the signals of a contact and for θ in a torque-driven run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Look this far back from an onset for its mechanism (s): five 1 kHz samples more
+#: than the onset's own hold (compare.comparison.ONSET_HOLD).
+LOOKBACK = 0.01
+#: A contact is lost when MuJoCo's carries no force in this share of the samples.
+LOST_SHARE = 0.2
+#: Separation: median v_n above this share of μ|v_t| (a resting contact has v_n ≈ 0).
+SEPARATION_RATIO = 0.05
+#: Mode mismatch: MuJoCo's raw mode differs from the analytic one this often.
+MISMATCH_SHARE = 0.5
+#: Penetration worth naming (m): the agreement baselines' regularisation floor.
+PENETRATION = 1e-5
+#: Coupling residual worth naming (rad): ten times the stiff equality's static error
+#: under the largest tip loads of the built-ins (mujoco_model/README.md: 5e-8 rad).
+COUPLING = 1e-6
+
+MECHANISMS = (
+    "mujoco-failure",
+    "slip-induced separation",
+    "contact lost",
+    "mode mismatch",
+    "mode change",
+    "penetration",
+    "coupling compliance",
+    "friction-force error",
+    "force error",
+)
+
+
+def _contacts_of(signal: str) -> tuple[int, ...]:
+    """The contacts whose state can explain a signal (theta1 → both, f2m → 2)."""
+    if signal[0] == "f" and signal[1:2] in ("1", "2"):  # f{n}m, f{n}l
+        return (int(signal[1]),)
+    if signal.startswith(("slip", "p")) and signal[-1] in "12":
+        return (int(signal[-1]),)
+    return (1, 2)
+
+
+def _finding(name: str, value, unit: str, text: str, contact=None) -> dict:
+    return {"mechanism": name, "value": value, "unit": unit, "contact": contact, "text": text}
+
+
+def explain(
+    signal: str,
+    t_on: float | None,
+    a: dict,
+    b: dict,
+    events: list[dict],
+    mu: float,
+    stick_speed: float,
+    dpsi_dmu: np.ndarray | None = None,
+) -> dict | None:
+    """The mechanism of one onset (None when there is no onset).
+
+    Args:
+        signal: the diverging signal's name (``theta1``, ``psi``, ``f2m``, …).
+        t_on: its onset, s.
+        a, b: the analytic and MuJoCo tables on one grid (``t``, ``mode{n}``,
+            ``link{n}``, ``f{n}m``, ``slip{n}``, ``normal_speed{n}``,
+            ``penetration{n}``, ``coupling{n}``, ``psi``).
+        events: the analytic run's events and MuJoCo's failure (``t``, ``kind``,
+            ``source``); MuJoCo's own mode transitions are not mechanisms.
+        mu: the friction coefficient.
+        stick_speed: MuJoCo's stick threshold, m/s (plant.ModeThresholds).
+        dpsi_dmu: ∂ψ/∂μ of the analytic run on the grid (rad), NaN where unknown.
+    """
+    if t_on is None:
+        return None
+    t = np.asarray(a["t"], dtype=float)
+    w = (t >= t_on - LOOKBACK - 1e-12) & (t <= t_on + 1e-12)
+    if not w.any():
+        w = t == t[np.argmin(np.abs(t - t_on))]
+    k_on = int(np.argmin(np.abs(t - t_on)))
+    for e in events:
+        if e.get("kind") == "mujoco-failure" and e["t"] <= t_on + LOOKBACK:
+            return _finding(
+                "mujoco-failure", float(e["t"]), "s", f"MuJoCo diverged at {e['t']:.3f} s"
+            )
+    worst = None
+    for n in _contacts_of(signal):
+        has_a = np.asarray(a[f"mode{n}"])[w] != "none"
+        none_b = np.asarray(b[f"mode{n}"])[w] == "none"
+        share = float(np.mean(none_b & has_a)) if has_a.any() else 0.0
+        if share >= LOST_SHARE and (worst is None or share > worst[1]):
+            worst = (n, share)
+    if worst is not None:
+        n, share = worst
+        slip = np.abs(np.asarray(b[f"slip{n}"], dtype=float)[w])
+        vn = np.asarray(b[f"normal_speed{n}"], dtype=float)[w]
+        reach = (np.asarray(b[f"link{n}"])[w] != "none") & (slip > stick_speed)
+        ratio = float(np.median(vn[reach] / (mu * slip[reach]))) if reach.any() else None
+        if ratio is not None and ratio > SEPARATION_RATIO:
+            return _finding(
+                "slip-induced separation",
+                share,
+                "share of samples without force",
+                f"contact {n} without force in {100 * share:.0f} % of the "
+                f"{1e3 * LOOKBACK:.0f} ms before; sliding, it moves apart at a median "
+                f"v_n = {ratio:.2f} μ|v_t|",
+                n,
+            )
+        return _finding(
+            "contact lost",
+            share,
+            "share of samples without force",
+            f"contact {n} without force in {100 * share:.0f} % of the "
+            f"{1e3 * LOOKBACK:.0f} ms before",
+            n,
+        )
+    for n in _contacts_of(signal):
+        ma, mb = np.asarray(a[f"mode{n}"])[w], np.asarray(b[f"mode{n}"])[w]
+        both = (ma != "none") & (mb != "none")
+        share = float(np.mean(ma[both] != mb[both])) if both.any() else 0.0
+        if share >= MISMATCH_SHARE:
+            sb = float(np.median(np.abs(np.asarray(b[f"slip{n}"], dtype=float)[w][both])))
+            sa = float(np.median(np.abs(np.asarray(a[f"slip{n}"], dtype=float)[w][both])))
+            mode_a = max(set(ma[both].tolist()), key=ma[both].tolist().count)
+            mode_b = max(set(mb[both].tolist()), key=mb[both].tolist().count)
+            return _finding(
+                "mode mismatch",
+                sb,
+                "m/s",
+                f"contact {n}: MuJoCo {mode_b} at |slip| {1e3 * sb:.3g} mm/s where the "
+                f"analytic contact is {mode_a} at {1e3 * sa:.3g} mm/s "
+                f"({100 * share:.0f} % of the samples)",
+                n,
+            )
+    near = [
+        e
+        for e in events
+        if e.get("source") == "analytic" and t_on - LOOKBACK - 1e-12 <= e["t"] <= t_on + 1e-12
+    ]
+    if near:
+        e = max(near, key=lambda e: e["t"])
+        return _finding(
+            "mode change",
+            float(e["t"]),
+            "s",
+            f"the analytic {e['kind']} at {e['t']:.3f} s"
+            + (f" (contact {e['contact']})" if e.get("contact") else ""),
+            e.get("contact"),
+        )
+    pen = max(
+        (float(np.max(np.asarray(b[f"penetration{n}"], dtype=float)[w])), n)
+        for n in _contacts_of(signal)
+    )
+    if pen[0] > PENETRATION:
+        return _finding(
+            "penetration",
+            pen[0],
+            "m",
+            f"MuJoCo's contact {pen[1]} penetrates {1e6 * pen[0]:.1f} µm",
+            pen[1],
+        )
+    cpl = max(float(np.max(np.abs(np.asarray(b[f"coupling{n}"], dtype=float)[w]))) for n in (1, 2))
+    if cpl > COUPLING:
+        return _finding(
+            "coupling compliance", cpl, "rad", f"MuJoCo's coupling residual {cpl:.2g} rad"
+        )
+    sliding = all(
+        str(a[f"mode{n}"][k_on]).startswith("slide")
+        and str(b[f"mode{n}"][k_on]).startswith("slide")
+        for n in (1, 2)
+    )
+    if signal == "psi" and sliding and dpsi_dmu is not None and np.isfinite(dpsi_dmu[k_on]):
+        dpsi = float(b["psi"][k_on] - a["psi"][k_on])
+        rel = dpsi / (mu * float(dpsi_dmu[k_on])) if dpsi_dmu[k_on] != 0 else np.inf
+        return _finding(
+            "friction-force error",
+            rel,
+            "relative μ error",
+            f"both contacts slide: a friction-force (μ) error of {100 * rel:+.3g} % gives "
+            f"this Δψ = {1e3 * dpsi:+.3g} mrad under the analytic ∂ψ/∂μ = "
+            f"{float(dpsi_dmu[k_on]):.3g} rad",
+        )
+    errs = [(abs(float(b[f"f{n}m"][k_on] - a[f"f{n}m"][k_on])), n) for n in _contacts_of(signal)]
+    df, n = max(errs)
+    return _finding(
+        "force error", df, "N", f"contact {n}'s normal force off by {df:.3g} N at the onset", n
+    )
+
+
+def psi_sensitivity(psi, psi_mu, dmu: float) -> np.ndarray:
+    """∂ψ/∂μ (rad) by a forward difference of two analytic ψ series on one grid, the
+    second at μ + ``dmu``; NaN where either is (after a run ends or a mode changes)."""
+    return (np.asarray(psi_mu, dtype=float) - np.asarray(psi, dtype=float)) / dmu
