@@ -303,6 +303,29 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _cmd_converge(args) -> int:
+    from compare.converge import STUDY_MODES, study
+    from compare.report import write_converge
+
+    scn = scenario.load(args.scenario)
+    modes = tuple(args.mode or STUDY_MODES)
+    print(f"convergence study of {scn.name} ({', '.join(modes)}) ...", flush=True)
+    result = study(
+        scn, modes, with_fit=not args.no_fit, progress=lambda s: print(f"  {s}", flush=True)
+    )
+    path = write_converge(result, args.out)
+    rec = result["recommended"]
+    print(f"  wrote {path} ({result['wall_s']:.0f} s)")
+    if rec is not None:
+        same = not rec["settings"]
+        print(
+            "  recommended: "
+            + ("the scenario's own settings" if same else str(rec["settings"]))
+            + f" — {rec['reason']}"
+        )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="twofinger",
@@ -424,6 +447,25 @@ def build_parser() -> argparse.ArgumentParser:
         help="check: where the recordings of failing runs go (default agreement-failures/)",
     )
     s.set_defaults(func=_cmd_baseline)
+    s = sub.add_parser(
+        "converge",
+        help="convergence study: MuJoCo's errors against timestep and contact settings",
+        description="Run MuJoCo on the scenario's analytic reference under timestep, "
+        "contact solref/solimp, impratio, cone and pad-mass variants; report the errors "
+        "before the first analytic event against the wall time (a speed–accuracy plot), "
+        "the convergence rate, a least-squares fit of the contact settings and the "
+        "settings it recommends.  Writes converge-SCENARIO.md, .png and .json.",
+    )
+    s.add_argument("scenario", help="a built-in scenario name or a TOML file")
+    s.add_argument(
+        "--mode",
+        action="append",
+        choices=["kinematic", "kinematic-rigid", "replay"],
+        help="only this comparison mode (repeatable; default: these three)",
+    )
+    s.add_argument("--out", default="reports", help="output folder (default reports/)")
+    s.add_argument("--no-fit", action="store_true", help="skip the least-squares fit")
+    s.set_defaults(func=_cmd_converge)
     s = sub.add_parser("report", help="regenerate reports/ from runs of every scenario and mode")
     s.add_argument("--out", default="reports", help="output folder (default reports/)")
     s.set_defaults(func=_cmd_report)

@@ -166,7 +166,7 @@ def early_agreement(a: dict, b: dict, a_events: list, mu: float, stick_speed: fl
     event (skipping the first START_SKIP): per contact the share of 1 kHz samples in
     which MuJoCo's contact carries no force, the share whose raw (unsmoothed) mode
     equals the analytic one, the largest normal force against the analytic peak; the
-    largest |Δc| (m), |Δψ| (rad) and |Δθ| (rad); MuJoCo's largest penetration; the
+    largest |Δc| (m), |Δψ| (rad), |Δθ| (rad) and |Δf_m| (N); MuJoCo's largest penetration; the
     drive's pad excursion per step (kinematic); and the separation of sliding contacts:
     MuJoCo's normal relative velocity v_n (+ apart) against μ |v_t| at the samples
     where its contact is within reach and slides (a convex soft contact separates a
@@ -200,6 +200,7 @@ def early_agreement(a: dict, b: dict, a_events: list, mu: float, stick_speed: fl
             np.abs(b["theta1"] - a["theta1"]), np.abs(b["theta2"] - a["theta2"])
         ),
     }
+    err["f_m_error_N"] = np.maximum(np.abs(b["f1m"] - a["f1m"]), np.abs(b["f2m"] - a["f2m"]))
     for k, e in err.items():
         out[f"{k}_max"] = float(np.max(np.abs(e[w])))
     out["penetration_max_m"] = float(

@@ -153,14 +153,23 @@ class ModeThresholds:
     """How a MuJoCo contact reading becomes a mode (stick / slide+ / slide− / none).
 
     A finger is ``none`` without an active contact pushing with more than
-    ``min_normal_force`` (N).  Otherwise it sticks while its slip speed is below
-    ``stick_speed`` (m/s) — MuJoCo's sticking creeps at µm/s with the default settings
-    (mujoco_model/README.md), sliding is orders faster — and slides (σ = −sign(slip))
-    above it.  Single-step flicker is left to the comparison's filters.
+    ``min_normal_force`` (N).  Otherwise it slides (σ = −sign(slip), or the friction's
+    direction at zero slip) when its friction force is on the cone — |F_t| ≥
+    (1 − ``cone_margin``) μ F_n in MuJoCo's own contact frame — or when it slips faster
+    than ``stick_speed`` (m/s); else it sticks.  Saturation is what sliding *is* in
+    Coulomb's law: a speed threshold alone calls a slowly decaying slide a stick
+    (measured: the pentagon's contact 1 slides at < 1 mm/s from 0.78 s on, in both
+    models, with MuJoCo's cone ratio 1 − 1e-8), while MuJoCo's sticking contacts stay
+    well inside the cone (ratio ≤ 0.95 on the built-ins) and creep at µm/s
+    (mujoco_model/README.md).  Single-step flicker is left to the comparison's filters.
     """
 
     stick_speed: float = 1e-3
     min_normal_force: float = 1e-6
+    #: MuJoCo's elliptic-cone solve puts a sliding contact's friction on the cone to
+    #: ~1e-8 relative (its solver tolerance 1e-8); 1e-4 leaves room for that and for
+    #: the pyramidal cone's facets.
+    cone_margin: float = 1e-4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -645,10 +654,18 @@ def decode_contacts(sensordata, theta, system: System, thresholds: ModeThreshold
     f_l = -F[..., 0] * c - F[..., 1] * s_  # F · l̂, l̂ = (−cos φ, ∓sin φ)
     f_m = F[..., 0] * s_ - F[..., 1] * c  # F · m̂, m̂ = (±sin φ, −cos φ)
     slip = -v_rel[..., 0] * c - v_rel[..., 1] * s_
+    # Cone saturation in MuJoCo's own frame (its normal; the tangent in the plane).
+    F_n = (F * normal).sum(-1)
+    F_t = np.abs(F[..., 0] * normal[..., 1] - F[..., 1] * normal[..., 0])
+    saturated = F_t >= (1.0 - thresholds.cone_margin) * system.mu * np.maximum(F_n, 0.0)
+    sliding = saturated | (np.abs(slip) > thresholds.stick_speed)
+    # slip > 0 is slide− (σ = −sign(slip)); at zero slip the friction on the object,
+    # which opposes the slip, gives the direction.
+    positive = np.where(slip != 0, slip > 0, f_l < 0)
     code = np.where(
         ~(has & (f_m > thresholds.min_normal_force)),
         0,
-        np.where(np.abs(slip) <= thresholds.stick_speed, 1, np.where(slip > 0, 2, 3)),
+        np.where(sliding, np.where(positive, 2, 3), 1),
     )
     zero = np.zeros_like(f_l)
     finite_d = np.where(np.isfinite(d_link), d_link, 0.0)

@@ -1,9 +1,14 @@
 """MuJoCo contact and solver settings of a scenario: part of the experiment, recorded
 with every output.  Plain data (no MuJoCo import), validated like the parameters.
 
-The defaults are measured (tests/benchmarks/bench_settings.py, table in
-mujoco_model/README.md): dt = 1e-4 s with a stiff contact (solref time constant 2·dt)
-keeps penetration at ~7 nm on the paper-disk grasp; an elliptic cone with impratio 100
+The defaults are measured.  The timestep, the contact's time constant and the pad mass
+come from the convergence study (``twofinger converge paper-disk``,
+reports/converge-paper-disk.md): dt = 2.5e-5 s with the stiffest safe contact (solref
+time constant 2·dt = 5e-5 s) and a 2.5 g pad is the cheapest point of the study at
+which the kinematic drive holds the analytic contact state and reaches |Δc| ≤ 20 µm and
+|Δψ| ≤ 5 mrad before the first mode change (errors fall linearly with the time
+constant; a static hold penetrates ~7 nm already at 2e-4 s,
+tests/benchmarks/bench_settings.py); an elliptic cone with impratio 100
 cuts sticking creep to ~2e-5 mm/s (10× less than impratio 10, at no cost per step);
 noslip iterations change nothing in this planar model (MuJoCo's 2D noslip block is
 degenerate when the out-of-plane friction direction has no DOF to act on), so they
@@ -49,7 +54,14 @@ class MujocoSettings:
             of about F·t_c²/m_p, t_c the contact time constant).
     """
 
-    timestep: float = spec(1e-4, unit="s", lo=0.0, hi=0.01, lo_open=True, source="stack.md")
+    timestep: float = spec(
+        2.5e-5,
+        unit="s",
+        lo=0.0,
+        hi=0.01,
+        lo_open=True,
+        source="measured: twofinger converge (reports/converge-paper-disk.md)",
+    )
     integrator: str = "Euler"
     cone: str = "elliptic"
     impratio: float = spec(
@@ -58,9 +70,9 @@ class MujocoSettings:
     noslip_iterations: int = spec(
         0, unit="-", lo=0, hi=1000, source="measured: no effect in this planar model"
     )
-    solref_contact: tuple[float, float] = (2e-4, 1.0)
+    solref_contact: tuple[float, float] = (5e-5, 1.0)
     solimp_contact: tuple[float, ...] = (0.99, 0.999, 0.001, 0.5, 2.0)
-    solref_coupling: tuple[float, float] = (2e-4, 1.0)
+    solref_coupling: tuple[float, float] = (5e-5, 1.0)
     solimp_coupling: tuple[float, ...] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
     link_thickness: float = spec(0.004, unit="m", lo=0.0, lo_open=True, source="model choice")
     face_offset: float = spec(
@@ -79,7 +91,7 @@ class MujocoSettings:
     )
 
     pad_mass: float = spec(
-        0.01,
+        0.0025,
         unit="kg",
         lo=0.0,
         hi=10.0,

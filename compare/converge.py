@@ -1,0 +1,277 @@
+"""Convergence study: does MuJoCo approach the analytic solution as its contact gets
+stiffer and its step smaller, at what rate, where is its floor — per comparison mode.
+
+Each point is one MuJoCo run of the scenario's analytic reference (run once) under
+settings varied one family at a time around the scenario's own: the timestep with the
+stiffest safe contact (solref time constant t_c = 2·dt, and — for the pad drive — the
+pad mass scaled with t_c, keeping the pad's mobility per unit t_c), t_c at the default
+step, impratio, the cone, solimp's impedance, and the pad mass.  For each: the errors
+before the first analytic event (:func:`compare.comparison.early_agreement`) and the
+MuJoCo wall time.  Then a least-squares fit of the contact's t_c and impedance (and the
+pad mass) to the analytic run (scipy.optimize.least_squares on log-parameters).
+
+The rate is the slope of log error against log t_c over the timestep family; a floor is
+a last halving that gains less than STALL.  Pure computation: the CLI writes the table
+and the plot (``twofinger converge``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from compare.comparison import early_agreement
+from compare.mujoco_runs import run_mujoco
+from compare.runs import AnalyticRun, event_records, run_analytic
+from compare.scenario import Scenario
+from mujoco_model.plant import ModeThresholds, PlantError
+
+#: The modes the study runs by default: both kinematic drives and the open-loop replay.
+STUDY_MODES = ("kinematic", "kinematic-rigid", "replay")
+#: The timestep family (s), each with t_c = 2·dt.
+TIMESTEPS = (2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5)
+#: Contact time constants at the scenario's timestep, in multiples of it.
+SOLREF_FACTORS = (2.0, 5.0, 10.0, 20.0)
+IMPRATIOS = (1.0, 10.0, 100.0)
+CONES = ("pyramidal", "elliptic")
+#: solimp (dmin, dmax) variants around the default (0.99, 0.999).
+IMPEDANCES = ((0.9, 0.95), (0.99, 0.999), (0.999, 0.9999))
+#: Pad masses in multiples of the scenario's.
+PAD_FACTORS = (0.3, 1.0, 2.0, 3.0)
+#: The targets of a held contact and of agreement (issue 10's acceptance numbers).
+HELD = {"no_force": 0.01, "raw_mode_agreement": 0.95, "max_f_m_over_analytic_peak": 2.0}
+TARGET = {"c_m_max": 20e-6, "psi_rad_max": 5e-3}
+#: A halving of t_c that improves an error by less than this is a stall (a floor).
+STALL = 0.2
+
+
+@dataclasses.dataclass(frozen=True)
+class Point:
+    """One run of the study.
+
+    Attributes:
+        mode: comparison mode; family: which setting is varied; settings: the varied
+        values; early: the early-window agreement (or None when MuJoCo failed);
+        status: "finished" or the failure; wall_s: MuJoCo's wall time, s.
+    """
+
+    mode: str
+    family: str
+    settings: dict
+    early: dict | None
+    status: str
+    wall_s: float
+
+    def held(self) -> bool:
+        """MuJoCo keeps the analytic contact state (HELD) before the first event."""
+        if self.early is None or not self.early.get("samples"):
+            return False
+        cs = [self.early["contact1"], self.early["contact2"]]
+        return all(
+            c["no_force"] <= HELD["no_force"]
+            and c["raw_mode_agreement"] >= HELD["raw_mode_agreement"]
+            and c["max_f_m_over_analytic_peak"] <= HELD["max_f_m_over_analytic_peak"]
+            for c in cs
+        )
+
+    def meets(self) -> bool:
+        return self.held() and all(self.early[k] <= v for k, v in TARGET.items())
+
+    def error(self, key: str) -> float:
+        return float("nan") if self.early is None else float(self.early.get(key, np.nan))
+
+
+def variants(scn: Scenario, mode: str) -> list[tuple[str, dict]]:
+    """(family, settings to replace) of the study's points for ``mode``."""
+    s = scn.mujoco
+    tc0 = s.solref_contact[0]
+    out = []
+    for dt in TIMESTEPS:
+        kw = {"timestep": dt, "solref_contact": (2 * dt, 1.0), "solref_coupling": (2 * dt, 1.0)}
+        if mode == "kinematic":
+            kw["pad_mass"] = s.pad_mass * (2 * dt) / tc0
+        out.append(("timestep", kw))
+    for f in SOLREF_FACTORS:
+        if not math.isclose(f * s.timestep, tc0):
+            out.append(("solref", {"solref_contact": (f * s.timestep, 1.0)}))
+    out += [("impratio", {"impratio": v}) for v in IMPRATIOS if v != s.impratio]
+    out += [("cone", {"cone": v}) for v in CONES if v != s.cone]
+    for d0, d1 in IMPEDANCES:
+        if (d0, d1) != tuple(s.solimp_contact[:2]):
+            out.append(("solimp", {"solimp_contact": (d0, d1, *s.solimp_contact[2:])}))
+    if mode == "kinematic":
+        out += [("pad", {"pad_mass": f * s.pad_mass}) for f in PAD_FACTORS if f != 1.0]
+    return out
+
+
+def run_point(ref: AnalyticRun, mode: str, family: str, kw: dict) -> Point:
+    """One MuJoCo run of the reference under the scenario's settings with ``kw``."""
+    scn = ref.scenario
+    side = dataclasses.replace(scn, mujoco=dataclasses.replace(scn.mujoco, **kw))
+    t0 = time.perf_counter()
+    try:
+        mj, plant, _ = run_mujoco(ref, mode, side=side)
+    except PlantError as err:
+        return Point(mode, family, kw, None, f"failed: {err}", time.perf_counter() - t0)
+    wall = time.perf_counter() - t0
+    early = early_agreement(
+        ref.columns,
+        mj,
+        event_records(ref.result),
+        scn.system.mu,
+        plant.thresholds.stick_speed,
+    )
+    return Point(mode, family, kw, early, "finished", wall)
+
+
+def rate(points: list[Point], key: str) -> dict:
+    """Observed order of ``key`` in t_c over the timestep family (least-squares slope
+    of log error on log t_c) and whether its last halving stalled."""
+    pts = [p for p in points if p.family == "timestep" and np.isfinite(p.error(key))]
+    pts.sort(key=lambda p: -p.settings["timestep"])
+    if len(pts) < 2:
+        return {"order": None, "stalled": None, "errors": []}
+    tc = np.array([p.settings["solref_contact"][0] for p in pts])
+    err = np.array([max(p.error(key), 1e-300) for p in pts])
+    order = float(np.polyfit(np.log(tc), np.log(err), 1)[0])
+    stalled = bool(err[-1] > (1 - STALL) * err[-2])
+    return {"order": order, "stalled": stalled, "errors": err.tolist(), "tc": tc.tolist()}
+
+
+#: The fit's residual scales: the acceptance targets, so that a residual of 1 is "at
+#: the target" in each quantity.
+FIT_SCALES = {"c": TARGET["c_m_max"], "psi": TARGET["psi_rad_max"], "f": 0.1}
+
+
+def fit(ref: AnalyticRun, mode: str, max_nfev: int = 24) -> dict:
+    """Least-squares fit of the contact's t_c and impedance d (= dmin = dmax; and the
+    pad mass in the pad drive) to the analytic run: residuals Δc, Δψ, Δf_m of both
+    contacts sampled every 5 ms before the first analytic event, each over its scale
+    (FIT_SCALES); parameters in logs (t_c ≥ 2·dt, 1 − d > 0).  A point where MuJoCo
+    fails costs as if every residual were 10."""
+    from scipy.optimize import least_squares
+
+    scn = ref.scenario
+    s = scn.mujoco
+    cols = ref.columns
+    t = np.asarray(cols["t"])
+    t1 = min([float(e.t) for e in ref.result.events] + [float(t[-1])])
+    pick = np.nonzero((t >= t[0] + 0.005) & (t < t1))[0][::5]
+    pads = mode == "kinematic"
+
+    def settings(x):
+        kw = {
+            "solref_contact": (2 * s.timestep * (1 + math.exp(x[0])), 1.0),
+            "solimp_contact": (1 - math.exp(x[1]), 1 - math.exp(x[1]) / 10, *s.solimp_contact[2:]),
+        }
+        if pads:
+            kw["pad_mass"] = math.exp(x[2])
+        return kw
+
+    def residuals(x):
+        side = dataclasses.replace(scn, mujoco=dataclasses.replace(s, **settings(x)))
+        try:
+            mj, _, _ = run_mujoco(ref, mode, side=side)
+        except PlantError:
+            return np.full(4 * len(pick), 10.0)
+        r = [
+            np.hypot(mj["cx"] - cols["cx"], mj["cy"] - cols["cy"])[pick] / FIT_SCALES["c"],
+            (mj["psi"] - cols["psi"])[pick] / FIT_SCALES["psi"],
+            (mj["f1m"] - cols["f1m"])[pick] / FIT_SCALES["f"],
+            (mj["f2m"] - cols["f2m"])[pick] / FIT_SCALES["f"],
+        ]
+        return np.concatenate(r)
+
+    d0 = s.solimp_contact[0]
+    x0 = [math.log(s.solref_contact[0] / (2 * s.timestep) - 1 + 1e-3), math.log(1 - d0)]
+    if pads:
+        x0.append(math.log(s.pad_mass))
+    r0 = residuals(np.array(x0))
+    sol = least_squares(residuals, x0, diff_step=0.05, max_nfev=max_nfev, x_scale=1.0)
+    return {
+        "start": settings(x0),
+        "fitted": settings(sol.x),
+        "cost_start": float(0.5 * r0 @ r0),
+        "cost": float(sol.cost),
+        "nfev": int(sol.nfev),
+        "message": str(sol.message),
+        "samples": len(pick),
+    }
+
+
+def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None) -> dict:
+    """The whole study of ``scn``: points per mode, rates, the fit, the recommendation.
+
+    ``progress(text)`` is called before each point (the CLI prints it).
+    """
+    t_start = time.perf_counter()
+    ref = run_analytic(scn)
+    say = progress or (lambda text: None)
+    points: list[Point] = []
+    for mode in modes:
+        base = ("default", {})
+        for family, kw in [base, *variants(scn, mode)]:
+            say(f"{mode}: {family} {kw}")
+            points.append(run_point(ref, mode, family, kw))
+    rates = {
+        mode: {
+            k: rate([p for p in points if p.mode == mode], k) for k in ("c_m_max", "psi_rad_max")
+        }
+        for mode in modes
+    }
+    fitted = None
+    if with_fit and "kinematic" in modes:
+        say("kinematic: least-squares fit of the contact settings")
+        fitted = fit(ref, "kinematic")
+    return {
+        "scenario": scn.name,
+        "reference": {
+            "first_event_s": min(
+                [float(e.t) for e in ref.result.events] + [float(ref.result.t[-1])]
+            ),
+            "analytic_wall_s": ref.wall_time,
+        },
+        "defaults": dataclasses.asdict(scn.mujoco),
+        "points": [dataclasses.asdict(p) | {"held": p.held(), "meets": p.meets()} for p in points],
+        "rates": rates,
+        "fit": fitted,
+        "recommended": recommend(points, scn.mujoco.timestep),
+        "thresholds": {"held": HELD, "target": TARGET, "stick_speed": ModeThresholds().stick_speed},
+        "wall_s": time.perf_counter() - t_start,
+    }
+
+
+def recommend(points: list[Point], dt0: float) -> dict | None:
+    """The pad drive's cheapest point (fewest steps per simulated second; the default
+    first among equals) that holds the contact and meets both targets; else, of those
+    that hold it at most twice the default's steps, the one with the smallest |Δc|.
+    Its settings (the scenario's with these replaced; ``{}``: the scenario's own) are
+    what the study recommends as defaults.  ``dt0``: the scenario's timestep, s."""
+    kin = [p for p in points if p.mode == "kinematic" and p.early is not None]
+    if not kin:
+        return None
+    default = next((p for p in kin if p.family == "default"), kin[0])
+
+    def steps(p):  # steps per simulated second, by the point's timestep
+        return 1.0 / p.settings.get("timestep", dt0)
+
+    ordered = sorted(kin, key=lambda p: (steps(p), p is not default))  # stable
+    good = [p for p in ordered if p.meets()]
+    if good:
+        return {
+            "settings": good[0].settings,
+            "family": good[0].family,
+            "reason": "meets the targets",
+        }
+    held = [p for p in ordered if p.held() and steps(p) <= 2.0 * steps(default)]
+    if not held:
+        return None
+    best = min(held, key=lambda p: p.error("c_m_max"))
+    return {
+        "settings": best.settings,
+        "family": best.family,
+        "reason": "holds the contact at the smallest |Δc| within twice the default's steps",
+    }
