@@ -1,5 +1,5 @@
 """The analytic hybrid model of the paper "Dexterous Manipulation by Two Fingers with
-Coupled Joints" (shared/paper), one module per stage of the paper:
+Coupled Joints", one module per stage of the paper:
 
 - :mod:`analytic.params`, :mod:`analytic.shapes`, :mod:`analytic.system` — parameters;
 - :mod:`analytic.kinematics` — §II, eqs. (1)–(3);

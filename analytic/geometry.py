@@ -267,7 +267,7 @@ def check_validity(system: System, geom: Geometry, outline_samples: int = 720) -
     """Check that both contacts lie on their links' contact surfaces, on the right side.
 
     A contact off its contact surface (d_i < 0 or d_i > contact length: the paper's
-    unbounded-line links, shared/notes/paper-notes.md) or a link crossing the object
+    unbounded-line links, docs/errata.md) or a link crossing the object
     is reported, with the finger and the amount.
     """
     hand = system.hand

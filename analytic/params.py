@@ -7,7 +7,7 @@ carries its unit, its allowed range and its source in the field's ``metadata``;
 :class:`~analytic.errors.ParameterError` naming the field and the range.  Vary a
 parameter with :func:`dataclasses.replace`, which validates again.
 
-Reference: the paper in ``shared/paper`` ("Dexterous Manipulation by Two Fingers
+Reference: the paper ("Dexterous Manipulation by Two Fingers
 with Coupled Joints"), Fig. 1–2 and §II, §V-A, §VII.  Notation table:
 
 =========== ================ ======================================================
@@ -117,7 +117,7 @@ def describe(obj: Any) -> dict[str, dict[str, Any]]:
     return out
 
 
-_BH = "Barrett BH8-282 SolidWorks mass properties (shared/notes/bh8-282.md)"
+_BH = "Barrett BH8-282 SolidWorks mass properties (docs/bh8-282.md)"
 _FIG2 = "paper, Fig. 2 caption"
 
 
@@ -129,7 +129,7 @@ class Hand:
     joint angles are α + θ_i and β + εθ_i.  Finger 2 is the mirror image of finger 1
     about the y axis.  Defaults: the paper's Fig. 2 geometry (ℓ_u = ℓ_l = 0.065 m,
     ‖o1 − o2‖ = 0.05 m, α = 0.428, β = 0.656), ε = 9/28 (paper, footnote 1), and
-    the BH8-282 link masses and inertias of ``shared/notes/bh8-282.md`` (the paper's
+    the BH8-282 link masses and inertias of ``docs/bh8-282.md`` (the paper's
     §VII names the BH8-282 without numbers; the inertia is about the link's centre
     of mass, about the curl axis — Barrett's ``Lzz``).
 

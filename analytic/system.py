@@ -21,7 +21,7 @@ class System:
         mu: Coulomb friction coefficient at both contacts, [0, inf).
         gravity: (2,) gravitational acceleration in the hand's plane, m/s².  The paper
             does not state it; (0, −9.81) is consistent with its gravity terms N_i and
-            with the disk's reported rotation (shared/notes/paper-notes.md).
+            with the disk's reported rotation (docs/errata.md).
         variant: ``"exact"`` (default): the full moment arm (p_i − c) × f_i and the
             full object-point velocity; ``"paper"``: the paper's disk-only torque arm
             of (14)–(15), (22), (34) and normal velocity (17)/(27), with only its

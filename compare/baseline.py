@@ -173,6 +173,8 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
         lab[f"divergence.{sig}.cause"] = (
             "(none)" if cause is None else f"{cause['kind']} ({cause['source']})"
         )
+        why = d.get("mechanism")
+        lab[f"divergence.{sig}.mechanism"] = "(none)" if why is None else why["mechanism"]
     for c, d in div.get("modes", {}).items():
         m[f"modes.{c}.agreement"] = (d["agreement"], "mujoco")
         m[f"modes.{c}.mujoco_slip_while_analytic_sticks"] = (
@@ -188,6 +190,17 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
     lab["mujoco.transitions"] = (
         " ".join(f"{e['kind']}/{e['contact'] or '-'}" for e in mj_events) or "(none)"
     )
+    early = summary.get("early", {})
+    if early.get("samples"):  # the agreement before the first analytic event
+        for c in ("contact1", "contact2"):
+            for key in ("no_force", "raw_mode_agreement", "max_f_m_over_analytic_peak"):
+                m[f"early.{c}.{key}"] = (early[c][key], "mujoco")
+        for key in ("c_m_max", "psi_rad_max", "f_m_error_N_max"):
+            m[f"early.{key}"] = (early[key], "mujoco")
+        m["early.penetration_max_m"] = (early["penetration_max_m"], "penetration")
+    start = summary.get("mujoco", {}).get("start")
+    if start is not None:
+        lab["mujoco.start.converged"] = str(start["converged"])
     for who, g in summary.get("goal", {}).items():
         for key in ("c_error", "psi_error"):
             m[f"goal.{who}.{key}"] = (None if g is None else g[key], _tier_of(who))

@@ -184,7 +184,7 @@ def early_agreement(a: dict, b: dict, a_events: list, mu: float, stick_speed: fl
         ma = np.asarray(a[f"mode{n}"])[w]
         slip = np.abs(np.asarray(b[f"slip{n}"])[w])
         vn = np.asarray(b[f"normal_speed{n}"])[w]
-        sliding = (np.asarray(b[f"link{n}"])[w] != "none") & (slip > stick_speed)
+        sliding = (np.asarray(b[f"link{n}"])[w] != "none") & (slip > stick_speed) & (mu > 0)
         ratio = vn[sliding] / (mu * slip[sliding])
         out[f"contact{n}"] = {
             "no_force": float(np.mean(mb == "none")),

@@ -123,7 +123,8 @@ def explain(
         slip = np.abs(np.asarray(b[f"slip{n}"], dtype=float)[w])
         vn = np.asarray(b[f"normal_speed{n}"], dtype=float)[w]
         reach = (np.asarray(b[f"link{n}"])[w] != "none") & (slip > stick_speed)
-        ratio = float(np.median(vn[reach] / (mu * slip[reach]))) if reach.any() else None
+        ok = reach.any() and mu > 0  # without friction there is no cone to slide on
+        ratio = float(np.median(vn[reach] / (mu * slip[reach]))) if ok else None
         if ratio is not None and ratio > SEPARATION_RATIO:
             return _finding(
                 "slip-induced separation",

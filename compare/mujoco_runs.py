@@ -198,9 +198,9 @@ def preload(ref: AnalyticRun, plant: Plant, first) -> dict:
     cols = ref.columns
     links = [1 if cols[f"link{n}"][0] == "lower" else 0 for n in (1, 2)]
     _, mhat = link_frames(ref.scenario.system.hand, ref.result.y[0][:2])
-    inward = -(mhat[0, links[0]] + mhat[1, links[1]])  # deeper into both contacts
+    normals = np.array([mhat[0, links[0]], mhat[1, links[1]]])
     f_m = [float(cols["f1m"][0]), float(cols["f2m"][0])]
-    got = plant.preload(f_m, inward, first)
+    got = plant.preload(f_m, normals, first)
     return {
         "offset_m": got["offset"].tolist(),
         "f_m_N": got["f_m"].tolist(),

@@ -428,7 +428,7 @@ class Plant:
             raise PlantError(str(err), err.t, out) from None
         return out
 
-    def preload(self, f_m, direction, prepare=None, tol: float = 1e-4) -> dict:
+    def preload(self, f_m, normals, prepare=None, tol: float = 1e-7) -> dict:
         """Move the object's centre so that MuJoCo's contact solve at the current state
         gives both fingers the normal forces ``f_m`` (2,) N — a start that carries the
         analytic contact forces instead of building them over the first steps.
@@ -437,10 +437,13 @@ class Plant:
         and on what presses the bodies together; rather than inverting that law, the
         offset δc (2,) m solves ``f_m^MuJoCo(c + δc) = f_m``, each evaluation an
         ``mj_forward`` of the state after ``prepare()`` has set the first step's drive
-        (pins or torques): first along ``direction`` (2,), into both contacts, for the
-        mean force (scipy's brentq on a bracket grown from 1 µm — a contact a hair
-        apart carries no force and has no gradient), then in the plane for both forces
-        (scipy's least_squares).  Only c moves: ψ, the velocities and the fingers stay.
+        (pins or torques).  δc is written in the dual basis of the contact normals
+        ``normals`` (2, 2) (m̂_i, link → object): δc = −N⁻¹ a moves the object by a_i
+        into contact i alone, so each a_i starts at contact i's gap (a contact a hair
+        apart carries no force and has no gradient, a prism's facet may sit 0.1 µm
+        inside the curve).  First a common depth for the mean force (scipy's brentq on
+        a bracket grown from 1 µm), then both a_i for both forces (scipy's
+        least_squares).  Only c moves: ψ, the velocities and the fingers stay.
 
         Returns ``{"offset": δc, "f_m": reached (2,), "target": f_m, "converged"}``.
         """
@@ -451,38 +454,48 @@ class Plant:
         c0 = d.qpos[[qx, qy]].copy()
         target = np.asarray(f_m, dtype=float)
         prepare = prepare or (lambda: None)
+        dual = -np.linalg.inv(np.asarray(normals, dtype=float))  # δc = dual @ a
 
-        def forces(dc):
-            d.qpos[[qx, qy]] = c0 + dc
+        def reading(a):
+            d.qpos[[qx, qy]] = c0 + dual @ a
             prepare()
             mujoco.mj_forward(m, d)
-            r = decode_contacts(
+            return decode_contacts(
                 d.sensordata[None], self.state().theta[None], self.system, self.thresholds
             )
-            return r["f_m"][0]
 
-        u = np.asarray(direction, dtype=float)
-        u = u / np.linalg.norm(u)
-        x0 = np.zeros(2)
-        hi = 1e-6
-        while hi < 1e-2 and forces(hi * u).mean() < target.mean():
+        r0 = reading(np.zeros(2))
+        gap = np.where(np.isfinite(r0["dist"][0]), np.maximum(r0["dist"][0], 0.0), 0.0)
+
+        def forces(a):
+            return reading(a)["f_m"][0]
+
+        def mean(s):
+            return forces(gap + s).mean() - target.mean()
+
+        s0, hi = 0.0, 1e-6
+        while hi < 1e-2 and mean(hi) < 0:
             hi *= 4.0
-        if forces(hi * u).mean() >= target.mean():
-            s0 = brentq(lambda a: forces(a * u).mean() - target.mean(), 0.0, hi, xtol=1e-13)
-            x0 = s0 * u
+        if mean(hi) >= 0:
+            s0 = brentq(mean, 0.0, hi, xtol=1e-15)
+        a0 = gap + s0
+        # In units of that depth, so that the finite-difference steps (scipy's diff_step,
+        # relative to max(1, |z|)) are 1e-3 of it: pm on fixed faces, tens of nm on the
+        # pads — the force is smooth in penetration on that scale.
+        scale = max(float(np.max(a0)), 1e-12)
         sol = least_squares(
-            lambda dc: forces(dc) - target,
-            x0,
-            x_scale=1e-6,
-            diff_step=1e-8,  # 10 nm steps (x is ≪ 1 m): the force is smooth in penetration
-            xtol=1e-14,
-            ftol=1e-14,
-            gtol=1e-14,
+            lambda z: forces(z * scale) - target,
+            a0 / scale,
+            diff_step=1e-3,
+            xtol=1e-12,
+            ftol=1e-12,
+            gtol=1e-12,
             max_nfev=60,
         )
-        reached = forces(sol.x)  # leaves the state at the solution, forwarded
+        a = sol.x * scale
+        reached = forces(a)  # leaves the state at the solution, forwarded
         ok = bool(np.all(np.abs(reached - target) <= tol * np.maximum(1.0, np.abs(target))))
-        return {"offset": sol.x, "f_m": reached, "target": target, "converged": ok}
+        return {"offset": dual @ a, "f_m": reached, "target": target, "converged": ok}
 
     def release(self) -> None:
         """Switch the prescribed-finger equalities off (torque-driven again)."""

@@ -10,7 +10,7 @@ from analytic.errors import SingularConfigurationError
 from analytic.geometry import check_validity, contact_geometry
 
 #: Hand of the paper's Fig. 2 with lower-link contact surfaces long enough for its
-#: disk scenario (contacts at d ≈ 0.084 and 0.095 m, shared/notes/paper-notes.md).
+#: disk scenario (contacts at d ≈ 0.084 and 0.095 m, docs/errata.md).
 HAND = Hand(contact_length_l=0.13)
 
 CONVEX_PENTAGON = Polygon.centred(

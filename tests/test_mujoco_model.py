@@ -251,7 +251,8 @@ def test_plant_reports_a_mujoco_warning_with_its_time():
     plant.set_state(sol.theta, (0, 0), scn.task.c0, scn.task.psi0)
     plant.step([0.3, 0.3], n=10)
     plant.data.qvel[0] = np.nan  # a diverging state
-    with pytest.raises(PlantError, match=r"mjWARN_BADQVEL at t = 0\.001"):
+    t = 10 * plant.model.opt.timestep  # after the ten steps above
+    with pytest.raises(PlantError, match=rf"mjWARN_BADQVEL at t = {t:.6g} s"):
         plant.step([0.3, 0.3])
 
 

@@ -92,8 +92,8 @@ def test_contact_point_and_torque_errors(disk_ref, mode):
     assert 0 < p1["coverage"] <= 1 and p1["max"] == pytest.approx(np.nanmax(err["p1"]))
 
 
-#: Pre-loaded start: least_squares stops at 1e-14 relative steps; the solver's own
-#: tolerance (MuJoCo's 1e-8) bounds what the forces can repeat to, times the forces.
+#: Pre-loaded start: Plant.preload's own convergence test (1e-7 relative, above the
+#: ~1e-9 to which MuJoCo's solve of one state repeats), on forces of ~5 N.
 PRELOAD_TOL = 1e-6  # N
 
 
@@ -116,11 +116,12 @@ def test_the_start_carries_the_analytic_contact_forces(disk_ref, mode):
 def test_the_pad_drive_holds_contact_where_the_rigid_drive_separates(disk_ref):
     """Before the first analytic mode change (paper-disk: both contacts slide until
     0.49 s) the pad drive keeps MuJoCo's contacts loaded and in the analytic mode, with
-    ψ within 5 mrad (measured: 0 % without force, 99.6 % raw-mode agreement, forces
-    ≤ 1.0 × the analytic peak, Δψ 2.1 mrad); the rigid drive's contacts carry no force
-    in most samples (measured 97 %), and where they are within reach and slide they
-    separate at a sizeable share of μ|v_t| (measured median v_n ≈ 0.24 μ|v_t|).  The
-    thresholds are issue 10's acceptance numbers, not fits to the measurement."""
+    c within 20 µm and ψ within 5 mrad (measured: 0 % without force, 99.8 % raw-mode
+    agreement, forces ≤ 0.99 × the analytic peak, |Δc| 13.9 µm, |Δψ| 0.51 mrad); the
+    rigid drive's contacts carry no force in most samples (measured 98 %), and where
+    they are within reach and slide they separate at a sizeable share of μ|v_t|
+    (measured median v_n ≈ 0.2 μ|v_t|).  The thresholds are issue 10's acceptance
+    numbers, not fits to the measurement."""
     from compare.comparison import early_agreement
     from compare.runs import event_records
 
@@ -132,7 +133,7 @@ def test_the_pad_drive_holds_contact_where_the_rigid_drive_separates(disk_ref):
         c = e[f"contact{n}"]
         assert c["no_force"] <= 0.01 and c["raw_mode_agreement"] >= 0.95, c
         assert c["max_f_m_over_analytic_peak"] <= 2.0, c
-    assert e["psi_rad_max"] <= 5e-3 and e["pad_excursion_max_m"] > 0
+    assert e["psi_rad_max"] <= 5e-3 and e["c_m_max"] <= 20e-6 and e["pad_excursion_max_m"] > 0
     rigid, _, _ = run_mujoco(disk_ref, "kinematic-rigid")
     e = early_agreement(a, rigid, ev, mu, 1e-3)
     for n in (1, 2):

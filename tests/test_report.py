@@ -11,7 +11,8 @@ def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
     monkeypatch.setattr(report, "MODES", ("kinematic",))
     index = report.write_reports(tmp_path)
     text = (tmp_path / "paper-disk.md").read_text()
-    assert "### kinematic" in text and "| psi |" in text and "after" in text
+    assert "### kinematic" in text and "| psi |" in text and "| mechanism |" in text
+    assert "Drive: " in text and "Start: pre-loaded" in text and "Before the first" in text
     assert (tmp_path / "paper-disk-kinematic_series.png").stat().st_size > 10_000
     assert (tmp_path / "paper-disk-kinematic_modes.png").stat().st_size > 10_000
     overview = index.read_text()

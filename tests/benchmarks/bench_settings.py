@@ -25,7 +25,7 @@ anything MuJoCo shows beyond rest is the model's: over the last ``--window`` sec
 
 The settings points are ``dataclasses.replace`` of the scenario's ``[mujoco]`` table;
 the coupling equality's time constant follows the timestep as 2·dt (MuJoCo's safe
-limit, and the default at dt = 1e-4).  Not a test: nothing is asserted.
+limit, and the default).  Not a test: nothing is asserted.
 
     python tests/benchmarks/bench_settings.py [--out FILE.md] [--hold 0.5] [--window 0.4]
 """
@@ -56,7 +56,9 @@ TARGET_COUPLING = 1e-6
 #: (timestep s, contact solref time constant s, impratio, noslip_iterations).  The
 #: first is the default; the others vary one or two of its settings at a time.
 POINTS = (
-    (1e-4, 2e-4, 100.0, 0),  # default (MujocoSettings())
+    (2.5e-5, 5e-5, 100.0, 0),  # default (MujocoSettings(): from twofinger converge)
+    (5e-5, 1e-4, 100.0, 0),
+    (1e-4, 2e-4, 100.0, 0),  # the default before the convergence study
     (1e-4, 2e-4, 1.0, 3),
     (1e-4, 2e-4, 100.0, 3),
     (1e-4, 2e-4, 10.0, 0),
