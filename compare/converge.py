@@ -150,8 +150,10 @@ def fit(ref: AnalyticRun, mode: str, max_nfev: int = 24) -> dict:
     """Least-squares fit of the contact's t_c and impedance d (= dmin = dmax; and the
     pad mass in the pad drive) to the analytic run: residuals Δc, Δψ, Δf_m of both
     contacts sampled every 5 ms before the first analytic event, each over its scale
-    (FIT_SCALES); parameters in logs (t_c ≥ 2·dt, 1 − d > 0).  A point where MuJoCo
-    fails costs as if every residual were 10."""
+    (FIT_SCALES), and one per sample where a MuJoCo contact carries no force while the
+    analytic one does; parameters in logs (t_c ≥ 2·dt, 1 − d > 0).  A point where
+    MuJoCo fails costs as if every residual were 10.  The fitted point is run once more
+    and reported like a grid point."""
     from scipy.optimize import least_squares
 
     scn = ref.scenario
@@ -176,14 +178,21 @@ def fit(ref: AnalyticRun, mode: str, max_nfev: int = 24) -> dict:
         try:
             mj, _, _ = run_mujoco(ref, mode, side=side)
         except PlantError:
-            return np.full(4 * len(pick), 10.0)
+            return np.full(6 * len(pick), 10.0)
         r = [
             np.hypot(mj["cx"] - cols["cx"], mj["cy"] - cols["cy"])[pick] / FIT_SCALES["c"],
             (mj["psi"] - cols["psi"])[pick] / FIT_SCALES["psi"],
             (mj["f1m"] - cols["f1m"])[pick] / FIT_SCALES["f"],
             (mj["f2m"] - cols["f2m"])[pick] / FIT_SCALES["f"],
         ]
-        return np.concatenate(r)
+        # A contact that carries no force where the analytic one does is the failure
+        # the fit must not trade for a smaller Δc: each such sample counts as a
+        # residual of one (the HELD share of 1 % then costs about one target error).
+        lost = [
+            ((mj[f"mode{n}"] == "none") & (cols[f"mode{n}"] != "none"))[pick].astype(float)
+            for n in (1, 2)
+        ]
+        return np.concatenate(r + lost)
 
     d0 = s.solimp_contact[0]
     x0 = [math.log(s.solref_contact[0] / (2 * s.timestep) - 1 + 1e-3), math.log(1 - d0)]
@@ -191,9 +200,11 @@ def fit(ref: AnalyticRun, mode: str, max_nfev: int = 24) -> dict:
         x0.append(math.log(s.pad_mass))
     r0 = residuals(np.array(x0))
     sol = least_squares(residuals, x0, diff_step=0.05, max_nfev=max_nfev, x_scale=1.0)
+    point = run_point(ref, mode, "fit", settings(sol.x))
     return {
         "start": settings(x0),
         "fitted": settings(sol.x),
+        "fitted_point": dataclasses.asdict(point) | {"held": point.held(), "meets": point.meets()},
         "cost_start": float(0.5 * r0 @ r0),
         "cost": float(sol.cost),
         "nfev": int(sol.nfev),

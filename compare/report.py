@@ -404,12 +404,24 @@ def write_converge(result: dict, outdir: str | Path = "reports") -> Path:
             "",
             "scipy.optimize.least_squares on the log time constant (above 2·dt), the log "
             "impedance 1 − d and the log pad mass; residuals Δc / 20 µm, Δψ / 5 mrad and "
-            f"Δf_m / 0.1 N at {fit['samples']} samples (every 5 ms before the first event).",
+            f"Δf_m / 0.1 N at {fit['samples']} samples (every 5 ms before the first event), "
+            "and 1 per sample where a MuJoCo contact carries no force.",
             "",
             f"- from {_fmt_settings(fit['start'])}: cost {fit['cost_start']:.4g}",
             f"- fitted {_fmt_settings(fit['fitted'])}: cost {fit['cost']:.4g} "
             f"({fit['nfev']} evaluations; {fit['message']})",
         ]
+        fp = fit.get("fitted_point")
+        if fp and fp["early"]:
+            e = fp["early"]
+            lines.append(
+                f"- the fitted point: no force {100 * e['contact1']['no_force']:.1f} / "
+                f"{100 * e['contact2']['no_force']:.1f} %, |Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, "
+                f"|Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad, |Δf_m| ≤ "
+                f"{e['f_m_error_N_max']:.3g} N — holds the contact: "
+                f"{'yes' if fp['held'] else 'no'}; meets the targets: "
+                f"{'yes' if fp['meets'] else 'no'}"
+            )
     rec = result.get("recommended")
     lines += ["", "## Recommended settings", ""]
     if rec is None:

@@ -473,11 +473,15 @@ class Plant:
         def mean(s):
             return forces(gap + s).mean() - target.mean()
 
+        # Touching may already carry more than the target (MuJoCo's force at zero
+        # penetration is its impedance d times the rigid solve's): then no depth helps
+        # the mean, and the plane search starts at the gaps.
         s0, hi = 0.0, 1e-6
-        while hi < 1e-2 and mean(hi) < 0:
-            hi *= 4.0
-        if mean(hi) >= 0:
-            s0 = brentq(mean, 0.0, hi, xtol=1e-15)
+        if mean(0.0) < 0:
+            while hi < 1e-2 and mean(hi) < 0:
+                hi *= 4.0
+            if mean(hi) >= 0:
+                s0 = brentq(mean, 0.0, hi, xtol=1e-15)
         a0 = gap + s0
         # In units of that depth, so that the finite-difference steps (scipy's diff_step,
         # relative to max(1, |z|)) are 1e-3 of it: pm on fixed faces, tens of nm on the

@@ -49,7 +49,14 @@ PERTURBATIONS = {
         lambda s: _settings(s, face_offset=s.mujoco.link_thickness),
         "residuals.mujoco.penetration_m",
     ),
-    # The ε equalities 100× softer (time constant 20 ms instead of 0.2 ms).
+    # The kinematic drive's pads 4× heavier: they lose the normal mobility MuJoCo's
+    # sliding contact needs, and the contacts start to separate.
+    "pads-4x-heavier": (
+        "kinematic",
+        lambda s: _settings(s, pad_mass=4 * s.mujoco.pad_mass),
+        "early.contact1.no_force",
+    ),
+    # The ε equalities 400× softer (time constant 20 ms instead of 0.05 ms).
     "soft-coupling": (
         "closed-loop",
         lambda s: _settings(s, solref_coupling=(0.02, 1.0)),

@@ -140,3 +140,26 @@ def test_the_pad_drive_holds_contact_where_the_rigid_drive_separates(disk_ref):
         c = e[f"contact{n}"]
         assert c["no_force"] > 0.5 and c["normal_speed_over_mu_slip_median"] > 0.1, c
     assert "pad_excursion_max_m" not in e
+
+
+def test_a_preload_below_the_touching_force_says_it_did_not_converge(disk_ref):
+    """MuJoCo's force at zero penetration is its impedance d times the rigid solve's
+    (≈ 4.6 N here for light fingers under τ(0)), and apart it is 0: a target of 0.1 N
+    lies in that jump.  The search must not fail (the bracket is empty) and must say
+    that it did not reach the target."""
+    from analytic.kinematics import link_frames
+    from mujoco_model.plant import Plant
+
+    scn, a = disk_ref.scenario, disk_ref.columns
+    plant = Plant(scn.system, scn.mujoco)
+    y0 = disk_ref.result.y[0]
+    plant.set_state(y0[:2], y0[2:4], (a["cx"][0], a["cy"][0]), y0[4])
+    _, mhat = link_frames(scn.system.hand, y0[:2])
+    tau0 = [a["tau1"][0], a["tau2"][0]]
+
+    def first():
+        plant.data.ctrl[:] = tau0
+
+    got = plant.preload([0.1, 0.1], mhat[:, 1], first)
+    assert not got["converged"] and np.all(np.isfinite(got["f_m"]))
+    assert np.all(np.isfinite(got["offset"]))
