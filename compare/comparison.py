@@ -94,8 +94,7 @@ def divergence(
     t = np.asarray(a["t"])
     # An onset before any event has no event cause: its mechanism explains it (the
     # start is not a cause).
-    events = []
-    events += [dict(e, source="analytic") for e in a_events]
+    events = [dict(e, source="analytic") for e in a_events]
     for n in (1, 2):
         for tt, fr, to in metrics.transitions(t, b_modes[n]):
             events.append({"t": tt, "kind": f"{fr}→{to}", "contact": n, "source": "mujoco"})

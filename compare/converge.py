@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from compare.comparison import early_agreement
+from compare.comparison import early_agreement, first_change
 from compare.mujoco_runs import run_mujoco
 from compare.runs import AnalyticRun, event_records, run_analytic
 from compare.scenario import Scenario
@@ -160,7 +160,7 @@ def fit(ref: AnalyticRun, mode: str, max_nfev: int = 24) -> dict:
     s = scn.mujoco
     cols = ref.columns
     t = np.asarray(cols["t"])
-    t1 = min([float(e.t) for e in ref.result.events] + [float(t[-1])])
+    t1 = first_change(event_records(ref.result), t[-1])
     pick = np.nonzero((t >= t[0] + 0.005) & (t < t1))[0][::5]
     pads = mode == "kinematic"
 
@@ -240,9 +240,7 @@ def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None
     return {
         "scenario": scn.name,
         "reference": {
-            "first_event_s": min(
-                [float(e.t) for e in ref.result.events] + [float(ref.result.t[-1])]
-            ),
+            "first_event_s": first_change(event_records(ref.result), ref.result.t[-1]),
             "analytic_wall_s": ref.wall_time,
         },
         "defaults": dataclasses.asdict(scn.mujoco),

@@ -35,7 +35,7 @@ import numpy as np
 
 from analytic.simulate import states_at
 from compare import scenario
-from compare.comparison import early_agreement
+from compare.comparison import early_agreement, first_change
 from compare.mujoco_runs import _columns, preload, run_mujoco
 from compare.runs import event_records, run_analytic
 from mujoco_model.plant import Plant
@@ -164,7 +164,7 @@ def main(argv=None) -> int:
         measure(ref, "write-through, armature 1 kg m²", lambda: write_through(ref, 1.0)),
         measure(ref, f"servo: analytic τ + PD (k_p {SERVO_KP:g})", lambda: servo(ref)),
     ]
-    first = min([e.t for e in ref.result.events] + [float(ref.result.t[-1])])
+    first = first_change(event_records(ref.result), ref.result.t[-1])
     text = table(rows, scn, first)
     print(text)
     if args.readme:
