@@ -254,8 +254,9 @@ def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None
 
 
 def recommend(points: list[Point], dt0: float) -> dict | None:
-    """The pad drive's cheapest point (fewest steps per simulated second; the default
-    first among equals) that holds the contact and meets both targets; else, of those
+    """The pad drive's cheapest point (fewest steps per simulated second; among equals
+    the default, else the smallest |Δc|) that holds the contact and meets both
+    targets; else, of those
     that hold it at most twice the default's steps, the one with the smallest |Δc|.
     Its settings (the scenario's with these replaced; ``{}``: the scenario's own) are
     what the study recommends as defaults.  ``dt0``: the scenario's timestep, s."""
@@ -267,15 +268,15 @@ def recommend(points: list[Point], dt0: float) -> dict | None:
     def steps(p):  # steps per simulated second, by the point's timestep
         return 1.0 / p.settings.get("timestep", dt0)
 
-    ordered = sorted(kin, key=lambda p: (steps(p), p is not default))  # stable
-    good = [p for p in ordered if p.meets()]
+    good = [p for p in kin if p.meets()]
     if good:
-        return {
-            "settings": good[0].settings,
-            "family": good[0].family,
-            "reason": "meets the targets",
-        }
-    held = [p for p in ordered if p.held() and steps(p) <= 2.0 * steps(default)]
+        cheapest = min(steps(p) for p in good)
+        tied = [p for p in good if steps(p) == cheapest]
+        # The default when it is among them (a 1 % difference in |Δc| between equally
+        # cheap points is no reason to move); else the most accurate.
+        best = default if default in tied else min(tied, key=lambda p: p.error("c_m_max"))
+        return {"settings": best.settings, "family": best.family, "reason": "meets the targets"}
+    held = [p for p in kin if p.held() and steps(p) <= 2.0 * steps(default)]
     if not held:
         return None
     best = min(held, key=lambda p: p.error("c_m_max"))

@@ -221,6 +221,12 @@ def write_reports(outdir: str | Path = "reports") -> Path:
         "",
         "- [Reproduction of the paper's figures](reproduction.md)",
     ]
+    # The convergence studies (`twofinger converge SCENARIO`, ~1–2 min each) are not
+    # rerun here; the pages they left are listed.
+    index += [
+        f"- [Convergence study: {p.stem.removeprefix('converge-')}]({p.name})"
+        for p in sorted(outdir.glob("converge-*.md"))
+    ]
     overview = [
         "",
         "## Overview",
