@@ -7,11 +7,12 @@ that holds is named):
 
 1. ``mujoco-failure``: MuJoCo's run diverged (its time).
 2. ``slip-induced separation``: MuJoCo's contact carries no force in at least
-   LOST_SHARE of the samples while the analytic one does, and where it is within reach
-   and slides it moves apart (median normal velocity v_n > SEPARATION_RATIO · μ|v_t|):
-   MuJoCo's convex soft contact ties normal motion to slip (its manual, "Soft contact
-   model": "the only way to initiate slip is to generate some motion in the normal
-   direction").  Number: the share without force, and v_n / (μ|v_t|).
+   LOST_SHARE of the samples, or at the onset, while the analytic one does, and where
+   it is within reach and slides it moves apart (median normal velocity v_n above
+   SEPARATION_RATIO · μ|v_t|): MuJoCo's convex soft contact ties normal motion to slip
+   (its manual, "Soft contact model": "the only way to initiate slip is to generate
+   some motion in the normal direction").  Number: the share without force, and
+   v_n / (μ|v_t|).
 3. ``contact lost``: the same share without force, without that separation.
 4. ``mode mismatch``: both contacts carry force, but MuJoCo's raw mode differs from
    the analytic one in at least MISMATCH_SHARE of the samples.  Number: MuJoCo's slip
@@ -116,7 +117,9 @@ def explain(
         has_a = np.asarray(a[f"mode{n}"])[w] != "none"
         none_b = np.asarray(b[f"mode{n}"])[w] == "none"
         share = float(np.mean(none_b & has_a)) if has_a.any() else 0.0
-        if share >= LOST_SHARE and (worst is None or share > worst[1]):
+        # Lost over the lookback, or at the onset itself (the sample that set it off).
+        lost_now = str(b[f"mode{n}"][k_on]) == "none" and str(a[f"mode{n}"][k_on]) != "none"
+        if (share >= LOST_SHARE or lost_now) and (worst is None or share > worst[1]):
             worst = (n, share)
     if worst is not None:
         n, share = worst

@@ -117,3 +117,11 @@ def test_the_remaining_cause_is_the_normal_force_error_of_the_signals_contact():
 def test_sensitivity_is_a_forward_difference():
     d = explain.psi_sensitivity([0.0, 1.0], [0.0, 1.002], 0.01)
     np.testing.assert_allclose(d, [0.0, 0.2])
+
+
+def test_a_contact_without_force_at_the_onset_is_lost_even_when_the_lookback_was_fine():
+    mode = np.array(["slide+"] * len(T))
+    mode[50] = "none"  # only the onset's own sample
+    a, b = tables(mode1=mode)
+    f = why("f1l", a, b)
+    assert f["mechanism"] == "contact lost" and f["value"] == pytest.approx(1 / 11)
