@@ -12,7 +12,7 @@ import sys
 
 from analytic.errors import ParameterError
 from compare import io, scenario
-from compare.modes import MODES
+from compare.modes import MODES, STUDY_MODES
 
 
 def _cmd_list(args) -> int:
@@ -304,7 +304,7 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_converge(args) -> int:
-    from compare.converge import STUDY_MODES, study
+    from compare.converge import study
     from compare.report import write_converge
 
     scn = scenario.load(args.scenario)
@@ -460,7 +460,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--mode",
         action="append",
-        choices=["kinematic", "kinematic-rigid", "replay"],
+        choices=STUDY_MODES,
         help="only this comparison mode (repeatable; default: these three)",
     )
     s.add_argument("--out", default="reports", help="output folder (default reports/)")

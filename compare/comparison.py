@@ -90,7 +90,8 @@ def divergence(
     model (the analytic ``a_events``, MuJoCo's mode transitions and its ``b_events``,
     e.g. a failure) and explained by a physical mechanism with its number
     (:func:`compare.explain.explain`: ``mu``, MuJoCo's ``stick_speed`` and the analytic
-    ``dpsi_dmu`` feed it), and the mode alignment per contact."""
+    ``dpsi_dmu`` — an array, or a function computing it, called only if ψ has an onset
+    — feed it), and the mode alignment per contact."""
     t = np.asarray(a["t"])
     # An onset before any event has no event cause: its mechanism explains it (the
     # start is not a cause).
@@ -117,8 +118,11 @@ def divergence(
         s = metrics.summarize(t[ok], err[ok])
         t_on = metrics.onset(t[ok], err[ok], tol, hold=ONSET_HOLD)
         cause = metrics.attribute(t_on, events)
+        if name == "psi" and t_on is not None and callable(dpsi_dmu):
+            dpsi_dmu = dpsi_dmu()  # an extra analytic run: only when ψ has an onset
+        sens = dpsi_dmu if name == "psi" and not callable(dpsi_dmu) else None
         why = (
-            explain.explain(name, t_on, a, b, mechanisms_of, mu, stick_speed, dpsi_dmu)
+            explain.explain(name, t_on, a, b, mechanisms_of, mu, stick_speed, sens)
             if "normal_speed1" in b
             else None
         )
@@ -345,7 +349,7 @@ def compare(
             b_events,
             mu=scn.system.mu,
             stick_speed=plant.thresholds.stick_speed,
-            dpsi_dmu=psi_sensitivity(ref)[:n],
+            dpsi_dmu=lambda: psi_sensitivity(ref)[:n],
         )
         summary["early"] = early_agreement(
             a, mj, summary["analytic"]["events"], scn.system.mu, plant.thresholds.stick_speed

@@ -24,13 +24,12 @@ import time
 import numpy as np
 
 from compare.comparison import early_agreement, first_change
+from compare.modes import STUDY_MODES
 from compare.mujoco_runs import run_mujoco
 from compare.runs import AnalyticRun, event_records, run_analytic
 from compare.scenario import Scenario
 from mujoco_model.plant import ModeThresholds, PlantError
 
-#: The modes the study runs by default: both kinematic drives and the open-loop replay.
-STUDY_MODES = ("kinematic", "kinematic-rigid", "replay")
 #: The timestep family (s), each with t_c = 2·dt.
 TIMESTEPS = (2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5)
 #: Contact time constants at the scenario's timestep, in multiples of it.

@@ -46,21 +46,10 @@ SEPARATION_RATIO = 0.05
 MISMATCH_SHARE = 0.5
 #: Penetration worth naming (m): the agreement baselines' regularisation floor.
 PENETRATION = 1e-5
-#: Coupling residual worth naming (rad): ten times the stiff equality's static error
-#: under the largest tip loads of the built-ins (mujoco_model/README.md: 5e-8 rad).
+#: Coupling residual worth naming (rad): far above the stiff equality's static error
+#: (4e-9 rad at the default step, 5e-8 at 1e-4 s: mujoco_model/README.md) and far
+#: below what a softened equality shows (9e-4 rad at a 20 ms time constant).
 COUPLING = 1e-6
-
-MECHANISMS = (
-    "mujoco-failure",
-    "slip-induced separation",
-    "contact lost",
-    "mode mismatch",
-    "mode change",
-    "penetration",
-    "coupling compliance",
-    "friction-force error",
-    "force error",
-)
 
 
 def _contacts_of(signal: str) -> tuple[int, ...]:

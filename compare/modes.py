@@ -11,3 +11,6 @@ DRIVES = {
 }
 #: The modes whose MuJoCo fingers follow the analytic θ(t).
 KINEMATIC = tuple(DRIVES)
+#: The modes the convergence study runs by default (compare.converge): both kinematic
+#: drives and the open-loop replay.
+STUDY_MODES = ("kinematic", "kinematic-rigid", "replay")

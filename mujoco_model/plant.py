@@ -237,7 +237,6 @@ class Plant:
         self.system = system
         self.settings = settings or MujocoSettings()
         self.thresholds = thresholds or ModeThresholds()
-        self.pads = pads
         self.model = build_model(system, self.settings, pads)
         self.data = mujoco.MjData(self.model)
         self.ix = Indices.of(self.model)

@@ -12,7 +12,8 @@ tests/benchmarks/bench_settings.py); an elliptic cone with impratio 100
 cuts sticking creep to ~2e-5 mm/s (10× less than impratio 10, at no cost per step);
 noslip iterations change nothing in this planar model (MuJoCo's 2D noslip block is
 degenerate when the out-of-plane friction direction has no DOF to act on), so they
-are off; a near-exact ε coupling (equality solref 2·dt, solimp 0.9999: 5e-8 rad);
+are off; a near-exact ε coupling (equality solref 2·dt, solimp 0.9999: 4e-9 rad at the default
+step, 5e-8 at 1e-4 s);
 the Euler integrator, with which a force on one of two coupled joints keeps the
 coupling error smallest (stack notes).
 """
