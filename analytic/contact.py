@@ -79,6 +79,13 @@ class Mode(enum.Enum):
 
 _SIGMA = {Mode.STICK: 0.0, Mode.SLIDE_POS: 1.0, Mode.SLIDE_NEG: -1.0, Mode.NONE: 0.0}
 
+#: The contact modes in the order of their integer code (0 none, 1 stick, 2 slide−,
+#: 3 slide+): the one vocabulary MuJoCo's mode reading, the recordings and the report
+#: plots share (a code orders the modes from "no contact" through "held" to "sliding").
+MODE_NAMES: tuple[str, ...] = tuple(
+    m.value for m in (Mode.NONE, Mode.STICK, Mode.SLIDE_NEG, Mode.SLIDE_POS)
+)
+
 
 class ContactVelocity(NamedTuple):
     """Velocities of the coinciding points p_i^(o) (object) and p_i^(f) (finger).

@@ -1,10 +1,54 @@
-"""Control, paper §VI: the computed-torque PD law (50)."""
+"""Control, paper §VI: the computed-torque PD law (50).
+
+The law is written once, :func:`pd_acceleration`; it serves
+
+- :class:`PDDriver` — the θ-driven run of §VII (:func:`analytic.simulate.simulate`):
+  θ follows the error dynamics (51)/(52) and τ is (50) in the current hybrid mode;
+- :func:`pd_torque` — (50) for given 𝓜, 𝒞, 𝒩 (with an optional feed-forward θ̈_d);
+- :func:`pd_instant_torque` — (50) at a state in a hybrid mode, the torque a closed
+  loop applies (the same τ as the θ-driven run at that state).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 from analytic.dynamics import HandDynamics
+from analytic.hybrid import Driver, HybridMode, evaluate
+from analytic.state import DTHETA, THETA
+from analytic.system import System
+
+
+def gain_matrix(k) -> np.ndarray:
+    """K = k I for a scalar gain k, else the (2, 2) matrix k itself."""
+    return np.asarray(k, dtype=float) * (np.eye(2) if np.ndim(k) == 0 else 1.0)
+
+
+def pd_acceleration(theta, dtheta, theta_d, Kp, Kv, ddtheta_d=None):
+    """θ̈ = θ̈_d − K_v θ̇_e − K_p θ_e, the bracket of eq. (50), rad/s².
+
+    With θ_e = θ − θ_d and θ̇_d = 0 (the paper's set-point task), θ̇_e = θ̇ and this is
+    the error dynamics (51)/(52): θ̈_e + K_v θ̇_e + K_p θ_e = 0.  Arrays of states as
+    columns (2, n) work too.  ``ddtheta_d`` None means no feed-forward term at all
+    (not a zero one added).
+    """
+    damping = -Kv @ dtheta if ddtheta_d is None else ddtheta_d - Kv @ dtheta
+    return damping - Kp @ (theta - theta_d)
+
+
+class PDDriver(Driver):
+    """θ̈ from the error dynamics (51)/(52); τ by the PD law (50) of the current mode."""
+
+    def __init__(self, theta_d, kp, kv):
+        self.theta_d = np.asarray(theta_d, dtype=float)
+        self.Kp = gain_matrix(kp)
+        self.Kv = gain_matrix(kv)
+
+    def accelerations(self, t, y, dyn):
+        """θ̈ of (51)/(52); ``y`` is one state (6,) or states as columns (6, n)."""
+        y = np.asarray(y)
+        theta_d = self.theta_d.reshape((2,) + (1,) * (y.ndim - 1))
+        return pd_acceleration(y[THETA], y[DTHETA], theta_d, self.Kp, self.Kv)
 
 
 def pd_torque(dyn: HandDynamics, theta, dtheta, theta_d, kp, kv, ddtheta_d=(0.0, 0.0)):
@@ -21,8 +65,18 @@ def pd_torque(dyn: HandDynamics, theta, dtheta, theta_d, kp, kv, ddtheta_d=(0.0,
             in §VI means K_p, errata E7), or (2, 2) matrices.
         ddtheta_d: (2,) feed-forward acceleration, rad/s².
     """
-    th_e = np.asarray(theta, dtype=float) - np.asarray(theta_d, dtype=float)
-    th_e_dot = np.asarray(dtheta, dtype=float)
-    Kp = np.asarray(kp, dtype=float) * (np.eye(2) if np.ndim(kp) == 0 else 1.0)
-    Kv = np.asarray(kv, dtype=float) * (np.eye(2) if np.ndim(kv) == 0 else 1.0)
-    return dyn.torque(np.asarray(ddtheta_d, dtype=float) - Kv @ th_e_dot - Kp @ th_e)
+    ddtheta = pd_acceleration(
+        np.asarray(theta, dtype=float),
+        np.asarray(dtheta, dtype=float),
+        np.asarray(theta_d, dtype=float),
+        gain_matrix(kp),
+        gain_matrix(kv),
+        np.asarray(ddtheta_d, dtype=float),
+    )
+    return dyn.torque(ddtheta)
+
+
+def pd_instant_torque(system: System, driver: PDDriver, mode: HybridMode, t, y) -> np.ndarray:
+    """τ of (50) at the state ``y`` (6,) at time t in ``mode``, N m: the torque of the
+    θ-driven run there (𝓜, 𝒞, 𝒩 of the mode at y, θ̈ of (51)/(52))."""
+    return evaluate(system, driver, mode, t, y).tau

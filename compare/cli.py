@@ -11,8 +11,9 @@ import json
 import sys
 
 from analytic.errors import ParameterError
-from compare import io, scenario
-from compare.modes import MODES, STUDY_MODES
+from compare import io
+from compare.run import scenario
+from compare.run.modes import CONTROL_RATE, MODE_SOURCES, MODES, STUDY_MODES
 
 
 def _cmd_list(args) -> int:
@@ -52,7 +53,7 @@ def _fmt(values, digits: int) -> str:
 
 
 def _cmd_evaluate(args) -> int:
-    from compare.evaluate import evaluate
+    from compare.analyse.evaluate import evaluate
 
     scn = scenario.load(args.scenario)
     result = evaluate(scn)
@@ -84,7 +85,7 @@ def _cmd_evaluate(args) -> int:
 def _cmd_simulate(args) -> int:
     from analytic.errors import TwofingerError
     from analytic.simulate import SimOptions
-    from compare.runs import run_analytic
+    from compare.run.analytic_run import run_analytic
 
     scn = scenario.load(args.scenario)
     if args.variant:
@@ -116,7 +117,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from compare.reproduction import reproduce
+    from compare.output.reproduction import reproduce
 
     print(f"running the paper's scenarios, writing to {args.out}/ ...", flush=True)
     path = reproduce(args.out)
@@ -138,7 +139,7 @@ def _cmd_export(args) -> int:
 
 def _cmd_compare(args) -> int:
     from analytic.errors import TwofingerError
-    from compare.comparison import compare
+    from compare.analyse.comparison import compare
 
     scn = scenario.load(args.scenario)
     for out_path in (args.summary, args.rrd):
@@ -191,7 +192,7 @@ def _cmd_compare(args) -> int:
         io.write_json(args.summary, s)
         print(f"  summary written to {args.summary}")
     if args.rrd:
-        from compare.recording import write_recording
+        from compare.output.recording import write_recording
 
         write_recording(args.rrd, scn, args.mode, out["analytic"], out["mujoco"], s)
         print(
@@ -227,8 +228,8 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_baseline(args) -> int:
-    from compare import baseline
-    from compare.comparison import compare
+    from compare.analyse import baseline
+    from compare.analyse.comparison import compare
 
     names = args.scenarios or scenario.builtin_names()
     for name in names:
@@ -296,7 +297,7 @@ def _cmd_view(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from compare.report import write_reports
+    from compare.output.report import write_reports
 
     print(f"running every built-in scenario in every mode, writing {args.out}/ ...", flush=True)
     print(f"  wrote {write_reports(args.out)}")
@@ -304,8 +305,8 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_converge(args) -> int:
-    from compare.converge import study
-    from compare.report import write_converge
+    from compare.analyse.converge import study
+    from compare.output.report import write_converge
 
     scn = scenario.load(args.scenario)
     modes = tuple(args.mode or STUDY_MODES)
@@ -400,13 +401,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--control-rate",
         type=float,
-        default=1000.0,
-        help="closed-loop: PD law rate, Hz (default 1000)",
+        default=CONTROL_RATE,
+        help=f"closed-loop: PD law rate, Hz (default {CONTROL_RATE:g})",
     )
     s.add_argument(
         "--mode-source",
-        choices=["analytic", "mujoco"],
-        default="analytic",
+        choices=MODE_SOURCES,
+        default=MODE_SOURCES[0],
         help="closed-loop: contact mode for 𝓜, 𝒞, 𝒩 from the analytic "
         "prediction or from MuJoCo's contacts",
     )
@@ -425,7 +426,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_view)
     s = sub.add_parser(
         "baseline",
-        help="regenerate or check the agreement baselines (tests/baselines/)",
+        help="regenerate or check the agreement baselines (compare/baselines/)",
         description="Agreement baselines: per built-in scenario × comparison mode, the "
         "summary metrics, labels and golden series with their tolerance bands. 'update' "
         "reruns them on purpose (with the probe ensemble that sets the MuJoCo bands) and "
@@ -440,7 +441,9 @@ def build_parser() -> argparse.ArgumentParser:
         choices=MODES,
         help="only this comparison mode (repeatable; default: all)",
     )
-    s.add_argument("--dir", help="baseline folder (default: the source tree's tests/baselines)")
+    s.add_argument(
+        "--dir", help="baseline folder (default: compare/baselines, shipped with the package)"
+    )
     s.add_argument(
         "--rrd-dir",
         default="agreement-failures",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -62,23 +63,37 @@ def check_writable(path: str | os.PathLike, directory: bool = False) -> None:
     os.unlink(tmp)
 
 
-def write_atomic(path: str | os.PathLike, data: str | bytes) -> Path:
-    """Write ``data`` to ``path`` via a temporary file and a rename: never half-written."""
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike):
+    """A temporary path beside ``path`` to write to; renamed onto ``path`` when the
+    block ends without an error, removed when it raises: never a half-written file.
+
+    For writers that take a path (a Rerun recording stream); :func:`write_atomic` for
+    data in memory."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    mode = "wb" if isinstance(data, bytes) else "w"
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
     try:
-        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
+        yield tmp
         _public(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    return path
+
+
+def write_atomic(path: str | os.PathLike, data: str | bytes) -> Path:
+    """Write ``data`` to ``path`` via a temporary file and a rename: never half-written."""
+    mode = "wb" if isinstance(data, bytes) else "w"
+    with (
+        atomic_path(path) as tmp,
+        open(tmp, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh,
+    ):
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    return Path(path)
 
 
 def write_parquet(path, columns: dict, metadata: dict) -> Path:

@@ -1,4 +1,8 @@
 """The MuJoCo model of the same hand, generated from the analytic parameter objects.
 
-Built in a later issue (MJCF via mujoco.MjSpec, ε coupling by equality constraints).
+``build`` writes the MJCF with ``mujoco.MjSpec`` from an :class:`analytic.System` and
+:class:`settings.MujocoSettings` (the ε coupling as joint equalities, contact sensors
+per link); ``plant`` steps it with the paper's state in and out and decodes the
+contact sensors into the paper's forces, slips and modes; ``polygon`` cuts concave
+objects into convex pieces.  mujoco_model/README.md derives the model step by step.
 """

@@ -241,17 +241,7 @@ def _add_object(spec, system: System, settings: MujocoSettings) -> None:
         g.rgba = rgba
 
 
-def build_spec(
-    system: System, settings: MujocoSettings | None = None, pads: bool = False
-) -> mujoco.MjSpec:
-    """The MjSpec of the hand and object of ``system`` (MJCF via ``spec.to_xml()``).
-
-    ``pads``: put each link's contact box on a normal-only pad (:func:`_add_link`), for
-    the compliant kinematic drive; the torque-driven comparisons use the plain model.
-    """
-    settings = settings or MujocoSettings()
-    hand = system.hand
-    spec = mujoco.MjSpec()
+def _set_options(spec, system: System, settings: MujocoSettings) -> None:
     spec.modelname = "twofinger"
     spec.compiler.degree = False  # radians everywhere (MuJoCo 4 defaults to degrees)
     opt = spec.option
@@ -262,53 +252,68 @@ def build_spec(
     opt.noslip_iterations = settings.noslip_iterations
     opt.gravity = [system.gravity[0], system.gravity[1], 0.0]
 
-    o = palm_joints(hand)
-    l_all, m_all = link_frames(hand, [0.0, 0.0])  # at θ = 0, i.e. qpos = 0
-    _visual(
-        spec.worldbody,
-        mujoco.mjtGeom.mjGEOM_BOX,
-        (0.5 * hand.palm_width, 0.004, 0.004),
-        pos=(0, 0.004, 0),
+
+def _finger_links(hand, i: int) -> tuple[_Link, _Link]:
+    """Finger i's (upper, lower) links at θ = 0, i.e. qpos = 0."""
+    l_all, m_all = link_frames(hand, [0.0, 0.0])
+    upper = {"length_link": hand.l_u, "mass": hand.m_u, "h": hand.h_u, "rho": hand.rho_u}
+    lower = {"length_link": hand.l_l, "mass": hand.m_l, "h": hand.h_l, "rho": hand.rho_l}
+    return tuple(
+        _Link(
+            name=LINK_GEOMS[i][k],
+            u=SIDE[i] * l_all[i, k],  # from the joint along the link
+            mhat=m_all[i, k],
+            length_contact=hand.contact_lengths[k],
+            **inertial,
+        )
+        for k, inertial in enumerate((upper, lower))
     )
-    lengths = hand.contact_lengths
-    for i in (0, 1):
-        s, f = SIDE[i], f"f{i + 1}"
-        u_up, u_lo = s * l_all[i, 0], s * l_all[i, 1]  # from the joint along the link
-        upper = spec.worldbody.add_body(name=f"{f}_upper", pos=[o[i, 0], o[i, 1], 0.0])
-        j = upper.add_joint(name=f"{f}_upper", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, s])
+
+
+def _add_finger(spec, system: System, settings: MujocoSettings, i: int, pads: bool) -> None:
+    """Finger i: body ``f{i}_upper`` at o_i and its child ``f{i}_lower`` at j_i(0)
+    (eq. (3)), each with a hinge about (0, 0, ±1) whose angle is θ_i resp. εθ_i, and
+    its link (:func:`_add_link`); then the finger's equalities and motor
+    (:func:`_add_drive`)."""
+    hand, f = system.hand, f"f{i + 1}"
+    parent, pos = spec.worldbody, palm_joints(hand)[i]
+    for part, link in zip(("upper", "lower"), _finger_links(hand, i), strict=True):
+        body = parent.add_body(name=f"{f}_{part}", pos=[pos[0], pos[1], 0.0])
+        j = body.add_joint(
+            name=f"{f}_{part}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, SIDE[i]]
+        )
         j.armature = settings.armature
-        geoms = LINK_GEOMS[i]
-        up = _Link(
-            geoms[0], u_up, m_all[i, 0], lengths[0], hand.l_u, hand.m_u, hand.h_u, hand.rho_u
-        )
-        _add_link(upper, up, system, settings, pads)
-        jp = hand.l_u * u_up
-        lower = upper.add_body(name=f"{f}_lower", pos=[jp[0], jp[1], 0.0])
-        j = lower.add_joint(name=f"{f}_lower", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, s])
-        j.armature = settings.armature
-        lo = _Link(
-            geoms[1], u_lo, m_all[i, 1], lengths[1], hand.l_l, hand.m_l, hand.h_l, hand.rho_l
-        )
-        _add_link(lower, lo, system, settings, pads)
-        eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=f"{f}_lower", name2=f"{f}_upper")
-        eq.name = f"{f}_coupling"
-        eq.data[0:5] = [0.0, hand.epsilon, 0.0, 0.0, 0.0]  # lower = ε · upper
-        eq.solref = list(settings.solref_coupling)
-        eq.solimp = list(settings.solimp_coupling)
-        act = spec.add_actuator(
-            name=f"{f}_motor", target=f"{f}_upper", trntype=mujoco.mjtTrn.mjTRN_JOINT
-        )
-        act.gear[0] = 1.0  # generalized force along θ_i: τ_i δθ_i is its virtual work
-        # Prescribed-finger mode (off unless switched on, mujoco_model.plant): a one-joint
-        # equality pins the upper joint to eq_data[0]; the contact solve then sees a rigid
-        # finger moving with its true velocity.
-        pin = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=f"{f}_upper")
-        pin.name = f"{f}_prescribe"
-        pin.data[0:5] = [0.0, 0.0, 0.0, 0.0, 0.0]
-        pin.solref = list(settings.solref_coupling)
-        pin.solimp = list(settings.solimp_coupling)
-        pin.active = False
-    _add_object(spec, system, settings)
+        _add_link(body, link, system, settings, pads)
+        parent, pos = body, hand.l_u * link.u  # the lower body sits at j_i
+    _add_drive(spec, hand, settings, f)
+
+
+def _add_drive(spec, hand, settings: MujocoSettings, f: str) -> None:
+    """Finger ``f``'s ε coupling, its motor on the upper joint, and its (inactive)
+    prescribed-finger pin."""
+    eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=f"{f}_lower", name2=f"{f}_upper")
+    eq.name = f"{f}_coupling"
+    eq.data[0:5] = [0.0, hand.epsilon, 0.0, 0.0, 0.0]  # lower = ε · upper
+    eq.solref = list(settings.solref_coupling)
+    eq.solimp = list(settings.solimp_coupling)
+    act = spec.add_actuator(
+        name=f"{f}_motor", target=f"{f}_upper", trntype=mujoco.mjtTrn.mjTRN_JOINT
+    )
+    act.gear[0] = 1.0  # generalized force along θ_i: τ_i δθ_i is its virtual work
+    # Prescribed-finger mode (off unless switched on, mujoco_model.plant): a one-joint
+    # equality pins the upper joint to eq_data[0]; the contact solve then sees a rigid
+    # finger moving with its true velocity.
+    pin = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=f"{f}_upper")
+    pin.name = f"{f}_prescribe"
+    pin.data[0:5] = [0.0, 0.0, 0.0, 0.0, 0.0]
+    pin.solref = list(settings.solref_coupling)
+    pin.solimp = list(settings.solimp_coupling)
+    pin.active = False
+
+
+def _add_sensors(spec, pads: bool) -> None:
+    """The two contact sensors of every link (:data:`SENSOR_NET`, :data:`SENSOR_NEAR`),
+    on the link's body, or its pad's with ``pads``."""
     for i in (0, 1):
         for link in ("upper", "lower"):
             for tag, prm in (("force", _NET), ("near", _NEAR)):
@@ -321,6 +326,29 @@ def build_spec(
                     refname="object",
                 )
                 sen.intprm[0:3] = list(prm)
+
+
+def build_spec(
+    system: System, settings: MujocoSettings | None = None, pads: bool = False
+) -> mujoco.MjSpec:
+    """The MjSpec of the hand and object of ``system`` (MJCF via ``spec.to_xml()``).
+
+    ``pads``: put each link's contact box on a normal-only pad (:func:`_add_link`), for
+    the compliant kinematic drive; the torque-driven comparisons use the plain model.
+    """
+    settings = settings or MujocoSettings()
+    spec = mujoco.MjSpec()
+    _set_options(spec, system, settings)
+    _visual(
+        spec.worldbody,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        (0.5 * system.hand.palm_width, 0.004, 0.004),
+        pos=(0, 0.004, 0),
+    )
+    for i in (0, 1):
+        _add_finger(spec, system, settings, i, pads)
+    _add_object(spec, system, settings)
+    _add_sensors(spec, pads)
     return spec
 
 

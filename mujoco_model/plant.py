@@ -14,7 +14,9 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from analytic.contact import MODE_NAMES
 from analytic.errors import TwofingerError
+from analytic.kinematics import link_axes
 from analytic.system import System
 from mujoco_model.build import (
     JOINTS,
@@ -189,7 +191,6 @@ class ContactReading:
         mode: "stick", "slide+", "slide-" or "none".
         cone_violation: max(0, |f_l| − μ f_m), N (the elliptic cone allows none).
         force_at_distance: normal force carried at positive distance, N.
-        signorini: f_m · dist, N m (0 for an ideal contact).
     """
 
     link: int | None
@@ -204,7 +205,6 @@ class ContactReading:
     mode: str
     cone_violation: float
     force_at_distance: float
-    signorini: float
 
 
 @dataclasses.dataclass(frozen=True)
@@ -446,8 +446,6 @@ class Plant:
 
         Returns ``{"offset": δc, "f_m": reached (2,), "target": f_m, "converged"}``.
         """
-        from scipy.optimize import brentq, least_squares
-
         m, d, ix = self.model, self.data, self.ix
         qx, qy = ix.qpos["object_x"], ix.qpos["object_y"]
         c0 = d.qpos[[qx, qy]].copy()
@@ -459,9 +457,7 @@ class Plant:
             d.qpos[[qx, qy]] = c0 + dual @ a
             prepare()
             mujoco.mj_forward(m, d)
-            return decode_contacts(
-                d.sensordata[None], self.state().theta[None], self.system, self.thresholds
-            )
+            return self._decode_now()
 
         r0 = reading(np.zeros(2))
         gap = np.where(np.isfinite(r0["dist"][0]), np.maximum(r0["dist"][0], 0.0), 0.0)
@@ -469,33 +465,8 @@ class Plant:
         def forces(a):
             return reading(a)["f_m"][0]
 
-        def mean(s):
-            return forces(gap + s).mean() - target.mean()
-
-        # Touching may already carry more than the target (MuJoCo's force at zero
-        # penetration is its impedance d times the rigid solve's): then no depth helps
-        # the mean, and the plane search starts at the gaps.
-        s0, hi = 0.0, 1e-6
-        if mean(0.0) < 0:
-            while hi < 1e-2 and mean(hi) < 0:
-                hi *= 4.0
-            if mean(hi) >= 0:
-                s0 = brentq(mean, 0.0, hi, xtol=1e-15)
-        a0 = gap + s0
-        # In units of that depth, so that the finite-difference steps (scipy's diff_step,
-        # relative to max(1, |z|)) are 1e-3 of it: pm on fixed faces, tens of nm on the
-        # pads — the force is smooth in penetration on that scale.
-        scale = max(float(np.max(a0)), 1e-12)
-        sol = least_squares(
-            lambda z: forces(z * scale) - target,
-            a0 / scale,
-            diff_step=1e-3,
-            xtol=1e-12,
-            ftol=1e-12,
-            gtol=1e-12,
-            max_nfev=60,
-        )
-        a = sol.x * scale
+        a0 = gap + _mean_depth(lambda s: forces(gap + s).mean() - target.mean())
+        a = _plane_depths(lambda x: forces(x) - target, a0)
         reached = forces(a)  # leaves the state at the solution, forwarded
         ok = bool(np.all(np.abs(reached - target) <= tol * np.maximum(1.0, np.abs(target))))
         return {"offset": dual @ a, "f_m": reached, "target": target, "converged": ok}
@@ -506,15 +477,19 @@ class Plant:
             self.data.eq_active[e] = 0
 
     # -------------------------------------------------------------------- contacts
+    def _decode_now(self) -> dict:
+        """:func:`decode_contacts` of the current sensors and state (one step)."""
+        return decode_contacts(
+            self.data.sensordata[None], self.state().theta[None], self.system, self.thresholds
+        )
+
     def contacts(self) -> list[ContactReading]:
         """Both fingers' contacts as MuJoCo solved them, from the contact sensors.
 
         After ``mj_step`` they describe the state *before* that step's integration
         (MuJoCo computes contacts and forces, then integrates).
         """
-        r = decode_contacts(
-            self.data.sensordata[None], self.state().theta[None], self.system, self.thresholds
-        )
+        r = self._decode_now()
         return [
             ContactReading(
                 None if r["link"][0, i] < 0 else int(r["link"][0, i]),
@@ -529,7 +504,6 @@ class Plant:
                 str(r["mode"][0, i]),
                 float(r["cone_violation"][0, i]),
                 float(r["force_at_distance"][0, i]),
-                float(r["signorini"][0, i]),
             )
             for i in (0, 1)
         ]
@@ -564,9 +538,48 @@ class Plant:
         return manifest(self.model, self.settings)
 
 
-def manifest(model: mujoco.MjModel, settings: MujocoSettings) -> dict:
-    """Options, per-geom contact parameters, equalities and versions of a compiled model."""
-    opt = model.opt
+def _mean_depth(mean) -> float:
+    """The common depth s (m) into both contacts at which ``mean(s)``, the mean normal
+    force's excess over the target, vanishes: scipy's brentq on a bracket grown from
+    1 µm (×4, up to 1 cm); 0 when no bracket is found.
+
+    Touching may already carry more than the target (MuJoCo's force at zero
+    penetration is its impedance d times the rigid solve's): then no depth helps the
+    mean, and the plane search starts at the gaps.
+    """
+    from scipy.optimize import brentq
+
+    s0, hi = 0.0, 1e-6
+    if mean(0.0) < 0:
+        while hi < 1e-2 and mean(hi) < 0:
+            hi *= 4.0
+        if mean(hi) >= 0:
+            s0 = brentq(mean, 0.0, hi, xtol=1e-15)
+    return s0
+
+
+def _plane_depths(residual, a0) -> np.ndarray:
+    """Depths a (2,) m into each contact with ``residual(a)`` (2,) N = 0, from ``a0``:
+    scipy's least_squares, in units of the depth, so that the finite-difference steps
+    (scipy's diff_step, relative to max(1, |z|)) are 1e-3 of it: pm on fixed faces,
+    tens of nm on the pads — the force is smooth in penetration on that scale."""
+    from scipy.optimize import least_squares
+
+    scale = max(float(np.max(a0)), 1e-12)
+    sol = least_squares(
+        lambda z: residual(z * scale),
+        a0 / scale,
+        diff_step=1e-3,
+        xtol=1e-12,
+        ftol=1e-12,
+        gtol=1e-12,
+        max_nfev=60,
+    )
+    return sol.x * scale
+
+
+def _contact_geoms(model: mujoco.MjModel) -> dict:
+    """Contact parameters of every named geom that collides."""
     geoms = {}
     for g in range(model.ngeom):
         name = model.geom(g).name
@@ -583,6 +596,29 @@ def manifest(model: mujoco.MjModel, settings: MujocoSettings) -> dict:
             "contype": int(model.geom_contype[g]),
             "conaffinity": int(model.geom_conaffinity[g]),
         }
+    return geoms
+
+
+def _options(opt) -> dict:
+    """The solver options of ``model.opt``."""
+    return {
+        "timestep": opt.timestep,
+        "integrator": mujoco.mjtIntegrator(opt.integrator).name,
+        "cone": mujoco.mjtCone(opt.cone).name,
+        "solver": mujoco.mjtSolver(opt.solver).name,
+        "impratio": opt.impratio,
+        "iterations": opt.iterations,
+        "tolerance": opt.tolerance,
+        "noslip_iterations": opt.noslip_iterations,
+        "noslip_tolerance": opt.noslip_tolerance,
+        "gravity": opt.gravity.tolist(),
+        "disableflags": int(opt.disableflags),
+        "enableflags": int(opt.enableflags),
+    }
+
+
+def manifest(model: mujoco.MjModel, settings: MujocoSettings) -> dict:
+    """Options, per-geom contact parameters, equalities and versions of a compiled model."""
     eqs = {
         model.eq(k).name: {
             "polycoef": model.eq_data[k][:5].tolist(),
@@ -594,24 +630,83 @@ def manifest(model: mujoco.MjModel, settings: MujocoSettings) -> dict:
     return {
         "mujoco_version": mujoco.__version__,
         "settings": dataclasses.asdict(settings),
-        "option": {
-            "timestep": opt.timestep,
-            "integrator": mujoco.mjtIntegrator(opt.integrator).name,
-            "cone": mujoco.mjtCone(opt.cone).name,
-            "solver": mujoco.mjtSolver(opt.solver).name,
-            "impratio": opt.impratio,
-            "iterations": opt.iterations,
-            "tolerance": opt.tolerance,
-            "noslip_iterations": opt.noslip_iterations,
-            "noslip_tolerance": opt.noslip_tolerance,
-            "gravity": opt.gravity.tolist(),
-            "disableflags": int(opt.disableflags),
-            "enableflags": int(opt.enableflags),
-        },
-        "geoms": geoms,
+        "option": _options(model.opt),
+        "geoms": _contact_geoms(model),
         "equalities": eqs,
         "armature": {n: float(model.dof_armature[model.joint(n).dofadr[0]]) for n in JOINTS[:4]},
     }
+
+
+def _link_readings(sensordata) -> dict:
+    """The contact sensors of every link, (T, finger, link) arrays: ``found``, ``dist``
+    (m, inf without contact), ``F`` (2,) the net force on the object in the world frame
+    (N) and ``FN`` its part along the nearest contact's normal, ``point`` (2,) their
+    force-weighted centroid (NaN without force), ``normal`` (2,) the nearest contact's
+    normal, ``v_rel`` (2,) its relative velocity (object w.r.t. link) in the world and
+    ``v_normal`` that along its normal (m/s; + separating)."""
+    S = np.asarray(sensordata, dtype=float).reshape(-1, 2, 2, SENSOR_BLOCK)
+    net, near = S[..., :7], S[..., 7:]
+    found = near[..., SENSOR_NEAR["found"]] > 0  # (T, finger, link)
+    n = near[..., SENSOR_NEAR["normal"]]
+    t1 = near[..., SENSOR_NEAR["tangent"]]
+    lv = near[..., SENSOR_NEAR["linvel"]]
+    F = net[..., SENSOR_NET["force"]][..., :2]  # world frame, on the object
+    # Relative velocity (object w.r.t. link) of the nearest contact, in the world.
+    t2 = np.stack(
+        [
+            n[..., 1] * t1[..., 2] - n[..., 2] * t1[..., 1],
+            n[..., 2] * t1[..., 0] - n[..., 0] * t1[..., 2],
+        ],
+        axis=-1,
+    )
+    return {
+        "found": found,
+        "dist": np.where(found, near[..., SENSOR_NEAR["dist"]], np.inf),
+        "F": F,
+        "FN": np.where(found, (F * n[..., :2]).sum(-1), 0.0),
+        "point": np.where(
+            (net[..., 0] > 0)[..., None], net[..., SENSOR_NET["pos"]][..., :2], np.nan
+        ),
+        "normal": n[..., :2],
+        "v_rel": lv[..., 0:1] * n[..., :2] + lv[..., 1:2] * t1[..., :2] + lv[..., 2:3] * t2,
+        "v_normal": lv[..., 0],
+    }
+
+
+def _finger_link(found, FN, dist) -> np.ndarray:
+    """(T, 2) True where the finger's link is the lower one: more normal force wins,
+    else the nearer one; a link without contact never."""
+    lower = (FN[..., 1] > FN[..., 0]) | ((FN[..., 1] == FN[..., 0]) & (dist[..., 1] < dist[..., 0]))
+    return (lower & found[..., 1]) | (~found[..., 0] & found[..., 1])
+
+
+def _in_link_frame(hand, theta, lower, F, v_rel):
+    """``f_l = F·l̂_i``, ``f_m = F·m̂_i`` and ``slip = v_rel·l̂_i`` (T, 2) in the paper's
+    frame of each finger's chosen link (``lower``: (T, 2) bool) at θ (T, 2) rad: the
+    link angle of eq. (1), its axes by eq. (2) (:func:`analytic.kinematics.link_axes`)."""
+    phi = hand.alpha + theta + lower * (hand.beta + hand.epsilon * theta)
+    lhat, mhat = (a.swapaxes(0, 1) for a in link_axes(phi.T))  # (T, finger, 2)
+    f_l = F[..., 0] * lhat[..., 0] + F[..., 1] * lhat[..., 1]
+    f_m = F[..., 0] * mhat[..., 0] + F[..., 1] * mhat[..., 1]
+    slip = v_rel[..., 0] * lhat[..., 0] + v_rel[..., 1] * lhat[..., 1]
+    return f_l, f_m, slip
+
+
+def _mode_codes(f_l, f_m, slip, F, normal, has, mu: float, thresholds: ModeThresholds):
+    """Mode codes (indices into ``MODE_NAMES``) of :class:`ModeThresholds`."""
+    # Cone saturation in MuJoCo's own frame (its normal; the tangent in the plane).
+    F_n = (F * normal).sum(-1)
+    F_t = np.abs(F[..., 0] * normal[..., 1] - F[..., 1] * normal[..., 0])
+    saturated = F_t >= (1.0 - thresholds.cone_margin) * mu * np.maximum(F_n, 0.0)
+    sliding = saturated | (np.abs(slip) > thresholds.stick_speed)
+    # slip > 0 is slide− (σ = −sign(slip)); at zero slip the friction on the object,
+    # which opposes the slip, gives the direction.
+    positive = np.where(slip != 0, slip > 0, f_l < 0)
+    return np.where(
+        ~(has & (f_m > thresholds.min_normal_force)),
+        0,
+        np.where(sliding, np.where(positive, 2, 3), 1),
+    )
 
 
 def decode_contacts(sensordata, theta, system: System, thresholds: ModeThresholds) -> dict:
@@ -627,62 +722,24 @@ def decode_contacts(sensordata, theta, system: System, thresholds: ModeThreshold
     ``normal_speed`` (the nearest contact's relative velocity along its normal, object
     w.r.t. link, m/s; + separating),
     ``dist`` (m), ``penetration``, ``mode`` (str), ``cone_violation``,
-    ``force_at_distance`` (the net normal force when the nearest point is apart),
-    ``signorini`` (net normal force × nearest distance); and (T, 2, 2) ``point`` (the
-    force-weighted centroid, or the nearest point), ``normal``.  The finger's link is
-    the one carrying more normal force (the nearer one when neither pushes).
+    ``force_at_distance`` (the net normal force when the nearest point is apart); and
+    (T, 2, 2) ``point`` (the force-weighted centroid, or the nearest point),
+    ``normal``.  The finger's link is the one carrying more normal force (the nearer
+    one when neither pushes).
     """
-    S = np.asarray(sensordata, dtype=float).reshape(-1, 2, 2, SENSOR_BLOCK)
-    net, near = S[..., :7], S[..., 7:]
-    found = near[..., SENSOR_NEAR["found"]] > 0  # (T, finger, link)
-    n = near[..., SENSOR_NEAR["normal"]]
-    t1 = near[..., SENSOR_NEAR["tangent"]]
-    lv = near[..., SENSOR_NEAR["linvel"]]
-    dist = np.where(found, near[..., SENSOR_NEAR["dist"]], np.inf)
-    F = net[..., SENSOR_NET["force"]][..., :2]  # world frame, on the object
-    FN = np.where(found, (F * n[..., :2]).sum(-1), 0.0)
-    # Relative velocity (object w.r.t. link) of the nearest contact, in the world.
-    t2 = np.stack(
-        [
-            n[..., 1] * t1[..., 2] - n[..., 2] * t1[..., 1],
-            n[..., 2] * t1[..., 0] - n[..., 0] * t1[..., 2],
-        ],
-        axis=-1,
-    )
-    v_rel = lv[..., 0:1] * n[..., :2] + lv[..., 1:2] * t1[..., :2] + lv[..., 2:3] * t2
-    point = np.where((net[..., 0] > 0)[..., None], net[..., SENSOR_NET["pos"]][..., :2], np.nan)
-    # The finger's link: more normal force wins, else the nearer one.
-    lower = (FN[..., 1] > FN[..., 0]) | ((FN[..., 1] == FN[..., 0]) & (dist[..., 1] < dist[..., 0]))
-    lower = (lower & found[..., 1]) | (~found[..., 0] & found[..., 1])
-    has = found.any(-1)
+    r = _link_readings(sensordata)
+    lower = _finger_link(r["found"], r["FN"], r["dist"])
+    has = r["found"].any(-1)
 
     def pick(a):
         sel = lower.reshape(lower.shape + (1,) * (a.ndim - 3))
         return np.where(sel, a[:, :, 1], a[:, :, 0])
 
-    v_normal = pick(lv[..., 0])  # along the nearest contact's normal, + separating
-    F, FN, v_rel, d_link = pick(F), pick(FN), pick(v_rel), pick(dist)
-    normal, point = pick(n[..., :2]), pick(point)
-    # The paper's link frames at θ (eq. (2)) for the chosen link.
-    hand, side = system.hand, np.array([1.0, -1.0])
-    phi = hand.alpha + theta + lower * (hand.beta + hand.epsilon * theta)
-    c, s_ = np.cos(phi), side * np.sin(phi)
-    f_l = -F[..., 0] * c - F[..., 1] * s_  # F · l̂, l̂ = (−cos φ, ∓sin φ)
-    f_m = F[..., 0] * s_ - F[..., 1] * c  # F · m̂, m̂ = (±sin φ, −cos φ)
-    slip = -v_rel[..., 0] * c - v_rel[..., 1] * s_
-    # Cone saturation in MuJoCo's own frame (its normal; the tangent in the plane).
-    F_n = (F * normal).sum(-1)
-    F_t = np.abs(F[..., 0] * normal[..., 1] - F[..., 1] * normal[..., 0])
-    saturated = F_t >= (1.0 - thresholds.cone_margin) * system.mu * np.maximum(F_n, 0.0)
-    sliding = saturated | (np.abs(slip) > thresholds.stick_speed)
-    # slip > 0 is slide− (σ = −sign(slip)); at zero slip the friction on the object,
-    # which opposes the slip, gives the direction.
-    positive = np.where(slip != 0, slip > 0, f_l < 0)
-    code = np.where(
-        ~(has & (f_m > thresholds.min_normal_force)),
-        0,
-        np.where(sliding, np.where(positive, 2, 3), 1),
+    F, FN, v_rel, d_link, normal, point = (
+        pick(r[k]) for k in ("F", "FN", "v_rel", "dist", "normal", "point")
     )
+    f_l, f_m, slip = _in_link_frame(system.hand, theta, lower, F, v_rel)
+    code = _mode_codes(f_l, f_m, slip, F, normal, has, system.mu, thresholds)
     zero = np.zeros_like(f_l)
     finite_d = np.where(np.isfinite(d_link), d_link, 0.0)
     return {
@@ -690,7 +747,7 @@ def decode_contacts(sensordata, theta, system: System, thresholds: ModeThreshold
         "f_l": np.where(has, f_l, zero),
         "f_m": np.where(has, f_m, zero),
         "slip": np.where(has, slip, zero),
-        "normal_speed": np.where(has, v_normal, zero),
+        "normal_speed": np.where(has, pick(r["v_normal"]), zero),
         "dist": np.where(has, d_link, np.inf),
         "penetration": np.where(has, np.maximum(0.0, -finite_d), zero),
         "point": np.where(has[..., None], point, np.nan),
@@ -698,12 +755,11 @@ def decode_contacts(sensordata, theta, system: System, thresholds: ModeThreshold
         "mode": _MODE_NAMES[code],
         "cone_violation": np.where(has, np.maximum(0.0, np.abs(f_l) - system.mu * f_m), zero),
         "force_at_distance": np.where(has & (finite_d > 0), FN, zero),
-        "signorini": np.where(has, FN * finite_d, zero),
     }
 
 
 #: Contact modes by code (σ = −sign(slip), §IV-A): 0 none, 1 stick, 2 slide−, 3 slide+.
-_MODE_NAMES = np.array(["none", "stick", "slide-", "slide+"])
+_MODE_NAMES = np.array(MODE_NAMES)
 
 
 def smooth_modes(modes, window: int = 11) -> np.ndarray:

@@ -1,5 +1,5 @@
 """Agreement regression: every built-in scenario × comparison mode against its committed
-baseline (``tests/baselines/``, regenerated on purpose by ``twofinger baseline update``).
+baseline (``compare/baselines/``, regenerated on purpose by ``twofinger baseline update``).
 
 A failure names each quantity that left its band, from what to what, and leaves the
 run's recording in ``agreement-failures/`` (or ``$TWOFINGER_FAILURE_DIR``)."""
@@ -11,9 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from compare import baseline, scenario
-from compare.comparison import compare
-from compare.mujoco_runs import MODES
+from compare.analyse import baseline
+from compare.analyse.comparison import compare
+from compare.run import scenario
+from compare.run.modes import MODES
 
 FAILURE_DIR = Path(
     os.environ.get(

@@ -9,8 +9,9 @@ import dataclasses
 
 import pytest
 
-from compare import baseline, scenario
-from compare.comparison import compare
+from compare.analyse import baseline
+from compare.analyse.comparison import compare
+from compare.run import scenario
 
 #: A perturbation must move its quantity by at least this many bands: flagged
 #: unmistakably, not by a hair.

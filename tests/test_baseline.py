@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from compare import baseline
+from compare.analyse import baseline
 
 
 def _doc(metrics=None, labels=None, series=None, t=(0.0, 0.02)):

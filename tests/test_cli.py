@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from compare import scenario
+from compare.run import scenario
 
 
 def run(*args, cwd=None):
@@ -250,7 +250,7 @@ def test_baseline_check_and_update_name_what_moved(tmp_path):
     """`twofinger baseline check` on a baseline whose value was edited fails, names the
     metric from what to what and leaves the run's recording; `baseline update` then
     prints the diff against it and rewrites it, after which `check` passes."""
-    from compare import baseline
+    from compare.analyse import baseline
 
     src = baseline.path_for(baseline.default_dir(), "paper-disk", "replay")
     doc = baseline.load(src)

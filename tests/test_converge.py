@@ -6,7 +6,8 @@ import json
 
 import pytest
 
-from compare import converge, scenario
+from compare.analyse import converge
+from compare.run import scenario
 
 
 @pytest.mark.slow

@@ -10,9 +10,10 @@ import sys
 import numpy as np
 import pytest
 
-from compare import io, scenario
-from compare.comparison import compare
-from compare.mujoco_runs import MODES
+from compare import io
+from compare.analyse.comparison import compare
+from compare.run import scenario
+from compare.run.modes import MODES
 
 
 def _without_timings(summary: dict) -> str:

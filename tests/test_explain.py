@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from compare import explain
+from compare.analyse import explain
 
 MU, STICK = 0.2, 1e-3
 T = np.round(np.arange(0.0, 0.1, 0.001), 6)

@@ -45,7 +45,7 @@ from analytic.simulate import (
     trajectory,
 )
 from analytic.system import Task
-from compare import scenario
+from compare.run import scenario
 from conftest import SYSTEMS
 
 SLIP_TOL = SimOptions().slip_tol

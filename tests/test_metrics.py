@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from compare import metrics
+from compare.analyse import metrics
 
 
 def test_summarize_known_answers():
@@ -62,7 +62,7 @@ def test_confusion_and_transitions():
 
 
 def test_divergence_of_a_run_with_itself_is_nil_and_a_known_shift_is_found():
-    from compare.comparison import divergence
+    from compare.analyse.comparison import divergence
 
     t = np.linspace(0.0, 1.0, 1001)
     a = {"t": t, "theta1": t, "theta2": -t, "psi": 0.1 * t, "cx": 0 * t, "cy": 0 * t}
@@ -101,7 +101,7 @@ def test_divergence_of_a_run_with_itself_is_nil_and_a_known_shift_is_found():
 
 
 def test_residuals_report_the_maxima_of_each_side():
-    from compare.comparison import residuals
+    from compare.analyse.comparison import residuals
 
     t = np.linspace(0, 1, 11)
     b = {

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from analytic import dynamics, ik
-from compare import scenario
+from compare.run import scenario
 from mujoco_model.build import build_model, build_spec, prism_samples, to_xml
 from mujoco_model.plant import Indices, finger_contacts, set_state
 from mujoco_model.settings import MujocoSettings

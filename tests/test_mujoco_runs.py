@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from compare import scenario
-from compare.modes import MODES
-from compare.mujoco_runs import run_mujoco
-from compare.runs import run_analytic
+from compare.run import scenario
+from compare.run.analytic_run import run_analytic
+from compare.run.modes import MODES
+from compare.run.mujoco_run import run_mujoco
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +56,7 @@ def test_local_one_step_error_is_small_where_the_open_loop_run_drifts(disk_ref):
     ~0.1 mm of the analytic state over one interval (measured 7.5e-5 rad, 26 µm),
     while the open-loop replay drifts by tens of mm: the replay's divergence is
     accumulated drift, not a per-interval mismatch."""
-    from compare.mujoco_runs import local_errors
+    from compare.run.mujoco_run import local_errors
 
     le = local_errors(disk_ref, 0.01)
     assert le["t"].size >= 90 and np.all(np.isfinite(le["psi"]))
@@ -72,7 +72,7 @@ def test_contact_point_and_torque_errors(disk_ref, mode):
     force) and of τ (only when MuJoCo is torque-driven).  In replay MuJoCo applies the
     analytic τ(t) itself, linearly interpolated to its steps: the τ error is the
     interpolation's, ≤ the largest jump across one 1 ms sample interval."""
-    from compare.comparison import divergence, error_series
+    from compare.analyse.comparison import divergence, error_series
 
     col, _plant, _start = run_mujoco(disk_ref, mode)
     a = disk_ref.columns
@@ -122,8 +122,8 @@ def test_the_pad_drive_holds_contact_where_the_rigid_drive_separates(disk_ref):
     they are within reach and slide they separate at a sizeable share of μ|v_t|
     (measured median v_n ≈ 0.2 μ|v_t|).  The thresholds are issue 10's acceptance
     numbers, not fits to the measurement."""
-    from compare.comparison import early_agreement
-    from compare.runs import event_records
+    from compare.analyse.comparison import early_agreement
+    from compare.run.analytic_run import event_records
 
     a, ev = disk_ref.columns, event_records(disk_ref.result)
     mu = disk_ref.scenario.system.mu

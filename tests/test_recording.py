@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from compare import scenario
-from compare.comparison import compare
-from compare.recording import write_recording
+from compare.analyse.comparison import compare
+from compare.output.recording import write_recording
+from compare.run import scenario
 
 
 @pytest.fixture(scope="module")
@@ -87,8 +87,8 @@ def test_force_arrows_obey_newton_on_the_analytic_object():
     forces on the object: with gravity they equal m v̇, v̇ by central differences of
     the recorded velocity (1 ms samples; their O(h²) error is ~1e-6 of the forces,
     bound 1e-4)."""
-    from compare.recording import _contact_forces
-    from compare.runs import run_analytic
+    from compare.output.recording import _contact_forces
+    from compare.run.analytic_run import run_analytic
 
     scn = scenario.load("paper-disk")
     cols = run_analytic(scn).columns

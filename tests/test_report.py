@@ -3,7 +3,8 @@ same code over every built-in scenario and mode."""
 
 from __future__ import annotations
 
-from compare import report, scenario
+from compare.output import report
+from compare.run import scenario
 
 
 def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):

@@ -7,7 +7,7 @@ import numpy as np
 
 from analytic.planning import plan
 from analytic.simulate import PDDriver, simulate, trajectory
-from compare import scenario
+from compare.run import scenario
 
 
 class _FailingDriver(PDDriver):

@@ -23,9 +23,10 @@ def main(argv=None) -> int:
     ap.add_argument("scenarios", nargs="*")
     ap.add_argument("--nominal", action="store_true", help="the nominal run only")
     args = ap.parse_args(argv)
-    from compare import baseline, scenario
-    from compare.comparison import compare
-    from compare.mujoco_runs import MODES
+    from compare.analyse import baseline
+    from compare.analyse.comparison import compare
+    from compare.run import scenario
+    from compare.run.modes import MODES
 
     total, alarms = 0, 0
     for name in args.scenarios or scenario.builtin_names():

@@ -26,9 +26,9 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     import mujoco
 
-    from compare import scenario
-    from compare.comparison import compare
-    from compare.recording import write_recording
+    from compare.analyse.comparison import compare
+    from compare.output.recording import write_recording
+    from compare.run import scenario
     from mujoco_model.plant import Plant
 
     t_imports = time.perf_counter() - t0
@@ -45,8 +45,8 @@ def main(argv=None) -> int:
     total = time.perf_counter() - t0
     # The MuJoCo part against a raw mj_step loop over the same number of steps,
     # alternated REPEATS times in this run (the machines are shared and noisy): medians.
-    from compare.mujoco_runs import run_mujoco
-    from compare.runs import run_analytic
+    from compare.run.analytic_run import run_analytic
+    from compare.run.mujoco_run import run_mujoco
 
     ref = run_analytic(scn)
     n = round(scn.task.duration / scn.mujoco.timestep)

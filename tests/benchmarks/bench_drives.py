@@ -1,9 +1,9 @@
 """Benchmark: ways of making MuJoCo's fingers follow the analytic θ(t) (the kinematic
 comparison), side by side on one scenario at its committed settings.
 
-Every drive starts pre-loaded (compare.mujoco_runs.preload: the object moved so that
+Every drive starts pre-loaded (compare.run.mujoco_run.preload: the object moved so that
 MuJoCo's first contact solve carries the analytic normal forces) and is measured
-before the first analytic event (compare.comparison.early_agreement) and, where the
+before the first analytic event (compare.analyse.comparison.early_agreement) and, where the
 analytic contact sticks afterwards, by MuJoCo's slip there:
 
 - ``pads`` — the ``kinematic`` mode: upper joints pinned, the link faces on
@@ -34,10 +34,10 @@ import mujoco
 import numpy as np
 
 from analytic.simulate import states_at
-from compare import scenario
-from compare.comparison import early_agreement, first_change
-from compare.mujoco_runs import _columns, preload, run_mujoco
-from compare.runs import event_records, run_analytic
+from compare.analyse.comparison import early_agreement, first_change
+from compare.run import scenario
+from compare.run.analytic_run import event_records, run_analytic
+from compare.run.mujoco_run import _columns, preload, run_mujoco
 from mujoco_model.plant import Plant
 
 README = Path(__file__).resolve().parents[2] / "mujoco_model" / "README.md"

@@ -17,7 +17,7 @@ import time
 import mujoco
 
 from analytic import ik
-from compare import scenario
+from compare.run import scenario
 from mujoco_model.plant import Plant
 
 

@@ -15,7 +15,7 @@ import time
 
 from analytic.errors import TwofingerError
 from analytic.planning import plan, run_task
-from compare import scenario
+from compare.run import scenario
 
 BUDGET_S = {"paper-disk": 0.2}
 

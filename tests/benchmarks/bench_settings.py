@@ -44,7 +44,7 @@ from scipy.optimize import brentq
 
 from analytic import dynamics, ik
 from analytic.contact import finger_jacobian
-from compare import scenario
+from compare.run import scenario
 from mujoco_model.build import build_model
 from mujoco_model.plant import Indices, finger_contacts, set_state
 

@@ -11,32 +11,15 @@ import time
 import numpy as np
 
 from analytic.errors import TwofingerError
-from compare import explain, io, metrics
-from compare.modes import DRIVES
-from compare.mujoco_runs import MujocoRunError, local_errors, run_mujoco
-from compare.runs import AnalyticRun, event_records, resolved_parameters, run_analytic
-from compare.scenario import Scenario
+from compare import io
+from compare.analyse import explain, metrics
+from compare.run.analytic_run import AnalyticRun, event_records, resolved_parameters, run_analytic
+from compare.run.modes import CONTROL_RATE, MODES
+from compare.run.mujoco_run import MujocoRunError, local_errors, run_mujoco
+from compare.run.scenario import Scenario
+from compare.schema import POSE, SIGNAL, SIGNALS
 from mujoco_model.plant import smooth_modes
 
-#: Divergence tolerances per signal, with their reason.  An onset is the first time the
-#: error exceeds the tolerance for at least ONSET_HOLD.
-TOLERANCES = {
-    # MuJoCo's pinned fingers track to ~5e-7 rad; the coupling's softness ~1e-6 rad.
-    "theta": (1e-4, "rad", "well above the prescribed-finger tracking (5e-7 rad)"),
-    # The object's orientation: the scale of the analytic run's own rotation (~0.3 rad).
-    "psi": (0.01, "rad", "1 % of a radian, ~3 % of the paper-disk rotation"),
-    # The object's position, relative to its size (disk radius 0.03 m → 0.3 mm).
-    "c": (0.01, "object sizes", "1 % of the object's size"),
-    # Normal forces are a few N: MuJoCo's soft contact and its rattle move them by more.
-    "f_m": (0.1, "N", "~3 % of the squeeze"),
-    "f_l": (0.1, "N", "~3 % of the squeeze"),
-    # Slip: the analytic sticking slip is 0; MuJoCo's static creep is 1.6e-5 mm/s.
-    "slip": (1e-3, "m/s", "the ModeThresholds stick speed"),
-    # Contact points, relative to the object's size, as c.
-    "p": (0.01, "object sizes", "1 % of the object's size, as c"),
-    # Joint torques (replay and closed loop): the paper-disk's τ(0) is 0.75 N m.
-    "tau": (0.01, "N m", "~1.3 % of the paper-disk's initial torque"),
-}
 ONSET_HOLD = 0.005  # s: shorter excursions are not an onset (sub-step rattle)
 #: Local one-step error: MuJoCo re-seeded from the analytic state every interval and
 #: driven by the analytic τ for one interval (model mismatch without accumulated drift).
@@ -44,35 +27,20 @@ LOCAL_INTERVAL = 0.01  # s
 
 
 def error_series(a: dict, b: dict, size: float) -> dict[str, np.ndarray]:
-    """Error series b − a of the compared signals.
-
-    ``p1``, ``p2``: contact-point distance / object size, NaN where MuJoCo's contact
-    carries no force (no point); ``tau1``, ``tau2`` only where MuJoCo's fingers are
-    torque-driven (not in the kinematic mode)."""
-    out = {
-        "theta1": b["theta1"] - a["theta1"],
-        "theta2": b["theta2"] - a["theta2"],
-        "psi": b["psi"] - a["psi"],
-        "c": np.hypot(b["cx"] - a["cx"], b["cy"] - a["cy"]) / size,
+    """Error series b − a of the compared signals (:data:`compare.schema.SIGNALS`):
+    ``tau1``, ``tau2`` only where MuJoCo's fingers are torque-driven (not in the
+    kinematic modes, whose MuJoCo torque columns are NaN)."""
+    torque_driven = all(
+        np.all(np.isfinite(b[col]))
+        for sig in SIGNALS
+        if sig.torque_driven_only
+        for col in sig.columns
+    )
+    return {
+        sig.name: sig.error(a, b, size)
+        for sig in SIGNALS
+        if torque_driven or not sig.torque_driven_only
     }
-    for n in (1, 2):
-        out[f"f{n}m"] = b[f"f{n}m"] - a[f"f{n}m"]
-        out[f"f{n}l"] = b[f"f{n}l"] - a[f"f{n}l"]
-        out[f"slip{n}"] = b[f"slip{n}"] - a[f"slip{n}"]
-    for n in (1, 2):
-        dp = np.hypot(b[f"p{n}x"] - a[f"p{n}x"], b[f"p{n}y"] - a[f"p{n}y"])
-        out[f"p{n}"] = dp / size
-    if all(np.all(np.isfinite(b[f"tau{n}"])) for n in (1, 2)):
-        for n in (1, 2):
-            out[f"tau{n}"] = b[f"tau{n}"] - a[f"tau{n}"]
-    return out
-
-
-def _tolerance(name: str) -> float:
-    """The TOLERANCES entry of a signal name (theta1 → theta, f2m → f_m, slip1 → slip)."""
-    if name.startswith("f") and name[1].isdigit():
-        return TOLERANCES["f_" + name[2]][0]
-    return TOLERANCES[name.rstrip("12")][0]
 
 
 def divergence(
@@ -89,7 +57,7 @@ def divergence(
     """Per-signal summaries, onsets attributed to the nearest preceding event of either
     model (the analytic ``a_events``, MuJoCo's mode transitions and its ``b_events``,
     e.g. a failure) and explained by a physical mechanism with its number
-    (:func:`compare.explain.explain`: ``mu``, MuJoCo's ``stick_speed`` and the analytic
+    (:func:`compare.analyse.explain.explain`: ``mu``, MuJoCo's ``stick_speed`` and the analytic
     ``dpsi_dmu`` — an array, or a function computing it, called only if ψ has an onset
     — feed it), and the mode alignment per contact."""
     t = np.asarray(a["t"])
@@ -108,7 +76,7 @@ def divergence(
     ]
     signals = {}
     for name, err in error_series(a, b, size).items():
-        tol = _tolerance(name)
+        tol = SIGNAL[name].tolerance
         ok = np.isfinite(err)  # a contact point exists only where MuJoCo's carries force
         if ok.sum() < 2:
             signals[name] = {"coverage": float(ok.mean()), "tolerance": tol, "onset": None}
@@ -276,7 +244,7 @@ def residuals(a: dict, b: dict) -> dict:
 def compare(
     scn: Scenario,
     mode: str,
-    control_rate: float = 1000.0,
+    control_rate: float = CONTROL_RATE,
     mode_source: str = "analytic",
     mujoco_side: Scenario | None = None,
 ) -> dict:
@@ -320,9 +288,7 @@ def compare(
         "parameters": resolved_parameters(scn),
         "analytic": {
             "events": event_records(ref.result),
-            "final": {
-                k: float(ref.columns[k][-1]) for k in ("theta1", "theta2", "cx", "cy", "psi")
-            },
+            "final": {k: float(ref.columns[k][-1]) for k in POSE},
         },
     }
     if mj is not None:
@@ -333,9 +299,9 @@ def compare(
             b_events.append({"t": failed_at, "kind": "mujoco-failure", "contact": None})
         b_modes = {k: smooth_modes(mj[f"mode{k}"]) for k in (1, 2)}
         summary["mujoco"] = {
-            "final": {k: float(mj[k][-1]) for k in ("theta1", "theta2", "cx", "cy", "psi")},
+            "final": {k: float(mj[k][-1]) for k in POSE},
             "manifest": plant.manifest(),
-            "drive": DRIVES.get(mode),
+            "drive": MODES[mode].drive,
             "start": start,
         }
         if mujoco_side is not None:

@@ -18,32 +18,35 @@ import matplotlib.ticker
 import numpy as np
 
 from analytic.errors import TwofingerError
-from compare import io, plots, scenario
-from compare.comparison import TOLERANCES, compare
-from compare.mujoco_runs import MODES
+from compare import io, schema
+from compare.analyse.comparison import compare, error_series
+from compare.output import plots
+from compare.run import scenario
+from compare.run.modes import MODES
+from compare.schema import MODE_CODE, MODE_NAMES, TOLERANCES
 
-ERROR_SIGNALS = ("theta1", "theta2", "psi", "cx", "cy")
+#: The divergence signals the errors figure draws (compare.schema.SIGNALS).
+ERROR_SIGNALS = ("theta1", "theta2", "psi", "c")
 
 
 def _save(fig, path: Path) -> None:
     io.write_png(path, fig, dpi=100)
 
 
-def _errors_figure(a: dict, b: dict, title: str):
+def _errors_figure(a: dict, b: dict, size: float, title: str):
+    """The state signals' errors as the comparison defines them (error_series)."""
     fig, ax = plt.subplots(figsize=(6.4, 3.2))
     t = a["t"]
+    err = error_series(a, b, size)
     for sig in ERROR_SIGNALS:
-        ax.plot(t, np.asarray(b[sig]) - np.asarray(a[sig]), label=f"Δ{sig}")
+        ax.plot(t, err[sig], label=f"Δ{sig} ({schema.unit(sig)})")
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("MuJoCo − analytic (rad, m)")
+    ax.set_ylabel("MuJoCo − analytic")
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=3)
     fig.tight_layout()
     return fig
-
-
-MODE_LEVELS = ("none", "stick", "slide-", "slide+")
 
 
 def _modes_figure(a: dict, b: dict, title: str):
@@ -52,7 +55,6 @@ def _modes_figure(a: dict, b: dict, title: str):
     from mujoco_model.plant import smooth_modes
 
     fig, axes = plt.subplots(2, 1, figsize=(6.4, 3.6), sharex=True)
-    level = {m: k for k, m in enumerate(MODE_LEVELS)}
     for i, ax in enumerate(axes):
         n = i + 1
         for cols, label, style, smooth in (
@@ -60,9 +62,9 @@ def _modes_figure(a: dict, b: dict, title: str):
             (b, "MuJoCo", "--", True),
         ):
             modes = smooth_modes(cols[f"mode{n}"]) if smooth else cols[f"mode{n}"]
-            y = [level[str(m)] for m in modes]
+            y = [MODE_CODE[str(m)] for m in modes]
             ax.step(cols["t"], y, style, where="post", label=label, lw=1.2)
-        ax.set_yticks(range(len(MODE_LEVELS)), MODE_LEVELS)
+        ax.set_yticks(range(len(MODE_NAMES)), MODE_NAMES)
         ax.set_ylabel(f"contact {n}")
         ax.grid(alpha=0.3)
     axes[0].set_title(title)
@@ -93,7 +95,8 @@ def _overview_row(name: str, mode: str, s: dict) -> str:
     return f"| [{name}]({name}.md) | {mode} | {status} | {onsets} | {' | '.join(goals)} |"
 
 
-def _section(name: str, mode: str, out: dict, outdir: Path) -> list[str]:
+def _section(name: str, mode: str, out: dict, outdir: Path, size: float) -> list[str]:
+    """A comparison's section of its scenario's page; ``size``: the object's (m)."""
     s = out["summary"]
     tag = f"{name}-{mode}"
     lines = [f"### {mode}", ""]
@@ -143,7 +146,7 @@ def _section(name: str, mode: str, out: dict, outdir: Path) -> list[str]:
     )
     _save(fig, outdir / f"{tag}_series.png")
     _save(
-        _errors_figure(out["analytic"], out["mujoco"], f"{name} {mode}: errors"),
+        _errors_figure(out["analytic"], out["mujoco"], size, f"{name} {mode}: errors"),
         outdir / f"{tag}_errors.png",
     )
     _save(
@@ -201,7 +204,7 @@ def _section(name: str, mode: str, out: dict, outdir: Path) -> list[str]:
 
 def write_reports(outdir: str | Path = "reports") -> Path:
     """Run every built-in scenario in every comparison mode; write the pages."""
-    from compare.reproduction import reproduce
+    from compare.output.reproduction import reproduce
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -248,7 +251,7 @@ def write_reports(outdir: str | Path = "reports") -> Path:
                 page += [f"### {mode}", "", f"Infeasible start: {err}", ""]
                 overview.append(f"| [{name}]({name}.md) | {mode} | infeasible start | — | — | — |")
                 continue
-            page += _section(name, mode, out, outdir)
+            page += _section(name, mode, out, outdir, scn.system.obj.size)
             overview.append(_overview_row(name, mode, out["summary"]))
         io.write_atomic(outdir / f"{name}.md", "\n".join(page) + "\n")
         index.append(f"- [{name}]({name}.md): {scn.description}")

@@ -17,7 +17,7 @@ from analytic.errors import ParameterError
 from analytic.system import Task
 from mujoco_model.settings import MujocoSettings
 
-SCENARIO_DIR = Path(__file__).parent / "scenarios"
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
 _SHAPES = {"disk": Disk, "ellipse": Ellipse, "polygon": Polygon}
 

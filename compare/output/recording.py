@@ -7,7 +7,7 @@ Entity layout (the y axis is flipped for Rerun's y-down 2D views):
   of c, at 50 frames/s; ``/scene`` overlays both.
 - ``/analytic/series/*``, ``/mujoco/series/*``: the compared signals (θ, ψ, c,
   contact forces, slips, τ); ``/diff/*``: their errors as the summary computes them
-  (:func:`compare.comparison.error_series`: MuJoCo − analytic; c and the contact
+  (:func:`compare.analyse.comparison.error_series`: MuJoCo − analytic; c and the contact
   points as distances in object sizes, NaN where MuJoCo's contact has no point).
 - ``/analytic/modes/contact{1,2}``, ``/mujoco/modes/contact{1,2}``: mode codes
   (0 none, 1 stick, 2 slide−, 3 slide+) as a timeline.
@@ -28,8 +28,6 @@ blueprint is saved in the file, so opening it shows the divergence layout.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -39,10 +37,10 @@ import rerun.blueprint as rrb
 from analytic.geometry import rotation
 from analytic.kinematics import SIDE, finger_joint, link_frames, palm_joints
 from compare import io
-from compare.comparison import error_series
+from compare.analyse.comparison import error_series
+from compare.schema import MODE_CODE
 
 SERIES = ("theta1", "theta2", "psi", "cx", "cy", "f1m", "f2m", "f1l", "f2l", "slip1", "slip2")
-MODE_CODE = {"none": 0, "stick": 1, "slide-": 2, "slide+": 3}
 FRAME_RATE = 50.0  # Hz, 2D scene
 FORCE_SCALE = 0.02  # m of arrow per N of contact force, 2D scene
 RESIDUALS = {
@@ -135,22 +133,13 @@ def write_recording(
     path, scn, mode: str, analytic: dict, mujoco: dict | None, summary: dict
 ) -> Path:
     """Write the comparison's ``.rrd`` atomically (a temporary file, then a rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with io.atomic_path(path) as tmp:
         rec = rr.RecordingStream("twofinger", recording_id=f"{scn.name}-{mode}")
         rec.save(tmp, default_blueprint=blueprint())
         _write(rec, scn, mode, analytic, mujoco, summary)
         rec.flush()
         rec.disconnect()
-        io._public(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return Path(path)
 
 
 def _write(rec, scn, mode, analytic, mujoco, summary) -> None:

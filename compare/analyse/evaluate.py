@@ -20,7 +20,7 @@ from analytic.errors import TwofingerError
 from analytic.geometry import check_validity
 from analytic.hybrid import MODE_PAIRS
 from analytic.params import describe
-from compare.scenario import Scenario
+from compare.run.scenario import Scenario
 
 
 def _pose(system, c, psi):

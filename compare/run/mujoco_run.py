@@ -17,12 +17,16 @@ the analytic table (``analytic.simulate.trajectory``).
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable
+
 import numpy as np
 
 from analytic.simulate import state_at, states_at
-from compare.modes import MODES
-from compare.runs import AnalyticRun
-from compare.scenario import Scenario
+from compare.run import modes
+from compare.run.analytic_run import AnalyticRun
+from compare.run.modes import CONTROL_RATE, MODE_SOURCES
+from compare.run.scenario import Scenario
 from mujoco_model.plant import Plant, PlantError
 
 
@@ -39,9 +43,41 @@ class MujocoRunError(PlantError):
         self.columns, self.plant = columns, plant
 
 
-#: Closed-loop control rate (Hz) and where its contact mode comes from.
-CONTROL_RATE = 1000.0
-MODE_SOURCES = ("analytic", "mujoco")
+#: The MuJoCo drive of each comparison mode (:data:`compare.run.modes.MODES`), by name:
+#: ``fn(run: Drive) -> (first, step_all)`` — ``first()`` sets the first step's drive on
+#: the plant (for the pre-loaded start), ``step_all()`` steps the whole run and returns
+#: the plant record.
+DRIVERS: dict[str, Callable] = {}
+
+
+def drive(*names: str) -> Callable:
+    """Register a function as the MuJoCo drive of the comparison modes ``names``."""
+
+    def register(fn: Callable) -> Callable:
+        for name in names:
+            DRIVERS[name] = fn
+        return fn
+
+    return register
+
+
+@dataclasses.dataclass(frozen=True)
+class Drive:
+    """What a drive needs: the analytic run, the plant, the number of MuJoCo steps, the
+    closed loop's rate (Hz) and mode source, the steps' start times ``tk`` (s) and the
+    analytic τ(t) at them (``ctrl``, (nstep, 2), N m)."""
+
+    ref: AnalyticRun
+    plant: Plant
+    nstep: int
+    rate: float
+    mode_source: str
+    tk: np.ndarray
+    ctrl: np.ndarray
+
+    def torque0(self) -> None:
+        """The first step's torque: the PD law on the analytic start is the analytic τ(0)."""
+        self.plant.data.ctrl[:] = self.ctrl[0]
 
 
 def _columns(plant: Plant, out: dict, t_grid: np.ndarray, epsilon: float) -> dict:
@@ -152,10 +188,9 @@ def run_mujoco(
     """
     if mode_source not in MODE_SOURCES:
         raise ValueError(f"mode_source must be one of {', '.join(MODE_SOURCES)}")
-    if mode not in MODES:
-        raise ValueError(f"comparison mode must be one of {', '.join(MODES)}, got {mode!r}")
+    spec = modes.get(mode)
     res, side = ref.result, side or ref.scenario
-    plant = Plant(side.system, side.mujoco, pads=mode == "kinematic")
+    plant = Plant(side.system, side.mujoco, pads=spec.pads)
     y0 = res.y[0]
     plant.set_state(
         y0[:2],
@@ -210,26 +245,38 @@ def preload(ref: AnalyticRun, plant: Plant, first) -> dict:
 
 
 def _drive(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_source):
-    """(first, run): ``first()`` sets the first step's drive on the plant (for the
-    pre-loaded start); ``run()`` steps the whole run and returns the plant record."""
+    """(first, step_all) of ``mode``'s registered drive (:data:`DRIVERS`)."""
     res, dt = ref.result, plant.model.opt.timestep
-    t_end = float(res.t[-1])
     tk = float(res.t[0]) + dt * np.arange(nstep)
     ts = np.asarray(ref.columns["t"])
     # τ(t) from the analytic table (1 kHz plus every event time), linearly interpolated
     # to the MuJoCo steps: a jump at an event is spread over the preceding sample
     # interval (≤ 1 ms).
     ctrl = np.stack([np.interp(tk, ts, ref.columns[f"tau{n}"]) for n in (1, 2)], axis=1)
+    return DRIVERS[mode](Drive(ref, plant, nstep, rate, mode_source, tk, ctrl))
 
-    def torque0():
-        plant.data.ctrl[:] = ctrl[0]  # the PD law on the analytic start is the analytic τ(0)
 
-    if mode == "replay":
-        return torque0, lambda: plant.run(ctrl)
-    if mode == "closed-loop":
-        return torque0, lambda: _closed_loop(ref, plant, nstep, rate, mode_source)
-    y = states_at(res, np.minimum(tk, t_end))
-    ddtheta = res.driver.accelerations(tk, y.T, None).T  # the θ-driven run's (51)/(52)
+@drive("replay")
+def _replay(run: Drive):
+    """The analytic τ(t), open loop."""
+    return run.torque0, lambda: run.plant.run(run.ctrl)
+
+
+@drive("closed-loop")
+def _closed(run: Drive):
+    """The PD law (50) on MuJoCo's state (:func:`_closed_loop`)."""
+    return run.torque0, lambda: _closed_loop(
+        run.ref, run.plant, run.nstep, run.rate, run.mode_source
+    )
+
+
+@drive("kinematic", "kinematic-rigid")
+def _prescribed(run: Drive):
+    """The upper joints pinned to the analytic θ(t), θ̇(t), θ̈(t) (pads or not: the plant
+    was built for the mode)."""
+    res, plant = run.ref.result, run.plant
+    y = states_at(res, np.minimum(run.tk, float(res.t[-1])))
+    ddtheta = res.driver.accelerations(run.tk, y.T, None).T  # the θ-driven run's (51)/(52)
     refs = (y[:, :2], y[:, 2:4], ddtheta)
     return lambda: plant.prescribe(*refs)(0), lambda: plant.run_prescribed(*refs)
 

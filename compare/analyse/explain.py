@@ -35,8 +35,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from compare.schema import MODE_NAMES
+
 #: Look this far back from an onset for its mechanism (s): five 1 kHz samples more
-#: than the onset's own hold (compare.comparison.ONSET_HOLD).
+#: than the onset's own hold (compare.analyse.comparison.ONSET_HOLD).
 LOOKBACK = 0.01
 #: A contact is lost when MuJoCo's carries no force in this share of the samples.
 LOST_SHARE = 0.2
@@ -142,8 +144,7 @@ def explain(
         if share >= MISMATCH_SHARE:
             sb = float(np.median(np.abs(np.asarray(b[f"slip{n}"], dtype=float)[w][both])))
             sa = float(np.median(np.abs(np.asarray(a[f"slip{n}"], dtype=float)[w][both])))
-            mode_a = max(set(ma[both].tolist()), key=ma[both].tolist().count)
-            mode_b = max(set(mb[both].tolist()), key=mb[both].tolist().count)
+            mode_a, mode_b = _most_common(ma[both]), _most_common(mb[both])
             return _finding(
                 "mode mismatch",
                 sb,
@@ -212,3 +213,10 @@ def psi_sensitivity(psi, psi_mu, dmu: float) -> np.ndarray:
     """∂ψ/∂μ (rad) by a forward difference of two analytic ψ series on one grid, the
     second at μ + ``dmu``; NaN where either is (after a run ends or a mode changes)."""
     return (np.asarray(psi_mu, dtype=float) - np.asarray(psi, dtype=float)) / dmu
+
+
+def _most_common(modes: np.ndarray) -> str:
+    """The most frequent contact mode; a tie goes to the first in MODE_NAMES order (not
+    to a set's order, which changes with the process's string-hash seed)."""
+    values = modes.tolist()
+    return max(MODE_NAMES, key=values.count)

@@ -12,8 +12,10 @@ import numpy as np
 
 from analytic.errors import TwofingerError
 from analytic.planning import gain_search
-from compare import io, plots, scenario
-from compare.runs import AnalyticRun, run_analytic
+from compare import io
+from compare.output import plots
+from compare.run import scenario
+from compare.run.analytic_run import AnalyticRun, run_analytic
 
 #: What the paper reports (§VII, Fig. 2–6): anchors, not tolerances.
 PAPER = {

@@ -1,6 +1,6 @@
 """Divergence metrics between two runs sampled on a common time grid.  Pure functions
 (numpy in, numbers out), each unit-tested on inputs with known answers
-(tests/test_metrics.py).
+(tests/compare/test_metrics.py).
 """
 
 from __future__ import annotations
@@ -9,7 +9,10 @@ import dataclasses
 
 import numpy as np
 
-MODES = ("stick", "slide+", "slide-", "none")
+from analytic.contact import Mode
+
+#: The contact modes, in the order a confusion matrix lists them (the enum's order).
+MODES = tuple(m.value for m in Mode)
 
 
 @dataclasses.dataclass(frozen=True)

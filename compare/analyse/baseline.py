@@ -1,6 +1,6 @@
 """Agreement baselines: what a comparison run measured, with reasoned tolerance bands.
 
-A baseline is one JSON file per scenario × comparison mode (``tests/baselines/``),
+A baseline is one JSON file per scenario × comparison mode (``compare/baselines/``),
 one metric per line so that a change reads as a text diff:
 
 - ``metrics``: numbers from the summary (errors per signal, onsets, mode agreement,
@@ -39,9 +39,9 @@ from pathlib import Path
 import numpy as np
 
 from compare import io
-from compare.comparison import compare
-from compare.scenario import Scenario, builtin_names
-from compare.scenario import load as load_scenario
+from compare.analyse.comparison import compare
+from compare.run.scenario import Scenario, builtin_names
+from compare.run.scenario import load as load_scenario
 
 FORMAT = "twofinger-baseline/1"
 #: The probe ensemble: the object's start c0 moved by PROBE_SHIFT × 10^j, j = 0…3 (m),
@@ -321,17 +321,14 @@ def build(scn: Scenario, mode: str) -> tuple[dict, dict]:
 
 
 def platform_member(name: str, mode: str, env: dict) -> tuple[dict, dict, dict]:
-    """:func:`extract` of the built-in scenario's run in a fresh process with ``env``
-    added (a platform variant)."""
-    code = f"from compare.baseline import _print_member; _print_member({name!r}, {mode!r})"
+    """:func:`member` of the built-in scenario in a fresh interpreter with ``env`` added
+    to its environment (a platform variant: the variables act when numpy and OpenBLAS
+    load, so they need a new process): ``python -m compare.analyse.baseline NAME MODE``.
+    """
+    cmd = [sys.executable, "-m", __name__, name, mode]
     with tempfile.TemporaryDirectory() as cwd:  # MuJoCo may write MUJOCO_LOG.TXT there
         proc = subprocess.run(
-            [sys.executable, "-c", code],
-            env={**os.environ, **env},
-            cwd=cwd,
-            capture_output=True,
-            text=True,
-            check=False,
+            cmd, env={**os.environ, **env}, cwd=cwd, capture_output=True, text=True, check=False
         )
     if proc.returncode != 0:
         raise RuntimeError(f"platform variant {env} of {name} / {mode} failed:\n{proc.stderr}")
@@ -340,10 +337,12 @@ def platform_member(name: str, mode: str, env: dict) -> tuple[dict, dict, dict]:
     return {k: tuple(v) for k, v in m.items()}, lab, series
 
 
-def _print_member(name: str, mode: str) -> None:
+def member(name: str, mode: str) -> list:
+    """:func:`extract` of a built-in scenario's run, as the JSON-safe lists a baseline
+    stores (NaN as None) — what :func:`platform_member` gets back from its process."""
     out = compare(load_scenario(name), mode)
     m, lab, ser = extract(out["summary"], out["analytic"], out["mujoco"])
-    print(json.dumps(_nan_to_null(io.to_jsonable([m, lab, ser]))))
+    return json.loads(json.dumps(_nan_to_null(io.to_jsonable([m, lab, ser]))))
 
 
 def _band(value, others, tier: str) -> float | None:
@@ -459,7 +458,7 @@ def report(
 
 def keep_recording(directory, scn: Scenario, mode: str, out: dict) -> Path:
     """Write the ``.rrd`` of a run that left its baseline, for a person to open."""
-    from compare.recording import write_recording
+    from compare.output.recording import write_recording
 
     path = Path(directory) / f"{scn.name}--{mode}.rrd"
     return write_recording(path, scn, mode, out["analytic"], out["mujoco"], out["summary"])
@@ -467,8 +466,8 @@ def keep_recording(directory, scn: Scenario, mode: str, out: dict) -> Path:
 
 # ---------------------------------------------------------------------------- files
 def default_dir() -> Path:
-    """The committed baselines: ``tests/baselines/`` of the source tree."""
-    return Path(__file__).resolve().parent.parent / "tests" / "baselines"
+    """The committed baselines: ``compare/baselines/``, shipped with the package."""
+    return Path(__file__).resolve().parent.parent / "baselines"
 
 
 def path_for(directory, scenario: str, mode: str) -> Path:
@@ -546,3 +545,7 @@ def load(path) -> dict:
 
 def write(doc: dict, path) -> Path:
     return io.write_atomic(path, dumps(doc))
+
+
+if __name__ == "__main__":  # platform_member's child process: one member as JSON
+    print(json.dumps(member(*sys.argv[1:3])))

@@ -6,7 +6,7 @@ settings varied one family at a time around the scenario's own: the timestep wit
 stiffest safe contact (solref time constant t_c = 2·dt, and — for the pad drive — the
 pad mass scaled with t_c, keeping the pad's mobility per unit t_c), t_c at the default
 step, impratio, the cone, solimp's impedance, and the pad mass.  For each: the errors
-before the first analytic event (:func:`compare.comparison.early_agreement`) and the
+before the first analytic event (:func:`compare.analyse.comparison.early_agreement`) and the
 MuJoCo wall time.  Then a least-squares fit of the contact's t_c and impedance (and the
 pad mass) to the analytic run (scipy.optimize.least_squares on log-parameters).
 
@@ -23,11 +23,11 @@ import time
 
 import numpy as np
 
-from compare.comparison import early_agreement, first_change
-from compare.modes import STUDY_MODES
-from compare.mujoco_runs import run_mujoco
-from compare.runs import AnalyticRun, event_records, run_analytic
-from compare.scenario import Scenario
+from compare.analyse.comparison import early_agreement, first_change
+from compare.run.analytic_run import AnalyticRun, event_records, run_analytic
+from compare.run.modes import STUDY_MODES
+from compare.run.mujoco_run import run_mujoco
+from compare.run.scenario import Scenario
 from mujoco_model.plant import ModeThresholds, PlantError
 
 #: The timestep family (s), each with t_c = 2·dt.

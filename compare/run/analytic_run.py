@@ -9,7 +9,7 @@ from analytic.params import describe
 from analytic.planning import run_task
 from analytic.simulate import SimOptions, SimResult, trajectory
 from compare import io
-from compare.scenario import Scenario
+from compare.run.scenario import Scenario
 
 
 @dataclasses.dataclass

@@ -1,0 +1,81 @@
+"""The comparison modes: how MuJoCo's fingers are driven against the analytic run.
+
+A registry in the manner of dm_control's suite: each mode is defined once here, and
+the CLI's choices, the report's sections, the baselines and the tests read
+:data:`MODES`.  Its MuJoCo drive is the function :func:`compare.run.mujoco_run.drive`
+registers under the same name (a test checks the two agree).  No heavy imports: the
+CLI lists the modes.
+
+To add a mode: an entry here and its drive in ``compare/run/mujoco_run.py``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+
+@dataclasses.dataclass(frozen=True)
+class ComparisonMode:
+    """One comparison mode.
+
+    Attributes:
+        name: as the CLI, the summaries and the baseline files spell it.
+        help: one line for ``--help`` and the report.
+        drive: what drives MuJoCo's fingers, for a mode that follows the analytic
+            θ(t) (recorded in the summary as ``mujoco.drive``); None for torque-driven.
+        pads: MuJoCo's contact faces on normal-only pads (``build_spec(pads=True)``).
+        study: run by the convergence study (``twofinger converge``) by default.
+    """
+
+    name: str
+    help: str
+    drive: str | None = None
+    pads: bool = False
+    study: bool = False
+
+    @property
+    def kinematic(self) -> bool:
+        """MuJoCo's fingers follow the analytic θ(t)."""
+        return self.drive is not None
+
+
+_REGISTRY = (
+    ComparisonMode(
+        "kinematic",
+        "MuJoCo's fingers follow the analytic θ(t), contact faces on normal-only pads",
+        drive="upper joints pinned to the analytic θ(t); each link's contact face on a "
+        "normal-only pad (mass MujocoSettings.pad_mass) put back on the face before every "
+        "step: MuJoCo's sliding contact may move it along the normal within a step",
+        pads=True,
+        study=True,
+    ),
+    ComparisonMode(
+        "kinematic-rigid",
+        "MuJoCo's fingers follow the analytic θ(t), contact faces fixed to the links",
+        drive="upper joints pinned to the analytic θ(t); contact faces fixed to the links",
+        study=True,
+    ),
+    ComparisonMode(
+        "replay",
+        "the analytic joint torques τ(t) applied open loop to MuJoCo",
+        study=True,
+    ),
+    ComparisonMode(
+        "closed-loop",
+        "the PD law (50) on MuJoCo's measured state at the control rate",
+    ),
+)
+#: The comparison modes by name, in the order the CLI and the report list them.
+MODES: dict[str, ComparisonMode] = {m.name: m for m in _REGISTRY}
+#: The modes the convergence study runs by default (compare.analyse.converge).
+STUDY_MODES = tuple(name for name, m in MODES.items() if m.study)
+#: Closed loop: the default control rate (Hz) and where its contact mode comes from.
+CONTROL_RATE = 1000.0
+MODE_SOURCES = ("analytic", "mujoco")
+
+
+def get(name: str) -> ComparisonMode:
+    """The mode called ``name``; ValueError naming the choices otherwise."""
+    if name not in MODES:
+        raise ValueError(f"comparison mode must be one of {', '.join(MODES)}, got {name!r}")
+    return MODES[name]

@@ -1,0 +1,237 @@
+"""What flows between the stages of a comparison, each signal defined once.
+
+- :data:`COLUMNS`: the columns of a trajectory table — the analytic run's
+  (:func:`analytic.simulate.trajectory`) and MuJoCo's on the same time grid
+  (:func:`compare.run.mujoco_run.run_mujoco`) — with unit, meaning and which model
+  has them.  ``{n}`` in a name stands for the contact (finger) number, 1 or 2.
+- :data:`SIGNALS`: the divergence signals (MuJoCo − analytic), their unit, the
+  tolerance an onset is measured against and its reason, and the error they are.
+- :data:`MODE_NAMES` / :data:`MODE_CODE`: the contact-mode vocabulary and its codes.
+- :class:`Summary` and its parts: the keys of a comparison summary (the JSON the CLI
+  writes, what the baselines, the report and the recording read).
+
+A test checks both models' tables and a real summary against this module.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, TypedDict
+
+import numpy as np
+
+from analytic.contact import MODE_NAMES
+
+#: The contact (finger) numbers a ``{n}`` in a column name stands for.
+CONTACTS = (1, 2)
+#: Contact-mode code (0 none, 1 stick, 2 slide−, 3 slide+), as recordings and plots show it.
+MODE_CODE = {name: code for code, name in enumerate(MODE_NAMES)}
+
+
+@dataclasses.dataclass(frozen=True)
+class Column:
+    """One column of a trajectory table (one row per sample)."""
+
+    name: str  # "{n}" for the contact number
+    unit: str
+    meaning: str
+    models: tuple[str, ...] = ("analytic", "mujoco")
+
+    def names(self) -> tuple[str, ...]:
+        """The concrete column names (one per contact for a per-contact column)."""
+        if "{n}" not in self.name:
+            return (self.name,)
+        return tuple(self.name.format(n=n) for n in CONTACTS)
+
+
+_A, _M = ("analytic",), ("mujoco",)
+COLUMNS = (
+    Column("t", "s", "sample time"),
+    Column("theta1", "rad", "finger 1 upper-joint angle θ₁"),
+    Column("theta2", "rad", "finger 2 upper-joint angle θ₂"),
+    Column("dtheta1", "rad/s", "θ̇₁"),
+    Column("dtheta2", "rad/s", "θ̇₂"),
+    Column("psi", "rad", "object orientation ψ"),
+    Column("dpsi", "rad/s", "ψ̇"),
+    Column("cx", "m", "object centre c, x"),
+    Column("cy", "m", "object centre c, y"),
+    Column("vx", "m/s", "object velocity, x"),
+    Column("vy", "m/s", "object velocity, y"),
+    Column("mode{n}", "-", "contact mode: none / stick / slide- / slide+"),
+    Column("link{n}", "-", "contacting link: upper / lower (MuJoCo: none without contact)"),
+    Column("vertex{n}", "-", "polygon vertex in contact, −1 for smooth shapes", _A),
+    Column("p{n}x", "m", "contact point, x"),
+    Column("p{n}y", "m", "contact point, y"),
+    Column("d{n}", "m", "contact point's distance along the link from its joint", _A),
+    Column("f{n}l", "N", "contact force on the object along the link, f_il"),
+    Column("f{n}m", "N", "contact force on the object along the link normal, f_im"),
+    Column("slip{n}", "m/s", "slip (v_o − v_f)·l̂ of the contact"),
+    Column("tau{n}", "N m", "joint torque (MuJoCo: the one applied from that state on)"),
+    Column("ddtheta{n}", "rad/s²", "θ̈", _A),
+    Column("ddpsi", "rad/s²", "ψ̈", _A),
+    Column("energy", "J", "hand and object energy", _A),
+    Column("work", "J", "work of the joint torques since the start", _A),
+    Column("dissipation", "J", "friction work dissipated since the start", _A),
+    Column("impact_loss", "J", "energy lost in impacts since the start", _A),
+    Column("energy_residual", "J", "work − ΔE − dissipation − impact loss", _A),
+    Column("normal_speed{n}", "m/s", "object's speed away from the link face", _M),
+    Column("pad{n}", "m", "pad excursion along the normal (only with pads)", _M),
+    Column("penetration{n}", "m", "contact penetration", _M),
+    Column("cone_violation{n}", "N", "|f_l| beyond μ f_m", _M),
+    Column("force_at_distance{n}", "N", "normal force carried at a positive distance", _M),
+    Column("coupling{n}", "rad", "q_lower − ε q_upper (the coupling law's residual)", _M),
+)
+COLUMN = {name: col for col in COLUMNS for name in col.names()}
+#: The pose a summary reports at a run's end.
+POSE = ("theta1", "theta2", "cx", "cy", "psi")
+
+
+def columns_of(model: str) -> tuple[str, ...]:
+    """The concrete column names ``model`` ("analytic" or "mujoco") tabulates."""
+    return tuple(name for col in COLUMNS if model in col.models for name in col.names())
+
+
+def unit(name: str) -> str:
+    """The unit of a column or of a divergence signal, by its concrete name."""
+    if name in SIGNAL:
+        return SIGNAL[name].unit
+    return COLUMN[name].unit
+
+
+# ------------------------------------------------------------------------- divergence
+@dataclasses.dataclass(frozen=True)
+class Tolerance:
+    """The error above which a kind of signal has diverged, in its unit, and why."""
+
+    value: float
+    unit: str
+    reason: str
+
+
+#: Divergence tolerances per kind of signal.  An onset is the first time the error
+#: exceeds its tolerance for at least compare.analyse.comparison.ONSET_HOLD.
+KINDS = {
+    # MuJoCo's pinned fingers track to ~5e-7 rad; the coupling's softness ~1e-6 rad.
+    "theta": Tolerance(1e-4, "rad", "well above the prescribed-finger tracking (5e-7 rad)"),
+    # The object's orientation: the scale of the analytic run's own rotation (~0.3 rad).
+    "psi": Tolerance(0.01, "rad", "1 % of a radian, ~3 % of the paper-disk rotation"),
+    # The object's position, relative to its size (disk radius 0.03 m → 0.3 mm).
+    "c": Tolerance(0.01, "object sizes", "1 % of the object's size"),
+    # Normal forces are a few N: MuJoCo's soft contact and its rattle move them by more.
+    "f_m": Tolerance(0.1, "N", "~3 % of the squeeze"),
+    "f_l": Tolerance(0.1, "N", "~3 % of the squeeze"),
+    # Slip: the analytic sticking slip is 0; MuJoCo's static creep is 1.6e-5 mm/s.
+    "slip": Tolerance(1e-3, "m/s", "the ModeThresholds stick speed"),
+    # Contact points, relative to the object's size, as c.
+    "p": Tolerance(0.01, "object sizes", "1 % of the object's size, as c"),
+    # Joint torques (replay and closed loop): the paper-disk's τ(0) is 0.75 N m.
+    "tau": Tolerance(0.01, "N m", "~1.3 % of the paper-disk's initial torque"),
+}
+#: The same as (value, unit, reason), as the summary and the report state them.
+TOLERANCES = {kind: (t.value, t.unit, t.reason) for kind, t in KINDS.items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class Signal:
+    """A divergence signal: MuJoCo's table ``b`` minus the analytic ``a`` in one column,
+    or — with two columns (x, y) — the distance |Δ(x, y)| in object sizes."""
+
+    name: str
+    kind: str  # a key of KINDS
+    columns: tuple[str, ...]
+    torque_driven_only: bool = False  # only where MuJoCo's fingers are torque-driven
+
+    @property
+    def tolerance(self) -> float:
+        return KINDS[self.kind].value
+
+    @property
+    def unit(self) -> str:
+        return KINDS[self.kind].unit
+
+    def error(self, a: dict, b: dict, size: float) -> np.ndarray:
+        """The error series; ``size``: the object's size (m)."""
+        if len(self.columns) == 1:
+            (x,) = self.columns
+            return b[x] - a[x]
+        x, y = self.columns
+        return np.hypot(b[x] - a[x], b[y] - a[y]) / size
+
+
+def _each(kind: str, name: str, *columns: str, **kw) -> tuple[Signal, ...]:
+    """A per-contact signal, once per contact."""
+    return tuple(
+        Signal(name.format(n=n), kind, tuple(c.format(n=n) for c in columns), **kw)
+        for n in CONTACTS
+    )
+
+
+#: The divergence signals, in the order summaries and baselines list them.
+SIGNALS = (
+    *_each("theta", "theta{n}", "theta{n}"),
+    Signal("psi", "psi", ("psi",)),
+    Signal("c", "c", ("cx", "cy")),
+    *(
+        sig
+        for n in CONTACTS
+        for sig in (
+            Signal(f"f{n}m", "f_m", (f"f{n}m",)),
+            Signal(f"f{n}l", "f_l", (f"f{n}l",)),
+            Signal(f"slip{n}", "slip", (f"slip{n}",)),
+        )
+    ),
+    *_each("p", "p{n}", "p{n}x", "p{n}y"),  # NaN where MuJoCo's contact has no force
+    *_each("tau", "tau{n}", "tau{n}", torque_driven_only=True),
+)
+SIGNAL = {sig.name: sig for sig in SIGNALS}
+
+
+# ---------------------------------------------------------------------------- summary
+class Status(TypedDict):
+    analytic: str  # "finished" or why the run stopped
+    analytic_message: str
+    mujoco: str  # "finished" or "failed"
+    mujoco_message: str
+    mujoco_failed_at: float | None  # s
+
+
+class SignalDivergence(TypedDict, total=False):
+    """One signal's divergence (``Summary["divergence"]["signals"][name]``); the
+    summary values (max, rms, integral, final, t_max) are in the signal's unit."""
+
+    max: float | None
+    rms: float | None
+    integral: float | None  # unit × s
+    final: float | None
+    t_max: float | None  # s
+    coverage: float  # share of samples where the error is defined
+    tolerance: float
+    onset: float | None  # s
+    cause: dict | None  # the event the onset follows: t, kind, contact, source
+    mechanism: dict | None  # compare.analyse.explain
+
+
+class Divergence(TypedDict):
+    signals: dict[str, SignalDivergence]
+    modes: dict[str, dict]  # contact1, contact2: agreement, confusion, transitions, creep
+    events: list[dict]  # both models' events, time-ordered, with their source
+
+
+class Summary(TypedDict, total=False):
+    """A comparison summary (:func:`compare.analyse.comparison.compare`); the keys
+    after ``analytic`` exist only when MuJoCo ran."""
+
+    scenario: str
+    mode: str  # a comparison mode, compare.run.modes
+    options: dict[str, Any]  # control_rate (Hz), mode_source
+    status: Status
+    parameters: dict[str, Any]  # resolved, with units (compare.run.analytic_run)
+    analytic: dict[str, Any]  # events, final (POSE)
+    mujoco: dict[str, Any]  # final (POSE), manifest, drive, start
+    divergence: Divergence
+    early: dict[str, Any]  # agreement before the first analytic event
+    goal: dict[str, Any]  # per model: c_error (m), psi_error (rad), None if failed
+    residuals: dict[str, Any]
+    local_error: dict[str, Any]
+    timings: dict[str, float]  # s
+    versions: dict[str, str]

@@ -1,0 +1,82 @@
+"""compare.schema is the one definition of the tables, the signals and the summary:
+both models' tables, a real summary and every consumer's selection follow it."""
+
+from __future__ import annotations
+
+import typing
+
+import numpy as np
+import pytest
+
+from compare import schema
+from compare.analyse import baseline, explain, metrics
+from compare.analyse.comparison import compare
+from compare.output import recording, report
+from compare.run import modes, scenario
+from compare.run.mujoco_run import DRIVERS
+
+
+@pytest.fixture(scope="module", params=["kinematic", "replay"])
+def out(request):
+    return compare(scenario.load("paper-disk"), request.param)
+
+
+def test_both_tables_have_exactly_the_schema_columns(out):
+    assert set(out["analytic"]) == set(schema.columns_of("analytic"))
+    expected = set(schema.columns_of("mujoco"))
+    if not modes.MODES[out["summary"]["mode"]].pads:  # pad excursions only with pads
+        expected -= set(schema.COLUMN["pad1"].names())
+    assert set(out["mujoco"]) == expected
+
+
+def test_the_summary_has_the_schema_keys_and_signals(out):
+    s = out["summary"]
+    assert set(s) <= set(typing.get_type_hints(schema.Summary))
+    assert set(s["status"]) == set(typing.get_type_hints(schema.Status))
+    assert set(s["divergence"]) == set(typing.get_type_hints(schema.Divergence))
+    torque = out["summary"]["mode"] == "replay"
+    expected = [g.name for g in schema.SIGNALS if torque or not g.torque_driven_only]
+    assert list(s["divergence"]["signals"]) == expected
+    keys = set(typing.get_type_hints(schema.SignalDivergence))
+    for name, d in s["divergence"]["signals"].items():
+        assert set(d) <= keys, name
+        assert d["tolerance"] == schema.SIGNAL[name].tolerance
+    assert set(s["mujoco"]["final"]) == set(schema.POSE)
+
+
+def test_every_selection_names_a_schema_column_or_signal():
+    columns = [
+        *recording.SERIES,
+        *recording.RESIDUALS["analytic"],
+        *recording.RESIDUALS["mujoco"],
+        *baseline.SERIES,
+        *baseline.MEAN_SERIES,
+        *schema.POSE,
+    ]
+    assert set(columns) <= set(schema.COLUMN), set(columns) - set(schema.COLUMN)
+    signals = [*report.ERROR_SIGNALS, *baseline.STATE_SIGNALS]
+    assert set(signals) <= set(schema.SIGNAL)
+    for sig in schema.SIGNALS:  # a signal is built from columns both models have
+        for col in sig.columns:
+            assert schema.COLUMN[col].models == ("analytic", "mujoco"), col
+    assert schema.unit("f1m") == "N" and schema.unit("c") == "object sizes"
+
+
+def test_one_registry_of_comparison_modes():
+    assert set(DRIVERS) == set(modes.MODES)
+    assert modes.STUDY_MODES == tuple(n for n, m in modes.MODES.items() if m.study)
+    assert [m.name for m in modes.MODES.values() if m.kinematic] == ["kinematic", "kinematic-rigid"]
+    with pytest.raises(ValueError, match="kinematic, kinematic-rigid, replay, closed-loop"):
+        modes.get("telepathic")
+
+
+def test_one_contact_mode_vocabulary():
+    assert set(metrics.MODES) == set(schema.MODE_NAMES)
+    assert [schema.MODE_CODE[m] for m in ("none", "stick", "slide-", "slide+")] == [0, 1, 2, 3]
+
+
+def test_the_most_common_mode_breaks_ties_in_vocabulary_order():
+    # A tie must not depend on a set's order (the string-hash seed of the process).
+    tie = np.array(["slide+", "stick", "slide+", "stick"])
+    assert explain._most_common(tie) == "stick"
+    assert explain._most_common(np.array(["slide-", "slide+", "slide+"])) == "slide+"
