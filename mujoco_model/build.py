@@ -216,7 +216,7 @@ def curve_chord_error(system: System, settings: MujocoSettings) -> float:
 
 def _add_object(spec, system: System, settings: MujocoSettings) -> None:
     body = spec.worldbody.add_body(name="object")
-    # The body is never rotated: slide axes live in its frame (stack notes).
+    # The body is never rotated: slide axes live in its frame (docs/mujoco-and-rerun.md).
     body.add_joint(name="object_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
     body.add_joint(name="object_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0])
     body.add_joint(name="object_rot", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])

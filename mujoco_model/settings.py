@@ -15,7 +15,7 @@ degenerate when the out-of-plane friction direction has no DOF to act on), so th
 are off; a near-exact ε coupling (equality solref 2·dt, solimp 0.9999: 4e-9 rad at the default
 step, 5e-8 at 1e-4 s);
 the Euler integrator, with which a force on one of two coupled joints keeps the
-coupling error smallest (stack notes).
+coupling error smallest (docs/mujoco-and-rerun.md).
 """
 
 from __future__ import annotations

@@ -142,14 +142,24 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
     m: dict[str, tuple] = {}
     lab: dict[str, str] = {}
     never = float(analytic["t"][-1]) + 1e-3  # an onset or failure that did not happen
+    for part in (_runs, _divergence, _modes, _early, _outcome):
+        part(summary, m, lab, never)
+    series = _decimate(analytic, mujoco)
+    return m, lab, series
 
-    def when(t):
-        return never if t is None else t
 
+# Each part adds its metrics ``m`` (name → (value, tier)) and labels ``lab`` in the
+# order the baseline file lists them; ``never`` stands for an onset that did not happen.
+def _when(t, never: float) -> float:
+    return never if t is None else t
+
+
+def _runs(summary: dict, m: dict, lab: dict, never: float) -> None:
+    """Both runs' status, final states and the analytic events."""
     st = summary["status"]
     lab["status.analytic"] = st["analytic"]
     lab["status.mujoco"] = st["mujoco"]
-    m["status.mujoco_failed_at"] = (when(st.get("mujoco_failed_at")), "onset")
+    m["status.mujoco_failed_at"] = (_when(st.get("mujoco_failed_at"), never), "onset")
     an = summary["analytic"]
     for k, v in an["final"].items():
         m[f"analytic.final.{k}"] = (v, "analytic")
@@ -161,20 +171,28 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
         m[f"analytic.events.{j}.t"] = (e["t"], "analytic")
     for k, v in summary.get("mujoco", {}).get("final", {}).items():
         m[f"mujoco.final.{k}"] = (v, "mujoco")
-    div = summary.get("divergence", {})
-    for sig, d in div.get("signals", {}).items():
+
+
+def _divergence(summary: dict, m: dict, lab: dict, never: float) -> None:
+    """Per signal: its summary values, onset, cause and mechanism."""
+    for sig, d in summary.get("divergence", {}).get("signals", {}).items():
         for key in ("max", "rms", "integral", "final"):
             if key != "final" or sig in STATE_SIGNALS:
                 m[f"divergence.{sig}.{key}"] = (d[key], "mujoco")
         if sig in ("p1", "p2"):  # the share of samples where MuJoCo's contact has a point
             m[f"divergence.{sig}.coverage"] = (d["coverage"], "mujoco")
-        m[f"divergence.{sig}.onset"] = (when(d["onset"]), "onset")
+        m[f"divergence.{sig}.onset"] = (_when(d["onset"], never), "onset")
         cause = d["cause"]
         lab[f"divergence.{sig}.cause"] = (
             "(none)" if cause is None else f"{cause['kind']} ({cause['source']})"
         )
         why = d.get("mechanism")
         lab[f"divergence.{sig}.mechanism"] = "(none)" if why is None else why["mechanism"]
+
+
+def _modes(summary: dict, m: dict, lab: dict, never: float) -> None:
+    """Mode alignment per contact and MuJoCo's transitions."""
+    div = summary.get("divergence", {})
     for c, d in div.get("modes", {}).items():
         m[f"modes.{c}.agreement"] = (d["agreement"], "mujoco")
         m[f"modes.{c}.mujoco_slip_while_analytic_sticks"] = (
@@ -190,8 +208,12 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
     lab["mujoco.transitions"] = (
         " ".join(f"{e['kind']}/{e['contact'] or '-'}" for e in mj_events) or "(none)"
     )
+
+
+def _early(summary: dict, m: dict, lab: dict, never: float) -> None:
+    """The agreement before the first analytic event, and the pre-loaded start."""
     early = summary.get("early", {})
-    if early.get("samples"):  # the agreement before the first analytic event
+    if early.get("samples"):
         for c in ("contact1", "contact2"):
             for key in ("no_force", "raw_mode_agreement", "max_f_m_over_analytic_peak"):
                 m[f"early.{c}.{key}"] = (early[c][key], "mujoco")
@@ -201,6 +223,10 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
     start = summary.get("mujoco", {}).get("start")
     if start is not None:
         lab["mujoco.start.converged"] = str(start["converged"])
+
+
+def _outcome(summary: dict, m: dict, lab: dict, never: float) -> None:
+    """Goal errors, physics residuals and the local one-step error."""
     for who, g in summary.get("goal", {}).items():
         for key in ("c_error", "psi_error"):
             m[f"goal.{who}.{key}"] = (None if g is None else g[key], _tier_of(who))
@@ -211,8 +237,6 @@ def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, d
     for key, v in summary.get("local_error", {}).items():
         if key not in ("interval_s", "seeds"):
             m[f"local_error.{key}"] = (v, "mujoco")
-    series = _decimate(analytic, mujoco)
-    return m, lab, series
 
 
 def _tier_of(who: str) -> str:

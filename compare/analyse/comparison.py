@@ -6,6 +6,7 @@ JSON-ready summary; I/O is left to the CLI.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 
 import numpy as np
@@ -61,14 +62,7 @@ def divergence(
     ``dpsi_dmu`` — an array, or a function computing it, called only if ψ has an onset
     — feed it), and the mode alignment per contact."""
     t = np.asarray(a["t"])
-    # An onset before any event has no event cause: its mechanism explains it (the
-    # start is not a cause).
-    events = [dict(e, source="analytic") for e in a_events]
-    for n in (1, 2):
-        for tt, fr, to in metrics.transitions(t, b_modes[n]):
-            events.append({"t": tt, "kind": f"{fr}→{to}", "contact": n, "source": "mujoco"})
-    events += [dict(e, source="mujoco") for e in b_events]
-    events.sort(key=lambda e: e["t"])
+    events = _events(t, a_events, b_modes, b_events)
     # Mechanisms come from the tables; of the events only the analytic run's and a
     # MuJoCo failure count (MuJoCo's own mode flicker is what they explain).
     mechanisms_of = [
@@ -76,49 +70,89 @@ def divergence(
     ]
     signals = {}
     for name, err in error_series(a, b, size).items():
-        tol = SIGNAL[name].tolerance
-        ok = np.isfinite(err)  # a contact point exists only where MuJoCo's carries force
-        if ok.sum() < 2:
-            signals[name] = {"coverage": float(ok.mean()), "tolerance": tol, "onset": None}
-            signals[name].update(dict.fromkeys(("max", "rms", "integral", "final", "t_max")))
-            signals[name]["cause"] = None
-            continue
-        s = metrics.summarize(t[ok], err[ok])
-        t_on = metrics.onset(t[ok], err[ok], tol, hold=ONSET_HOLD)
-        cause = metrics.attribute(t_on, events)
-        if name == "psi" and t_on is not None and callable(dpsi_dmu):
+        if name == "psi" and callable(dpsi_dmu) and _onset_of(t, name, err) is not None:
             dpsi_dmu = dpsi_dmu()  # an extra analytic run: only when ψ has an onset
         sens = dpsi_dmu if name == "psi" and not callable(dpsi_dmu) else None
-        why = (
-            explain.explain(name, t_on, a, b, mechanisms_of, mu, stick_speed, sens)
+        explain_at = (  # MuJoCo's table carries what the mechanisms read
+            functools.partial(
+                explain.explain,
+                name,
+                a=a,
+                b=b,
+                events=mechanisms_of,
+                mu=mu,
+                stick_speed=stick_speed,
+                dpsi_dmu=sens,
+            )
             if "normal_speed1" in b
             else None
         )
-        signals[name] = {
-            **dataclasses.asdict(s),
-            "coverage": float(ok.mean()),
-            "tolerance": tol,
-            "onset": t_on,
-            "cause": None
-            if cause is None
-            else {k: cause[k] for k in ("t", "kind", "contact", "source")},
-            "mechanism": why,
-        }
-    modes = {}
-    for n in (1, 2):
-        ta = metrics.transitions(t, a[f"mode{n}"])
-        tb = metrics.transitions(t, b_modes[n])
-        conf = metrics.confusion(a[f"mode{n}"], b_modes[n])
-        agree = sum(conf[m][m] for m in metrics.MODES) / len(t)
-        stick = np.asarray(a[f"mode{n}"]) == "stick"
-        creep = float(np.mean(np.abs(b[f"slip{n}"][stick]))) if stick.any() else None
-        modes[f"contact{n}"] = {
-            "agreement": agree,
-            "confusion": conf,
-            "transitions": metrics.match_transitions(ta, tb, window=0.05),
-            "mujoco_slip_while_analytic_sticks": creep,
-        }
+        signals[name] = _signal_divergence(t, name, err, events, explain_at)
+    modes = {f"contact{n}": _mode_alignment(t, a, b, b_modes, n) for n in (1, 2)}
     return {"signals": signals, "modes": modes, "events": events}
+
+
+def _events(t, a_events, b_modes, b_events) -> list[dict]:
+    """Both models' events, time-ordered, each with its ``source``: the analytic run's,
+    MuJoCo's mode transitions (of the smoothed modes) and its ``b_events``.  An onset
+    before any event has no event cause: its mechanism explains it (the start is not
+    a cause)."""
+    events = [dict(e, source="analytic") for e in a_events]
+    for n in (1, 2):
+        for tt, fr, to in metrics.transitions(t, b_modes[n]):
+            events.append({"t": tt, "kind": f"{fr}→{to}", "contact": n, "source": "mujoco"})
+    events += [dict(e, source="mujoco") for e in b_events]
+    events.sort(key=lambda e: e["t"])
+    return events
+
+
+def _onset_of(t, name: str, err) -> float | None:
+    """The onset of a signal's error (None: none, or fewer than two defined samples)."""
+    ok = np.isfinite(err)  # a contact point exists only where MuJoCo's carries force
+    if ok.sum() < 2:
+        return None
+    return metrics.onset(t[ok], err[ok], SIGNAL[name].tolerance, hold=ONSET_HOLD)
+
+
+def _signal_divergence(t, name: str, err, events, explain_at) -> dict:
+    """One signal's summary, onset, its cause (the nearest preceding event) and its
+    mechanism (``explain_at(t_on)``, or None when MuJoCo's table cannot say)."""
+    tol = SIGNAL[name].tolerance
+    ok = np.isfinite(err)
+    if ok.sum() < 2:
+        out = {"coverage": float(ok.mean()), "tolerance": tol, "onset": None}
+        out.update(dict.fromkeys(("max", "rms", "integral", "final", "t_max")))
+        out["cause"] = None
+        return out
+    t_on = _onset_of(t, name, err)
+    cause = metrics.attribute(t_on, events)
+    return {
+        **dataclasses.asdict(metrics.summarize(t[ok], err[ok])),
+        "coverage": float(ok.mean()),
+        "tolerance": tol,
+        "onset": t_on,
+        "cause": None
+        if cause is None
+        else {k: cause[k] for k in ("t", "kind", "contact", "source")},
+        "mechanism": None if explain_at is None else explain_at(t_on),
+    }
+
+
+def _mode_alignment(t, a: dict, b: dict, b_modes: dict, n: int) -> dict:
+    """Contact ``n``'s modes, analytic against MuJoCo's smoothed ones: agreement,
+    confusion matrix, matched transitions, and MuJoCo's slip while the analytic sticks."""
+    ta = metrics.transitions(t, a[f"mode{n}"])
+    tb = metrics.transitions(t, b_modes[n])
+    conf = metrics.confusion(a[f"mode{n}"], b_modes[n])
+    agree = sum(conf[m][m] for m in metrics.MODES) / len(t)
+    stick = np.asarray(a[f"mode{n}"]) == "stick"
+    creep = float(np.mean(np.abs(b[f"slip{n}"][stick]))) if stick.any() else None
+    return {
+        "agreement": agree,
+        "confusion": conf,
+        "transitions": metrics.match_transitions(ta, tb, window=0.05),
+        "mujoco_slip_while_analytic_sticks": creep,
+    }
 
 
 #: The early window of :func:`early_agreement`: from START_SKIP after the start to the
@@ -248,7 +282,8 @@ def compare(
     mode_source: str = "analytic",
     mujoco_side: Scenario | None = None,
 ) -> dict:
-    """Run ``scn`` through both models in comparison ``mode``; return tables and summary.
+    """Run ``scn`` through both models in comparison ``mode``; return tables and summary
+    (:class:`compare.schema.Summary`).
 
     ``mujoco_side``: build MuJoCo's model from this scenario's system and settings
     instead of ``scn``'s (a model-mismatch study: the summary then records its
@@ -262,16 +297,7 @@ def compare(
     ref: AnalyticRun = run_analytic(scn)
     timings["analytic_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    status, message, failed_at = "finished", "", None
-    try:
-        mj, plant, start = run_mujoco(
-            ref, mode, rate=control_rate, mode_source=mode_source, side=mujoco_side
-        )
-    except MujocoRunError as err:  # a diverging MuJoCo run is a finding: record it
-        status, message, failed_at, mj, plant = "failed", str(err), err.t, err.columns, err.plant
-        start = None
-    except TwofingerError as err:
-        status, message, mj, plant, start = "failed", str(err), None, None, None
+    side = _run_mujoco(ref, mode, control_rate, mode_source, mujoco_side)
     timings["mujoco_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     summary = {
@@ -281,9 +307,9 @@ def compare(
         "status": {
             "analytic": ref.result.status,
             "analytic_message": ref.result.message,
-            "mujoco": status,
-            "mujoco_message": message,
-            "mujoco_failed_at": failed_at,
+            "mujoco": side.status,
+            "mujoco_message": side.message,
+            "mujoco_failed_at": side.failed_at,
         },
         "parameters": resolved_parameters(scn),
         "analytic": {
@@ -291,61 +317,98 @@ def compare(
             "final": {k: float(ref.columns[k][-1]) for k in POSE},
         },
     }
-    if mj is not None:
-        n = len(mj["t"])  # a failed MuJoCo run is compared up to its failure
-        a = {k: v[:n] for k, v in ref.columns.items()}
-        b_events = []
-        if failed_at is not None:
-            b_events.append({"t": failed_at, "kind": "mujoco-failure", "contact": None})
-        b_modes = {k: smooth_modes(mj[f"mode{k}"]) for k in (1, 2)}
-        summary["mujoco"] = {
-            "final": {k: float(mj[k][-1]) for k in POSE},
-            "manifest": plant.manifest(),
-            "drive": MODES[mode].drive,
-            "start": start,
-        }
-        if mujoco_side is not None:
-            summary["mujoco"]["parameters"] = resolved_parameters(mujoco_side)
-        summary["divergence"] = divergence(
-            a,
-            mj,
-            summary["analytic"]["events"],
-            b_modes,
-            scn.system.obj.size,
-            b_events,
-            mu=scn.system.mu,
-            stick_speed=plant.thresholds.stick_speed,
-            dpsi_dmu=lambda: psi_sensitivity(ref)[:n],
-        )
-        summary["early"] = early_agreement(
-            a, mj, summary["analytic"]["events"], scn.system.mu, plant.thresholds.stick_speed
-        )
-        summary["goal"] = {
-            name: None
-            if cols is None
-            else {
-                "c_error": float(
-                    np.hypot(cols["cx"][-1] - scn.task.cd[0], cols["cy"][-1] - scn.task.cd[1])
-                ),
-                "psi_error": float(cols["psi"][-1] - scn.task.psid),
-            }
-            for name, cols in (
-                ("analytic", ref.columns),
-                ("mujoco", mj if failed_at is None else None),
-            )
-        }
-        summary["residuals"] = residuals(ref.columns, mj)  # the analytic side in full
-        le = local_errors(ref, LOCAL_INTERVAL, side=mujoco_side)
-        ok = np.isfinite(le["psi"])
-        summary["local_error"] = {
-            "interval_s": LOCAL_INTERVAL,
-            "seeds": int(le["t"].size),
-            "diverged": int((~ok).sum()),
-            "theta_max": float(np.max(le["theta"][ok])) if ok.any() else None,
-            "psi_max": float(np.max(np.abs(le["psi"][ok]))) if ok.any() else None,
-            "c_max": float(np.max(le["c"][ok])) if ok.any() else None,
-        }
+    if side.columns is not None:
+        summary.update(_mujoco_summary(ref, mode, side, summary["analytic"]["events"], mujoco_side))
     timings["metrics_s"] = time.perf_counter() - t0
     summary["timings"] = timings
     summary["versions"] = io.versions()
-    return {"analytic": ref.columns, "mujoco": mj, "summary": summary}
+    return {"analytic": ref.columns, "mujoco": side.columns, "summary": summary}
+
+
+@dataclasses.dataclass
+class _MujocoSide:
+    """MuJoCo's run: its table (None if it never ran), the plant, its pre-loaded start,
+    and its status, message and failure time (s)."""
+
+    columns: dict | None
+    plant: object
+    start: dict | None
+    status: str = "finished"
+    message: str = ""
+    failed_at: float | None = None
+
+
+def _run_mujoco(ref, mode, control_rate, mode_source, mujoco_side) -> _MujocoSide:
+    """The MuJoCo side; a diverging or infeasible MuJoCo run is a finding, recorded."""
+    try:
+        mj, plant, start = run_mujoco(
+            ref, mode, rate=control_rate, mode_source=mode_source, side=mujoco_side
+        )
+    except MujocoRunError as err:
+        return _MujocoSide(err.columns, err.plant, None, "failed", str(err), err.t)
+    except TwofingerError as err:
+        return _MujocoSide(None, None, None, "failed", str(err))
+    return _MujocoSide(mj, plant, start)
+
+
+def _mujoco_summary(ref, mode, side: _MujocoSide, a_events, mujoco_side) -> dict:
+    """The summary's parts that compare MuJoCo's run with the analytic one."""
+    scn, mj, plant = ref.scenario, side.columns, side.plant
+    n = len(mj["t"])  # a failed MuJoCo run is compared up to its failure
+    a = {k: v[:n] for k, v in ref.columns.items()}
+    b_events = []
+    if side.failed_at is not None:
+        b_events.append({"t": side.failed_at, "kind": "mujoco-failure", "contact": None})
+    b_modes = {k: smooth_modes(mj[f"mode{k}"]) for k in (1, 2)}
+    out = {
+        "mujoco": {
+            "final": {k: float(mj[k][-1]) for k in POSE},
+            "manifest": plant.manifest(),
+            "drive": MODES[mode].drive,
+            "start": side.start,
+        }
+    }
+    if mujoco_side is not None:
+        out["mujoco"]["parameters"] = resolved_parameters(mujoco_side)
+    stick_speed = plant.thresholds.stick_speed
+    out["divergence"] = divergence(
+        a,
+        mj,
+        a_events,
+        b_modes,
+        scn.system.obj.size,
+        b_events,
+        mu=scn.system.mu,
+        stick_speed=stick_speed,
+        dpsi_dmu=lambda: psi_sensitivity(ref)[:n],
+    )
+    out["early"] = early_agreement(a, mj, a_events, scn.system.mu, stick_speed)
+    out["goal"] = {
+        "analytic": _goal_error(ref.columns, scn.task),
+        "mujoco": _goal_error(mj, scn.task) if side.failed_at is None else None,
+    }
+    out["residuals"] = residuals(ref.columns, mj)  # the analytic side in full
+    out["local_error"] = _local_error(ref, mujoco_side)
+    return out
+
+
+def _goal_error(cols: dict, task) -> dict:
+    """A run's final distance from the goal: |c − c_d| (m) and ψ − ψ_d (rad)."""
+    return {
+        "c_error": float(np.hypot(cols["cx"][-1] - task.cd[0], cols["cy"][-1] - task.cd[1])),
+        "psi_error": float(cols["psi"][-1] - task.psid),
+    }
+
+
+def _local_error(ref, mujoco_side) -> dict:
+    """The local one-step error's summary (:func:`compare.run.mujoco_run.local_errors`)."""
+    le = local_errors(ref, LOCAL_INTERVAL, side=mujoco_side)
+    ok = np.isfinite(le["psi"])
+    return {
+        "interval_s": LOCAL_INTERVAL,
+        "seeds": int(le["t"].size),
+        "diverged": int((~ok).sum()),
+        "theta_max": float(np.max(le["theta"][ok])) if ok.any() else None,
+        "psi_max": float(np.max(np.abs(le["psi"][ok]))) if ok.any() else None,
+        "c_max": float(np.max(le["c"][ok])) if ok.any() else None,
+    }

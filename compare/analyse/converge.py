@@ -18,6 +18,7 @@ and the plot (``twofinger converge``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 
@@ -25,7 +26,7 @@ import numpy as np
 
 from compare.analyse.comparison import early_agreement, first_change
 from compare.run.analytic_run import AnalyticRun, event_records, run_analytic
-from compare.run.modes import STUDY_MODES
+from compare.run.modes import MODES, STUDY_MODES
 from compare.run.mujoco_run import run_mujoco
 from compare.run.scenario import Scenario
 from mujoco_model.plant import ModeThresholds, PlantError
@@ -90,7 +91,7 @@ def variants(scn: Scenario, mode: str) -> list[tuple[str, dict]]:
     out = []
     for dt in TIMESTEPS:
         kw = {"timestep": dt, "solref_contact": (2 * dt, 1.0), "solref_coupling": (2 * dt, 1.0)}
-        if mode == "kinematic":
+        if MODES[mode].pads:
             kw["pad_mass"] = s.pad_mass * (2 * dt) / tc0
         out.append(("timestep", kw))
     for f in SOLREF_FACTORS:
@@ -101,7 +102,7 @@ def variants(scn: Scenario, mode: str) -> list[tuple[str, dict]]:
     for d0, d1 in IMPEDANCES:
         if (d0, d1) != tuple(s.solimp_contact[:2]):
             out.append(("solimp", {"solimp_contact": (d0, d1, *s.solimp_contact[2:])}))
-    if mode == "kinematic":
+    if MODES[mode].pads:
         out += [("pad", {"pad_mass": f * s.pad_mass}) for f in PAD_FACTORS if f != 1.0]
     return out
 
@@ -155,54 +156,22 @@ def fit(ref: AnalyticRun, mode: str, max_nfev: int = 24) -> dict:
     and reported like a grid point."""
     from scipy.optimize import least_squares
 
-    scn = ref.scenario
-    s = scn.mujoco
-    cols = ref.columns
-    t = np.asarray(cols["t"])
+    s = ref.scenario.mujoco
+    t = np.asarray(ref.columns["t"])
     t1 = first_change(event_records(ref.result), t[-1])
     pick = np.nonzero((t >= t[0] + 0.005) & (t < t1))[0][::5]
-    pads = mode == "kinematic"
-
-    def settings(x):
-        kw = {
-            "solref_contact": (2 * s.timestep * (1 + math.exp(x[0])), 1.0),
-            "solimp_contact": (1 - math.exp(x[1]), 1 - math.exp(x[1]) / 10, *s.solimp_contact[2:]),
-        }
-        if pads:
-            kw["pad_mass"] = math.exp(x[2])
-        return kw
-
-    def residuals(x):
-        side = dataclasses.replace(scn, mujoco=dataclasses.replace(s, **settings(x)))
-        try:
-            mj, _, _ = run_mujoco(ref, mode, side=side)
-        except PlantError:
-            return np.full(6 * len(pick), 10.0)
-        r = [
-            np.hypot(mj["cx"] - cols["cx"], mj["cy"] - cols["cy"])[pick] / FIT_SCALES["c"],
-            (mj["psi"] - cols["psi"])[pick] / FIT_SCALES["psi"],
-            (mj["f1m"] - cols["f1m"])[pick] / FIT_SCALES["f"],
-            (mj["f2m"] - cols["f2m"])[pick] / FIT_SCALES["f"],
-        ]
-        # A contact that carries no force where the analytic one does is the failure
-        # the fit must not trade for a smaller Δc: each such sample counts as a
-        # residual of one (the HELD share of 1 % then costs about one target error).
-        lost = [
-            ((mj[f"mode{n}"] == "none") & (cols[f"mode{n}"] != "none"))[pick].astype(float)
-            for n in (1, 2)
-        ]
-        return np.concatenate(r + lost)
-
+    pads = MODES[mode].pads
     d0 = s.solimp_contact[0]
     x0 = [math.log(s.solref_contact[0] / (2 * s.timestep) - 1 + 1e-3), math.log(1 - d0)]
     if pads:
         x0.append(math.log(s.pad_mass))
+    residuals = functools.partial(_fit_residuals, ref, mode, pick)
     r0 = residuals(np.array(x0))
     sol = least_squares(residuals, x0, diff_step=0.05, max_nfev=max_nfev, x_scale=1.0)
-    point = run_point(ref, mode, "fit", settings(sol.x))
+    point = run_point(ref, mode, "fit", _fit_settings(s, sol.x, pads))
     return {
-        "start": settings(x0),
-        "fitted": settings(sol.x),
+        "start": _fit_settings(s, x0, pads),
+        "fitted": _fit_settings(s, sol.x, pads),
         "fitted_point": dataclasses.asdict(point) | {"held": point.held(), "meets": point.meets()},
         "cost_start": float(0.5 * r0 @ r0),
         "cost": float(sol.cost),
@@ -210,6 +179,44 @@ def fit(ref: AnalyticRun, mode: str, max_nfev: int = 24) -> dict:
         "message": str(sol.message),
         "samples": len(pick),
     }
+
+
+def _fit_settings(s, x, pads: bool) -> dict:
+    """The MujocoSettings fields of the fit's log parameters ``x`` (settings ``s``)."""
+    kw = {
+        "solref_contact": (2 * s.timestep * (1 + math.exp(x[0])), 1.0),
+        "solimp_contact": (1 - math.exp(x[1]), 1 - math.exp(x[1]) / 10, *s.solimp_contact[2:]),
+    }
+    if pads:
+        kw["pad_mass"] = math.exp(x[2])
+    return kw
+
+
+def _fit_residuals(ref: AnalyticRun, mode: str, pick, x) -> np.ndarray:
+    """The fit's residuals at ``x`` on the samples ``pick`` (see :func:`fit`)."""
+    scn, cols = ref.scenario, ref.columns
+    s = scn.mujoco
+    side = dataclasses.replace(
+        scn, mujoco=dataclasses.replace(s, **_fit_settings(s, x, MODES[mode].pads))
+    )
+    try:
+        mj, _, _ = run_mujoco(ref, mode, side=side)
+    except PlantError:
+        return np.full(6 * len(pick), 10.0)
+    r = [
+        np.hypot(mj["cx"] - cols["cx"], mj["cy"] - cols["cy"])[pick] / FIT_SCALES["c"],
+        (mj["psi"] - cols["psi"])[pick] / FIT_SCALES["psi"],
+        (mj["f1m"] - cols["f1m"])[pick] / FIT_SCALES["f"],
+        (mj["f2m"] - cols["f2m"])[pick] / FIT_SCALES["f"],
+    ]
+    # A contact that carries no force where the analytic one does is the failure the
+    # fit must not trade for a smaller Δc: each such sample counts as a residual of
+    # one (the HELD share of 1 % then costs about one target error).
+    lost = [
+        ((mj[f"mode{n}"] == "none") & (cols[f"mode{n}"] != "none"))[pick].astype(float)
+        for n in (1, 2)
+    ]
+    return np.concatenate(r + lost)
 
 
 def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None) -> dict:

@@ -1,6 +1,6 @@
 """Why the models part: a physical mechanism, with the number that shows it, for every
 divergence onset.  Pure functions on the two tables (numpy in, dicts out), unit-tested
-on constructed tables with known answers (tests/test_explain.py).
+on constructed tables with known answers (tests/compare/test_explain.py).
 
 The mechanisms, checked in this order over the LOOKBACK before an onset (the first
 that holds is named):
@@ -32,6 +32,8 @@ that holds is named):
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 
@@ -77,7 +79,8 @@ def explain(
     stick_speed: float,
     dpsi_dmu: np.ndarray | None = None,
 ) -> dict | None:
-    """The mechanism of one onset (None when there is no onset).
+    """The mechanism of one onset (None when there is no onset): the first of
+    :data:`MECHANISMS` that holds.
 
     Args:
         signal: the diverging signal's name (``theta1``, ``psi``, ``f2m``, …).
@@ -98,52 +101,94 @@ def explain(
     if not w.any():
         w = t == t[np.argmin(np.abs(t - t_on))]
     k_on = int(np.argmin(np.abs(t - t_on)))
-    for e in events:
-        if e.get("kind") == "mujoco-failure" and e["t"] <= t_on + LOOKBACK:
+    onset = Onset(signal, t_on, a, b, events, mu, stick_speed, dpsi_dmu, w, k_on)
+    for mechanism in MECHANISMS:
+        found = mechanism(onset)
+        if found is not None:
+            return found
+    raise AssertionError("the force error always holds")  # pragma: no cover
+
+
+@dataclasses.dataclass(frozen=True)
+class Onset:
+    """One onset and what its mechanisms read: the tables, the events, the window
+    ``w`` (the LOOKBACK before the onset, a boolean mask) and the onset's sample."""
+
+    signal: str
+    t_on: float
+    a: dict
+    b: dict
+    events: list
+    mu: float
+    stick_speed: float
+    dpsi_dmu: np.ndarray | None
+    w: np.ndarray
+    k_on: int
+
+    @property
+    def contacts(self) -> tuple[int, ...]:
+        return _contacts_of(self.signal)
+
+    def window(self, table: dict, name: str, dtype=None) -> np.ndarray:
+        """``table[name]`` over the window."""
+        return np.asarray(table[name], dtype=dtype)[self.w]
+
+
+def _failure(o: Onset) -> dict | None:
+    """1. MuJoCo's run diverged."""
+    for e in o.events:
+        if e.get("kind") == "mujoco-failure" and e["t"] <= o.t_on + LOOKBACK:
             return _finding(
                 "mujoco-failure", float(e["t"]), "s", f"MuJoCo diverged at {e['t']:.3f} s"
             )
+    return None
+
+
+def _lost(o: Onset) -> dict | None:
+    """2.–3. A contact without force in MuJoCo: slip-induced separation, or lost."""
     worst = None
-    for n in _contacts_of(signal):
-        has_a = np.asarray(a[f"mode{n}"])[w] != "none"
-        none_b = np.asarray(b[f"mode{n}"])[w] == "none"
+    for n in o.contacts:
+        has_a = o.window(o.a, f"mode{n}") != "none"
+        none_b = o.window(o.b, f"mode{n}") == "none"
         share = float(np.mean(none_b & has_a)) if has_a.any() else 0.0
         # Lost over the lookback, or at the onset itself (the sample that set it off).
-        lost_now = str(b[f"mode{n}"][k_on]) == "none" and str(a[f"mode{n}"][k_on]) != "none"
+        lost_now = str(o.b[f"mode{n}"][o.k_on]) == "none" and str(o.a[f"mode{n}"][o.k_on]) != "none"
         if (share >= LOST_SHARE or lost_now) and (worst is None or share > worst[1]):
             worst = (n, share)
-    if worst is not None:
-        n, share = worst
-        slip = np.abs(np.asarray(b[f"slip{n}"], dtype=float)[w])
-        vn = np.asarray(b[f"normal_speed{n}"], dtype=float)[w]
-        reach = (np.asarray(b[f"link{n}"])[w] != "none") & (slip > stick_speed)
-        ok = reach.any() and mu > 0  # without friction there is no cone to slide on
-        ratio = float(np.median(vn[reach] / (mu * slip[reach]))) if ok else None
-        if ratio is not None and ratio > SEPARATION_RATIO:
-            return _finding(
-                "slip-induced separation",
-                share,
-                "share of samples without force",
-                f"contact {n} without force in {100 * share:.0f} % of the "
-                f"{1e3 * LOOKBACK:.0f} ms before; sliding, it moves apart at a median "
-                f"v_n = {ratio:.2f} μ|v_t|",
-                n,
-            )
+    if worst is None:
+        return None
+    n, share = worst
+    lost = f"contact {n} without force in {100 * share:.0f} % of the {1e3 * LOOKBACK:.0f} ms before"
+    ratio = _separation_ratio(o, n)
+    if ratio is not None and ratio > SEPARATION_RATIO:
         return _finding(
-            "contact lost",
+            "slip-induced separation",
             share,
             "share of samples without force",
-            f"contact {n} without force in {100 * share:.0f} % of the "
-            f"{1e3 * LOOKBACK:.0f} ms before",
+            f"{lost}; sliding, it moves apart at a median v_n = {ratio:.2f} μ|v_t|",
             n,
         )
-    for n in _contacts_of(signal):
-        ma, mb = np.asarray(a[f"mode{n}"])[w], np.asarray(b[f"mode{n}"])[w]
+    return _finding("contact lost", share, "share of samples without force", lost, n)
+
+
+def _separation_ratio(o: Onset, n: int) -> float | None:
+    """Median v_n / (μ|v_t|) of contact ``n`` where it is within reach and slides."""
+    slip = np.abs(o.window(o.b, f"slip{n}", float))
+    vn = o.window(o.b, f"normal_speed{n}", float)
+    reach = (o.window(o.b, f"link{n}") != "none") & (slip > o.stick_speed)
+    ok = reach.any() and o.mu > 0  # without friction there is no cone to slide on
+    return float(np.median(vn[reach] / (o.mu * slip[reach]))) if ok else None
+
+
+def _mismatch(o: Onset) -> dict | None:
+    """4. Both contacts carry force, in different modes."""
+    for n in o.contacts:
+        ma, mb = o.window(o.a, f"mode{n}"), o.window(o.b, f"mode{n}")
         both = (ma != "none") & (mb != "none")
         share = float(np.mean(ma[both] != mb[both])) if both.any() else 0.0
         if share >= MISMATCH_SHARE:
-            sb = float(np.median(np.abs(np.asarray(b[f"slip{n}"], dtype=float)[w][both])))
-            sa = float(np.median(np.abs(np.asarray(a[f"slip{n}"], dtype=float)[w][both])))
+            sb = float(np.median(np.abs(o.window(o.b, f"slip{n}", float)[both])))
+            sa = float(np.median(np.abs(o.window(o.a, f"slip{n}", float)[both])))
             mode_a, mode_b = _most_common(ma[both]), _most_common(mb[both])
             return _finding(
                 "mode mismatch",
@@ -154,59 +199,76 @@ def explain(
                 f"({100 * share:.0f} % of the samples)",
                 n,
             )
-    near = [
-        e
-        for e in events
-        if e.get("source") == "analytic" and t_on - LOOKBACK - 1e-12 <= e["t"] <= t_on + 1e-12
-    ]
-    if near:
-        e = max(near, key=lambda e: e["t"])
-        return _finding(
-            "mode change",
-            float(e["t"]),
-            "s",
-            f"the analytic {e['kind']} at {e['t']:.3f} s"
-            + (f" (contact {e['contact']})" if e.get("contact") else ""),
-            e.get("contact"),
-        )
-    pen = max(
-        (float(np.max(np.asarray(b[f"penetration{n}"], dtype=float)[w])), n)
-        for n in _contacts_of(signal)
+    return None
+
+
+def _mode_change(o: Onset) -> dict | None:
+    """5. An analytic event within the LOOKBACK."""
+    lo, hi = o.t_on - LOOKBACK - 1e-12, o.t_on + 1e-12
+    near = [e for e in o.events if e.get("source") == "analytic" and lo <= e["t"] <= hi]
+    if not near:
+        return None
+    e = max(near, key=lambda e: e["t"])
+    return _finding(
+        "mode change",
+        float(e["t"]),
+        "s",
+        f"the analytic {e['kind']} at {e['t']:.3f} s"
+        + (f" (contact {e['contact']})" if e.get("contact") else ""),
+        e.get("contact"),
     )
-    if pen[0] > PENETRATION:
-        return _finding(
-            "penetration",
-            pen[0],
-            "m",
-            f"MuJoCo's contact {pen[1]} penetrates {1e6 * pen[0]:.1f} µm",
-            pen[1],
-        )
-    cpl = max(float(np.max(np.abs(np.asarray(b[f"coupling{n}"], dtype=float)[w]))) for n in (1, 2))
-    if cpl > COUPLING:
-        return _finding(
-            "coupling compliance", cpl, "rad", f"MuJoCo's coupling residual {cpl:.2g} rad"
-        )
+
+
+def _penetration(o: Onset) -> dict | None:
+    """6. MuJoCo's contact penetrates beyond the regularisation floor."""
+    pen, n = max((float(np.max(o.window(o.b, f"penetration{n}", float))), n) for n in o.contacts)
+    if pen <= PENETRATION:
+        return None
+    return _finding(
+        "penetration", pen, "m", f"MuJoCo's contact {n} penetrates {1e6 * pen:.1f} µm", n
+    )
+
+
+def _coupling(o: Onset) -> dict | None:
+    """7. MuJoCo's coupling equality gives way."""
+    cpl = max(float(np.max(np.abs(o.window(o.b, f"coupling{n}", float)))) for n in (1, 2))
+    if cpl <= COUPLING:
+        return None
+    return _finding("coupling compliance", cpl, "rad", f"MuJoCo's coupling residual {cpl:.2g} rad")
+
+
+def _friction(o: Onset) -> dict | None:
+    """8. ψ parts while both contacts slide: the μ error that would explain it."""
+    k, sens = o.k_on, o.dpsi_dmu
     sliding = all(
-        str(a[f"mode{n}"][k_on]).startswith("slide")
-        and str(b[f"mode{n}"][k_on]).startswith("slide")
+        str(o.a[f"mode{n}"][k]).startswith("slide") and str(o.b[f"mode{n}"][k]).startswith("slide")
         for n in (1, 2)
     )
-    if signal == "psi" and sliding and dpsi_dmu is not None and np.isfinite(dpsi_dmu[k_on]):
-        dpsi = float(b["psi"][k_on] - a["psi"][k_on])
-        rel = dpsi / (mu * float(dpsi_dmu[k_on])) if dpsi_dmu[k_on] != 0 else np.inf
-        return _finding(
-            "friction-force error",
-            rel,
-            "relative μ error",
-            f"both contacts slide: a friction-force (μ) error of {100 * rel:+.3g} % gives "
-            f"this Δψ = {1e3 * dpsi:+.3g} mrad under the analytic ∂ψ/∂μ = "
-            f"{float(dpsi_dmu[k_on]):.3g} rad",
-        )
-    errs = [(abs(float(b[f"f{n}m"][k_on] - a[f"f{n}m"][k_on])), n) for n in _contacts_of(signal)]
-    df, n = max(errs)
+    if not (o.signal == "psi" and sliding and sens is not None and np.isfinite(sens[k])):
+        return None
+    dpsi = float(o.b["psi"][k] - o.a["psi"][k])
+    rel = dpsi / (o.mu * float(sens[k])) if sens[k] != 0 else np.inf
+    return _finding(
+        "friction-force error",
+        rel,
+        "relative μ error",
+        f"both contacts slide: a friction-force (μ) error of {100 * rel:+.3g} % gives "
+        f"this Δψ = {1e3 * dpsi:+.3g} mrad under the analytic ∂ψ/∂μ = {float(sens[k]):.3g} rad",
+    )
+
+
+def _force(o: Onset) -> dict:
+    """9. Otherwise: the normal-force error at the onset."""
+    k = o.k_on
+    df, n = max((abs(float(o.b[f"f{n}m"][k] - o.a[f"f{n}m"][k])), n) for n in o.contacts)
     return _finding(
         "force error", df, "N", f"contact {n}'s normal force off by {df:.3g} N at the onset", n
     )
+
+
+#: The mechanisms in the order they are checked (the module docstring): the first that
+#: holds is named.  To add one: a function of an :class:`Onset` here, in its place.
+MECHANISMS = (_failure, _lost, _mismatch, _mode_change, _penetration, _coupling, _friction, _force)
 
 
 def psi_sensitivity(psi, psi_mu, dmu: float) -> np.ndarray:

@@ -63,7 +63,7 @@ POINTS = (
     (1e-4, 2e-4, 100.0, 3),
     (1e-4, 2e-4, 10.0, 0),
     (1e-4, 2e-4, 1.0, 0),
-    (1e-4, 2e-4, 10.0, 3),  # the stack notes' starting point
+    (1e-4, 2e-4, 10.0, 3),  # the usual starting point (elliptic cone, impratio 10, noslip on)
     (1e-4, 5e-4, 10.0, 3),
     (1e-4, 2e-3, 10.0, 3),
     (1e-4, 2e-3, 100.0, 3),
