@@ -19,7 +19,7 @@ from analytic.control import pd_torque
 from analytic.errors import TwofingerError
 from analytic.geometry import check_validity
 from analytic.hybrid import MODE_PAIRS
-from analytic.params import describe
+from compare.run.analytic_run import resolved_parameters
 from compare.run.scenario import Scenario
 
 
@@ -81,15 +81,7 @@ def evaluate(scn: Scenario) -> dict:
         "status": "ok",
         "message": "",
     }
-    result["parameters"] = {
-        "hand": describe(system.hand),
-        "object": {"type": type(system.obj).__name__, **describe(system.obj)},
-        "object_resolved": {"m": system.obj.m, "rho": system.obj.rho, "area": system.obj.area},
-        "mu": system.mu,
-        "gravity": system.gravity,
-        "variant": system.variant,
-        "task": describe(task),
-    }
+    result["parameters"] = resolved_parameters(scn)
     try:
         sol0, result["start"] = _pose(system, task.c0, task.psi0)
         sold, result["goal"] = _pose(system, task.cd, task.psid)

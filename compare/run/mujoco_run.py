@@ -80,8 +80,24 @@ class Drive:
         self.plant.data.ctrl[:] = self.ctrl[0]
 
 
+#: MuJoCo's state columns: (column, qpos or dof, joint).
+_STATE = (
+    ("theta1", "qpos", "f1_upper"),
+    ("theta2", "qpos", "f2_upper"),
+    ("dtheta1", "dof", "f1_upper"),
+    ("dtheta2", "dof", "f2_upper"),
+    ("cx", "qpos", "object_x"),
+    ("cy", "qpos", "object_y"),
+    ("psi", "qpos", "object_rot"),
+    ("vx", "dof", "object_x"),
+    ("vy", "dof", "object_y"),
+    ("dpsi", "dof", "object_rot"),
+)
+
+
 def _columns(plant: Plant, out: dict, t_grid: np.ndarray, epsilon: float) -> dict:
-    """Resample a plant record onto the analytic grid (nearest step at or before).
+    """Resample a plant record onto the analytic grid (nearest step at or before), as
+    the columns :data:`compare.schema.COLUMNS` names.
 
     The coupling residual is q_lower − ε q_upper with the *analytic* model's ε: the
     paper's coupling law that MuJoCo's equality should keep."""
@@ -95,40 +111,35 @@ def _columns(plant: Plant, out: dict, t_grid: np.ndarray, epsilon: float) -> dic
     q = np.vstack([out["qpos0"], out["qpos"]])[k_state]
     v = np.vstack([out["qvel0"], out["qvel"]])[k_state]
     col = {"t": t_grid}
-    for name, src, key in (
-        ("theta1", q, "f1_upper"),
-        ("theta2", q, "f2_upper"),
-        ("dtheta1", v, "f1_upper"),
-        ("dtheta2", v, "f2_upper"),
-        ("cx", q, "object_x"),
-        ("cy", q, "object_y"),
-        ("psi", q, "object_rot"),
-        ("vx", v, "object_x"),
-        ("vy", v, "object_y"),
-        ("dpsi", v, "object_rot"),
-    ):
-        col[name] = src[:, (ix.qpos if src is q else ix.dof)[key]]
+    for name, kind, joint in _STATE:
+        col[name] = (q if kind == "qpos" else v)[:, getattr(ix, kind)[joint]]
     for i in (0, 1):
-        n = i + 1
-        col[f"mode{n}"] = out["mode"][k_read, i]
-        col[f"link{n}"] = np.where(
-            out["link"][k_read, i] == 1,
-            "lower",
-            np.where(out["link"][k_read, i] == 0, "upper", "none"),
-        )
-        col[f"f{n}l"], col[f"f{n}m"] = out["f_l"][k_read, i], out["f_m"][k_read, i]
-        col[f"slip{n}"] = out["slip"][k_read, i]
-        col[f"normal_speed{n}"] = out["normal_speed"][k_read, i]
-        if "pad" in out:  # the pad of the finger's contacting link (upper without one)
-            link = np.clip(out["link"][k_read, i], 0, 1)
-            col[f"pad{n}"] = np.take_along_axis(out["pad"][k_read, i], link[:, None], 1)[:, 0]
-        col[f"p{n}x"], col[f"p{n}y"] = out["point"][k_read, i, 0], out["point"][k_read, i, 1]
-        col[f"penetration{n}"] = out["penetration"][k_read, i]
-        col[f"cone_violation{n}"] = out["cone_violation"][k_read, i]
-        col[f"force_at_distance{n}"] = out["force_at_distance"][k_read, i]
-        col[f"tau{n}"] = out["ctrl"][k_read, i]  # the torque applied from that state on
+        col.update(_contact_columns(out, k_read, i))
     col["coupling1"] = q[:, ix.qpos["f1_lower"]] - epsilon * col["theta1"]
     col["coupling2"] = q[:, ix.qpos["f2_lower"]] - epsilon * col["theta2"]
+    return col
+
+
+def _contact_columns(out: dict, k: np.ndarray, i: int) -> dict:
+    """Contact ``i``'s columns from the plant record's readings at steps ``k``."""
+    n = i + 1
+    link = out["link"][k, i]
+    col = {
+        f"mode{n}": out["mode"][k, i],
+        f"link{n}": np.where(link == 1, "lower", np.where(link == 0, "upper", "none")),
+        f"f{n}l": out["f_l"][k, i],
+        f"f{n}m": out["f_m"][k, i],
+        f"slip{n}": out["slip"][k, i],
+        f"normal_speed{n}": out["normal_speed"][k, i],
+    }
+    if "pad" in out:  # the pad of the finger's contacting link (upper without one)
+        on = np.clip(link, 0, 1)
+        col[f"pad{n}"] = np.take_along_axis(out["pad"][k, i], on[:, None], 1)[:, 0]
+    col[f"p{n}x"], col[f"p{n}y"] = out["point"][k, i, 0], out["point"][k, i, 1]
+    col[f"penetration{n}"] = out["penetration"][k, i]
+    col[f"cone_violation{n}"] = out["cone_violation"][k, i]
+    col[f"force_at_distance{n}"] = out["force_at_distance"][k, i]
+    col[f"tau{n}"] = out["ctrl"][k, i]  # the torque applied from that state on
     return col
 
 
