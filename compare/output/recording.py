@@ -143,53 +143,75 @@ def write_recording(
 
 
 def _write(rec, scn, mode, analytic, mujoco, summary) -> None:
-    text = json.dumps(io.to_jsonable(summary.get("parameters", {})), indent=2)
+    """Log the info documents, both runs' series, their errors, the events and the scene."""
+    _info(rec, scn, mode, mujoco, summary)
+    runs = {"analytic": analytic, "mujoco": mujoco}
+    for name, cols in runs.items():
+        if cols is not None:
+            _series(rec, name, cols)
+    if mujoco is not None:
+        _errors(rec, scn, analytic, mujoco)
+    _events(rec, summary)
+    _scene(rec, scn, runs)
+
+
+def _json(obj) -> str:
+    """``obj`` as indented JSON text."""
+    return json.dumps(io.to_jsonable(obj), indent=2)
+
+
+def _info(rec, scn, mode, mujoco, summary) -> None:
+    """The static ``/info/*`` documents."""
+    text = _json(summary.get("parameters", {}))
     rec.log(
         "/info/scenario", rr.TextDocument(f"{scn.name} ({mode}): {scn.description}"), static=True
     )
     rec.log("/info/parameters", rr.TextDocument(text, media_type="text/markdown"), static=True)
     if mujoco is not None:
-        man = json.dumps(io.to_jsonable(summary["mujoco"]["manifest"]), indent=2)
+        man = _json(summary["mujoco"]["manifest"])
         rec.log("/info/mujoco_manifest", rr.TextDocument(man), static=True)
-    status = json.dumps(io.to_jsonable(summary["status"]), indent=2)
-    rec.log("/info/status", rr.TextDocument(status), static=True)
+    rec.log("/info/status", rr.TextDocument(_json(summary["status"])), static=True)
     if "divergence" in summary:
         div = {k: summary.get(k) for k in ("divergence", "goal", "residuals", "local_error")}
-        text = json.dumps(io.to_jsonable(div), indent=2)
-        rec.log("/info/divergence", rr.TextDocument(text), static=True)
-    runs = {"analytic": analytic, "mujoco": mujoco}
-    for name, cols in runs.items():
-        if cols is None:
-            continue
-        times = [rr.TimeColumn("sim_time", duration=np.asarray(cols["t"], dtype=float))]
-        for sig in SERIES:
-            rec.send_columns(
-                f"/{name}/series/{sig}",
-                indexes=times,
-                columns=rr.Scalars.columns(scalars=np.asarray(cols[sig], float)),
-            )
-        for sig in ("tau1", "tau2", *RESIDUALS[name]):
-            if sig in cols:
-                kind = "residuals" if sig in RESIDUALS[name] else "series"
-                rec.send_columns(
-                    f"/{name}/{kind}/{sig}",
-                    indexes=times,
-                    columns=rr.Scalars.columns(scalars=np.asarray(cols[sig], float)),
-                )
-        for n in (1, 2):
-            codes = np.array([MODE_CODE[str(m)] for m in cols[f"mode{n}"]], dtype=float)
-            rec.send_columns(
-                f"/{name}/modes/contact{n}",
-                indexes=times,
-                columns=rr.Scalars.columns(scalars=codes),
-            )
-        rec.log(f"/{name}/series", rr.SeriesLines(colors=[COLOURS[name]]), static=True)
-    if mujoco is not None:
-        n = len(mujoco["t"])  # a failed MuJoCo run is shorter
-        times = [rr.TimeColumn("sim_time", duration=np.asarray(mujoco["t"], dtype=float))]
-        a = {k: np.asarray(v)[:n] for k, v in analytic.items()}
-        for sig, err in error_series(a, mujoco, scn.system.obj.size).items():
-            rec.send_columns(f"/diff/{sig}", indexes=times, columns=rr.Scalars.columns(scalars=err))
+        rec.log("/info/divergence", rr.TextDocument(_json(div)), static=True)
+
+
+def _times(t) -> list:
+    """The ``sim_time`` index of whole series."""
+    return [rr.TimeColumn("sim_time", duration=np.asarray(t, dtype=float))]
+
+
+def _scalars(rec, entity: str, times: list, values) -> None:
+    """A whole series of scalars at ``entity``."""
+    rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=values))
+
+
+def _series(rec, name: str, cols: dict) -> None:
+    """One run's signals, τ, physics residuals and contact-mode codes."""
+    times = _times(cols["t"])
+    for sig in SERIES:
+        _scalars(rec, f"/{name}/series/{sig}", times, np.asarray(cols[sig], float))
+    for sig in ("tau1", "tau2", *RESIDUALS[name]):
+        if sig in cols:
+            kind = "residuals" if sig in RESIDUALS[name] else "series"
+            _scalars(rec, f"/{name}/{kind}/{sig}", times, np.asarray(cols[sig], float))
+    for n in (1, 2):
+        codes = np.array([MODE_CODE[str(m)] for m in cols[f"mode{n}"]], dtype=float)
+        _scalars(rec, f"/{name}/modes/contact{n}", times, codes)
+    rec.log(f"/{name}/series", rr.SeriesLines(colors=[COLOURS[name]]), static=True)
+
+
+def _errors(rec, scn, analytic: dict, mujoco: dict) -> None:
+    """``/diff/*``: MuJoCo − analytic over MuJoCo's span (a failed MuJoCo run is shorter)."""
+    n = len(mujoco["t"])
+    a = {k: np.asarray(v)[:n] for k, v in analytic.items()}
+    times = _times(mujoco["t"])
+    for sig, err in error_series(a, mujoco, scn.system.obj.size).items():
+        _scalars(rec, f"/diff/{sig}", times, err)
+
+
+def _events(rec, summary: dict) -> None:
+    """``/events``: every event of either model, and a MuJoCo failure, as a text log."""
     events = summary.get("divergence", {}).get("events", summary["analytic"]["events"])
     failed_at = summary["status"].get("mujoco_failed_at")
     if failed_at is not None and not any(e["kind"] == "mujoco-failure" for e in events):
@@ -199,7 +221,6 @@ def _write(rec, scn, mode, analytic, mujoco, summary) -> None:
         who = e.get("source", "analytic")
         c = e.get("contact")
         rec.log("/events", rr.TextLog(f"[{who}] {e['kind']}" + (f" contact {c}" if c else "")))
-    _scene(rec, scn, runs)
 
 
 def _scene(rec, scn, runs) -> None:

@@ -98,18 +98,33 @@ def _overview_row(name: str, mode: str, s: dict) -> str:
 def _section(name: str, mode: str, out: dict, outdir: Path, size: float) -> list[str]:
     """A comparison's section of its scenario's page; ``size``: the object's (m)."""
     s = out["summary"]
-    tag = f"{name}-{mode}"
-    lines = [f"### {mode}", ""]
-    lines.append(
-        f"Status: analytic {s['status']['analytic']}, MuJoCo {s['status']['mujoco']} "
-        f"{s['status']['mujoco_message']}".rstrip()
-        + "."
-    )
+    lines = [f"### {mode}", "", _status_line(s["status"])]
     if out["mujoco"] is None:
         return [*lines, ""]
-    if s["mujoco"].get("drive"):
-        lines += ["", f"Drive: {s['mujoco']['drive']}."]
-    st = s["mujoco"].get("start")
+    return [
+        *lines,
+        *_start_lines(s["mujoco"]),
+        *_early_lines(s.get("early", {})),
+        *_figures(name, mode, out, outdir, size),
+        *_divergence_table(s["divergence"]["signals"]),
+        *_mode_lines(s["divergence"]["modes"]),
+        *_goal_lines(s.get("goal", {})),
+        "",
+    ]
+
+
+def _status_line(st: dict) -> str:
+    """How each model's run ended."""
+    return (
+        f"Status: analytic {st['analytic']}, MuJoCo {st['mujoco']} {st['mujoco_message']}".rstrip()
+        + "."
+    )
+
+
+def _start_lines(mj: dict) -> list[str]:
+    """MuJoCo's drive and its pre-loaded start against the analytic contact forces."""
+    lines = ["", f"Drive: {mj['drive']}."] if mj.get("drive") else []
+    st = mj.get("start")
     if st:
         lines += [
             "",
@@ -120,47 +135,61 @@ def _section(name: str, mode: str, out: dict, outdir: Path, size: float) -> list
             + ("" if st["converged"] else "; not converged")
             + ".",
         ]
-    e = s.get("early", {})
-    if e.get("samples"):
-        c1, c2 = e["contact1"], e["contact2"]
-        lines += [
-            "",
-            f"Before the first analytic event ({e['window_s'][0]:.3f}–{e['window_s'][1]:.3f} "
-            f"s): MuJoCo's contacts carry no force in {100 * c1['no_force']:.1f} / "
-            f"{100 * c2['no_force']:.1f} % of the samples, raw modes agree in "
-            f"{100 * c1['raw_mode_agreement']:.1f} / {100 * c2['raw_mode_agreement']:.1f} %, "
-            f"largest normal force {c1['max_f_m_over_analytic_peak']:.2f} / "
-            f"{c2['max_f_m_over_analytic_peak']:.2f} × the analytic peak, "
-            f"|Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, |Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad, "
-            f"penetration ≤ {1e6 * e['penetration_max_m']:.2f} µm"
-            + (
-                f", pad excursion ≤ {1e6 * e['pad_excursion_max_m']:.2f} µm per step"
-                if "pad_excursion_max_m" in e
-                else ""
-            )
-            + ".",
-        ]
+    return lines
+
+
+def _early_lines(e: dict) -> list[str]:
+    """How MuJoCo holds the contacts before the first analytic event."""
+    if not e.get("samples"):
+        return []
+    c1, c2 = e["contact1"], e["contact2"]
+    return [
+        "",
+        f"Before the first analytic event ({e['window_s'][0]:.3f}–{e['window_s'][1]:.3f} "
+        f"s): MuJoCo's contacts carry no force in {100 * c1['no_force']:.1f} / "
+        f"{100 * c2['no_force']:.1f} % of the samples, raw modes agree in "
+        f"{100 * c1['raw_mode_agreement']:.1f} / {100 * c2['raw_mode_agreement']:.1f} %, "
+        f"largest normal force {c1['max_f_m_over_analytic_peak']:.2f} / "
+        f"{c2['max_f_m_over_analytic_peak']:.2f} × the analytic peak, "
+        f"|Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, |Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad, "
+        f"penetration ≤ {1e6 * e['penetration_max_m']:.2f} µm"
+        + (
+            f", pad excursion ≤ {1e6 * e['pad_excursion_max_m']:.2f} µm per step"
+            if "pad_excursion_max_m" in e
+            else ""
+        )
+        + ".",
+    ]
+
+
+def _figures(name: str, mode: str, out: dict, outdir: Path, size: float) -> list[str]:
+    """Save the series, errors and modes figures of a comparison; the page's links to them."""
+    tag = f"{name}-{mode}"
+    a, b = out["analytic"], out["mujoco"]
     # (kinematic runs have no motor torque: their τ is NaN and not drawn)
-    fig = plots.fig_timeseries(
-        out["mujoco"], [], f"{name} {mode}: MuJoCo (dotted: analytic)", overlay=out["analytic"]
-    )
+    fig = plots.fig_timeseries(b, [], f"{name} {mode}: MuJoCo (dotted: analytic)", overlay=a)
     _save(fig, outdir / f"{tag}_series.png")
-    _save(
-        _errors_figure(out["analytic"], out["mujoco"], size, f"{name} {mode}: errors"),
-        outdir / f"{tag}_errors.png",
-    )
-    _save(
-        _modes_figure(out["analytic"], out["mujoco"], f"{name} {mode}: contact modes"),
-        outdir / f"{tag}_modes.png",
-    )
-    lines += ["", f"![series]({tag}_series.png)", "", f"![errors]({tag}_errors.png)"]
-    lines += ["", f"![modes]({tag}_modes.png)", ""]
-    lines += [
+    _save(_errors_figure(a, b, size, f"{name} {mode}: errors"), outdir / f"{tag}_errors.png")
+    _save(_modes_figure(a, b, f"{name} {mode}: contact modes"), outdir / f"{tag}_modes.png")
+    return [
+        "",
+        f"![series]({tag}_series.png)",
+        "",
+        f"![errors]({tag}_errors.png)",
+        "",
+        f"![modes]({tag}_modes.png)",
+        "",
+    ]
+
+
+def _divergence_table(signals: dict) -> list[str]:
+    """Per signal its errors, onset and the mechanism and event behind it."""
+    lines = [
         "| signal | max | RMS | final | coverage | tolerance | onset (s) | mechanism "
         "| last event |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for sig, v in s["divergence"]["signals"].items():
+    for sig, v in signals.items():
         if v["max"] is None:
             lines.append(f"| {sig} | — | — | — | 0 % | {v['tolerance']:g} | — | — | — |")
             continue
@@ -172,8 +201,13 @@ def _section(name: str, mode: str, out: dict, outdir: Path, size: float) -> list
             f"| {sig} | {v['max']:.3g} | {v['rms']:.3g} | {v['final']:.3g} | "
             f"{100 * v['coverage']:.0f} % | {v['tolerance']:g} | {onset} | {why} | {after} |"
         )
-    lines.append("")
-    for cname, m in s["divergence"]["modes"].items():
+    return [*lines, ""]
+
+
+def _mode_lines(modes: dict) -> list[str]:
+    """Per contact: mode agreement, matched transitions and MuJoCo's creep while it sticks."""
+    lines = []
+    for cname, m in modes.items():
         creep = m["mujoco_slip_while_analytic_sticks"]
         matched = sum(1 for x in m["transitions"] if x["matched"])
         lines.append(
@@ -187,19 +221,37 @@ def _section(name: str, mode: str, out: dict, outdir: Path, size: float) -> list
             )
             + "."
         )
-    g = s.get("goal", {})
-    if g:
-        ga, gb = g["analytic"], g["mujoco"]
-        mj = (
-            "not reached (the run failed)"
-            if gb is None
-            else f"{gb['c_error'] * 1e3:.2f} mm, {gb['psi_error']:+.3f} rad"
-        )
-        lines.append(
-            f"- goal: analytic |c − c_d| = {ga['c_error'] * 1e3:.2f} mm, "
-            f"ψ − ψ_d = {ga['psi_error']:+.3f} rad; MuJoCo {mj}."
-        )
-    return [*lines, ""]
+    return lines
+
+
+def _goal_lines(g: dict) -> list[str]:
+    """Both models' goal errors |c − c_d| and ψ − ψ_d (none without a goal)."""
+    if not g:
+        return []
+    ga, gb = g["analytic"], g["mujoco"]
+    mj = (
+        "not reached (the run failed)"
+        if gb is None
+        else f"{gb['c_error'] * 1e3:.2f} mm, {gb['psi_error']:+.3f} rad"
+    )
+    return [
+        f"- goal: analytic |c − c_d| = {ga['c_error'] * 1e3:.2f} mm, "
+        f"ψ − ψ_d = {ga['psi_error']:+.3f} rad; MuJoCo {mj}."
+    ]
+
+
+#: The overview table's introduction and head (its rows follow, a comparison each).
+_OVERVIEW_HEAD = (
+    "",
+    "## Overview",
+    "",
+    "Divergence onsets of θ1 / ψ / c, each with its mechanism "
+    "(compare/explain.py: the number behind it is on the scenario's page); the goal "
+    "errors ‖c − c_d‖, ψ − ψ_d of both models.",
+    "",
+    "| scenario | mode | MuJoCo | onsets θ1 / ψ / c | analytic goal | MuJoCo goal |",
+    "|---|---|---|---|---|---|",
+)
 
 
 def write_reports(outdir: str | Path = "reports") -> Path:
@@ -208,7 +260,24 @@ def write_reports(outdir: str | Path = "reports") -> Path:
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    index = [
+    index, overview = _index_head(outdir), list(_OVERVIEW_HEAD)
+    for name in scenario.builtin_names():
+        scn = scenario.load(name)
+        page, rows = _scenario_page(name, scn, outdir)
+        io.write_atomic(outdir / f"{name}.md", "\n".join(page) + "\n")
+        overview += rows
+        index.append(f"- [{name}]({name}.md): {scn.description}")
+    reproduce(outdir)
+    path = outdir / "index.md"
+    io.write_atomic(path, "\n".join(index + overview) + "\n")
+    return path
+
+
+def _index_head(outdir: Path) -> list[str]:
+    """The index page's introduction and its links to the reproduction and convergence pages."""
+    # The convergence studies (`twofinger converge SCENARIO`, ~1–2 min each) are not
+    # rerun here; the pages they left are listed.
+    return [
         "# twofinger reports",
         "",
         "Generated by `twofinger report`: every built-in scenario through the analytic "
@@ -223,42 +292,26 @@ def write_reports(outdir: str | Path = "reports") -> Path:
         + ".",
         "",
         "- [Reproduction of the paper's figures](reproduction.md)",
+        *(
+            f"- [Convergence study: {p.stem.removeprefix('converge-')}]({p.name})"
+            for p in sorted(outdir.glob("converge-*.md"))
+        ),
     ]
-    # The convergence studies (`twofinger converge SCENARIO`, ~1–2 min each) are not
-    # rerun here; the pages they left are listed.
-    index += [
-        f"- [Convergence study: {p.stem.removeprefix('converge-')}]({p.name})"
-        for p in sorted(outdir.glob("converge-*.md"))
-    ]
-    overview = [
-        "",
-        "## Overview",
-        "",
-        "Divergence onsets of θ1 / ψ / c, each with its mechanism "
-        "(compare/explain.py: the number behind it is on the scenario's page); the goal "
-        "errors ‖c − c_d‖, ψ − ψ_d of both models.",
-        "",
-        "| scenario | mode | MuJoCo | onsets θ1 / ψ / c | analytic goal | MuJoCo goal |",
-        "|---|---|---|---|---|---|",
-    ]
-    for name in scenario.builtin_names():
-        scn = scenario.load(name)
-        page = [f"# {name}", "", scn.description, ""]
-        for mode in MODES:
-            try:
-                out = compare(scn, mode)
-            except TwofingerError as err:
-                page += [f"### {mode}", "", f"Infeasible start: {err}", ""]
-                overview.append(f"| [{name}]({name}.md) | {mode} | infeasible start | — | — | — |")
-                continue
-            page += _section(name, mode, out, outdir, scn.system.obj.size)
-            overview.append(_overview_row(name, mode, out["summary"]))
-        io.write_atomic(outdir / f"{name}.md", "\n".join(page) + "\n")
-        index.append(f"- [{name}]({name}.md): {scn.description}")
-    reproduce(outdir)
-    path = outdir / "index.md"
-    io.write_atomic(path, "\n".join(index + overview) + "\n")
-    return path
+
+
+def _scenario_page(name: str, scn, outdir: Path) -> tuple[list[str], list[str]]:
+    """A scenario's page, a section per comparison mode, and its rows of the overview."""
+    page, rows = [f"# {name}", "", scn.description, ""], []
+    for mode in MODES:
+        try:
+            out = compare(scn, mode)
+        except TwofingerError as err:
+            page += [f"### {mode}", "", f"Infeasible start: {err}", ""]
+            rows.append(f"| [{name}]({name}.md) | {mode} | infeasible start | — | — | — |")
+            continue
+        page += _section(name, mode, out, outdir, scn.system.obj.size)
+        rows.append(_overview_row(name, mode, out["summary"]))
+    return page, rows
 
 
 # ---------------------------------------------------------------------------- converge
@@ -276,48 +329,68 @@ def _converge_figure(result: dict):
         ("c_m_max", axes[0], "µm", 1e6),
         ("psi_rad_max", axes[1], "mrad", 1e3),
     ):
-        for p in result["points"]:
-            if p["early"] is None:
-                continue
-            ax.loglog(
-                p["wall_s"],
-                scale * p["early"][key],
-                _FAMILY_MARK.get(p["family"], "x"),
-                color=_MODE_COLOUR.get(p["mode"], "k"),
-                mfc=_MODE_COLOUR.get(p["mode"], "k") if p["held"] else "none",
-                ms=7,
-            )
-        target = result["thresholds"]["target"][key] * scale
-        ax.axhline(target, color="0.4", ls="--", lw=0.8)
-        ax.set_xlabel("MuJoCo wall time of the run (s)")
-        ax.set_ylabel(f"max |Δ{'c' if key == 'c_m_max' else 'ψ'}| before the first event ({unit})")
-        ax.grid(alpha=0.3, which="both")
-    ax = axes[2]
-    for mode, r in result["rates"].items():
-        for key, style, scale in (("c_m_max", "-o", 1e6), ("psi_rad_max", "--s", 1e3)):
-            rr = r[key]
-            if rr["order"] is None:
-                continue
-            ax.loglog(
-                rr["tc"],
-                scale * np.asarray(rr["errors"]),
-                style,
-                color=_MODE_COLOUR.get(mode, "k"),
-                label=f"{mode} {'|Δc| µm' if key == 'c_m_max' else '|Δψ| mrad'} "
-                f"(order {rr['order']:.2f})",
-            )
+        _speed_accuracy(ax, result, key, unit, scale)
+    _rate_axes(axes[2], result["rates"])
+    axes[0].legend(
+        handles=_marker_handles(), fontsize=6, title="filled: contact held", title_fontsize=6
+    )
+    fig.suptitle(f"{result['scenario']}: MuJoCo against the analytic run, by setting")
+    fig.tight_layout()
+    return fig
+
+
+def _speed_accuracy(ax, result: dict, key: str, unit: str, scale: float) -> None:
+    """Each point's error ``key`` (times ``scale``, in ``unit``) against its wall time."""
+    for p in result["points"]:
+        if p["early"] is None:
+            continue
+        ax.loglog(
+            p["wall_s"],
+            scale * p["early"][key],
+            _FAMILY_MARK.get(p["family"], "x"),
+            color=_MODE_COLOUR.get(p["mode"], "k"),
+            mfc=_MODE_COLOUR.get(p["mode"], "k") if p["held"] else "none",
+            ms=7,
+        )
+    target = result["thresholds"]["target"][key] * scale
+    ax.axhline(target, color="0.4", ls="--", lw=0.8)
+    ax.set_xlabel("MuJoCo wall time of the run (s)")
+    ax.set_ylabel(f"max |Δ{'c' if key == 'c_m_max' else 'ψ'}| before the first event ({unit})")
+    ax.grid(alpha=0.3, which="both")
+
+
+def _rate_axes(ax, rates: dict) -> None:
+    """The timestep family's errors against t_c, per mode and error, with their order."""
+    for mode, key, rr in _fitted_rates(rates):
+        style, scale = {"c_m_max": ("-o", 1e6), "psi_rad_max": ("--s", 1e3)}[key]
+        ax.loglog(
+            rr["tc"],
+            scale * np.asarray(rr["errors"]),
+            style,
+            color=_MODE_COLOUR.get(mode, "k"),
+            label=f"{mode} {'|Δc| µm' if key == 'c_m_max' else '|Δψ| mrad'} "
+            f"(order {rr['order']:.2f})",
+        )
     ax.set_xlabel("contact time constant t_c = 2·dt (s)")
     ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_ylabel("max error before the first event")
     ax.legend(fontsize=6)
     ax.grid(alpha=0.3, which="both")
-    handles = [
+
+
+def _fitted_rates(rates: dict):
+    """(mode, error key, rate) of each rate the study could fit, |Δc| before |Δψ|."""
+    for mode, r in rates.items():
+        for key in ("c_m_max", "psi_rad_max"):
+            if r[key]["order"] is not None:
+                yield mode, key, r[key]
+
+
+def _marker_handles() -> list:
+    """Legend entries: a marker per family of settings, a colour per mode."""
+    return [
         plt.Line2D([], [], ls="", marker=m, color="k", label=f) for f, m in _FAMILY_MARK.items()
     ] + [plt.Line2D([], [], ls="", marker="o", color=c, label=m) for m, c in _MODE_COLOUR.items()]
-    axes[0].legend(handles=handles, fontsize=6, title="filled: contact held", title_fontsize=6)
-    fig.suptitle(f"{result['scenario']}: MuJoCo against the analytic run, by setting")
-    fig.tight_layout()
-    return fig
 
 
 def _fmt_settings(kw: dict) -> str:
@@ -335,6 +408,11 @@ def _g(v):
     return str(v)
 
 
+def _yes_no(flag) -> str:
+    """A table's yes / no."""
+    return "yes" if flag else "no"
+
+
 def write_converge(result: dict, outdir: str | Path = "reports") -> Path:
     """``converge-SCENARIO.md``, ``.png`` and ``.json`` of a convergence study."""
     outdir = Path(outdir)
@@ -344,8 +422,23 @@ def write_converge(result: dict, outdir: str | Path = "reports") -> Path:
     io.write_atomic(
         outdir / f"converge-{name}.json", json.dumps(io.to_jsonable(result), indent=1) + "\n"
     )
-    held, target = result["thresholds"]["held"], result["thresholds"]["target"]
     lines = [
+        *_converge_intro(result),
+        *(_point_row(p) for p in result["points"]),
+        *_rate_lines(result["rates"]),
+        *_fit_lines(result.get("fit")),
+        *_recommended_lines(result.get("recommended")),
+    ]
+    path = outdir / f"converge-{name}.md"
+    io.write_atomic(path, "\n".join(lines) + "\n")
+    return path
+
+
+def _converge_intro(result: dict) -> list[str]:
+    """The study's page up to its table: what was varied, the thresholds, the figure."""
+    name = result["scenario"]
+    held, target = result["thresholds"]["held"], result["thresholds"]["target"]
+    return [
         f"# Convergence study: {name}",
         "",
         "Generated by `twofinger converge "
@@ -369,74 +462,78 @@ def write_converge(result: dict, outdir: str | Path = "reports") -> Path:
         "| v_n / μ\\|v_t\\| 1 / 2 | wall (s) | held | meets |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for p in result["points"]:
-        e = p["early"]
-        if e is None or not e.get("samples"):
-            lines.append(
-                f"| {p['mode']} | {p['family']} | {_fmt_settings(p['settings'])} | "
-                f"{p['status']} | | | | | | | | {p['wall_s']:.2f} | no | no |"
-            )
-            continue
-        c1, c2 = e["contact1"], e["contact2"]
 
-        def ratio(c):
-            r = c["normal_speed_over_mu_slip_median"]
-            return "—" if r is None else f"{r:.2g}"
 
+def _point_row(p: dict) -> str:
+    """A point's row of the study's table (its status alone where it has no samples)."""
+    e = p["early"]
+    head = f"| {p['mode']} | {p['family']} | {_fmt_settings(p['settings'])} | "
+    if e is None or not e.get("samples"):
+        return head + f"{p['status']} | | | | | | | | {p['wall_s']:.2f} | no | no |"
+    c1, c2 = e["contact1"], e["contact2"]
+    return (
+        head + f"{100 * c1['no_force']:.1f} / {100 * c2['no_force']:.1f} % | "
+        f"{100 * c1['raw_mode_agreement']:.1f} / {100 * c2['raw_mode_agreement']:.1f} % | "
+        f"{max(c1['max_f_m_over_analytic_peak'], c2['max_f_m_over_analytic_peak']):.2f} | "
+        f"{1e6 * e['c_m_max']:.1f} | {1e3 * e['psi_rad_max']:.2f} | "
+        f"{e['f_m_error_N_max']:.3g} | "
+        f"{1e6 * e['penetration_max_m']:.2f} | {_ratio(c1)} / {_ratio(c2)} | "
+        f"{p['wall_s']:.2f} | {_yes_no(p['held'])} | {_yes_no(p['meets'])} |"
+    )
+
+
+def _ratio(c: dict) -> str:
+    """A contact's median normal speed over μ times its slip speed."""
+    r = c["normal_speed_over_mu_slip_median"]
+    return "—" if r is None else f"{r:.2g}"
+
+
+def _rate_lines(rates: dict) -> list[str]:
+    """The timestep family's convergence orders and whether the error still falls."""
+    lines = ["", "## Rates (timestep family, error against t_c)", ""]
+    for mode, key, rr in _fitted_rates(rates):
+        label = {"c_m_max": "|Δc|", "psi_rad_max": "|Δψ|"}[key]
+        verdict = "stalls: a floor" if rr["stalled"] else "still falling"
         lines.append(
-            f"| {p['mode']} | {p['family']} | {_fmt_settings(p['settings'])} | "
-            f"{100 * c1['no_force']:.1f} / {100 * c2['no_force']:.1f} % | "
-            f"{100 * c1['raw_mode_agreement']:.1f} / {100 * c2['raw_mode_agreement']:.1f} % | "
-            f"{max(c1['max_f_m_over_analytic_peak'], c2['max_f_m_over_analytic_peak']):.2f} | "
-            f"{1e6 * e['c_m_max']:.1f} | {1e3 * e['psi_rad_max']:.2f} | "
-            f"{e['f_m_error_N_max']:.3g} | "
-            f"{1e6 * e['penetration_max_m']:.2f} | {ratio(c1)} / {ratio(c2)} | "
-            f"{p['wall_s']:.2f} | {'yes' if p['held'] else 'no'} | "
-            f"{'yes' if p['meets'] else 'no'} |"
+            f"- {mode}, {label}: order {rr['order']:.2f} in t_c; last halving "
+            f"{rr['errors'][-2]:.3g} → {rr['errors'][-1]:.3g} ({verdict})"
         )
-    lines += ["", "## Rates (timestep family, error against t_c)", ""]
-    for mode, r in result["rates"].items():
-        for key, label in (("c_m_max", "|Δc|"), ("psi_rad_max", "|Δψ|")):
-            rr = r[key]
-            if rr["order"] is None:
-                continue
-            verdict = "stalls: a floor" if rr["stalled"] else "still falling"
-            lines.append(
-                f"- {mode}, {label}: order {rr['order']:.2f} in t_c; last halving "
-                f"{rr['errors'][-2]:.3g} → {rr['errors'][-1]:.3g} ({verdict})"
-            )
-    fit = result.get("fit")
-    if fit:
-        lines += [
-            "",
-            "## Least-squares fit of the contact settings (pad drive)",
-            "",
-            "scipy.optimize.least_squares on the log time constant (above 2·dt), the log "
-            "impedance 1 − d and the log pad mass; residuals Δc / 20 µm, Δψ / 5 mrad and "
-            f"Δf_m / 0.1 N at {fit['samples']} samples (every 5 ms before the first event), "
-            "and 1 per sample where a MuJoCo contact carries no force.",
-            "",
-            f"- from {_fmt_settings(fit['start'])}: cost {fit['cost_start']:.4g}",
-            f"- fitted {_fmt_settings(fit['fitted'])}: cost {fit['cost']:.4g} "
-            f"({fit['nfev']} evaluations; {fit['message']})",
-        ]
-        fp = fit.get("fitted_point")
-        if fp and fp["early"]:
-            e = fp["early"]
-            lines.append(
-                f"- the fitted point: no force {100 * e['contact1']['no_force']:.1f} / "
-                f"{100 * e['contact2']['no_force']:.1f} %, |Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, "
-                f"|Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad, |Δf_m| ≤ "
-                f"{e['f_m_error_N_max']:.3g} N — holds the contact: "
-                f"{'yes' if fp['held'] else 'no'}; meets the targets: "
-                f"{'yes' if fp['meets'] else 'no'}"
-            )
-    rec = result.get("recommended")
-    lines += ["", "## Recommended settings", ""]
+    return lines
+
+
+def _fit_lines(fit: dict | None) -> list[str]:
+    """The least-squares fit of the contact settings and how its point does."""
+    if not fit:
+        return []
+    lines = [
+        "",
+        "## Least-squares fit of the contact settings (pad drive)",
+        "",
+        "scipy.optimize.least_squares on the log time constant (above 2·dt), the log "
+        "impedance 1 − d and the log pad mass; residuals Δc / 20 µm, Δψ / 5 mrad and "
+        f"Δf_m / 0.1 N at {fit['samples']} samples (every 5 ms before the first event), "
+        "and 1 per sample where a MuJoCo contact carries no force.",
+        "",
+        f"- from {_fmt_settings(fit['start'])}: cost {fit['cost_start']:.4g}",
+        f"- fitted {_fmt_settings(fit['fitted'])}: cost {fit['cost']:.4g} "
+        f"({fit['nfev']} evaluations; {fit['message']})",
+    ]
+    fp = fit.get("fitted_point")
+    if fp and fp["early"]:
+        e = fp["early"]
+        lines.append(
+            f"- the fitted point: no force {100 * e['contact1']['no_force']:.1f} / "
+            f"{100 * e['contact2']['no_force']:.1f} %, |Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, "
+            f"|Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad, |Δf_m| ≤ "
+            f"{e['f_m_error_N_max']:.3g} N — holds the contact: "
+            f"{_yes_no(fp['held'])}; meets the targets: {_yes_no(fp['meets'])}"
+        )
+    return lines
+
+
+def _recommended_lines(rec: dict | None) -> list[str]:
+    """The settings the study recommends, and why."""
+    lines = ["", "## Recommended settings", ""]
     if rec is None:
-        lines.append("No point of the pad drive holds the contact.")
-    else:
-        lines.append(f"{_fmt_settings(rec['settings'])} ({rec['family']} family): {rec['reason']}.")
-    path = outdir / f"converge-{name}.md"
-    io.write_atomic(path, "\n".join(lines) + "\n")
-    return path
+        return [*lines, "No point of the pad drive holds the contact."]
+    return [*lines, f"{_fmt_settings(rec['settings'])} ({rec['family']} family): {rec['reason']}."]
