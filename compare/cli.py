@@ -82,6 +82,12 @@ def _cmd_evaluate(args) -> int:
     return 0 if result["status"] == "ok" else 1
 
 
+def _infeasible_start(err) -> int:
+    """Report a start the run could not begin from (nothing was simulated): exit code 2."""
+    print(f"twofinger: error: infeasible start: {type(err).__name__}: {err}", file=sys.stderr)
+    return 2
+
+
 def _cmd_simulate(args) -> int:
     from analytic.errors import TwofingerError
     from analytic.simulate import SimOptions
@@ -102,9 +108,8 @@ def _cmd_simulate(args) -> int:
     )
     try:
         run = run_analytic(scn, options)
-    except TwofingerError as err:  # infeasible start: nothing was simulated
-        print(f"twofinger: error: infeasible start: {type(err).__name__}: {err}", file=sys.stderr)
-        return 2
+    except TwofingerError as err:
+        return _infeasible_start(err)
     res = run.result
     print(f"  {res.status}: {res.message} ({run.wall_time:.3f} s, {res.nfev} evaluations)")
     print(f"  initial modes {res.modes[0].label}")
@@ -137,23 +142,17 @@ def _cmd_export(args) -> int:
     return 0
 
 
-def _cmd_compare(args) -> int:
-    from analytic.errors import TwofingerError
-    from compare.analyse.comparison import compare
-
-    scn = scenario.load(args.scenario)
+def _check_compare_outputs(args) -> None:
+    """Fail before running if an output of `compare` cannot be written."""
     for out_path in (args.summary, args.rrd):
         if out_path:
             io.check_writable(out_path)
     if args.trajectories:
         io.check_writable(args.trajectories, directory=True)
-    print(f"comparing {scn.name} ({args.mode}) ...", flush=True)
-    try:
-        out = compare(scn, args.mode, control_rate=args.control_rate, mode_source=args.mode_source)
-    except TwofingerError as err:
-        print(f"twofinger: error: infeasible start: {type(err).__name__}: {err}", file=sys.stderr)
-        return 2
-    s = out["summary"]
+
+
+def _print_status(s: dict) -> None:
+    """Both runs' status, MuJoCo's drive and the agreement before the first analytic event."""
     print(
         f"  analytic: {s['status']['analytic']}; mujoco: {s['status']['mujoco']} "
         f"{s['status']['mujoco_message']}".rstrip()
@@ -170,6 +169,10 @@ def _cmd_compare(args) -> int:
             f"{100 * c2['raw_mode_agreement']:.1f} %, |Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, "
             f"|Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad"
         )
+
+
+def _print_divergence(s: dict) -> None:
+    """One line per signal: its largest difference, divergence onset and cause."""
     for name, v in s.get("divergence", {}).get("signals", {}).items():
         cause, mech = v["cause"], v.get("mechanism")
         onset = "none" if v["onset"] is None else f"{v['onset']:.3f} s"
@@ -180,6 +183,10 @@ def _cmd_compare(args) -> int:
         if cause:
             why += f" (last event: {cause['kind']}, {cause['source']}, t = {cause['t']:.3f} s)"
         print(f"  {name:7s} max {v['max']:.3g}  onset {onset}{why}".rstrip())
+
+
+def _print_goal(s: dict) -> None:
+    """Each run's final error from the goal pose."""
     for name, g in s.get("goal", {}).items():
         if g is None:
             print(f"  goal ({name}): not reached (the run failed)")
@@ -188,6 +195,35 @@ def _cmd_compare(args) -> int:
             f"  goal ({name}): |c − c_d| = {g['c_error'] * 1e3:.2f} mm, "
             f"ψ − ψ_d = {g['psi_error']:+.4f} rad"
         )
+
+
+def _write_trajectories(args, scn, out: dict) -> None:
+    """Both runs' tables as DIR/analytic.parquet and DIR/mujoco.parquet (if MuJoCo ran)."""
+    from pathlib import Path
+
+    s = out["summary"]
+    meta = {
+        "twofinger.scenario": scn.name,
+        "twofinger.mode": args.mode,
+        "twofinger.status": s["status"],
+    }
+    io.write_parquet(
+        Path(args.trajectories) / "analytic.parquet",
+        out["analytic"],
+        {**meta, "twofinger.model": "analytic"},
+    )
+    if out["mujoco"] is not None:
+        io.write_parquet(
+            Path(args.trajectories) / "mujoco.parquet",
+            out["mujoco"],
+            {**meta, "twofinger.model": "mujoco", "twofinger.manifest": s["mujoco"]["manifest"]},
+        )
+    print(f"  trajectories written to {args.trajectories}/")
+
+
+def _write_compare_outputs(args, scn, out: dict) -> None:
+    """The summary JSON, the Rerun recording and the trajectories, each if asked for."""
+    s = out["summary"]
     if args.summary:
         io.write_json(args.summary, s)
         print(f"  summary written to {args.summary}")
@@ -200,44 +236,95 @@ def _cmd_compare(args) -> int:
             f"or `rerun {args.rrd} --web-viewer`)"
         )
     if args.trajectories:
-        from pathlib import Path
+        _write_trajectories(args, scn, out)
 
-        meta = {
-            "twofinger.scenario": scn.name,
-            "twofinger.mode": args.mode,
-            "twofinger.status": s["status"],
-        }
-        io.write_parquet(
-            Path(args.trajectories) / "analytic.parquet",
-            out["analytic"],
-            {**meta, "twofinger.model": "analytic"},
-        )
-        if out["mujoco"] is not None:
-            io.write_parquet(
-                Path(args.trajectories) / "mujoco.parquet",
-                out["mujoco"],
-                {
-                    **meta,
-                    "twofinger.model": "mujoco",
-                    "twofinger.manifest": s["mujoco"]["manifest"],
-                },
-            )
-        print(f"  trajectories written to {args.trajectories}/")
+
+def _cmd_compare(args) -> int:
+    from analytic.errors import TwofingerError
+    from compare.analyse.comparison import compare
+
+    scn = scenario.load(args.scenario)
+    _check_compare_outputs(args)
+    print(f"comparing {scn.name} ({args.mode}) ...", flush=True)
+    try:
+        out = compare(scn, args.mode, control_rate=args.control_rate, mode_source=args.mode_source)
+    except TwofingerError as err:
+        return _infeasible_start(err)
+    s = out["summary"]
+    _print_status(s)
+    _print_divergence(s)
+    _print_goal(s)
+    _write_compare_outputs(args, scn, out)
     ok = s["status"]["analytic"] == "finished" and s["status"]["mujoco"] == "finished"
     return 0 if ok else 1
 
 
-def _cmd_baseline(args) -> int:
-    from compare.analyse import baseline
-    from compare.analyse.comparison import compare
-
-    names = args.scenarios or scenario.builtin_names()
+def _baseline_scenarios(names: list[str]) -> list[str]:
+    """The scenarios named (all built-in ones if none); ParameterError for any other."""
     for name in names:
         if name not in scenario.builtin_names():
             raise ParameterError(
                 f"baseline scenario {name!r} is not built in; one of "
                 f"{', '.join(scenario.builtin_names())}"
             )
+    return names or scenario.builtin_names()
+
+
+def _print_baseline_changes(old: dict, doc: dict, out: dict, path) -> None:
+    """What a rebuilt baseline changes against the committed one: bands, text diff, provenance."""
+    from compare.analyse import baseline
+
+    devs = baseline.check(old, out)
+    print(f"  {len(devs)} quantities moved beyond the committed bands")
+    for d in devs[:20]:
+        print(f"    {d}")
+    diff = baseline.quantity_diff(old, doc, str(path))
+    changed = sum(1 for x in diff if x.startswith("+") and not x.startswith("+++"))
+    print(f"  text diff: {changed} lines changed")
+    for line in baseline.provenance_changes(old, doc):
+        print(f"    made with: {line}")
+    for line in diff[:60]:
+        print(f"    {line}")
+    if len(diff) > 60:
+        print(f"    ... {len(diff) - 60} more diff lines")
+
+
+def _baseline_update(scn, name: str, mode: str, path, old: dict | None) -> None:
+    """Rebuild one baseline (with its probe ensemble), print what changed and write it."""
+    from compare.analyse import baseline
+
+    print(f"{name} / {mode}: running it and its probe ensemble ...", flush=True)
+    doc, out = baseline.build(scn, mode)
+    if old is None:
+        print("  new baseline")
+    else:
+        _print_baseline_changes(old, doc, out, path)
+    baseline.write(doc, path)
+    print(f"  written to {path}")
+
+
+def _baseline_check(args, scn, name: str, mode: str, path, old: dict | None) -> bool:
+    """Run one comparison against its baseline; True (and a report) if it fails."""
+    from compare.analyse import baseline
+    from compare.analyse.comparison import compare
+
+    if old is None:
+        print(f"{name} / {mode}: no baseline at {path}", file=sys.stderr)
+        return True
+    out = compare(scn, mode)
+    devs = baseline.check(old, out)
+    if not devs:
+        print(f"{name} / {mode}: agrees with its baseline")
+        return False
+    rrd = baseline.keep_recording(args.rrd_dir, scn, mode, out)
+    print(baseline.report(name, mode, devs, doc=old, out=out) + f"\n  recording: {rrd}")
+    return True
+
+
+def _cmd_baseline(args) -> int:
+    from compare.analyse import baseline
+
+    names = _baseline_scenarios(args.scenarios)
     directory = args.dir or baseline.default_dir()
     failed = 0
     for name in names:
@@ -246,39 +333,9 @@ def _cmd_baseline(args) -> int:
             path = baseline.path_for(directory, name, mode)
             old = baseline.load(path) if path.exists() else None
             if args.action == "update":
-                print(f"{name} / {mode}: running it and its probe ensemble ...", flush=True)
-                doc, out = baseline.build(scn, mode)
-                if old is None:
-                    print("  new baseline")
-                else:
-                    devs = baseline.check(old, out)
-                    print(f"  {len(devs)} quantities moved beyond the committed bands")
-                    for d in devs[:20]:
-                        print(f"    {d}")
-                    diff = baseline.quantity_diff(old, doc, str(path))
-                    changed = sum(1 for x in diff if x.startswith("+") and not x.startswith("+++"))
-                    print(f"  text diff: {changed} lines changed")
-                    for line in baseline.provenance_changes(old, doc):
-                        print(f"    made with: {line}")
-                    for line in diff[:60]:
-                        print(f"    {line}")
-                    if len(diff) > 60:
-                        print(f"    ... {len(diff) - 60} more diff lines")
-                baseline.write(doc, path)
-                print(f"  written to {path}")
+                _baseline_update(scn, name, mode, path, old)
             else:
-                if old is None:
-                    print(f"{name} / {mode}: no baseline at {path}", file=sys.stderr)
-                    failed += 1
-                    continue
-                out = compare(scn, mode)
-                devs = baseline.check(old, out)
-                if not devs:
-                    print(f"{name} / {mode}: agrees with its baseline")
-                    continue
-                failed += 1
-                rrd = baseline.keep_recording(args.rrd_dir, scn, mode, out)
-                print(baseline.report(name, mode, devs, doc=old, out=out) + f"\n  recording: {rrd}")
+                failed += _baseline_check(args, scn, name, mode, path, old)
     return 1 if failed else 0
 
 
@@ -327,36 +384,68 @@ def _cmd_converge(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="twofinger",
-        description="The analytic two-finger coupled-joint hand model beside MuJoCo.",
+SCENARIO_HELP = "a built-in scenario name (`twofinger list`) or a TOML file"
+
+
+def _subcommand(sub, name: str, func, help: str, description: str | None = None, scenario=None):
+    """Add subcommand `name` running `func`, with a positional `scenario` if given its help."""
+    s = sub.add_parser(name, help=help, description=description)
+    if scenario:
+        s.add_argument("scenario", help=scenario)
+    s.set_defaults(func=func)
+    return s
+
+
+def _add_out_folder(s) -> None:
+    s.add_argument("--out", default="reports", help="output folder (default reports/)")
+
+
+def _add_mode_filter(s, choices, default: str) -> None:
+    s.add_argument(
+        "--mode",
+        action="append",
+        choices=choices,
+        help=f"only this comparison mode (repeatable; default: {default})",
     )
-    sub = p.add_subparsers(dest="command", required=True)
-    s = sub.add_parser("list", help="list the built-in scenarios")
-    s.set_defaults(func=_cmd_list)
-    s = sub.add_parser("check-scenario", help="validate a scenario and print its parameters")
+
+
+def _add_list(sub) -> None:
+    _subcommand(sub, "list", _cmd_list, "list the built-in scenarios")
+
+
+def _add_check(sub) -> None:
+    s = _subcommand(
+        sub, "check-scenario", _cmd_check, "validate a scenario and print its parameters"
+    )
     s.add_argument("file", help="a built-in scenario name or a TOML file")
-    s.set_defaults(func=_cmd_check)
-    s = sub.add_parser(
+
+
+def _add_evaluate(sub) -> None:
+    s = _subcommand(
+        sub,
         "evaluate",
-        help="evaluate the analytic equations at a scenario's start and goal",
-        description="Inverse kinematics at the start and goal poses, contact geometry and "
+        _cmd_evaluate,
+        "evaluate the analytic equations at a scenario's start and goal",
+        "Inverse kinematics at the start and goal poses, contact geometry and "
         "validity, and at rest the contact forces, M, C, N and the PD torque (50) under "
         "every contact-mode hypothesis, in both model variants.",
+        scenario=SCENARIO_HELP,
     )
-    s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
     s.add_argument("--summary", metavar="FILE.json", help="write the full summary as JSON")
-    s.set_defaults(func=_cmd_evaluate)
-    s = sub.add_parser(
+
+
+def _add_simulate(sub) -> None:
+    s = _subcommand(
+        sub,
         "simulate",
-        help="run a scenario through a model and write its trajectory",
-        description="The θ-driven run of the paper's §VII: IK for θ_0 and θ_d, the PD error "
+        _cmd_simulate,
+        "run a scenario through a model and write its trajectory",
+        "The θ-driven run of the paper's §VII: IK for θ_0 and θ_d, the PD error "
         "dynamics (51)/(52), the object's motion with contact modes switching over time. "
         "Writes the trajectory as a parquet table (fixed-rate samples plus every event "
         "time) with the resolved parameters, versions and status in its metadata.",
+        scenario=SCENARIO_HELP,
     )
-    s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
     s.add_argument(
         "--model",
         choices=["analytic"],
@@ -368,35 +457,42 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--variant", choices=["exact", "paper"], help="override the scenario's model variant"
     )
-    s.set_defaults(func=_cmd_simulate)
-    s = sub.add_parser(
-        "reproduce",
-        help="re-plot the paper's Fig. 3, 4, 6 from our runs and compare its numbers",
-    )
-    s.add_argument("--out", default="reports", help="output folder (default reports/)")
-    s.set_defaults(func=_cmd_reproduce)
-    s = sub.add_parser(
+
+
+def _add_reproduce(sub) -> None:
+    what = "re-plot the paper's Fig. 3, 4, 6 from our runs and compare its numbers"
+    _add_out_folder(_subcommand(sub, "reproduce", _cmd_reproduce, what))
+
+
+def _add_export(sub) -> None:
+    s = _subcommand(
+        sub,
         "export-mjcf",
-        help="write a scenario's MuJoCo model as standalone MJCF",
-        description="The MJCF MuJoCo loads on its own: the hand with ε-coupled joints, "
+        _cmd_export,
+        "write a scenario's MuJoCo model as standalone MJCF",
+        "The MJCF MuJoCo loads on its own: the hand with ε-coupled joints, "
         "BH8-282 link inertias, link contact boxes on the analytic link lines, and the "
         "object as a planar free body, with the scenario's contact and solver settings.",
+        scenario=SCENARIO_HELP,
     )
-    s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
     s.add_argument("--out", required=True, metavar="FILE.xml", help="where to write the MJCF")
-    s.set_defaults(func=_cmd_export)
-    s = sub.add_parser(
+
+
+def _add_compare(sub) -> None:
+    s = _subcommand(
+        sub,
         "compare",
-        help="run a scenario through both models and summarise where they diverge",
-        description="The analytic run and MuJoCo on the same task: 'kinematic' (MuJoCo's "
+        _cmd_compare,
+        "run a scenario through both models and summarise where they diverge",
+        "The analytic run and MuJoCo on the same task: 'kinematic' (MuJoCo's "
         "fingers follow the analytic θ(t), contact faces on normal-only pads), "
         "'kinematic-rigid' (the same with rigid faces), 'replay' (the analytic τ(t) open "
         "loop) or "
         "'closed-loop' (the PD law (50) on MuJoCo's state). Prints per-signal divergence "
         "onsets and their causes; writes a JSON summary, a Rerun recording and, "
         "optionally, both trajectories as parquet.",
+        scenario=SCENARIO_HELP,
     )
-    s.add_argument("scenario", help="a built-in scenario name (`twofinger list`) or a TOML file")
     s.add_argument("--mode", choices=MODES, default="kinematic")
     s.add_argument(
         "--control-rate",
@@ -414,20 +510,28 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--summary", metavar="FILE.json", help="write the summary as JSON")
     s.add_argument("--rrd", metavar="FILE.rrd", help="write the Rerun recording")
     s.add_argument("--trajectories", metavar="DIR", help="write both runs' tables there")
-    s.set_defaults(func=_cmd_compare)
-    s = sub.add_parser(
+
+
+def _add_view(sub) -> None:
+    s = _subcommand(
+        sub,
         "view",
-        help="open a recording in the Rerun viewer",
-        description="The native viewer needs a display and GPU; --web serves the web viewer "
+        _cmd_view,
+        "open a recording in the Rerun viewer",
+        "The native viewer needs a display and GPU; --web serves the web viewer "
         "on localhost (WebGL), for machines without them.",
     )
     s.add_argument("file", help="an .rrd written by `twofinger compare --rrd`")
     s.add_argument("--web", action="store_true", help="serve the web viewer on localhost")
-    s.set_defaults(func=_cmd_view)
-    s = sub.add_parser(
+
+
+def _add_baseline(sub) -> None:
+    s = _subcommand(
+        sub,
         "baseline",
-        help="regenerate or check the agreement baselines (compare/baselines/)",
-        description="Agreement baselines: per built-in scenario × comparison mode, the "
+        _cmd_baseline,
+        "regenerate or check the agreement baselines (compare/baselines/)",
+        "Agreement baselines: per built-in scenario × comparison mode, the "
         "summary metrics, labels and golden series with their tolerance bands. 'update' "
         "reruns them on purpose (with the probe ensemble that sets the MuJoCo bands) and "
         "prints what changed against the committed ones; 'check' runs the comparisons "
@@ -435,12 +539,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument("action", choices=["update", "check"])
     s.add_argument("scenarios", nargs="*", help="built-in scenario names (default: all)")
-    s.add_argument(
-        "--mode",
-        action="append",
-        choices=MODES,
-        help="only this comparison mode (repeatable; default: all)",
-    )
+    _add_mode_filter(s, MODES, "all")
     s.add_argument(
         "--dir", help="baseline folder (default: compare/baselines, shipped with the package)"
     )
@@ -449,29 +548,55 @@ def build_parser() -> argparse.ArgumentParser:
         default="agreement-failures",
         help="check: where the recordings of failing runs go (default agreement-failures/)",
     )
-    s.set_defaults(func=_cmd_baseline)
-    s = sub.add_parser(
+
+
+def _add_converge(sub) -> None:
+    s = _subcommand(
+        sub,
         "converge",
-        help="convergence study: MuJoCo's errors against timestep and contact settings",
-        description="Run MuJoCo on the scenario's analytic reference under timestep, "
+        _cmd_converge,
+        "convergence study: MuJoCo's errors against timestep and contact settings",
+        "Run MuJoCo on the scenario's analytic reference under timestep, "
         "contact solref/solimp, impratio, cone and pad-mass variants; report the errors "
         "before the first analytic event against the wall time (a speed–accuracy plot), "
         "the convergence rate, a least-squares fit of the contact settings and the "
         "settings it recommends.  Writes converge-SCENARIO.md, .png and .json.",
+        scenario="a built-in scenario name or a TOML file",
     )
-    s.add_argument("scenario", help="a built-in scenario name or a TOML file")
-    s.add_argument(
-        "--mode",
-        action="append",
-        choices=STUDY_MODES,
-        help="only this comparison mode (repeatable; default: these three)",
-    )
-    s.add_argument("--out", default="reports", help="output folder (default reports/)")
+    _add_mode_filter(s, STUDY_MODES, "these three")
+    _add_out_folder(s)
     s.add_argument("--no-fit", action="store_true", help="skip the least-squares fit")
-    s.set_defaults(func=_cmd_converge)
-    s = sub.add_parser("report", help="regenerate reports/ from runs of every scenario and mode")
-    s.add_argument("--out", default="reports", help="output folder (default reports/)")
-    s.set_defaults(func=_cmd_report)
+
+
+def _add_report(sub) -> None:
+    what = "regenerate reports/ from runs of every scenario and mode"
+    _add_out_folder(_subcommand(sub, "report", _cmd_report, what))
+
+
+#: The subcommands, in the order `twofinger --help` lists them.
+SUBCOMMANDS = (
+    _add_list,
+    _add_check,
+    _add_evaluate,
+    _add_simulate,
+    _add_reproduce,
+    _add_export,
+    _add_compare,
+    _add_view,
+    _add_baseline,
+    _add_converge,
+    _add_report,
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="twofinger",
+        description="The analytic two-finger coupled-joint hand model beside MuJoCo.",
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    for add in SUBCOMMANDS:
+        add(sub)
     return p
 
 

@@ -206,9 +206,8 @@ def toml_vertices() -> str:
     return f"vertices = [{rows}]"
 
 
-def main() -> None:
-    n, w = solve_family()
-    poly = polygon()
+def print_shape(n: float, w: float, poly: Polygon) -> None:
+    """The paper's numbers, the solved family, the vertices and the resulting polygon."""
     print(f"Paper: m = {MASS:.5f} kg, rho = {INERTIA:.6g} kg m^2, sigma = {DENSITY:g} kg/m^2")
     print(
         f"  => A = m/sigma = {AREA:.6e} m^2, J = rho/sigma = {POLAR:.6e} m^4, J/A^2 = {RATIO:.9f}"
@@ -231,6 +230,9 @@ def main() -> None:
     )
     print(toml_vertices())
 
+
+def print_contact_length() -> None:
+    """Start and goal IK with long links, and how far the run reaches along them."""
     long_sys = system(LONG_L)
     start = ik.solve(long_sys, C0, PSI0)
     goal = ik.solve(long_sys, CD, PSID)
@@ -245,6 +247,10 @@ def main() -> None:
     )
     for L in (0.11, CONTACT_LENGTH_L):
         print(f"  L = {L}: {run_summary(PSID, L)}")
+
+
+def print_psid_scans() -> None:
+    """The goal IK over PSID_GRID and the runs over RUN_GRID, at the chosen contact length."""
     sys_ = system()
     print(f"Goal IK over psi_d (L = {CONTACT_LENGTH_L} m):")
     ok = []
@@ -258,6 +264,13 @@ def main() -> None:
     print(f"Runs over psi_d (L = {CONTACT_LENGTH_L} m):")
     for psid in RUN_GRID:
         print(f"  psi_d = {psid:+.2f}: {run_summary(float(psid))}")
+
+
+def main() -> None:
+    n, w = solve_family()
+    print_shape(n, w, polygon())
+    print_contact_length()
+    print_psid_scans()
 
 
 if __name__ == "__main__":
