@@ -23,25 +23,13 @@ def _cmd_list(args) -> int:
 
 
 def _cmd_check(args) -> int:
-    from analytic.params import describe
+    from compare.run.analytic_run import resolved_parameters
 
     scn = scenario.load(args.file)
-    sys_ = scn.system
     out = {
         "name": scn.name,
         "source": scn.source,
-        "hand": describe(sys_.hand),
-        "object": {
-            "type": type(sys_.obj).__name__,
-            **describe(sys_.obj),
-            "m": sys_.obj.m,
-            "rho": sys_.obj.rho,
-            "area": sys_.obj.area,
-        },
-        "mu": sys_.mu,
-        "gravity": sys_.gravity,
-        "variant": sys_.variant,
-        "task": describe(scn.task),
+        **resolved_parameters(scn),
         "mujoco": dataclasses.asdict(scn.mujoco),
     }
     print(json.dumps(io.to_jsonable(out), indent=2))
@@ -102,7 +90,7 @@ def _cmd_simulate(args) -> int:
     if args.out:
         io.check_writable(args.out)
     print(
-        f"simulating {scn.name} ({args.model}, {scn.system.variant} variant, "
+        f"simulating {scn.name} (analytic, {scn.system.variant} variant, "
         f"{scn.task.duration:g} s) ...",
         flush=True,
     )
@@ -445,12 +433,6 @@ def _add_simulate(sub) -> None:
         "Writes the trajectory as a parquet table (fixed-rate samples plus every event "
         "time) with the resolved parameters, versions and status in its metadata.",
         scenario=SCENARIO_HELP,
-    )
-    s.add_argument(
-        "--model",
-        choices=["analytic"],
-        default="analytic",
-        help="which model runs it (MuJoCo runs against it with `twofinger compare`)",
     )
     s.add_argument("--out", metavar="FILE.parquet", help="write the trajectory table")
     s.add_argument("--rate", type=float, default=1000.0, help="sample rate, Hz (default 1000)")

@@ -52,7 +52,7 @@ def test_list_and_check_scenario():
     proc = run("check-scenario", "paper-disk")
     assert proc.returncode == 0
     resolved = json.loads(proc.stdout)
-    assert resolved["object"]["m"] == pytest.approx(40.0 * 3.141592653589793 * 0.03**2)
+    assert resolved["object_resolved"]["m"] == pytest.approx(40.0 * 3.141592653589793 * 0.03**2)
 
 
 @pytest.mark.parametrize(
@@ -109,7 +109,7 @@ def test_simulate_writes_parquet_with_metadata(tmp_path):
     from compare.io import read_parquet
 
     out = tmp_path / "pd.parquet"
-    proc = run("simulate", "paper-disk", "--model", "analytic", "--out", str(out))
+    proc = run("simulate", "paper-disk", "--out", str(out))
     assert proc.returncode == 0, proc.stdout + proc.stderr
     cols, meta = read_parquet(out)
     assert set(REQUIRED_COLUMNS) <= set(cols)
