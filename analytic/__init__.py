@@ -7,7 +7,10 @@ Coupled Joints", one module per stage of the paper:
 - :mod:`analytic.ik` — inverse kinematics (§VI);
 - :mod:`analytic.contact` — §IV, eqs. (13)–(41);
 - :mod:`analytic.dynamics` — §V, eqs. (43)–(49);
-- :mod:`analytic.control` — §VI, eq. (50).
+- :mod:`analytic.control` — §VI, eq. (50);
+- :mod:`analytic.hybrid`, :mod:`analytic.simulate` — the hybrid system of §IV–V and its
+  runs (§VII), on the state vector of :mod:`analytic.state`;
+- :mod:`analytic.planning` — the task of §VI: IK, the θ-driven run, the gain search.
 
 Pure numpy/scipy: no MuJoCo, no file or console I/O.  Deviations from the printed
 paper are listed in docs/errata.md.

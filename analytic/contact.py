@@ -180,26 +180,9 @@ def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
 
     where N = (m̂_1, m̂_2)ᵀ; the paper's λ_i = μσ_i r_i.
     """
-    obj, mu = system.obj, system.mu
-    m, rho = obj.m, obj.rho
-    # Plain floats: 2×2 algebra costs less than the numpy calls it would take.
-    (l1, l2), (m1, m2) = geom.fr.lhat.tolist(), geom.fr.mhat.tolist()
-    (k1_, k2_) = moment_arms(system, geom).tolist()
-    s1, s2 = mu * modes[0].sigma, mu * modes[1].sigma
-    w1 = (m1[0] + s1 * l1[0], m1[1] + s1 * l1[1])  # eq. (19)
-    w2 = (m2[0] + s2 * l2[0], m2[1] + s2 * l2[1])
-    lam = (_dot(k1_, w1), _dot(k2_, w2))  # λ_i = k_i·w_i (the paper: μσ_i r_i)
-    A = ((1.0, _dot(m1, w2)), (_dot(m2, w1), 1.0))  # eq. (21), m̂_i·w_i = 1
-    AiN = _mul2(_inv2(A, "A of eq. (21) (the friction-cone edges w_1, w_2 are parallel)"), (m1, m2))
+    rho = system.obj.rho
     (cx, cy) = geom.c_z.tolist()
-    u = _vec2(AiN, (cx[2], cy[2]))  # A⁻¹ N c_ψ
-    q = m / rho
-    L = (
-        (1.0 - q * u[0] * lam[0], -q * u[0] * lam[1]),
-        (-q * u[1] * lam[0], 1.0 - q * u[1] * lam[1]),
-    )  # eq. (22)
-    Li = _inv2(L, "L of eq. (22)")
-    P = _mul2(((m * Li[0][0], m * Li[0][1]), (m * Li[1][0], m * Li[1][1])), AiN)
+    W, lam, P = _sliding_normal_map(system, geom, modes, cx[2], cy[2])
     acc = accel_bias(geom, dzeta).tolist()
     g = system.gravity
     K = _mul2(P, ((cx[0], cx[1]), (cy[0], cy[1])))  # eq. (24)
@@ -208,7 +191,6 @@ def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
     e = (lam[0] * K[0][0] + lam[1] * K[1][0], lam[0] * K[0][1] + lam[1] * K[1][1])
     e1 = (_dot(lam, kv) + _dot(lam, kg)) / rho  # ψ̈ = λ·f_m/ρ, eq. (15) generalised
     e = (e[0] / rho, e[1] / rho)
-    W = (w1, w2)
     B = np.array(
         [
             [[w[0] * K[k][0], w[0] * K[k][1]], [w[1] * K[k][0], w[1] * K[k][1]]]
@@ -222,6 +204,31 @@ def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
     sv = np.array([[w[0] * kv[k], w[1] * kv[k]] for k, w in enumerate(W)])
     tg = np.array([[w[0] * kg[k], w[1] * kg[k]] for k, w in enumerate(W)])
     return ForceMap(tuple(modes), B, sv, tg, np.array(e), e1, D, dv)
+
+
+def _sliding_normal_map(system: System, geom: Geometry, modes, cx_psi: float, cy_psi: float):
+    """The friction-cone edges W = (w_1, w_2) of (19), λ (λ_i = k_i·w_i) and the map
+    P = m L⁻¹A⁻¹N of (21)–(23) that gives f_m = P (c_θ θ̈ + a − g); c_ψ = (cx_psi, cy_psi)."""
+    mu = system.mu
+    m, rho = system.obj.m, system.obj.rho
+    # Plain floats: 2×2 algebra costs less than the numpy calls it would take.
+    (l1, l2), (m1, m2) = geom.fr.lhat.tolist(), geom.fr.mhat.tolist()
+    (k1_, k2_) = moment_arms(system, geom).tolist()
+    s1, s2 = mu * modes[0].sigma, mu * modes[1].sigma
+    w1 = (m1[0] + s1 * l1[0], m1[1] + s1 * l1[1])  # eq. (19)
+    w2 = (m2[0] + s2 * l2[0], m2[1] + s2 * l2[1])
+    lam = (_dot(k1_, w1), _dot(k2_, w2))  # λ_i = k_i·w_i (the paper: μσ_i r_i)
+    A = ((1.0, _dot(m1, w2)), (_dot(m2, w1), 1.0))  # eq. (21), m̂_i·w_i = 1
+    AiN = _mul2(_inv2(A, "A of eq. (21) (the friction-cone edges w_1, w_2 are parallel)"), (m1, m2))
+    u = _vec2(AiN, (cx_psi, cy_psi))  # A⁻¹ N c_ψ
+    q = m / rho
+    L = (
+        (1.0 - q * u[0] * lam[0], -q * u[0] * lam[1]),
+        (-q * u[1] * lam[0], 1.0 - q * u[1] * lam[1]),
+    )  # eq. (22)
+    Li = _inv2(L, "L of eq. (22)")
+    P = _mul2(((m * Li[0][0], m * Li[0][1]), (m * Li[1][0], m * Li[1][1])), AiN)
+    return (w1, w2), lam, P
 
 
 def _dot(u, v) -> float:
@@ -330,9 +337,6 @@ def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -
     which for k_i = r_i l̂_i is the paper's b, b_1, b_2 with the denominator of (39)
     (the printed (38) has r_i l̂_i·w_i − r_iμσ_i, E5); then (41).
     """
-    obj, mu, g = system.obj, system.mu, system.gravity
-    m, rho = obj.m, obj.rho
-    fr = geom.fr
     j = 1 - i
     e, e1, _, a = _rolling_kinematics(geom, dzeta, i)
     cx, cy = geom.c_z.tolist()
@@ -341,8 +345,29 @@ def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -
         (cy[0] + cy[2] * e[0], cy[1] + cy[2] * e[1]),
     )  # eq. (32)
     dv = (a[0] + e1 * cx[2], a[1] + e1 * cy[2])
-    lj, mj = fr.lhat[j].tolist(), fr.mhat[j].tolist()
-    w = (mj[0] + mu * sigma_j * lj[0], mj[1] + mu * sigma_j * lj[1])  # eq. (33)
+    lj, mj = geom.fr.lhat[j].tolist(), geom.fr.mhat[j].tolist()
+    w = (mj[0] + system.mu * sigma_j * lj[0], mj[1] + system.mu * sigma_j * lj[1])  # eq. (33)
+    b, b1, b2 = _rolling_normal_force(system, geom, i, w, D, dv, e, e1)
+    (Bi, si, ti), (Bj, sj, tj) = _rolling_forces(system, w, b, b1, b2, D, dv)
+    pair = (lambda x, y: (x, y)) if i == 0 else (lambda x, y: (y, x))
+    modes = pair(Mode.STICK, Mode.SLIDE_POS if sigma_j > 0 else Mode.SLIDE_NEG)
+    return ForceMap(
+        modes,
+        np.array(pair(Bi, Bj)),
+        np.array(pair(si, sj)),
+        np.array(pair(ti, tj)),
+        np.array(e),
+        e1,
+        np.array(D),
+        np.array(dv),
+    )
+
+
+def _rolling_normal_force(system: System, geom: Geometry, i: int, w, D, dv, e, e1):
+    """(b, b_1, b_2) of eqs. (38)–(40): the sliding contact j's normal force
+    f_jm = b·θ̈ + b_1 + b_2 (its friction-cone edge w_j of (33))."""
+    m, rho, g = system.obj.m, system.obj.rho, system.gravity
+    j = 1 - i
     k = moment_arms(system, geom).tolist()
     ki = k[i]
     scale = (abs(ki[0]) + abs(ki[1]) + abs(k[j][0]) + abs(k[j][1])) * (abs(w[0]) + abs(w[1]))
@@ -357,22 +382,18 @@ def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -
     )  # (38)
     b1 = (m * _dot(ki, dv) - rho * e1) / den  # eq. (39)
     b2 = -m * _dot(ki, g) / den  # eq. (40)
+    return b, b1, b2
+
+
+def _rolling_forces(system: System, w, b, b1, b2, D, dv):
+    """Eq. (41): the affine maps (B, s, t) of the rolling contact i's force and of the
+    sliding contact j's, f_j = w_j f_jm and f_i = m(v̇ − g) − f_j."""
+    m, g = system.obj.m, system.gravity
     Bj = ((w[0] * b[0], w[0] * b[1]), (w[1] * b[0], w[1] * b[1]))  # eq. (41)
     Bi = tuple(tuple(m * D[r][c] - Bj[r][c] for c in (0, 1)) for r in (0, 1))
     sj, tj = (b1 * w[0], b1 * w[1]), (b2 * w[0], b2 * w[1])
     si, ti = (m * dv[0] - sj[0], m * dv[1] - sj[1]), (-m * g[0] - tj[0], -m * g[1] - tj[1])
-    pair = (lambda x, y: (x, y)) if i == 0 else (lambda x, y: (y, x))
-    modes = pair(Mode.STICK, Mode.SLIDE_POS if sigma_j > 0 else Mode.SLIDE_NEG)
-    return ForceMap(
-        modes,
-        np.array(pair(Bi, Bj)),
-        np.array(pair(si, sj)),
-        np.array(pair(ti, tj)),
-        np.array(e),
-        e1,
-        np.array(D),
-        np.array(dv),
-    )
+    return (Bi, si, ti), (Bj, sj, tj)
 
 
 def force_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:

@@ -106,13 +106,7 @@ def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
     theta, psi = zeta[:2], float(zeta[2])
     rows = finger_rows(system.hand, theta, hyp.links)
     F1, F2 = rows
-    l1m2 = F1[2] * F2[4] + F1[3] * F2[5]  # l̂_1·m̂_2
-    if not abs(l1m2) >= tol.SINGULAR_LINKS:
-        raise SingularConfigurationError(
-            f"eq. (7) is singular: l̂_1·m̂_2 = {l1m2:.3e} (|·| < {tol.SINGULAR_LINKS:g}); the "
-            f"contact links are parallel at θ = {theta.tolist()} rad",
-            l1m2,
-        )
+    l1m2 = _determinant(F1, F2, theta)
     # Plain floats from here on (two fingers: numpy calls would cost more than the
     # arithmetic).  Columns of N⁻¹ = (−l̂_2, l̂_1)/(l̂_1·m̂_2), eq. (7).
     col = ((-F2[2] / l1m2, -F2[3] / l1m2), (F1[2] / l1m2, F1[3] / l1m2))
@@ -120,68 +114,12 @@ def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
     # Support data at the body-frame outward normal ϑ_i = ±φ_i + π/2 − ψ, eqs. (11)–(12).
     vartheta = np.array([F1[0], -F2[0]]) + (0.5 * math.pi - psi)
     sup = system.obj.support(vartheta, hyp.vertex_array())
-    r, h1, h2 = sup.h.tolist(), sup.h1.tolist(), sup.h2.tolist()
-
-    def dot(u, v):
-        return u[0] * v[0] + u[1] * v[1]
-
-    def comb(w0, w1):  # N⁻¹ (w0, w1)
-        return (col[0][0] * w0 + col[1][0] * w1, col[0][1] * w0 + col[1][1] * w1)
-
-    a, ga1, ga2, r_t, r_tt, r_tp, m1, m2 = [], [], [], [], [], [], [], []
-    for i, F in enumerate(rows):
-        se, eta = (1.0 - 2.0 * i) * F[1], F[1]
-        m, dm, ddm, dl, d1, d2 = F[4:6], F[16:18], F[18:20], F[20:22], F[22:24], F[24:26]
-        r_t.append(se * h1[i])  # ∂r_i/∂θ_i = ±η_i h'
-        r_tt.append(eta * eta * h2[i])  # ∂²r_i/∂θ_i² = η_i² h''
-        r_tp.append(-se * h2[i])  # ∂²r_i/∂θ_i∂ψ = ∓η_i h''
-        a.append(dot(dl, m) + r[i])  # eq. (6): a_i = δ_i·m̂_i + r_i
-        ga1.append(dot(d1, m) + dot(dl, dm))  # (δ_i·m̂_i)'
-        ga2.append(dot(d2, m) + 2.0 * dot(d1, dm) + dot(dl, ddm))  # (δ_i·m̂_i)''
-        m1.append(dm)
-        m2.append(ddm)
-    c = comb(a[0], a[1])  # eq. (7)
-
-    # N c_q = a_q − N_q c, N c_qp = a_qp − N_q c_p − N_p c_q − N_qp c; row i of N_θi is
-    # m̂_i', so ∂c/∂θ_i is column i of N⁻¹ times a scalar.
-    def scaled(i, x):  # column i of N⁻¹ times x
-        return (col[i][0] * x, col[i][1] * x)
-
-    c_t = [scaled(i, ga1[i] + r_t[i] - dot(m1[i], c)) for i in (0, 1)]
-    c_p = comb(-h1[0], -h1[1])
-    c_tt = [scaled(i, ga2[i] + r_tt[i] - 2.0 * dot(m1[i], c_t[i]) - dot(m2[i], c)) for i in (0, 1)]
-    c_tp = [scaled(i, r_tp[i] - dot(m1[i], c_p)) for i in (0, 1)]
-    c_12 = comb(-dot(m1[0], c_t[1]), -dot(m1[1], c_t[0]))
-    c_pp = comb(h2[0], h2[1])
-
-    c_z = np.array([[c_t[0][k], c_t[1][k], c_p[k]] for k in (0, 1)])
-    c_zz = np.array(
-        [
-            [
-                [c_tt[0][k], c_12[k], c_tp[0][k]],
-                [c_12[k], c_tt[1][k], c_tp[1][k]],
-                [c_tp[0][k], c_tp[1][k], c_pp[k]],
-            ]
-            for k in (0, 1)
-        ]
-    )
-    r_z = np.array([[r_t[0], 0.0, -h1[0]], [0.0, r_t[1], -h1[1]]])
-    r_zz = np.array(
-        [
-            [[r_tt[0], 0.0, r_tp[0]], [0.0, 0.0, 0.0], [r_tp[0], 0.0, h2[0]]],
-            [[0.0, 0.0, 0.0], [0.0, r_tt[1], r_tp[1]], [0.0, r_tp[1], h2[1]]],
-        ]
-    )
+    h, h1, h2 = sup.h.tolist(), sup.h1.tolist(), sup.h2.tolist()
+    terms = _link_terms(rows, h, h1, h2)
+    c, c_z, c_zz = _c_partials(col, terms, h1, h2)
+    r_z, r_zz = _r_partials(terms, h1, h2)
     fr = frames(system.hand, theta, hyp.links, rows)
-    cs, sn = math.cos(psi), math.sin(psi)
-    gw = [(cs * x - sn * y, sn * x + cs * y) for x, y in sup.gamma.tolist()]  # R(ψ)γ_i
-    p = [(c[0] + x, c[1] + y) for x, y in gw]  # eq. (5)
-    # d_i = ±(p_i − δ_i)·l̂_i
-    d = [
-        (1.0 - 2.0 * i) * dot((p[i][0] - F[20], p[i][1] - F[21]), F[2:4])
-        for i, F in enumerate(rows)
-    ]
-    gamma_w, p, d, c = np.array(gw), np.array(p), np.array(d), np.array(c)
+    gamma_w, p, d = _contact_points(rows, psi, sup, c)
     ds = sup.ds.tolist()
     s_z = np.array([[F1[1] * ds[0], 0.0, -ds[0]], [0.0, -F2[1] * ds[1], -ds[1]]])
     return Geometry(
@@ -194,7 +132,7 @@ def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
         r_z,
         r_zz,
         sup.h1,
-        c,
+        np.array(c),
         c_z,
         c_zz,
         gamma_w,
@@ -203,6 +141,122 @@ def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
         s_z,
         l1m2,
     )
+
+
+def _determinant(F1, F2, theta) -> float:
+    """l̂_1·m̂_2, the determinant of eq. (7), from the finger rows; checked."""
+    l1m2 = F1[2] * F2[4] + F1[3] * F2[5]  # l̂_1·m̂_2
+    if not abs(l1m2) >= tol.SINGULAR_LINKS:
+        raise SingularConfigurationError(
+            f"eq. (7) is singular: l̂_1·m̂_2 = {l1m2:.3e} (|·| < {tol.SINGULAR_LINKS:g}); the "
+            f"contact links are parallel at θ = {theta.tolist()} rad",
+            l1m2,
+        )
+    return l1m2
+
+
+def _dot(u, v):
+    return u[0] * v[0] + u[1] * v[1]
+
+
+def _comb(col, w0, w1):
+    """N⁻¹ (w0, w1), with ``col`` the columns of N⁻¹."""
+    return (col[0][0] * w0 + col[1][0] * w1, col[0][1] * w0 + col[1][1] * w1)
+
+
+def _scaled(col, i, x):
+    """Column i of N⁻¹ times x."""
+    return (col[i][0] * x, col[i][1] * x)
+
+
+class _LinkTerms(NamedTuple):
+    """Per contact i (lists over the fingers, plain floats): the right-hand side of
+    N c = a (6) and its θ_i-derivatives, the derivatives of r_i, and m̂_i', m̂_i''."""
+
+    a: list  # a_i = δ_i·m̂_i + r_i
+    ga1: list  # (δ_i·m̂_i)'
+    ga2: list  # (δ_i·m̂_i)''
+    r_t: list  # ∂r_i/∂θ_i
+    r_tt: list  # ∂²r_i/∂θ_i²
+    r_tp: list  # ∂²r_i/∂θ_i∂ψ
+    m1: list  # m̂_i'
+    m2: list  # m̂_i''
+
+
+def _link_terms(rows, r, h1, h2) -> _LinkTerms:
+    """The terms of :class:`_LinkTerms` from the finger rows and the support data
+    r_i = h, h', h'' (eqs. (11)–(12))."""
+    out = _LinkTerms([], [], [], [], [], [], [], [])
+    for i, F in enumerate(rows):
+        se, eta = (1.0 - 2.0 * i) * F[1], F[1]
+        m, dm, ddm, dl, d1, d2 = F[4:6], F[16:18], F[18:20], F[20:22], F[22:24], F[24:26]
+        out.r_t.append(se * h1[i])  # ∂r_i/∂θ_i = ±η_i h'
+        out.r_tt.append(eta * eta * h2[i])  # ∂²r_i/∂θ_i² = η_i² h''
+        out.r_tp.append(-se * h2[i])  # ∂²r_i/∂θ_i∂ψ = ∓η_i h''
+        out.a.append(_dot(dl, m) + r[i])  # eq. (6): a_i = δ_i·m̂_i + r_i
+        out.ga1.append(_dot(d1, m) + _dot(dl, dm))  # (δ_i·m̂_i)'
+        out.ga2.append(_dot(d2, m) + 2.0 * _dot(d1, dm) + _dot(dl, ddm))  # (δ_i·m̂_i)''
+        out.m1.append(dm)
+        out.m2.append(ddm)
+    return out
+
+
+def _c_partials(col, terms: _LinkTerms, h1, h2) -> tuple[tuple, np.ndarray, np.ndarray]:
+    """c of eq. (7) (floats), ∂c/∂ζ (2, 3) and ∂²c/∂ζ² (2, 3, 3), eqs. (8)–(10)."""
+    a, ga1, ga2, r_t, r_tt, r_tp, m1, m2 = terms
+    c = _comb(col, a[0], a[1])  # eq. (7)
+
+    # N c_q = a_q − N_q c, N c_qp = a_qp − N_q c_p − N_p c_q − N_qp c; row i of N_θi is
+    # m̂_i', so ∂c/∂θ_i is column i of N⁻¹ times a scalar.
+    c_t = [_scaled(col, i, ga1[i] + r_t[i] - _dot(m1[i], c)) for i in (0, 1)]
+    c_p = _comb(col, -h1[0], -h1[1])
+    c_tt = [
+        _scaled(col, i, ga2[i] + r_tt[i] - 2.0 * _dot(m1[i], c_t[i]) - _dot(m2[i], c))
+        for i in (0, 1)
+    ]
+    c_tp = [_scaled(col, i, r_tp[i] - _dot(m1[i], c_p)) for i in (0, 1)]
+    c_12 = _comb(col, -_dot(m1[0], c_t[1]), -_dot(m1[1], c_t[0]))
+    c_pp = _comb(col, h2[0], h2[1])
+
+    c_z = np.array([[c_t[0][k], c_t[1][k], c_p[k]] for k in (0, 1)])
+    c_zz = np.array(
+        [
+            [
+                [c_tt[0][k], c_12[k], c_tp[0][k]],
+                [c_12[k], c_tt[1][k], c_tp[1][k]],
+                [c_tp[0][k], c_tp[1][k], c_pp[k]],
+            ]
+            for k in (0, 1)
+        ]
+    )
+    return c, c_z, c_zz
+
+
+def _r_partials(terms: _LinkTerms, h1, h2) -> tuple[np.ndarray, np.ndarray]:
+    """∂r_i/∂ζ (2, 3) and ∂²r_i/∂ζ² (2, 3, 3) of eq. (12) (see the module docstring)."""
+    r_t, r_tt, r_tp = terms.r_t, terms.r_tt, terms.r_tp
+    r_z = np.array([[r_t[0], 0.0, -h1[0]], [0.0, r_t[1], -h1[1]]])
+    r_zz = np.array(
+        [
+            [[r_tt[0], 0.0, r_tp[0]], [0.0, 0.0, 0.0], [r_tp[0], 0.0, h2[0]]],
+            [[0.0, 0.0, 0.0], [0.0, r_tt[1], r_tp[1]], [0.0, r_tp[1], h2[1]]],
+        ]
+    )
+    return r_z, r_zz
+
+
+def _contact_points(rows, psi: float, sup, c) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """R(ψ)γ_i = p_i − c (2, 2), the contact points p_i (2, 2) of eq. (5) and their
+    distances d_i = ±(p_i − δ_i)·l̂_i (2,) along the links."""
+    cs, sn = math.cos(psi), math.sin(psi)
+    gw = [(cs * x - sn * y, sn * x + cs * y) for x, y in sup.gamma.tolist()]  # R(ψ)γ_i
+    p = [(c[0] + x, c[1] + y) for x, y in gw]  # eq. (5)
+    # d_i = ±(p_i − δ_i)·l̂_i
+    d = [
+        (1.0 - 2.0 * i) * _dot((p[i][0] - F[20], p[i][1] - F[21]), F[2:4])
+        for i, F in enumerate(rows)
+    ]
+    return np.array(gw), np.array(p), np.array(d)
 
 
 def object_velocity(geom: Geometry, dzeta) -> np.ndarray:
@@ -270,9 +324,7 @@ def check_validity(system: System, geom: Geometry, outline_samples: int = 720) -
     unbounded-line links, docs/errata.md) or a link crossing the object
     is reported, with the finger and the amount.
     """
-    hand = system.hand
-    psi = geom.zeta[2]
-    lengths = hand.contact_lengths
+    lengths = system.hand.contact_lengths
     problems = []
     for i in range(2):
         link = geom.hyp.links[i]
@@ -290,16 +342,7 @@ def check_validity(system: System, geom: Geometry, outline_samples: int = 720) -
                 f"contact {i + 1}: vertex {geom.hyp.vertices[i]} is not the supporting vertex; "
                 f"the object crosses finger {i + 1}'s link by {-margin[i]:.3g} m"
             )
-    world = system.obj.outline(outline_samples) @ rotation(psi).T + geom.c
-    clearance = np.empty((2, 2))
-    o = palm_joints(hand)
-    lu, ll = geom.fr.lhat_links[:, 0], geom.fr.lhat_links[:, 1]
-    mu, ml = geom.fr.mhat_links[:, 0], geom.fr.mhat_links[:, 1]
-    j = o + SIDE[:, None] * hand.l_u * lu
-    for i in range(2):
-        s = SIDE[i]
-        clearance[i, 0] = _slab_min(world, o[i], s * lu[i], mu[i], lengths[0])
-        clearance[i, 1] = _slab_min(world, j[i], s * ll[i], ml[i], lengths[1])
+    clearance = _clearance(system, geom, outline_samples)
     # An inscribed outline lies inside the curve: it can only under-report a crossing.
     for i in range(2):
         for k in Link:
@@ -309,6 +352,24 @@ def check_validity(system: System, geom: Geometry, outline_samples: int = 720) -
                     f"{-clearance[i, k]:.3g} m"
                 )
     return Validity(geom.d.copy(), clearance, margin, tuple(problems))
+
+
+def _clearance(system: System, geom: Geometry, outline_samples: int) -> np.ndarray:
+    """:attr:`Validity.clearance`: (2, 2) least signed distance of the object's outline
+    from each link's contact surface (finger, upper/lower), m."""
+    hand = system.hand
+    lengths = hand.contact_lengths
+    world = system.obj.outline(outline_samples) @ rotation(geom.zeta[2]).T + geom.c
+    clearance = np.empty((2, 2))
+    o = palm_joints(hand)
+    lu, ll = geom.fr.lhat_links[:, 0], geom.fr.lhat_links[:, 1]
+    mu, ml = geom.fr.mhat_links[:, 0], geom.fr.mhat_links[:, 1]
+    j = o + SIDE[:, None] * hand.l_u * lu
+    for i in range(2):
+        s = SIDE[i]
+        clearance[i, 0] = _slab_min(world, o[i], s * lu[i], mu[i], lengths[0])
+        clearance[i, 1] = _slab_min(world, j[i], s * ll[i], ml[i], lengths[1])
+    return clearance
 
 
 def require_valid(system: System, geom: Geometry) -> Validity:

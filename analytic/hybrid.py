@@ -54,6 +54,7 @@ from analytic.errors import SingularConfigurationError, TwofingerError
 from analytic.geometry import Geometry, Hypothesis, contact_geometry, object_velocity
 from analytic.kinematics import Link
 from analytic.shapes import Polygon
+from analytic.state import DPSI, DTHETA, DZETA, ZETA
 from analytic.system import System
 
 #: The mode pairs of §V-B: both sliding (each sign pair) or exactly one sticking.
@@ -120,7 +121,7 @@ class Instant(NamedTuple):
     """Everything the model says at (t, y) in one hybrid mode."""
 
     t: float
-    y: np.ndarray  # (6,) (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇)
+    y: np.ndarray  # (6,) (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇), see analytic.state
     mode: HybridMode
     geom: Geometry
     fmap: ForceMap
@@ -136,8 +137,8 @@ class Instant(NamedTuple):
 def evaluate(system: System, driver: Driver, mode: HybridMode, t: float, y) -> Instant:
     """Geometry, forces, 𝓜𝒞𝒩, θ̈, ψ̈, τ and slips at (t, y) in ``mode``."""
     y = np.asarray(y, dtype=float)
-    zeta = y[[0, 1, 4]]
-    dzeta = y[[2, 3, 5]]
+    zeta = y[ZETA]
+    dzeta = y[DZETA]
     geom = contact_geometry(system, zeta, mode.hyp)
     fmap = force_map(system, geom, dzeta, mode.modes)
     dyn = hand_dynamics(system.hand, system.g, geom, fmap, dzeta[:2])
@@ -201,7 +202,7 @@ def check_consistency(
         return Verdict(mode.modes, False, (str(err),))
     reasons = []
     mu = system.mu
-    acc = slip_acceleration(ins.geom, ins.y[[2, 3, 5]], ins.ddtheta, ins.ddpsi)
+    acc = slip_acceleration(ins.geom, ins.y[DZETA], ins.ddtheta, ins.ddpsi)
     scale = tol.CONSISTENCY * (np.abs(ins.f_local).max() + system.obj.m * np.linalg.norm(system.g))
     for i, m in enumerate(mode.modes):
         fl, fm = ins.f_local[i]
@@ -385,9 +386,9 @@ def _project_stick(system: System, mode: HybridMode, i: int, y: np.ndarray) -> n
     """Set ψ̇ so that contact i's slip is exactly zero (eq. (29))."""
     from analytic.contact import rolling_rate
 
-    geom = contact_geometry(system, y[[0, 1, 4]], mode.hyp)
+    geom = contact_geometry(system, y[ZETA], mode.hyp)
     y = y.copy()
-    y[5] = float(rolling_rate(geom, i)[1] @ y[2:4])
+    y[DPSI] = float(rolling_rate(geom, i)[1] @ y[DTHETA])
     return y
 
 
@@ -410,7 +411,7 @@ def _reset_slip(system, driver, mode, i, t, y, slip_tol) -> Reset:
                 y_new,
                 event,
                 f"contact {i + 1}: {event} ({new.label})",
-                {"dpsi_projection": float(y_new[5] - y[5])},
+                {"dpsi_projection": float(y_new[DPSI] - y[DPSI])},
             )
     listing = "; ".join(v.text() for v in verdicts)
     return Reset(
@@ -436,8 +437,8 @@ def _reset_surface(system, driver, mode, i, end, t, y, slip_tol) -> Reset:
     if at_joint:
         other = mode.replace(i, link=Link.UPPER if link == Link.LOWER else Link.LOWER)
         try:
-            g_old = contact_geometry(system, y[[0, 1, 4]], hyp)
-            g_new = contact_geometry(system, y[[0, 1, 4]], other.hyp)
+            g_old = contact_geometry(system, y[ZETA], hyp)
+            g_new = contact_geometry(system, y[ZETA], other.hyp)
         except SingularConfigurationError as err:
             return Reset(None, y, "surface-end", f"contact {i + 1} reached {where}: {err}", {})
         if np.linalg.norm(g_new.c - g_old.c) <= 1e3 * tol.GEOMETRY:
@@ -484,59 +485,17 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
     lost and ``psi_dot`` are those of the state the run continues from.
     """
     new = mode.replace(i, vertex=new_vertex)
-    zeta, dzeta = y[[0, 1, 4]], y[[2, 3, 5]]
-    g_old = contact_geometry(system, zeta, mode.hyp)
-    g_new = contact_geometry(system, zeta, new.hyp)
-    m, rho = system.obj.m, system.obj.rho
-    v_minus = object_velocity(g_old, dzeta)
-    fr = g_new.fr
-    if system.variant == "paper":
-        lh, mh = fr.lhat[i], fr.mhat[i]
-        vm = (fr.ddelta[i] @ mh + g_new.d[i] * fr.eta[i]) * dzeta[i]  # (27) as printed
-        v_plus_paper = (v_minus @ lh) * lh + vm * mh
-        P = m * (v_plus_paper - v_minus)
-        arm = g_new.gamma_w[i]
-        psid_plus = dzeta[2] + (arm[0] * P[1] - arm[1] * P[0]) / rho
-        info = {"rule": "paper §IV-C"}
-    else:
-        # Unknowns (λ_i, λ_j, ψ̇⁺): m(v⁺ − v⁻) = λ_i m̂_i + λ_j m̂_j, ρ(ψ̇⁺ − ψ̇⁻) =
-        # Σ (p_k − c) × λ_k m̂_k, with v⁺ = c_θ θ̇ + c_ψ ψ̇⁺ (new vertex).
-        c_th, c_psi = g_new.c_z[:, :2], g_new.c_z[:, 2]
-        arms = g_new.gamma_w
-        mom = [arms[k, 0] * fr.mhat[k, 1] - arms[k, 1] * fr.mhat[k, 0] for k in (0, 1)]
-        A = np.zeros((3, 3))
-        b = np.zeros(3)
-        A[:2, 0], A[:2, 1], A[:2, 2] = -fr.mhat[0], -fr.mhat[1], m * c_psi
-        b[:2] = m * (v_minus - c_th @ dzeta[:2])
-        A[2] = [-mom[0], -mom[1], rho]
-        b[2] = rho * dzeta[2]
-        sol = np.linalg.solve(A, b)
-        psid_plus = sol[2]
-        info = {"rule": "frictionless plastic impact", "impulses": sol[:2].tolist()}
-    y_new = y.copy()
-    y_new[5] = psid_plus
-    e_minus = object_energy(system, g_old, dzeta)
-    e_plus = object_energy(system, g_new, y_new[[2, 3, 5]])
-    info["energy_lost"] = e_minus - e_plus
-    info["psi_dot"] = (float(dzeta[2]), float(psid_plus))
+    imp = _impact(system, mode, new, i, y)
+    info = imp.info
     # The contact modes after the impact: keep them if consistent, else reselect.
     for cand in [new] + [HybridMode(mp, new.hyp) for mp in MODE_PAIRS if mp != new.modes]:
-        yy = y_new
+        yy = imp.y
         for k, mk in enumerate(cand.modes):
             if mk == Mode.STICK:
-                yy = _project_stick(system, cand, k, y_new)
+                yy = _project_stick(system, cand, k, imp.y)
         if check_consistency(system, driver, cand, t, yy, slip_tol).ok:
-            if yy[5] != y_new[5]:
-                k = cand.modes.index(Mode.STICK)
-                sticking = f"contact {k + 1} sticking (ψ̇⁺ by rolling (29))"
-                if system.variant == "paper":
-                    info["rule"] += f", {sticking}"
-                else:
-                    lam = _sticking_impulses(system, g_new, v_minus, dzeta, yy[[2, 3, 5]], k)
-                    info["rule"] = f"plastic impact, {sticking}"
-                    info["impulses"], info["tangential_impulse"] = lam[:2].tolist(), float(lam[2])
-                info["energy_lost"] = e_minus - object_energy(system, g_new, yy[[2, 3, 5]])
-                info["psi_dot"] = (float(dzeta[2]), float(yy[5]))
+            if yy[DPSI] != imp.y[DPSI]:
+                _note_rolling_impact(system, cand, imp, yy)
             return Reset(
                 cand,
                 yy,
@@ -547,11 +506,88 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
             )
     return Reset(
         None,
-        y_new,
+        imp.y,
         "no-mode",
         f"contact {i + 1}: after the impact at vertex {new_vertex} no contact mode is consistent",
         info,
     )
+
+
+class _Impact(NamedTuple):
+    """A vertex change's impact, before the contact modes after it are chosen."""
+
+    geom: Geometry  # after the vertex change
+    v_minus: np.ndarray  # (2,) object velocity before, m/s
+    dzeta: np.ndarray  # (3,) ζ̇ before
+    e_minus: float  # object energy before, J
+    y: np.ndarray  # (6,) the state after, ψ̇⁺ by the variant's impact rule
+    info: dict  # rule, impulses (exact variant), energy_lost, psi_dot
+
+
+def _impact(system, mode: HybridMode, new: HybridMode, i: int, y) -> _Impact:
+    """The impact of the variant's rule (see :func:`_reset_vertex`) at contact i's
+    vertex change from ``mode`` to ``new``."""
+    zeta, dzeta = y[ZETA], y[DZETA]
+    g_old = contact_geometry(system, zeta, mode.hyp)
+    g_new = contact_geometry(system, zeta, new.hyp)
+    v_minus = object_velocity(g_old, dzeta)
+    rule = _impact_paper if system.variant == "paper" else _impact_plastic
+    psid_plus, info = rule(system, g_new, v_minus, dzeta, i)
+    y_new = y.copy()
+    y_new[DPSI] = psid_plus
+    e_minus = object_energy(system, g_old, dzeta)
+    e_plus = object_energy(system, g_new, y_new[DZETA])
+    info["energy_lost"] = e_minus - e_plus
+    info["psi_dot"] = (float(dzeta[2]), float(psid_plus))
+    return _Impact(g_new, v_minus, dzeta, e_minus, y_new, info)
+
+
+def _impact_paper(system, g_new: Geometry, v_minus, dzeta, i: int) -> tuple[float, dict]:
+    """ψ̇⁺ by the paper's rule (§IV-C): v·l̂_i kept, v·m̂_i by its (27) with the new
+    vertex, P = mΔv at the new vertex, Δψ̇ = (R z_new) × P / ρ."""
+    m, rho = system.obj.m, system.obj.rho
+    fr = g_new.fr
+    lh, mh = fr.lhat[i], fr.mhat[i]
+    vm = (fr.ddelta[i] @ mh + g_new.d[i] * fr.eta[i]) * dzeta[i]  # (27) as printed
+    v_plus_paper = (v_minus @ lh) * lh + vm * mh
+    P = m * (v_plus_paper - v_minus)
+    arm = g_new.gamma_w[i]
+    psid_plus = dzeta[2] + (arm[0] * P[1] - arm[1] * P[0]) / rho
+    return psid_plus, {"rule": "paper §IV-C"}
+
+
+def _impact_plastic(system, g_new: Geometry, v_minus, dzeta, i: int) -> tuple[float, dict]:
+    """ψ̇⁺ of a frictionless plastic impact keeping both contacts (exact variant)."""
+    m, rho = system.obj.m, system.obj.rho
+    fr = g_new.fr
+    # Unknowns (λ_i, λ_j, ψ̇⁺): m(v⁺ − v⁻) = λ_i m̂_i + λ_j m̂_j, ρ(ψ̇⁺ − ψ̇⁻) =
+    # Σ (p_k − c) × λ_k m̂_k, with v⁺ = c_θ θ̇ + c_ψ ψ̇⁺ (new vertex).
+    c_th, c_psi = g_new.c_z[:, :2], g_new.c_z[:, 2]
+    arms = g_new.gamma_w
+    mom = [arms[k, 0] * fr.mhat[k, 1] - arms[k, 1] * fr.mhat[k, 0] for k in (0, 1)]
+    A = np.zeros((3, 3))
+    b = np.zeros(3)
+    A[:2, 0], A[:2, 1], A[:2, 2] = -fr.mhat[0], -fr.mhat[1], m * c_psi
+    b[:2] = m * (v_minus - c_th @ dzeta[:2])
+    A[2] = [-mom[0], -mom[1], rho]
+    b[2] = rho * dzeta[2]
+    sol = np.linalg.solve(A, b)
+    return sol[2], {"rule": "frictionless plastic impact", "impulses": sol[:2].tolist()}
+
+
+def _note_rolling_impact(system, cand: HybridMode, imp: _Impact, yy) -> None:
+    """Update ``imp.info`` when a sticking contact's rolling (29) fixed ψ̇⁺ (state yy)."""
+    info = imp.info
+    k = cand.modes.index(Mode.STICK)
+    sticking = f"contact {k + 1} sticking (ψ̇⁺ by rolling (29))"
+    if system.variant == "paper":
+        info["rule"] += f", {sticking}"
+    else:
+        lam = _sticking_impulses(system, imp.geom, imp.v_minus, imp.dzeta, yy[DZETA], k)
+        info["rule"] = f"plastic impact, {sticking}"
+        info["impulses"], info["tangential_impulse"] = lam[:2].tolist(), float(lam[2])
+    info["energy_lost"] = imp.e_minus - object_energy(system, imp.geom, yy[DZETA])
+    info["psi_dot"] = (float(imp.dzeta[2]), float(yy[DPSI]))
 
 
 def _sticking_impulses(system, g_new, v_minus, dzeta_minus, dzeta_plus, k) -> np.ndarray:

@@ -51,15 +51,24 @@ def link_axes(phi) -> tuple[np.ndarray, np.ndarray]:
     the link towards the object.
     """
     phi = np.asarray(phi, dtype=float)
-    c, s = np.cos(phi), np.sin(phi)
-    side_s = SIDE.reshape((2,) + (1,) * (phi.ndim - 1)) * s  # finger axis first
+    side = SIDE.reshape((2,) + (1,) * (phi.ndim - 1))  # finger axis first
+    lx, ly, mx, my = axes_from(np.cos(phi), np.sin(phi), side)
     lhat = np.empty((*phi.shape, 2))
     mhat = np.empty((*phi.shape, 2))
-    lhat[..., 0] = -c
-    lhat[..., 1] = -side_s
-    mhat[..., 0] = side_s
-    mhat[..., 1] = -c
+    lhat[..., 0] = lx
+    lhat[..., 1] = ly
+    mhat[..., 0] = mx
+    mhat[..., 1] = my
     return lhat, mhat
+
+
+def axes_from(c, s, side):
+    """Eq. (2) from c = cos φ and s = sin φ: ``(l̂_x, l̂_y, m̂_x, m̂_y) =
+    (−cos φ, ∓sin φ, ±sin φ, −cos φ)``, m̂ = J l̂; ``side`` is the paper's ± (+1 for
+    F_1).  Floats or arrays: :func:`link_axes` passes numpy's cos and sin,
+    :func:`finger_rows` (the hot path, on floats) the math module's."""
+    side_s = side * s
+    return -c, -side_s, side_s, -c
 
 
 def link_frames(hand: Hand, theta) -> tuple[np.ndarray, np.ndarray]:
@@ -106,51 +115,28 @@ def finger_rows(hand: Hand, theta, lower) -> tuple[list[float], list[float]]:
     ``[φ, η, l̂(2), m̂(2), l̂^(u)(2), l̂^(l)(2), m̂^(u)(2), m̂^(l)(2), l̂'(2), m̂'(2),
     m̂''(2), δ(2), δ'(2), δ''(2)]``, the fields of :class:`Frames` in order.
     """
-    al, eps, lu_len, w = hand.alpha, hand.epsilon, hand.l_u, 0.5 * hand.palm_width
-    rows = []
-    for i in (0, 1):
-        s = 1.0 - 2.0 * i  # the paper's ±
-        th = float(theta[i])
-        pu = al + th  # eq. (1), upper
-        pl = pu + hand.beta + eps * th  # eq. (1), lower
-        cu, su, cl, sl = math.cos(pu), math.sin(pu), math.cos(pl), math.sin(pl)
-        lux, luy, llx, lly = -cu, -s * su, -cl, -s * sl  # eq. (2): l̂ = (−cos φ, ∓sin φ)
-        mux, muy, mlx, mly = s * su, -cu, s * sl, -cl  # m̂ = J l̂ = (±sin φ, −cos φ)
-        ox = -s * w
-        if lower[i]:  # δ = j_i = o_i ± ℓ_u l̂^(u) (eq. (3)), δ' = ℓ_u m̂^(u), δ'' = ∓ℓ_u l̂^(u)
-            eta, phi, lx, ly, mx, my = 1.0 + eps, pl, llx, lly, mlx, mly
-            k = s * lu_len
-            delta = (ox + k * lux, k * luy, lu_len * mux, lu_len * muy, -k * lux, -k * luy)
-        else:
-            eta, phi, lx, ly, mx, my = 1.0, pu, lux, luy, mux, muy
-            delta = (ox, 0.0, 0.0, 0.0, 0.0, 0.0)
-        se, e2 = s * eta, eta * eta
-        rows.append(
-            [
-                phi,
-                eta,
-                lx,
-                ly,
-                mx,
-                my,
-                lux,
-                luy,
-                llx,
-                lly,
-                mux,
-                muy,
-                mlx,
-                mly,
-                se * mx,
-                se * my,
-                -se * lx,
-                -se * ly,
-                -e2 * mx,
-                -e2 * my,
-                *delta,
-            ]
-        )
-    return rows[0], rows[1]
+    return tuple(_finger_row(hand, i, float(theta[i]), lower[i]) for i in (0, 1))
+
+
+def _finger_row(hand: Hand, i: int, th: float, lower) -> list[float]:
+    """Finger i's list of :func:`finger_rows` at θ_i = th, on its lower link if ``lower``."""
+    eps, lu_len = hand.epsilon, hand.l_u
+    s = 1.0 - 2.0 * i  # the paper's ±
+    pu = hand.alpha + th  # eq. (1), upper
+    pl = pu + hand.beta + eps * th  # eq. (1), lower
+    lux, luy, mux, muy = axes_from(math.cos(pu), math.sin(pu), s)  # eq. (2)
+    llx, lly, mlx, mly = axes_from(math.cos(pl), math.sin(pl), s)
+    ox = -s * (0.5 * hand.palm_width)
+    if lower:  # δ = j_i = o_i ± ℓ_u l̂^(u) (eq. (3)), δ' = ℓ_u m̂^(u), δ'' = ∓ℓ_u l̂^(u)
+        eta, phi, lx, ly, mx, my = 1.0 + eps, pl, llx, lly, mlx, mly
+        k = s * lu_len
+        delta = (ox + k * lux, k * luy, lu_len * mux, lu_len * muy, -k * lux, -k * luy)
+    else:
+        eta, phi, lx, ly, mx, my = 1.0, pu, lux, luy, mux, muy
+        delta = (ox, 0.0, 0.0, 0.0, 0.0, 0.0)
+    se, e2 = s * eta, eta * eta
+    frame = [phi, eta, lx, ly, mx, my, lux, luy, llx, lly, mux, muy, mlx, mly]
+    return [*frame, se * mx, se * my, -se * lx, -se * ly, -e2 * mx, -e2 * my, *delta]
 
 
 def frames(hand: Hand, theta, lower, rows=None) -> Frames:

@@ -55,6 +55,11 @@ def spec(
     )
 
 
+def positive(default: Any, *, unit: str, source: str = "") -> Any:
+    """:func:`spec` of a quantity in ``(0, inf)``."""
+    return spec(default, unit=unit, lo=0.0, lo_open=True, source=source)
+
+
 def range_text(meta: dict) -> str:
     """The allowed range of a field as text, e.g. ``(0, inf) kg``."""
     left = "(" if meta["lo_open"] or meta["lo"] == -INF else "["
@@ -119,6 +124,8 @@ def describe(obj: Any) -> dict[str, dict[str, Any]]:
 
 _BH = "Barrett BH8-282 SolidWorks mass properties (docs/bh8-282.md)"
 _FIG2 = "paper, Fig. 2 caption"
+_PALM = "model choice: upper link not above the palm, "
+_THETA = dict(unit="rad", lo=-2 * math.pi, hi=2 * math.pi)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -141,9 +148,9 @@ class Hand:
     contact surface cannot extend past j_i, where the lower link begins.
     """
 
-    palm_width: float = spec(0.05, unit="m", lo=0.0, lo_open=True, source=_FIG2)
-    l_u: float = spec(0.065, unit="m", lo=0.0, lo_open=True, source=_FIG2)
-    l_l: float = spec(0.065, unit="m", lo=0.0, lo_open=True, source=_FIG2)
+    palm_width: float = positive(0.05, unit="m", source=_FIG2)
+    l_u: float = positive(0.065, unit="m", source=_FIG2)
+    l_l: float = positive(0.065, unit="m", source=_FIG2)
     alpha: float = spec(0.428, unit="rad", lo=-math.pi, hi=math.pi, source=_FIG2)
     beta: float = spec(0.656, unit="rad", lo=-math.pi, hi=math.pi, source=_FIG2)
     epsilon: float = spec(
@@ -154,40 +161,22 @@ class Hand:
         lo_open=True,
         source="paper, footnote 1 (45°/140° joint-range ratio; Barrett gearing gives 1/3)",
     )
-    m_u: float = spec(0.062139, unit="kg", lo=0.0, lo_open=True, source=_BH)
-    m_l: float = spec(0.04166, unit="kg", lo=0.0, lo_open=True, source=_BH)
+    m_u: float = positive(0.062139, unit="kg", source=_BH)
+    m_l: float = positive(0.04166, unit="kg", source=_BH)
     h_u: float = spec(0.023133, unit="m", lo=0.0, source=_BH)
     h_l: float = spec(0.02295, unit="m", lo=0.0, source=_BH)
-    rho_u: float = spec(4.4441e-5, unit="kg m^2", lo=0.0, lo_open=True, source=_BH)
-    rho_l: float = spec(1.5809e-5, unit="kg m^2", lo=0.0, lo_open=True, source=_BH)
-    contact_length_u: float | None = spec(
-        None,
-        unit="m",
-        lo=0.0,
-        lo_open=True,
-        source="model choice: the whole upper link (None means l_u)",
+    rho_u: float = positive(4.4441e-5, unit="kg m^2", source=_BH)
+    rho_l: float = positive(1.5809e-5, unit="kg m^2", source=_BH)
+    contact_length_u: float | None = positive(
+        None, unit="m", source="model choice: the whole upper link (None means l_u)"
     )
-    contact_length_l: float | None = spec(
+    contact_length_l: float | None = positive(
         None,
         unit="m",
-        lo=0.0,
-        lo_open=True,
         source="model choice: the whole lower link (None means l_l); scenarios extend it",
     )
-    theta_min: float | None = spec(
-        None,
-        unit="rad",
-        lo=-2 * math.pi,
-        hi=2 * math.pi,
-        source="model choice: upper link not above the palm, α + θ ≥ 0 (None means −α)",
-    )
-    theta_max: float | None = spec(
-        None,
-        unit="rad",
-        lo=-2 * math.pi,
-        hi=2 * math.pi,
-        source="model choice: upper link not above the palm, α + θ ≤ π (None means π − α)",
-    )
+    theta_min: float | None = spec(None, **_THETA, source=_PALM + "α + θ ≥ 0 (None means −α)")
+    theta_max: float | None = spec(None, **_THETA, source=_PALM + "α + θ ≤ π (None means π − α)")
 
     def __post_init__(self):
         validate_fields(self)

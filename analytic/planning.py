@@ -9,7 +9,9 @@ import dataclasses
 import numpy as np
 
 from analytic import ik
-from analytic.simulate import PDDriver, SimOptions, SimResult, simulate
+from analytic.control import PDDriver
+from analytic.simulate import SimOptions, SimResult, simulate
+from analytic.state import PSI, pack
 from analytic.system import System, Task
 
 
@@ -30,7 +32,7 @@ def plan(system: System, task: Task) -> Plan:
     """
     start = ik.solve(system, task.c0, task.psi0)
     goal = ik.solve(system, task.cd, task.psid)
-    y0 = np.array([start.theta[0], start.theta[1], 0.0, 0.0, task.psi0, 0.0])
+    y0 = pack(start.theta, (0.0, 0.0), task.psi0, 0.0)
     return Plan(start, goal, y0)
 
 
@@ -100,99 +102,87 @@ def gain_search(
     (nearly) reached θ_d.  A candidate whose run does not finish (contact loss, …)
     gives no deviation.  ``tol`` is in rad.
     """
-    p = plan(system, task)
-    history = []
+    trials = _GainTrials(system, task, options, plan(system, task))
+    found = _bracket(trials, candidates or default_gain_candidates(task), tol)
+    if isinstance(found, GainSearchResult):
+        return found
+    neg, pos = found
+    return _bisect(trials, neg, pos, tol, max_iter)
 
-    def deviation(kp, kv):
-        _, res = run_task(system, task, options, kp=kp, kv=kv, the_plan=p)
-        dev = float(res.y[-1, 4] - task.psid) if res.success else None
-        history.append((float(kp), float(kv), dev, res.status))
+
+class _GainTrials:
+    """The task runs of one gain search, with the history of every trial."""
+
+    def __init__(self, system: System, task: Task, options: SimOptions | None, the_plan: Plan):
+        self.system, self.task, self.options, self.plan = system, task, options, the_plan
+        self.history: list[tuple] = []
+
+    def deviation(self, kp, kv) -> float | None:
+        """ψ(T) − ψ_d of the run with gains (kp, kv), rad; None if it did not finish."""
+        task = self.task
+        _, res = run_task(self.system, task, self.options, kp=kp, kv=kv, the_plan=self.plan)
+        dev = float(res.y[-1, PSI] - task.psid) if res.success else None
+        self.history.append((float(kp), float(kv), dev, res.status))
         return dev
 
-    cands = candidates or default_gain_candidates(task)
+    def result(self, kp, kv, lam, dev, iterations, status, message) -> GainSearchResult:
+        return GainSearchResult(kp, kv, lam, dev, iterations, status, message, tuple(self.history))
+
+
+def _bracket(trials: _GainTrials, candidates, tol: float):
+    """The first candidates (kp, kv, deviation) with a negative and with a positive
+    deviation, as (neg, pos); or the search's result: a candidate within ``tol``, or
+    no bracket."""
     neg = pos = None
-    for kp, kv in cands:
-        dev = deviation(kp, kv)
+    for kp, kv in candidates:
+        dev = trials.deviation(kp, kv)
         if dev is None:
             continue
         if abs(dev) <= tol:
-            return GainSearchResult(
-                kp,
-                kv,
-                None,
-                dev,
-                0,
-                "converged",
-                "a candidate already meets the tolerance",
-                tuple(history),
+            return trials.result(
+                kp, kv, None, dev, 0, "converged", "a candidate already meets the tolerance"
             )
         if dev < 0 and neg is None:
             neg = (kp, kv, dev)
         if dev > 0 and pos is None:
             pos = (kp, kv, dev)
         if neg and pos:
-            break
-    if not (neg and pos):
-        tried = [h for h in history if h[2] is not None]
-        best = min(tried, key=lambda h: abs(h[2])) if tried else (task.kp, task.kv, np.nan, "")
-        sign = (
-            "no candidate finished"
-            if not tried
-            else ("all deviations " + ("negative" if neg else "positive"))
-        )
-        return GainSearchResult(
-            best[0],
-            best[1],
-            None,
-            best[2],
-            0,
-            "no-bracket",
-            f"no bracket: {sign} over {len(history)} candidates",
-            tuple(history),
-        )
+            return neg, pos
+    history, task = trials.history, trials.task
+    tried = [h for h in history if h[2] is not None]
+    best = min(tried, key=lambda h: abs(h[2])) if tried else (task.kp, task.kv, np.nan, "")
+    sign = (
+        "no candidate finished"
+        if not tried
+        else ("all deviations " + ("negative" if neg else "positive"))
+    )
+    message = f"no bracket: {sign} over {len(history)} candidates"
+    return trials.result(best[0], best[1], None, best[2], 0, "no-bracket", message)
+
+
+def _bisect(trials: _GainTrials, neg, pos, tol: float, max_iter: int) -> GainSearchResult:
+    """Bisection on λ of λ(K⁻) + (1 − λ)(K⁺) until |ψ(T) − ψ_d| ≤ tol."""
     lo, hi = 0.0, 1.0  # λ = 0: K⁺, λ = 1: K⁻ ; deviation(λ) goes from + to −
     best = None
     for it in range(1, max_iter + 1):
         lam = 0.5 * (lo + hi)
         kp = lam * neg[0] + (1 - lam) * pos[0]
         kv = lam * neg[1] + (1 - lam) * pos[1]
-        dev = deviation(kp, kv)
+        dev = trials.deviation(kp, kv)
         if dev is None:
-            return GainSearchResult(
-                kp,
-                kv,
-                lam,
-                np.nan,
-                it,
-                "failed",
-                f"the run at λ = {lam:.6g} did not finish ({history[-1][3]})",
-                tuple(history),
-            )
+            message = f"the run at λ = {lam:.6g} did not finish ({trials.history[-1][3]})"
+            return trials.result(kp, kv, lam, np.nan, it, "failed", message)
         best = (kp, kv, lam, dev)
         if abs(dev) <= tol:
-            return GainSearchResult(
-                kp,
-                kv,
-                lam,
-                dev,
-                it,
-                "converged",
-                f"|ψ(T) − ψ_d| = {abs(dev):.3g} rad ≤ {tol:g} rad",
-                tuple(history),
-            )
+            message = f"|ψ(T) − ψ_d| = {abs(dev):.3g} rad ≤ {tol:g} rad"
+            return trials.result(kp, kv, lam, dev, it, "converged", message)
         if dev > 0:
             lo = lam
         else:
             hi = lam
     kp, kv, lam, dev = best
-    return GainSearchResult(
-        kp,
-        kv,
-        lam,
-        dev,
-        max_iter,
-        "max-iterations",
+    message = (
         f"{max_iter} bisections left |ψ(T) − ψ_d| = {abs(dev):.3g} rad "
-        "(the deviation may be discontinuous in λ: a mode sequence change)",
-        tuple(history),
+        "(the deviation may be discontinuous in λ: a mode sequence change)"
     )
+    return trials.result(kp, kv, lam, dev, max_iter, "max-iterations", message)

@@ -29,7 +29,7 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from analytic.errors import ParameterError
-from analytic.params import spec, validate_fields
+from analytic.params import positive, validate_fields
 
 #: Relative agreement demanded of a given mass and density with mass = density * area.
 MASS_DENSITY_RTOL = 1e-6
@@ -66,15 +66,11 @@ class Shape:
     (kg) and ``rho`` (kg m², the paper's ρ, about c) and ``areal_density``.
     """
 
-    mass: float | None = spec(None, unit="kg", lo=0.0, lo_open=True, source="scenario")
-    density: float | None = spec(
-        None, unit="kg/m^2", lo=0.0, lo_open=True, source="scenario (areal density)"
-    )
-    inertia: float | None = spec(
+    mass: float | None = positive(None, unit="kg", source="scenario")
+    density: float | None = positive(None, unit="kg/m^2", source="scenario (areal density)")
+    inertia: float | None = positive(
         None,
         unit="kg m^2",
-        lo=0.0,
-        lo_open=True,
         source="scenario; computed from the shape at uniform density when not given",
     )
 
@@ -262,7 +258,7 @@ class Disk(SmoothCurve):
     exact one coincide (errata, item 3).
     """
 
-    radius: float = spec(0.03, unit="m", lo=0.0, lo_open=True, source="paper §VII (Fig. 2)")
+    radius: float = positive(0.03, unit="m", source="paper §VII (Fig. 2)")
 
     def point(self, u):
         return self.radius * _unit(u)
@@ -309,8 +305,8 @@ class Ellipse(SmoothCurve):
     (b cos u, a sin u), so ``u = atan2(b sin ϑ, a cos ϑ)``.
     """
 
-    a: float = spec(0.035, unit="m", lo=0.0, lo_open=True, source="scenario")
-    b: float = spec(0.025, unit="m", lo=0.0, lo_open=True, source="scenario")
+    a: float = positive(0.035, unit="m", source="scenario")
+    b: float = positive(0.025, unit="m", source="scenario")
 
     def point(self, u):
         u = np.asarray(u, dtype=float)

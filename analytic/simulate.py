@@ -2,9 +2,9 @@
 
 Two drivers move the fingers:
 
-- :class:`PDDriver` — the θ-driven run of §VII: θ follows the error dynamics (51)/(52),
-  ``θ̈ = −K_v θ̇ − K_p (θ − θ_d)``; the torques are the PD law (50),
-  ``τ = 𝓜 θ̈ + 𝒞 + 𝒩`` of the current mode;
+- :class:`PDDriver` (of :mod:`analytic.control`) — the θ-driven run of §VII: θ follows
+  the error dynamics (51)/(52), ``θ̈ = −K_v θ̇ − K_p (θ − θ_d)``; the torques are the PD
+  law (50), ``τ = 𝓜 θ̈ + 𝒞 + 𝒩`` of the current mode;
 - :class:`TorqueDriver` — the forward-dynamics run: given τ(t), ``θ̈ = 𝓜⁻¹(τ − 𝒞 − 𝒩)``
   (48) — the check that the computed torques reproduce θ(t).
 
@@ -12,11 +12,12 @@ In both the object's ψ̈ comes from the contact forces of the mode
 (:func:`analytic.contact.force_map`; while one contact sticks it is the rolling
 kinematics (31), which keeps that contact's slip at zero), and c from eq. (7).
 
-The state is ``y = (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇)``, integrated by
+The state is ``y = (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇)`` (:mod:`analytic.state`), integrated by
 :func:`scipy.integrate.solve_ivp` with the mode's guards (:mod:`analytic.hybrid`) as
 terminal events; each crossing is resolved by its reset map and the integration
 restarts.  Two more integrals ride along for the energy balance: the actuator work
-``W = ∫ τ·θ̇ dt`` and the friction dissipation ``D = ∫ −Σ f_il slip_i dt``.
+``W = ∫ τ·θ̇ dt`` and the friction dissipation ``D = ∫ −Σ f_il slip_i dt``.  The dense
+output of the whole run is ``SimResult.sol`` (:class:`HybridSolution`).
 
 Chattering and Zeno behaviour: guards are direction-aware, so a sliding contact
 restarted at zero slip (after a reversal) does not re-trigger; a sticking contact
@@ -39,29 +40,46 @@ rather than grinding on.
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from analytic.contact import slip_acceleration
+from analytic.control import PDDriver as PDDriver  # re-exported: the θ-driven run's driver
 from analytic.dynamics import HandDynamics, kinetic, potential
-from analytic.errors import ParameterError, TwofingerError
+from analytic.errors import ContactValidityError, ParameterError, TwofingerError
 from analytic.geometry import Hypothesis, check_validity
 from analytic.hybrid import (
     Driver,
+    Guard,
     HybridMode,
     Instant,
+    Reset,
     evaluate,
     guards,
     object_energy,
     resolve,
     select_initial_mode,
 )
-from analytic.params import spec, validate_fields
+from analytic.params import positive, spec, validate_fields
+from analytic.state import (
+    DISSIPATION,
+    DPSI,
+    DTHETA,
+    DZETA,
+    INTEGRALS,
+    NAMES,
+    STATE,
+    THETA,
+    WORK,
+)
 from analytic.system import System
 
 
@@ -72,9 +90,7 @@ class SimOptions:
     method: str = "DOP853"
     rtol: float = spec(1e-10, unit="-", lo=1e-14, hi=1e-3, source="default")
     atol: float = spec(1e-12, unit="state units", lo=1e-16, hi=1e-3, source="default")
-    max_step: float | None = spec(
-        None, unit="s", lo=0.0, lo_open=True, source="default: None, no limit"
-    )
+    max_step: float | None = positive(None, unit="s", source="default: None, no limit")
     slip_tol: float = spec(
         1e-9,
         unit="m/s",
@@ -82,10 +98,10 @@ class SimOptions:
         source="below this slip speed a contact is not slipping; its direction then comes "
         "from the slip acceleration (event location leaves |slip| ~ 1e-12 m/s)",
     )
-    zeno_window: float = spec(1e-6, unit="s", lo=0.0, lo_open=True, source="default")
+    zeno_window: float = positive(1e-6, unit="s", source="default")
     zeno_events: int = spec(8, unit="events", lo=2, source="default")
     max_events: int = spec(500, unit="events", lo=1, source="default")
-    sample_rate: float = spec(1000.0, unit="Hz", lo=0.0, lo_open=True, source="default")
+    sample_rate: float = positive(1000.0, unit="Hz", source="default")
     max_nfev: int = spec(
         200_000,
         unit="evaluations",
@@ -98,21 +114,6 @@ class SimOptions:
         validate_fields(self)
         for name in ("zeno_events", "max_events", "max_nfev"):
             object.__setattr__(self, name, int(getattr(self, name)))
-
-
-class PDDriver(Driver):
-    """θ̈ from the error dynamics (51)/(52); τ by the PD law (50) of the current mode."""
-
-    def __init__(self, theta_d, kp, kv):
-        self.theta_d = np.asarray(theta_d, dtype=float)
-        self.Kp = np.asarray(kp, dtype=float) * (np.eye(2) if np.ndim(kp) == 0 else 1.0)
-        self.Kv = np.asarray(kv, dtype=float) * (np.eye(2) if np.ndim(kv) == 0 else 1.0)
-
-    def accelerations(self, t, y, dyn):
-        """θ̈ of (51)/(52); ``y`` is one state (6,) or states as columns (6, n)."""
-        y = np.asarray(y)
-        theta_d = self.theta_d.reshape((2,) + (1,) * (y.ndim - 1))
-        return -self.Kv @ y[2:4] - self.Kp @ (y[:2] - theta_d)
 
 
 class TorqueDriver(Driver):
@@ -149,7 +150,48 @@ class Segment:
     t0: float
     t1: float
     mode: HybridMode
-    sol: object  # scipy OdeSolution over [t0, t1]
+    sol: object  # scipy OdeSolution over [t0, t1], of the augmented state (y, W, D)
+
+
+class HybridSolution:
+    """The dense output of a whole hybrid run, in the manner of scipy's ``OdeSolution``.
+
+    ``sol(t)``: the state y (6,) at a scalar time t, or the states (6, n) at the times
+    t (n,) (in any order).  ``sol.mode_at(t)``: the hybrid mode at a scalar time t.
+
+    At an event time t_e the segment that starts at t_e wins: state and mode are those
+    after the reset (of the last segment starting at t_e, if several do).  A time
+    before the run or after its end is held at the run's first or last instant.
+    """
+
+    def __init__(self, segments: list[Segment]):
+        self.segments = segments
+        self._starts = [seg.t0 for seg in segments]
+
+    def segment(self, t: float) -> Segment:
+        """The segment whose dense output serves the scalar time t."""
+        return self.segments[max(bisect.bisect_right(self._starts, t) - 1, 0)]
+
+    def augmented(self, t: float) -> np.ndarray:
+        """(8,) the augmented state (y, W, D) at a scalar time t (:mod:`analytic.state`)."""
+        seg = self.segment(t)
+        return seg.sol(min(max(t, seg.t0), seg.t1))
+
+    def mode_at(self, t: float) -> HybridMode:
+        """The hybrid mode at a scalar time t."""
+        return self.segment(t).mode
+
+    def __call__(self, t) -> np.ndarray:
+        if np.ndim(t) == 0:
+            return self.augmented(t)[STATE]
+        t = np.asarray(t, dtype=float)
+        k = np.searchsorted(np.array(self._starts), t, side="right") - 1
+        k = np.clip(k, 0, len(self.segments) - 1)
+        out = np.empty((t.size, 6))
+        for j in np.unique(k):  # one dense-output call per segment
+            sel, seg = k == j, self.segments[j]
+            out[sel] = seg.sol(np.clip(t[sel], seg.t0, seg.t1))[STATE].T
+        return out.T
 
 
 @dataclasses.dataclass
@@ -167,7 +209,9 @@ class SimResult:
             ``"failed"`` (numerical trouble); ``success`` is True only for finished.
         message: what ended the run, with the time.
         nfev: number of right-hand-side evaluations.
-        segments: the continuous pieces with their dense outputs.
+        sol: the dense output at any time, :class:`HybridSolution`: ``sol(t)`` is the
+            state, :meth:`mode_at` the mode (after the reset at an event time).
+        segments: the continuous pieces with their dense outputs (``sol.segments``).
         options: the settings used.
     """
 
@@ -180,10 +224,18 @@ class SimResult:
     status: str
     message: str
     nfev: int
-    segments: list
+    sol: HybridSolution
     options: SimOptions
     initial_verdicts: list
     driver: Driver
+
+    @property
+    def segments(self) -> list[Segment]:
+        return self.sol.segments
+
+    def mode_at(self, t: float) -> HybridMode:
+        """The hybrid mode at time t (after the reset at an event time)."""
+        return self.sol.mode_at(t)
 
     @property
     def success(self) -> bool:
@@ -205,8 +257,11 @@ class SimResult:
 
 def _state_energy(system: System, ins: Instant) -> float:
     y = ins.y
-    fingers = kinetic(system.hand, y[:2], y[2:4]) + potential(system.hand, y[:2], system.g)
-    return float(np.sum(fingers)) + object_energy(system, ins.geom, y[[2, 3, 5]])
+    fingers = kinetic(system.hand, y[THETA], y[DTHETA]) + potential(system.hand, y[THETA], system.g)
+    return float(np.sum(fingers)) + object_energy(system, ins.geom, y[DZETA])
+
+
+# ------------------------------------------------------------------------- the run
 
 
 def simulate(
@@ -231,12 +286,29 @@ def simulate(
         ContactValidityError: the initial contacts are invalid.
     """
     options = options or SimOptions()
+    y0, t0, t_end = _checked_start(y0, t_span)
+    mode, verdicts = _initial_mode(system, driver, hyp, mode, t0, y0, options)
+    run = _Run(system, driver, options, t0, t_end)
+    run.flow(t0, np.concatenate([y0, [0.0, 0.0]]), mode)
+    if not run.segments:  # failed at once: the table holds the initial state only
+        run.segments.append(Segment(t0, t0, mode, _Hold(np.concatenate([y0, [0.0, 0.0]]))))
+    return _sample(run, verdicts)
+
+
+def _checked_start(y0, t_span) -> tuple[np.ndarray, float, float]:
+    """y0 as (6,) floats and the span (t0, t_end), checked."""
     y0 = np.asarray(y0, dtype=float)
     if y0.shape != (6,) or not np.all(np.isfinite(y0)):
         raise ParameterError(f"y0 must be 6 finite numbers (θ, θ̇, ψ, ψ̇), got {y0.tolist()}")
     t0, t_end = map(float, t_span)
     if not t_end > t0:
         raise ParameterError(f"t_span must be increasing, got {t_span}")
+    return y0, t0, t_end
+
+
+def _initial_mode(system, driver, hyp, mode, t0, y0, options) -> tuple[HybridMode, list]:
+    """The given mode, or the one consistent mode of ``hyp`` (§V-B) with every verdict;
+    its contacts must be valid."""
     verdicts = []
     if mode is None:
         if hyp is None:
@@ -245,157 +317,214 @@ def simulate(
     first = evaluate(system, driver, mode, t0, y0)
     validity = check_validity(system, first.geom)
     if not validity.ok:
-        from analytic.errors import ContactValidityError
-
         raise ContactValidityError("invalid initial contact: " + "; ".join(validity.problems))
+    return mode, verdicts
 
-    cache: dict = {}
-    nfev = 0
 
-    def instant(m: HybridMode, t: float, y: np.ndarray) -> Instant:
-        key = (t, y[:6].tobytes(), m)
-        hit = cache.get(key)
+class _Crossing(NamedTuple):
+    """The guard crossing that ends a segment."""
+
+    t: float
+    guard: Guard
+    y: np.ndarray  # (8,) the augmented state there
+    grazing: bool  # found at a slip extremum (the step-end sign test missed it)
+
+
+class _Run:
+    """One hybrid run under way: integrator work, segments, events and how it ended.
+
+    Each segment flows in one mode until its first guard crossing, whose reset map
+    gives the next mode and state; the run ends at the end time, at a reset without
+    a next mode, at too many events (Zeno) or on a failure.
+    """
+
+    def __init__(self, system: System, driver: Driver, options: SimOptions, t0, t_end):
+        self.system, self.driver, self.options, self.t_end = system, driver, options, t_end
+        self.cache: dict = {}
+        self.nfev = 0
+        self.last_t = t0  # the latest time the right-hand side was evaluated at
+        self.salvaging = False  # the partial flow after a failure may exceed the work limit
+        self.segments: list[Segment] = []
+        self.events: list[Event] = []
+        self.status, self.message = "finished", f"reached t = {t_end:g} s"
+
+    def instant(self, m: HybridMode, t: float, y: np.ndarray) -> Instant:
+        """:func:`evaluate` at (t, y[:6]), memoised over the last few instants (the
+        right-hand side and every event function of a step ask for the same one)."""
+        key = (t, y[STATE].tobytes(), m)
+        hit = self.cache.get(key)
         if hit is None:
-            hit = evaluate(system, driver, m, t, y[:6])
+            hit = evaluate(self.system, self.driver, m, t, y[STATE])
             if not (np.all(np.isfinite(hit.ddtheta)) and math.isfinite(hit.ddpsi)):
                 raise FloatingPointError(f"non-finite accelerations at t = {t:.6g} s")
-            if len(cache) > 4:
-                cache.clear()
-            cache[key] = hit
+            if len(self.cache) > 4:
+                self.cache.clear()
+            self.cache[key] = hit
         return hit
 
-    segments, events = [], []
-    status, message = "finished", f"reached t = {t_end:g} s"
-    t, y, mode_now = t0, np.concatenate([y0, [0.0, 0.0]]), mode
-    last_t = [t0]
-    salvaging = [False]
-    while True:
-        gs = guards(system, mode_now)
-        turns = [i for i, mk in enumerate(mode_now.modes) if mk.sliding]
-
-        def rhs(tt, yy, m=mode_now):
-            nonlocal nfev
-            nfev += 1
-            if nfev > options.max_nfev and not salvaging[0]:
-                raise WorkLimitError(
-                    f"{options.max_nfev} right-hand-side evaluations reached (SimOptions.max_nfev)"
-                )
-            ins = instant(m, tt, yy)
-            last_t[0] = tt
-            dth = yy[2:4]
-            return np.array(
-                [
-                    dth[0],
-                    dth[1],
-                    ins.ddtheta[0],
-                    ins.ddtheta[1],
-                    yy[5],
-                    ins.ddpsi,
-                    float(ins.tau @ dth),
-                    -float(ins.f_local[:, 0] @ ins.slip),
-                ]
+    def rhs(self, m: HybridMode, t: float, y: np.ndarray) -> np.ndarray:
+        """d/dt of the augmented state (y, W, D) in mode m."""
+        self.nfev += 1
+        if self.nfev > self.options.max_nfev and not self.salvaging:
+            raise WorkLimitError(
+                f"{self.options.max_nfev} right-hand-side evaluations reached (SimOptions.max_nfev)"
             )
+        ins = self.instant(m, t, y)
+        self.last_t = t
+        dth = y[DTHETA]
+        return np.array(
+            [
+                dth[0],
+                dth[1],
+                ins.ddtheta[0],
+                ins.ddtheta[1],
+                y[DPSI],
+                ins.ddpsi,
+                float(ins.tau @ dth),
+                -float(ins.f_local[:, 0] @ ins.slip),
+            ]
+        )
 
-        def make_event(g, m=mode_now, t_start=t):
-            # A reset leaves the state on the zeros of some guards of the new mode (the
-            # old vertex after an impact, the joint after a link transition), with signs
-            # that are rounding.  scipy only sees a crossing that starts on the closed
-            # side of zero, so at the segment's start a guard counts as on the side it
-            # crosses from: one that is crossed at once fires at once, not never.
-            def fn(tt, yy):
-                value = g.fn(instant(m, tt, yy))
-                if tt == t_start and g.direction:
-                    value = min(value, 0.0) if g.direction > 0 else max(value, 0.0)
-                return value
+    def flow(self, t: float, y: np.ndarray, mode: HybridMode) -> None:
+        """Segment after segment from (t, y) in ``mode`` until the run ends."""
+        while True:
+            crossing = self._segment(t, y, mode)
+            if crossing is None:
+                return
+            reset = self._reset(mode, crossing)
+            if self._stops(crossing.t, reset):
+                return
+            t, mode = crossing.t, reset.mode
+            y = np.concatenate([reset.y, crossing.y[INTEGRALS]])
+            if t >= self.t_end:
+                return
 
-            fn.terminal, fn.direction = True, g.direction
-            return fn
+    def _segment(self, t: float, y: np.ndarray, mode: HybridMode) -> _Crossing | None:
+        """Flow in ``mode`` from (t, y) up to the first guard crossing and keep the
+        segment; None if the run ends in it (at the end time, or by a failure)."""
+        gs = guards(self.system, mode)
+        turns = [i for i, mk in enumerate(mode.modes) if mk.sliding]
+        sol = self._solve(t, y, mode, gs, turns)
+        if sol is None:
+            return None
+        crossing, t_stop = self._first_crossing(mode, gs, turns, sol, t)
+        self.segments.append(Segment(t, t_stop, mode, sol.sol))
+        return crossing
 
-        def make_turn(i, m=mode_now):
-            # σ = +1: the slip is negative; it turns back from zero where its rate falls.
-            def fn(tt, yy):
-                ins = instant(m, tt, yy)
-                return slip_acceleration(ins.geom, yy[[2, 3, 5]], ins.ddtheta, ins.ddpsi)[i]
-
-            fn.terminal, fn.direction = False, -m.modes[i].sigma
-            return fn
-
+    def _solve(self, t, y, mode, gs, turns):
+        """solve_ivp over [t, t_end] with the guards as terminal and the slip extrema as
+        non-terminal events.  On a failure: the status, the flow so far kept, None."""
+        rhs = functools.partial(self.rhs, mode)
+        events = [_GuardEvent(self, mode, g, t) for g in gs]
+        events += [_TurnEvent(self, mode, i) for i in turns]
         try:
-            sol = _integrate(
-                rhs,
-                t,
-                t_end,
-                y,
-                options,
-                [make_event(g) for g in gs] + [make_turn(i) for i in turns],
-            )
+            sol = _integrate(rhs, t, self.t_end, y, self.options, events)
         except _TROUBLE as err:
-            status = "failed"
-            message = f"numerical trouble near t = {last_t[0]:.6g} s: {err}"
-            salvaging[0] = True  # the partial flow may exceed the work limit once
-            partial = _partial_segment(rhs, t, y, last_t[0], mode_now, options)
+            self.status = "failed"
+            self.message = f"numerical trouble near t = {self.last_t:.6g} s: {err}"
+            self.salvaging = True  # the partial flow may exceed the work limit once
+            partial = _partial_segment(rhs, t, y, self.last_t, mode, self.options)
             if partial is not None:
-                segments.append(partial)
-            break
+                self.segments.append(partial)
+            return None
         if sol.status == -1:
-            status, message = (
-                "failed",
-                f"integrator failed near t = {sol.t[-1]:.6g} s: " + (sol.message),
-            )
+            self.status = "failed"
+            self.message = f"integrator failed near t = {sol.t[-1]:.6g} s: " + (sol.message)
             if sol.t[-1] > t:
-                segments.append(Segment(t, float(sol.t[-1]), mode_now, sol.sol))
-            break
+                self.segments.append(Segment(t, float(sol.t[-1]), mode, sol.sol))
+            return None
+        return sol
+
+    def _first_crossing(self, mode, gs, turns, sol, t0) -> tuple[_Crossing | None, float]:
+        """The earliest crossing of the segment ``sol`` from t0 (None if it reached the
+        end time) and the segment's end: a terminal guard event, or a grazing slip
+        crossing (:func:`_grazing_crossing`) before it."""
         hits = [
             (float(te[0]), k, sol.y_events[k][0])
             for k, te in enumerate(sol.t_events[: len(gs)])
             if len(te)
         ]
         t_stop = min(h[0] for h in hits) if hits else float(sol.t[-1])
-        graze = _grazing_crossing(system, driver, mode_now, gs, turns, sol, t, t_stop, options)
+        graze = _grazing_crossing(
+            self.system, self.driver, mode, gs, turns, sol, t0, t_stop, self.options
+        )
         if graze is not None:
             hits, t_stop = [graze], graze[0]
-        segments.append(Segment(t, t_stop, mode_now, sol.sol))
         if not hits:
-            break
+            return None, t_stop
         t_e, k, y_e = min(hits, key=lambda h: (h[0], h[1]))
-        g = gs[k]
-        reset = resolve(system, driver, mode_now, g, t_e, y_e[:6], options.slip_tol)
-        if graze is not None:
+        return _Crossing(t_e, gs[k], y_e, graze is not None), t_stop
+
+    def _reset(self, mode: HybridMode, c: _Crossing) -> Reset:
+        """The crossing's reset map (:func:`analytic.hybrid.resolve`), recorded as an Event."""
+        g = c.guard
+        reset = resolve(self.system, self.driver, mode, g, c.t, c.y[STATE], self.options.slip_tol)
+        if c.grazing:
             reset = reset._replace(info={**reset.info, "grazing": True})
-        events.append(
-            Event(
-                t_e,
-                reset.event,
-                g.contact,
-                g.name,
-                mode_now.label,
-                reset.mode.label if reset.mode else None,
-                reset.message,
-                reset.info,
-            )
+        after = reset.mode.label if reset.mode else None
+        self.events.append(
+            Event(c.t, reset.event, g.contact, g.name, mode.label, after, reset.message, reset.info)
         )
+        return reset
+
+    def _stops(self, t_e: float, reset: Reset) -> bool:
+        """Whether the run ends at this event (no next mode, or Zeno); sets the status."""
+        opts = self.options
         if reset.mode is None:
-            status, message = "stopped", f"t = {t_e:.6g} s: {reset.message}"
-            break
-        if len(events) >= options.max_events:
-            status, message = "zeno", f"{options.max_events} events by t = {t_e:.6g} s"
-            break
-        recent = [e for e in events if e.t > t_e - options.zeno_window]
-        if len(recent) >= options.zeno_events:
-            status = "zeno"
-            message = (
-                f"{len(recent)} events within {options.zeno_window:g} s before t = "
+            self.status, self.message = "stopped", f"t = {t_e:.6g} s: {reset.message}"
+            return True
+        if len(self.events) >= opts.max_events:
+            self.status, self.message = "zeno", f"{opts.max_events} events by t = {t_e:.6g} s"
+            return True
+        recent = [e for e in self.events if e.t > t_e - opts.zeno_window]
+        if len(recent) >= opts.zeno_events:
+            self.status = "zeno"
+            self.message = (
+                f"{len(recent)} events within {opts.zeno_window:g} s before t = "
                 f"{t_e:.6g} s (chattering); last: {reset.message}"
             )
-            break
-        t, mode_now = t_e, reset.mode
-        y = np.concatenate([reset.y, y_e[6:]])
-        if t >= t_end:
-            break
+            return True
+        return False
 
-    if not segments:  # failed at once: the table holds the initial state only
-        segments.append(Segment(t0, t0, mode, _Hold(np.concatenate([y0, [0.0, 0.0]]))))
-    return _sample(segments, events, status, message, nfev, options, verdicts, driver)
+
+class _GuardEvent:
+    """A guard of the segment's mode as a terminal scipy event.
+
+    A reset leaves the state on the zeros of some guards of the new mode (the old
+    vertex after an impact, the joint after a link transition), with signs that are
+    rounding.  scipy only sees a crossing that starts on the closed side of zero, so
+    at the segment's start a guard counts as on the side it crosses from: one that is
+    crossed at once fires at once, not never.
+    """
+
+    terminal = True
+
+    def __init__(self, run: _Run, mode: HybridMode, guard: Guard, t_start: float):
+        self.run, self.mode, self.guard, self.t_start = run, mode, guard, t_start
+        self.direction = guard.direction
+
+    def __call__(self, t, y):
+        g = self.guard
+        value = g.fn(self.run.instant(self.mode, t, y))
+        if t == self.t_start and g.direction:
+            value = min(value, 0.0) if g.direction > 0 else max(value, 0.0)
+        return value
+
+
+class _TurnEvent:
+    """An extremum of sliding contact i's slip (its slip acceleration crossing zero as
+    the slip turns away from zero), a non-terminal scipy event: σ = +1, the slip is
+    negative and it turns back from zero where its rate falls."""
+
+    terminal = False
+
+    def __init__(self, run: _Run, mode: HybridMode, i: int):
+        self.run, self.mode, self.i = run, mode, i
+        self.direction = -mode.modes[i].sigma
+
+    def __call__(self, t, y):
+        ins = self.run.instant(self.mode, t, y)
+        return slip_acceleration(ins.geom, y[DZETA], ins.ddtheta, ins.ddpsi)[self.i]
 
 
 class WorkLimitError(TwofingerError):
@@ -420,7 +549,7 @@ def _grazing_crossing(system, driver, mode, gs, turns, sol, t0, t_stop, options)
         k = next(k for k, g in enumerate(gs) if g.kind == "slip" and g.contact == i)
 
         def slip(tt, i=i):
-            return float(evaluate(system, driver, mode, tt, sol.sol(tt)[:6]).slip[i])
+            return float(evaluate(system, driver, mode, tt, sol.sol(tt)[STATE]).slip[i])
 
         for tx in sol.t_events[len(gs) + n]:
             if not (t0 < tx <= t_stop and sigma * slip(tx) > options.slip_tol):
@@ -438,7 +567,7 @@ def _grazing_crossing(system, driver, mode, gs, turns, sol, t0, t_stop, options)
 
 def _integrate(rhs, t0, t1, y, options, events=None):
     """One segment of continuous flow with the run's integrator settings (dense output
-    for :func:`state_at`)."""
+    for :class:`HybridSolution`)."""
     return solve_ivp(
         rhs,
         (t0, t1),
@@ -475,61 +604,46 @@ class _Hold:
         return self.y
 
 
-def _sample(segments, events, status, message, nfev, options, verdicts, driver):
+def _sample(run: _Run, verdicts: list) -> SimResult:
     """Fixed-rate samples plus every event time (the post-event state there)."""
-    t0, t1 = segments[0].t0, segments[-1].t1
-    grid = np.arange(t0, t1, 1.0 / options.sample_rate)
-    ts = np.unique(np.concatenate([grid, [t1], [e.t for e in events if e.t <= t1]]))
-    ys, modes = [], []
-    k = 0
-    for tt in ts:
-        while k + 1 < len(segments) and tt >= segments[k + 1].t0:
-            k += 1
-        seg = segments[k]
-        ys.append(seg.sol(min(max(tt, seg.t0), seg.t1)))  # W and D ride along
-        modes.append(seg.mode)
-    ys = np.array(ys)
-    # At an event time the dense output of the new segment starts from the reset state.
+    sol = HybridSolution(run.segments)
+    t0, t1 = run.segments[0].t0, run.segments[-1].t1
+    grid = np.arange(t0, t1, 1.0 / run.options.sample_rate)
+    ts = np.unique(np.concatenate([grid, [t1], [e.t for e in run.events if e.t <= t1]]))
+    ys = np.array([sol.augmented(tt) for tt in ts])  # W and D ride along
+    modes = [sol.mode_at(tt) for tt in ts]
     return SimResult(
         ts,
-        ys[:, :6],
-        ys[:, 6],
-        ys[:, 7],
+        ys[:, STATE],
+        ys[:, WORK],
+        ys[:, DISSIPATION],
         modes,
-        events,
-        status,
-        message,
-        nfev,
-        segments,
-        options,
+        run.events,
+        run.status,
+        run.message,
+        run.nfev,
+        sol,
+        run.options,
         verdicts,
-        driver,
+        run.driver,
     )
 
 
+# ------------------------------------------------------------------- reading a run
+
+
 def state_at(result: SimResult, t: float) -> tuple[np.ndarray, HybridMode]:
-    """The state (6,) and hybrid mode at time t, from the dense outputs (after a reset
-    at an event time)."""
-    segs = result.segments
-    k = 0
-    while k + 1 < len(segs) and t >= segs[k + 1].t0:
-        k += 1
-    seg = segs[k]
-    return seg.sol(min(max(t, seg.t0), seg.t1))[:6], seg.mode
+    """The state (6,) and hybrid mode at time t: ``result.sol(t), result.mode_at(t)``.
+
+    Kept for compare/ until it switches to ``result.sol``; to be removed then."""
+    return result.sol(t), result.mode_at(t)
 
 
 def states_at(result: SimResult, t) -> np.ndarray:
-    """The states (n, 6) at the sorted times ``t`` (n,): :func:`state_at` evaluated one
-    dense output per segment at once."""
-    t = np.asarray(t, dtype=float)
-    segs = result.segments
-    starts = np.array([seg.t0 for seg in segs])
-    k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segs) - 1)
-    out = np.empty((t.size, 6))
-    for j in np.unique(k):
-        sel, seg = k == j, segs[j]
-        out[sel] = seg.sol(np.clip(t[sel], seg.t0, seg.t1))[:6].T
-    return out
+    """The states (n, 6) at the times ``t`` (n,): ``result.sol(t).T``.
+
+    Kept for compare/ until it switches to ``result.sol``; to be removed then."""
+    return result.sol(np.atleast_1d(np.asarray(t, dtype=float))).T
 
 
 def recorded_torque(system: System, result: SimResult) -> Callable[[float], np.ndarray]:
@@ -538,8 +652,7 @@ def recorded_torque(system: System, result: SimResult) -> Callable[[float], np.n
     torques (the forward-dynamics consistency check)."""
 
     def tau(t: float) -> np.ndarray:
-        y, mode = state_at(result, t)
-        return evaluate(system, result.driver, mode, t, y).tau
+        return evaluate(system, result.driver, result.mode_at(t), t, result.sol(t)).tau
 
     return tau
 
@@ -559,37 +672,45 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
         evaluate(system, result.driver, m, t, y)
         for t, y, m in zip(result.t, result.y, result.modes, strict=True)
     ]
+    col = {"t": result.t}
+    for k, name in enumerate(NAMES):
+        col[name] = result.y[:, k]
+    col["cx"], col["cy"] = np.array([r.geom.c for r in rows]).T
+    col["vx"], col["vy"] = np.array([r.v for r in rows]).T
+    p, f = np.array([r.geom.p for r in rows]), np.array([r.f_local for r in rows])
+    for i in (0, 1):
+        col.update(_contact_columns(rows, i, p, f))
+    col["ddpsi"] = np.array([r.ddpsi for r in rows])
+    col.update(_energy_columns(system, result, rows))
+    return col
+
+
+def _contact_columns(rows: list[Instant], i: int, p, f) -> dict[str, np.ndarray]:
+    """Contact i's columns of :func:`trajectory` (p, f: the stacked points and forces)."""
+    n = i + 1
+    col = {}
+    col[f"mode{n}"] = np.array([r.mode.modes[i].value for r in rows])
+    col[f"link{n}"] = np.array([r.mode.hyp.links[i].label for r in rows])
+    col[f"vertex{n}"] = np.array(
+        [-1 if r.mode.hyp.vertices[i] is None else r.mode.hyp.vertices[i] for r in rows]
+    )
+    col[f"p{n}x"], col[f"p{n}y"] = p[:, i].T
+    col[f"d{n}"] = np.array([r.geom.d[i] for r in rows])
+    col[f"f{n}l"], col[f"f{n}m"] = f[:, i].T
+    col[f"slip{n}"] = np.array([r.slip[i] for r in rows])
+    col[f"tau{n}"] = np.array([r.tau[i] for r in rows])
+    col[f"ddtheta{n}"] = np.array([r.ddtheta[i] for r in rows])
+    return col
+
+
+def _energy_columns(system: System, result: SimResult, rows) -> dict[str, np.ndarray]:
+    """The energy balance columns of :func:`trajectory`, J."""
     E = np.array([_state_energy(system, r) for r in rows])
     loss = result.impact_loss
-    y = result.y
-    col = {"t": result.t}
-    for k, name in enumerate(("theta1", "theta2", "dtheta1", "dtheta2", "psi", "dpsi")):
-        col[name] = y[:, k]
-    stack = {
-        "c": np.array([r.geom.c for r in rows]),
-        "v": np.array([r.v for r in rows]),
-        "p": np.array([r.geom.p for r in rows]),
-        "f": np.array([r.f_local for r in rows]),
+    return {
+        "energy": E,
+        "work": result.work,
+        "dissipation": result.dissipation,
+        "impact_loss": loss,
+        "energy_residual": result.work - (E - E[0]) - result.dissipation - loss,
     }
-    col["cx"], col["cy"] = stack["c"].T
-    col["vx"], col["vy"] = stack["v"].T
-    for i in (0, 1):
-        n = i + 1
-        col[f"mode{n}"] = np.array([r.mode.modes[i].value for r in rows])
-        col[f"link{n}"] = np.array([r.mode.hyp.links[i].label for r in rows])
-        col[f"vertex{n}"] = np.array(
-            [-1 if r.mode.hyp.vertices[i] is None else r.mode.hyp.vertices[i] for r in rows]
-        )
-        col[f"p{n}x"], col[f"p{n}y"] = stack["p"][:, i].T
-        col[f"d{n}"] = np.array([r.geom.d[i] for r in rows])
-        col[f"f{n}l"], col[f"f{n}m"] = stack["f"][:, i].T
-        col[f"slip{n}"] = np.array([r.slip[i] for r in rows])
-        col[f"tau{n}"] = np.array([r.tau[i] for r in rows])
-        col[f"ddtheta{n}"] = np.array([r.ddtheta[i] for r in rows])
-    col["ddpsi"] = np.array([r.ddpsi for r in rows])
-    col["energy"] = E
-    col["work"] = result.work
-    col["dissipation"] = result.dissipation
-    col["impact_loss"] = loss
-    col["energy_residual"] = result.work - (E - E[0]) - result.dissipation - loss
-    return col

@@ -45,3 +45,10 @@ STATE = slice(0, 6)  #: y within the augmented state (y, W, D)
 WORK = 6  #: W within the augmented state, J
 DISSIPATION = 7  #: D within the augmented state, J
 INTEGRALS = slice(6, 8)  #: (W, D) within the augmented state
+
+
+def pack(theta, dtheta, psi: float, dpsi: float) -> np.ndarray:
+    """The state y (6,) from θ (2,) rad, θ̇ (2,) rad/s, ψ rad and ψ̇ rad/s."""
+    y = np.empty(6)
+    y[THETA], y[DTHETA], y[PSI], y[DPSI] = theta, dtheta, psi, dpsi
+    return y

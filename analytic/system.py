@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 
 from analytic.errors import ParameterError
-from analytic.params import VARIANTS, Hand, check_vector, spec, validate_fields
+from analytic.params import VARIANTS, Hand, check_vector, positive, spec, validate_fields
 from analytic.shapes import Shape
 
 
@@ -70,9 +70,9 @@ class Task:
     psi0: float = spec(0.0, unit="rad", lo=-10.0, hi=10.0, source="scenario")
     cd: tuple[float, float] = (0.025, -0.1)
     psid: float = spec(-0.151, unit="rad", lo=-10.0, hi=10.0, source="scenario")
-    kp: float = spec(36.0, unit="1/s^2", lo=0.0, lo_open=True, source="scenario")
-    kv: float = spec(12.0, unit="1/s", lo=0.0, lo_open=True, source="scenario")
-    duration: float = spec(0.93, unit="s", lo=0.0, lo_open=True, source="scenario")
+    kp: float = positive(36.0, unit="1/s^2", source="scenario")
+    kv: float = positive(12.0, unit="1/s", source="scenario")
+    duration: float = positive(0.93, unit="s", source="scenario")
 
     def __post_init__(self):
         validate_fields(self)

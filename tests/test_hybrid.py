@@ -41,9 +41,9 @@ from analytic.simulate import (
     TorqueDriver,
     recorded_torque,
     simulate,
-    state_at,
     trajectory,
 )
+from analytic.state import DPSI, DZETA, PSI, STATE, THETA, ZETA
 from analytic.system import Task
 from compare.run import scenario
 from conftest import SYSTEMS
@@ -78,10 +78,10 @@ def _segment_around(res, k):
     ev = res.events[k]
     before = res.segments[k]
     assert before.t1 == ev.t
-    y_before = before.sol(ev.t)[:6]
+    y_before = before.sol(ev.t)[STATE]
     if k + 1 < len(res.segments):
         after = res.segments[k + 1]
-        return before.mode, y_before, after.mode, after.sol(ev.t)[:6]
+        return before.mode, y_before, after.mode, after.sol(ev.t)[STATE]
     return before.mode, y_before, None, None
 
 
@@ -150,65 +150,60 @@ def straight_run(mu, dtheta, t_end, zeno_window=None):
     return system, res
 
 
-@functools.cache
-def impact_run():
-    # Random search (concave hexagon, μ = 0.5): a run whose only event is a vertex
-    # change at contact 2 (vertex 5 → 0 at t = 0.027 s), which then finishes.
-    system = dataclasses.replace(SYSTEMS["concave_hexagon"], mu=0.5)
-    task = Task(
-        c0=(0.007748374684926035, -0.140907586446697),
-        psi0=0.9234328294495555,
-        cd=(0.02776269216292894, -0.13769976875228),
-        psid=0.6097441132907387,
-        duration=0.3,
-    )
-    return (system, *run_task(system, task))
+#: Tasks found by the seeded random search (module docstring), each with the system of
+#: tests/conftest.py and the friction μ it was found on, and what its run shows.
+FOUND_TASKS = {
+    # Concave hexagon, μ = 0.5: a run whose only event is a vertex change at contact 2
+    # (vertex 5 → 0 at t = 0.027 s), which then finishes.
+    "impact": ("concave_hexagon", 0.5, Task(
+        c0=(0.007748374684926035, -0.140907586446697), psi0=0.9234328294495555,
+        cd=(0.02776269216292894, -0.13769976875228), psid=0.6097441132907387, duration=0.3,
+    )),
+    # Pentagon, μ = 0.05: the first impact (vertex 0 → 4 at contact 2, t = 0.0242 s)
+    # reverses the object's rotation relative to the link, so the old vertex comes
+    # straight back: the edge wants to lie flat on the link, which the single-point
+    # contact model has no mode for.
+    "impact-chatter": ("pentagon", 0.05, Task(
+        c0=(-0.024127784735332683, -0.13567539648333096), psi0=0.4848353454174099,
+        cd=(-0.034088276342842755, -0.1196115350477431), psid=0.9121569952568557, duration=0.03,
+    )),
+    # Ellipse, μ = 0.05: with little friction contact 2's slip passes through zero at
+    # t = 0.065 s and sticking would need more than μ f_m.
+    "reverse": ("ellipse", 0.05, Task(
+        c0=(0.028195524792967955, -0.11903588486712727), psi0=0.553366228684596,
+        cd=(0.005147461541214177, -0.11162649953487724), psid=0.6663695297376364, duration=0.08,
+    )),
+    # Disk, μ = 0.7: starts <slide-, stick>; contact 2's force reaches the edge of its
+    # cone at t = 0.469 s and it starts to slide.
+    "slip": ("disk", 0.7, Task(
+        c0=(-0.012442719512316264, -0.12160535641645889), psi0=0.7707897422226384,
+        cd=(0.005284174397275868, -0.12932377337981965), psid=0.7813285254386562, duration=0.5,
+    )),
+    # Ellipse, μ = 2: three consistent initial modes
+    # (test_initial_mode_several_consistent_with_large_friction).
+    "several-initial-modes": ("ellipse", 2.0, Task(
+        c0=(0.0038767182927164634, -0.10188671630102356), psi0=0.9621140146139375,
+        cd=(0.015229406203286014, -0.12754046119916004), psid=1.019648960042078,
+    )),
+    # Pentagon, μ = 0.2: contact 2 sticks, then reaches its cone's edge
+    # (test_slip_onset_does_not_read_the_vanishing_slip_acceleration).
+    "slip-onset": ("pentagon", 0.2, Task(
+        c0=(0.013517636284574329, -0.11076803933589632), psi0=0.2642702350003341,
+        cd=(0.0093912412112187, -0.08872880899736438), psid=0.5745445871066331, duration=0.16,
+    )),
+}  # fmt: skip
+
+
+def found_task(name):
+    """(system, task) of ``FOUND_TASKS[name]``."""
+    system_name, mu, task = FOUND_TASKS[name]
+    return dataclasses.replace(SYSTEMS[system_name], mu=mu), task
 
 
 @functools.cache
-def impact_chatter_run():
-    # Random search (pentagon, μ = 0.05): the first impact (vertex 0 → 4 at contact 2,
-    # t = 0.0242 s) reverses the object's rotation relative to the link, so the old
-    # vertex comes straight back: the edge wants to lie flat on the link, which the
-    # single-point contact model has no mode for.
-    system = dataclasses.replace(SYSTEMS["pentagon"], mu=0.05)
-    task = Task(
-        c0=(-0.024127784735332683, -0.13567539648333096),
-        psi0=0.4848353454174099,
-        cd=(-0.034088276342842755, -0.1196115350477431),
-        psid=0.9121569952568557,
-        duration=0.03,
-    )
-    return (system, *run_task(system, task))
-
-
-@functools.cache
-def reverse_run():
-    # Random search (ellipse, μ = 0.05): with little friction contact 2's slip passes
-    # through zero at t = 0.065 s and sticking would need more than μ f_m.
-    system = dataclasses.replace(SYSTEMS["ellipse"], mu=0.05)
-    task = Task(
-        c0=(0.028195524792967955, -0.11903588486712727),
-        psi0=0.553366228684596,
-        cd=(0.005147461541214177, -0.11162649953487724),
-        psid=0.6663695297376364,
-        duration=0.08,
-    )
-    return (system, *run_task(system, task))
-
-
-@functools.cache
-def slip_run():
-    # Random search (disk, μ = 0.7): starts <slide-, stick>; contact 2's force reaches
-    # the edge of its cone at t = 0.469 s and it starts to slide.
-    system = dataclasses.replace(SYSTEMS["disk"], mu=0.7)
-    task = Task(
-        c0=(-0.012442719512316264, -0.12160535641645889),
-        psi0=0.7707897422226384,
-        cd=(0.005284174397275868, -0.12932377337981965),
-        psid=0.7813285254386562,
-        duration=0.5,
-    )
+def found_run(name):
+    """(system, plan, result) of the θ-driven run of ``FOUND_TASKS[name]``."""
+    system, task = found_task(name)
     return (system, *run_task(system, task))
 
 
@@ -295,13 +290,7 @@ def test_initial_mode_several_consistent_with_large_friction():
     Found by a seeded random search over tasks and μ ∈ {0.2, 0.5, 1, 2} on the
     conftest systems (1 hit in 117 plans; paper-disk itself has none for μ ≥ 0.5).
     """
-    system = dataclasses.replace(SYSTEMS["ellipse"], mu=2.0)
-    task = Task(
-        c0=(0.0038767182927164634, -0.10188671630102356),
-        psi0=0.9621140146139375,
-        cd=(0.015229406203286014, -0.12754046119916004),
-        psid=1.019648960042078,
-    )
+    system, task = found_task("several-initial-modes")
     with pytest.raises(InitialModeError) as info:
         run_task(system, task)
     err = info.value
@@ -347,7 +336,7 @@ def test_slip_event_sliding_direction_follows_the_friction_force():
     """Stick → slide at the cone's edge: the new σ is the sign of f_il, the sliding
     forces (f_il = μσ f_im) continue the sticking ones, and the contact then slips the
     way σ says (slip of sign −σ)."""
-    system, _, res = slip_run()
+    system, _, res = found_run("slip")
     assert res.status == "finished"
     assert res.modes[0].label == "<slide-@lower, stick@lower>"
     assert [(e.kind, e.guard, e.contact) for e in res.events] == [("slip", "cone2+", 1)]
@@ -364,8 +353,8 @@ def test_slip_event_sliding_direction_follows_the_friction_force():
     fl2, fm2 = sliding.f_local[1]
     assert fl2 == pytest.approx(system.mu * sigma * fm2, rel=1e-12)
     np.testing.assert_allclose(sliding.f_local, stuck.f_local, rtol=1e-6)
-    y1, m1 = state_at(res, ev.t + 0.005)
-    slip = evaluate(system, res.driver, m1, ev.t + 0.005, y1).slip[1]
+    t1 = ev.t + 0.005
+    slip = evaluate(system, res.driver, res.mode_at(t1), t1, res.sol(t1)).slip[1]
     assert -sigma * slip > 1e3 * SLIP_TOL
 
 
@@ -379,15 +368,7 @@ def test_slip_onset_does_not_read_the_vanishing_slip_acceleration():
     stopped at t = 0.1545 s with "would not start sliding that way (slip acceleration
     1.293e-14 m/s²)".
     """
-    system = dataclasses.replace(SYSTEMS["pentagon"], mu=0.2)
-    task = Task(
-        c0=(0.013517636284574329, -0.11076803933589632),
-        psi0=0.2642702350003341,
-        cd=(0.0093912412112187, -0.08872880899736438),
-        psid=0.5745445871066331,
-        duration=0.16,
-    )
-    _, res = run_task(system, task)
+    system, _, res = found_run("slip-onset")
     kinds = [(e.kind, e.guard) for e in res.events]
     assert kinds == [("stick", "slip2"), ("slip", "cone2+")]
     ev = res.events[1]
@@ -404,7 +385,7 @@ def test_slip_onset_does_not_read_the_vanishing_slip_acceleration():
 def test_reverse_event_when_sticking_needs_more_than_mu():
     """Slide → opposite slide: slip_2 reaches zero, sticking would put the force
     outside the (narrow, μ = 0.05) cone, so the contact slides back the other way."""
-    system, _, res = reverse_run()
+    system, _, res = found_run("reverse")
     assert res.status == "finished"
     assert [(e.kind, e.guard, e.contact) for e in res.events] == [("reverse", "slip2", 1)]
     ev = res.events[0]
@@ -421,8 +402,8 @@ def test_reverse_event_when_sticking_needs_more_than_mu():
     verdict = check_consistency(system, res.driver, stick, ev.t, y_b, SLIP_TOL)
     assert not verdict.ok and any("outside the cone" in r for r in verdict.reasons)
     # Afterwards it slips the new way, and the reversed slip guard did not re-trigger.
-    y1, m1 = state_at(res, ev.t + 0.005)
-    slip = evaluate(system, res.driver, m1, ev.t + 0.005, y1).slip[1]
+    t1 = ev.t + 0.005
+    slip = evaluate(system, res.driver, res.mode_at(t1), t1, res.sol(t1)).slip[1]
     assert -mode_a.modes[1].sigma * slip > 1e3 * SLIP_TOL
 
 
@@ -455,7 +436,7 @@ def test_surface_end_stops_the_run_with_the_time():
     assert res.message.startswith(f"t = {ev.t:.6g} s: ")
     assert "end of its contact surface (d_2 = 0.09 m) on the lower link" in res.message
     mode_b, y_b, _, _ = _segment_around(res, len(res.events) - 1)
-    d = contact_geometry(system, y_b[[0, 1, 4]], mode_b.hyp).d
+    d = contact_geometry(system, y_b[ZETA], mode_b.hyp).d
     assert d[1] == pytest.approx(0.09, abs=tol.GEOMETRY)
 
 
@@ -484,8 +465,8 @@ def test_link_transition_over_a_straight_joint(dtheta, i, guard, old, new):
     assert mode_a.modes == mode_b.modes
     assert mode_a.hyp.links[1 - i] == mode_b.hyp.links[1 - i]
     np.testing.assert_array_equal(y_a, y_b)
-    g_b = contact_geometry(system, y_b[[0, 1, 4]], mode_b.hyp)
-    g_a = contact_geometry(system, y_a[[0, 1, 4]], mode_a.hyp)
+    g_b = contact_geometry(system, y_b[ZETA], mode_b.hyp)
+    g_a = contact_geometry(system, y_a[ZETA], mode_a.hyp)
     np.testing.assert_allclose(g_a.c, g_b.c, atol=tol.GEOMETRY)
     np.testing.assert_allclose(g_a.p, g_b.p, atol=tol.GEOMETRY)
     ends = {Link.UPPER: system.hand.l_u, Link.LOWER: 0.0}
@@ -521,9 +502,9 @@ def _impulse_residuals(system, g_old, g_new, y_minus, y_plus, normal, tangential
     if tangential is not None:
         k, tau = tangential
         impulses[k] = impulses[k] + tau * fr.lhat[k]
-    dv = object_velocity(g_new, y_plus[[2, 3, 5]]) - object_velocity(g_old, y_minus[[2, 3, 5]])
+    dv = object_velocity(g_new, y_plus[DZETA]) - object_velocity(g_old, y_minus[DZETA])
     lin = m * dv - impulses[0] - impulses[1]
-    ang = rho * (y_plus[5] - y_minus[5]) - sum(
+    ang = rho * (y_plus[DPSI] - y_minus[DPSI]) - sum(
         arms[k, 0] * impulses[k][1] - arms[k, 1] * impulses[k][0] for k in (0, 1)
     )
     return lin, ang, max(np.abs(impulses).max(), 1e-12)
@@ -540,7 +521,7 @@ def test_impact_at_a_vertex_change():
     and its energy loss while continuing from the rolling ψ̇⁺ — the run's energy
     balance was off by 8.5e-5 J; it is now 2e-13 J).
     """
-    system, _, res = impact_run()
+    system, _, res = found_run("impact")
     assert res.status == "finished"
     assert [(e.kind, e.guard, e.contact) for e in res.events] == [("impact", "vertex2+", 1)]
     ev = res.events[0]
@@ -551,8 +532,8 @@ def test_impact_at_a_vertex_change():
     assert _guard(system, mode_b, ev.guard).data == k_new
     assert mode_a.hyp.vertices[0] == mode_b.hyp.vertices[0]
     np.testing.assert_array_equal(y_a[:5], y_b[:5])
-    assert abs(y_a[5] - y_b[5]) > 0.1  # rad/s
-    assert ev.info["psi_dot"] == (y_b[5], y_a[5])
+    assert abs(y_a[DPSI] - y_b[DPSI]) > 0.1  # rad/s
+    assert ev.info["psi_dot"] == (y_b[DPSI], y_a[DPSI])
     lost = ev.info["energy_lost"]
     assert np.isfinite(lost) and lost > 0
     assert f"impact loses {lost:.3g} J" in ev.message
@@ -563,16 +544,16 @@ def test_impact_at_a_vertex_change():
     lam, tau = np.array(ev.info["impulses"]), ev.info["tangential_impulse"]
     assert np.all(lam > 0)  # both contacts push
     assert abs(tau) <= system.mu * lam[0]  # inside the cone (a fact of this case)
-    g_old = contact_geometry(system, y_b[[0, 1, 4]], mode_b.hyp)
-    g_new = contact_geometry(system, y_a[[0, 1, 4]], mode_a.hyp)
+    g_old = contact_geometry(system, y_b[ZETA], mode_b.hyp)
+    g_new = contact_geometry(system, y_a[ZETA], mode_a.hyp)
     lin, ang, scale = _impulse_residuals(system, g_old, g_new, y_b, y_a, lam, (0, tau))
     assert np.abs(lin).max() <= tol.INDEPENDENT_SOLVE * scale
     assert abs(ang) <= tol.INDEPENDENT_SOLVE * scale * np.abs(g_new.gamma_w).max()
     # The new vertex supports the object (the edge has turned past the link) and
     # keeps doing so: no penetration of the link after the impact.
     for dt in (0.0, 1e-3, 1e-2):
-        y, m = state_at(res, ev.t + dt)
-        v = check_validity(system, contact_geometry(system, y[[0, 1, 4]], m.hyp))
+        y, m = res.sol(ev.t + dt), res.mode_at(ev.t + dt)
+        v = check_validity(system, contact_geometry(system, y[ZETA], m.hyp))
         assert v.ok, v.problems
 
 
@@ -585,7 +566,7 @@ def test_impact_rules_exact_and_paper():
     the impulse at the new vertex only; it gives another ψ̇⁺ (here half the exact
     one).  Both keep θ, θ̇, ψ and report a finite energy loss.
     """
-    system, _, res = impact_chatter_run()
+    system, _, res = found_run("impact-chatter")
     ev = res.events[0]
     mode_b, y_b, _, _ = _segment_around(res, 0)
     assert all(m.sliding for m in mode_b.modes)
@@ -602,14 +583,14 @@ def test_impact_rules_exact_and_paper():
     assert exact.info == ev.info  # the run used the exact rule
     for r in (exact, paper):
         np.testing.assert_array_equal(r.y[:5], y_b[:5])
-        assert r.info["psi_dot"] == (y_b[5], r.y[5])
+        assert r.info["psi_dot"] == (y_b[DPSI], r.y[DPSI])
         assert np.isfinite(r.info["energy_lost"]) and r.info["energy_lost"] > 0
-    assert abs(exact.y[5] - paper.y[5]) > 0.05  # rad/s: the rules differ
+    assert abs(exact.y[DPSI] - paper.y[DPSI]) > 0.05  # rad/s: the rules differ
 
     lam = np.array(exact.info["impulses"])
     assert np.all(lam > 0)
-    g_old = contact_geometry(system, y_b[[0, 1, 4]], mode_b.hyp)
-    g_new = contact_geometry(system, y_b[[0, 1, 4]], exact.mode.hyp)
+    g_old = contact_geometry(system, y_b[ZETA], mode_b.hyp)
+    g_new = contact_geometry(system, y_b[ZETA], exact.mode.hyp)
     lin, ang, scale = _impulse_residuals(system, g_old, g_new, y_b, exact.y, lam)
     assert np.abs(lin).max() <= tol.INDEPENDENT_SOLVE * scale
     assert abs(ang) <= tol.INDEPENDENT_SOLVE * scale * np.abs(g_new.gamma_w).max()
@@ -625,7 +606,7 @@ def test_singular_links_end_the_run_before_the_solve_fails():
     assert ev.t == pytest.approx(0.365, abs=1e-3)
     assert "parallel" in res.message and res.message.startswith(f"t = {ev.t:.6g} s")
     mode_b, y_b, _, _ = _segment_around(res, 0)
-    g = contact_geometry(system, y_b[[0, 1, 4]], mode_b.hyp)
+    g = contact_geometry(system, y_b[ZETA], mode_b.hyp)
     assert abs(g.l1m2) == pytest.approx(2 * tol.SINGULAR_LINKS, rel=1e-6)
     assert check_validity(system, g).ok  # the disk is still properly held
     with pytest.raises(SingularConfigurationError):
@@ -657,10 +638,10 @@ def _energy_runs():
         "contact-loss": lambda: (contact_loss_run()[0], contact_loss_run()[2]),
         "surface-end": surface_end_run,
         "link-transition": lambda: straight_run(0.1, (-0.1, -0.1), 0.5),
-        "impact": lambda: (impact_run()[0], impact_run()[2]),
-        "impact-chatter": lambda: (impact_chatter_run()[0], impact_chatter_run()[2]),
-        "reverse": lambda: (reverse_run()[0], reverse_run()[2]),
-        "slip": lambda: (slip_run()[0], slip_run()[2]),
+        "impact": lambda: (found_run("impact")[0], found_run("impact")[2]),
+        "impact-chatter": lambda: (found_run("impact-chatter")[0], found_run("impact-chatter")[2]),
+        "reverse": lambda: (found_run("reverse")[0], found_run("reverse")[2]),
+        "slip": lambda: (found_run("slip")[0], found_run("slip")[2]),
         "singular": lambda: (singular_run()[0], singular_run()[2]),
     }
 
@@ -698,11 +679,11 @@ def test_forward_dynamics_reproduces_the_theta_driven_run():
     ]
     np.testing.assert_allclose(fwd.t_events, res.t_events, atol=FORWARD_EVENT_TIME)
     for t in np.linspace(0.0, scn.task.duration, 94):
-        y_f, m_f = state_at(fwd, t)
-        y_d, m_d = state_at(res, t)
+        y_f, m_f = fwd.sol(t), fwd.mode_at(t)
+        y_d, m_d = res.sol(t), res.mode_at(t)
         assert m_f == m_d or abs(t - res.events[0].t) < FORWARD_EVENT_TIME
-        np.testing.assert_allclose(y_f[:2], y_d[:2], rtol=0, atol=FORWARD_THETA)
-        assert abs(y_f[4] - y_d[4]) <= FORWARD_PSI
+        np.testing.assert_allclose(y_f[THETA], y_d[THETA], rtol=0, atol=FORWARD_THETA)
+        assert abs(y_f[PSI] - y_d[PSI]) <= FORWARD_PSI
     cols = trajectory(system, fwd)
     assert np.abs(cols["energy_residual"]).max() <= ENERGY_RTOL * _energy_scale(cols)
 
@@ -736,7 +717,7 @@ def test_impact_chatter_stops_as_zeno_without_penetration():
     only detects a rise from ≤ 0, so the crossing was missed and the object went on
     crossing finger 2's link (by 1e-5 m after 1.5 ms) with a wrong hypothesis.
     """
-    system, _, res = impact_chatter_run()
+    system, _, res = found_run("impact-chatter")
     assert res.status == "zeno"
     assert "8 events within 1e-06 s" in res.message
     assert [e.kind for e in res.events] == ["impact"] * 8
@@ -746,8 +727,8 @@ def test_impact_chatter_stops_as_zeno_without_penetration():
     psid = np.array([e.info["psi_dot"] for e in res.events])
     jumps = np.abs(psid[:, 1] - psid[:, 0])
     assert np.all(jumps[1:] < 0.1 * jumps[:-1])  # geometric decay
-    y, m = state_at(res, res.t[-1])
-    v = check_validity(system, contact_geometry(system, y[[0, 1, 4]], m.hyp))
+    y, m = res.sol(res.t[-1]), res.mode_at(res.t[-1])
+    v = check_validity(system, contact_geometry(system, y[ZETA], m.hyp))
     assert v.ok, v.problems
 
 
@@ -828,7 +809,7 @@ def test_gain_search_converges_on_paper_disk():
     devs = [h[2] for h in found.history[: len(found.history) - found.iterations]]
     assert min(devs) < 0 < max(devs)  # the bracket
     _, rerun = run_task(scn.system, scn.task, kp=found.kp, kv=found.kv)
-    assert rerun.y[-1, 4] - scn.task.psid == pytest.approx(found.deviation, abs=1e-12)
+    assert rerun.y[-1, PSI] - scn.task.psid == pytest.approx(found.deviation, abs=1e-12)
 
 
 def test_gain_search_without_a_bracket():

@@ -42,7 +42,7 @@ from analytic.errors import (
 )
 from analytic.geometry import Hypothesis, check_validity, contact_geometry, rotation
 from analytic.kinematics import Link
-from analytic.params import spec
+from analytic.params import positive
 from analytic.shapes import Ellipse, Polygon, SmoothCurve
 from conftest import CONCAVE_HEXAGON, CONVEX_PENTAGON, HAND, SYSTEMS
 
@@ -200,22 +200,31 @@ def test_ik_inverts_forward_geometry(name, theta, psi):
 # ------------------------------------------------------------------ smooth-curve support
 
 
+def _circle(u) -> np.ndarray:
+    """(…, 2) points (cos u, sin u) of the unit circle."""
+    u = np.asarray(u, dtype=float)
+    return np.stack([np.cos(u), np.sin(u)], axis=-1)
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class SearchedEllipse(SmoothCurve):
     """The ellipse γ(u) = (a cos u, b sin u) given only by its parametrisation: support,
     area and polar moment all come from the SmoothCurve base (search + Newton, Green's
-    theorem by the periodic trapezoid rule)."""
+    theorem by the periodic trapezoid rule).
 
-    a: float = spec(0.035, unit="m", lo=0.0, lo_open=True, source="test")
-    b: float = spec(0.022, unit="m", lo=0.0, lo_open=True, source="test")
+    An independent oracle for :class:`analytic.shapes.Ellipse`: its parametrisation is
+    written here on its own (the unit circle scaled by the semi-axes), not taken from
+    the class under test, so an error in Ellipse's γ, γ' or γ'' shows up too.
+    """
+
+    a: float = positive(0.035, unit="m", source="test")
+    b: float = positive(0.022, unit="m", source="test")
 
     def point(self, u):
-        u = np.asarray(u, dtype=float)
-        return np.stack([self.a * np.cos(u), self.b * np.sin(u)], axis=-1)
+        return _circle(u) * (self.a, self.b)
 
-    def d1(self, u):
-        u = np.asarray(u, dtype=float)
-        return np.stack([-self.a * np.sin(u), self.b * np.cos(u)], axis=-1)
+    def d1(self, u):  # (−a sin u, b cos u)
+        return _circle(u)[..., ::-1] * (-self.a, self.b)
 
     def d2(self, u):
         return -self.point(u)

@@ -57,22 +57,66 @@ def test_work_limit_stops_a_run_with_its_partial_trajectory():
     assert 0.0 < res.t[-1] < scn.task.duration
 
 
-def test_states_at_matches_state_at_across_events():
-    """The vectorized dense-output lookup (used to drive MuJoCo's pinned fingers) is
-    :func:`state_at` at every time, including event times and a time past the end
+def test_dense_output_on_arrays_is_the_scalar_one_across_events():
+    """``result.sol`` on an array of times (used to drive MuJoCo's pinned fingers) is
+    ``result.sol`` at every single time, including event times and a time past the end
     (clamped); and the PD driver's θ̈ on columns is its θ̈ on single states."""
     from analytic.planning import run_task
-    from analytic.simulate import state_at, states_at
 
     scn = scenario.load("paper-disk")
     _, res = run_task(scn.system, scn.task)
     events = [e.t for e in res.events]
     t = np.sort(np.r_[np.linspace(0.0, float(res.t[-1]), 97), events, float(res.t[-1]) + 1.0])
-    many = states_at(res, t)
-    one = np.array([state_at(res, x)[0] for x in t])
-    np.testing.assert_array_equal(many, one)  # the same dense outputs: bitwise
-    dd_many = res.driver.accelerations(t, many.T, None).T
+    many = res.sol(t)
+    assert many.shape == (6, t.size)
+    one = np.array([res.sol(x) for x in t])
+    np.testing.assert_array_equal(many.T, one)  # the same dense outputs: bitwise
+    np.testing.assert_array_equal(res.sol(t[::-1]), many[:, ::-1])  # any order
+    dd_many = res.driver.accelerations(t, many, None).T
     dd_one = np.array([res.driver.accelerations(x, y, None) for x, y in zip(t, one, strict=True)])
     # Same formula; a 2×2 matmul on columns may round differently (θ̈ ~ 10 rad/s²).
     np.testing.assert_allclose(dd_many, dd_one, rtol=0, atol=1e-12)
     assert events, "paper-disk has a stick event"
+
+
+def test_dense_output_at_an_event_is_after_the_reset():
+    """At an event time the segment that starts there wins (state and mode after the
+    reset), as in the samples; before the start and past the end the ends are held."""
+    from analytic.planning import run_task
+    from analytic.simulate import state_at, states_at
+
+    scn = scenario.load("paper-disk")
+    _, res = run_task(scn.system, scn.task)
+    (ev,) = res.events
+    before, after = res.segments
+    assert before.t1 == ev.t == after.t0
+    assert res.mode_at(ev.t) == after.mode and res.mode_at(np.nextafter(ev.t, 0)) == before.mode
+    np.testing.assert_array_equal(res.sol(ev.t), after.sol(ev.t)[:6])
+    k = int(np.flatnonzero(res.t == ev.t)[0])
+    assert res.modes[k] == after.mode
+    np.testing.assert_array_equal(res.y[k], res.sol(ev.t))
+    np.testing.assert_array_equal(res.sol(-1.0), res.y[0])
+    np.testing.assert_array_equal(res.sol(res.t[-1] + 1.0), res.y[-1])
+    # The wrappers kept for compare/ until it switches: the same values.
+    y, m = state_at(res, ev.t)
+    np.testing.assert_array_equal(y, res.sol(ev.t))
+    assert m == res.mode_at(ev.t)
+    np.testing.assert_array_equal(states_at(res, res.t), res.sol(res.t).T)
+    assert states_at(res, res.t).flags.c_contiguous
+
+
+def test_pd_instant_torque_is_the_pd_law_in_the_mode():
+    """τ of :func:`pd_instant_torque` is the run's τ and :func:`pd_torque` with the
+    mode's 𝓜, 𝒞, 𝒩 (bitwise: the closed loop may switch between them)."""
+    from analytic.control import pd_instant_torque, pd_torque
+    from analytic.hybrid import evaluate
+    from analytic.planning import run_task
+
+    scn = scenario.load("paper-disk")
+    p, res = run_task(scn.system, scn.task)
+    for k in range(0, len(res.t), 25):
+        t, y, m = res.t[k], res.y[k], res.modes[k]
+        tau = pd_instant_torque(scn.system, res.driver, m, t, y)
+        dyn = evaluate(scn.system, res.driver, m, t, y).dyn
+        theta_d, task = p.goal.theta, scn.task
+        np.testing.assert_array_equal(tau, pd_torque(dyn, y[:2], y[2:4], theta_d, task.kp, task.kv))
