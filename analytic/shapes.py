@@ -499,3 +499,10 @@ class Polygon(Shape):
     @property
     def size(self) -> float:
         return float(np.max(np.linalg.norm(self.z, axis=1)))
+
+
+#: The object shapes by the name a scenario file gives them (``[object].shape``): the
+#: one registry the scenario loader reads.  To add a shape: its class above (boundary,
+#: derivatives, validation), an entry here and its MuJoCo geometry in
+#: ``mujoco_model/build.py``.
+SHAPES: dict[str, type[Shape]] = {"disk": Disk, "ellipse": Ellipse, "polygon": Polygon}

@@ -632,20 +632,6 @@ def _sample(run: _Run, verdicts: list) -> SimResult:
 # ------------------------------------------------------------------- reading a run
 
 
-def state_at(result: SimResult, t: float) -> tuple[np.ndarray, HybridMode]:
-    """The state (6,) and hybrid mode at time t: ``result.sol(t), result.mode_at(t)``.
-
-    Kept for compare/ until it switches to ``result.sol``; to be removed then."""
-    return result.sol(t), result.mode_at(t)
-
-
-def states_at(result: SimResult, t) -> np.ndarray:
-    """The states (n, 6) at the times ``t`` (n,): ``result.sol(t).T``.
-
-    Kept for compare/ until it switches to ``result.sol``; to be removed then."""
-    return result.sol(np.atleast_1d(np.asarray(t, dtype=float))).T
-
-
 def recorded_torque(system: System, result: SimResult) -> Callable[[float], np.ndarray]:
     """τ(t) of a run as a function of time (N m), evaluated from its dense output in
     the mode of the time — to drive a :class:`TorqueDriver` with a θ-driven run's

@@ -316,7 +316,6 @@ def test_prescribed_fingers_track_the_analytic_run():
     equality's softness at solref 2·dt); the coupling stays exact to 1e-5 rad, and
     torque-driven stepping is unaffected once released."""
     from analytic.planning import run_task
-    from analytic.simulate import states_at
     from mujoco_model.plant import Plant
 
     scn = scenario.load("paper-disk")
@@ -324,11 +323,11 @@ def test_prescribed_fingers_track_the_analytic_run():
     plant = Plant(scn.system, scn.mujoco)
     plant.set_state(plan.start.theta, (0, 0), scn.task.c0, scn.task.psi0)
     kp, kv, th_d = scn.task.kp, scn.task.kv, plan.goal.theta
-    y = states_at(res, plant.model.opt.timestep * np.arange(2000))  # 0.2 s of steps
+    y = res.sol(plant.model.opt.timestep * np.arange(2000)).T  # 0.2 s of steps
     dd = -kv * y[:, 2:4] - kp * (y[:, :2] - th_d)  # eq. (51)
     out = plant.run_prescribed(y[:, :2], y[:, 2:4], dd)
     ups = [plant.ix.qpos["f1_upper"], plant.ix.qpos["f2_upper"]]
-    y_next = states_at(res, out["t"])  # the reference at the end of each step
+    y_next = res.sol(out["t"]).T  # the reference at the end of each step
     worst = float(np.max(np.abs(out["qpos"][:, ups] - y_next[:, :2])))
     assert worst < 1e-5, worst
     assert np.all(np.abs(plant.state().coupling) < 1e-5)

@@ -83,7 +83,6 @@ def test_dense_output_at_an_event_is_after_the_reset():
     """At an event time the segment that starts there wins (state and mode after the
     reset), as in the samples; before the start and past the end the ends are held."""
     from analytic.planning import run_task
-    from analytic.simulate import state_at, states_at
 
     scn = scenario.load("paper-disk")
     _, res = run_task(scn.system, scn.task)
@@ -97,12 +96,6 @@ def test_dense_output_at_an_event_is_after_the_reset():
     np.testing.assert_array_equal(res.y[k], res.sol(ev.t))
     np.testing.assert_array_equal(res.sol(-1.0), res.y[0])
     np.testing.assert_array_equal(res.sol(res.t[-1] + 1.0), res.y[-1])
-    # The wrappers kept for compare/ until it switches: the same values.
-    y, m = state_at(res, ev.t)
-    np.testing.assert_array_equal(y, res.sol(ev.t))
-    assert m == res.mode_at(ev.t)
-    np.testing.assert_array_equal(states_at(res, res.t), res.sol(res.t).T)
-    assert states_at(res, res.t).flags.c_contiguous
 
 
 def test_pd_instant_torque_is_the_pd_law_in_the_mode():

@@ -22,7 +22,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from analytic.simulate import state_at, states_at
+from analytic.contact import Mode
+from analytic.control import pd_instant_torque
+from analytic.errors import TwofingerError
+from analytic.hybrid import HybridMode
+from analytic.state import pack
 from compare.run import modes
 from compare.run.analytic_run import AnalyticRun
 from compare.run.modes import CONTROL_RATE, MODE_SOURCES
@@ -145,43 +149,42 @@ def _contact_columns(out: dict, k: np.ndarray, i: int) -> dict:
 
 def _closed_loop(ref: AnalyticRun, plant: Plant, nstep: int, rate: float, source: str):
     """PD law (50) on MuJoCo's state every 1/rate s, zero-order hold in between."""
-    from analytic.contact import Mode, force_map
-    from analytic.control import pd_torque
-    from analytic.dynamics import hand_dynamics
-    from analytic.errors import TwofingerError
-    from analytic.geometry import contact_geometry
-
-    scn, res = ref.scenario, ref.result
-    system, task = scn.system, scn.task
-    theta_d = res.driver.theta_d
     dt = plant.model.opt.timestep
     per = max(1, round(1.0 / (rate * dt)))
-    last = {"tau": np.zeros(2), "modes": res.modes[0].modes, "hyp": res.modes[0].hyp}
+    return plant.run_feedback(_PDPolicy(ref, source), nstep, per)
 
-    def policy(plant: Plant) -> np.ndarray:
+
+class _PDPolicy:
+    """The analytic PD controller (:func:`analytic.control.pd_instant_torque`) on
+    MuJoCo's measured state, in the contact mode the analytic run predicts for the time
+    (``source="analytic"``) or MuJoCo's contacts show (``"mujoco"``; the contact
+    hypothesis then stays the last one).  Where the analytic dynamics have no answer
+    at a state the last torque is held."""
+
+    def __init__(self, ref: AnalyticRun, source: str):
+        self.system, self.res, self.source = ref.scenario.system, ref.result, source
+        self.tau = np.zeros(2)
+        self.mode = ref.result.modes[0]
+
+    def _mode(self, plant: Plant, t: float) -> HybridMode:
+        if self.source == "analytic":
+            return self.res.mode_at(min(t, float(self.res.t[-1])))
+        r = plant.contacts()
+        modes = tuple(Mode(x.mode) if x.mode != "none" else Mode.SLIDE_POS for x in r)
+        if modes == (Mode.STICK, Mode.STICK):
+            modes = self.mode.modes  # both sticking is not an analytic mode
+        return HybridMode(modes, self.mode.hyp)
+
+    def __call__(self, plant: Plant) -> np.ndarray:
         st = plant.state()
-        hyp = last["hyp"]
-        if source == "analytic":
-            _, hm = state_at(res, min(st.t, float(res.t[-1])))
-            modes, hyp = hm.modes, hm.hyp
-        else:
-            r = plant.contacts()
-            modes = tuple(Mode(x.mode) if x.mode != "none" else Mode.SLIDE_POS for x in r)
-            if modes == (Mode.STICK, Mode.STICK):
-                modes = last["modes"]  # both sticking is not an analytic mode
-        zeta = np.array([st.theta[0], st.theta[1], st.psi])
-        dzeta = np.array([st.dtheta[0], st.dtheta[1], st.dpsi])
+        mode = self._mode(plant, st.t)
+        y = pack(st.theta, st.dtheta, st.psi, st.dpsi)
         try:
-            geom = contact_geometry(system, zeta, hyp)
-            fmap = force_map(system, geom, dzeta, modes)
-            dyn = hand_dynamics(system.hand, system.g, geom, fmap, dzeta[:2])
-            last["tau"] = pd_torque(dyn, st.theta, st.dtheta, theta_d, task.kp, task.kv)
-            last["modes"], last["hyp"] = modes, hyp
+            self.tau = pd_instant_torque(self.system, self.res.driver, mode, st.t, y)
+            self.mode = mode
         except TwofingerError:
             pass  # no analytic dynamics at this state: hold the last torque
-        return last["tau"]
-
-    return plant.run_feedback(policy, nstep, per)
+        return self.tau
 
 
 def run_mujoco(
@@ -286,7 +289,7 @@ def _prescribed(run: Drive):
     """The upper joints pinned to the analytic θ(t), θ̇(t), θ̈(t) (pads or not: the plant
     was built for the mode)."""
     res, plant = run.ref.result, run.plant
-    y = states_at(res, np.minimum(run.tk, float(res.t[-1])))
+    y = res.sol(np.minimum(run.tk, float(res.t[-1]))).T
     ddtheta = res.driver.accelerations(run.tk, y.T, None).T  # the θ-driven run's (51)/(52)
     refs = (y[:, :2], y[:, 2:4], ddtheta)
     return lambda: plant.prescribe(*refs)(0), lambda: plant.run_prescribed(*refs)
@@ -310,7 +313,7 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None
     seeds = np.arange(float(ts[0]), float(ts[-1]) - n * dt, interval)
     out = {"t": [], "theta": [], "psi": [], "c": []}
     for t0 in seeds:
-        y, _ = state_at(res, t0)
+        y = res.sol(t0)
         k = int(np.argmin(np.abs(ts - t0)))
         plant.set_state(
             y[:2],
@@ -330,7 +333,7 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None
                 out[key].append(val)
             continue
         st = plant.state()
-        y1, _ = state_at(res, t0 + n * dt)
+        y1 = res.sol(t0 + n * dt)
         k1 = int(np.argmin(np.abs(ts - (t0 + n * dt))))
         out["t"].append(t0)
         out["theta"].append(float(np.max(np.abs(st.theta - y1[:2]))))

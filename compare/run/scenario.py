@@ -12,15 +12,13 @@ import dataclasses
 import tomllib
 from pathlib import Path
 
-from analytic import Disk, Ellipse, Hand, Polygon, System
+from analytic import Hand, Polygon, System
 from analytic.errors import ParameterError
+from analytic.shapes import SHAPES
 from analytic.system import Task
 from mujoco_model.settings import MujocoSettings
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
-
-_SHAPES = {"disk": Disk, "ellipse": Ellipse, "polygon": Polygon}
-
 
 @dataclasses.dataclass(frozen=True)
 class Scenario:
@@ -52,9 +50,9 @@ def _fields(cls, table: dict, where: str, extra=()) -> dict:
 def _shape(table: dict):
     table = dict(table)
     kind = table.pop("shape", None)
-    if kind not in _SHAPES:
-        raise ParameterError(f"[object].shape must be one of {', '.join(_SHAPES)}, got {kind!r}")
-    cls = _SHAPES[kind]
+    if kind not in SHAPES:
+        raise ParameterError(f"[object].shape must be one of {', '.join(SHAPES)}, got {kind!r}")
+    cls = SHAPES[kind]
     kw = _fields(cls, table, f"[object] ({kind})", extra=("recentre",))
     if cls is Polygon:
         recentre = kw.pop("recentre", False)

@@ -33,7 +33,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from analytic.simulate import states_at
 from compare.analyse.comparison import early_agreement, first_change
 from compare.run import scenario
 from compare.run.analytic_run import event_records, run_analytic
@@ -59,7 +58,7 @@ def _refs(ref, plant: Plant):
     res, dt = ref.result, plant.model.opt.timestep
     n = round((float(res.t[-1]) - float(res.t[0])) / dt)
     tk = float(res.t[0]) + dt * np.arange(n)
-    y = states_at(res, np.minimum(tk, float(res.t[-1])))
+    y = res.sol(np.minimum(tk, float(res.t[-1]))).T
     ts = np.asarray(ref.columns["t"])
     tau = np.stack([np.interp(tk, ts, ref.columns[f"tau{m}"]) for m in (1, 2)], axis=1)
     return n, y, tau
