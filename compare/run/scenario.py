@@ -20,6 +20,7 @@ from mujoco_model.settings import MujocoSettings
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
+
 @dataclasses.dataclass(frozen=True)
 class Scenario:
     """A named, resolved scenario."""

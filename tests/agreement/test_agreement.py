@@ -18,7 +18,7 @@ from compare.run.modes import MODES
 
 FAILURE_DIR = Path(
     os.environ.get(
-        "TWOFINGER_FAILURE_DIR", Path(__file__).resolve().parent.parent / "agreement-failures"
+        "TWOFINGER_FAILURE_DIR", Path(__file__).resolve().parents[2] / "agreement-failures"
     )
 )
 CASES = [(name, mode) for name in scenario.builtin_names() for mode in MODES]

@@ -206,7 +206,7 @@ def test_a_mujoco_run_failing_mid_way_still_writes_marked_outputs(tmp_path):
 
     from compare.io import read_parquet
 
-    data = Path(__file__).parent / "data" / "pentagon-cone-edge.toml"
+    data = Path(__file__).resolve().parents[1] / "data" / "pentagon-cone-edge.toml"
     summ, rrd, traj = tmp_path / "s.json", tmp_path / "r.rrd", tmp_path / "traj"
     proc = run(
         "compare", str(data), "--mode", "closed-loop", "--summary", str(summ), "--rrd", str(rrd),
