@@ -435,7 +435,10 @@ def _add_simulate(sub) -> None:
         scenario=SCENARIO_HELP,
     )
     s.add_argument("--out", metavar="FILE.parquet", help="write the trajectory table")
-    s.add_argument("--rate", type=float, default=1000.0, help="sample rate, Hz (default 1000)")
+    from analytic.simulate import SimOptions
+
+    rate = SimOptions().sample_rate
+    s.add_argument("--rate", type=float, default=rate, help=f"sample rate, Hz (default {rate:g})")
     s.add_argument(
         "--variant", choices=["exact", "paper"], help="override the scenario's model variant"
     )

@@ -533,7 +533,8 @@ def quantity_diff(old: dict, new: dict, name: str = "baseline") -> list[str]:
 
 def provenance_changes(old: dict, new: dict) -> list[str]:
     """``generated_with`` entries that differ between two baselines, as text."""
-    a, b = old.get("generated_with", {}), new.get("generated_with", {})
+    # As written to a file: a tuple in memory is the list the loaded file holds.
+    a, b = (io.to_jsonable(doc.get("generated_with", {})) for doc in (old, new))
     out = []
     for key in sorted(set(a) | set(b)):
         if a.get(key) != b.get(key):

@@ -141,6 +141,14 @@ def test_the_quantity_diff_ignores_provenance_and_names_it_apart():
     new = {**old, "generated_with": {"versions": {"numpy": "2.5.0"}}}
     assert baseline.quantity_diff(old, new) == []
     assert baseline.provenance_changes(old, new) == ["versions.numpy: 2.4.6 → 2.5.0"]
+    # Settings held as tuples in memory are the lists a loaded file holds: no change.
+    loaded = {**old, "generated_with": {"mujoco_settings": {"solref_contact": [5e-05, 1.0]}}}
+    made = {**old, "generated_with": {"mujoco_settings": {"solref_contact": (5e-05, 1.0)}}}
+    assert baseline.provenance_changes(loaded, made) == []
+    made["generated_with"]["mujoco_settings"]["solref_contact"] = (1e-4, 1.0)
+    assert baseline.provenance_changes(loaded, made) == [
+        "mujoco_settings.solref_contact: [5e-05, 1.0] → [0.0001, 1.0]"
+    ]
     moved = {**new, "metrics": {"a": {"value": 2.0, "band": 0.1, "tier": "mujoco"}}}
     diff = baseline.quantity_diff(old, moved)
     assert [x for x in diff if x.startswith("+") and not x.startswith("+++")] == [
