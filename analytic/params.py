@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import reprlib
 from typing import Any, Literal
 
 import numpy as np
@@ -47,17 +48,28 @@ def spec(
     lo_open: bool = False,
     hi_open: bool = False,
     source: str = "",
+    integer: bool = False,
 ) -> Any:
-    """A dataclass field with unit, allowed range ``[lo, hi]`` and source metadata."""
-    return dataclasses.field(
-        default=default,
-        metadata=dict(unit=unit, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, source=source),
-    )
+    """A dataclass field with unit, allowed range ``[lo, hi]`` and source metadata
+    (``integer``: a whole number)."""
+    meta = dict(unit=unit, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, source=source)
+    if integer:
+        meta["integer"] = True
+    return dataclasses.field(default=default, metadata=meta)
 
 
-def positive(default: Any, *, unit: str, source: str = "") -> Any:
-    """:func:`spec` of a quantity in ``(0, inf)``."""
-    return spec(default, unit=unit, lo=0.0, lo_open=True, source=source)
+def positive(default: Any, *, unit: str, source: str = "", hi: float = INF) -> Any:
+    """:func:`spec` of a quantity in ``(0, hi]``."""
+    return spec(default, unit=unit, lo=0.0, lo_open=True, hi=hi, source=source)
+
+
+#: Physical bounds of lengths, masses and inertias.  They keep every product downstream
+#: finite (forces ~ m ℓ θ̇², energies, MuJoCo's mass matrix) and the MuJoCo compiler's
+#: minimum mass and inertia (mjMINVAL = 1e-15) far away.  A hand or object outside
+#: them is not a two-fingered hand in this sense.
+LENGTH = dict(unit="m", lo=1e-4, hi=10.0)  # 0.1 mm … 10 m
+MASS = dict(unit="kg", lo=1e-6, hi=1e3)  # 1 mg … 1 t
+INERTIA = dict(unit="kg m^2", lo=1e-12, hi=1e3)
 
 
 def range_text(meta: dict) -> str:
@@ -75,12 +87,16 @@ def check_scalar(owner: str, name: str, value: Any, meta: dict) -> float:
     """
     where = f"{owner}.{name}"
     if isinstance(value, bool | str | bytes):  # float() would accept True and "1.0"
-        raise ParameterError(f"{where} must be a number in {range_text(meta)}, got {value!r}")
+        raise ParameterError(f"{where} must be a number in {range_text(meta)}, got {short(value)}")
     try:
         x = float(value)
+    except OverflowError:  # an integer literal beyond the float range
+        raise ParameterError(
+            f"{where} is too large a number: it must be in {range_text(meta)}"
+        ) from None
     except (TypeError, ValueError):
         raise ParameterError(
-            f"{where} must be a number in {range_text(meta)}, got {value!r}"
+            f"{where} must be a number in {range_text(meta)}, got {short(value)}"
         ) from None
     bad_lo = x <= meta["lo"] if meta["lo_open"] else x < meta["lo"]
     bad_hi = x >= meta["hi"] if meta["hi_open"] else x > meta["hi"]
@@ -88,7 +104,19 @@ def check_scalar(owner: str, name: str, value: Any, meta: dict) -> float:
         raise ParameterError(f"{where} must be finite and in {range_text(meta)}, got {x!r}")
     if bad_lo or bad_hi:
         raise ParameterError(f"{where} = {x!r} is outside its allowed range {range_text(meta)}")
+    if meta.get("integer") and not x.is_integer():
+        raise ParameterError(f"{where} must be a whole number in {range_text(meta)}, got {x!r}")
     return x
+
+
+_REPR = reprlib.Repr()  # keyword arguments only from Python 3.12
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxstring, _REPR.maxother, _REPR.maxlong = 3, 6, 40, 40, 40
+
+
+def short(value: Any) -> str:
+    """A value for a message, cut to a readable length and depth (a deeply nested
+    list or a 300-digit integer included)."""
+    return _REPR.repr(value)
 
 
 def validate_fields(obj: Any) -> None:
@@ -148,9 +176,9 @@ class Hand:
     contact surface cannot extend past j_i, where the lower link begins.
     """
 
-    palm_width: float = positive(0.05, unit="m", source=_FIG2)
-    l_u: float = positive(0.065, unit="m", source=_FIG2)
-    l_l: float = positive(0.065, unit="m", source=_FIG2)
+    palm_width: float = spec(0.05, **LENGTH, source=_FIG2)
+    l_u: float = spec(0.065, **LENGTH, source=_FIG2)
+    l_l: float = spec(0.065, **LENGTH, source=_FIG2)
     alpha: float = spec(0.428, unit="rad", lo=-math.pi, hi=math.pi, source=_FIG2)
     beta: float = spec(0.656, unit="rad", lo=-math.pi, hi=math.pi, source=_FIG2)
     epsilon: float = spec(
@@ -161,18 +189,18 @@ class Hand:
         lo_open=True,
         source="paper, footnote 1 (45°/140° joint-range ratio; Barrett gearing gives 1/3)",
     )
-    m_u: float = positive(0.062139, unit="kg", source=_BH)
-    m_l: float = positive(0.04166, unit="kg", source=_BH)
-    h_u: float = spec(0.023133, unit="m", lo=0.0, source=_BH)
-    h_l: float = spec(0.02295, unit="m", lo=0.0, source=_BH)
-    rho_u: float = positive(4.4441e-5, unit="kg m^2", source=_BH)
-    rho_l: float = positive(1.5809e-5, unit="kg m^2", source=_BH)
-    contact_length_u: float | None = positive(
-        None, unit="m", source="model choice: the whole upper link (None means l_u)"
+    m_u: float = spec(0.062139, **MASS, source=_BH)
+    m_l: float = spec(0.04166, **MASS, source=_BH)
+    h_u: float = spec(0.023133, unit="m", lo=0.0, hi=LENGTH["hi"], source=_BH)
+    h_l: float = spec(0.02295, unit="m", lo=0.0, hi=LENGTH["hi"], source=_BH)
+    rho_u: float = spec(4.4441e-5, **INERTIA, source=_BH)
+    rho_l: float = spec(1.5809e-5, **INERTIA, source=_BH)
+    contact_length_u: float | None = spec(
+        None, **LENGTH, source="model choice: the whole upper link (None means l_u)"
     )
-    contact_length_l: float | None = positive(
+    contact_length_l: float | None = spec(
         None,
-        unit="m",
+        **LENGTH,
         source="model choice: the whole lower link (None means l_l); scenarios extend it",
     )
     theta_min: float | None = spec(None, **_THETA, source=_PALM + "α + θ ≥ 0 (None means −α)")
@@ -215,17 +243,23 @@ Variant = Literal["exact", "paper"]
 VARIANTS = ("exact", "paper")
 
 
-def check_vector(owner: str, name: str, value: Any, length: int, unit: str) -> np.ndarray:
-    """A finite float vector of the given length, as a read-only array."""
-    try:
-        arr = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
+def check_vector(
+    owner: str, name: str, value: Any, length: int, unit: str, lo: float = -INF, hi: float = INF
+) -> np.ndarray:
+    """A flat vector of ``length`` finite numbers in ``[lo, hi]``, as a read-only array.
+
+    Raises:
+        ParameterError: naming ``owner.name`` (and the element), the length, unit and
+            range — for a string, a nested list, a boolean or a non-finite element too.
+    """
+    where = f"{owner}.{name}"
+    if isinstance(value, str | bytes | dict) or not hasattr(value, "__len__"):
+        raise ParameterError(f"{where} must be {length} numbers ({unit}), got {short(value)}")
+    if len(value) != length:
         raise ParameterError(
-            f"{owner}.{name} must be {length} numbers ({unit}), got {value!r}"
-        ) from None
-    if arr.shape != (length,):
-        raise ParameterError(f"{owner}.{name} must be {length} numbers ({unit}), got {arr.size}")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{owner}.{name} must be finite ({unit}), got {arr.tolist()}")
+            f"{where} must be {length} numbers ({unit}), got {len(value)}: {short(value)}"
+        )
+    meta = dict(unit=unit, lo=lo, hi=hi, lo_open=False, hi_open=False)
+    arr = np.array([check_scalar(owner, f"{name}[{k}]", x, meta) for k, x in enumerate(value)])
     arr.setflags(write=False)
     return arr

@@ -29,7 +29,17 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from analytic.errors import ParameterError
-from analytic.params import positive, validate_fields
+from analytic.params import (
+    INERTIA,
+    LENGTH,
+    MASS,
+    check_scalar,
+    check_vector,
+    positive,
+    short,
+    spec,
+    validate_fields,
+)
 
 #: Relative agreement demanded of a given mass and density with mass = density * area.
 MASS_DENSITY_RTOL = 1e-6
@@ -57,6 +67,37 @@ class Support(NamedTuple):
     ds: np.ndarray
 
 
+_CLOSED = dict(lo_open=False, hi_open=False)
+
+
+#: |coordinate| of a polygon vertex, m, in any frame (``Polygon.centred`` takes vertices
+#: in a drawing's frame): a bound that keeps the shoelace sums finite.
+COORDINATE_MAX = 100.0
+
+
+def _vertex_array(vertices) -> np.ndarray:
+    """(n, 2) polygon vertices, n ≥ 3, each coordinate a finite number within
+    ±COORDINATE_MAX, as an array.
+
+    Raises:
+        ParameterError: naming Polygon.vertices (and the vertex) and the expected form.
+    """
+    form = "Polygon.vertices must be at least 3 (x, y) pairs in m"
+    if isinstance(vertices, str | bytes | dict) or not hasattr(vertices, "__len__"):
+        raise ParameterError(f"{form}, got {short(vertices)}")
+    if len(vertices) < 3:
+        raise ParameterError(f"{form}, got {len(vertices)}: {short(vertices)}")
+    hi = COORDINATE_MAX
+    try:
+        rows = [
+            check_vector("Polygon", f"vertices[{k}]", p, 2, "m", -hi, hi)
+            for k, p in enumerate(vertices)
+        ]
+    except ParameterError as err:
+        raise ParameterError(f"{form}: {err}") from None
+    return np.array(rows)
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Shape:
     """Base of all object shapes: mass properties, resolved on construction.
@@ -66,11 +107,11 @@ class Shape:
     (kg) and ``rho`` (kg m², the paper's ρ, about c) and ``areal_density``.
     """
 
-    mass: float | None = positive(None, unit="kg", source="scenario")
-    density: float | None = positive(None, unit="kg/m^2", source="scenario (areal density)")
-    inertia: float | None = positive(
+    mass: float | None = spec(None, **MASS, source="scenario")
+    density: float | None = positive(None, unit="kg/m^2", hi=1e6, source="scenario (areal density)")
+    inertia: float | None = spec(
         None,
-        unit="kg m^2",
+        **INERTIA,
         source="scenario; computed from the shape at uniform density when not given",
     )
 
@@ -96,6 +137,10 @@ class Shape:
                 )
         sigma = m / area
         rho = self.inertia if self.inertia is not None else sigma * self.polar_moment
+        # The resolved mass and inertia, also when derived from the density: the bounds
+        # the given ones have (MuJoCo rejects a body below its minimum).
+        check_scalar(name, "mass (resolved from the density)", m, {**MASS, **_CLOSED})
+        check_scalar(name, "inertia (resolved from the shape)", rho, {**INERTIA, **_CLOSED})
         object.__setattr__(self, "m", m)
         object.__setattr__(self, "areal_density", sigma)
         object.__setattr__(self, "rho", rho)
@@ -258,7 +303,7 @@ class Disk(SmoothCurve):
     exact one coincide (errata, item 3).
     """
 
-    radius: float = positive(0.03, unit="m", source="paper §VII (Fig. 2)")
+    radius: float = spec(0.03, **LENGTH, source="paper §VII (Fig. 2)")
 
     def point(self, u):
         return self.radius * _unit(u)
@@ -305,8 +350,8 @@ class Ellipse(SmoothCurve):
     (b cos u, a sin u), so ``u = atan2(b sin ϑ, a cos ϑ)``.
     """
 
-    a: float = positive(0.035, unit="m", source="scenario")
-    b: float = positive(0.025, unit="m", source="scenario")
+    a: float = spec(0.035, **LENGTH, source="scenario")
+    b: float = spec(0.025, **LENGTH, source="scenario")
 
     def point(self, u):
         u = np.asarray(u, dtype=float)
@@ -400,12 +445,7 @@ class Polygon(Shape):
     @classmethod
     def centred(cls, vertices, **kwargs) -> Polygon:
         """A polygon from vertices in any frame, shifted so the centroid is the origin."""
-        try:
-            v = np.asarray(vertices, dtype=float).reshape(-1, 2)
-        except (TypeError, ValueError):
-            raise ParameterError(
-                f"Polygon.vertices must be a sequence of (x, y) pairs in m, got {vertices!r}"
-            ) from None
+        v = _vertex_array(vertices)
         _, centroid, _ = _shoelace(v)
         return cls(vertices=tuple(map(tuple, (v - centroid).tolist())), **kwargs)
 
@@ -425,18 +465,7 @@ class Polygon(Shape):
         return _shoelace(self.z)[2]
 
     def _validate_geometry(self) -> None:
-        try:
-            z = np.array(self.vertices, dtype=float)
-        except (TypeError, ValueError):
-            raise ParameterError(
-                "Polygon.vertices must be a sequence of (x, y) pairs in m"
-            ) from None
-        if z.ndim != 2 or z.shape[1] != 2 or z.shape[0] < 3:
-            raise ParameterError(
-                f"Polygon.vertices must be at least 3 (x, y) pairs in m, got shape {z.shape}"
-            )
-        if not np.all(np.isfinite(z)):
-            raise ParameterError("Polygon.vertices must be finite (m)")
+        z = _vertex_array(self.vertices)
         n = len(z)
         for k in range(n):
             if np.array_equal(z[k], z[(k + 1) % n]):

@@ -82,6 +82,10 @@ from analytic.state import (
 )
 from analytic.system import System
 
+#: The most rows a run's sample table may have (one full evaluation and ~40 columns
+#: each): 1 kHz for 1000 s.
+MAX_SAMPLES = 1_000_000
+
 
 @dataclasses.dataclass(frozen=True)
 class SimOptions:
@@ -286,7 +290,7 @@ def simulate(
         ContactValidityError: the initial contacts are invalid.
     """
     options = options or SimOptions()
-    y0, t0, t_end = _checked_start(y0, t_span)
+    y0, t0, t_end = _checked_start(y0, t_span, options)
     mode, verdicts = _initial_mode(system, driver, hyp, mode, t0, y0, options)
     run = _Run(system, driver, options, t0, t_end)
     run.flow(t0, np.concatenate([y0, [0.0, 0.0]]), mode)
@@ -295,14 +299,21 @@ def simulate(
     return _sample(run, verdicts)
 
 
-def _checked_start(y0, t_span) -> tuple[np.ndarray, float, float]:
-    """y0 as (6,) floats and the span (t0, t_end), checked."""
+def _checked_start(y0, t_span, options) -> tuple[np.ndarray, float, float]:
+    """y0 as (6,) floats and the span (t0, t_end), checked; a sample table of more
+    than MAX_SAMPLES rows is refused before anything is allocated."""
     y0 = np.asarray(y0, dtype=float)
     if y0.shape != (6,) or not np.all(np.isfinite(y0)):
         raise ParameterError(f"y0 must be 6 finite numbers (θ, θ̇, ψ, ψ̇), got {y0.tolist()}")
     t0, t_end = map(float, t_span)
     if not t_end > t0:
         raise ParameterError(f"t_span must be increasing, got {t_span}")
+    samples = (t_end - t0) * options.sample_rate
+    if samples > MAX_SAMPLES:
+        raise ParameterError(
+            f"SimOptions.sample_rate = {options.sample_rate:g} Hz over {t_end - t0:g} s is "
+            f"{samples:.3g} samples: at most {MAX_SAMPLES:,} (each is a full evaluation)"
+        )
     return y0, t0, t_end
 
 

@@ -7,8 +7,19 @@ import dataclasses
 import numpy as np
 
 from analytic.errors import ParameterError
-from analytic.params import VARIANTS, Hand, check_vector, positive, spec, validate_fields
+from analytic.params import (
+    LENGTH,
+    VARIANTS,
+    Hand,
+    check_vector,
+    positive,
+    spec,
+    validate_fields,
+)
 from analytic.shapes import Shape
+
+#: |gravity| per component, m/s²: 100 g, far beyond any hand's test.
+GRAVITY_MAX = 1000.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,7 +41,7 @@ class System:
 
     hand: Hand = dataclasses.field(default_factory=Hand)
     obj: Shape | None = None
-    mu: float = spec(0.2, unit="-", lo=0.0, source="paper §VII (disk: 0.2, 6-gon: 0.7)")
+    mu: float = spec(0.2, unit="-", lo=0.0, hi=10.0, source="paper §VII (disk: 0.2, 6-gon: 0.7)")
     gravity: tuple[float, float] = (0.0, -9.81)
     variant: str = "exact"
 
@@ -42,7 +53,7 @@ class System:
             raise ParameterError(
                 f"System.obj must be a Disk, Ellipse, Polygon or other Shape, got {self.obj!r}"
             )
-        g = check_vector("System", "gravity", self.gravity, 2, "m/s^2")
+        g = check_vector("System", "gravity", self.gravity, 2, "m/s^2", -GRAVITY_MAX, GRAVITY_MAX)
         object.__setattr__(self, "gravity", tuple(float(x) for x in g))
         if self.variant not in VARIANTS:
             raise ParameterError(
@@ -70,12 +81,13 @@ class Task:
     psi0: float = spec(0.0, unit="rad", lo=-10.0, hi=10.0, source="scenario")
     cd: tuple[float, float] = (0.025, -0.1)
     psid: float = spec(-0.151, unit="rad", lo=-10.0, hi=10.0, source="scenario")
-    kp: float = positive(36.0, unit="1/s^2", source="scenario")
-    kv: float = positive(12.0, unit="1/s", source="scenario")
-    duration: float = positive(0.93, unit="s", source="scenario")
+    kp: float = positive(36.0, unit="1/s^2", hi=1e8, source="scenario")
+    kv: float = positive(12.0, unit="1/s", hi=1e4, source="scenario")
+    duration: float = positive(0.93, unit="s", hi=3600.0, source="scenario")
 
     def __post_init__(self):
         validate_fields(self)
         for name in ("c0", "cd"):
-            v = check_vector("Task", name, getattr(self, name), 2, "m")
+            hi = LENGTH["hi"]
+            v = check_vector("Task", name, getattr(self, name), 2, "m", -hi, hi)
             object.__setattr__(self, name, tuple(float(x) for x in v))

@@ -8,7 +8,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import signal
 import sys
+import threading
+import traceback
 
 from analytic.errors import ParameterError
 from compare import io
@@ -96,6 +99,8 @@ def _cmd_simulate(args) -> int:
     )
     try:
         run = run_analytic(scn, options)
+    except ParameterError:
+        raise  # bad input: main() reports it
     except TwofingerError as err:
         return _infeasible_start(err)
     res = run.result
@@ -236,6 +241,8 @@ def _cmd_compare(args) -> int:
     print(f"comparing {scn.name} ({args.mode}) ...", flush=True)
     try:
         out = compare(scn, args.mode, control_rate=args.control_rate, mode_source=args.mode_source)
+    except ParameterError:
+        raise  # bad input: main() reports it
     except TwofingerError as err:
         return _infeasible_start(err)
     s = out["summary"]
@@ -574,32 +581,70 @@ SUBCOMMANDS = (
 )
 
 
+#: Exit codes (README, "Exit codes"): a script can tell a result from a failure.
+EXIT_OK = 0  # finished
+EXIT_NOT_FINISHED = 1  # ran, and a model did not finish (or a check did not pass): a finding
+EXIT_BAD_INPUT = 2  # bad input or an output that cannot be written: nothing was run
+EXIT_INTERNAL = 3  # a bug in twofinger: one line, the traceback with --debug
+EXIT_SIGINT = 130  # interrupted (Ctrl-C), 128 + SIGINT
+EXIT_SIGTERM = 143  # terminated, 128 + SIGTERM
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="twofinger",
         description="The analytic two-finger coupled-joint hand model beside MuJoCo.",
+        epilog="Exit codes: 0 finished; 1 a model did not finish or a check failed; "
+        "2 bad input or unwritable output (nothing ran); 3 internal error; "
+        "130 interrupted; 143 terminated.",
     )
+    p.add_argument("--debug", action="store_true", help="on an internal error, print the traceback")
     sub = p.add_subparsers(dest="command", required=True)
     for add in SUBCOMMANDS:
         add(sub)
     return p
 
 
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that outputs are cleaned up on the way out."""
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         return args.func(args)
     except ParameterError as err:
         print(f"twofinger: error: {err}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     except BrokenPipeError:  # output piped into a pager that quit
-        return 0
+        return EXIT_OK
     except OSError as err:  # an output path that cannot be written
         print(
             f"twofinger: error: cannot write {err.filename or ''}: {err.strerror or err}",
             file=sys.stderr,
         )
-        return 2
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("twofinger: interrupted; no output was replaced", file=sys.stderr)
+        return EXIT_SIGINT
+    except _Terminated:
+        print("twofinger: terminated; no output was replaced", file=sys.stderr)
+        return EXIT_SIGTERM
+    except Exception as err:  # a bug: say so in one line, not as a traceback
+        if args.debug:
+            traceback.print_exc()
+        where = "" if args.debug else " (run with --debug for the traceback)"
+        print(f"twofinger: internal error: {type(err).__name__}: {err}{where}", file=sys.stderr)
+        return EXIT_INTERNAL
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -23,10 +23,15 @@ from __future__ import annotations
 import dataclasses
 
 from analytic.errors import ParameterError
-from analytic.params import spec, validate_fields
+from analytic.params import check_vector, spec, validate_fields
 
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
 CONES = ("pyramidal", "elliptic")
+
+
+#: The softest contact time constant a setting may ask for, s (the default is 5e-5 s;
+#: at 0.1 s a 5 N squeeze sinks the disk by centimetres).
+SOLREF_TC_MAX = 0.1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,7 +74,7 @@ class MujocoSettings:
         100.0, unit="-", lo=1.0, source="measured: creep 1.6e-5 mm/s at 100, 1.6e-4 at 10"
     )
     noslip_iterations: int = spec(
-        0, unit="-", lo=0, hi=1000, source="measured: no effect in this planar model"
+        0, unit="-", lo=0, hi=1000, integer=True, source="measured: no effect in this planar model"
     )
     solref_contact: tuple[float, float] = (5e-5, 1.0)
     solimp_contact: tuple[float, ...] = (0.99, 0.999, 0.001, 0.5, 2.0)
@@ -118,14 +123,19 @@ class MujocoSettings:
             ("solimp_contact", 5),
             ("solimp_coupling", 5),
         ):
-            value = tuple(float(x) for x in getattr(self, name))
-            if len(value) != n:
-                raise ParameterError(f"MujocoSettings.{name} must be {n} numbers, got {value}")
-            object.__setattr__(self, name, value)
+            # MuJoCo's positive (time constant s, damping ratio) solref and its
+            # (dmin, dmax, width m, midpoint, power) solimp: no element negative or huge.
+            value = check_vector("MujocoSettings", name, getattr(self, name), n, "-", 0.0, 100.0)
+            object.__setattr__(self, name, tuple(float(x) for x in value))
         for name in ("solref_contact", "solref_coupling"):
             tc, damp = getattr(self, name)
             # MuJoCo clamps a time constant below 2·dt (refsafe); a stiffer request would
             # silently not be what the user asked for.
+            if tc > SOLREF_TC_MAX:
+                raise ParameterError(
+                    f"MujocoSettings.{name}[0] = {tc:g} s: a contact time constant above "
+                    f"{SOLREF_TC_MAX:g} s is not a contact (it would let the object sink through)"
+                )
             if tc > 0 and tc < 2.0 * self.timestep * (1 - 1e-12):
                 raise ParameterError(
                     f"MujocoSettings.{name}[0] = {tc:g} s is below MuJoCo's safe limit "

@@ -16,7 +16,7 @@ from compare import io
 from compare.analyse import explain, metrics
 from compare.run.analytic_run import AnalyticRun, event_records, resolved_parameters, run_analytic
 from compare.run.modes import CONTROL_RATE, MODES
-from compare.run.mujoco_run import MujocoRunError, local_errors, run_mujoco
+from compare.run.mujoco_run import MujocoRunError, check_control_rate, local_errors, run_mujoco
 from compare.run.scenario import Scenario
 from compare.schema import POSE, SIGNAL, SIGNALS
 from mujoco_model.plant import smooth_modes
@@ -292,6 +292,7 @@ def compare(
     Raises:
         InverseKinematicsError, InitialModeError: an infeasible start (nothing ran).
     """
+    check_control_rate(control_rate, (mujoco_side or scn).mujoco.timestep)  # before any run
     timings = {}
     t0 = time.perf_counter()
     ref: AnalyticRun = run_analytic(scn)

@@ -24,8 +24,9 @@ import numpy as np
 
 from analytic.contact import Mode
 from analytic.control import pd_instant_torque
-from analytic.errors import TwofingerError
+from analytic.errors import ParameterError, TwofingerError
 from analytic.hybrid import HybridMode
+from analytic.params import short
 from analytic.state import pack
 from compare.run import modes
 from compare.run.analytic_run import AnalyticRun
@@ -187,6 +188,22 @@ class _PDPolicy:
         return self.tau
 
 
+def check_control_rate(rate, timestep: float) -> float:
+    """The closed loop's rate: a number in (0, 1/timestep] Hz (at most one update a
+    MuJoCo step).
+
+    Raises:
+        ParameterError: naming control_rate, the value and the range.
+    """
+    top = 1.0 / timestep
+    ok = isinstance(rate, int | float) and not isinstance(rate, bool) and 0 < rate <= top
+    if not ok:  # NaN fails the comparison too
+        raise ParameterError(
+            f"control_rate must be a number in (0, 1/timestep = {top:g}] Hz, got {short(rate)}"
+        )
+    return float(rate)
+
+
 def run_mujoco(
     ref: AnalyticRun,
     mode: str,
@@ -204,6 +221,7 @@ def run_mujoco(
         raise ValueError(f"mode_source must be one of {', '.join(MODE_SOURCES)}")
     spec = modes.get(mode)
     res, side = ref.result, side or ref.scenario
+    check_control_rate(rate, side.mujoco.timestep)
     plant = Plant(side.system, side.mujoco, pads=spec.pads)
     y0 = res.y[0]
     plant.set_state(

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from analytic import Hand, Polygon, System
 from analytic.errors import ParameterError
+from analytic.params import short
 from analytic.shapes import SHAPES
 from analytic.system import Task
 from mujoco_model.settings import MujocoSettings
@@ -32,13 +33,53 @@ class Scenario:
     source: str  # the file it came from
     mujoco: MujocoSettings = dataclasses.field(default_factory=MujocoSettings)
 
+    def __post_init__(self):
+        steps = self.steps
+        if steps < MIN_STEPS:
+            raise ParameterError(
+                f"[task].duration = {self.task.duration:g} s is {steps:.3g} MuJoCo steps of "
+                f"[mujoco].timestep = {self.mujoco.timestep:g} s: at least {MIN_STEPS} are needed"
+            )
+        if steps > MAX_STEPS:
+            raise ParameterError(
+                f"[task].duration / [mujoco].timestep = {steps:.3g} MuJoCo steps: more than "
+                f"the {MAX_STEPS:,} a comparison may take (about {1.5e-6 * steps:.3g} GB of "
+                "records at ~1.5 kB a step); shorten the run or lengthen the step"
+            )
+
+    @property
+    def steps(self) -> float:
+        """MuJoCo steps a comparison of this scenario takes (duration / timestep)."""
+        return self.task.duration / self.mujoco.timestep
+
 
 def builtin_names() -> list[str]:
     """Names of the built-in scenarios (compare/scenarios/*.toml)."""
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
 
 
+#: The tables a scenario file may have, and its two top-level strings.
+TABLES = ("hand", "object", "physics", "task", "mujoco")
+TEXT_KEYS = ("name", "description")
+#: A run shorter than this many MuJoCo steps compares nothing (duration / timestep).
+MIN_STEPS = 10
+#: A run longer than this many MuJoCo steps is refused before it starts: the plant
+#: record and its decode take ~1.5 kB a step (measured: 930,000 steps, 1.4 GB), so
+#: this caps a comparison near 3 GB.
+MAX_STEPS = 2_000_000
+
+
+def _table(data: dict, key: str, where: str) -> dict:
+    """``data[key]`` as a table (a missing one is empty)."""
+    table = data.get(key, {})
+    if not isinstance(table, dict):
+        kind = "an array of tables" if isinstance(table, list) else type(table).__name__
+        raise ParameterError(f"{where}[{key}] must be a table ([{key}] … key = value), got {kind}")
+    return table
+
+
 def _fields(cls, table: dict, where: str, extra=()) -> dict:
+    """The keys of a table that name fields of ``cls`` (plus ``extra``)."""
     known = {f.name for f in dataclasses.fields(cls)} | set(extra)
     unknown = sorted(set(table) - known)
     if unknown:
@@ -51,60 +92,116 @@ def _fields(cls, table: dict, where: str, extra=()) -> dict:
 def _shape(table: dict):
     table = dict(table)
     kind = table.pop("shape", None)
-    if kind not in SHAPES:
-        raise ParameterError(f"[object].shape must be one of {', '.join(SHAPES)}, got {kind!r}")
+    if not isinstance(kind, str) or kind not in SHAPES:
+        raise ParameterError(
+            f"[object].shape must be one of {', '.join(SHAPES)}, got {short(kind)}"
+        )
     cls = SHAPES[kind]
     kw = _fields(cls, table, f"[object] ({kind})", extra=("recentre",))
+    recentre = kw.pop("recentre", False)
+    if not isinstance(recentre, bool):
+        raise ParameterError(f"[object].recentre must be true or false, got {short(recentre)}")
     if cls is Polygon:
-        recentre = kw.pop("recentre", False)
         vertices = kw.pop("vertices", None)
         if vertices is None:
             raise ParameterError("[object].vertices is required for shape = 'polygon'")
         if recentre:
             return Polygon.centred(vertices, **kw)
-        return Polygon(vertices=tuple(map(tuple, vertices)), **kw)
-    kw.pop("recentre", None)
+        return Polygon(vertices=_vertex_rows(vertices), **kw)
     return cls(**kw)
 
 
-def load(name_or_path: str) -> Scenario:
-    """Load a built-in scenario by name, or a TOML file by path.
+def _vertex_rows(vertices):
+    """Vertices as a tuple of rows for Polygon, which validates them (a row that is not
+    a sequence stays as it is, for Polygon's message)."""
+    if isinstance(vertices, list):
+        return tuple(tuple(v) if isinstance(v, list) else v for v in vertices)
+    return vertices
+
+
+def resolve(name_or_path: str) -> Path:
+    """The scenario file ``name_or_path`` names: a path to a file, or a built-in's name.
 
     Raises:
-        ParameterError: unknown scenario, unreadable TOML, unknown keys or invalid values.
+        ParameterError: when it is neither, or when it could be both (a file of that
+            name here and a built-in scenario), naming both.
     """
     path = Path(name_or_path)
-    if not path.suffix and (SCENARIO_DIR / f"{name_or_path}.toml").exists():
-        path = SCENARIO_DIR / f"{name_or_path}.toml"
+    builtin = (
+        SCENARIO_DIR / f"{name_or_path}.toml"
+        if not path.suffix and path.name == name_or_path
+        else None
+    )
+    if builtin is not None and builtin.exists():
+        if path.exists():
+            raise ParameterError(
+                f"{name_or_path!r} is both a file here and a built-in scenario: write "
+                f"./{name_or_path} for the file, or run from another folder for the built-in"
+            )
+        return builtin
     if not path.is_file():
         raise ParameterError(
             f"no scenario {name_or_path!r}: not a file, and the built-in ones are "
             f"{', '.join(builtin_names())}"
         )
+    return path
+
+
+def load(name_or_path: str) -> Scenario:
+    """Load a built-in scenario by name, or a TOML file by path (:func:`resolve`).
+
+    Raises:
+        ParameterError: unknown or ambiguous scenario, an unreadable file, invalid
+            TOML, unknown keys or invalid values — naming the field and its range.
+    """
+    path = resolve(name_or_path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
-        raise ParameterError(f"{path}: not valid TOML: {err}") from None
-    allowed = {"name", "description", "hand", "object", "physics", "task", "mujoco"}
-    unknown = sorted(set(data) - allowed)
+        text = path.read_text(encoding="utf-8-sig")  # a UTF-8 byte-order mark is fine
+    except UnicodeDecodeError as err:
+        raise ParameterError(
+            f"{path}: not a UTF-8 text file ({err.reason} at byte {err.start})"
+        ) from None
+    except OSError as err:
+        raise ParameterError(f"cannot read scenario {path}: {err.strerror}") from None
+    return loads(text, str(path), path.stem)
+
+
+def loads(text: str, source: str = "<string>", default_name: str = "scenario") -> Scenario:
+    """A scenario from TOML text (``source`` names where it came from in messages)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError(f"{source}: not valid TOML: {err}") from None
+    except RecursionError:
+        raise ParameterError(f"{source}: not valid TOML here: arrays nested too deeply") from None
+    return from_data(data, source, default_name)
+
+
+def from_data(data: dict, source: str = "<data>", default_name: str = "scenario") -> Scenario:
+    """A scenario from parsed TOML (a dict of tables), validated field by field."""
+    where = f"{source}: "
+    unknown = sorted(set(data) - set(TABLES) - set(TEXT_KEYS))
     if unknown:
-        raise ParameterError(f"{path}: unknown table(s)/key(s) {', '.join(unknown)}")
+        raise ParameterError(f"{source}: unknown table(s)/key(s) {', '.join(unknown)}")
     if "object" not in data:
-        raise ParameterError(f"{path}: an [object] table is required")
-    hand = Hand(**_fields(Hand, data.get("hand", {}), "[hand]"))
-    physics = _fields(System, data.get("physics", {}), "[physics]")
+        raise ParameterError(f"{source}: an [object] table is required")
+    for key in TEXT_KEYS:
+        if key in data and not isinstance(data[key], str):
+            raise ParameterError(f"{where}{key} must be a string, got {short(data[key])}")
+    tables = {key: _table(data, key, where) for key in TABLES}
+    hand = Hand(**_fields(Hand, tables["hand"], "[hand]"))
+    physics = _fields(System, tables["physics"], "[physics]")
     for key in ("hand", "obj"):
         if key in physics:
             raise ParameterError(f"[physics]: unknown key {key}")
-    system = System(hand=hand, obj=_shape(data["object"]), **physics)
-    task_kw = _fields(Task, data.get("task", {}), "[task]")
-    task = Task(**task_kw)
-    mj = MujocoSettings(**_fields(MujocoSettings, data.get("mujoco", {}), "[mujoco]"))
+    system = System(hand=hand, obj=_shape(tables["object"]), **physics)
+    task = Task(**_fields(Task, tables["task"], "[task]"))
+    mj = MujocoSettings(**_fields(MujocoSettings, tables["mujoco"], "[mujoco]"))
     return Scenario(
-        name=str(data.get("name", path.stem)),
-        description=str(data.get("description", "")),
+        name=data.get("name", default_name),
+        description=data.get("description", ""),
         system=system,
         task=task,
-        source=str(path),
+        source=source,
         mujoco=mj,
     )

@@ -23,6 +23,7 @@ from analytic import Disk, Ellipse, Hand, Polygon, System
 from analytic.errors import ParameterError
 from analytic.params import VARIANTS, describe, range_text
 from analytic.shapes import MASS_DENSITY_RTOL
+from analytic.system import Task
 from conftest import CONCAVE_HEXAGON, CONVEX_PENTAGON, SYSTEMS
 
 HAND_FIELDS = [f for f in dataclasses.fields(Hand) if "unit" in f.metadata]
@@ -138,7 +139,7 @@ def test_hand_none_only_where_optional(name):
 @pytest.mark.parametrize("value", [0.0, -1e-9, -1.0])
 def test_hand_mass_and_inertia_positive(name, value):
     """Zero or negative link masses and inertias would make M(θ) singular or indefinite."""
-    with raises_naming(f"Hand.{name}", "(0, inf)"):
+    with raises_naming(f"Hand.{name}", range_text(Hand.__dataclass_fields__[name].metadata)):
         Hand(**{name: value})
 
 
@@ -235,15 +236,16 @@ def test_describe_lists_unit_range_and_source_for_every_field():
         assert entry["source"], f"Hand.{f.name} has no source"
     nested = describe(System(obj=DISK))
     assert nested["hand"] == table
-    assert nested["mu"]["range"] == "[0, inf) -"
+    assert nested["mu"]["range"] == "[0, 10] -"
     assert nested["obj"]["radius"]["unit"] == "m"
 
 
 def test_range_text():
     """Open/closed ends as metadata say; an infinite end is always open."""
     meta = Hand.__dataclass_fields__
-    assert range_text(meta["m_u"].metadata) == "(0, inf) kg"
-    assert range_text(meta["h_u"].metadata) == "[0, inf) m"
+    assert range_text(meta["m_u"].metadata) == "[1e-06, 1000] kg"
+    assert range_text(meta["h_u"].metadata) == "[0, 10] m"
+    assert range_text(Task.__dataclass_fields__["kp"].metadata) == "(0, 1e+08] 1/s^2"
     assert range_text(meta["epsilon"].metadata) == "(0, 10] -"
 
 
@@ -253,16 +255,17 @@ def test_range_text():
 @pytest.mark.parametrize(
     ("mu", "needles"),
     [
-        (-0.01, ("System.mu", "[0, inf)")),
+        (-0.01, ("System.mu", "[0, 10]")),
+        (1e300, ("System.mu", "[0, 10]")),
         (math.nan, ("System.mu", "finite")),
         (math.inf, ("System.mu", "finite")),
         ("slippery", ("System.mu", "must be a number")),
         (None, ("System.mu", "must be a number")),
     ],
-    ids=["negative", "nan", "inf", "string", "none"],
+    ids=["negative", "huge", "nan", "inf", "string", "none"],
 )
 def test_system_mu(mu, needles):
-    """μ ∈ [0, inf): negative, NaN, inf or non-numeric friction is refused."""
+    """μ ∈ [0, 10]: negative, huge, NaN, inf or non-numeric friction is refused."""
     with raises_naming(*needles):
         System(obj=DISK, mu=mu)
 
@@ -280,7 +283,7 @@ def test_system_mu_zero_allowed():
         ((0.0, 0.0, -9.81), "2 numbers"),
         ((-9.81,), "2 numbers"),
         ((), "2 numbers"),
-        (("0", "down"), "2 numbers"),
+        (("0", "down"), "must be a number"),
         ("down", "2 numbers"),
         (None, "2 numbers"),
     ],
@@ -324,18 +327,20 @@ def test_system_components(kwargs, needle):
 # ----------------------------------------------------------------- shapes: sizes, masses
 
 
-@pytest.mark.parametrize("value", [0.0, -0.03, math.nan, math.inf, "big"], ids=repr)
+@pytest.mark.parametrize(
+    "value", [0.0, -0.03, 1e-5, 11.0, 1e300, math.nan, math.inf, "big"], ids=repr
+)
 def test_disk_radius(value):
-    """Disk.radius ∈ (0, inf) m."""
-    with raises_naming("Disk.radius", "(0, inf) m"):
+    """Disk.radius ∈ [0.1 mm, 10 m] (analytic.params.LENGTH)."""
+    with raises_naming("Disk.radius", "[0.0001, 10] m"):
         Disk(radius=value, density=40.0)
 
 
 @pytest.mark.parametrize("axis", ["a", "b"])
-@pytest.mark.parametrize("value", [0.0, -0.02, math.nan, math.inf], ids=repr)
+@pytest.mark.parametrize("value", [0.0, -0.02, 1e300, math.nan, math.inf], ids=repr)
 def test_ellipse_axes(axis, value):
-    """Ellipse.a, Ellipse.b ∈ (0, inf) m."""
-    with raises_naming(f"Ellipse.{axis}", "(0, inf) m"):
+    """Ellipse.a, Ellipse.b ∈ [0.1 mm, 10 m] (analytic.params.LENGTH)."""
+    with raises_naming(f"Ellipse.{axis}", "[0.0001, 10] m"):
         Ellipse(**{axis: value}, density=40.0)
 
 
@@ -368,10 +373,11 @@ def test_shape_mass_density_consistency(kind):
 @pytest.mark.parametrize("field", ["mass", "density", "inertia"])
 @pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf, "heavy"], ids=repr)
 def test_shape_mass_fields(kind, field, value):
-    """mass, density, inertia ∈ (0, inf), finite and numeric."""
+    """mass, density, inertia within their bounds (analytic.params.MASS, INERTIA),
+    finite and numeric."""
     kwargs = {"density": 40.0, field: value}
-    unit = Disk.__dataclass_fields__[field].metadata["unit"]
-    with raises_naming(f"{kind}.{field}", f"(0, inf) {unit}"):
+    rng = range_text(Disk.__dataclass_fields__[field].metadata)
+    with raises_naming(f"{kind}.{field}", rng):
         SHAPE_FACTORIES[kind](**kwargs)
 
 
