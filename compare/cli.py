@@ -631,10 +631,10 @@ def main(argv=None) -> int:
         )
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print("twofinger: interrupted; no output was replaced", file=sys.stderr)
+        print("twofinger: interrupted", file=sys.stderr)
         return EXIT_SIGINT
     except _Terminated:
-        print("twofinger: terminated; no output was replaced", file=sys.stderr)
+        print("twofinger: terminated", file=sys.stderr)
         return EXIT_SIGTERM
     except Exception as err:  # a bug: say so in one line, not as a traceback
         if args.debug:
