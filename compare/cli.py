@@ -135,13 +135,20 @@ def _cmd_export(args) -> int:
     return 0
 
 
-def _check_compare_outputs(args) -> None:
-    """Fail before running if an output of `compare` cannot be written."""
-    for out_path in (args.summary, args.rrd):
-        if out_path:
-            io.check_writable(out_path)
+def _stage_compare_outputs(args) -> tuple[io.OutputSet, dict]:
+    """Stage every output of `compare` before running (each path checked now, the
+    run lost to none of them later): {"summary" | "rrd" | "analytic" | "mujoco": path
+    to write to}."""
+    from pathlib import Path
+
+    outputs, staged = io.OutputSet(io.new_run_id()), {}
+    for key, target in (("summary", args.summary), ("rrd", args.rrd)):
+        if target:
+            staged[key] = outputs.stage(target)
     if args.trajectories:
-        io.check_writable(args.trajectories, directory=True)
+        for model in ("analytic", "mujoco"):
+            staged[model] = outputs.stage(Path(args.trajectories) / f"{model}.parquet")
+    return outputs, staged
 
 
 def _print_status(s: dict) -> None:
@@ -190,46 +197,51 @@ def _print_goal(s: dict) -> None:
         )
 
 
-def _write_trajectories(args, scn, out: dict) -> None:
-    """Both runs' tables as DIR/analytic.parquet and DIR/mujoco.parquet (if MuJoCo ran)."""
+def _write_trajectories(args, scn, out: dict, staged: dict, outputs: io.OutputSet) -> None:
+    """Both runs' tables as DIR/analytic.parquet and DIR/mujoco.parquet (the latter
+    removed if MuJoCo did not run: a set never keeps another run's table)."""
     from pathlib import Path
 
     s = out["summary"]
     meta = {
         "twofinger.scenario": scn.name,
         "twofinger.mode": args.mode,
+        "twofinger.run_id": s["run_id"],
         "twofinger.status": s["status"],
     }
-    io.write_parquet(
-        Path(args.trajectories) / "analytic.parquet",
-        out["analytic"],
-        {**meta, "twofinger.model": "analytic"},
-    )
+    io.write_parquet(staged["analytic"], out["analytic"], {**meta, "twofinger.model": "analytic"})
     if out["mujoco"] is not None:
         io.write_parquet(
-            Path(args.trajectories) / "mujoco.parquet",
+            staged["mujoco"],
             out["mujoco"],
             {**meta, "twofinger.model": "mujoco", "twofinger.manifest": s["mujoco"]["manifest"]},
         )
-    print(f"  trajectories written to {args.trajectories}/")
+    else:
+        outputs.drop(Path(args.trajectories) / "mujoco.parquet")
 
 
-def _write_compare_outputs(args, scn, out: dict) -> None:
-    """The summary JSON, the Rerun recording and the trajectories, each if asked for."""
+def _write_compare_outputs(args, scn, out: dict, outputs: io.OutputSet, staged: dict) -> None:
+    """The summary JSON, the Rerun recording and the trajectories, each if asked for,
+    replaced together (:class:`compare.io.OutputSet`)."""
     s = out["summary"]
     if args.summary:
-        io.write_json(args.summary, s)
-        print(f"  summary written to {args.summary}")
+        io.write_json(staged["summary"], s)
     if args.rrd:
         from compare.output.recording import write_recording
 
-        write_recording(args.rrd, scn, args.mode, out["analytic"], out["mujoco"], s)
+        write_recording(staged["rrd"], scn, args.mode, out["analytic"], out["mujoco"], s)
+    if args.trajectories:
+        _write_trajectories(args, scn, out, staged, outputs)
+    outputs.commit()
+    if args.summary:
+        print(f"  summary written to {args.summary}")
+    if args.rrd:
         print(
             f"  recording written to {args.rrd} (open it with `twofinger view {args.rrd}` "
             f"or `rerun {args.rrd} --web-viewer`)"
         )
     if args.trajectories:
-        _write_trajectories(args, scn, out)
+        print(f"  trajectories written to {args.trajectories}/")
 
 
 def _cmd_compare(args) -> int:
@@ -237,19 +249,24 @@ def _cmd_compare(args) -> int:
     from compare.analyse.comparison import compare
 
     scn = scenario.load(args.scenario)
-    _check_compare_outputs(args)
-    print(f"comparing {scn.name} ({args.mode}) ...", flush=True)
+    outputs, staged = _stage_compare_outputs(args)
     try:
-        out = compare(scn, args.mode, control_rate=args.control_rate, mode_source=args.mode_source)
-    except ParameterError:
-        raise  # bad input: main() reports it
-    except TwofingerError as err:
-        return _infeasible_start(err)
-    s = out["summary"]
-    _print_status(s)
-    _print_divergence(s)
-    _print_goal(s)
-    _write_compare_outputs(args, scn, out)
+        print(f"comparing {scn.name} ({args.mode}) ...", flush=True)
+        try:
+            out = compare(
+                scn, args.mode, control_rate=args.control_rate, mode_source=args.mode_source
+            )
+        except ParameterError:
+            raise  # bad input: main() reports it
+        except TwofingerError as err:
+            return _infeasible_start(err)
+        s = out["summary"]
+        _print_status(s)
+        _print_divergence(s)
+        _print_goal(s)
+        _write_compare_outputs(args, scn, out, outputs, staged)
+    finally:
+        outputs.abort()  # nothing left staged after a commit; the old set otherwise
     ok = s["status"]["analytic"] == "finished" and s["status"]["mujoco"] == "finished"
     return 0 if ok else 1
 

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import contextlib
+import errno
+import hashlib
 import json
 import os
 import platform
+import re
+import signal
 import sys
 import tempfile
+import uuid
 from importlib import metadata
 from pathlib import Path
 
@@ -47,6 +52,132 @@ def _public(path) -> None:
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(path, 0o666 & ~umask)
+
+
+# ----------------------------------------------------------------- output sets
+#: Staged files are named ``.tf-PID-RUN-K.tmp`` beside their targets (short, whatever
+#: the target's name: a 250-character target still fits the 255-byte name limit), and
+#: a commit in progress is journaled in ``.tf-PID-RUN.commit``.
+_STAGED = re.compile(r"^\.tf-(\d+)-([0-9a-f]+)-\d+\.tmp$")
+_JOURNAL = re.compile(r"^\.tf-(\d+)-([0-9a-f]+)\.commit$")
+
+
+def new_run_id() -> str:
+    """A random identifier, for the staged files of one process's output set."""
+    return uuid.uuid4().hex[:16]
+
+
+def content_id(inputs) -> str:
+    """A run's id from everything that made it (its resolved inputs, settings and
+    package versions, no host string): the same inputs give the same id — and, runs
+    being deterministic, the same files — while files of two different runs carry
+    different ids.  Every file of an output set records it."""
+    text = json.dumps(to_jsonable(inputs), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+class OutputSet:
+    """The files one run writes, replaced as a set or not at all.
+
+    :meth:`stage` checks a target before the run — its folder is writable, it is not a
+    folder itself, its name fits — by creating its staged file, and returns the path to
+    write to.  :meth:`commit` renames every staged file onto its target (and removes
+    the targets this run did not produce, :meth:`drop`) with SIGINT and SIGTERM held,
+    under a journal: a run killed in the middle of a commit is rolled forward by the
+    next run that writes to the folder (:func:`recover`), so a folder never keeps a
+    mix of two runs' files.  A run that ends before its commit leaves the old set; its
+    staged files are removed then, or by the next run if it was killed.
+    """
+
+    def __init__(self, run_id: str):
+        self.run_id = run_id
+        self._staged: list[tuple[Path, Path]] = []  # (staged, target)
+        self._drop: list[Path] = []
+
+    def stage(self, target) -> Path:
+        """The path to write ``target``'s new content to (created empty now)."""
+        target = Path(target)
+        folder = target.parent
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            recover(folder)
+            if target.is_dir():
+                raise IsADirectoryError(errno.EISDIR, "is a folder", str(target))
+            limit = os.pathconf(folder, "PC_NAME_MAX")
+            if len(os.fsencode(target.name)) > limit:
+                raise OSError(errno.ENAMETOOLONG, f"name longer than {limit} bytes", str(target))
+            staged = folder / f".tf-{os.getpid()}-{self.run_id}-{len(self._staged)}.tmp"
+            staged.touch(exist_ok=False)
+        except OSError as err:  # name the user's path, not a temporary one
+            raise OSError(err.errno, err.strerror, str(target)) from None
+        self._staged.append((staged, target))
+        return staged
+
+    def drop(self, target) -> None:
+        """Remove ``target`` at the commit (a member of the set this run does not write)."""
+        self._drop.append(Path(target))
+
+    def commit(self) -> None:
+        """Replace the targets by the staged files, as one step for signals and kills."""
+        if not self._staged:
+            return
+        # The journal goes into every folder of the set: whichever the next run writes
+        # to finishes the whole commit.
+        folders = {target.parent for _, target in self._staged}
+        journals = [f / f".tf-{os.getpid()}-{self.run_id}.commit" for f in sorted(folders)]
+        entries = [[os.path.abspath(a), os.path.abspath(b)] for a, b in self._staged]
+        entries += [[None, os.path.abspath(b)] for b in self._drop]
+        held = {signal.SIGINT, signal.SIGTERM}
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+        try:
+            for journal in journals:
+                write_atomic(journal, json.dumps(entries))
+            _roll_forward(entries)
+            for journal in journals:
+                journal.unlink()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        self._staged, self._drop = [], []
+
+    def abort(self) -> None:
+        """Remove the staged files: the old set stays."""
+        for staged, _ in self._staged:
+            staged.unlink(missing_ok=True)
+        self._staged = []
+
+
+def _roll_forward(entries) -> None:
+    for staged, target in entries:
+        if staged is None:
+            Path(target).unlink(missing_ok=True)
+        elif Path(staged).exists():
+            _public(staged)
+            os.replace(staged, target)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def recover(folder) -> None:
+    """Finish the commits and remove the staged files that killed runs left in
+    ``folder`` (of processes no longer alive)."""
+    folder = Path(folder)
+    for path in sorted(folder.glob(".tf-*")):
+        m = _JOURNAL.match(path.name)
+        if m and not _alive(int(m.group(1))):
+            _roll_forward(json.loads(path.read_text()))
+            path.unlink(missing_ok=True)
+    for path in folder.glob(".tf-*.tmp"):
+        m = _STAGED.match(path.name)
+        if m and not _alive(int(m.group(1))):
+            path.unlink(missing_ok=True)
 
 
 def check_writable(path: str | os.PathLike, directory: bool = False) -> None:

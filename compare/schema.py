@@ -224,6 +224,7 @@ class Summary(TypedDict, total=False):
     scenario: str
     mode: str  # a comparison mode, compare.run.modes
     options: dict[str, Any]  # control_rate (Hz), mode_source
+    run_id: str  # content id of the inputs; every file of the run's output set has it
     status: Status
     parameters: dict[str, Any]  # resolved, with units (compare.run.analytic_run)
     analytic: dict[str, Any]  # events, final (POSE)

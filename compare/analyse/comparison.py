@@ -305,6 +305,7 @@ def compare(
         "scenario": scn.name,
         "mode": mode,
         "options": {"control_rate": control_rate, "mode_source": mode_source},
+        "run_id": _run_id(scn, mode, control_rate, mode_source, mujoco_side),
         "status": {
             "analytic": ref.result.status,
             "analytic_message": ref.result.message,
@@ -324,6 +325,21 @@ def compare(
     summary["timings"] = timings
     summary["versions"] = io.versions()
     return {"analytic": ref.columns, "mujoco": side.columns, "summary": summary}
+
+
+def _run_id(scn, mode, control_rate, mode_source, mujoco_side) -> str:
+    """The comparison's content id (:func:`compare.io.content_id`)."""
+    side = mujoco_side or scn
+    versions = {k: v for k, v in io.versions().items() if k != "platform"}
+    inputs = {
+        "parameters": resolved_parameters(scn),
+        "mujoco": dataclasses.asdict(side.mujoco),
+        "mujoco_parameters": resolved_parameters(side),
+        "mode": mode,
+        "options": [control_rate, mode_source],
+        "versions": versions,
+    }
+    return io.content_id(inputs)
 
 
 @dataclasses.dataclass

@@ -171,6 +171,8 @@ def _info(rec, scn, mode, mujoco, summary) -> None:
         man = _json(summary["mujoco"]["manifest"])
         rec.log("/info/mujoco_manifest", rr.TextDocument(man), static=True)
     rec.log("/info/status", rr.TextDocument(_json(summary["status"])), static=True)
+    if "run_id" in summary:  # the id every file of the run's output set carries
+        rec.log("/info/run_id", rr.TextDocument(summary["run_id"]), static=True)
     if "divergence" in summary:
         div = {k: summary.get(k) for k in ("divergence", "goal", "residuals", "local_error")}
         rec.log("/info/divergence", rr.TextDocument(_json(div)), static=True)
