@@ -90,27 +90,31 @@ def _cmd_simulate(args) -> int:
 
         scn = dataclasses.replace(scn, system=dataclasses.replace(scn.system, variant=args.variant))
     options = SimOptions(sample_rate=args.rate)
-    if args.out:
-        io.check_writable(args.out)
-    print(
-        f"simulating {scn.name} (analytic, {scn.system.variant} variant, "
-        f"{scn.task.duration:g} s) ...",
-        flush=True,
-    )
+    outputs = io.OutputSet(io.new_run_id())
+    staged = outputs.stage(args.out) if args.out else None  # checked before the run
     try:
-        run = run_analytic(scn, options)
-    except ParameterError:
-        raise  # bad input: main() reports it
-    except TwofingerError as err:
-        return _infeasible_start(err)
-    res = run.result
-    print(f"  {res.status}: {res.message} ({run.wall_time:.3f} s, {res.nfev} evaluations)")
-    print(f"  initial modes {res.modes[0].label}")
-    for e in res.events:
-        print(f"  t = {e.t:.4f} s  {e.kind:15s} {e.before} -> {e.after or 'end'}")
-    if args.out:
-        io.write_parquet(args.out, run.columns, run.metadata)
-        print(f"  {len(run.columns['t'])} rows written to {args.out}")
+        print(
+            f"simulating {scn.name} (analytic, {scn.system.variant} variant, "
+            f"{scn.task.duration:g} s) ...",
+            flush=True,
+        )
+        try:
+            run = run_analytic(scn, options)
+        except ParameterError:
+            raise  # bad input: main() reports it
+        except TwofingerError as err:
+            return _infeasible_start(err)
+        res = run.result
+        print(f"  {res.status}: {res.message} ({run.wall_time:.3f} s, {res.nfev} evaluations)")
+        print(f"  initial modes {res.modes[0].label}")
+        for e in res.events:
+            print(f"  t = {e.t:.4f} s  {e.kind:15s} {e.before} -> {e.after or 'end'}")
+        if args.out:
+            io.write_parquet(staged, run.columns, run.metadata)
+            outputs.commit()
+            print(f"  {len(run.columns['t'])} rows written to {args.out}")
+    finally:
+        outputs.abort()
     return 0 if res.success else 1
 
 

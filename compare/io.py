@@ -55,11 +55,6 @@ def _public(path) -> None:
 
 
 # ----------------------------------------------------------------- output sets
-#: Staged files are named ``.tf-PID-RUN-K.tmp`` beside their targets (short, whatever
-#: the target's name: a 250-character target still fits the 255-byte name limit), and
-#: a commit in progress is journaled in ``.tf-PID-RUN.commit``.
-_STAGED = re.compile(r"^\.tf-(\d+)-([0-9a-f]+)-\d+\.tmp$")
-_JOURNAL = re.compile(r"^\.tf-(\d+)-([0-9a-f]+)\.commit$")
 
 
 def new_run_id() -> str:
@@ -180,18 +175,11 @@ def recover(folder) -> None:
             path.unlink(missing_ok=True)
 
 
-def check_writable(path: str | os.PathLike, directory: bool = False) -> None:
-    """Fail before a run, not after it, on an output that cannot be written: create the
-    folder and a probe file there (removed at once).
-
-    Raises:
-        OSError: naming the path (the CLI turns it into exit code 2).
-    """
-    folder = Path(path) if directory else Path(path).parent
-    folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".twofinger-probe.", suffix=".tmp")
-    os.close(fd)
-    os.unlink(tmp)
+#: Staged files are named ``.tf-PID-RUN-K.tmp`` beside their targets (short, whatever
+#: the target's name: a 250-character target still fits the 255-byte name limit), and
+#: a commit in progress is journaled in ``.tf-PID-RUN.commit``.
+_STAGED = re.compile(r"^\.tf-(\d+)-([0-9a-z_]+)-\d+\.tmp$")
+_JOURNAL = re.compile(r"^\.tf-(\d+)-([0-9a-f]+)\.commit$")
 
 
 @contextlib.contextmanager
@@ -202,8 +190,14 @@ def atomic_path(path: str | os.PathLike):
     For writers that take a path (a Rerun recording stream); :func:`write_atomic` for
     data in memory."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    if _STAGED.match(path.name):  # already an OutputSet's staged file: write it directly
+        yield str(path)
+        return
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tf-{os.getpid()}-", suffix="-0.tmp")
+    except OSError as err:  # name the user's path, not a temporary one
+        raise OSError(err.errno, err.strerror, str(path)) from None
     os.close(fd)
     try:
         yield tmp
