@@ -140,7 +140,9 @@ class Shape:
         # The resolved mass and inertia, also when derived from the density: the bounds
         # the given ones have (MuJoCo rejects a body below its minimum).
         check_scalar(name, "mass (resolved from the density)", m, {**MASS, **_CLOSED})
-        check_scalar(name, "inertia (resolved from the shape and mass)", rho, {**INERTIA, **_CLOSED})
+        check_scalar(
+            name, "inertia (resolved from the shape and mass)", rho, {**INERTIA, **_CLOSED}
+        )
         object.__setattr__(self, "m", m)
         object.__setattr__(self, "areal_density", sigma)
         object.__setattr__(self, "rho", rho)

@@ -1,7 +1,8 @@
-"""A seeded fuzzer of the validation layer: 10,000 mutated scenarios and 2,000 CLI
-option sets.  Every input either loads — and then an independent oracle confirms each
-mutated value is one its field allows, stored as given — or is refused with a
-ParameterError that names the mutated field.  Any other exception fails the test.
+"""A seeded fuzzer of the validation layer: 10,000 mutated scenario files (written as
+TOML, read by ``scenario.loads``) and 2,000 CLI option sets.  Every input either
+loads — and then an independent oracle confirms each mutated value is one its field
+allows, stored as given — or is refused with a ParameterError that names the mutated
+field.  Any other exception fails the test.
 
 The oracle (:func:`_allowed`) does not call the validators: it reads each field's
 annotation and range metadata and decides by itself.  Cross-field rules (a contact
@@ -18,6 +19,7 @@ import datetime
 import math
 import tomllib
 
+import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -174,8 +176,9 @@ def _stored(scn, table: str, key: str):
 @given(mutations())
 def test_mutated_scenarios_load_or_are_refused_naming_the_field(case):
     data, done = case
+    text = tomli_w.dumps(data)  # a scenario file, parsed as `twofinger` would
     try:
-        scn = scenario.from_data(data, "<fuzz>")
+        scn = scenario.loads(text, "<fuzz>")
     except ParameterError as err:
         text = str(err)
         assert any(key in text for _, key, _ in done), (text, done)
