@@ -91,8 +91,8 @@ def _cmd_simulate(args) -> int:
         scn = dataclasses.replace(scn, system=dataclasses.replace(scn.system, variant=args.variant))
     options = SimOptions(sample_rate=args.rate)
     outputs = io.OutputSet(io.new_run_id())
-    staged = outputs.stage(args.out) if args.out else None  # checked before the run
     try:
+        staged = outputs.stage(args.out) if args.out else None  # checked before the run
         print(
             f"simulating {scn.name} (analytic, {scn.system.variant} variant, "
             f"{scn.task.duration:g} s) ...",
@@ -139,20 +139,20 @@ def _cmd_export(args) -> int:
     return 0
 
 
-def _stage_compare_outputs(args) -> tuple[io.OutputSet, dict]:
+def _stage_compare_outputs(args, outputs: io.OutputSet) -> dict:
     """Stage every output of `compare` before running (each path checked now, the
     run lost to none of them later): {"summary" | "rrd" | "analytic" | "mujoco": path
     to write to}."""
     from pathlib import Path
 
-    outputs, staged = io.OutputSet(io.new_run_id()), {}
+    staged = {}
     for key, target in (("summary", args.summary), ("rrd", args.rrd)):
         if target:
             staged[key] = outputs.stage(target)
     if args.trajectories:
         for model in ("analytic", "mujoco"):
             staged[model] = outputs.stage(Path(args.trajectories) / f"{model}.parquet")
-    return outputs, staged
+    return staged
 
 
 def _print_status(s: dict) -> None:
@@ -253,8 +253,9 @@ def _cmd_compare(args) -> int:
     from compare.analyse.comparison import compare
 
     scn = scenario.load(args.scenario)
-    outputs, staged = _stage_compare_outputs(args)
+    outputs = io.OutputSet(io.new_run_id())
     try:
+        staged = _stage_compare_outputs(args, outputs)
         print(f"comparing {scn.name} ({args.mode}) ...", flush=True)
         try:
             out = compare(
@@ -634,11 +635,27 @@ def _on_sigterm(signum, frame):
     raise _Terminated
 
 
+_SIGINTS: list[int] = []
+
+
+def _on_sigint(signum, frame):
+    """Ctrl-C, remembered: an import it breaks surfaces as an ImportError, not as a
+    KeyboardInterrupt, and must still end as an interrupt."""
+    _SIGINTS.append(signum)
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
     main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
+    if main_thread:
+        previous = (
+            signal.signal(signal.SIGTERM, _on_sigterm),
+            signal.signal(signal.SIGINT, _on_sigint),
+        )
+    _SIGINTS.clear()
+    args = None
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
     except ParameterError as err:
         print(f"twofinger: error: {err}", file=sys.stderr)
@@ -658,14 +675,19 @@ def main(argv=None) -> int:
         print("twofinger: terminated", file=sys.stderr)
         return EXIT_SIGTERM
     except Exception as err:  # a bug: say so in one line, not as a traceback
-        if args.debug:
+        if _SIGINTS:  # Ctrl-C broke something on its way (an extension's import)
+            print("twofinger: interrupted", file=sys.stderr)
+            return EXIT_SIGINT
+        debug = args is not None and args.debug
+        if debug:
             traceback.print_exc()
-        where = "" if args.debug else " (run with --debug for the traceback)"
+        where = "" if debug else " (run with --debug for the traceback)"
         print(f"twofinger: internal error: {type(err).__name__}: {err}{where}", file=sys.stderr)
         return EXIT_INTERNAL
     finally:
         if main_thread:
-            signal.signal(signal.SIGTERM, previous)
+            signal.signal(signal.SIGTERM, previous[0])
+            signal.signal(signal.SIGINT, previous[1])
 
 
 if __name__ == "__main__":

@@ -102,10 +102,10 @@ class OutputSet:
             if len(os.fsencode(target.name)) > limit:
                 raise OSError(errno.ENAMETOOLONG, f"name longer than {limit} bytes", str(target))
             staged = folder / f".tf-{os.getpid()}-{self.run_id}-{len(self._staged)}.tmp"
+            self._staged.append((staged, target))  # before it exists: abort() removes it
             staged.touch(exist_ok=False)
         except OSError as err:  # name the user's path, not a temporary one
             raise OSError(err.errno, err.strerror, str(target)) from None
-        self._staged.append((staged, target))
         return staged
 
     def drop(self, target) -> None:
@@ -195,6 +195,7 @@ def atomic_path(path: str | os.PathLike):
         return
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
+        recover(path.parent)  # what a killed writer left here
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tf-{os.getpid()}-", suffix="-0.tmp")
     except OSError as err:  # name the user's path, not a temporary one
         raise OSError(err.errno, err.strerror, str(path)) from None

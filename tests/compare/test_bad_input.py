@@ -32,7 +32,7 @@ def _nested(depth: int):
 CASES = {
     "kp huge int": ("task", "kp", HUGE, "Task.kp"),
     "c0 huge int": ("task", "c0", [HUGE, 0.0], "Task.c0[0]"),
-    "vertex huge int": ("object", "radius", HUGE, "Disk.radius"),
+    "radius huge int": ("object", "radius", HUGE, "Disk.radius"),
     "solref huge int": ("mujoco", "solref_contact", [HUGE, 1.0], "solref_contact[0]"),
     "hand scalar": (None, "hand", 5, "[hand]"),
     "task array": (None, "task", [1, 2], "[task]"),

@@ -111,15 +111,21 @@ def test_a_kill_inside_the_commit_is_rolled_forward(tmp_path):
 
 
 @pytest.mark.slow
-def test_sigint_keeps_the_old_set_and_removes_the_staged_files(old_set, tmp_path):
+@pytest.mark.parametrize("delay", [0.5, 1.5, 2.5, 3.5])
+def test_sigint_keeps_the_old_set_and_removes_the_staged_files(old_set, tmp_path, delay):
+    """Ctrl-C in the run keeps the old set; held during a commit, it lets the commit
+    finish first: either way one whole set, nothing staged left, no traceback."""
     _copy(old_set, tmp_path)
     before = _run_ids(tmp_path)
-    proc = _compare(tmp_path, "paper-disk")
-    time.sleep(2.0)
+    proc = _compare(tmp_path, "pentagon")  # ~4 s
+    time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == cli.EXIT_SIGINT and b"Traceback" not in err
-    assert _run_ids(tmp_path) == before
+    assert proc.returncode in (cli.EXIT_SIGINT, 0) and b"Traceback" not in err, err
+    ids = _run_ids(tmp_path)
+    assert len(ids) == 4 and len(set(ids.values())) == 1, ids
+    if proc.returncode == cli.EXIT_SIGINT and delay < 3.0:  # interrupted inside the run
+        assert ids == before
     assert not list(tmp_path.rglob(".tf-*"))
 
 
