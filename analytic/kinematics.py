@@ -3,7 +3,7 @@
 Arrays run over the finger axis first: index 0 is finger F_1 (left, at o_1), index 1
 is F_2.  The paper's '±' takes its upper sign for F_1: here ``SIDE = (+1, −1)``.
 
-Conventions (checked in tests/analytic/test_kinematics.py): ``m̂_i = J l̂_i`` with J the
+Conventions (checked in tests/test_analytic/test_kinematics.py): ``m̂_i = J l̂_i`` with J the
 rotation by +90°, so ``l̂ × m̂ = 1`` for both fingers; with η_i = dφ_i/dθ_i
 (1 on the upper link, 1 + ε on the lower),
 

@@ -1,6 +1,6 @@
 """Why the models part: a physical mechanism, with the number that shows it, for every
 divergence onset.  Pure functions on the two tables (numpy in, dicts out), unit-tested
-on constructed tables with known answers (tests/compare/test_explain.py).
+on constructed tables with known answers (tests/test_compare/test_explain.py).
 
 The mechanisms, checked in this order over the LOOKBACK before an onset (the first
 that holds is named):

@@ -1,6 +1,6 @@
 """Divergence metrics between two runs sampled on a common time grid.  Pure functions
 (numpy in, numbers out), each unit-tested on inputs with known answers
-(tests/compare/test_metrics.py).
+(tests/test_compare/test_metrics.py).
 """
 
 from __future__ import annotations
