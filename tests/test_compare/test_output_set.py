@@ -131,10 +131,9 @@ def test_sigint_keeps_the_old_set_and_removes_the_staged_files(old_set, tmp_path
 
 def test_outputs_are_checked_before_the_run(tmp_path, capsys):
     (tmp_path / "s.json").mkdir()
-    t0 = time.perf_counter()
     code = cli.main(["compare", "paper-disk", "--summary", str(tmp_path / "s.json")])
-    assert code == cli.EXIT_BAD_INPUT and time.perf_counter() - t0 < 30  # not after the run
-    err = capsys.readouterr().err
+    out, err = capsys.readouterr()
+    assert code == cli.EXIT_BAD_INPUT and "comparing" not in out  # refused before the run
     assert "s.json" in err and "folder" in err and ".tf-" not in err
     assert not list(tmp_path.glob(".tf-*"))
 
