@@ -109,8 +109,13 @@ class OutputSet:
         return staged
 
     def drop(self, target) -> None:
-        """Remove ``target`` at the commit (a member of the set this run does not write)."""
-        self._drop.append(Path(target))
+        """Remove ``target`` at the commit (a member of the set this run does not write;
+        its staged file, if any, goes now)."""
+        target = Path(target)
+        for staged, t in [e for e in self._staged if e[1] == target]:
+            staged.unlink(missing_ok=True)
+            self._staged.remove((staged, t))
+        self._drop.append(target)
 
     def commit(self) -> None:
         """Replace the targets by the staged files, as one step for signals and kills."""

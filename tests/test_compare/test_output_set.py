@@ -158,3 +158,17 @@ def test_staged_files_of_a_dead_process_are_removed_by_the_next_run(tmp_path):
     mine.write_text("in use")
     io.OutputSet(io.new_run_id()).stage(tmp_path / "s.json")
     assert not stale.exists() and mine.exists()
+
+
+def test_a_member_this_run_does_not_write_is_removed(tmp_path):
+    """A set whose MuJoCo run did not happen drops the old mujoco table: the folder
+    never pairs a new analytic table with another run's MuJoCo one."""
+    (tmp_path / "mujoco.parquet").write_text("old run")
+    outputs = io.OutputSet(io.new_run_id())
+    outputs.stage(tmp_path / "analytic.parquet").write_text("new")
+    outputs.stage(tmp_path / "mujoco.parquet")
+    outputs.drop(tmp_path / "mujoco.parquet")
+    outputs.commit()
+    assert (tmp_path / "analytic.parquet").read_text() == "new"
+    assert not (tmp_path / "mujoco.parquet").exists()
+    assert not list(tmp_path.glob(".tf-*"))
