@@ -364,10 +364,27 @@ def _cmd_view(args) -> int:
     if not Path(args.file).is_file():
         print(f"twofinger: error: no such recording {args.file!r}", file=sys.stderr)
         return 2
+    if not args.web and _no_display():
+        print(
+            "twofinger: error: no display here ($DISPLAY and $WAYLAND_DISPLAY are unset): "
+            f"the native viewer cannot open; serve the web viewer with `twofinger view "
+            f"{args.file} --web` and open it in a browser",
+            file=sys.stderr,
+        )
+        return 2
     exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
-    cmd = [exe, args.file] + (["--web-viewer", "--renderer", "webgl"] if args.web else [])
+    web = ["--web-viewer", "--renderer", "webgl", "--bind", "127.0.0.1"] if args.web else []
+    cmd = [exe, args.file, *web]
     print("running: " + " ".join(cmd), flush=True)
     return subprocess.call(cmd)
+
+
+def _no_display() -> bool:
+    """On Linux, no X11 or Wayland display to open a native window on."""
+    import os
+
+    linux = sys.platform.startswith("linux")
+    return linux and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 def _cmd_report(args) -> int:
@@ -406,7 +423,7 @@ SCENARIO_HELP = "a built-in scenario name (`twofinger list`) or a TOML file"
 
 def _subcommand(sub, name: str, func, help: str, description: str | None = None, scenario=None):
     """Add subcommand `name` running `func`, with a positional `scenario` if given its help."""
-    s = sub.add_parser(name, help=help, description=description)
+    s = sub.add_parser(name, help=help, description=description or help[0].upper() + help[1:] + ".")
     if scenario:
         s.add_argument("scenario", help=scenario)
     s.set_defaults(func=func)
@@ -507,7 +524,14 @@ def _add_compare(sub) -> None:
         "optionally, both trajectories as parquet.",
         scenario=SCENARIO_HELP,
     )
-    s.add_argument("--mode", choices=MODES, default="kinematic")
+    s.add_argument(
+        "--mode",
+        choices=MODES,
+        default="kinematic",
+        metavar="MODE",
+        help="how MuJoCo's fingers are driven (default kinematic): "
+        + "; ".join(f"{name}: {m.help}" for name, m in MODES.items()),
+    )
     s.add_argument(
         "--control-rate",
         type=float,
@@ -536,7 +560,9 @@ def _add_view(sub) -> None:
         "on localhost (WebGL), for machines without them.",
     )
     s.add_argument("file", help="an .rrd written by `twofinger compare --rrd`")
-    s.add_argument("--web", action="store_true", help="serve the web viewer on localhost")
+    s.add_argument(
+        "--web", action="store_true", help="serve the web viewer on localhost (127.0.0.1) only"
+    )
 
 
 def _add_baseline(sub) -> None:
@@ -621,10 +647,24 @@ def build_parser() -> argparse.ArgumentParser:
         "130 interrupted; 143 terminated.",
     )
     p.add_argument("--debug", action="store_true", help="on an internal error, print the traceback")
+    p.add_argument("--version", action="version", version=_version())
     sub = p.add_subparsers(dest="command", required=True)
     for add in SUBCOMMANDS:
         add(sub)
     return p
+
+
+def _version() -> str:
+    """twofinger's version and the engines' it runs with (package metadata: no imports)."""
+    from importlib import metadata
+
+    def v(dist):
+        try:
+            return metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            return "not installed"
+
+    return f"twofinger {v('twofinger')} (mujoco {v('mujoco')}, rerun-sdk {v('rerun-sdk')})"
 
 
 class _Terminated(BaseException):

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from compare import cli
 from compare.run import scenario
 
 
@@ -274,3 +275,25 @@ def test_baseline_check_and_update_name_what_moved(tmp_path):
 def test_baseline_of_an_unknown_scenario_exits_2():
     proc = run("baseline", "check", "no-such-scenario")
     assert proc.returncode == 2 and "paper-disk" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_version_names_the_engines(capsys):
+    with pytest.raises(SystemExit) as info:
+        cli.main(["--version"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("twofinger ") and "mujoco" in out and "rerun-sdk" in out
+
+
+def test_view_serves_on_localhost_and_hints_at_web_without_a_display(tmp_path, monkeypatch, capsys):
+    rrd = tmp_path / "r.rrd"
+    rrd.write_bytes(b"")
+    calls = []
+    monkeypatch.setattr("subprocess.call", lambda cmd: calls.append(cmd) or 0)
+    assert cli.main(["view", str(rrd), "--web"]) == 0
+    assert calls[-1][-2:] == ["--bind", "127.0.0.1"] and "--web-viewer" in calls[-1]
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+    assert cli.main(["view", str(rrd)]) == 2
+    assert "--web" in capsys.readouterr().err and len(calls) == 1
