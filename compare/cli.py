@@ -179,14 +179,15 @@ def _print_divergence(s: dict) -> None:
     """One line per signal: its largest difference, divergence onset and cause."""
     for name, v in s.get("divergence", {}).get("signals", {}).items():
         cause, mech = v["cause"], v.get("mechanism")
-        onset = "none" if v["onset"] is None else f"{v['onset']:.3f} s"
+        onset = "none" if v["onset"] is None else f"at t = {v['onset']:.3f} s"
         if v["max"] is None:
             print(f"  {name:7s} no samples to compare (MuJoCo's contact never carried force)")
             continue
         why = f": {mech['mechanism']} — {mech['text']}" if mech else ""
         if cause:
             why += f" (last event: {cause['kind']}, {cause['source']}, t = {cause['t']:.3f} s)"
-        print(f"  {name:7s} max {v['max']:.3g}  onset {onset}{why}".rstrip())
+        unit = v.get("unit", "")
+        print(f"  {name:7s} max {v['max']:.3g} {unit}  onset {onset}{why}".rstrip())
 
 
 def _print_goal(s: dict) -> None:

@@ -199,6 +199,7 @@ class SignalDivergence(TypedDict, total=False):
     """One signal's divergence (``Summary["divergence"]["signals"][name]``); the
     summary values (max, rms, integral, final, t_max) are in the signal's unit."""
 
+    unit: str  # of max, rms, final and the tolerance (the integral's is unit × s)
     max: float | None
     rms: float | None
     integral: float | None  # unit × s

@@ -117,16 +117,17 @@ def _onset_of(t, name: str, err) -> float | None:
 def _signal_divergence(t, name: str, err, events, explain_at) -> dict:
     """One signal's summary, onset, its cause (the nearest preceding event) and its
     mechanism (``explain_at(t_on)``, or None when MuJoCo's table cannot say)."""
-    tol = SIGNAL[name].tolerance
+    tol, unit = SIGNAL[name].tolerance, SIGNAL[name].unit
     ok = np.isfinite(err)
     if ok.sum() < 2:
-        out = {"coverage": float(ok.mean()), "tolerance": tol, "onset": None}
+        out = {"unit": unit, "coverage": float(ok.mean()), "tolerance": tol, "onset": None}
         out.update(dict.fromkeys(("max", "rms", "integral", "final", "t_max")))
         out["cause"] = None
         return out
     t_on = _onset_of(t, name, err)
     cause = metrics.attribute(t_on, events)
     return {
+        "unit": unit,
         **dataclasses.asdict(metrics.summarize(t[ok], err[ok])),
         "coverage": float(ok.mean()),
         "tolerance": tol,

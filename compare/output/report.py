@@ -185,20 +185,21 @@ def _figures(name: str, mode: str, out: dict, outdir: Path, size: float) -> list
 def _divergence_table(signals: dict) -> list[str]:
     """Per signal its errors, onset and the mechanism and event behind it."""
     lines = [
-        "| signal | max | RMS | final | coverage | tolerance | onset (s) | mechanism "
+        "| signal | unit | max | RMS | final | coverage | tolerance | onset (s) | mechanism "
         "| last event |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for sig, v in signals.items():
+        unit = v.get("unit", "")
         if v["max"] is None:
-            lines.append(f"| {sig} | — | — | — | 0 % | {v['tolerance']:g} | — | — | — |")
+            lines.append(f"| {sig} | {unit} | — | — | — | 0 % | {v['tolerance']:g} | — | — | — |")
             continue
         c, m = v["cause"], v.get("mechanism")
         after = f"{c['kind']} ({c['source']}, {c['t']:.3f} s)" if c else "—"
         why = f"{m['mechanism']}: {m['text']}" if m else "—"
         onset = "—" if v["onset"] is None else f"{v['onset']:.3f}"
         lines.append(
-            f"| {sig} | {v['max']:.3g} | {v['rms']:.3g} | {v['final']:.3g} | "
+            f"| {sig} | {unit} | {v['max']:.3g} | {v['rms']:.3g} | {v['final']:.3g} | "
             f"{100 * v['coverage']:.0f} % | {v['tolerance']:g} | {onset} | {why} | {after} |"
         )
     return [*lines, ""]
