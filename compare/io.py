@@ -18,6 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
+#: Provenance keys of :func:`versions` that name the host, not a package: left out of
+#: what must be the same on every machine (baselines, run ids).
+HOST_KEYS = ("platform",)
+
 
 def versions() -> dict[str, str]:
     """Versions of Python and of every package that can change a result."""

@@ -63,8 +63,7 @@ PLATFORM_VARIANTS = (
         "OPENBLAS_CORETYPE": "Sandybridge",
     },
 )
-#: Provenance keys that name the host, not a package: left out of a baseline.
-HOST_KEYS = ("platform",)
+HOST_KEYS = io.HOST_KEYS  # left out of a baseline
 #: Band = PROBE_FACTOR × the ensemble's spread (max − min), at least the tier's floor.
 PROBE_FACTOR = 3.0
 #: Golden series: states sampled at SERIES_RATE; normal forces as means over

@@ -70,7 +70,8 @@ def divergence(
     ]
     signals = {}
     for name, err in error_series(a, b, size).items():
-        if name == "psi" and callable(dpsi_dmu) and _onset_of(t, name, err) is not None:
+        t_on = _onset_of(t, name, err)
+        if name == "psi" and callable(dpsi_dmu) and t_on is not None:
             dpsi_dmu = dpsi_dmu()  # an extra analytic run: only when ψ has an onset
         sens = dpsi_dmu if name == "psi" and not callable(dpsi_dmu) else None
         explain_at = (  # MuJoCo's table carries what the mechanisms read
@@ -87,7 +88,7 @@ def divergence(
             if "normal_speed1" in b
             else None
         )
-        signals[name] = _signal_divergence(t, name, err, events, explain_at)
+        signals[name] = _signal_divergence(t, name, err, t_on, events, explain_at)
     modes = {f"contact{n}": _mode_alignment(t, a, b, b_modes, n) for n in (1, 2)}
     return {"signals": signals, "modes": modes, "events": events}
 
@@ -114,9 +115,10 @@ def _onset_of(t, name: str, err) -> float | None:
     return metrics.onset(t[ok], err[ok], SIGNAL[name].tolerance, hold=ONSET_HOLD)
 
 
-def _signal_divergence(t, name: str, err, events, explain_at) -> dict:
-    """One signal's summary, onset, its cause (the nearest preceding event) and its
-    mechanism (``explain_at(t_on)``, or None when MuJoCo's table cannot say)."""
+def _signal_divergence(t, name: str, err, t_on, events, explain_at) -> dict:
+    """One signal's summary, its onset ``t_on`` (:func:`_onset_of`), its cause (the
+    nearest preceding event) and its mechanism (``explain_at(t_on)``, or None when
+    MuJoCo's table cannot say)."""
     tol, unit = SIGNAL[name].tolerance, SIGNAL[name].unit
     ok = np.isfinite(err)
     if ok.sum() < 2:
@@ -124,7 +126,6 @@ def _signal_divergence(t, name: str, err, events, explain_at) -> dict:
         out.update(dict.fromkeys(("max", "rms", "integral", "final", "t_max")))
         out["cause"] = None
         return out
-    t_on = _onset_of(t, name, err)
     cause = metrics.attribute(t_on, events)
     return {
         "unit": unit,
@@ -331,7 +332,7 @@ def compare(
 def _run_id(scn, mode, control_rate, mode_source, mujoco_side) -> str:
     """The comparison's content id (:func:`compare.io.content_id`)."""
     side = mujoco_side or scn
-    versions = {k: v for k, v in io.versions().items() if k != "platform"}
+    versions = {k: v for k, v in io.versions().items() if k not in io.HOST_KEYS}
     inputs = {
         "parameters": resolved_parameters(scn),
         "mujoco": dataclasses.asdict(side.mujoco),

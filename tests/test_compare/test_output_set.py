@@ -124,7 +124,7 @@ def test_sigint_keeps_the_old_set_and_removes_the_staged_files(old_set, tmp_path
     assert proc.returncode in (cli.EXIT_SIGINT, 0) and b"Traceback" not in err, err
     ids = _run_ids(tmp_path)
     assert len(ids) == 4 and len(set(ids.values())) == 1, ids
-    if proc.returncode == cli.EXIT_SIGINT and delay < 3.0:  # interrupted inside the run
+    if delay == 0.5:  # inside the start-up or the run on any machine: nothing replaced
         assert ids == before
     assert not list(tmp_path.rglob(".tf-*"))
 
