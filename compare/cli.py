@@ -128,13 +128,24 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_export(args) -> int:
-    from mujoco_model.build import to_xml
+    from analytic.planning import plan
+    from mujoco_model.build import CAMERA, build_model, to_xml
+    from mujoco_model.plant import start_qpos
 
     scn = scenario.load(args.scenario)
-    io.write_atomic(args.out, to_xml(scn.system, scn.mujoco))
+    start = plan(scn.system, scn.task).start  # the IK start: the hand holds the object
+    qpos = start_qpos(
+        build_model(scn.system, scn.mujoco),
+        scn.system.hand.epsilon,
+        start.theta,
+        scn.task.c0,
+        scn.task.psi0,
+    )
+    io.write_atomic(args.out, to_xml(scn.system, scn.mujoco, keyframes={"start": qpos}))
     print(
-        f"{scn.name}: MJCF written to {args.out} (open it with `python -m mujoco.viewer "
-        f"--mjcf={args.out}` on a machine with a display)"
+        f"{scn.name}: MJCF written to {args.out}, with keyframe 'start' (the IK start "
+        f"pose) and camera '{CAMERA}'. Open it with `python -m mujoco.viewer "
+        f"--mjcf={args.out}` on a machine with a display and load the keyframe."
     )
     return 0
 

@@ -223,6 +223,10 @@ def _add_object(spec, system: System, settings: MujocoSettings) -> None:
     _inertial(body, system.obj.m, (0.0, 0.0), system.obj.rho)
     hz = settings.half_height
     rgba = [0.2, 0.45, 0.8, 0.8]
+    # Orientation mark (visual only): a bar from c along the body's x axis, so that ψ
+    # shows in a render; the recording draws the same mark.
+    r = 0.8 * system.obj.size
+    _visual(body, mujoco.mjtGeom.mjGEOM_BOX, (0.5 * r, 0.05 * r, 1.05 * hz), pos=(0.5 * r, 0, 0))
     if isinstance(system.obj, Disk):
         g = body.add_geom(
             name="object", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[system.obj.radius, hz, 0]
@@ -328,6 +332,74 @@ def _add_sensors(spec, pads: bool) -> None:
                 sen.intprm[0:3] = list(prm)
 
 
+#: Offscreen framebuffer of every model, px: large enough for a 1280×960 render.
+OFFSCREEN = (1280, 960)
+#: The fixed camera on the grasp, looking along −z with x right and y up (the paper's
+#: view of the plane); the free camera starts from the same view.
+CAMERA = "grasp"
+CAMERA_FOVY = 45.0  # degrees (MuJoCo's default)
+
+
+def _add_view(spec, centre, half_extent: float, half_height: float) -> None:
+    """What a viewer needs, after Menagerie's models: an offscreen buffer of
+    :data:`OFFSCREEN`, a headlight, a directional light from the viewer's side, the
+    :data:`CAMERA` framing a square of ``half_extent`` (m) about ``centre`` and the
+    free camera's start on the same view (``statistic`` and the global azimuth and
+    elevation), a skybox and a 1 cm grid behind the plane (:func:`_add_backdrop`).
+    None of it acts on the physics."""
+    vis = spec.visual
+    vis.global_.offwidth, vis.global_.offheight = OFFSCREEN
+    vis.global_.azimuth, vis.global_.elevation = 90.0, -90.0  # look along −z, y up
+    vis.headlight.ambient = [0.3, 0.3, 0.3]
+    vis.headlight.diffuse = [0.4, 0.4, 0.4]
+    vis.headlight.specular = [0.0, 0.0, 0.0]
+    distance = half_extent / math.tan(math.radians(0.5 * CAMERA_FOVY))
+    spec.stat.center = [centre[0], centre[1], 0.0]
+    spec.stat.extent = 2.0 * half_extent
+    _add_backdrop(spec, centre, 4.0 * half_extent, z=-2.0 * half_height)
+    light = spec.worldbody.add_light(name="key", pos=[centre[0], centre[1], 2 * distance])
+    light.dir = [0.0, 0.0, -1.0]
+    light.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    light.diffuse = [0.4, 0.4, 0.4]
+    cam = spec.worldbody.add_camera(name=CAMERA, pos=[centre[0], centre[1], distance])
+    cam.fovy = CAMERA_FOVY  # a camera looks along its own −z: identity quat, world −z
+
+
+GRID = 0.01  # m, the backdrop's grid spacing
+
+
+def _add_backdrop(spec, centre, half: float, z: float) -> None:
+    """Menagerie's gradient skybox, and a visual-only plane at depth ``z`` (m) behind
+    the model's plane with a :data:`GRID` grid, so that a render shows the scale."""
+    sky = spec.add_texture(name="skybox", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX)
+    sky.builtin = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
+    sky.rgb1, sky.rgb2, sky.width, sky.height = [0.3, 0.5, 0.7], [0.0, 0.0, 0.0], 512, 3072
+    grid = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D)
+    grid.builtin, grid.mark = mujoco.mjtBuiltin.mjBUILTIN_CHECKER, mujoco.mjtMark.mjMARK_EDGE
+    grid.rgb1 = grid.rgb2 = [0.62, 0.62, 0.6]
+    grid.markrgb, grid.width, grid.height = [0.4, 0.4, 0.4], 256, 256
+    mat = spec.add_material(name="grid", texrepeat=[1.0 / GRID, 1.0 / GRID], texuniform=True)
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
+    g = _visual(spec.worldbody, mujoco.mjtGeom.mjGEOM_PLANE, (half, half, GRID), rgba=(1, 1, 1, 1))
+    g.name, g.pos, g.material, g.group = "backdrop", [centre[0], centre[1], z], "grid", 0
+
+
+def _view_box(system: System) -> tuple[np.ndarray, float]:
+    """Centre and half extent (m) of a square holding the palm, the fingers opened
+    (θ = 0) and reaching straight from the palm's centre (where a held object is), with
+    a 15 % margin."""
+    hand = system.hand
+    reach = hand.l_u + hand.contact_lengths[1]
+    o = palm_joints(hand)
+    l_all, _ = link_frames(hand, [0.0, 0.0])
+    j = o + SIDE[:, None] * hand.l_u * l_all[:, 0]
+    tips = j + SIDE[:, None] * hand.contact_lengths[1] * l_all[:, 1]
+    down = np.mean(tips - o, axis=0)
+    pts = np.vstack([o, j, tips, np.mean(o, axis=0) + reach * down / np.linalg.norm(down)])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    return 0.5 * (lo + hi), 0.5 * 1.15 * float(np.max(hi - lo))
+
+
 def build_spec(
     system: System, settings: MujocoSettings | None = None, pads: bool = False
 ) -> mujoco.MjSpec:
@@ -339,6 +411,7 @@ def build_spec(
     settings = settings or MujocoSettings()
     spec = mujoco.MjSpec()
     _set_options(spec, system, settings)
+    _add_view(spec, *_view_box(system), settings.half_height)
     _visual(
         spec.worldbody,
         mujoco.mjtGeom.mjGEOM_BOX,
@@ -359,8 +432,19 @@ def build_model(
     return build_spec(system, settings, pads).compile()
 
 
-def to_xml(system: System, settings: MujocoSettings | None = None, pads: bool = False) -> str:
-    """Standalone MJCF text (meshes inline) that MuJoCo loads on its own."""
+def to_xml(
+    system: System,
+    settings: MujocoSettings | None = None,
+    pads: bool = False,
+    keyframes: dict[str, np.ndarray] | None = None,
+) -> str:
+    """Standalone MJCF text (meshes inline) that MuJoCo loads on its own.
+
+    ``keyframes``: name → qpos (in the model's joint order, :data:`JOINTS`), e.g. the
+    scenario's IK start as ``start`` (:func:`mujoco_model.plant.start_qpos`).
+    """
     spec = build_spec(system, settings, pads)
+    for name, qpos in (keyframes or {}).items():
+        spec.add_key(name=name, qpos=[float(q) for q in qpos])
     spec.compile()
     return spec.to_xml()

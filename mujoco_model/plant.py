@@ -99,6 +99,13 @@ def set_state(model, data, epsilon: float, theta, dtheta, c, psi, v=(0.0, 0.0), 
         data.qvel[ix.dof[name]] = dq
 
 
+def start_qpos(model, epsilon: float, theta, c, psi: float) -> np.ndarray:
+    """qpos of the paper's pose (θ, c, ψ) at rest, e.g. for a ``start`` keyframe."""
+    data = mujoco.MjData(model)
+    set_state(model, data, epsilon, theta, (0.0, 0.0), c, psi)
+    return data.qpos.copy()
+
+
 @dataclasses.dataclass(frozen=True)
 class FingerContact:
     """The geometric contact of one finger (grouped over its points along z).

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -261,13 +262,22 @@ def test_baseline_check_and_update_name_what_moved(tmp_path):
     args = ("paper-disk", "--mode", "replay", "--dir", str(tmp_path))
     proc = run("baseline", "check", *args, "--rrd-dir", str(tmp_path / "fail"))
     assert proc.returncode == 1, proc.stdout + proc.stderr
-    assert f"divergence.theta1.max: {2 * old:.6g} → {old:.6g}" in proc.stdout
+    # The value measured here: replay is torque driven and its bits differ between
+    # machines (the committed band covers that), so it is read, not assumed to be `old`.
+    line = rf"divergence\.theta1\.max: {2 * old:.6g} → (\S+) \(band ±(\S+),"
+    moved = re.search(line, proc.stdout)
+    assert moved, proc.stdout
+    now, band = float(moved[1]), float(moved[2])
+    assert abs(now - old) <= band
     assert (tmp_path / "fail" / "paper-disk--replay.rrd").stat().st_size > 0
     proc = run("baseline", "update", *args)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "1 quantities moved" in proc.stdout and "divergence.theta1.max" in proc.stdout
-    assert "text diff: 1 lines changed" in proc.stdout
-    assert baseline.load(edited)["metrics"]["divergence.theta1.max"]["value"] == old
+    # ≥ 1: on a machine whose bits differ from the committing one, other quantities
+    # are rewritten too (within their bands), so the count is not fixed.
+    assert int(re.search(r"text diff: (\d+) lines changed", proc.stdout)[1]) >= 1
+    written = baseline.load(edited)["metrics"]["divergence.theta1.max"]["value"]
+    assert written == pytest.approx(now, rel=1e-5)  # the check printed 6 digits
     proc = run("baseline", "check", *args)
     assert proc.returncode == 0 and "agrees with its baseline" in proc.stdout
 
