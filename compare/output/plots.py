@@ -1,5 +1,11 @@
 """Static matplotlib figures of runs (the paper's Fig. 2–6 style).  Pure: each function
-returns a Figure; callers save it."""
+returns a Figure; callers save it.
+
+Conventions of every figure: each axis carries its unit; where both models are drawn
+the analytic one is blue and MuJoCo orange (:data:`MODEL_COLOURS`, the recording's
+colours) and a model's signals differ by line style (:data:`STYLE`); contact modes
+have their own palette (:data:`MODE_COLOURS`); legends sit outside the axes.
+"""
 
 from __future__ import annotations
 
@@ -9,12 +15,26 @@ matplotlib.use("Agg")  # files only; no display on these machines
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.patches import Patch
 
+from analytic.contact import MODE_NAMES
 from analytic.geometry import rotation
 from analytic.kinematics import SIDE, finger_joint, link_frames, palm_joints
 from analytic.system import System
 
-MODE_COLOURS = {"stick": "tab:orange", "slide+": "tab:blue", "slide-": "tab:cyan", "none": "0.8"}
+#: The models' colours (compare/output/recording.py COLOURS, as matplotlib floats).
+MODEL_COLOURS = {
+    "analytic": (40 / 255, 110 / 255, 220 / 255),
+    "mujoco": (230 / 255, 110 / 255, 30 / 255),
+}
+MODEL_LABELS = {"analytic": "analytic", "mujoco": "MuJoCo"}
+#: Contact modes: greys, a purple and a green — no model's or signal's colour.
+MODE_COLOURS = {"stick": "0.3", "slide-": "#8c6bb1", "slide+": "#41ab5d", "none": "0.88"}
+#: A signal's symbol and line style (a model's signals share its colour).
+SYMBOL = {"theta1": "θ₁", "theta2": "θ₂", "psi": "ψ", "tau1": "τ₁", "tau2": "τ₂", "c": "c"}
+STYLE = {"theta1": "-", "theta2": "--", "psi": "-.", "tau1": "-", "tau2": "--", "c": "-"}
+#: Where a legend goes: outside, right of its axes.
+OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "fontsize": 8}
 
 
 def draw_hand(ax, system: System, theta, style="-", colour="k", alpha=1.0, extension=True):
@@ -42,7 +62,7 @@ def draw_hand(ax, system: System, theta, style="-", colour="k", alpha=1.0, exten
             ax.plot([tip[0], end[0]], [tip[1], end[1]], ":", color=colour, lw=1, alpha=alpha)
 
 
-def draw_object(ax, system: System, c, psi, style="-", colour="tab:blue", alpha=1.0):
+def draw_object(ax, system: System, c, psi, style="-", colour=MODEL_COLOURS["analytic"], alpha=1.0):
     """The object's outline at pose (c, ψ)."""
     pts = system.obj.outline(256) @ rotation(psi).T + np.asarray(c)
     pts = np.vstack([pts, pts[:1]])
@@ -52,7 +72,7 @@ def draw_object(ax, system: System, c, psi, style="-", colour="tab:blue", alpha=
 def fig_paths(system: System, cols: dict, snapshot_times, title: str):
     """Fig. 2/3/5: hand and object at snapshots, the path of c, the contact points, and
     the orientation vector c → q (q on the boundary, initially at polar angle π/4)."""
-    fig, ax = plt.subplots(figsize=(6.4, 6.0))
+    fig, ax = plt.subplots(figsize=(7.2, 6.0), layout="constrained")
     t = cols["t"]
     q_body = np.array([np.cos(np.pi / 4), np.sin(np.pi / 4)]) * system.obj.size
     for k, ts in enumerate(snapshot_times):
@@ -62,71 +82,130 @@ def fig_paths(system: System, cols: dict, snapshot_times, title: str):
         c = np.array([cols["cx"][n], cols["cy"][n]])
         draw_hand(ax, system, theta, alpha=a)
         draw_object(ax, system, c, cols["psi"][n], alpha=a)
-        ax.annotate(f"{t[n]:.3g} s", c, fontsize=8, ha="center")
-    ax.plot(cols["cx"], cols["cy"], "-", color="tab:blue", lw=1, label="c")
+        ax.annotate(
+            f"{t[n]:.3g} s", c, fontsize=8, ha="center", bbox={"fc": "w", "ec": "none", "pad": 1}
+        )
+    ax.plot(cols["cx"], cols["cy"], "-", color=MODEL_COLOURS["analytic"], lw=1, label="path of c")
     step = max(1, len(t) // 60)
     ax.plot(cols["p1x"][::step], cols["p1y"][::step], ".", color="tab:red", ms=3, label="p₁")
     ax.plot(cols["p2x"][::step], cols["p2y"][::step], ".", color="tab:green", ms=3, label="p₂")
-    for n in range(0, len(t), max(1, len(t) // 12)):
+    for k, n in enumerate(range(0, len(t), max(1, len(t) // 12))):
         c = np.array([cols["cx"][n], cols["cy"][n]])
         q = c + rotation(cols["psi"][n]) @ q_body
-        ax.plot([c[0], q[0]], [c[1], q[1]], "-", color="tab:purple", lw=0.8)
+        label = "c → q (orientation)" if k == 0 else None
+        ax.plot([c[0], q[0]], [c[1], q[1]], "-", color="tab:purple", lw=0.8, label=label)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(title)
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(**OUTSIDE)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
     return fig
 
 
-def _mode_bands(ax, cols, events):
-    t = cols["t"]
-    for e in events:
-        ax.axvline(e["t"], color="0.5", lw=0.8, ls="--")
-    for i, (lo, hi) in enumerate(((0.0, 0.04), (0.04, 0.08))):
-        modes = cols[f"mode{i + 1}"]
-        start = 0
-        for n in range(1, len(t) + 1):
-            if n == len(t) or modes[n] != modes[start]:
-                ax.axvspan(
-                    t[start],
-                    t[min(n, len(t) - 1)],
-                    ymin=lo,
-                    ymax=hi,
-                    color=MODE_COLOURS.get(str(modes[start]), "0.5"),
-                    lw=0,
-                )
-                start = n
+def _mode_bands(ax, cols, label: str) -> None:
+    """Each contact's mode over time as a colour strip (contact 1 lowest) on ``ax``;
+    ``label``: whose modes they are."""
+    t = np.asarray(cols["t"])
+    for i in (0, 1):
+        modes = np.asarray(cols[f"mode{i + 1}"]).astype(str)
+        cut = np.flatnonzero(modes[1:] != modes[:-1]) + 1
+        starts, ends = np.r_[0, cut], np.r_[cut, len(t) - 1]
+        ax.broken_barh(
+            [(t[s], t[e] - t[s]) for s, e in zip(starts, ends, strict=True)],
+            (i + 0.1, 0.8),
+            facecolors=[MODE_COLOURS.get(modes[s], "w") for s in starts],
+        )
+    ax.set_ylim(0, 2)
+    ax.set_yticks([0.5, 1.5], ["contact 1", "contact 2"], fontsize=8)
+    ax.set_ylabel(f"modes:\n{label}", fontsize=8)
+    names = {"slide-": "slide−"}
+    patches = [Patch(color=MODE_COLOURS[m], label=names.get(m, m)) for m in MODE_NAMES]
+    ax.legend(handles=patches, ncol=2, **OUTSIDE | {"fontsize": 7})
 
 
-def fig_timeseries(cols: dict, events: list, title: str, overlay: dict | None = None):
-    """Fig. 4/6: (a) θ_1, θ_2, ψ and (b) τ_1, τ_2 against time, events dashed, and the
-    contact modes as two colour bands (contact 1 lowest) — orange stick, blue slide+,
-    cyan slide−.  ``overlay``: another run's columns drawn thin (e.g. a variant)."""
-    fig, (a, b) = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True)
-    t = cols["t"]
-    a.plot(t, cols["theta1"], label="θ₁")
-    a.plot(t, cols["theta2"], label="θ₂")
-    a.plot(t, cols["psi"], label="ψ")
-    b.plot(t, cols["tau1"], label="τ₁")
-    b.plot(t, cols["tau2"], label="τ₂")
+def _plot_model(a, b, cols: dict, model: str, lw: float, both: bool) -> list[str]:
+    """One model's θ, ψ (on ``a``) and τ (on ``b``); the names of its all-NaN series,
+    which are not drawn."""
+    missing = []
+    for name, ax in (("theta1", a), ("theta2", a), ("psi", a), ("tau1", b), ("tau2", b)):
+        y = np.asarray(cols[name], dtype=float)
+        if not np.isfinite(y).any():
+            missing.append(name)
+            continue
+        label = SYMBOL[name] + (f" {MODEL_LABELS[model]}" if both else "")
+        ax.plot(cols["t"], y, STYLE[name], color=MODEL_COLOURS[model], lw=lw, label=label)
+    return missing
+
+
+def fig_timeseries(
+    cols: dict, events: list, title: str, overlay: dict | None = None, model: str = "analytic"
+):
+    """Fig. 4/6: (a) θ_1, θ_2, ψ and (b) τ_1, τ_2 against time, events dotted, and
+    ``cols``' contact modes as two colour strips below.  ``model``: whose run ``cols``
+    is; ``overlay``: the other model's run, drawn thin on top.  A model's all-NaN τ (a
+    kinematic drive) is not drawn and the τ panel says so."""
+    fig, (a, b, m) = plt.subplots(
+        3,
+        1,
+        figsize=(8.4, 6.6),
+        sharex=True,
+        height_ratios=(3, 2.2, 0.55),
+        layout="constrained",
+    )
+    runs = [(cols, model, 1.8)]
     if overlay is not None:
-        ot = overlay["t"]
-        for name, ax in (("theta1", a), ("theta2", a), ("psi", a), ("tau1", b), ("tau2", b)):
-            ax.plot(ot, overlay[name], color="0.3", lw=0.7, ls=":")
-    from matplotlib.patches import Patch
-
+        runs.append((overlay, "mujoco" if model == "analytic" else "analytic", 1.0))
+    no_tau = [
+        MODEL_LABELS[name]
+        for c, name, lw in runs
+        if {"tau1", "tau2"} <= set(_plot_model(a, b, c, name, lw, overlay is not None))
+    ]
+    if len(no_tau) == len(runs):
+        b.text(0.5, 0.5, "τ: none (kinematic drive)", transform=b.transAxes, ha="center")
+    for k, e in enumerate(events):
+        for ax in (a, b, m):
+            label = "analytic event" if k == 0 and ax is a else None
+            ax.axvline(e["t"], color="0.5", lw=0.8, ls=":", label=label)
+    _mode_bands(m, cols, MODEL_LABELS[model])
+    tau_note = f"{no_tau[0]} τ: none\n(kinematic drive)" if 0 < len(no_tau) < len(runs) else None
     for ax in (a, b):
-        _mode_bands(ax, cols, events)
         ax.grid(alpha=0.3)
-        handles, _ = ax.get_legend_handles_labels()
-        bands = [Patch(color=c, label=m) for m, c in MODE_COLOURS.items() if m != "none"]
-        ax.legend(handles=handles + bands, fontsize=7, loc="best", ncol=2)
-    a.set_ylabel("rad")
-    b.set_ylabel("N m")
-    b.set_xlabel("t (s)")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(**OUTSIDE, title=tau_note if ax is b else None, title_fontsize=7)
+    a.set_ylabel("θ, ψ (rad)")
+    b.set_ylabel("τ (N m)")
+    m.set_xlabel("t (s)")
     a.set_title(title)
-    fig.tight_layout()
     return fig
+
+
+def clip_spikes(ax, t, series, unit: str, pct: float = 99.0) -> bool:
+    """Robust y-limits for ``series`` drawn on ``ax``: where a short spike would flatten
+    the rest (the full range more than 4× that of the central 2·``pct`` − 100 % of the
+    samples), limit the axis to that central range with a margin and say, right of the
+    panel, where the largest clipped value is.  NaN samples are ignored.  Whether it clipped."""
+    v = np.concatenate([np.asarray(y, dtype=float) for y in series])
+    tt = np.tile(np.asarray(t, dtype=float), len(series))
+    ok = np.isfinite(v)
+    if not ok.any():
+        return False
+    v, tt = v[ok], tt[ok]
+    lo, hi = np.percentile(v, [100 - pct, pct])
+    span = hi - lo
+    if span <= 0 or v.max() - v.min() <= 4 * span:
+        return False
+    lo, hi = lo - 0.15 * span, hi + 0.15 * span
+    ax.set_ylim(lo, hi)
+    out = np.flatnonzero((v < lo) | (v > hi))
+    n = out[np.argmax(np.abs(v[out]))]
+    ax.text(  # in the margin below the legend: it covers no data
+        1.01,
+        0.0,
+        f"clipped to the central\n{2 * pct - 100:g} %: max {v[n]:.3g} {unit}\nat t = {tt[n]:.3f} s",
+        transform=ax.transAxes,
+        va="bottom",
+        fontsize=7,
+        bbox={"fc": "w", "ec": "0.6", "pad": 2},
+    )
+    return True

@@ -34,43 +34,58 @@ def _save(fig, path: Path) -> None:
 
 
 def _errors_figure(a: dict, b: dict, size: float, title: str):
-    """The state signals' errors as the comparison defines them (error_series)."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.2))
-    t = a["t"]
+    """The state signals' errors as the comparison defines them (error_series), a panel
+    per unit; a short spike is clipped (plots.clip_spikes) and the panel says so."""
     err = error_series(a, b, size)
+    units: dict[str, list[str]] = {}
     for sig in ERROR_SIGNALS:
-        ax.plot(t, err[sig], label=f"Δ{sig} ({schema.unit(sig)})")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("MuJoCo − analytic")
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=3)
-    fig.tight_layout()
+        units.setdefault(schema.unit(sig), []).append(sig)
+    fig, axes = plt.subplots(
+        len(units),
+        1,
+        figsize=(8.0, 1.0 + 2.0 * len(units)),
+        sharex=True,
+        squeeze=False,
+        layout="constrained",
+    )
+    for ax, (unit, sigs) in zip(axes[:, 0], units.items(), strict=True):
+        for sig in sigs:
+            label = f"Δ{plots.SYMBOL[sig]}"  # a two-column signal's error is a distance
+            label = f"|{label}|" if len(schema.SIGNAL[sig].columns) == 2 else label
+            ax.plot(a["t"], err[sig], plots.STYLE[sig], color="k", label=label)
+        plots.clip_spikes(ax, a["t"], [err[sig] for sig in sigs], unit)
+        ax.set_ylabel(f"MuJoCo − analytic\n({unit})")
+        ax.grid(alpha=0.3)
+        ax.legend(**plots.OUTSIDE)
+    axes[0, 0].set_title(title)
+    axes[-1, 0].set_xlabel("t (s)")
     return fig
 
 
 def _modes_figure(a: dict, b: dict, title: str):
-    """Mode alignment: each contact's mode over time, analytic against MuJoCo (MuJoCo's
-    as the comparison reads it, smoothed over 11 samples)."""
+    """Mode alignment: each contact's mode over time, analytic (blue, solid) against
+    MuJoCo (orange, dashed; as the comparison reads it, smoothed over 11 samples)."""
     from mujoco_model.plant import smooth_modes
 
-    fig, axes = plt.subplots(2, 1, figsize=(6.4, 3.6), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(8.0, 3.8), sharex=True, layout="constrained")
     for i, ax in enumerate(axes):
         n = i + 1
-        for cols, label, style, smooth in (
+        for cols, model, style, smooth in (
             (a, "analytic", "-", False),
-            (b, "MuJoCo", "--", True),
+            (b, "mujoco", "--", True),
         ):
             modes = smooth_modes(cols[f"mode{n}"]) if smooth else cols[f"mode{n}"]
             y = [MODE_CODE[str(m)] for m in modes]
-            ax.step(cols["t"], y, style, where="post", label=label, lw=1.2)
+            label = plots.MODEL_LABELS[model] + (" (smoothed)" if smooth else "")
+            colour = plots.MODEL_COLOURS[model]
+            ax.step(cols["t"], y, style, where="post", label=label, lw=1.4, color=colour)
         ax.set_yticks(range(len(MODE_NAMES)), MODE_NAMES)
-        ax.set_ylabel(f"contact {n}")
+        ax.set_ylim(-0.4, len(MODE_NAMES) - 0.6)
+        ax.set_ylabel(f"contact {n} mode")
         ax.grid(alpha=0.3)
     axes[0].set_title(title)
-    axes[0].legend(fontsize=7, loc="upper right")
+    axes[0].legend(**plots.OUTSIDE)
     axes[-1].set_xlabel("t (s)")
-    fig.tight_layout()
     return fig
 
 
@@ -167,7 +182,9 @@ def _figures(name: str, mode: str, out: dict, outdir: Path, size: float) -> list
     tag = f"{name}-{mode}"
     a, b = out["analytic"], out["mujoco"]
     # (kinematic runs have no motor torque: their τ is NaN and not drawn)
-    fig = plots.fig_timeseries(b, [], f"{name} {mode}: MuJoCo (dotted: analytic)", overlay=a)
+    events = out["summary"]["analytic"]["events"]
+    title = f"{name} {mode}: MuJoCo (thick) and analytic (thin)"
+    fig = plots.fig_timeseries(b, events, title, overlay=a, model="mujoco")
     _save(fig, outdir / f"{tag}_series.png")
     _save(_errors_figure(a, b, size, f"{name} {mode}: errors"), outdir / f"{tag}_errors.png")
     _save(_modes_figure(a, b, f"{name} {mode}: contact modes"), outdir / f"{tag}_modes.png")
@@ -325,18 +342,22 @@ def _converge_figure(result: dict):
     """Speed–accuracy (error against MuJoCo's wall time, as in Erez, Tassa and
     Todorov's 2015 simulator comparison) for |Δc| and |Δψ|, and the errors of the
     timestep family against the contact time constant (the convergence rate)."""
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), layout="constrained")
     for key, ax, unit, scale in (
         ("c_m_max", axes[0], "µm", 1e6),
         ("psi_rad_max", axes[1], "mrad", 1e3),
     ):
         _speed_accuracy(ax, result, key, unit, scale)
     _rate_axes(axes[2], result["rates"])
-    axes[0].legend(
-        handles=_marker_handles(), fontsize=6, title="filled: contact held", title_fontsize=6
+    fig.legend(
+        handles=_marker_handles(),
+        loc="outside lower center",
+        ncol=11,
+        fontsize=7,
+        title="marker: family of settings, colour: mode; filled: contact held; dashed: target",
+        title_fontsize=7,
     )
     fig.suptitle(f"{result['scenario']}: MuJoCo against the analytic run, by setting")
-    fig.tight_layout()
     return fig
 
 
@@ -374,8 +395,8 @@ def _rate_axes(ax, rates: dict) -> None:
         )
     ax.set_xlabel("contact time constant t_c = 2·dt (s)")
     ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-    ax.set_ylabel("max error before the first event")
-    ax.legend(fontsize=6)
+    ax.set_ylabel("max error before the first event (|Δc| µm, |Δψ| mrad)")
+    ax.legend(**plots.OUTSIDE | {"fontsize": 7})
     ax.grid(alpha=0.3, which="both")
 
 
