@@ -160,3 +160,19 @@ def frames(hand: Hand, theta, lower, rows=None) -> Frames:
         a[:, 22:24],
         a[:, 24:26],
     )
+
+
+def view_box(hand: Hand) -> tuple[np.ndarray, float]:
+    """Centre (m) and half extent (m) of a square view holding the palm, the fingers
+    opened (θ = 0) and reaching straight from the palm's centre (where a held object
+    is), with a 15 % margin: the frame of the exported MJCF's camera and of the
+    recording's scene views."""
+    reach = hand.l_u + hand.contact_lengths[1]
+    o = palm_joints(hand)
+    l_all, _ = link_frames(hand, [0.0, 0.0])
+    j = o + SIDE[:, None] * hand.l_u * l_all[:, 0]
+    tips = j + SIDE[:, None] * hand.contact_lengths[1] * l_all[:, 1]
+    down = np.mean(tips - o, axis=0)
+    pts = np.vstack([o, j, tips, np.mean(o, axis=0) + reach * down / np.linalg.norm(down)])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    return 0.5 * (lo + hi), 0.5 * 1.15 * float(np.max(hi - lo))

@@ -174,6 +174,14 @@ class Shape:
         """Radius of the smallest circle about c that holds the object, m."""
         return float(np.max(np.linalg.norm(self.outline(512), axis=1)))
 
+    def mark(self) -> np.ndarray:
+        """Body-frame point q of the orientation vector c → q that the figures, the
+        recording and the exported MJCF draw: the boundary point at polar angle π/4
+        (the paper's Figs. 2–5), to 0.5° (720 outline samples), m."""
+        pts = self.outline(720)
+        off = np.angle(np.exp(1j * (np.arctan2(pts[:, 1], pts[:, 0]) - 0.25 * math.pi)))
+        return pts[int(np.argmin(np.abs(off)))]
+
 
 def _unit(vartheta: np.ndarray) -> np.ndarray:
     """(…, 2) unit vectors e(ϑ) = (cos ϑ, sin ϑ)."""

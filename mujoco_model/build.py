@@ -22,7 +22,7 @@ import math
 import mujoco
 import numpy as np
 
-from analytic.kinematics import SIDE, link_frames, palm_joints
+from analytic.kinematics import SIDE, link_frames, palm_joints, view_box
 from analytic.shapes import Disk, Polygon, SmoothCurve
 from analytic.system import System
 from mujoco_model.polygon import convex_pieces
@@ -223,10 +223,18 @@ def _add_object(spec, system: System, settings: MujocoSettings) -> None:
     _inertial(body, system.obj.m, (0.0, 0.0), system.obj.rho)
     hz = settings.half_height
     rgba = [0.2, 0.45, 0.8, 0.8]
-    # Orientation mark (visual only): a bar from c along the body's x axis, so that ψ
-    # shows in a render; the recording draws the same mark.
-    r = 0.8 * system.obj.size
-    _visual(body, mujoco.mjtGeom.mjGEOM_BOX, (0.5 * r, 0.05 * r, 1.05 * hz), pos=(0.5 * r, 0, 0))
+    # Orientation mark (visual only): a bar from c to the shape's mark q, so that ψ
+    # shows in a render, as in the figures and the recording.
+    q = system.obj.mark()
+    r = float(np.hypot(*q))
+    _visual(
+        body,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        (0.5 * r, 0.05 * system.obj.size, 1.05 * hz),
+        pos=(0.5 * q[0], 0.5 * q[1], 0.0),
+        quat=_zquat(q),
+        rgba=(0.1, 0.15, 0.3, 1),
+    )
     if isinstance(system.obj, Disk):
         g = body.add_geom(
             name="object", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[system.obj.radius, hz, 0]
@@ -384,22 +392,6 @@ def _add_backdrop(spec, centre, half: float, z: float) -> None:
     g.name, g.pos, g.material, g.group = "backdrop", [centre[0], centre[1], z], "grid", 0
 
 
-def _view_box(system: System) -> tuple[np.ndarray, float]:
-    """Centre and half extent (m) of a square holding the palm, the fingers opened
-    (θ = 0) and reaching straight from the palm's centre (where a held object is), with
-    a 15 % margin."""
-    hand = system.hand
-    reach = hand.l_u + hand.contact_lengths[1]
-    o = palm_joints(hand)
-    l_all, _ = link_frames(hand, [0.0, 0.0])
-    j = o + SIDE[:, None] * hand.l_u * l_all[:, 0]
-    tips = j + SIDE[:, None] * hand.contact_lengths[1] * l_all[:, 1]
-    down = np.mean(tips - o, axis=0)
-    pts = np.vstack([o, j, tips, np.mean(o, axis=0) + reach * down / np.linalg.norm(down)])
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    return 0.5 * (lo + hi), 0.5 * 1.15 * float(np.max(hi - lo))
-
-
 def build_spec(
     system: System, settings: MujocoSettings | None = None, pads: bool = False
 ) -> mujoco.MjSpec:
@@ -411,7 +403,7 @@ def build_spec(
     settings = settings or MujocoSettings()
     spec = mujoco.MjSpec()
     _set_options(spec, system, settings)
-    _add_view(spec, *_view_box(system), settings.half_height)
+    _add_view(spec, *view_box(system.hand), settings.half_height)
     _visual(
         spec.worldbody,
         mujoco.mjtGeom.mjGEOM_BOX,

@@ -21,15 +21,12 @@ from analytic.contact import MODE_NAMES
 from analytic.geometry import rotation
 from analytic.kinematics import SIDE, finger_joint, link_frames, palm_joints
 from analytic.system import System
+from compare.output import style
 
-#: The models' colours (compare/output/recording.py COLOURS, as matplotlib floats).
-MODEL_COLOURS = {
-    "analytic": (40 / 255, 110 / 255, 220 / 255),
-    "mujoco": (230 / 255, 110 / 255, 30 / 255),
-}
-MODEL_LABELS = {"analytic": "analytic", "mujoco": "MuJoCo"}
-#: Contact modes: greys, a purple and a green — no model's or signal's colour.
-MODE_COLOURS = {"stick": "0.3", "slide-": "#8c6bb1", "slide+": "#41ab5d", "none": "0.88"}
+#: The models' colours and the modes' palette (compare/output/style.py), as floats.
+MODEL_COLOURS = {k: style.unit_float(v) for k, v in style.MODEL_COLOURS.items()}
+MODEL_LABELS = style.MODEL_LABELS
+MODE_COLOURS = {k: style.unit_float(v) for k, v in style.MODE_COLOURS.items()}
 #: A signal's symbol and line style (a model's signals share its colour).
 SYMBOL = {"theta1": "θ₁", "theta2": "θ₂", "psi": "ψ", "tau1": "τ₁", "tau2": "τ₂", "c": "c"}
 STYLE = {"theta1": "-", "theta2": "--", "psi": "-.", "tau1": "-", "tau2": "--", "c": "-"}
@@ -74,7 +71,7 @@ def fig_paths(system: System, cols: dict, snapshot_times, title: str):
     the orientation vector c → q (q on the boundary, initially at polar angle π/4)."""
     fig, ax = plt.subplots(figsize=(7.2, 6.0), layout="constrained")
     t = cols["t"]
-    q_body = np.array([np.cos(np.pi / 4), np.sin(np.pi / 4)]) * system.obj.size
+    q_body = system.obj.mark()
     for k, ts in enumerate(snapshot_times):
         n = int(np.argmin(np.abs(t - ts)))
         a = 0.35 + 0.65 * k / max(1, len(snapshot_times) - 1)

@@ -2,21 +2,34 @@
 
 Entity layout (the y axis is flipped for Rerun's y-down 2D views):
 
-- ``/scene/analytic/**``, ``/scene/mujoco/**``: each model's hand, object outline,
-  contact points, contact-force arrows (force on the object, 20 mm per N) and the path
-  of c, at 50 frames/s; ``/scene`` overlays both.
+- ``/scene/analytic/**``, ``/scene/mujoco/**``: each model's hand, object outline with
+  its orientation mark c → q (:meth:`analytic.shapes.Shape.mark`), contact points,
+  contact-force arrows (force on the object, 20 mm per N) and the path of c, at
+  50 frames/s; ``/scene`` overlays both, the analytic model as a wide translucent blue
+  band under MuJoCo's thin orange line, so that both show where they coincide;
+  ``/scene/scale``: a 10 mm bar.  The three scene views share one frame
+  (:func:`analytic.kinematics.view_box`): a long force arrow leaves it instead of
+  zooming one view out.
 - ``/analytic/series/*``, ``/mujoco/series/*``: the compared signals (θ, ψ, c,
-  contact forces, slips, τ); ``/diff/*``: their errors as the summary computes them
-  (:func:`compare.analyse.comparison.error_series`: MuJoCo − analytic; c and the contact
-  points as distances in object sizes, NaN where MuJoCo's contact has no point).
+  contact forces, slips, τ), each named with its unit, in its model's colour
+  (compare/output/style.py; contact 2 lighter); ``/diff/*``: their errors as the
+  summary computes them (:func:`compare.analyse.comparison.error_series`: MuJoCo −
+  analytic; c and the contact points as distances in object sizes, NaN where MuJoCo's
+  contact has no point), one view per unit.
 - ``/analytic/modes/contact{1,2}``, ``/mujoco/modes/contact{1,2}``: mode codes
-  (0 none, 1 stick, 2 slide−, 3 slide+) as a timeline.
+  (0 none, 1 stick, 2 slide−, 3 slide+) as scalars; ``/modes/contact{n}/{model}``: the
+  same as named states, the lanes of the modes view.
 - ``/analytic/residuals/energy_residual`` (J); ``/mujoco/residuals/*``: penetration
   (m), cone violation (N), force at a distance (N) and coupling residual (rad) per
-  contact / finger — the physics laws each side should keep.
+  contact / finger — the physics laws each side should keep; one view each.
 - ``/events``: every event of either model (and a MuJoCo failure) as a text log.
 - ``/info/*``: scenario, resolved parameters, MuJoCo manifest, status (with a failure
-  and its time), the divergence summary (static).
+  and its time), the divergence summary, the run id and a key to the colours (static).
+
+Every time-series view names its unit and its colours in its title; legends are off,
+so none covers data.  The recording id is ``{scenario}-{mode}-{run_id}``: the run's
+content id (:func:`compare.io.content_id`) — two variants of a scenario, or two
+modes, never share it; the same inputs give the same id, as they give the same data.
 
 A MuJoCo run that diverged mid-way is recorded up to its failure; its errors cover
 that span.
@@ -28,35 +41,67 @@ blueprint is saved in the file, so opening it shows the divergence layout.
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.blueprint.encodings import TextLogColumn, TextLogColumnKind
 
 from analytic.geometry import rotation
-from analytic.kinematics import SIDE, finger_joint, link_frames, palm_joints
-from compare import io
+from analytic.kinematics import SIDE, finger_joint, link_frames, palm_joints, view_box
+from compare import io, schema
 from compare.analyse.comparison import error_series
-from compare.schema import MODE_CODE
+from compare.output import style
+from compare.schema import MODE_CODE, MODE_NAMES
 
-SERIES = ("theta1", "theta2", "psi", "cx", "cy", "f1m", "f2m", "f1l", "f2l", "slip1", "slip2")
 FRAME_RATE = 50.0  # Hz, 2D scene
 FORCE_SCALE = 0.02  # m of arrow per N of contact force, 2D scene
-RESIDUALS = {
-    "analytic": ("energy_residual",),
+MODELS = ("analytic", "mujoco")
+#: The views of both models' signals, in their tab order: (title, columns).
+SERIES_VIEWS = (
+    ("ψ", ("psi",)),
+    ("θ", ("theta1", "theta2")),
+    ("c", ("cx", "cy")),
+    ("normal force f_m", ("f1m", "f2m")),
+    ("tangential force f_l", ("f1l", "f2l")),
+    ("slip", ("slip1", "slip2")),
+    ("τ", ("tau1", "tau2")),
+)
+SERIES = tuple(col for _, cols in SERIES_VIEWS for col in cols if not col.startswith("tau"))
+#: Each model's physics residuals, a view each: (title, columns).
+RESIDUAL_VIEWS = {
+    "analytic": (("energy residual", ("energy_residual",)),),
     "mujoco": tuple(
-        f"{name}{n}"
+        (name.replace("_", " "), (f"{name}1", f"{name}2"))
         for name in ("penetration", "cone_violation", "force_at_distance", "coupling")
-        for n in (1, 2)
     ),
 }
-COLOURS = {"analytic": (40, 110, 220), "mujoco": (230, 110, 30)}
+RESIDUALS = {m: tuple(c for _, cols in v for c in cols) for m, v in RESIDUAL_VIEWS.items()}
+#: Scene line radii (m): the analytic band under MuJoCo's line, and the object's.
+_BAND, _LINE = 0.0024, 0.0007
+_SYMBOLS = {"theta": "θ", "psi": "ψ", "tau": "τ"}
+#: For the tests and users who colour their own views (compare/output/style.py).
+COLOURS = style.MODEL_COLOURS
 
 
 def _flip(xy) -> np.ndarray:
     xy = np.asarray(xy, dtype=float)
     return np.stack([xy[..., 0], -xy[..., 1]], axis=-1)
+
+
+def _contact_of(name: str) -> int | None:
+    """The contact (or finger) number in a column or signal name, None for ψ, c."""
+    digits = re.findall(r"\d", name)
+    return int(digits[0]) if digits else None
+
+
+def _symbol(name: str) -> str:
+    """A column's display name: theta1 → θ1, psi → ψ, f1m stays."""
+    for word, sym in _SYMBOLS.items():
+        name = name.replace(word, sym)
+    return name
 
 
 def _hand_strips(system, theta) -> list[np.ndarray]:
@@ -86,56 +131,135 @@ def _contact_forces(system, cols, k: int) -> np.ndarray:
     return f
 
 
-def blueprint() -> rrb.Blueprint:
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Spatial2DView(
-                    origin="/scene", name="overlay: analytic (blue), MuJoCo (orange)"
-                ),
-                rrb.Horizontal(
-                    rrb.Spatial2DView(origin="/scene/analytic", name="analytic"),
-                    rrb.Spatial2DView(origin="/scene/mujoco", name="MuJoCo"),
-                ),
-            ),
-            rrb.Vertical(
-                rrb.Tabs(
-                    rrb.TimeSeriesView(origin="/diff", name="errors (MuJoCo − analytic)"),
-                    rrb.TimeSeriesView(
-                        name="physics residuals",
-                        contents=["/analytic/residuals/**", "/mujoco/residuals/**"],
-                    ),
-                ),
-                rrb.TimeSeriesView(
-                    name="ψ", contents=["/analytic/series/psi", "/mujoco/series/psi"]
-                ),
-                rrb.TimeSeriesView(
-                    name="normal forces",
-                    contents=[
-                        "/analytic/series/f1m",
-                        "/analytic/series/f2m",
-                        "/mujoco/series/f1m",
-                        "/mujoco/series/f2m",
-                    ],
-                ),
-                rrb.TimeSeriesView(
-                    name="contact modes (0 none 1 stick 2 slide− 3 slide+)",
-                    contents=["/analytic/modes/**", "/mujoco/modes/**"],
-                ),
-                rrb.TextLogView(origin="/events", name="events"),
-            ),
-        ),
-        collapse_panels=True,
+# ----------------------------------------------------------------------------- layout
+def _no_legend() -> rrb.PlotLegend:
+    return rrb.PlotLegend(visible=False)
+
+
+def _model_view(title: str, cols: tuple[str, ...]) -> rrb.TimeSeriesView:
+    """Both models' ``cols`` in one view, titled with the unit and the colours."""
+    two = " (finger/contact 2 lighter)" if len(cols) > 1 else ""
+    return rrb.TimeSeriesView(
+        name=f"{title} ({schema.unit(cols[0])}): analytic blue, MuJoCo orange{two}",
+        contents=[f"/{m}/series/{c}" for m in MODELS for c in cols],
+        plot_legend=_no_legend(),
     )
 
 
+def _error_groups(signals) -> dict[str, list[str]]:
+    """The error signals grouped by unit, in SIGNALS order."""
+    groups: dict[str, list[str]] = {}
+    for sig in schema.SIGNALS:
+        if sig.name in signals:
+            groups.setdefault(sig.unit, []).append(sig.name)
+    return groups
+
+
+def _error_colours(names: list[str]) -> dict[str, tuple[tuple[int, int, int], str]]:
+    """Per error signal of one view: its colour and that colour's name (contact 1
+    purple, 2 green, the object grey; a second signal of a contact lighter)."""
+    seen: dict[int | None, int] = {}
+    out = {}
+    for name in names:
+        n = _contact_of(name)
+        k = seen[n] = seen.get(n, 0) + 1
+        rgb = style.ERROR_COLOURS[n]
+        colour_name = style.ERROR_COLOUR_NAMES[n]
+        out[name] = (style.shade(rgb, 2), f"light {colour_name}") if k > 1 else (rgb, colour_name)
+    return out
+
+
+def _error_view(unit: str, names: list[str]) -> rrb.TimeSeriesView:
+    colours = _error_colours(names)
+    key = ", ".join(f"Δ{_symbol(n)} {colours[n][1]}" for n in names)
+    return rrb.TimeSeriesView(
+        name=f"error MuJoCo − analytic ({unit}): {key}",
+        contents=[f"/diff/{n}" for n in names],
+        plot_legend=_no_legend(),
+    )
+
+
+def _residual_views() -> list[rrb.TimeSeriesView]:
+    return [
+        rrb.TimeSeriesView(
+            name=f"{style.MODEL_LABELS[model]} {title} ({schema.unit(cols[0])}): "
+            + ("blue" if model == "analytic" else "orange")
+            + (", contact 2 lighter" if len(cols) > 1 else ""),
+            contents=[f"/{model}/residuals/{c}" for c in cols],
+            plot_legend=_no_legend(),
+        )
+        for model in MODELS
+        for title, cols in RESIDUAL_VIEWS[model]
+    ]
+
+
+def _scene_bounds(system) -> rrb.VisualBounds2D:
+    """The one frame of every scene view (flipped y): the hand's view box."""
+    centre, half = view_box(system.hand)
+    x, y = centre[0], -centre[1]
+    return rrb.VisualBounds2D(x_range=[x - half, x + half], y_range=[y - half, y + half])
+
+
+def blueprint(system, error_signals=()) -> rrb.Blueprint:
+    """The layout saved in the file: the scenes on the left (the overlay above, each
+    model below, one shared frame), on the right the errors (a tab per unit), both
+    models' signals (a tab per signal), the contact-mode lanes and the events."""
+    bounds = _scene_bounds(system)
+    arrows = f"arrows: force on the object, {1e3 * FORCE_SCALE:g} mm per N"
+    scenes = rrb.Vertical(
+        rrb.Spatial2DView(
+            origin="/scene",
+            name=f"overlay: analytic blue band, MuJoCo orange line; {arrows}",
+            visual_bounds=bounds,
+        ),
+        rrb.Horizontal(
+            rrb.Spatial2DView(origin="/scene/analytic", name="analytic", visual_bounds=bounds),
+            rrb.Spatial2DView(origin="/scene/mujoco", name="MuJoCo", visual_bounds=bounds),
+        ),
+        row_shares=[3, 2],
+    )
+    errors = [_error_view(u, names) for u, names in _error_groups(error_signals).items()]
+    lanes = [f"/modes/contact{n}/{m}" for n in schema.CONTACTS for m in MODELS]
+    text = rrb.TextLogView(
+        origin="/events",
+        name="events (model · contact · transition)",
+        columns=rrb.TextLogColumns(
+            text_log_columns=[
+                TextLogColumn(TextLogColumnKind.Body, visible=True),
+                TextLogColumn(TextLogColumnKind.EntityPath, visible=False),
+                TextLogColumn(TextLogColumnKind.LogLevel, visible=False),
+            ]
+        ),
+    )
+    right = rrb.Vertical(
+        *([rrb.Tabs(*errors)] if errors else []),
+        rrb.Tabs(*(_model_view(title, cols) for title, cols in SERIES_VIEWS)),
+        rrb.StateTimelineView(
+            name="contact modes: per contact, analytic above MuJoCo (smoothed over 11 samples)",
+            contents=lanes,
+        ),
+        rrb.Tabs(
+            text,
+            rrb.TextDocumentView(origin="/info/key", name="key"),
+            *_residual_views(),
+        ),
+        row_shares=([3] if errors else []) + [3, 2.4, 1.6],
+    )
+    return rrb.Blueprint(rrb.Horizontal(scenes, right, column_shares=[1, 1]), collapse_panels=True)
+
+
+# ------------------------------------------------------------------------------ data
 def write_recording(
     path, scn, mode: str, analytic: dict, mujoco: dict | None, summary: dict
 ) -> Path:
     """Write the comparison's ``.rrd`` atomically (a temporary file, then a rename)."""
+    signals = () if mujoco is None else tuple(_errors_of(scn, analytic, mujoco))
+    run_id = summary.get("run_id")
+    rid = f"{scn.name}-{mode}" + (f"-{run_id}" if run_id else "")
     with io.atomic_path(path) as tmp:
-        rec = rr.RecordingStream("twofinger", recording_id=f"{scn.name}-{mode}")
-        rec.save(tmp, default_blueprint=blueprint())
+        rec = rr.RecordingStream("twofinger", recording_id=rid)
+        rec.save(tmp, default_blueprint=blueprint(scn.system, signals))
+        rec.send_recording_name(f"{scn.name} · {mode}")
         _write(rec, scn, mode, analytic, mujoco, summary)
         rec.flush()
         rec.disconnect()
@@ -149,6 +273,7 @@ def _write(rec, scn, mode, analytic, mujoco, summary) -> None:
     for name, cols in runs.items():
         if cols is not None:
             _series(rec, name, cols)
+            _modes(rec, name, cols)
     if mujoco is not None:
         _errors(rec, scn, analytic, mujoco)
     _events(rec, summary)
@@ -160,12 +285,37 @@ def _json(obj) -> str:
     return json.dumps(io.to_jsonable(obj), indent=2)
 
 
+_KEY = """\
+**Colours.** Analytic model blue, MuJoCo orange (in the overlay: a wide translucent
+blue band under a thin orange line). Contact / finger 2 is the lighter shade of its
+model's colour. Errors (MuJoCo − analytic): contact 1 purple, contact 2 green, the
+object (ψ, c) grey. Contact modes: stick dark grey, slide− purple, slide+ green,
+none light grey.
+
+**Units.** Every view's title names its unit: angles rad, positions m, the c and
+contact-point errors in object sizes (the object's size is {size:.4g} m), forces N,
+slips m/s, torques N m; time is the simulated time in s. Scene: force arrows
+{scale:g} mm per N; the bar at the lower left is 10 mm; the dark line from the
+object's centre is its orientation mark.
+
+**Run.** {name} in mode {mode}; run id `{run_id}`.
+"""
+
+
 def _info(rec, scn, mode, mujoco, summary) -> None:
     """The static ``/info/*`` documents."""
     text = _json(summary.get("parameters", {}))
     rec.log(
         "/info/scenario", rr.TextDocument(f"{scn.name} ({mode}): {scn.description}"), static=True
     )
+    key = _KEY.format(
+        size=scn.system.obj.size,
+        scale=1e3 * FORCE_SCALE,
+        name=scn.name,
+        mode=mode,
+        run_id=summary.get("run_id", "—"),
+    )
+    rec.log("/info/key", rr.TextDocument(key, media_type="text/markdown"), static=True)
     rec.log("/info/parameters", rr.TextDocument(text, media_type="text/markdown"), static=True)
     if mujoco is not None:
         man = _json(summary["mujoco"]["manifest"])
@@ -183,33 +333,71 @@ def _times(t) -> list:
     return [rr.TimeColumn("sim_time", duration=np.asarray(t, dtype=float))]
 
 
-def _scalars(rec, entity: str, times: list, values) -> None:
-    """A whole series of scalars at ``entity``."""
+def _scalars(rec, entity: str, times: list, values, colour, label: str, width=1.5) -> None:
+    """A whole series of scalars at ``entity``, with its colour and display name."""
     rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=values))
+    rec.log(entity, rr.SeriesLines(colors=[colour], names=[label], widths=[width]), static=True)
 
 
 def _series(rec, name: str, cols: dict) -> None:
     """One run's signals, τ, physics residuals and contact-mode codes."""
     times = _times(cols["t"])
-    for sig in SERIES:
-        _scalars(rec, f"/{name}/series/{sig}", times, np.asarray(cols[sig], float))
-    for sig in ("tau1", "tau2", *RESIDUALS[name]):
-        if sig in cols:
-            kind = "residuals" if sig in RESIDUALS[name] else "series"
-            _scalars(rec, f"/{name}/{kind}/{sig}", times, np.asarray(cols[sig], float))
-    for n in (1, 2):
+    width = 3.0 if name == "analytic" else 1.5  # the analytic line shows under MuJoCo's
+    model = style.MODEL_COLOURS[name]
+    label = style.MODEL_LABELS[name]
+    for sig in (*SERIES, "tau1", "tau2", *RESIDUALS[name]):
+        if sig not in cols:
+            continue
+        kind = "residuals" if sig in RESIDUALS[name] else "series"
+        colour = style.shade(model, _contact_of(sig))
+        text = f"{_symbol(sig)} {label} ({schema.unit(sig)})"
+        values = np.asarray(cols[sig], float)
+        _scalars(rec, f"/{name}/{kind}/{sig}", times, values, colour, text, width)
+    for n in schema.CONTACTS:
         codes = np.array([MODE_CODE[str(m)] for m in cols[f"mode{n}"]], dtype=float)
-        _scalars(rec, f"/{name}/modes/contact{n}", times, codes)
-    rec.log(f"/{name}/series", rr.SeriesLines(colors=[COLOURS[name]]), static=True)
+        text = f"contact {n} mode code {label}"
+        _scalars(rec, f"/{name}/modes/contact{n}", times, codes, style.shade(model, n), text)
+
+
+def _modes(rec, name: str, cols: dict) -> None:
+    """``/modes/contact{n}/{model}``: the contact modes as states, logged where they
+    change (the lanes of the modes view); MuJoCo's as the comparison reads them,
+    smoothed over 11 samples (:func:`mujoco_model.plant.smooth_modes`; the raw codes
+    are the scalars at ``/mujoco/modes``)."""
+    from mujoco_model.plant import smooth_modes
+
+    t = np.asarray(cols["t"], dtype=float)
+    config = rr.StateConfiguration(
+        values=list(MODE_NAMES),
+        labels=list(MODE_NAMES),
+        colors=[style.MODE_COLOURS[m] for m in MODE_NAMES],
+    )
+    for n in schema.CONTACTS:
+        raw = cols[f"mode{n}"]
+        modes = np.array([str(m) for m in (smooth_modes(raw) if name == "mujoco" else raw)])
+        change = np.flatnonzero(np.r_[True, modes[1:] != modes[:-1]])
+        entity = f"/modes/contact{n}/{name}"
+        rec.log(entity, config, static=True)
+        rec.send_columns(
+            entity, indexes=_times(t[change]), columns=rr.StateChange.columns(state=modes[change])
+        )
+
+
+def _errors_of(scn, analytic: dict, mujoco: dict) -> dict:
+    """The error series over MuJoCo's span (a failed MuJoCo run is shorter)."""
+    n = len(mujoco["t"])
+    a = {k: np.asarray(v)[:n] for k, v in analytic.items()}
+    return error_series(a, mujoco, scn.system.obj.size)
 
 
 def _errors(rec, scn, analytic: dict, mujoco: dict) -> None:
-    """``/diff/*``: MuJoCo − analytic over MuJoCo's span (a failed MuJoCo run is shorter)."""
-    n = len(mujoco["t"])
-    a = {k: np.asarray(v)[:n] for k, v in analytic.items()}
+    """``/diff/*``: MuJoCo − analytic, coloured as their views' titles say."""
     times = _times(mujoco["t"])
-    for sig, err in error_series(a, mujoco, scn.system.obj.size).items():
-        _scalars(rec, f"/diff/{sig}", times, err)
+    errors = _errors_of(scn, analytic, mujoco)
+    for names in _error_groups(errors).values():
+        for sig, (colour, _) in _error_colours(names).items():
+            text = f"Δ{_symbol(sig)} ({schema.SIGNAL[sig].unit})"
+            _scalars(rec, f"/diff/{sig}", times, errors[sig], colour, text)
 
 
 def _events(rec, summary: dict) -> None:
@@ -220,48 +408,80 @@ def _events(rec, summary: dict) -> None:
         events = [*events, {"t": failed_at, "kind": "mujoco-failure", "source": "mujoco"}]
     for e in events:
         rec.set_time("sim_time", duration=float(e["t"]))
-        who = e.get("source", "analytic")
+        who = style.MODEL_LABELS.get(e.get("source", "analytic"), e.get("source"))
         c = e.get("contact")
-        rec.log("/events", rr.TextLog(f"[{who}] {e['kind']}" + (f" contact {c}" if c else "")))
+        where = f" · contact {c}" if c else ""
+        rec.log("/events", rr.TextLog(f"{who}{where} · {e['kind']}"))
+
+
+def _scale_bar(rec, system) -> None:
+    """``/scene/scale``: a 10 mm bar at the lower left of the scene's frame."""
+    centre, half = view_box(system.hand)
+    start = centre + np.array([-0.9 * half, -0.9 * half])
+    bar = np.array([start, start + np.array([0.01, 0.0])])
+    rec.log(
+        "/scene/scale",
+        rr.LineStrips2D([_flip(bar)], colors=[(60, 60, 60)], radii=0.0006, labels=["10 mm"]),
+        static=True,
+    )
 
 
 def _scene(rec, scn, runs) -> None:
     system = scn.system
+    _scale_bar(rec, system)
     outline = system.obj.outline(128)
+    mark = system.obj.mark()
     for name, cols in runs.items():
         if cols is None:
             continue
-        colour = COLOURS[name]
-        t = np.asarray(cols["t"], dtype=float)
-        path = _flip(np.stack([cols["cx"], cols["cy"]], axis=1))
-        step = max(1, round(1.0 / (FRAME_RATE * (t[1] - t[0])))) if len(t) > 1 else 1
-        for k in range(0, len(t), step):
-            rec.set_time("sim_time", duration=float(t[k]))
-            theta = np.array([cols["theta1"][k], cols["theta2"][k]])
-            rec.log(
-                f"/scene/{name}/hand",
-                rr.LineStrips2D(_hand_strips(system, theta), colors=[colour], radii=0.0008),
-            )
-            c = np.array([cols["cx"][k], cols["cy"][k]])
-            pts = outline @ rotation(cols["psi"][k]).T + c
-            rec.log(
-                f"/scene/{name}/object",
-                rr.LineStrips2D([_flip(np.vstack([pts, pts[:1]]))], colors=[colour], radii=0.0004),
-            )
-            p = np.array([[cols["p1x"][k], cols["p1y"][k]], [cols["p2x"][k], cols["p2y"][k]]])
-            ok = np.all(np.isfinite(p), axis=1)
-            rec.log(
-                f"/scene/{name}/contacts", rr.Points2D(_flip(p[ok]), colors=[colour], radii=0.0012)
-            )
-            f = _contact_forces(system, cols, k)
-            ok &= np.all(np.isfinite(f), axis=1)
-            rec.log(
-                f"/scene/{name}/forces",
-                rr.Arrows2D(
-                    origins=_flip(p[ok]), vectors=_flip(FORCE_SCALE * f[ok]), colors=[colour]
-                ),
-            )
-            rec.log(
-                f"/scene/{name}/path",
-                rr.LineStrips2D([path[: k + 1]], colors=[colour], radii=0.0002),
-            )
+        _scene_of(rec, system, name, cols, outline, mark)
+
+
+def _scene_of(rec, system, name: str, cols: dict, outline, mark) -> None:
+    """One model's scene frames at :data:`FRAME_RATE`."""
+    band = name == "analytic"
+    rgb = style.MODEL_COLOURS[name]
+    colour = (*rgb, 110) if band else rgb  # the band translucent, the line opaque
+    radius, order = (_BAND, 10.0) if band else (_LINE, 20.0)
+    t = np.asarray(cols["t"], dtype=float)
+    path = _flip(np.stack([cols["cx"], cols["cy"]], axis=1))
+    step = max(1, round(1.0 / (FRAME_RATE * (t[1] - t[0])))) if len(t) > 1 else 1
+    for k in range(0, len(t), step):
+        rec.set_time("sim_time", duration=float(t[k]))
+        theta = np.array([cols["theta1"][k], cols["theta2"][k]])
+        rec.log(
+            f"/scene/{name}/hand",
+            rr.LineStrips2D(
+                _hand_strips(system, theta), colors=[colour], radii=radius, draw_order=order
+            ),
+        )
+        c = np.array([cols["cx"][k], cols["cy"][k]])
+        R = rotation(cols["psi"][k])
+        pts = outline @ R.T + c
+        strips = [_flip(np.vstack([pts, pts[:1]])), _flip(np.array([c, c + R @ mark]))]
+        rec.log(
+            f"/scene/{name}/object",
+            rr.LineStrips2D(strips, colors=[colour], radii=0.6 * radius, draw_order=order + 1),
+        )
+        p = np.array([[cols["p1x"][k], cols["p1y"][k]], [cols["p2x"][k], cols["p2y"][k]]])
+        ok = np.all(np.isfinite(p), axis=1)
+        rec.log(
+            f"/scene/{name}/contacts",
+            rr.Points2D(_flip(p[ok]), colors=[rgb], radii=1.5 * radius, draw_order=order + 2),
+        )
+        f = _contact_forces(system, cols, k)
+        ok &= np.all(np.isfinite(f), axis=1)
+        rec.log(
+            f"/scene/{name}/forces",
+            rr.Arrows2D(
+                origins=_flip(p[ok]),
+                vectors=_flip(FORCE_SCALE * f[ok]),
+                colors=[colour],
+                radii=0.5 * radius,
+                draw_order=order + 3,
+            ),
+        )
+        rec.log(
+            f"/scene/{name}/path",
+            rr.LineStrips2D([path[: k + 1]], colors=[colour], radii=0.3 * radius),
+        )

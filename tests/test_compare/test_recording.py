@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -27,8 +29,9 @@ def _scalars(path, entity) -> np.ndarray:
     values = []
     for ch in chunks:
         rb = ch.to_record_batch()
-        col = next(n for n in rb.schema.names if n.endswith("Scalars:scalars"))
-        values.extend(v[0] for v in rb.column(col).to_pylist())
+        cols = [n for n in rb.schema.names if n.endswith("Scalars:scalars")]
+        for col in cols:  # (the static SeriesLines chunk has none)
+            values.extend(v[0] for v in rb.column(col).to_pylist())
     return np.array(values)
 
 
@@ -100,3 +103,111 @@ def test_force_arrows_obey_newton_on_the_analytic_object():
         worst = max(worst, float(np.max(np.abs(force - m * np.array(dv)))))
         scale = max(scale, float(np.max(np.abs(force))))
     assert worst < 1e-4 * scale, (worst, scale)
+
+
+def _static(path, entity: str, component: str) -> list:
+    """A static component of ``entity`` (e.g. ``SeriesLines:colors``)."""
+    from rerun.chunk import RrdReader
+
+    for ch in RrdReader(str(path)).stream().filter(content=entity):
+        rb = ch.to_record_batch()
+        if component in rb.schema.names:
+            return rb.column(component).to_pylist()[0]
+    raise AssertionError(f"no {component} at {entity}")
+
+
+def _rgba(colour) -> int:
+    r, g, b = colour
+    return (r << 24) | (g << 16) | (b << 8) | 255
+
+
+def test_every_series_has_its_models_colour_and_its_unit(recorded):
+    """Analytic blue, MuJoCo orange (contact 2 lighter) and the unit in every name."""
+    from compare import schema
+    from compare.output import recording, style
+
+    path, out = recorded
+    for model in recording.MODELS:
+        for col in (*recording.SERIES, *recording.RESIDUALS[model]):
+            kind = "residuals" if col in recording.RESIDUALS[model] else "series"
+            entity = f"/{model}/{kind}/{col}"
+            n = recording._contact_of(col)
+            want = style.shade(style.MODEL_COLOURS[model], n)
+            assert _static(path, entity, "SeriesLines:colors") == [_rgba(want)], entity
+            (name,) = _static(path, entity, "SeriesLines:names")
+            assert name.endswith(f"({schema.unit(col)})"), name
+    for sig in out["summary"]["divergence"]["signals"]:
+        (name,) = _static(path, f"/diff/{sig}", "SeriesLines:names")
+        assert name.endswith(f"({schema.SIGNAL[sig].unit})"), name
+
+
+def _views(container):
+    """Every view of a blueprint container, depth first."""
+    import rerun.blueprint as rrb
+
+    for item in container.contents:
+        if isinstance(item, rrb.View):
+            yield item
+        else:
+            yield from _views(item)
+
+
+def test_blueprint_names_units_and_colours_shares_the_scene_frame():
+    import rerun.blueprint as rrb
+
+    from compare import schema
+    from compare.output import recording
+
+    scn = scenario.load("paper-disk")
+    sigs = [s.name for s in schema.SIGNALS]
+    views = list(_views(recording.blueprint(scn.system, sigs).root_container))
+    series = [v for v in views if isinstance(v, rrb.TimeSeriesView)]
+    units = {s.unit for s in schema.SIGNALS}
+    errors = [v for v in series if str(v.name).startswith("error")]
+    assert {str(v.name).split("(")[1].split(")")[0] for v in errors} == units  # one per unit
+    for v in series:
+        name = str(v.name)
+        assert re.search(r"\((rad|m|N|N m|m/s|J|object sizes)\)", name), name
+        named = ("purple", "grey") if name.startswith("error") else ("blue", "orange")
+        assert any(c in name for c in named), name
+    scenes = [v for v in views if isinstance(v, rrb.Spatial2DView)]
+    assert len(scenes) == 3
+    bounds = {repr(v.properties["VisualBounds2D"]) for v in scenes}
+    assert len(bounds) == 1  # one frame for the overlay and both models
+
+
+def test_mode_lanes_are_the_modes_where_they_change(recorded):
+    from rerun.chunk import RrdReader
+
+    from mujoco_model.plant import smooth_modes
+
+    path, out = recorded
+    for model, smooth in (("analytic", False), ("mujoco", True)):
+        raw = out[model]["mode1"]
+        modes = [str(m) for m in (smooth_modes(raw) if smooth else raw)]
+        want = [m for k, m in enumerate(modes) if k == 0 or m != modes[k - 1]]
+        got = []
+        for ch in RrdReader(str(path)).stream().filter(content=f"/modes/contact1/{model}"):
+            rb = ch.to_record_batch()
+            if "StateChange:state" in rb.schema.names:
+                got += [v[0] for v in rb.column("StateChange:state").to_pylist()]
+        assert got == want, model
+
+
+def test_recording_ids_differ_between_variants(tmp_path):
+    """Two variants of one scenario are two recordings in the viewer."""
+    import dataclasses
+
+    from rerun.chunk import RrdReader
+
+    scn = scenario.load("paper-disk")
+    ids = set()
+    other = dataclasses.replace(scn, system=dataclasses.replace(scn.system, mu=0.3))
+    for k, variant in enumerate((scn, other)):
+        out = compare(variant, "kinematic")
+        path = tmp_path / f"{k}.rrd"
+        write_recording(path, variant, "kinematic", out["analytic"], out["mujoco"], out["summary"])
+        (entry,) = RrdReader(str(path)).recordings()
+        assert entry.recording_id.endswith(out["summary"]["run_id"])
+        ids.add(entry.recording_id)
+    assert len(ids) == 2
