@@ -299,40 +299,40 @@ def _baseline_scenarios(names: list[str]) -> list[str]:
     return names or scenario.builtin_names()
 
 
-def _print_baseline_changes(old: dict, doc: dict, out: dict, path) -> None:
+def _print_baseline_changes(old: dict, doc: dict, out: dict, path, say=print) -> None:
     """What a rebuilt baseline changes against the committed one: bands, text diff, provenance."""
     from compare.analyse import baseline
 
     devs = baseline.check(old, out)
-    print(f"  {len(devs)} quantities moved beyond the committed bands")
+    say(f"  {len(devs)} quantities moved beyond the committed bands")
     for d in devs[:20]:
-        print(f"    {d}")
+        say(f"    {d}")
     diff = baseline.quantity_diff(old, doc, str(path))
     changed = sum(1 for x in diff if x.startswith("+") and not x.startswith("+++"))
-    print(f"  text diff: {changed} lines changed")
+    say(f"  text diff: {changed} lines changed")
     for line in baseline.provenance_changes(old, doc):
-        print(f"    made with: {line}")
+        say(f"    made with: {line}")
     for line in diff[:60]:
-        print(f"    {line}")
+        say(f"    {line}")
     if len(diff) > 60:
-        print(f"    ... {len(diff) - 60} more diff lines")
+        say(f"    ... {len(diff) - 60} more diff lines")
 
 
-def _baseline_update(scn, name: str, mode: str, path, old: dict | None) -> None:
+def _baseline_update(scn, name: str, mode: str, path, old: dict | None, say=print) -> None:
     """Rebuild one baseline (with its probe ensemble), print what changed and write it."""
     from compare.analyse import baseline
 
-    print(f"{name} / {mode}: running it and its probe ensemble ...", flush=True)
+    say(f"{name} / {mode}: running it and its probe ensemble ...")
     doc, out = baseline.build(scn, mode)
     if old is None:
-        print("  new baseline")
+        say("  new baseline")
     else:
-        _print_baseline_changes(old, doc, out, path)
+        _print_baseline_changes(old, doc, out, path, say)
     baseline.write(doc, path)
-    print(f"  written to {path}")
+    say(f"  written to {path}")
 
 
-def _baseline_check(args, scn, name: str, mode: str, path, old: dict | None) -> bool:
+def _baseline_check(args, scn, name: str, mode: str, path, old: dict | None, say=print) -> bool:
     """Run one comparison against its baseline; True (and a report) if it fails."""
     from compare.analyse import baseline
     from compare.analyse.comparison import compare
@@ -343,10 +343,10 @@ def _baseline_check(args, scn, name: str, mode: str, path, old: dict | None) -> 
     out = compare(scn, mode)
     devs = baseline.check(old, out)
     if not devs:
-        print(f"{name} / {mode}: agrees with its baseline")
+        say(f"{name} / {mode}: agrees with its baseline")
         return False
     rrd = baseline.keep_recording(args.rrd_dir, scn, mode, out)
-    print(baseline.report(name, mode, devs, doc=old, out=out) + f"\n  recording: {rrd}")
+    say(baseline.report(name, mode, devs, doc=old, out=out) + f"\n  recording: {rrd}")
     return True
 
 
@@ -355,16 +355,19 @@ def _cmd_baseline(args) -> int:
 
     names = _baseline_scenarios(args.scenarios)
     directory = args.dir or baseline.default_dir()
+    modes = args.mode or list(MODES)
     failed = 0
-    for name in names:
-        scn = scenario.load(name)
-        for mode in args.mode or MODES:
-            path = baseline.path_for(directory, name, mode)
-            old = baseline.load(path) if path.exists() else None
-            if args.action == "update":
-                _baseline_update(scn, name, mode, path, old)
-            else:
-                failed += _baseline_check(args, scn, name, mode, path, old)
+    with Progress(len(names) * len(modes), f"baseline {args.action}", echo=False) as bar:
+        for name in names:
+            scn = scenario.load(name)
+            for mode in modes:
+                bar(f"{name} / {mode}")
+                path = baseline.path_for(directory, name, mode)
+                old = baseline.load(path) if path.exists() else None
+                if args.action == "update":
+                    _baseline_update(scn, name, mode, path, old, bar.write)
+                else:
+                    failed += _baseline_check(args, scn, name, mode, path, old, bar.write)
     return 1 if failed else 0
 
 
@@ -399,24 +402,71 @@ def _no_display() -> bool:
     return linux and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+class Progress:
+    """A progress bar with an ETA (tqdm, on stderr) over ``total`` steps: calling it
+    with a text starts the next step, the previous one done; as a context manager it
+    closes with the last step done.  Where stderr is not a terminal (a log, CI) the bar
+    is off and each step's text is printed as a line instead (``echo=False``: not,
+    where the steps print their own lines)."""
+
+    def __init__(self, total: int, desc: str, file=None, echo: bool = True):
+        from tqdm import tqdm
+
+        disable = None if file is None else False  # None: off unless a terminal
+        self.bar = tqdm(
+            total=total,
+            desc=desc,
+            unit="step",
+            disable=disable,
+            file=file or sys.stderr,
+            dynamic_ncols=True,
+        )
+        self.started, self.echo = False, echo
+
+    def __call__(self, text: str) -> None:
+        if self.started:
+            self.bar.update(1)
+        self.started = True
+        if not self.bar.disable:
+            self.bar.set_postfix_str(text)
+        elif self.echo:
+            print(f"  {text}", flush=True)
+
+    def write(self, text: str) -> None:
+        """A line of output that does not break the bar."""
+        if self.bar.disable:
+            print(text, flush=True)
+        else:
+            self.bar.write(text, file=sys.stdout)
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.started and exc[0] is None:
+            self.bar.update(1)
+        self.bar.close()
+
+
 def _cmd_report(args) -> int:
-    from compare.output.report import write_reports
+    from compare.output.report import report_steps, write_reports
 
     print(f"running every built-in scenario in every mode, writing {args.out}/ ...", flush=True)
-    print(f"  wrote {write_reports(args.out)}")
+    with Progress(report_steps(), "report") as bar:
+        path = write_reports(args.out, progress=bar)
+    print(f"  wrote {path}")
     return 0
 
 
 def _cmd_converge(args) -> int:
-    from compare.analyse.converge import study
+    from compare.analyse.converge import study, study_steps
     from compare.output.report import write_converge
 
     scn = scenario.load(args.scenario)
     modes = tuple(args.mode or STUDY_MODES)
     print(f"convergence study of {scn.name} ({', '.join(modes)}) ...", flush=True)
-    result = study(
-        scn, modes, with_fit=not args.no_fit, progress=lambda s: print(f"  {s}", flush=True)
-    )
+    with Progress(study_steps(scn, modes, not args.no_fit), "converge") as bar:
+        result = study(scn, modes, with_fit=not args.no_fit, progress=bar)
     path = write_converge(result, args.out)
     rec = result["recommended"]
     print(f"  wrote {path} ({result['wall_s']:.0f} s)")

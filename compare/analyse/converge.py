@@ -219,6 +219,13 @@ def _fit_residuals(ref: AnalyticRun, mode: str, pick, x) -> np.ndarray:
     return np.concatenate(r + lost)
 
 
+def study_steps(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True) -> int:
+    """How many times :func:`study` calls its ``progress``: a point per setting of
+    each mode (:func:`variants` and the default) and the fit."""
+    fits = with_fit and "kinematic" in modes
+    return sum(1 + len(variants(scn, mode)) for mode in modes) + int(fits)
+
+
 def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None) -> dict:
     """The whole study of ``scn``: points per mode, rates, the fit, the recommendation.
 

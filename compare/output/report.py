@@ -272,19 +272,30 @@ _OVERVIEW_HEAD = (
 )
 
 
-def write_reports(outdir: str | Path = "reports") -> Path:
-    """Run every built-in scenario in every comparison mode; write the pages."""
+def report_steps() -> int:
+    """How many times :func:`write_reports` calls its ``progress``: a comparison per
+    built-in scenario and mode, and the reproduction of the paper's figures."""
+    return len(scenario.builtin_names()) * len(MODES) + 1
+
+
+def write_reports(outdir: str | Path = "reports", progress=None) -> Path:
+    """Run every built-in scenario in every comparison mode; write the pages.
+
+    ``progress(text)`` is called before each of the :func:`report_steps` steps.
+    """
     from compare.output.reproduction import reproduce
 
+    say = progress or (lambda text: None)
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     index, overview = _index_head(outdir), list(_OVERVIEW_HEAD)
     for name in scenario.builtin_names():
         scn = scenario.load(name)
-        page, rows = _scenario_page(name, scn, outdir)
+        page, rows = _scenario_page(name, scn, outdir, say)
         io.write_atomic(outdir / f"{name}.md", "\n".join(page) + "\n")
         overview += rows
         index.append(f"- [{name}]({name}.md): {scn.description}")
+    say("the paper's figures (reproduction.md)")
     reproduce(outdir)
     path = outdir / "index.md"
     io.write_atomic(path, "\n".join(index + overview) + "\n")
@@ -317,10 +328,11 @@ def _index_head(outdir: Path) -> list[str]:
     ]
 
 
-def _scenario_page(name: str, scn, outdir: Path) -> tuple[list[str], list[str]]:
+def _scenario_page(name: str, scn, outdir: Path, say) -> tuple[list[str], list[str]]:
     """A scenario's page, a section per comparison mode, and its rows of the overview."""
     page, rows = [f"# {name}", "", scn.description, ""], []
     for mode in MODES:
+        say(f"{name} / {mode}")
         try:
             out = compare(scn, mode)
         except TwofingerError as err:

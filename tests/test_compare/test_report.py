@@ -10,7 +10,9 @@ from compare.run import scenario
 def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
     monkeypatch.setattr(scenario, "builtin_names", lambda: ["paper-disk"])
     monkeypatch.setattr(report, "MODES", ("kinematic",))
-    index = report.write_reports(tmp_path)
+    steps = []
+    index = report.write_reports(tmp_path, progress=steps.append)
+    assert len(steps) == report.report_steps() == 2  # the comparison, the reproduction
     text = (tmp_path / "paper-disk.md").read_text()
     assert "### kinematic" in text and "| psi |" in text and "| mechanism |" in text
     assert "Drive: " in text and "Start: pre-loaded" in text and "Before the first" in text
