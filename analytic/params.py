@@ -49,13 +49,23 @@ def spec(
     hi_open: bool = False,
     source: str = "",
     integer: bool = False,
+    length: int = 0,
 ) -> Any:
     """A dataclass field with unit, allowed range ``[lo, hi]`` and source metadata
-    (``integer``: a whole number)."""
+    (``integer``: a whole number; ``length``: a tuple of that many numbers, each in the
+    range)."""
     meta = dict(unit=unit, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, source=source)
     if integer:
         meta["integer"] = True
+    if length:
+        meta["length"] = length
     return dataclasses.field(default=default, metadata=meta)
+
+
+def owned(default: Any, *, unit: str, source: str = "") -> Any:
+    """A dataclass field with a unit whose form its owner's ``__post_init__`` checks
+    (e.g. polygon vertices), not :func:`validate_fields`."""
+    return dataclasses.field(default=default, metadata=dict(unit=unit, source=source))
 
 
 def positive(default: Any, *, unit: str, source: str = "", hi: float = INF) -> Any:
@@ -123,12 +133,19 @@ def validate_fields(obj: Any) -> None:
     """Validate every field of a dataclass that carries range metadata (in place)."""
     owner = type(obj).__name__
     for f in dataclasses.fields(obj):
-        if "unit" not in f.metadata:
+        if "lo" not in f.metadata:  # no range: not a spec field (or an owned one)
             continue
         value = getattr(obj, f.name)
         if value is None and f.default is None:
             continue  # optional field: resolved by the owner's __post_init__
-        object.__setattr__(obj, f.name, check_scalar(owner, f.name, value, f.metadata))
+        meta = f.metadata
+        if "length" in meta:
+            v = check_vector(
+                owner, f.name, value, meta["length"], meta["unit"], meta["lo"], meta["hi"]
+            )
+            object.__setattr__(obj, f.name, tuple(float(x) for x in v))
+            continue
+        object.__setattr__(obj, f.name, check_scalar(owner, f.name, value, meta))
 
 
 def describe(obj: Any) -> dict[str, dict[str, Any]]:
@@ -144,7 +161,8 @@ def describe(obj: Any) -> dict[str, dict[str, Any]]:
         entry: dict[str, Any] = {"value": value}
         if "unit" in f.metadata:
             entry["unit"] = f.metadata["unit"]
-            entry["range"] = range_text(f.metadata)
+            if "lo" in f.metadata:
+                entry["range"] = range_text(f.metadata)
             entry["source"] = f.metadata["source"]
         out[f.name] = entry
     return out

@@ -35,6 +35,7 @@ from analytic.params import (
     MASS,
     check_scalar,
     check_vector,
+    owned,
     positive,
     short,
     spec,
@@ -450,7 +451,9 @@ class Polygon(Shape):
     formulas.
     """
 
-    vertices: tuple[tuple[float, float], ...] = ()
+    vertices: tuple[tuple[float, float], ...] = owned(
+        (), unit="m", source="scenario (at least 3 (x, y) pairs, a simple polygon)"
+    )
 
     @classmethod
     def centred(cls, vertices, **kwargs) -> Polygon:

@@ -11,7 +11,6 @@ from analytic.params import (
     LENGTH,
     VARIANTS,
     Hand,
-    check_vector,
     positive,
     spec,
     validate_fields,
@@ -42,7 +41,14 @@ class System:
     hand: Hand = dataclasses.field(default_factory=Hand)
     obj: Shape | None = None
     mu: float = spec(0.2, unit="-", lo=0.0, hi=10.0, source="paper §VII (disk: 0.2, 6-gon: 0.7)")
-    gravity: tuple[float, float] = (0.0, -9.81)
+    gravity: tuple[float, float] = spec(
+        (0.0, -9.81),
+        unit="m/s^2",
+        lo=-GRAVITY_MAX,
+        hi=GRAVITY_MAX,
+        length=2,
+        source="consistent with the paper's gravity terms N_i (the paper does not state g)",
+    )
     variant: str = "exact"
 
     def __post_init__(self):
@@ -53,8 +59,6 @@ class System:
             raise ParameterError(
                 f"System.obj must be a Disk, Ellipse, Polygon or other Shape, got {self.obj!r}"
             )
-        g = check_vector("System", "gravity", self.gravity, 2, "m/s^2", -GRAVITY_MAX, GRAVITY_MAX)
-        object.__setattr__(self, "gravity", tuple(float(x) for x in g))
         if self.variant not in VARIANTS:
             raise ParameterError(
                 f"System.variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}"
@@ -77,9 +81,13 @@ class Task:
         duration: length of the manipulation, s.
     """
 
-    c0: tuple[float, float] = (-0.02, -0.13)
+    c0: tuple[float, float] = spec(
+        (-0.02, -0.13), unit="m", lo=-LENGTH["hi"], hi=LENGTH["hi"], length=2, source="scenario"
+    )
     psi0: float = spec(0.0, unit="rad", lo=-10.0, hi=10.0, source="scenario")
-    cd: tuple[float, float] = (0.025, -0.1)
+    cd: tuple[float, float] = spec(
+        (0.025, -0.1), unit="m", lo=-LENGTH["hi"], hi=LENGTH["hi"], length=2, source="scenario"
+    )
     psid: float = spec(-0.151, unit="rad", lo=-10.0, hi=10.0, source="scenario")
     kp: float = positive(36.0, unit="1/s^2", hi=1e8, source="scenario")
     kv: float = positive(12.0, unit="1/s", hi=1e4, source="scenario")
@@ -87,7 +95,3 @@ class Task:
 
     def __post_init__(self):
         validate_fields(self)
-        for name in ("c0", "cd"):
-            hi = LENGTH["hi"]
-            v = check_vector("Task", name, getattr(self, name), 2, "m", -hi, hi)
-            object.__setattr__(self, name, tuple(float(x) for x in v))

@@ -66,7 +66,9 @@ def _cmd_evaluate(args) -> int:
                 f"f_m = {_fmt(h['f_m'], 5)} N, f_l = {_fmt(h['f_l'], 5)} N"
             )
         print(
-            f"  paper - exact variant, max |difference| = {result['paper_minus_exact_max_abs']:.3e}"
+            "  paper − exact variant, max |difference|: τ "
+            f"{result['paper_minus_exact_tau_pd_max_N_m']:.3e} N m, f_m "
+            f"{result['paper_minus_exact_f_m_max_N']:.3e} N"
         )
     if args.summary:
         print(f"  summary written to {args.summary}")

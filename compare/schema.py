@@ -218,6 +218,88 @@ class Divergence(TypedDict):
     events: list[dict]  # both models' events, time-ordered, with their source
 
 
+#: The unit of every number in a summary, by its dotted path (``*`` any one key, ``[]``
+#: a list's items; :func:`summary_unit`).  The resolved parameters carry their own
+#: ``unit`` fields; ``mujoco.manifest`` is MuJoCo's own option set (its units are
+#: MuJoCo's: s, m, kg, N) and ``versions`` has no numbers.  Every summary holds this
+#: map as its ``units``.
+SUMMARY_UNITS = {
+    "options.control_rate": "Hz",
+    "status.mujoco_failed_at": "s",
+    "*.events[].t": "s",
+    "*.events[].contact": "contact number",
+    "*.events[].info.dpsi_projection": "rad/s",
+    "*.events[].info.energy_lost": "J",
+    "*.events[].info.psi_dot[]": "rad/s (before, after)",
+    "*.events[].info.impulses[]": "N s",
+    "*.events[].info.tangential_impulse": "N s",
+    "*.final.theta1": "rad",
+    "*.final.theta2": "rad",
+    "*.final.cx": "m",
+    "*.final.cy": "m",
+    "*.final.psi": "rad",
+    "mujoco.start.offset_m[]": "m",
+    "mujoco.start.f_m_N[]": "N",
+    "mujoco.start.target_f_m_N[]": "N",
+    "divergence.signals.*.max": "the signal's unit",
+    "divergence.signals.*.rms": "the signal's unit",
+    "divergence.signals.*.final": "the signal's unit",
+    "divergence.signals.*.tolerance": "the signal's unit",
+    "divergence.signals.*.integral": "the signal's unit × s",
+    "divergence.signals.*.t_max": "s",
+    "divergence.signals.*.onset": "s",
+    "divergence.signals.*.coverage": "share of samples (0–1)",
+    "divergence.signals.*.cause.t": "s",
+    "divergence.signals.*.cause.contact": "contact number",
+    "divergence.signals.*.mechanism.value": "the mechanism's unit",
+    "divergence.signals.*.mechanism.contact": "contact number",
+    "divergence.modes.*.agreement": "share of samples (0–1)",
+    "divergence.modes.*.confusion.*.*": "samples (analytic mode, MuJoCo mode)",
+    "divergence.modes.*.transitions[].t": "s",
+    "divergence.modes.*.transitions[].offset": "s (MuJoCo − analytic)",
+    "divergence.modes.*.mujoco_slip_while_analytic_sticks": "m/s",
+    "early.window_s[]": "s",
+    "early.samples": "samples",
+    "early.*.no_force": "share of samples (0–1)",
+    "early.*.raw_mode_agreement": "share of samples (0–1)",
+    "early.*.separating_share": "share of sliding samples (0–1)",
+    "early.*.max_f_m_over_analytic_peak": "ratio to the analytic peak f_m",
+    "early.*.normal_speed_over_mu_slip_median": "ratio v_n / (μ |v_t|)",
+    "early.c_m_max": "m",
+    "early.psi_rad_max": "rad",
+    "early.theta_rad_max": "rad",
+    "early.f_m_error_N_max": "N",
+    "early.penetration_max_m": "m",
+    "early.pad_excursion_max_m": "m",
+    "goal.*.c_error": "m",
+    "goal.*.psi_error": "rad",
+    "residuals.*.*_J": "J",
+    "residuals.*.*_N": "N",
+    "residuals.*.*_m": "m",
+    "residuals.*.*_rad": "rad",
+    "local_error.interval_s": "s",
+    "local_error.seeds": "count",
+    "local_error.diverged": "count",
+    "local_error.theta_max": "rad",
+    "local_error.psi_max": "rad",
+    "local_error.c_max": "m",
+    "timings.*": "s",
+}
+
+
+def summary_unit(path: str) -> str | None:
+    """The unit of the summary number at dotted ``path`` (``[]`` for list items), or
+    None if :data:`SUMMARY_UNITS` has none."""
+    from fnmatch import fnmatchcase
+
+    for pattern, unit in SUMMARY_UNITS.items():
+        if len(pattern.split(".")) == len(path.split(".")) and fnmatchcase(
+            path, pattern.replace("[]", "[[][]]")
+        ):
+            return unit
+    return None
+
+
 class Summary(TypedDict, total=False):
     """A comparison summary (:func:`compare.analyse.comparison.compare`); the keys
     after ``analytic`` exist only when MuJoCo ran."""
@@ -237,3 +319,4 @@ class Summary(TypedDict, total=False):
     local_error: dict[str, Any]
     timings: dict[str, float]  # s
     versions: dict[str, str]
+    units: dict[str, str]  # SUMMARY_UNITS: the unit of every number above

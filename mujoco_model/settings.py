@@ -23,7 +23,7 @@ from __future__ import annotations
 import dataclasses
 
 from analytic.errors import ParameterError
-from analytic.params import check_vector, spec, validate_fields
+from analytic.params import check_vector, owned, spec, validate_fields
 
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
 CONES = ("pyramidal", "elliptic")
@@ -76,10 +76,20 @@ class MujocoSettings:
     noslip_iterations: int = spec(
         0, unit="-", lo=0, hi=1000, integer=True, source="measured: no effect in this planar model"
     )
-    solref_contact: tuple[float, float] = (5e-5, 1.0)
-    solimp_contact: tuple[float, ...] = (0.99, 0.999, 0.001, 0.5, 2.0)
-    solref_coupling: tuple[float, float] = (5e-5, 1.0)
-    solimp_coupling: tuple[float, ...] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+    # MuJoCo's solref (time constant, damping ratio) and solimp (dmin, dmax, width,
+    # midpoint, power), checked in __post_init__.
+    solref_contact: tuple[float, float] = owned(
+        (5e-5, 1.0), unit="(s, -)", source="measured: twofinger converge"
+    )
+    solimp_contact: tuple[float, ...] = owned(
+        (0.99, 0.999, 0.001, 0.5, 2.0), unit="(-, -, m, -, -)", source="model choice"
+    )
+    solref_coupling: tuple[float, float] = owned(
+        (5e-5, 1.0), unit="(s, -)", source="measured: coupling error 4e-9 rad"
+    )
+    solimp_coupling: tuple[float, ...] = owned(
+        (0.9999, 0.9999, 0.001, 0.5, 2.0), unit="(-, -, m, -, -)", source="model choice"
+    )
     link_thickness: float = spec(0.004, unit="m", lo=0.0, lo_open=True, source="model choice")
     face_offset: float = spec(
         0.0, unit="m", lo=-0.01, hi=0.01, source="model choice: on the analytic line"

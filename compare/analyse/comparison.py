@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from analytic.errors import TwofingerError
-from compare import io
+from compare import io, schema
 from compare.analyse import explain, metrics
 from compare.run.analytic_run import AnalyticRun, event_records, resolved_parameters, run_analytic
 from compare.run.modes import CONTROL_RATE, MODES
@@ -326,6 +326,7 @@ def compare(
     timings["metrics_s"] = time.perf_counter() - t0
     summary["timings"] = timings
     summary["versions"] = io.versions()
+    summary["units"] = dict(schema.SUMMARY_UNITS)
     return {"analytic": ref.columns, "mujoco": side.columns, "summary": summary}
 
 

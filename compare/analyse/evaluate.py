@@ -90,11 +90,11 @@ def evaluate(scn: Scenario) -> dict:
             sysv = dataclasses.replace(system, variant=variant)
             variants[variant] = _at_rest(sysv, sol0, sold.theta, task)
         result["at_rest_start"] = variants
-        diffs = [
-            float(np.max(np.abs(np.r_[a["tau_pd"], a["f_m"]] - np.r_[b["tau_pd"], b["f_m"]])))
-            for a, b in zip(variants["exact"], variants["paper"], strict=True)
-        ]
-        result["paper_minus_exact_max_abs"] = max(diffs)
+        pairs = list(zip(variants["exact"], variants["paper"], strict=True))
+        for key, unit in (("tau_pd", "N_m"), ("f_m", "N")):  # one unit per number
+            result[f"paper_minus_exact_{key}_max_{unit}"] = max(
+                float(np.max(np.abs(np.subtract(a[key], b[key])))) for a, b in pairs
+            )
     except TwofingerError as err:
         result["status"] = "failed"
         result["message"] = f"{type(err).__name__}: {err}"

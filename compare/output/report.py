@@ -428,9 +428,18 @@ def _marker_handles() -> list:
 
 
 def _fmt_settings(kw: dict) -> str:
+    """MuJoCo settings as text, each with its unit (MujocoSettings' field metadata)."""
+    import dataclasses
+
+    from mujoco_model.settings import MujocoSettings
+
     if not kw:
         return "the scenario's (default)"
-    return ", ".join(f"{k} = {_g(v)}" for k, v in kw.items())
+    units = {f.name: f.metadata.get("unit", "") for f in dataclasses.fields(MujocoSettings)}
+    return ", ".join(
+        f"{k} = {_g(v)}" + (f" {units[k]}" if units.get(k, "-") not in ("", "-") else "")
+        for k, v in kw.items()
+    )
 
 
 def _g(v):
@@ -526,11 +535,11 @@ def _rate_lines(rates: dict) -> list[str]:
     """The timestep family's convergence orders and whether the error still falls."""
     lines = ["", "## Rates (timestep family, error against t_c)", ""]
     for mode, key, rr in _fitted_rates(rates):
-        label = {"c_m_max": "|Δc|", "psi_rad_max": "|Δψ|"}[key]
+        label, unit = {"c_m_max": ("|Δc|", "m"), "psi_rad_max": ("|Δψ|", "rad")}[key]
         verdict = "stalls: a floor" if rr["stalled"] else "still falling"
         lines.append(
             f"- {mode}, {label}: order {rr['order']:.2f} in t_c; last halving "
-            f"{rr['errors'][-2]:.3g} → {rr['errors'][-1]:.3g} ({verdict})"
+            f"{rr['errors'][-2]:.3g} → {rr['errors'][-1]:.3g} {unit} ({verdict})"
         )
     return lines
 

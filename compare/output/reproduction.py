@@ -68,7 +68,7 @@ def _summary(alt: AnalyticRun | str) -> str:
     n = int(np.argmin(alt.columns["psi"]))
     return (
         f"{alt.result.status}; events: {', '.join(ev) or 'none'}; ψ min "
-        f"{alt.columns['psi'][n]:.3f} at {alt.columns['t'][n]:.3f} s"
+        f"{alt.columns['psi'][n]:.3f} rad at {alt.columns['t'][n]:.3f} s"
     )
 
 
@@ -161,7 +161,7 @@ def _f2_slip_check(cols, first: float) -> tuple[str, str]:
 def _sensitivity_checks(scn) -> list[tuple[str, str]]:
     """Small changes of the gain, the direction of gravity and μ, each moving F2's stick."""
     probes = [
-        ("K_p = 32 instead of 36", {"kp": 32.0}, {}),
+        ("K_p = 32 instead of 36 1/s²", {"kp": 32.0}, {}),
         (
             "gravity tilted 0.7° towards +x",
             {},
@@ -279,16 +279,18 @@ def _disk_rows(scn, cols, events, gs) -> list[str]:
             else "none"
         )
         + " |",
-        f"| ψ minimum | {P['psi_min']} | {cols['psi'][n_min]:.4f} at {cols['t'][n_min]:.3f} s |",
-        f'| rotation at the end (target ψ_d = {P["psi_d"]}) | reached "very early", then '
-        f"continued | {cols['psi'][-1]:.4f} at {cols['t'][-1]:.2f} s |",
+        f"| ψ minimum | {P['psi_min']} rad | {cols['psi'][n_min]:.4f} rad at "
+        f"{cols['t'][n_min]:.3f} s |",
+        f'| rotation at the end (target ψ_d = {P["psi_d"]} rad) | reached "very early", then '
+        f"continued | {cols['psi'][-1]:.4f} rad at {cols['t'][-1]:.2f} s |",
         f"| duration | {P['duration']} s | {scn.task.duration} s |",
         f"| mode sequence | ⟨S,S⟩ then a change on F2 | {' '.join(_mode_sequence(cols)[0])} |",
     ]
     if gs is not None:
         rows.append(
-            f"| gains reaching ψ_d at the end (§VI gain search) | K_p = 36, K_v = 12 | "
-            f"K_p = {gs.kp:.3f}, K_v = {gs.kv:.3f} ({gs.status}, {gs.iterations} bisections, "
+            f"| gains reaching ψ_d at the end (§VI gain search) | K_p = 36 1/s², K_v = 12 1/s | "
+            f"K_p = {gs.kp:.3f} 1/s², K_v = {gs.kv:.3f} 1/s ({gs.status}, {gs.iterations} "
+            f"bisections, "
             f"ψ(T) − ψ_d = {gs.deviation:.1e} rad) |"
         )
     return rows

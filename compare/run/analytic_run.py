@@ -26,16 +26,24 @@ class AnalyticRun:
 def resolved_parameters(scn: Scenario) -> dict:
     """The scenario's fully resolved parameters, with units, ranges and sources."""
     s = scn.system
+
+    def q(value, unit: str) -> dict:
+        return {"value": value, "unit": unit}
+
     return {
         "hand": describe(s.hand),
         "hand_resolved": {
-            "theta_range": s.hand.theta_range,
-            "contact_lengths": s.hand.contact_lengths,
+            "theta_range": q(s.hand.theta_range, "rad"),
+            "contact_lengths": q(s.hand.contact_lengths, "m"),
         },
         "object": {"type": type(s.obj).__name__, **describe(s.obj)},
-        "object_resolved": {"m": s.obj.m, "rho": s.obj.rho, "area": s.obj.area},
-        "mu": s.mu,
-        "gravity": s.gravity,
+        "object_resolved": {
+            "m": q(s.obj.m, "kg"),
+            "rho": q(s.obj.rho, "kg m^2"),
+            "area": q(s.obj.area, "m^2"),
+        },
+        "mu": describe(s)["mu"],
+        "gravity": q(s.gravity, "m/s^2"),
         "variant": s.variant,
         "task": describe(scn.task),
     }

@@ -823,3 +823,22 @@ def test_gain_search_without_a_bracket():
     assert [h[:2] for h in found.history] == cands
     assert all(h[2] < 0 and h[3] == "finished" for h in found.history)
     assert found.deviation == max(h[2] for h in found.history)  # the best tried
+
+
+def test_impact_event_numbers_have_summary_units():
+    """Every number an impact event records (energy lost, impulses, ψ̇ before and
+    after) has its unit in the summary's unit map (compare.schema.SUMMARY_UNITS)."""
+    from compare import schema
+    from compare.run.analytic_run import event_records
+
+    _, _, res = found_run("impact")
+    (event,) = event_records(res)
+    paths = []
+    for key, value in event["info"].items():
+        many = isinstance(value, list | tuple)
+        items = value if many else [value]
+        if all(isinstance(v, int | float) and not isinstance(v, bool) for v in items):
+            paths.append(f"analytic.events[].info.{key}" + ("[]" if many else ""))
+    assert {"energy_lost", "impulses"} <= {p.split(".")[-1].removesuffix("[]") for p in paths}
+    for path in paths:
+        assert schema.summary_unit(path), path

@@ -35,7 +35,8 @@ def test_evaluate_paper_disk_writes_summary(tmp_path):
     assert summary["status"] == "ok"
     assert summary["start"]["links"] == ["lower", "lower"] and summary["start"]["valid"]
     assert summary["start"]["d"] == pytest.approx([0.0844, 0.0952], abs=1e-4)
-    assert summary["paper_minus_exact_max_abs"] == pytest.approx(0.0, abs=1e-12)  # disk
+    assert summary["paper_minus_exact_tau_pd_max_N_m"] == pytest.approx(0.0, abs=1e-12)  # disk
+    assert summary["paper_minus_exact_f_m_max_N"] == pytest.approx(0.0, abs=1e-12)
     assert len(summary["at_rest_start"]["exact"]) == 8
     assert {"numpy", "scipy", "python"} <= set(summary["versions"])
     assert summary["parameters"]["hand"]["epsilon"]["unit"] == "-"
@@ -54,7 +55,10 @@ def test_list_and_check_scenario():
     proc = run("check-scenario", "paper-disk")
     assert proc.returncode == 0
     resolved = json.loads(proc.stdout)
-    assert resolved["object_resolved"]["m"] == pytest.approx(40.0 * 3.141592653589793 * 0.03**2)
+    assert resolved["object_resolved"]["m"]["value"] == pytest.approx(
+        40.0 * 3.141592653589793 * 0.03**2
+    )
+    assert resolved["object_resolved"]["m"]["unit"] == "kg"
 
 
 @pytest.mark.parametrize(
@@ -125,7 +129,7 @@ def test_simulate_writes_parquet_with_metadata(tmp_path):
     assert set(np.unique(cols["link1"])) <= {"upper", "lower"}
     assert meta["twofinger.status"]["status"] == "finished"
     assert meta["twofinger.variant"] == "exact"
-    assert meta["twofinger.parameters"]["mu"] == 0.2
+    assert meta["twofinger.parameters"]["mu"]["value"] == 0.2
     assert "numpy" in meta["twofinger.versions"]
     for name in REQUIRED_COLUMNS:
         if cols[name].dtype.kind == "f":

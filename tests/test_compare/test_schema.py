@@ -80,3 +80,49 @@ def test_the_most_common_mode_breaks_ties_in_vocabulary_order():
     tie = np.array(["slide+", "stick", "slide+", "stick"])
     assert explain._most_common(tie) == "stick"
     assert explain._most_common(np.array(["slide-", "slide+", "slide+"])) == "slide+"
+
+
+def _numbers(obj, path=""):
+    """(dotted path, value) of every number in a summary; ``[]`` for list items."""
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _numbers(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(obj, list | tuple):
+        for v in obj:
+            yield from _numbers(v, f"{path}[]")
+    elif isinstance(obj, int | float) and not isinstance(obj, bool):
+        yield path, obj
+
+
+@pytest.fixture(scope="module")
+def hexagon():
+    """A polygon run (its stick event carries the ψ̇ projection; the impact's
+    information is checked on an impact run in test_hybrid.py)."""
+    return compare(scenario.load("paper-hexagon"), "kinematic")["summary"]
+
+
+def test_every_number_of_a_summary_has_a_unit(out, hexagon):
+    """No number a person reads from the JSON is without its unit: the summary's own
+    ``units`` map (schema.SUMMARY_UNITS) covers every number outside the parameters
+    (each with its ``unit`` field) and MuJoCo's manifest."""
+    for s in (out["summary"], hexagon):
+        assert s["units"] == schema.SUMMARY_UNITS
+        missing = [
+            path
+            for path, _ in _numbers({k: v for k, v in s.items() if k != "parameters"})
+            if not path.startswith("mujoco.manifest") and schema.summary_unit(path) is None
+        ]
+        assert not missing, missing
+        for path, _ in _numbers(s["parameters"]):
+            group = s["parameters"]
+            for part in path.split(".")[:-1]:
+                group = group[part.removesuffix("[]")]
+            assert "unit" in group, path
+
+
+def test_summary_unit_patterns_match_whole_components():
+    assert schema.summary_unit("goal.mujoco.c_error") == "m"
+    assert schema.summary_unit("divergence.signals.psi.onset") == "s"
+    assert schema.summary_unit("divergence.modes.contact1.transitions[].offset").startswith("s")
+    assert schema.summary_unit("goal.c_error") is None  # * is one key, not any number
+    assert schema.summary_unit("early.window_s") is None  # a list's items, not the list
