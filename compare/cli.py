@@ -749,6 +749,20 @@ def _on_sigint(signum, frame):
     raise KeyboardInterrupt
 
 
+def _route_mujoco_warnings() -> None:
+    """MuJoCo's warnings to stderr instead of its default handler, which also appends
+    them to a MUJOCO_LOG.TXT in the current folder: a command writes only the outputs
+    asked for.  The plant still detects every warning by MuJoCo's counters and reports
+    it with its time (PlantError, the summary's status)."""
+    import mujoco
+
+    mujoco.set_mju_user_warning(lambda text: print(f"MuJoCo warning: {text}", file=sys.stderr))
+
+
+def _runs_mujoco(func) -> bool:
+    return func in (_cmd_compare, _cmd_baseline, _cmd_converge, _cmd_report)
+
+
 def main(argv=None) -> int:
     main_thread = threading.current_thread() is threading.main_thread()
     if main_thread:
@@ -760,6 +774,8 @@ def main(argv=None) -> int:
     args = None
     try:
         args = build_parser().parse_args(argv)
+        if _runs_mujoco(args.func):
+            _route_mujoco_warnings()
         return args.func(args)
     except ParameterError as err:
         print(f"twofinger: error: {err}", file=sys.stderr)

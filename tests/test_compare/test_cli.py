@@ -216,9 +216,12 @@ def test_a_mujoco_run_failing_mid_way_still_writes_marked_outputs(tmp_path):
     summ, rrd, traj = tmp_path / "s.json", tmp_path / "r.rrd", tmp_path / "traj"
     proc = run(
         "compare", str(data), "--mode", "closed-loop", "--summary", str(summ), "--rrd", str(rrd),
-        "--trajectories", str(traj),
+        "--trajectories", str(traj), cwd=tmp_path,
     )  # fmt: skip
     assert proc.returncode == 1, proc.stdout + proc.stderr
+    # MuJoCo's warnings go to stderr, not into a MUJOCO_LOG.TXT in the working folder
+    assert "MuJoCo warning: Nan, Inf or huge value" in proc.stderr
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
     assert "Traceback" not in proc.stderr and "not reached" in proc.stdout
     st = json.loads(summ.read_text())["status"]
     assert st["mujoco"] == "failed" and "diverging" in st["mujoco_message"]

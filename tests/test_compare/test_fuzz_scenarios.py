@@ -135,9 +135,16 @@ def _allowed(cls, key: str, value) -> bool:
     if key not in fields:
         return False
     f = fields[key]
-    if "unit" in f.metadata:
+    meta = f.metadata
+    if "length" in meta:  # a vector spec: that many numbers, each in the range
+        return (
+            isinstance(value, list)
+            and len(value) == meta["length"]
+            and all(_number(v) is not None and _in_range(_number(v), meta) for v in value)
+        )
+    if "lo" in meta:  # a scalar spec (an owned field has a unit but no range)
         x = _number(value)
-        return x is not None and _in_range(x, f.metadata)
+        return x is not None and _in_range(x, meta)
     if key in LENGTHS:
         return (
             isinstance(value, list)
@@ -191,7 +198,10 @@ def test_mutated_scenarios_load_or_are_refused_naming_the_field(case):
         cls = _table_class(data, table)
         assert key == "shape" or _allowed(cls, key, value), (table, key, value)
         stored = _stored(scn, table, key)
-        if "unit" in getattr(cls.__dataclass_fields__.get(key), "metadata", {}):
+        meta = getattr(cls.__dataclass_fields__.get(key), "metadata", {})
+        if "length" in meta:  # as given, element by element, no coercion
+            assert stored == tuple(float(v) for v in value), (key, value, stored)
+        elif "lo" in meta:
             assert stored == float(value), (key, value, stored)  # as given, no coercion
 
 
