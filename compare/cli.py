@@ -529,7 +529,9 @@ def _add_evaluate(sub) -> None:
         "every contact-mode hypothesis, in both model variants.",
         scenario=SCENARIO_HELP,
     )
-    s.add_argument("--summary", metavar="FILE.json", help="write the full summary as JSON")
+    s.add_argument(
+        "--summary", metavar="FILE.json", help="write the full summary as JSON (default: none)"
+    )
 
 
 def _add_simulate(sub) -> None:
@@ -544,13 +546,17 @@ def _add_simulate(sub) -> None:
         "time) with the resolved parameters, versions and status in its metadata.",
         scenario=SCENARIO_HELP,
     )
-    s.add_argument("--out", metavar="FILE.parquet", help="write the trajectory table")
+    s.add_argument(
+        "--out", metavar="FILE.parquet", help="write the trajectory table (default: none)"
+    )
     from analytic.simulate import SimOptions
 
     rate = SimOptions().sample_rate
     s.add_argument("--rate", type=float, default=rate, help=f"sample rate, Hz (default {rate:g})")
     s.add_argument(
-        "--variant", choices=["exact", "paper"], help="override the scenario's model variant"
+        "--variant",
+        choices=["exact", "paper"],
+        help="override the scenario's model variant (default: the scenario's own)",
     )
 
 
@@ -607,11 +613,17 @@ def _add_compare(sub) -> None:
         choices=MODE_SOURCES,
         default=MODE_SOURCES[0],
         help="closed-loop: contact mode for 𝓜, 𝒞, 𝒩 from the analytic "
-        "prediction or from MuJoCo's contacts",
+        f"prediction or from MuJoCo's contacts (default {MODE_SOURCES[0]})",
     )
-    s.add_argument("--summary", metavar="FILE.json", help="write the summary as JSON")
-    s.add_argument("--rrd", metavar="FILE.rrd", help="write the Rerun recording")
-    s.add_argument("--trajectories", metavar="DIR", help="write both runs' tables there")
+    s.add_argument(
+        "--summary", metavar="FILE.json", help="write the summary as JSON (default: none)"
+    )
+    s.add_argument("--rrd", metavar="FILE.rrd", help="write the Rerun recording (default: none)")
+    s.add_argument(
+        "--trajectories",
+        metavar="DIR",
+        help="write both runs' tables there, analytic.parquet and mujoco.parquet (default: none)",
+    )
 
 
 def _add_view(sub) -> None:
@@ -641,7 +653,9 @@ def _add_baseline(sub) -> None:
         "prints what changed against the committed ones; 'check' runs the comparisons "
         "and reports every quantity outside its band.",
     )
-    s.add_argument("action", choices=["update", "check"])
+    s.add_argument(
+        "action", choices=["update", "check"], help="rebuild the baselines, or check against them"
+    )
     s.add_argument("scenarios", nargs="*", help="built-in scenario names (default: all)")
     _add_mode_filter(s, MODES, "all")
     s.add_argument(

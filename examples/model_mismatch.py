@@ -44,7 +44,7 @@ def main() -> None:
     print(f"analytic μ = {scn.system.mu:g}, MuJoCo μ = {mu_mujoco:g}")
 
     summary = compare(scn, "kinematic", mujoco_side=mujoco_side)["summary"]
-    print(f"MuJoCo's model was built with μ = {summary['mujoco']['parameters']['mu']:g}")
+    print(f"MuJoCo's model was built with μ = {summary['mujoco']['parameters']['mu']['value']:g}")
 
     early = summary["early"]
     t0, t1 = early["window_s"]

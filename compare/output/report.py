@@ -347,7 +347,8 @@ def _scenario_page(name: str, scn, outdir: Path, say) -> tuple[list[str], list[s
 # ---------------------------------------------------------------------------- converge
 _FAMILY_MARK = {"default": "*", "timestep": "o", "solref": "s", "impratio": "^", "cone": "v"}
 _FAMILY_MARK |= {"solimp": "D", "pad": "P"}
-_MODE_COLOUR = {"kinematic": "tab:blue", "kinematic-rigid": "tab:red", "replay": "tab:green"}
+#: Comparison modes of the study (all MuJoCo runs): no model colour (style.py).
+_MODE_COLOUR = {"kinematic": "tab:purple", "kinematic-rigid": "tab:red", "replay": "tab:green"}
 
 
 def _converge_figure(result: dict):

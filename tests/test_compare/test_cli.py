@@ -255,10 +255,18 @@ def test_unwritable_output_is_a_clear_error(tmp_path):
 
 
 @pytest.mark.slow
-def test_baseline_check_and_update_name_what_moved(tmp_path):
+def test_baseline_check_and_update_name_what_moved(tmp_path, monkeypatch, capsys):
     """`twofinger baseline check` on a baseline whose value was edited fails, names the
     metric from what to what and leaves the run's recording; `baseline update` then
-    prints the diff against it and rewrites it, after which `check` passes."""
+    prints the diff against it and rewrites it, after which `check` passes.
+
+    `check` runs as a user runs it (a subprocess). `update` runs in-process with a
+    two-member probe ensemble and no platform members — the command's diff, printing
+    and writing are what is tested here; the full ensemble (32 probes and 2 platform
+    members, ~3 min) sets the committed bands, whose out-of-sample check is
+    tests/benchmarks/band_study.py."""
+    import mujoco
+
     from compare.analyse import baseline
 
     src = baseline.path_for(baseline.default_dir(), "paper-disk", "replay")
@@ -277,12 +285,18 @@ def test_baseline_check_and_update_name_what_moved(tmp_path):
     now, band = float(moved[1]), float(moved[2])
     assert abs(now - old) <= band
     assert (tmp_path / "fail" / "paper-disk--replay.rrd").stat().st_size > 0
-    proc = run("baseline", "update", *args)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "1 quantities moved" in proc.stdout and "divergence.theta1.max" in proc.stdout
+    probes = baseline.probe_scenarios
+    monkeypatch.setattr(baseline, "probe_scenarios", lambda scn: probes(scn)[:2])
+    monkeypatch.setattr(baseline, "PLATFORM_VARIANTS", ())
+    try:
+        assert cli.main(["baseline", "update", *args]) == 0
+    finally:
+        mujoco.set_mju_user_warning(None)  # the command routed MuJoCo's warnings
+    printed = capsys.readouterr().out
+    assert "1 quantities moved" in printed and "divergence.theta1.max" in printed
     # ≥ 1: on a machine whose bits differ from the committing one, other quantities
-    # are rewritten too (within their bands), so the count is not fixed.
-    assert int(re.search(r"text diff: (\d+) lines changed", proc.stdout)[1]) >= 1
+    # are rewritten too (within their bands), and the small ensemble moves bands.
+    assert int(re.search(r"text diff: (\d+) lines changed", printed)[1]) >= 1
     written = baseline.load(edited)["metrics"]["divergence.theta1.max"]["value"]
     assert written == pytest.approx(now, rel=1e-5)  # the check printed 6 digits
     proc = run("baseline", "check", *args)
@@ -314,3 +328,22 @@ def test_view_serves_on_localhost_and_hints_at_web_without_a_display(tmp_path, m
     monkeypatch.setattr(sys, "platform", "linux")
     assert cli.main(["view", str(rrd)]) == 2
     assert "--web" in capsys.readouterr().err and len(calls) == 1
+
+
+def test_every_option_has_help_and_states_its_default():
+    """Every argument of every subcommand is explained; every option that takes a
+    value says its default ("default …"), or is required."""
+    import argparse
+
+    parser = cli.build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    for name, command in sub.choices.items():
+        assert command.description, name
+        for action in command._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            where = f"{name} {action.option_strings or action.dest}"
+            assert action.help, where
+            takes_value = action.option_strings and action.nargs != 0
+            if takes_value and not action.required:
+                assert "default" in action.help, where
