@@ -170,7 +170,7 @@ def view_box(hand: Hand) -> tuple[np.ndarray, float]:
     reach = hand.l_u + hand.contact_lengths[1]
     o = palm_joints(hand)
     l_all, _ = link_frames(hand, [0.0, 0.0])
-    j = o + SIDE[:, None] * hand.l_u * l_all[:, 0]
+    j = finger_joint(hand, [0.0, 0.0])
     tips = j + SIDE[:, None] * hand.contact_lengths[1] * l_all[:, 1]
     down = np.mean(tips - o, axis=0)
     pts = np.vstack([o, j, tips, np.mean(o, axis=0) + reach * down / np.linalg.norm(down)])

@@ -12,6 +12,12 @@ the derivation step by step).  Public names users can script against:
 
 The world frame is the paper's (x from o_1 to o_2, y up, z out of the plane), the
 bodies are world-aligned at qpos = 0, which is θ = 0.
+
+For viewing (no effect on the physics): camera ``grasp`` looking along −z at the hand's
+workspace (:func:`analytic.kinematics.view_box`), the free camera on the same view, a
+headlight and a directional light, a 1280×960 offscreen buffer, a skybox and a 1 cm
+grid behind the plane, and an orientation bar on the object; :func:`to_xml` adds
+keyframes (``twofinger export-mjcf`` the IK start as ``start``).
 """
 
 from __future__ import annotations

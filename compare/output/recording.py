@@ -82,8 +82,6 @@ RESIDUALS = {m: tuple(c for _, cols in v for c in cols) for m, v in RESIDUAL_VIE
 #: Scene line radii (m): the analytic band under MuJoCo's line, and the object's.
 _BAND, _LINE = 0.0024, 0.0007
 _SYMBOLS = {"theta": "θ", "psi": "ψ", "tau": "τ"}
-#: For the tests and users who colour their own views (compare/output/style.py).
-COLOURS = style.MODEL_COLOURS
 
 
 def _flip(xy) -> np.ndarray:
