@@ -14,6 +14,7 @@ import numpy as np
 from analytic.errors import TwofingerError
 from compare import io, schema
 from compare.analyse import explain, metrics
+from compare.run import modes
 from compare.run.analytic_run import AnalyticRun, event_records, resolved_parameters, run_analytic
 from compare.run.modes import CONTROL_RATE, MODES
 from compare.run.mujoco_run import MujocoRunError, check_control_rate, local_errors, run_mujoco
@@ -294,7 +295,10 @@ def compare(
     Raises:
         InverseKinematicsError, InitialModeError: an infeasible start (nothing ran).
     """
-    check_control_rate(control_rate, (mujoco_side or scn).mujoco.timestep)  # before any run
+    # Every option checked before any run (ParameterError naming it).
+    modes.get(mode)
+    modes.check_source(mode_source)
+    check_control_rate(control_rate, (mujoco_side or scn).mujoco.timestep)
     timings = {}
     t0 = time.perf_counter()
     ref: AnalyticRun = run_analytic(scn)

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import dataclasses
 
+from analytic.errors import ParameterError
+
 
 @dataclasses.dataclass(frozen=True)
 class ComparisonMode:
@@ -75,7 +77,17 @@ MODE_SOURCES = ("analytic", "mujoco")
 
 
 def get(name: str) -> ComparisonMode:
-    """The mode called ``name``; ValueError naming the choices otherwise."""
+    """The mode called ``name``; ParameterError (a ValueError) naming the choices
+    otherwise."""
     if name not in MODES:
-        raise ValueError(f"comparison mode must be one of {', '.join(MODES)}, got {name!r}")
+        raise ParameterError(f"comparison mode must be one of {', '.join(MODES)}, got {name!r}")
     return MODES[name]
+
+
+def check_source(mode_source: str) -> str:
+    """``mode_source`` if it is one of :data:`MODE_SOURCES`; ParameterError otherwise."""
+    if mode_source not in MODE_SOURCES:
+        raise ParameterError(
+            f"mode_source must be one of {', '.join(MODE_SOURCES)}, got {mode_source!r}"
+        )
+    return mode_source

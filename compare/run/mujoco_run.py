@@ -30,7 +30,7 @@ from analytic.params import short
 from analytic.state import pack
 from compare.run import modes
 from compare.run.analytic_run import AnalyticRun
-from compare.run.modes import CONTROL_RATE, MODE_SOURCES
+from compare.run.modes import CONTROL_RATE
 from compare.run.scenario import Scenario
 from mujoco_model.plant import Plant, PlantError
 
@@ -217,8 +217,7 @@ def run_mujoco(
     ``side``: the scenario MuJoCo's model is built from (system and settings), when it
     is not the analytic run's own — a model-mismatch study.
     """
-    if mode_source not in MODE_SOURCES:
-        raise ValueError(f"mode_source must be one of {', '.join(MODE_SOURCES)}")
+    modes.check_source(mode_source)
     spec = modes.get(mode)
     res, side = ref.result, side or ref.scenario
     check_control_rate(rate, side.mujoco.timestep)

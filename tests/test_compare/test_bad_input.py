@@ -173,3 +173,24 @@ def test_signals_end_cleanly_with_their_code(tmp_path, sig, code):
     assert proc.returncode == code, err
     assert "Traceback" not in err
     assert not list(tmp_path.glob("*.json")) and not list(tmp_path.glob(".*tmp"))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "needle"),
+    [
+        ({"mode": "kinematc"}, "comparison mode must be one of"),
+        ({"mode_source": "x"}, "mode_source"),
+    ],
+)
+def test_the_python_api_refuses_a_bad_mode_before_running(kwargs, needle, monkeypatch):
+    """compare() names a bad mode or mode source as a ParameterError (a TwofingerError
+    and a ValueError) before any model runs."""
+    from compare.analyse import comparison
+
+    def never(*args, **kw):
+        raise AssertionError("the analytic run started")
+
+    monkeypatch.setattr(comparison, "run_analytic", never)
+    args = {"mode": "kinematic", **kwargs}
+    with pytest.raises(ParameterError, match=needle):
+        comparison.compare(scenario.load("paper-disk"), args.pop("mode"), **args)
