@@ -90,7 +90,10 @@ def _flip(xy) -> np.ndarray:
 
 
 def _contact_of(name: str) -> int | None:
-    """The contact (or finger) number in a column or signal name, None for ψ, c."""
+    """The contact (or finger) number in a column or signal name, None for ψ, c; the
+    second component of c (cy) counts as 2, so that it is drawn in the lighter shade."""
+    if name == "cy":
+        return 2
     digits = re.findall(r"\d", name)
     return int(digits[0]) if digits else None
 
@@ -136,7 +139,8 @@ def _no_legend() -> rrb.PlotLegend:
 
 def _model_view(title: str, cols: tuple[str, ...]) -> rrb.TimeSeriesView:
     """Both models' ``cols`` in one view, titled with the unit and the colours."""
-    two = " (finger/contact 2 lighter)" if len(cols) > 1 else ""
+    second = "c_y" if cols[-1] == "cy" else "finger/contact 2"
+    two = f" ({second} lighter)" if len(cols) > 1 else ""
     return rrb.TimeSeriesView(
         name=f"{title} ({schema.unit(cols[0])}): analytic blue, MuJoCo orange{two}",
         contents=[f"/{m}/series/{c}" for m in MODELS for c in cols],
