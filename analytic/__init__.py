@@ -9,57 +9,61 @@ Coupled Joints", one module per stage of the paper:
 - :mod:`analytic.dynamics` — §V, eqs. (43)–(49);
 - :mod:`analytic.control` — §VI, eq. (50);
 - :mod:`analytic.hybrid`, :mod:`analytic.simulate` — the hybrid system of §IV–V and its
-  runs (§VII), on the state vector of :mod:`analytic.state`;
+  runs (§VII), on the state vector of :mod:`analytic.state`, with the settings of
+  :mod:`analytic.options`;
 - :mod:`analytic.planning` — the task of §VI: IK, the θ-driven run, the gain search.
 
 Pure numpy/scipy: no MuJoCo, no file or console I/O.  Deviations from the printed
 paper are listed in docs/errata.md.
 """
 
-from analytic.contact import ContactVelocity, ForceMap, Mode, contact_velocity, force_map
-from analytic.control import pd_torque
-from analytic.dynamics import HandDynamics, hand_dynamics
-from analytic.errors import (
-    ContactValidityError,
-    InverseKinematicsError,
-    ParameterError,
-    SingularConfigurationError,
-    TwofingerError,
-)
-from analytic.geometry import Geometry, Hypothesis, check_validity, contact_geometry
-from analytic.ik import IKSolution
-from analytic.ik import solve as inverse_kinematics
-from analytic.kinematics import Link
-from analytic.params import Hand
-from analytic.shapes import Disk, Ellipse, Polygon, Shape, SmoothCurve
-from analytic.system import System
+import importlib
 
-__all__ = [
-    "ContactValidityError",
-    "ContactVelocity",
-    "Disk",
-    "Ellipse",
-    "ForceMap",
-    "Geometry",
-    "Hand",
-    "HandDynamics",
-    "Hypothesis",
-    "IKSolution",
-    "InverseKinematicsError",
-    "Link",
-    "Mode",
-    "ParameterError",
-    "Polygon",
-    "Shape",
-    "SingularConfigurationError",
-    "SmoothCurve",
-    "System",
-    "TwofingerError",
-    "check_validity",
-    "contact_geometry",
-    "contact_velocity",
-    "force_map",
-    "hand_dynamics",
-    "inverse_kinematics",
-    "pd_torque",
-]
+#: The package's names, each from the module that defines it.  Loaded on first use
+#: (PEP 562), so that ``import analytic.errors`` — what the CLI needs to start — does
+#: not load the model and scipy.
+_EXPORTS = {
+    "ContactVelocity": "contact",
+    "ForceMap": "contact",
+    "Mode": "contact",
+    "contact_velocity": "contact",
+    "force_map": "contact",
+    "pd_torque": "control",
+    "HandDynamics": "dynamics",
+    "hand_dynamics": "dynamics",
+    "ContactValidityError": "errors",
+    "InverseKinematicsError": "errors",
+    "ParameterError": "errors",
+    "SingularConfigurationError": "errors",
+    "TwofingerError": "errors",
+    "Geometry": "geometry",
+    "Hypothesis": "geometry",
+    "check_validity": "geometry",
+    "contact_geometry": "geometry",
+    "IKSolution": "ik",
+    "inverse_kinematics": "ik",  # analytic.ik.solve
+    "Link": "kinematics",
+    "Hand": "params",
+    "Disk": "shapes",
+    "Ellipse": "shapes",
+    "Polygon": "shapes",
+    "Shape": "shapes",
+    "SmoothCurve": "shapes",
+    "System": "system",
+}
+_RENAMED = {"inverse_kinematics": "solve"}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'analytic' has no attribute {name!r}")
+    module = importlib.import_module(f"analytic.{_EXPORTS[name]}")
+    value = getattr(module, _RENAMED.get(name, name))
+    globals()[name] = value  # once loaded, a plain attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

@@ -26,7 +26,6 @@ import math
 from typing import ClassVar, NamedTuple
 
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from analytic.errors import ParameterError
 from analytic.params import (
@@ -510,6 +509,8 @@ class Polygon(Shape):
     @functools.cached_property
     def hull(self) -> np.ndarray:
         """Indices of the convex-hull vertices, CCW (the only possible contacts)."""
+        from scipy.spatial import ConvexHull  # scipy.spatial costs ~0.3 s to import
+
         return np.asarray(ConvexHull(self.z).vertices)
 
     @property

@@ -83,7 +83,7 @@ def _infeasible_start(err) -> int:
 
 def _cmd_simulate(args) -> int:
     from analytic.errors import TwofingerError
-    from analytic.simulate import SimOptions
+    from analytic.options import SimOptions
     from compare.run.analytic_run import run_analytic
 
     scn = scenario.load(args.scenario)
@@ -549,7 +549,7 @@ def _add_simulate(sub) -> None:
     s.add_argument(
         "--out", metavar="FILE.parquet", help="write the trajectory table (default: none)"
     )
-    from analytic.simulate import SimOptions
+    from analytic.options import SimOptions
 
     rate = SimOptions().sample_rate
     s.add_argument("--rate", type=float, default=rate, help=f"sample rate, Hz (default {rate:g})")

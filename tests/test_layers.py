@@ -73,3 +73,19 @@ def test_the_check_can_fail(tmp_path):
     bad = tmp_path / "m.py"
     bad.write_text("def f():\n    from compare.output import report\n")
     assert "compare.output.report" in _imports(bad)
+
+
+def test_the_command_line_starts_without_the_heavy_libraries():
+    """`import compare.cli` and building its parser (what `twofinger list`, `--help`
+    and `--version` need) load none of scipy, MuJoCo, Rerun, matplotlib, pyarrow: each
+    command imports what it uses when it runs (issue 14's lazy imports)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, compare.cli as c; c.build_parser(); "
+        "print(' '.join(m for m in ('scipy', 'mujoco', 'rerun', 'matplotlib', 'pyarrow') "
+        "if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "", out.stdout
