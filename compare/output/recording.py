@@ -79,6 +79,13 @@ RESIDUAL_VIEWS = {
     ),
 }
 RESIDUALS = {m: tuple(c for _, cols in v for c in cols) for m, v in RESIDUAL_VIEWS.items()}
+#: A column's place in its view (1 or 2): the second is drawn in the lighter shade —
+#: finger / contact 2, or c_y beside c_x.
+_PLACE = {
+    col: k
+    for _, cols in (*SERIES_VIEWS, *(v for views in RESIDUAL_VIEWS.values() for v in views))
+    for k, col in enumerate(cols, start=1)
+}
 #: Scene line radii (m): the analytic band under MuJoCo's line, and the object's.
 _BAND, _LINE = 0.0024, 0.0007
 _SYMBOLS = {"theta": "θ", "psi": "ψ", "tau": "τ"}
@@ -90,10 +97,7 @@ def _flip(xy) -> np.ndarray:
 
 
 def _contact_of(name: str) -> int | None:
-    """The contact (or finger) number in a column or signal name, None for ψ, c; the
-    second component of c (cy) counts as 2, so that it is drawn in the lighter shade."""
-    if name == "cy":
-        return 2
+    """The contact (or finger) number in a signal name, None for ψ, c."""
     digits = re.findall(r"\d", name)
     return int(digits[0]) if digits else None
 
@@ -351,7 +355,7 @@ def _series(rec, name: str, cols: dict) -> None:
         if sig not in cols:
             continue
         kind = "residuals" if sig in RESIDUALS[name] else "series"
-        colour = style.shade(model, _contact_of(sig))
+        colour = style.shade(model, _PLACE[sig])
         text = f"{_symbol(sig)} {label} ({schema.unit(sig)})"
         values = np.asarray(cols[sig], float)
         _scalars(rec, f"/{name}/{kind}/{sig}", times, values, colour, text, width)

@@ -131,8 +131,9 @@ def test_every_series_has_its_models_colour_and_its_unit(recorded):
         for col in (*recording.SERIES, *recording.RESIDUALS[model]):
             kind = "residuals" if col in recording.RESIDUALS[model] else "series"
             entity = f"/{model}/{kind}/{col}"
-            n = recording._contact_of(col)
-            want = style.shade(style.MODEL_COLOURS[model], n)
+            # finger / contact 2 (theta2, f2m, slip2, penetration2, ...) and c_y: lighter
+            second = col == "cy" or col.endswith("2") or col.startswith("f2")
+            want = style.shade(style.MODEL_COLOURS[model], 2 if second else 1)
             assert _static(path, entity, "SeriesLines:colors") == [_rgba(want)], entity
             (name,) = _static(path, entity, "SeriesLines:names")
             assert name.endswith(f"({schema.unit(col)})"), name

@@ -67,7 +67,8 @@ def test_camera_light_and_buffer(name, tmp_path):
     mujoco.mj_resetDataKeyframe(model, data, model.key("start").id)
     mujoco.mj_forward(model, data)
     cam = data.cam(CAMERA)
-    # A camera looks along its own −z: its frame's z column must be world +z, x right.
+    # A camera looks along its own −z: its frame's z column must be world +z, x right
+    # (an identity orientation: exact up to rounding, hence 1e-12).
     np.testing.assert_allclose(cam.xmat.reshape(3, 3)[:, 2], [0, 0, 1], atol=1e-12)
     np.testing.assert_allclose(cam.xmat.reshape(3, 3)[:, 0], [1, 0, 0], atol=1e-12)
     # The object's centre and every finger joint fall inside the camera's square view.
@@ -77,13 +78,14 @@ def test_camera_light_and_buffer(name, tmp_path):
 
 
 _RENDER = """
-import sys, mujoco, numpy as np
-m = mujoco.MjModel.from_xml_path(sys.argv[1]); d = mujoco.MjData(m)
-mujoco.mj_resetDataKeyframe(m, d, m.key("start").id); mujoco.mj_forward(m, d)
-try:
+import sys, numpy as np
+try:  # with MUJOCO_GL=egl, importing mujoco already loads the EGL context module
+    import mujoco
+    m = mujoco.MjModel.from_xml_path(sys.argv[1]); d = mujoco.MjData(m)
     r = mujoco.Renderer(m, 960, 1280)
-except Exception as err:  # no OpenGL on this machine
-    print("NO-GL", err); sys.exit(0)
+except Exception as err:  # no offscreen OpenGL on this machine
+    print("NO-GL", type(err).__name__, err); sys.exit(0)
+mujoco.mj_resetDataKeyframe(m, d, m.key("start").id); mujoco.mj_forward(m, d)
 r.update_scene(d, camera="grasp"); px = r.render()
 np.save(sys.argv[2], px)
 """
