@@ -23,33 +23,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from analytic import geometry as gm
+from analytic import jit
 from analytic import tolerances as tol
-from analytic.errors import SingularConfigurationError
-from analytic.geometry import Geometry, accel_bias, object_velocity
+from analytic.geometry import GEOM, ROW, Geometry, raise_status
+from analytic.jit import kernel
 from analytic.system import System
-
-_J = np.array([[0.0, -1.0], [1.0, 0.0]])
-_EYE = np.eye(2)
-
-
-def _inv2(A, what: str):
-    """Inverse of a 2×2 matrix (nested tuples); :class:`SingularConfigurationError` if
-    it is singular."""
-    (a, b), (c, d) = A
-    det = a * d - b * c
-    scale = max(abs(a), abs(b), abs(c), abs(d)) ** 2
-    if not abs(det) > tol.SINGULAR_MATRIX * scale:
-        raise SingularConfigurationError(
-            f"{what} is singular: det = {det:.3e} (scale {scale:.3e})", det
-        )
-    return ((d / det, -b / det), (-c / det, a / det))
-
-
-def _nonzero(x: float, scale: float, what: str) -> float:
-    """A denominator; :class:`SingularConfigurationError` if it vanishes."""
-    if not abs(x) > tol.SINGULAR_MATRIX * scale:
-        raise SingularConfigurationError(f"{what} vanishes: {x:.3e} (scale {scale:.3e})", x)
-    return x
 
 
 class Mode(enum.Enum):
@@ -85,6 +64,20 @@ _SIGMA = {Mode.STICK: 0.0, Mode.SLIDE_POS: 1.0, Mode.SLIDE_NEG: -1.0, Mode.NONE:
 MODE_NAMES: tuple[str, ...] = tuple(
     m.value for m in (Mode.NONE, Mode.STICK, Mode.SLIDE_NEG, Mode.SLIDE_POS)
 )
+#: The integer code of each mode (its MODE_NAMES index), as the compiled code takes it.
+CODE = {Mode(name): k for k, name in enumerate(MODE_NAMES)}
+_STICK = CODE[Mode.STICK]
+
+
+@kernel
+def sigma_of(code):
+    """σ of a mode code: +1 slide+, −1 slide−, 0 stick or none."""
+    return 1.0 if code == 3 else (-1.0 if code == 2 else 0.0)
+
+
+# Offsets into the geometry buffer (analytic.geometry.GEOM) read below.
+_ROWS, _SUP, _NSUP = GEOM.offset["rows"], GEOM.offset["sup"], GEOM.shape["sup"][1]
+_CZ, _CZZ, _RZ, _GW, _D = (GEOM.offset[k] for k in ("c_z", "c_zz", "r_z", "gamma_w", "d"))
 
 
 class ContactVelocity(NamedTuple):
@@ -104,37 +97,71 @@ class ContactVelocity(NamedTuple):
     normal: np.ndarray
 
 
-def finger_jacobian(geom: Geometry) -> np.ndarray:
-    """(2, 2) rows J_i = δ_i' + d_i η_i m̂_i (eq. (44) with its '±' removed, E8), m/rad.
+#: A contact velocity in the compiled code: v_obj, v_fin, slip, normal.
+VELOCITY = jit.Layout(v_obj=(2, 2), v_fin=(2, 2), slip=2, normal=2)
 
-    The velocity of the link point at p_i (d_i held fixed) is J_i θ̇_i, eq. (16).
-    """
-    fr = geom.fr
-    return fr.ddelta + (geom.d * fr.eta)[:, None] * fr.mhat
+
+@kernel
+def _dot(ux, uy, vx, vy):
+    return ux * vx + uy * vy
+
+
+@kernel
+def jacobian_row(G, i):
+    """Row J_i = δ_i' + d_i η_i m̂_i (eq. (44) with its '±' removed, E8), m/rad: the
+    velocity of the link point at p_i (d_i held fixed) is J_i θ̇_i, eq. (16)."""
+    o = _ROWS + i * ROW
+    k = G[_D + i] * G[o + 1]
+    return G[o + 22] + k * G[o + 4], G[o + 23] + k * G[o + 5]
+
+
+def finger_jacobian(geom: Geometry) -> np.ndarray:
+    """(2, 2) rows J_i of :func:`jacobian_row`, m/rad."""
+    return np.array([jacobian_row(geom.buf, i) for i in (0, 1)])
+
+
+@kernel
+def velocity_kernel(P, G, dz, out):
+    """Eqs. (16)–(17) at ζ̇ = dz into ``out`` (:data:`VELOCITY`)."""
+    for i in range(2):
+        o = _ROWS + i * ROW
+        lx, ly, mx, my = G[o + 2], G[o + 3], G[o + 4], G[o + 5]
+        vx, vy = gm.object_velocity_k(G, dz)
+        if P[jit.P_EXACT] != 0.0:  # v + ψ̇ J(p_i − c)
+            ox, oy = vx + dz[2] * -G[_GW + 2 * i + 1], vy + dz[2] * G[_GW + 2 * i]
+        else:  # (17): −(γ·n̂) = r_i
+            k = dz[2] * G[_SUP + i * _NSUP + 2]
+            ox, oy = vx + k * lx, vy + k * ly
+        jx, jy = jacobian_row(G, i)
+        fx, fy = jx * dz[i], jy * dz[i]
+        out[2 * i], out[2 * i + 1], out[4 + 2 * i], out[5 + 2 * i] = ox, oy, fx, fy
+        rx, ry = ox - fx, oy - fy
+        out[8 + i], out[10 + i] = rx * lx + ry * ly, rx * mx + ry * my
 
 
 def contact_velocity(system: System, geom: Geometry, dzeta) -> ContactVelocity:
     """Eqs. (16)–(17) at ζ̇ = (θ̇_1, θ̇_2, ψ̇)."""
-    dzeta = np.asarray(dzeta, dtype=float)
-    v = object_velocity(geom, dzeta)
-    psid = dzeta[2]
-    if system.variant == "exact":
-        v_obj = v + psid * geom.gamma_w @ _J.T
-    else:  # (17): −(γ·n̂) = r_i
-        v_obj = v + psid * geom.r[:, None] * geom.fr.lhat
-    v_fin = finger_jacobian(geom) * dzeta[:2, None]
-    rel = v_obj - v_fin
-    return ContactVelocity(
-        v_obj, v_fin, (rel * geom.fr.lhat).sum(axis=1), (rel * geom.fr.mhat).sum(axis=1)
-    )
+    out = np.empty(VELOCITY.size)
+    velocity_kernel(system.packed, geom.buf, np.asarray(dzeta, dtype=float), out)
+    return ContactVelocity(*(VELOCITY.view(out, k) for k in VELOCITY.offset))
+
+
+@kernel
+def moment_arm(P, G, i):
+    """k_i with (p_i − c) × f_i = k_i · f_i: ``r_i l̂_i + q_i m̂_i`` (exact), or the
+    paper's ``r_i l̂_i`` (14)."""
+    o, so = _ROWS + i * ROW, _SUP + i * _NSUP
+    r = G[so + 2]
+    kx, ky = r * G[o + 2], r * G[o + 3]
+    if P[jit.P_EXACT] != 0.0:
+        q = G[so + 3]
+        kx, ky = kx + q * G[o + 4], ky + q * G[o + 5]
+    return kx, ky
 
 
 def moment_arms(system: System, geom: Geometry) -> np.ndarray:
-    """(2, 2) rows k_i with (p_i − c) × f_i = k_i · f_i (exact), or r_i l̂_i (paper (14))."""
-    k = geom.r[:, None] * geom.fr.lhat
-    if system.variant == "exact":
-        k = k + geom.q[:, None] * geom.fr.mhat
-    return k
+    """(2, 2) rows k_i of :func:`moment_arm`."""
+    return np.array([moment_arm(system.packed, geom.buf, i) for i in (0, 1)])
 
 
 class ForceMap(NamedTuple):
@@ -149,6 +176,7 @@ class ForceMap(NamedTuple):
         t: (2, 2) gravity part of f_k, N.
         e: (2,) and e1: float: ψ̈ = e·θ̈ + e1 (rad/s²).
         D: (2, 2) and dv: (2,): v̇ = D θ̈ + dv (m/s²).
+        buf: the compiled code's :data:`FMAP` block the arrays are views of.
     """
 
     modes: tuple[Mode, Mode]
@@ -159,6 +187,16 @@ class ForceMap(NamedTuple):
     e1: float
     D: np.ndarray
     dv: np.ndarray
+    buf: np.ndarray
+
+    @classmethod
+    def view(cls, buf: np.ndarray, modes) -> ForceMap:
+        """The map held in ``buf`` (a :data:`FMAP` block) for the mode pair ``modes``."""
+        v = FMAP.view
+        return cls(
+            tuple(modes), v(buf, "B"), v(buf, "s"), v(buf, "t"), v(buf, "e"),
+            float(buf[_E1]), v(buf, "D"), v(buf, "dv"), buf,
+        )  # fmt: skip
 
     def forces(self, ddtheta) -> np.ndarray:
         """(2, 2) contact forces f_k on the object (world frame), N."""
@@ -170,8 +208,24 @@ class ForceMap(NamedTuple):
         return np.stack([(f * geom.fr.lhat).sum(axis=1), (f * geom.fr.mhat).sum(axis=1)], axis=1)
 
 
-def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
-    """Both contacts sliding: eqs. (18)–(26) (exact moment arm in the exact variant).
+#: A force map in the compiled code: the fields of :class:`ForceMap`.
+FMAP = jit.Layout(B=(2, 2, 2), s=(2, 2), t=(2, 2), e=2, e1=1, D=(2, 2), dv=2)
+_B, _S, _T, _E, _E1, _DM, _DV = (FMAP.offset[k] for k in ("B", "s", "t", "e", "e1", "D", "dv"))
+
+
+@kernel
+def _invertible(a, b, c, d):
+    """det of the 2×2 matrix ((a, b), (c, d)), its scale max|·|², and whether
+    |det| > SINGULAR_MATRIX · scale."""
+    det = a * d - b * c
+    scale = max(abs(a), abs(b), abs(c), abs(d)) ** 2
+    return det, scale, abs(det) > tol.SINGULAR_MATRIX * scale
+
+
+@kernel
+def sliding_kernel(P, G, dz, s1, s2, F, E):
+    """Both contacts sliding with σ = (s1, s2): eqs. (18)–(26) (exact moment arm in
+    the exact variant) into F (:data:`FMAP`); the status (trouble recorded at E).
 
     With w_i = m̂_i + μσ_i l̂_i (19), A = (m̂_1, m̂_2)ᵀ(w_1, w_2) (21), λ_i = k_i·w_i:
 
@@ -180,76 +234,101 @@ def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
 
     where N = (m̂_1, m̂_2)ᵀ; the paper's λ_i = μσ_i r_i.
     """
-    rho = system.obj.rho
-    (cx, cy) = geom.c_z.tolist()
-    W, lam, P = _sliding_normal_map(system, geom, modes, cx[2], cy[2])
-    acc = accel_bias(geom, dzeta).tolist()
-    g = system.gravity
-    K = _mul2(P, ((cx[0], cx[1]), (cy[0], cy[1])))  # eq. (24)
-    kv = _vec2(P, acc)  # eq. (25)
-    kg = _vec2(P, (-g[0], -g[1]))  # eq. (26)
-    e = (lam[0] * K[0][0] + lam[1] * K[1][0], lam[0] * K[0][1] + lam[1] * K[1][1])
-    e1 = (_dot(lam, kv) + _dot(lam, kg)) / rho  # ψ̈ = λ·f_m/ρ, eq. (15) generalised
-    e = (e[0] / rho, e[1] / rho)
-    B = np.array(
-        [
-            [[w[0] * K[k][0], w[0] * K[k][1]], [w[1] * K[k][0], w[1] * K[k][1]]]
-            for k, w in enumerate(W)
-        ]
-    )
-    D = np.array(
-        [[cx[0] + cx[2] * e[0], cx[1] + cx[2] * e[1]], [cy[0] + cy[2] * e[0], cy[1] + cy[2] * e[1]]]
-    )
-    dv = np.array([acc[0] + cx[2] * e1, acc[1] + cy[2] * e1])
-    sv = np.array([[w[0] * kv[k], w[1] * kv[k]] for k, w in enumerate(W)])
-    tg = np.array([[w[0] * kg[k], w[1] * kg[k]] for k, w in enumerate(W)])
-    return ForceMap(tuple(modes), B, sv, tg, np.array(e), e1, D, dv)
-
-
-def _sliding_normal_map(system: System, geom: Geometry, modes, cx_psi: float, cy_psi: float):
-    """The friction-cone edges W = (w_1, w_2) of (19), λ (λ_i = k_i·w_i) and the map
-    P = m L⁻¹A⁻¹N of (21)–(23) that gives f_m = P (c_θ θ̈ + a − g); c_ψ = (cx_psi, cy_psi)."""
-    mu = system.mu
-    m, rho = system.obj.m, system.obj.rho
-    # Plain floats: 2×2 algebra costs less than the numpy calls it would take.
-    (l1, l2), (m1, m2) = geom.fr.lhat.tolist(), geom.fr.mhat.tolist()
-    (k1_, k2_) = moment_arms(system, geom).tolist()
-    s1, s2 = mu * modes[0].sigma, mu * modes[1].sigma
-    w1 = (m1[0] + s1 * l1[0], m1[1] + s1 * l1[1])  # eq. (19)
-    w2 = (m2[0] + s2 * l2[0], m2[1] + s2 * l2[1])
-    lam = (_dot(k1_, w1), _dot(k2_, w2))  # λ_i = k_i·w_i (the paper: μσ_i r_i)
-    A = ((1.0, _dot(m1, w2)), (_dot(m2, w1), 1.0))  # eq. (21), m̂_i·w_i = 1
-    AiN = _mul2(_inv2(A, "A of eq. (21) (the friction-cone edges w_1, w_2 are parallel)"), (m1, m2))
-    u = _vec2(AiN, (cx_psi, cy_psi))  # A⁻¹ N c_ψ
+    mu, m, rho = P[jit.P_MU], P[jit.P_M], P[jit.P_RHO]
+    o1, o2 = _ROWS, _ROWS + ROW
+    l1x, l1y, m1x, m1y = G[o1 + 2], G[o1 + 3], G[o1 + 4], G[o1 + 5]
+    l2x, l2y, m2x, m2y = G[o2 + 2], G[o2 + 3], G[o2 + 4], G[o2 + 5]
+    k1x, k1y = moment_arm(P, G, 0)
+    k2x, k2y = moment_arm(P, G, 1)
+    s1, s2 = mu * s1, mu * s2
+    w1x, w1y = m1x + s1 * l1x, m1y + s1 * l1y  # eq. (19)
+    w2x, w2y = m2x + s2 * l2x, m2y + s2 * l2y
+    lam0, lam1 = _dot(k1x, k1y, w1x, w1y), _dot(k2x, k2y, w2x, w2y)  # λ_i = k_i·w_i
+    a01, a10 = _dot(m1x, m1y, w2x, w2y), _dot(m2x, m2y, w1x, w1y)  # A of (21), m̂_i·w_i = 1
+    det, scale, ok = _invertible(1.0, a01, a10, 1.0)
+    if not ok:
+        return gm.fail(E, 0, gm.SINGULAR_A, det, scale, 0)
+    i00, i01, i10, i11 = 1.0 / det, -a01 / det, -a10 / det, 1.0 / det
+    # A⁻¹N, N = (m̂_1, m̂_2)ᵀ
+    n00, n01 = i00 * m1x + i01 * m2x, i00 * m1y + i01 * m2y
+    n10, n11 = i10 * m1x + i11 * m2x, i10 * m1y + i11 * m2y
+    cpx, cpy = G[_CZ + 2], G[_CZ + 5]
+    u0, u1 = n00 * cpx + n01 * cpy, n10 * cpx + n11 * cpy  # A⁻¹ N c_ψ
     q = m / rho
-    L = (
-        (1.0 - q * u[0] * lam[0], -q * u[0] * lam[1]),
-        (-q * u[1] * lam[0], 1.0 - q * u[1] * lam[1]),
-    )  # eq. (22)
-    Li = _inv2(L, "L of eq. (22)")
-    P = _mul2(((m * Li[0][0], m * Li[0][1]), (m * Li[1][0], m * Li[1][1])), AiN)
-    return (w1, w2), lam, P
+    L00, L01 = 1.0 - q * u0 * lam0, -q * u0 * lam1  # eq. (22)
+    L10, L11 = -q * u1 * lam0, 1.0 - q * u1 * lam1
+    det, scale, ok = _invertible(L00, L01, L10, L11)
+    if not ok:
+        return gm.fail(E, 0, gm.SINGULAR_L, det, scale, 0)
+    j00, j01, j10, j11 = m * (L11 / det), m * (-L01 / det), m * (-L10 / det), m * (L00 / det)
+    p00, p01 = j00 * n00 + j01 * n10, j00 * n01 + j01 * n11  # P = m L⁻¹A⁻¹N
+    p10, p11 = j10 * n00 + j11 * n10, j10 * n01 + j11 * n11
+    ax, ay = gm.accel_bias_k(G, dz)
+    gx, gy = P[jit.P_G], P[jit.P_G + 1]
+    cx0, cx1, cx2 = G[_CZ], G[_CZ + 1], G[_CZ + 2]
+    cy0, cy1, cy2 = G[_CZ + 3], G[_CZ + 4], G[_CZ + 5]
+    K00, K01 = p00 * cx0 + p01 * cy0, p00 * cx1 + p01 * cy1  # eq. (24)
+    K10, K11 = p10 * cx0 + p11 * cy0, p10 * cx1 + p11 * cy1
+    kv0, kv1 = p00 * ax + p01 * ay, p10 * ax + p11 * ay  # eq. (25)
+    kg0, kg1 = p00 * -gx + p01 * -gy, p10 * -gx + p11 * -gy  # eq. (26)
+    # ψ̈ = λ·f_m/ρ, eq. (15) generalised
+    e0, e1 = (lam0 * K00 + lam1 * K10) / rho, (lam0 * K01 + lam1 * K11) / rho
+    e1s = (_dot(lam0, lam1, kv0, kv1) + _dot(lam0, lam1, kg0, kg1)) / rho
+    W = ((w1x, w1y), (w2x, w2y))
+    Ks, kvs, kgs = ((K00, K01), (K10, K11)), (kv0, kv1), (kg0, kg1)
+    for k in range(2):
+        wx, wy = W[k]
+        b = _B + 4 * k
+        F[b], F[b + 1] = wx * Ks[k][0], wx * Ks[k][1]
+        F[b + 2], F[b + 3] = wy * Ks[k][0], wy * Ks[k][1]
+        F[_S + 2 * k], F[_S + 2 * k + 1] = wx * kvs[k], wy * kvs[k]
+        F[_T + 2 * k], F[_T + 2 * k + 1] = wx * kgs[k], wy * kgs[k]
+    F[_E], F[_E + 1], F[_E1] = e0, e1, e1s
+    F[_DM], F[_DM + 1] = cx0 + cx2 * e0, cx1 + cx2 * e1
+    F[_DM + 2], F[_DM + 3] = cy0 + cy2 * e0, cy1 + cy2 * e1
+    F[_DV], F[_DV + 1] = ax + cx2 * e1s, ay + cy2 * e1s
+    return gm.OK
 
 
-def _dot(u, v) -> float:
-    return u[0] * v[0] + u[1] * v[1]
+@kernel
+def slip_terms(G, dz, i):
+    """The slip of contact i and its rate, without any division.
 
+    slip_i = b_θ·θ̇ + b_ψ ψ̇ (eq. (28)) and d(slip_i)/dt = b_θ·θ̈ + b_ψ ψ̈ + q, where
+    ``q = ḃ·ζ̇ = a·l̂_i + (v·l̂_i')θ̇_i + ṙ_i ψ̇ − (δ_i''·l̂_i + δ_i'·l̂_i')θ̇_i²`` — the
+    bracket of the paper's e_1 in (31), with its δ_i·l̂_i' corrected (E6).
 
-def _dot3(u, v) -> float:
-    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
-
-
-def _mul2(X, Y):
-    """Product of two 2×2 matrices given as nested tuples/lists."""
-    return (
-        (X[0][0] * Y[0][0] + X[0][1] * Y[1][0], X[0][0] * Y[0][1] + X[0][1] * Y[1][1]),
-        (X[1][0] * Y[0][0] + X[1][1] * Y[1][0], X[1][0] * Y[0][1] + X[1][1] * Y[1][1]),
+    Returns (b_θ1, b_θ2, b_ψ, b_ψ's scale, q, a_x, a_y).
+    """
+    o = _ROWS + i * ROW
+    th_i, psid = dz[i], dz[2]
+    lx, ly, dlx, dly = G[o + 2], G[o + 3], G[o + 14], G[o + 15]
+    d1x, d1y, d2x, d2y = G[o + 22], G[o + 23], G[o + 24], G[o + 25]
+    cx0, cx1, cx2 = G[_CZ], G[_CZ + 1], G[_CZ + 2]
+    cy0, cy1, cy2 = G[_CZ + 3], G[_CZ + 4], G[_CZ + 5]
+    b0, b1 = cx0 * lx + cy0 * ly, cx1 * lx + cy1 * ly
+    if i == 0:  # −(δ_i'·l̂_i) θ̇_i, eq. (28)
+        b0 -= _dot(d1x, d1y, lx, ly)
+    else:
+        b1 -= _dot(d1x, d1y, lx, ly)
+    r = G[_SUP + i * _NSUP + 2]
+    b_psi = cx2 * lx + cy2 * ly + r
+    ax, ay = gm.accel_bias_k(G, dz)
+    vx, vy = gm.object_velocity_k(G, dz)  # eq. (8)
+    z = _RZ + 3 * i
+    r_dot = G[z] * dz[0] + G[z + 1] * dz[1] + G[z + 2] * dz[2]
+    q = (
+        _dot(ax, ay, lx, ly)
+        + _dot(vx, vy, dlx, dly) * th_i
+        + r_dot * psid
+        - (_dot(d2x, d2y, lx, ly) + _dot(d1x, d1y, dlx, dly)) * th_i**2
     )
+    return b0, b1, b_psi, abs(cx2) + abs(cy2) + abs(r), q, ax, ay
 
 
-def _vec2(X, v):
-    """A 2×2 matrix (nested tuples) times a 2-vector."""
-    return (X[0][0] * v[0] + X[0][1] * v[1], X[1][0] * v[0] + X[1][1] * v[1])
+@kernel
+def _rolling_ok(b_psi, scale):
+    return abs(b_psi) > tol.SINGULAR_MATRIX * scale
 
 
 def rolling_rate(geom: Geometry, i: int) -> tuple[np.ndarray, np.ndarray, float]:
@@ -258,71 +337,32 @@ def rolling_rate(geom: Geometry, i: int) -> tuple[np.ndarray, np.ndarray, float]
     Returns ``(b_θ, e, b_ψ)`` with ``e = −b_θ/b_ψ`` so that rolling at i means
     ψ̇ = e·θ̇ (eq. (29); the paper's e of (31)).
     """
-    b_th, b_psi = _rolling_coefficients(geom, i)
-    return np.array(b_th), np.array([-b_th[0] / b_psi, -b_th[1] / b_psi]), b_psi
+    b0, b1, b_psi, scale, *_ = slip_terms(geom.buf, np.zeros(3), i)
+    if not _rolling_ok(b_psi, scale):
+        raise_status(gm.ROLLING_PSI, np.array([b_psi, scale, i]), 0)
+    return np.array([b0, b1]), np.array([-b0 / b_psi, -b1 / b_psi]), b_psi
 
 
-def _slip_terms(geom: Geometry, dzeta, i: int):
-    """The slip of contact i and its rate as plain floats, without any division.
-
-    slip_i = b_θ·θ̇ + b_ψ ψ̇ (eq. (28)) and d(slip_i)/dt = b_θ·θ̈ + b_ψ ψ̈ + q, where
-    ``q = ḃ·ζ̇ = a·l̂_i + (v·l̂_i')θ̇_i + ṙ_i ψ̇ − (δ_i''·l̂_i + δ_i'·l̂_i')θ̇_i²`` — the
-    bracket of the paper's e_1 in (31), with its δ_i·l̂_i' corrected (E6).
-
-    Returns (b_θ, b_ψ, b_ψ's scale, q, a).
-    """
-    fr = geom.fr
-    dz = [float(x) for x in dzeta]
-    th_i, psid = dz[i], dz[2]
-    lh, dl = fr.lhat[i].tolist(), fr.dlhat[i].tolist()
-    d1, d2 = fr.ddelta[i].tolist(), fr.dddelta[i].tolist()
-    cx, cy = geom.c_z.tolist()
-    b_th = [cx[0] * lh[0] + cy[0] * lh[1], cx[1] * lh[0] + cy[1] * lh[1]]
-    b_th[i] -= _dot(d1, lh)  # −(δ_i'·l̂_i) θ̇_i, eq. (28)
-    r = float(geom.r[i])
-    b_psi = cx[2] * lh[0] + cy[2] * lh[1] + r
-    a = accel_bias(geom, dz).tolist()
-    v = (_dot3(cx, dz), _dot3(cy, dz))  # eq. (8)
-    r_dot = _dot3(geom.r_z[i].tolist(), dz)
-    q = _dot(a, lh) + _dot(v, dl) * th_i + r_dot * psid - (_dot(d2, lh) + _dot(d1, dl)) * th_i**2
-    return (b_th[0], b_th[1]), b_psi, abs(cx[2]) + abs(cy[2]) + abs(r), q, a
-
-
-def _rolling_coefficients(geom: Geometry, i: int) -> tuple[tuple[float, float], float]:
-    """(b_θ, b_ψ) of :func:`rolling_rate` as floats; b_ψ must not vanish."""
-    b_th, b_psi, scale, _, _ = _slip_terms(geom, np.zeros(3), i)
-    _nonzero(
-        b_psi, scale, f"the ψ̇ coefficient of the rolling condition (28)–(29) at contact {i + 1}"
-    )
-    return b_th, b_psi
-
-
-def _rolling_kinematics(geom: Geometry, dzeta, i: int):
-    """(e, e_1, b_ψ, a) of eq. (31) for rolling at contact i, as floats (see rolling_map).
-
-    ψ̈ = e·θ̈ + e_1 is the angular acceleration that keeps the slip at i zero; e_1 is
-    evaluated at the given ζ̇ (its ψ̇ need not satisfy (29)).
-    """
-    b_th, b_psi, scale, q, a = _slip_terms(geom, dzeta, i)
-    _nonzero(
-        b_psi, scale, f"the ψ̇ coefficient of the rolling condition (28)–(29) at contact {i + 1}"
-    )
-    e = (-b_th[0] / b_psi, -b_th[1] / b_psi)  # eq. (31): ψ̇ = e·θ̇
-    return e, -q / b_psi, b_psi, a  # eq. (31), corrected (E6)
+@kernel
+def slip_acceleration_k(G, dz, dd0, dd1, ddpsi, i):
+    """d/dt of contact i's slip velocity (v_o − v_f)·l̂_i, m/s²: b_θ·θ̈ + b_ψ ψ̈ + ḃ·ζ̇
+    (the derivative of (28)); defined even where b_ψ vanishes."""
+    b0, b1, b_psi, _, q, _, _ = slip_terms(G, dz, i)
+    return b0 * dd0 + b1 * dd1 + b_psi * ddpsi + q
 
 
 def slip_acceleration(geom: Geometry, dzeta, ddtheta, ddpsi: float) -> np.ndarray:
-    """(2,) d/dt of the slip velocities (v_o − v_f)·l̂_i, m/s²: b_θ·θ̈ + b_ψ ψ̈ + ḃ·ζ̇
-    (the derivative of (28)); defined even where b_ψ vanishes."""
-    out = np.empty(2)
-    for i in (0, 1):
-        b_th, b_psi, _, q, _ = _slip_terms(geom, dzeta, i)
-        out[i] = b_th[0] * ddtheta[0] + b_th[1] * ddtheta[1] + b_psi * ddpsi + q
-    return out
+    """(2,) :func:`slip_acceleration_k` of both contacts, m/s²."""
+    dz, dd = np.asarray(dzeta, dtype=float), np.asarray(ddtheta, dtype=float)
+    return np.array(
+        [slip_acceleration_k(geom.buf, dz, dd[0], dd[1], float(ddpsi), i) for i in (0, 1)]
+    )
 
 
-def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -> ForceMap:
-    """Rolling (sticking) at contact i, sliding with σ_j at j: eqs. (27)–(41), corrected.
+@kernel
+def rolling_kernel(P, G, dz, i, sigma_j, F, E):
+    """Rolling (sticking) at contact i, sliding with σ_j at j: eqs. (27)–(41), corrected,
+    into F (:data:`FMAP`); the status (trouble recorded at E).
 
     Kinematics: differentiating the rolling condition (28) once more,
 
@@ -335,69 +375,64 @@ def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -
         f_jm = [m k_i·(v̇ − g) − ρψ̈] / (k_i·w_j − λ_j)                (37)–(40)
 
     which for k_i = r_i l̂_i is the paper's b, b_1, b_2 with the denominator of (39)
-    (the printed (38) has r_i l̂_i·w_i − r_iμσ_i, E5); then (41).
+    (the printed (38) has r_i l̂_i·w_i − r_iμσ_i, E5); then (41): f_j = w_j f_jm and
+    f_i = m(v̇ − g) − f_j.
     """
     j = 1 - i
-    e, e1, _, a = _rolling_kinematics(geom, dzeta, i)
-    cx, cy = geom.c_z.tolist()
-    D = (
-        (cx[0] + cx[2] * e[0], cx[1] + cx[2] * e[1]),
-        (cy[0] + cy[2] * e[0], cy[1] + cy[2] * e[1]),
-    )  # eq. (32)
-    dv = (a[0] + e1 * cx[2], a[1] + e1 * cy[2])
-    lj, mj = geom.fr.lhat[j].tolist(), geom.fr.mhat[j].tolist()
-    w = (mj[0] + system.mu * sigma_j * lj[0], mj[1] + system.mu * sigma_j * lj[1])  # eq. (33)
-    b, b1, b2 = _rolling_normal_force(system, geom, i, w, D, dv, e, e1)
-    (Bi, si, ti), (Bj, sj, tj) = _rolling_forces(system, w, b, b1, b2, D, dv)
-    pair = (lambda x, y: (x, y)) if i == 0 else (lambda x, y: (y, x))
-    modes = pair(Mode.STICK, Mode.SLIDE_POS if sigma_j > 0 else Mode.SLIDE_NEG)
-    return ForceMap(
-        modes,
-        np.array(pair(Bi, Bj)),
-        np.array(pair(si, sj)),
-        np.array(pair(ti, tj)),
-        np.array(e),
-        e1,
-        np.array(D),
-        np.array(dv),
-    )
+    m, rho, gx, gy = P[jit.P_M], P[jit.P_RHO], P[jit.P_G], P[jit.P_G + 1]
+    b0, b1, b_psi, scale, q, ax, ay = slip_terms(G, dz, i)
+    if not _rolling_ok(b_psi, scale):
+        return gm.fail(E, 0, gm.ROLLING_PSI, b_psi, scale, i)
+    e0, e1 = -b0 / b_psi, -b1 / b_psi  # eq. (31): ψ̇ = e·θ̇
+    e1s = -q / b_psi  # eq. (31), corrected (E6)
+    cx0, cx1, cx2 = G[_CZ], G[_CZ + 1], G[_CZ + 2]
+    cy0, cy1, cy2 = G[_CZ + 3], G[_CZ + 4], G[_CZ + 5]
+    D00, D01 = cx0 + cx2 * e0, cx1 + cx2 * e1  # eq. (32)
+    D10, D11 = cy0 + cy2 * e0, cy1 + cy2 * e1
+    dvx, dvy = ax + e1s * cx2, ay + e1s * cy2
+    oj = _ROWS + j * ROW
+    mus = P[jit.P_MU] * sigma_j
+    wx, wy = G[oj + 4] + mus * G[oj + 2], G[oj + 5] + mus * G[oj + 3]  # eq. (33)
+    # (b, b_1, b_2) of (38)–(40): the sliding contact j's f_jm = b·θ̈ + b_1 + b_2.
+    kix, kiy = moment_arm(P, G, i)
+    kjx, kjy = moment_arm(P, G, j)
+    scale = (abs(kix) + abs(kiy) + abs(kjx) + abs(kjy)) * (abs(wx) + abs(wy))
+    den = _dot(kix, kiy, wx, wy) - _dot(kjx, kjy, wx, wy)
+    if not abs(den) > tol.SINGULAR_MATRIX * scale:
+        return gm.fail(E, 0, gm.ROLLING_DEN, den, scale, i)
+    bb0 = (m * (D00 * kix + D10 * kiy) - rho * e0) / den  # (38)
+    bb1 = (m * (D01 * kix + D11 * kiy) - rho * e1) / den
+    c1 = (m * _dot(kix, kiy, dvx, dvy) - rho * e1s) / den  # eq. (39)
+    c2 = -m * _dot(kix, kiy, gx, gy) / den  # eq. (40)
+    # Eq. (41): B, s, t of the sliding contact j and of the rolling contact i.
+    bj, bi = _B + 4 * j, _B + 4 * i
+    F[bj], F[bj + 1], F[bj + 2], F[bj + 3] = wx * bb0, wx * bb1, wy * bb0, wy * bb1
+    F[bi], F[bi + 1] = m * D00 - F[bj], m * D01 - F[bj + 1]
+    F[bi + 2], F[bi + 3] = m * D10 - F[bj + 2], m * D11 - F[bj + 3]
+    sjx, sjy, tjx, tjy = c1 * wx, c1 * wy, c2 * wx, c2 * wy
+    F[_S + 2 * j], F[_S + 2 * j + 1], F[_T + 2 * j], F[_T + 2 * j + 1] = sjx, sjy, tjx, tjy
+    F[_S + 2 * i], F[_S + 2 * i + 1] = m * dvx - sjx, m * dvy - sjy
+    F[_T + 2 * i], F[_T + 2 * i + 1] = -m * gx - tjx, -m * gy - tjy
+    F[_E], F[_E + 1], F[_E1] = e0, e1, e1s
+    F[_DM], F[_DM + 1], F[_DM + 2], F[_DM + 3] = D00, D01, D10, D11
+    F[_DV], F[_DV + 1] = dvx, dvy
+    return gm.OK
 
 
-def _rolling_normal_force(system: System, geom: Geometry, i: int, w, D, dv, e, e1):
-    """(b, b_1, b_2) of eqs. (38)–(40): the sliding contact j's normal force
-    f_jm = b·θ̈ + b_1 + b_2 (its friction-cone edge w_j of (33))."""
-    m, rho, g = system.obj.m, system.obj.rho, system.gravity
-    j = 1 - i
-    k = moment_arms(system, geom).tolist()
-    ki = k[i]
-    scale = (abs(ki[0]) + abs(ki[1]) + abs(k[j][0]) + abs(k[j][1])) * (abs(w[0]) + abs(w[1]))
-    den = _nonzero(
-        _dot(ki, w) - _dot(k[j], w),
-        scale,
-        f"the denominator of eqs. (38)–(40) (rolling at contact {i + 1})",
-    )
-    b = (
-        (m * (D[0][0] * ki[0] + D[1][0] * ki[1]) - rho * e[0]) / den,
-        (m * (D[0][1] * ki[0] + D[1][1] * ki[1]) - rho * e[1]) / den,
-    )  # (38)
-    b1 = (m * _dot(ki, dv) - rho * e1) / den  # eq. (39)
-    b2 = -m * _dot(ki, g) / den  # eq. (40)
-    return b, b1, b2
+@kernel
+def force_map_kernel(P, G, dz, m0, m1, F, E):
+    """The affine force map (:data:`FMAP`) of the mode pair with codes (m0, m1): both
+    sliding, or one sticking (never both, never none: the caller checks)."""
+    if m0 == _STICK:
+        return rolling_kernel(P, G, dz, 0, sigma_of(m1), F, E)
+    if m1 == _STICK:
+        return rolling_kernel(P, G, dz, 1, sigma_of(m0), F, E)
+    return sliding_kernel(P, G, dz, sigma_of(m0), sigma_of(m1), F, E)
 
 
-def _rolling_forces(system: System, w, b, b1, b2, D, dv):
-    """Eq. (41): the affine maps (B, s, t) of the rolling contact i's force and of the
-    sliding contact j's, f_j = w_j f_jm and f_i = m(v̇ − g) − f_j."""
-    m, g = system.obj.m, system.gravity
-    Bj = ((w[0] * b[0], w[0] * b[1]), (w[1] * b[0], w[1] * b[1]))  # eq. (41)
-    Bi = tuple(tuple(m * D[r][c] - Bj[r][c] for c in (0, 1)) for r in (0, 1))
-    sj, tj = (b1 * w[0], b1 * w[1]), (b2 * w[0], b2 * w[1])
-    si, ti = (m * dv[0] - sj[0], m * dv[1] - sj[1]), (-m * g[0] - tj[0], -m * g[1] - tj[1])
-    return (Bi, si, ti), (Bj, sj, tj)
-
-
-def force_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
-    """The affine force map for a mode pair (sliding, or one contact sticking).
+def check_modes(modes) -> tuple[Mode, Mode]:
+    """The mode pair as Modes, checked: force maps exist for sliding contacts and for
+    exactly one sticking one.
 
     Raises:
         ValueError: for two sticking contacts (not a mode, paper after (28)) or a
@@ -411,8 +446,33 @@ def force_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
             "rolling at both contacts is not a mode: (27)–(28) at both contacts "
             "admit no motion over an interval (paper §IV-B)"
         )
-    if modes[0] == Mode.STICK:
-        return rolling_map(system, geom, dzeta, 0, modes[1].sigma)
-    if modes[1] == Mode.STICK:
-        return rolling_map(system, geom, dzeta, 1, modes[0].sigma)
-    return sliding_map(system, geom, dzeta, modes)
+    return modes
+
+
+def force_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
+    """The affine force map for a mode pair (sliding, or one contact sticking):
+    :func:`sliding_kernel` or :func:`rolling_kernel`.
+
+    Raises:
+        ValueError: for a mode pair without a force map (:func:`check_modes`).
+        SingularConfigurationError: a singular A, L or rolling condition.
+    """
+    modes = check_modes(modes)
+    F = np.empty(FMAP.size + gm.ERR)
+    dz = np.asarray(dzeta, dtype=float)
+    status = force_map_kernel(
+        system.packed, geom.buf, dz, CODE[modes[0]], CODE[modes[1]], F, F[FMAP.size :]
+    )
+    raise_status(status, F, FMAP.size)
+    return ForceMap.view(F[: FMAP.size], modes)
+
+
+def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
+    """Both contacts sliding (:func:`sliding_kernel`)."""
+    return force_map(system, geom, dzeta, modes)
+
+
+def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -> ForceMap:
+    """Rolling at contact i, sliding with σ_j at j (:func:`rolling_kernel`)."""
+    slide = Mode.SLIDE_POS if sigma_j > 0 else Mode.SLIDE_NEG
+    return force_map(system, geom, dzeta, (Mode.STICK, slide) if i == 0 else (slide, Mode.STICK))

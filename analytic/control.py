@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from analytic.dynamics import HandDynamics
-from analytic.hybrid import Driver, HybridMode, evaluate
+from analytic.hybrid import PD, Driver, HybridMode, evaluate
 from analytic.state import DTHETA, THETA
 from analytic.system import System
 
@@ -43,6 +43,16 @@ class PDDriver(Driver):
         self.theta_d = np.asarray(theta_d, dtype=float)
         self.Kp = gain_matrix(kp)
         self.Kv = gain_matrix(kv)
+        self._compiled = np.concatenate([[PD], self.theta_d, self.Kp.ravel(), self.Kv.ravel()])
+
+    def compiled(self, t, y):
+        """The law's parameters for the compiled evaluation (which writes (51)/(52) and
+        (50) out on floats); None for a subclass that changes the law."""
+        if type(self).accelerations is not PDDriver.accelerations or (
+            type(self).torques is not Driver.torques
+        ):
+            return None
+        return self._compiled
 
     def accelerations(self, t, y, dyn):
         """θ̈ of (51)/(52); ``y`` is one state (6,) or states as columns (6, n)."""

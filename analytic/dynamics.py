@@ -22,77 +22,139 @@ which is (47) for two sliding contacts (F K = (J_kᵀ w_k K_k)_k) and (49) for o
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
-from analytic.contact import ForceMap, finger_jacobian
-from analytic.geometry import Geometry
-from analytic.kinematics import SIDE, link_frames, palm_joints
+from analytic import jit
+from analytic.contact import FMAP, ForceMap, jacobian_row
+from analytic.geometry import GEOM, ROW, Geometry
+from analytic.jit import kernel
 from analytic.params import Hand
 
 
-def mass(hand: Hand, theta) -> np.ndarray:
+@kernel
+def mass_k(P, th):
     """M(θ_i) of eq. (45), corrected (E1), kg m² — per finger (same function)."""
-    e1 = 1.0 + hand.epsilon
+    eps = P[jit.P_EPS]
+    e1 = 1.0 + eps
+    lu, hl, ml = P[jit.P_LU], P[jit.P_H_L], P[jit.P_M_L]
     return (
-        hand.rho_u
-        + hand.rho_l * e1**2
-        + hand.m_u * hand.h_u**2
-        + hand.m_l
-        * (
-            hand.l_u**2
-            + e1**2 * hand.h_l**2
-            + 2.0 * e1 * hand.l_u * hand.h_l * np.cos(hand.epsilon * np.asarray(theta) + hand.beta)
-        )
+        P[jit.P_RHO_U]
+        + P[jit.P_RHO_L] * e1**2
+        + P[jit.P_M_U] * P[jit.P_H_U] ** 2
+        + ml * (lu**2 + e1**2 * hl**2 + 2.0 * e1 * lu * hl * math.cos(eps * th + P[jit.P_BETA]))
     )
 
 
-def coriolis(hand: Hand, theta) -> np.ndarray:
+@kernel
+def coriolis_k(P, th):
     """C(θ_i) of eq. (45) = ½ dM/dθ, kg m²/rad (the printed form is right)."""
-    eps = hand.epsilon
+    eps = P[jit.P_EPS]
     return (
         -eps
         * (1.0 + eps)
-        * hand.m_l
-        * hand.h_l
-        * hand.l_u
-        * np.sin(eps * np.asarray(theta) + hand.beta)
+        * P[jit.P_M_L]
+        * P[jit.P_H_L]
+        * P[jit.P_LU]
+        * math.sin(eps * th + P[jit.P_BETA])
     )
+
+
+@kernel
+def gravity_torque_k(P, row, gx, gy):
+    """N(θ_i) = dU_i/dθ_i (eq. (45), corrected, E2), N m, from finger i's row of
+    :func:`analytic.kinematics.finger_row` (its m̂^(u), m̂^(l))."""
+    mu_g = row[10] * gx + row[11] * gy  # m̂^(u)·g
+    ml_g = row[12] * gx + row[13] * gy  # m̂^(l)·g
+    return -(P[jit.P_M_U] * P[jit.P_H_U] + P[jit.P_M_L] * P[jit.P_LU]) * mu_g - (
+        (1.0 + P[jit.P_EPS]) * P[jit.P_M_L] * P[jit.P_H_L] * ml_g
+    )
+
+
+def _map(hand: Hand, fn, theta) -> np.ndarray:
+    th = np.asarray(theta, dtype=float)
+    flat = np.ascontiguousarray(th.reshape(-1))
+    out = np.empty(flat.size)
+    for n in range(flat.size):
+        out[n] = fn(hand.packed, flat[n])
+    return out.reshape(th.shape)
+
+
+def mass(hand: Hand, theta) -> np.ndarray:
+    """M(θ_i) of eq. (45), corrected (E1), kg m², at each θ (:func:`mass_k`)."""
+    return _map(hand, mass_k, theta)
+
+
+def coriolis(hand: Hand, theta) -> np.ndarray:
+    """C(θ_i) of eq. (45), kg m²/rad, at each θ (:func:`coriolis_k`)."""
+    return _map(hand, coriolis_k, theta)
 
 
 def gravity_torque(hand: Hand, theta, g, mhat_links=None) -> np.ndarray:
-    """N(θ_i) = dU_i/dθ_i (eq. (45), corrected, E2), N m, per finger.  θ: (2,).
-
-    ``mhat_links`` (from :func:`analytic.kinematics.link_frames`) saves recomputing them.
-    """
-    if mhat_links is None:
-        mhat_links = link_frames(hand, theta)[1]
-    mg = mhat_links @ np.asarray(g, dtype=float)  # (finger, link)
-    return -(hand.m_u * hand.h_u + hand.m_l * hand.l_u) * mg[:, 0] - (
-        (1.0 + hand.epsilon) * hand.m_l * hand.h_l * mg[:, 1]
-    )
+    """N(θ_i) (eq. (45), corrected, E2), N m, per finger (:func:`gravity_torque_k`).
+    θ: (2,).  ``mhat_links`` is accepted for compatibility and not needed."""
+    rows = _rows(hand, theta)
+    gx, gy = (float(x) for x in g)
+    return np.array([gravity_torque_k(hand.packed, rows[i], gx, gy) for i in (0, 1)])
 
 
 def link_com(hand: Hand, theta) -> tuple[np.ndarray, np.ndarray]:
-    """(2, 2) centres of mass of the upper and of the lower links, m.  θ: (2,)."""
-    l_all, _ = link_frames(hand, theta)
-    lu, ll = l_all[:, 0], l_all[:, 1]
-    o = palm_joints(hand)
-    s = SIDE[:, None]
-    return o + s * hand.h_u * lu, o + s * (hand.l_u * lu + hand.h_l * ll)
+    """(2, 2) centres of mass of the upper and of the lower links, m.  θ: (2,)
+    (:func:`link_com_k`)."""
+    rows = _rows(hand, theta)
+    xs = np.array([link_com_k(hand.packed, i, rows[i]) for i in (0, 1)])
+    return xs[:, 0:2], xs[:, 2:4]
+
+
+def _rows(hand: Hand, theta) -> np.ndarray:
+    from analytic.kinematics import finger_rows
+
+    return finger_rows(hand, np.asarray(theta, dtype=float), (False, False))
+
+
+@kernel
+def link_com_k(P, i, row):
+    """Finger i's link centres of mass x_u = o_i ± h_u l̂^(u), x_l = o_i ± (ℓ_u l̂^(u) +
+    h_l l̂^(l)), m, from its row of :func:`analytic.kinematics.finger_row`."""
+    s = 1.0 - 2.0 * i
+    ox = -s * P[jit.P_HALF_PALM]
+    ku, lu, kl = s * P[jit.P_H_U], P[jit.P_LU], P[jit.P_H_L]
+    xu = (ox + ku * row[6], ku * row[7])
+    xl = (ox + s * (lu * row[6] + kl * row[8]), s * (lu * row[7] + kl * row[9]))
+    return xu[0], xu[1], xl[0], xl[1]
+
+
+@kernel
+def potential_k(P, i, row, gx, gy):
+    """U_i = −g·(m_u x_u + m_l x_l), J (the paper's U_i with g, E2)."""
+    xux, xuy, xlx, xly = link_com_k(P, i, row)
+    mu, ml = P[jit.P_M_U], P[jit.P_M_L]
+    return -((mu * xux + ml * xlx) * gx + (mu * xuy + ml * xly) * gy)
 
 
 def potential(hand: Hand, theta, g) -> np.ndarray:
-    """U_i = −g·(m_u x_u + m_l x_l), J, per finger (the paper's U_i with g, E2)."""
-    xu, xl = link_com(hand, theta)
-    g = np.asarray(g, dtype=float)
-    return -(hand.m_u * xu + hand.m_l * xl) @ g
+    """U_i of :func:`potential_k`, J, per finger.  θ: (2,)."""
+    rows = _rows(hand, theta)
+    gx, gy = (float(x) for x in g)
+    return np.array([potential_k(hand.packed, i, rows[i], gx, gy) for i in (0, 1)])
 
 
 def kinetic(hand: Hand, theta, dtheta) -> np.ndarray:
     """T_i = ½ M(θ_i) θ̇_i², J, per finger."""
     return 0.5 * mass(hand, theta) * np.asarray(dtheta) ** 2
+
+
+@kernel
+def hand_energy_k(P, G, dth0, dth1):
+    """Σ_i T_i + U_i of both fingers at the geometry G's θ and θ̇ = (dth0, dth1), J."""
+    gx, gy = P[jit.P_G], P[jit.P_G + 1]
+    total, dths = 0.0, (dth0, dth1)
+    for i in range(2):
+        T = 0.5 * mass_k(P, G[_ZETA + i]) * dths[i] ** 2
+        total += T + potential_k(P, i, G[_ROWS + i * ROW : _ROWS + (i + 1) * ROW], gx, gy)
+    return total
 
 
 class HandDynamics(NamedTuple):
@@ -104,6 +166,7 @@ class HandDynamics(NamedTuple):
         Nc: (2,) 𝒩, N m.
         M, C, N: (2,) per-finger M(θ_i), C(θ_i), N(θ_i) of (45).
         J: (2, 2) rows J_i, m/rad.
+        buf: the compiled code's :data:`HDYN` block the arrays are views of.
     """
 
     Mc: np.ndarray
@@ -113,6 +176,12 @@ class HandDynamics(NamedTuple):
     C: np.ndarray
     N: np.ndarray
     J: np.ndarray
+    buf: np.ndarray
+
+    @classmethod
+    def view(cls, buf: np.ndarray) -> HandDynamics:
+        """The dynamics held in ``buf`` (a :data:`HDYN` block)."""
+        return cls(*(HDYN.view(buf, k) for k in HDYN.offset), buf)
 
     def torque(self, ddtheta) -> np.ndarray:
         """τ for joint accelerations θ̈, eq. (48), N m."""
@@ -123,15 +192,38 @@ class HandDynamics(NamedTuple):
         return np.linalg.solve(self.Mc, np.asarray(tau, dtype=float) - self.Cc - self.Nc)
 
 
+#: Hand dynamics in the compiled code: the fields of :class:`HandDynamics`.
+HDYN = jit.Layout(Mc=(2, 2), Cc=2, Nc=2, M=2, C=2, N=2, J=(2, 2))
+_MC, _CC, _NC, _M, _C, _N, _J = (HDYN.offset[k] for k in HDYN.offset)
+_ROWS, _ZETA = GEOM.offset["rows"], GEOM.offset["zeta"]
+_FB, _FS, _FT = FMAP.offset["B"], FMAP.offset["s"], FMAP.offset["t"]
+
+
+@kernel
+def hand_kernel(P, G, F, dth0, dth1, H):
+    """𝓜, 𝒞, 𝒩 of eqs. (46)–(49) for the force map F (:data:`analytic.contact.FMAP`)
+    at the geometry G and θ̇ = (dth0, dth1), into H (:data:`HDYN`)."""
+    gx, gy = P[jit.P_G], P[jit.P_G + 1]
+    dth = (dth0, dth1)
+    for k in range(2):
+        th = G[_ZETA + k]
+        M, C = mass_k(P, th), coriolis_k(P, th)
+        N = gravity_torque_k(P, G[_ROWS + k * ROW : _ROWS + (k + 1) * ROW], gx, gy)
+        jx, jy = jacobian_row(G, k)
+        H[_M + k], H[_C + k], H[_N + k], H[_J + 2 * k], H[_J + 2 * k + 1] = M, C, N, jx, jy
+        b = _FB + 4 * k
+        H[_MC + 2 * k] = jx * F[b] + jy * F[b + 2]  # row k of 𝓜: J_kᵀ B_k
+        H[_MC + 2 * k + 1] = jx * F[b + 1] + jy * F[b + 3]
+        H[_MC + 3 * k] += M
+        H[_CC + k] = C * dth[k] ** 2 + (jx * F[_FS + 2 * k] + jy * F[_FS + 2 * k + 1])
+        H[_NC + k] = N + (jx * F[_FT + 2 * k] + jy * F[_FT + 2 * k + 1])
+
+
 def hand_dynamics(hand: Hand, g, geom: Geometry, fmap: ForceMap, dtheta) -> HandDynamics:
-    """𝓜, 𝒞, 𝒩 of eqs. (46)–(49) for the mode of ``fmap``."""
-    theta = geom.zeta[:2]
-    dtheta = np.asarray(dtheta, dtype=float)
-    M, C = mass(hand, theta), coriolis(hand, theta)
-    N = gravity_torque(hand, theta, g, geom.fr.mhat_links)
-    J = finger_jacobian(geom)
-    Mc = np.einsum("ki,kij->kj", J, fmap.B)  # rows J_kᵀ B_k
-    Mc[(0, 1), (0, 1)] += M
-    Cc = C * dtheta**2 + np.einsum("ki,ki->k", J, fmap.s)
-    Nc = N + np.einsum("ki,ki->k", J, fmap.t)
-    return HandDynamics(Mc, Cc, Nc, M, C, N, J)
+    """𝓜, 𝒞, 𝒩 of eqs. (46)–(49) for the mode of ``fmap`` (:func:`hand_kernel`)."""
+    P = hand.packed.copy()
+    P[jit.P_G : jit.P_G + 2] = np.asarray(g, dtype=float)
+    H = np.empty(HDYN.size)
+    dth = np.asarray(dtheta, dtype=float)
+    hand_kernel(P, geom.buf, fmap.buf, float(dth[0]), float(dth[1]), H)
+    return HandDynamics.view(H)

@@ -26,15 +26,18 @@ contact parameter follows from (11): ∂s_i/∂θ_i = ±η_i/(κ_i|γ'|), ∂s_i
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import NamedTuple
 
 import numpy as np
 
+from analytic import jit
 from analytic import tolerances as tol
 from analytic.errors import ContactValidityError, SingularConfigurationError
-from analytic.kinematics import SIDE, Frames, Link, finger_rows, frames, palm_joints
-from analytic.shapes import Polygon, Support
+from analytic.jit import kernel
+from analytic.kinematics import ROW, SIDE, Frames, Link, finger_row, frames, palm_joints
+from analytic.shapes import SUPPORT, Polygon, Support, support_point
 from analytic.system import System
 
 
@@ -63,6 +66,16 @@ class Hypothesis:
             return None
         return np.asarray(self.vertices, dtype=int)
 
+    @functools.cached_property
+    def codes(self) -> np.ndarray:
+        """Links and vertices as the compiled code's codes (:data:`analytic.jit.CODES`;
+        both vertices −1 unless both are given), the contact modes left 0."""
+        v = self.vertex_array()
+        out = np.zeros(jit.CODES.size, dtype=np.int64)
+        out[jit.C_LINKS : jit.C_LINKS + 2] = [int(k) for k in self.links]
+        out[jit.C_VERTICES : jit.C_VERTICES + 2] = (-1, -1) if v is None else v
+        return out
+
 
 def rotation(psi: float) -> np.ndarray:
     """R(ψ), the body frame's orientation in the world frame."""
@@ -70,10 +83,45 @@ def rotation(psi: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+#: One geometry in the compiled code's buffer: ζ, the finger rows of
+#: :func:`analytic.kinematics.finger_row`, the support data of both contacts
+#: (:data:`analytic.shapes.SUPPORT`) and every field of :class:`Geometry`.
+GEOM = jit.Layout(
+    zeta=3,
+    rows=(2, ROW),
+    sup=(2, SUPPORT.size),
+    vartheta=2,
+    r_z=(2, 3),
+    r_zz=(2, 3, 3),
+    c=2,
+    c_z=(2, 3),
+    c_zz=(2, 3, 3),
+    gamma_w=(2, 2),
+    p=(2, 2),
+    d=2,
+    s_z=(2, 3),
+    l1m2=1,
+)
+_ZETA, _ROWS, _SUP, _VT = (GEOM.offset[k] for k in ("zeta", "rows", "sup", "vartheta"))
+_RZ, _RZZ, _C, _CZ, _CZZ = (GEOM.offset[k] for k in ("r_z", "r_zz", "c", "c_z", "c_zz"))
+_GW, _P, _D, _SZ, _L1M2 = (GEOM.offset[k] for k in ("gamma_w", "p", "d", "s_z", "l1m2"))
+_F2 = _ROWS + ROW  # finger 2's row
+_SUP2 = _SUP + SUPPORT.size  # contact 2's support data
+_NSUP = SUPPORT.size
+_GSIZE = GEOM.size
+
+#: Status codes of the compiled evaluation (0: fine); :func:`raise_status` turns them
+#: into the errors of the Python API.
+OK, SINGULAR_LINKS, SINGULAR_A, SINGULAR_L, ROLLING_PSI, ROLLING_DEN, SINGULAR_MASS = range(7)
+#: Per status, where the offending value is kept in the buffer: (value, scale, contact).
+ERR = 3
+
+
 class Geometry(NamedTuple):
     """Contact geometry at one configuration ζ under one hypothesis.
 
     Index order of ζ: (θ_1, θ_2, ψ).  Arrays over contacts have the finger first.
+    Every array is a view of ``buf``, the compiled code's :data:`GEOM` block.
     """
 
     zeta: np.ndarray  # (3,) (θ_1, θ_2, ψ), rad
@@ -93,6 +141,19 @@ class Geometry(NamedTuple):
     d: np.ndarray  # (2,) distance from δ_i to p_i along the link, eq. (5), m
     s_z: np.ndarray  # (2, 3) ∂s_i/∂ζ (curve parameter; NaN at a vertex)
     l1m2: float  # l̂_1·m̂_2, the determinant of eq. (7)
+    buf: np.ndarray  # (GEOM.size,) the compiled code's geometry buffer
+
+    @classmethod
+    def view(cls, buf: np.ndarray, hyp: Hypothesis) -> Geometry:
+        """The geometry held in the buffer ``buf`` (a :data:`GEOM` block)."""
+        sup = GEOM.view(buf, "sup")
+        support = Support(sup[:, 0:2], sup[:, 2], sup[:, 3], sup[:, 4], sup[:, 5], sup[:, 6])
+        v = functools.partial(GEOM.view, buf)
+        return cls(
+            v("zeta"), hyp, frames(None, None, None, v("rows")), support, v("vartheta"),
+            support.h, v("r_z"), v("r_zz"), support.h1, v("c"), v("c_z"), v("c_zz"),
+            v("gamma_w"), v("p"), v("d"), v("s_z"), float(buf[_L1M2]), buf,
+        )  # fmt: skip
 
 
 def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
@@ -103,171 +164,242 @@ def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
             (the links are parallel and (7) has no unique solution).
     """
     zeta = np.asarray(zeta, dtype=float)
-    theta, psi = zeta[:2], float(zeta[2])
-    rows = finger_rows(system.hand, theta, hyp.links)
-    F1, F2 = rows
-    l1m2 = _determinant(F1, F2, theta)
-    # Plain floats from here on (two fingers: numpy calls would cost more than the
-    # arithmetic).  Columns of N⁻¹ = (−l̂_2, l̂_1)/(l̂_1·m̂_2), eq. (7).
-    col = ((-F2[2] / l1m2, -F2[3] / l1m2), (F1[2] / l1m2, F1[3] / l1m2))
-
-    # Support data at the body-frame outward normal ϑ_i = ±φ_i + π/2 − ψ, eqs. (11)–(12).
-    vartheta = np.array([F1[0], -F2[0]]) + (0.5 * math.pi - psi)
-    sup = system.obj.support(vartheta, hyp.vertex_array())
-    h, h1, h2 = sup.h.tolist(), sup.h1.tolist(), sup.h2.tolist()
-    terms = _link_terms(rows, h, h1, h2)
-    c, c_z, c_zz = _c_partials(col, terms, h1, h2)
-    r_z, r_zz = _r_partials(terms, h1, h2)
-    fr = frames(system.hand, theta, hyp.links, rows)
-    gamma_w, p, d = _contact_points(rows, psi, sup, c)
-    ds = sup.ds.tolist()
-    s_z = np.array([[F1[1] * ds[0], 0.0, -ds[0]], [0.0, -F2[1] * ds[1], -ds[1]]])
-    return Geometry(
-        zeta,
-        hyp,
-        fr,
-        sup,
-        vartheta,
-        sup.h,
-        r_z,
-        r_zz,
-        sup.h1,
-        np.array(c),
-        c_z,
-        c_zz,
-        gamma_w,
-        p,
-        d,
-        s_z,
-        l1m2,
-    )
+    P = system.packed
+    G = np.empty(GEOM.size + ERR)
+    status = frames_stage(P, zeta, hyp.codes, G)
+    if status == OK:
+        if int(P[jit.P_KIND]) == jit.GENERIC:
+            supported(system, hyp, G)
+        else:
+            support_stage(P, hyp.codes, G)
+        partials_stage(P, G)
+    raise_status(status, G, GEOM.size)
+    return Geometry.view(G[: GEOM.size], hyp)
 
 
-def _determinant(F1, F2, theta) -> float:
-    """l̂_1·m̂_2, the determinant of eq. (7), from the finger rows; checked."""
-    l1m2 = F1[2] * F2[4] + F1[3] * F2[5]  # l̂_1·m̂_2
-    if not abs(l1m2) >= tol.SINGULAR_LINKS:
+def supported(system: System, hyp: Hypothesis, G: np.ndarray) -> None:
+    """The support data of a shape without a compiled support (any smooth curve), from
+    its Python :meth:`~analytic.shapes.Shape.support`, into the geometry buffer G."""
+    vt = GEOM.view(G, "vartheta")
+    sup = system.obj.support(vt.copy(), hyp.vertex_array())
+    out = GEOM.view(G, "sup")
+    out[:, 0:2] = sup.gamma
+    for k, x in enumerate((sup.h, sup.h1, sup.h2, sup.s, sup.ds)):
+        out[:, 2 + k] = x
+
+
+def raise_status(status: int, buf: np.ndarray, err: int) -> None:
+    """Raise the Python API's error for a compiled evaluation's status (nothing for OK);
+    ``buf[err:err + 3]`` holds (value, scale, contact) of the trouble."""
+    if status == OK:
+        return
+    x, scale, i = float(buf[err]), float(buf[err + 1]), int(buf[err + 2])
+    if status == SINGULAR_LINKS:
+        theta = buf[_ZETA : _ZETA + 2].tolist()
         raise SingularConfigurationError(
-            f"eq. (7) is singular: l̂_1·m̂_2 = {l1m2:.3e} (|·| < {tol.SINGULAR_LINKS:g}); the "
-            f"contact links are parallel at θ = {theta.tolist()} rad",
-            l1m2,
+            f"eq. (7) is singular: l̂_1·m̂_2 = {x:.3e} (|·| < {tol.SINGULAR_LINKS:g}); the "
+            f"contact links are parallel at θ = {theta} rad",
+            x,
         )
-    return l1m2
+    what = {
+        SINGULAR_A: "A of eq. (21) (the friction-cone edges w_1, w_2 are parallel)",
+        SINGULAR_L: "L of eq. (22)",
+        SINGULAR_MASS: "𝓜 of eq. (48)",
+    }
+    if status in what:
+        raise SingularConfigurationError(
+            f"{what[status]} is singular: det = {x:.3e} (scale {scale:.3e})", x
+        )
+    what = {
+        ROLLING_PSI: "the ψ̇ coefficient of the rolling condition (28)–(29)",
+        ROLLING_DEN: "the denominator of eqs. (38)–(40) (rolling",
+    }[status]
+    where = f" at contact {i + 1}" if status == ROLLING_PSI else f" at contact {i + 1})"
+    raise SingularConfigurationError(f"{what}{where} vanishes: {x:.3e} (scale {scale:.3e})", x)
 
 
-def _dot(u, v):
-    return u[0] * v[0] + u[1] * v[1]
+@kernel
+def fail(G, err, status, x, scale, contact):
+    """Record a status's trouble (value, scale, contact) at ``G[err:]``; the status."""
+    G[err], G[err + 1], G[err + 2] = x, scale, contact
+    return status
 
 
-def _comb(col, w0, w1):
-    """N⁻¹ (w0, w1), with ``col`` the columns of N⁻¹."""
-    return (col[0][0] * w0 + col[1][0] * w1, col[0][1] * w0 + col[1][1] * w1)
+@kernel
+def frames_stage(P, zeta, codes, G):
+    """ζ, the finger rows, l̂_1·m̂_2 (the determinant of eq. (7)) and the body-frame
+    outward normals ϑ_i = ±φ_i + π/2 − ψ into G; SINGULAR_LINKS if
+    |l̂_1·m̂_2| < ``tolerances.SINGULAR_LINKS`` (parallel links: no unique solution)."""
+    G[_ZETA], G[_ZETA + 1], G[_ZETA + 2] = zeta[0], zeta[1], zeta[2]
+    finger_row(P, 0, zeta[0], codes[jit.C_LINKS] == 1, G[_ROWS : _ROWS + ROW])
+    finger_row(P, 1, zeta[1], codes[jit.C_LINKS + 1] == 1, G[_F2 : _F2 + ROW])
+    l1m2 = G[_ROWS + 2] * G[_F2 + 4] + G[_ROWS + 3] * G[_F2 + 5]  # l̂_1·m̂_2
+    G[_L1M2] = l1m2
+    half = 0.5 * math.pi - zeta[2]
+    G[_VT], G[_VT + 1] = G[_ROWS] + half, -G[_F2] + half
+    if not abs(l1m2) >= tol.SINGULAR_LINKS:
+        return fail(G, _GSIZE, SINGULAR_LINKS, l1m2, 0.0, 0)
+    return OK
 
 
-def _scaled(col, i, x):
-    """Column i of N⁻¹ times x."""
-    return (col[i][0] * x, col[i][1] * x)
+@kernel
+def support_stage(P, codes, G):
+    """The support data of both contacts (eqs. (11)–(12)) at their ϑ_i into G: at the
+    hypothesis's vertices if both are given, else the supporting ones."""
+    v0, v1 = codes[jit.C_VERTICES], codes[jit.C_VERTICES + 1]
+    if v0 < 0 or v1 < 0:
+        v0, v1 = -1, -1
+    support_point(P, G[_VT], v0, G[_SUP:_SUP2])
+    support_point(P, G[_VT + 1], v1, G[_SUP2 : _SUP2 + _NSUP])
 
 
-class _LinkTerms(NamedTuple):
-    """Per contact i (lists over the fingers, plain floats): the right-hand side of
-    N c = a (6) and its θ_i-derivatives, the derivatives of r_i, and m̂_i', m̂_i''."""
+@kernel
+def partials_stage(P, G):
+    """c of eq. (7), its first and second partials, r_i's, the contact points and
+    ∂s_i/∂ζ (the module docstring's derivation), from the rows and the support in G."""
+    l1m2 = G[_L1M2]
+    F1, F2 = G[_ROWS : _ROWS + ROW], G[_F2 : _F2 + ROW]
+    # Columns of N⁻¹ = (−l̂_2, l̂_1)/(l̂_1·m̂_2), eq. (7).
+    n00, n01, n10, n11 = -F2[2] / l1m2, -F2[3] / l1m2, F1[2] / l1m2, F1[3] / l1m2
+    h0, h1_0, h2_0 = G[_SUP + 2], G[_SUP + 3], G[_SUP + 4]
+    h1, h1_1, h2_1 = G[_SUP2 + 2], G[_SUP2 + 3], G[_SUP2 + 4]
 
-    a: list  # a_i = δ_i·m̂_i + r_i
-    ga1: list  # (δ_i·m̂_i)'
-    ga2: list  # (δ_i·m̂_i)''
-    r_t: list  # ∂r_i/∂θ_i
-    r_tt: list  # ∂²r_i/∂θ_i²
-    r_tp: list  # ∂²r_i/∂θ_i∂ψ
-    m1: list  # m̂_i'
-    m2: list  # m̂_i''
-
-
-def _link_terms(rows, r, h1, h2) -> _LinkTerms:
-    """The terms of :class:`_LinkTerms` from the finger rows and the support data
-    r_i = h, h', h'' (eqs. (11)–(12))."""
-    out = _LinkTerms([], [], [], [], [], [], [], [])
-    for i, F in enumerate(rows):
+    # Per contact: a_i = δ_i·m̂_i + r_i of (6) and its θ_i-derivatives, r_i's derivatives.
+    a = np.empty(2)
+    ga1, ga2, r_t, r_tt, r_tp = np.empty(2), np.empty(2), np.empty(2), np.empty(2), np.empty(2)
+    hs, h1s, h2s = (h0, h1), (h1_0, h1_1), (h2_0, h2_1)
+    for i in range(2):
+        F = G[_ROWS + i * ROW : _ROWS + (i + 1) * ROW]
         se, eta = (1.0 - 2.0 * i) * F[1], F[1]
-        m, dm, ddm, dl, d1, d2 = F[4:6], F[16:18], F[18:20], F[20:22], F[22:24], F[24:26]
-        out.r_t.append(se * h1[i])  # ∂r_i/∂θ_i = ±η_i h'
-        out.r_tt.append(eta * eta * h2[i])  # ∂²r_i/∂θ_i² = η_i² h''
-        out.r_tp.append(-se * h2[i])  # ∂²r_i/∂θ_i∂ψ = ∓η_i h''
-        out.a.append(_dot(dl, m) + r[i])  # eq. (6): a_i = δ_i·m̂_i + r_i
-        out.ga1.append(_dot(d1, m) + _dot(dl, dm))  # (δ_i·m̂_i)'
-        out.ga2.append(_dot(d2, m) + 2.0 * _dot(d1, dm) + _dot(dl, ddm))  # (δ_i·m̂_i)''
-        out.m1.append(dm)
-        out.m2.append(ddm)
-    return out
+        r_t[i] = se * h1s[i]  # ∂r_i/∂θ_i = ±η_i h'
+        r_tt[i] = eta * eta * h2s[i]  # ∂²r_i/∂θ_i² = η_i² h''
+        r_tp[i] = -se * h2s[i]  # ∂²r_i/∂θ_i∂ψ = ∓η_i h''
+        a[i] = (F[20] * F[4] + F[21] * F[5]) + hs[i]  # eq. (6): a_i = δ_i·m̂_i + r_i
+        # (δ_i·m̂_i)' and (δ_i·m̂_i)''
+        ga1[i] = (F[22] * F[4] + F[23] * F[5]) + (F[20] * F[16] + F[21] * F[17])
+        ga2[i] = (
+            (F[24] * F[4] + F[25] * F[5])
+            + 2.0 * (F[22] * F[16] + F[23] * F[17])
+            + (F[20] * F[18] + F[21] * F[19])
+        )
 
-
-def _c_partials(col, terms: _LinkTerms, h1, h2) -> tuple[tuple, np.ndarray, np.ndarray]:
-    """c of eq. (7) (floats), ∂c/∂ζ (2, 3) and ∂²c/∂ζ² (2, 3, 3), eqs. (8)–(10)."""
-    a, ga1, ga2, r_t, r_tt, r_tp, m1, m2 = terms
-    c = _comb(col, a[0], a[1])  # eq. (7)
-
-    # N c_q = a_q − N_q c, N c_qp = a_qp − N_q c_p − N_p c_q − N_qp c; row i of N_θi is
-    # m̂_i', so ∂c/∂θ_i is column i of N⁻¹ times a scalar.
-    c_t = [_scaled(col, i, ga1[i] + r_t[i] - _dot(m1[i], c)) for i in (0, 1)]
-    c_p = _comb(col, -h1[0], -h1[1])
-    c_tt = [
-        _scaled(col, i, ga2[i] + r_tt[i] - 2.0 * _dot(m1[i], c_t[i]) - _dot(m2[i], c))
-        for i in (0, 1)
-    ]
-    c_tp = [_scaled(col, i, r_tp[i] - _dot(m1[i], c_p)) for i in (0, 1)]
-    c_12 = _comb(col, -_dot(m1[0], c_t[1]), -_dot(m1[1], c_t[0]))
-    c_pp = _comb(col, h2[0], h2[1])
-
-    c_z = np.array([[c_t[0][k], c_t[1][k], c_p[k]] for k in (0, 1)])
-    c_zz = np.array(
-        [
-            [
-                [c_tt[0][k], c_12[k], c_tp[0][k]],
-                [c_12[k], c_tt[1][k], c_tp[1][k]],
-                [c_tp[0][k], c_tp[1][k], c_pp[k]],
-            ]
-            for k in (0, 1)
-        ]
+    # N c = a (7); N c_q = a_q − N_q c, N c_qp = a_qp − N_q c_p − N_p c_q − N_qp c; row i
+    # of N_θi is m̂_i', so ∂c/∂θ_i is column i of N⁻¹ times a scalar.
+    cx, cy = n00 * a[0] + n10 * a[1], n01 * a[0] + n11 * a[1]
+    G[_C], G[_C + 1] = cx, cy
+    ct = np.empty((2, 2))  # ∂c/∂θ_i (row i)
+    for i in range(2):
+        F = G[_ROWS + i * ROW : _ROWS + (i + 1) * ROW]
+        x = ga1[i] + r_t[i] - (F[16] * cx + F[17] * cy)
+        ct[i, 0], ct[i, 1] = (n00 * x, n01 * x) if i == 0 else (n10 * x, n11 * x)
+    cpx, cpy = n00 * -h1_0 + n10 * -h1_1, n01 * -h1_0 + n11 * -h1_1  # ∂c/∂ψ
+    ctt, ctp = np.empty((2, 2)), np.empty((2, 2))
+    for i in range(2):
+        F = G[_ROWS + i * ROW : _ROWS + (i + 1) * ROW]
+        x = (
+            ga2[i]
+            + r_tt[i]
+            - 2.0 * (F[16] * ct[i, 0] + F[17] * ct[i, 1])
+            - (F[18] * cx + F[19] * cy)
+        )
+        y = r_tp[i] - (F[16] * cpx + F[17] * cpy)
+        if i == 0:
+            ctt[i, 0], ctt[i, 1], ctp[i, 0], ctp[i, 1] = n00 * x, n01 * x, n00 * y, n01 * y
+        else:
+            ctt[i, 0], ctt[i, 1], ctp[i, 0], ctp[i, 1] = n10 * x, n11 * x, n10 * y, n11 * y
+    w0 = -(F1[16] * ct[1, 0] + F1[17] * ct[1, 1])
+    w1 = -(F2[16] * ct[0, 0] + F2[17] * ct[0, 1])
+    c12x, c12y = n00 * w0 + n10 * w1, n01 * w0 + n11 * w1
+    cppx, cppy = n00 * h2_0 + n10 * h2_1, n01 * h2_0 + n11 * h2_1
+    comps = (
+        (ct[0, 0], ct[1, 0], cpx, ctt[0, 0], c12x, ctp[0, 0], ctt[1, 0], ctp[1, 0], cppx),
+        (ct[0, 1], ct[1, 1], cpy, ctt[0, 1], c12y, ctp[0, 1], ctt[1, 1], ctp[1, 1], cppy),
     )
-    return c, c_z, c_zz
+    for k in range(2):
+        t1, t2, p, tt1, t12, tp1, tt2, tp2, pp = comps[k]
+        G[_CZ + 3 * k], G[_CZ + 3 * k + 1], G[_CZ + 3 * k + 2] = t1, t2, p
+        z = _CZZ + 9 * k
+        G[z], G[z + 1], G[z + 2] = tt1, t12, tp1
+        G[z + 3], G[z + 4], G[z + 5] = t12, tt2, tp2
+        G[z + 6], G[z + 7], G[z + 8] = tp1, tp2, pp
 
+    # ∂r_i/∂ζ, ∂²r_i/∂ζ² (the module docstring).
+    G[_RZ : _RZ + 6] = 0.0
+    G[_RZZ : _RZZ + 18] = 0.0
+    for i in range(2):
+        G[_RZ + 3 * i + i], G[_RZ + 3 * i + 2] = r_t[i], -h1s[i]
+        z = _RZZ + 9 * i
+        G[z + 4 * i] = r_tt[i]
+        G[z + 3 * i + 2], G[z + 6 + i] = r_tp[i], r_tp[i]
+        G[z + 8] = h2s[i]
 
-def _r_partials(terms: _LinkTerms, h1, h2) -> tuple[np.ndarray, np.ndarray]:
-    """∂r_i/∂ζ (2, 3) and ∂²r_i/∂ζ² (2, 3, 3) of eq. (12) (see the module docstring)."""
-    r_t, r_tt, r_tp = terms.r_t, terms.r_tt, terms.r_tp
-    r_z = np.array([[r_t[0], 0.0, -h1[0]], [0.0, r_t[1], -h1[1]]])
-    r_zz = np.array(
-        [
-            [[r_tt[0], 0.0, r_tp[0]], [0.0, 0.0, 0.0], [r_tp[0], 0.0, h2[0]]],
-            [[0.0, 0.0, 0.0], [0.0, r_tt[1], r_tp[1]], [0.0, r_tp[1], h2[1]]],
-        ]
-    )
-    return r_z, r_zz
-
-
-def _contact_points(rows, psi: float, sup, c) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """R(ψ)γ_i = p_i − c (2, 2), the contact points p_i (2, 2) of eq. (5) and their
-    distances d_i = ±(p_i − δ_i)·l̂_i (2,) along the links."""
+    # R(ψ)γ_i = p_i − c, the contact points p_i of eq. (5), d_i = ±(p_i − δ_i)·l̂_i.
+    psi = G[_ZETA + 2]
     cs, sn = math.cos(psi), math.sin(psi)
-    gw = [(cs * x - sn * y, sn * x + cs * y) for x, y in sup.gamma.tolist()]  # R(ψ)γ_i
-    p = [(c[0] + x, c[1] + y) for x, y in gw]  # eq. (5)
-    # d_i = ±(p_i − δ_i)·l̂_i
-    d = [
-        (1.0 - 2.0 * i) * _dot((p[i][0] - F[20], p[i][1] - F[21]), F[2:4])
-        for i, F in enumerate(rows)
-    ]
-    return np.array(gw), np.array(p), np.array(d)
+    for i in range(2):
+        F = G[_ROWS + i * ROW : _ROWS + (i + 1) * ROW]
+        gx, gy = G[_SUP + i * _NSUP], G[_SUP + i * _NSUP + 1]
+        wx, wy = cs * gx - sn * gy, sn * gx + cs * gy
+        G[_GW + 2 * i], G[_GW + 2 * i + 1] = wx, wy
+        px, py = cx + wx, cy + wy
+        G[_P + 2 * i], G[_P + 2 * i + 1] = px, py
+        G[_D + i] = (1.0 - 2.0 * i) * ((px - F[20]) * F[2] + (py - F[21]) * F[3])
+    ds0, ds1 = G[_SUP + 6], G[_SUP2 + 6]
+    G[_SZ], G[_SZ + 1], G[_SZ + 2] = F1[1] * ds0, 0.0, -ds0
+    G[_SZ + 3], G[_SZ + 4], G[_SZ + 5] = 0.0, -F2[1] * ds1, -ds1
+
+
+@kernel
+def geometry_kernel(P, zeta, codes, G):
+    """Eqs. (4)–(12) and all partials of c at ζ into G, for a shape with a compiled
+    support; the status (OK or SINGULAR_LINKS)."""
+    status = frames_stage(P, zeta, codes, G)
+    if status != OK:
+        return status
+    support_stage(P, codes, G)
+    partials_stage(P, G)
+    return OK
+
+
+@kernel
+def object_velocity_k(G, dz):
+    """v = (∂c/∂ζ) ζ̇, eq. (8), m/s."""
+    return (
+        G[_CZ] * dz[0] + G[_CZ + 1] * dz[1] + G[_CZ + 2] * dz[2],
+        G[_CZ + 3] * dz[0] + G[_CZ + 4] * dz[1] + G[_CZ + 5] * dz[2],
+    )
+
+
+@kernel
+def accel_bias_k(G, dz):
+    """a(ζ, ζ̇) = Σ ∂²c/∂ζ_k∂ζ_l ζ̇_k ζ̇_l, eq. (10), m/s²."""
+    a = np.empty(2)
+    for k in range(2):
+        z = _CZZ + 9 * k
+        r0 = G[z] * dz[0] + G[z + 1] * dz[1] + G[z + 2] * dz[2]
+        r1 = G[z + 3] * dz[0] + G[z + 4] * dz[1] + G[z + 5] * dz[2]
+        r2 = G[z + 6] * dz[0] + G[z + 7] * dz[1] + G[z + 8] * dz[2]
+        a[k] = r0 * dz[0] + r1 * dz[1] + r2 * dz[2]
+    return a[0], a[1]
+
+
+@kernel
+def object_energy_k(P, G, dz):
+    """Kinetic + potential energy of the object, ½ m v·v + ½ ρ ψ̇² − m g·c, J."""
+    m, rho = P[jit.P_M], P[jit.P_RHO]
+    vx, vy = object_velocity_k(G, dz)
+    gc = P[jit.P_G] * G[_C] + P[jit.P_G + 1] * G[_C + 1]
+    return 0.5 * m * (vx * vx + vy * vy) + 0.5 * rho * dz[2] ** 2 - m * gc
 
 
 def object_velocity(geom: Geometry, dzeta) -> np.ndarray:
-    """v = (∂c/∂ζ) ζ̇, eq. (8), m/s."""
-    return geom.c_z @ np.asarray(dzeta, dtype=float)
+    """v = (∂c/∂ζ) ζ̇, eq. (8), m/s (:func:`object_velocity_k`)."""
+    return np.array(object_velocity_k(geom.buf, np.asarray(dzeta, dtype=float)))
 
 
 def accel_bias(geom: Geometry, dzeta) -> np.ndarray:
-    """a(ζ, ζ̇) = Σ ∂²c/∂ζ_k∂ζ_l ζ̇_k ζ̇_l, eq. (10), m/s²."""
-    dz = np.asarray(dzeta, dtype=float)
-    return geom.c_zz @ dz @ dz
+    """a(ζ, ζ̇) of eq. (10), m/s² (:func:`accel_bias_k`)."""
+    return np.array(accel_bias_k(geom.buf, np.asarray(dzeta, dtype=float)))
 
 
 # --------------------------------------------------------------------------- validity

@@ -36,22 +36,31 @@ acceleration vanishes (its sign is rounding) and the direction is that of f_il.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 
+from analytic import geometry as gm
+from analytic import jit
 from analytic import tolerances as tol
 from analytic.contact import (
+    CODE,
+    FMAP,
+    VELOCITY,
     ForceMap,
     Mode,
-    contact_velocity,
-    force_map,
-    slip_acceleration,
+    check_modes,
+    force_map_kernel,
+    slip_acceleration_k,
+    velocity_kernel,
 )
-from analytic.dynamics import HandDynamics, hand_dynamics
+from analytic.dynamics import HDYN, HandDynamics, hand_energy_k, hand_kernel
 from analytic.errors import SingularConfigurationError, TwofingerError
-from analytic.geometry import Geometry, Hypothesis, contact_geometry, object_velocity
+from analytic.geometry import GEOM, Geometry, Hypothesis, contact_geometry, object_velocity
+from analytic.jit import kernel
 from analytic.kinematics import Link
 from analytic.shapes import Polygon
 from analytic.state import DPSI, DTHETA, DZETA, ZETA
@@ -106,6 +115,20 @@ class HybridMode:
 
         return f"<{one(0)}, {one(1)}>"
 
+    @functools.cached_property
+    def codes(self) -> np.ndarray:
+        """The mode as the compiled code's codes (:data:`analytic.jit.CODES`)."""
+        out = self.hyp.codes.copy()
+        out[jit.C_MODES : jit.C_MODES + 2] = [CODE[m] for m in self.modes]
+        return out
+
+
+#: A driver as the compiled code takes it: its kind, then its parameters.
+#: PD: θ_d (2), K_p (2×2), K_v (2×2); TORQUE: τ (2); GIVEN: θ̈ (2), τ (2);
+#: DYNAMICS_ONLY: stop after 𝓜, 𝒞, 𝒩 (a Python driver decides θ̈ and τ from them).
+PD, TORQUE, GIVEN, DYNAMICS_ONLY = 0, 1, 2, 3
+DRIVER_SIZE = 11
+
 
 class Driver:
     """What moves the fingers: gives θ̈ (rad/s²) and τ (N m) at an instant."""
@@ -116,50 +139,261 @@ class Driver:
     def torques(self, t: float, y: np.ndarray, dyn: HandDynamics, ddtheta) -> np.ndarray:
         return dyn.torque(ddtheta)  # eq. (48)
 
+    def compiled(self, t: float, y: np.ndarray) -> np.ndarray | None:
+        """The driver at (t, y) as the compiled code's (DRIVER_SIZE,) parameters, or
+        None if only its Python methods can say (then they are called on 𝓜, 𝒞, 𝒩)."""
+        return None
 
-class Instant(NamedTuple):
-    """Everything the model says at (t, y) in one hybrid mode."""
 
-    t: float
-    y: np.ndarray  # (6,) (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇), see analytic.state
-    mode: HybridMode
-    geom: Geometry
-    fmap: ForceMap
-    dyn: HandDynamics
-    ddtheta: np.ndarray  # (2,) rad/s²
-    ddpsi: float  # rad/s²
-    tau: np.ndarray  # (2,) N m
-    f_local: np.ndarray  # (2, 2) rows (f_il, f_im), N
-    slip: np.ndarray  # (2,) (v_o − v_f)·l̂_i, m/s
-    v: np.ndarray  # (2,) object velocity, m/s
+#: One evaluation in the compiled code: the geometry (:data:`analytic.geometry.GEOM`),
+#: force map (:data:`analytic.contact.FMAP`) and hand dynamics
+#: (:data:`analytic.dynamics.HDYN`) blocks, then what the driver makes of them:
+#: θ̈, ψ̈, τ, the contact forces in the link frames, the contact velocities
+#: (:data:`analytic.contact.VELOCITY`), v, the slip accelerations, the actuator power
+#: τ·θ̇ and the friction dissipation rate −Σ f_il slip_i; then the status's trouble.
+INSTANT = jit.Layout(
+    geom=GEOM.size,
+    fmap=FMAP.size,
+    dyn=HDYN.size,
+    ddtheta=2,
+    ddpsi=1,
+    tau=2,
+    f_local=(2, 2),
+    vel=VELOCITY.size,
+    v=2,
+    slip_accel=2,
+    power=1,
+    friction=1,
+    energy=1,
+    err=gm.ERR,
+)
+_G0, _F0, _H0 = (INSTANT.offset[k] for k in ("geom", "fmap", "dyn"))
+_G1, _F1, _H1 = _G0 + GEOM.size, _F0 + FMAP.size, _H0 + HDYN.size
+_DDT, _DDPSI, _TAU, _FL = (INSTANT.offset[k] for k in ("ddtheta", "ddpsi", "tau", "f_local"))
+_VEL, _V, _SA = INSTANT.offset["vel"], INSTANT.offset["v"], INSTANT.offset["slip_accel"]
+_POW, _FRIC, _ERR = INSTANT.offset["power"], INSTANT.offset["friction"], INSTANT.offset["err"]
+_ENERGY = INSTANT.offset["energy"]
+_SLIP = _VEL + VELOCITY.offset["slip"]
+_MC, _CC, _NC = (_H0 + HDYN.offset[k] for k in ("Mc", "Cc", "Nc"))
+_FB, _FS, _FT = (_F0 + FMAP.offset[k] for k in ("B", "s", "t"))
+_FE, _FE1 = _F0 + FMAP.offset["e"], _F0 + FMAP.offset["e1"]
+_ROWS = _G0 + GEOM.offset["rows"]
+_GD, _GVT = _G0 + GEOM.offset["d"], _G0 + GEOM.offset["vartheta"]
+_GL1M2 = _G0 + GEOM.offset["l1m2"]
+_ROW, _NVEL = gm.ROW, VELOCITY.size
+
+
+@kernel
+def dynamics_kernel(P, y, codes, B):
+    """The force map and 𝓜, 𝒞, 𝒩 at the state y (6,) in the mode ``codes``, into the
+    instant buffer B whose geometry block is filled; the status."""
+    G, F = B[_G0:_G1], B[_F0:_F1]
+    dz = np.empty(3)
+    dz[0], dz[1], dz[2] = y[2], y[3], y[5]
+    status = force_map_kernel(
+        P, G, dz, codes[jit.C_MODES], codes[jit.C_MODES + 1], F, B[_ERR : _ERR + gm.ERR]
+    )
+    if status != gm.OK:
+        return status
+    hand_kernel(P, G, F, y[2], y[3], B[_H0:_H1])
+    return gm.OK
+
+
+@kernel
+def instant_kernel(P, y, drv, B):
+    """θ̈ and τ by the driver ``drv``, then ψ̈, the forces, velocities, slip
+    accelerations and energy rates, into B whose dynamics are filled; the status."""
+    kind = int(drv[0])
+    if kind == PD:  # θ̈ of (51)/(52), τ of (50)
+        e0, e1 = y[0] - drv[1], y[1] - drv[2]
+        for k in range(2):
+            kp, kv = 3 + 2 * k, 7 + 2 * k
+            damping = -drv[kv] * y[2] + -drv[kv + 1] * y[3]
+            B[_DDT + k] = damping - (drv[kp] * e0 + drv[kp + 1] * e1)
+    elif kind == TORQUE:  # θ̈ = 𝓜⁻¹(τ − 𝒞 − 𝒩), (48), by LU with partial pivoting
+        a00, a01, a10, a11 = B[_MC], B[_MC + 1], B[_MC + 2], B[_MC + 3]
+        b0 = drv[1] - B[_CC] - B[_NC]
+        b1 = drv[2] - B[_CC + 1] - B[_NC + 1]
+        swap = abs(a10) > abs(a00)
+        if swap:
+            a00, a01, a10, a11, b0, b1 = a10, a11, a00, a01, b1, b0
+        if a00 == 0.0:
+            return gm.fail(B, _ERR, gm.SINGULAR_MASS, 0.0, abs(a01), 0)
+        el = a10 * (1.0 / a00)
+        u11 = a11 - el * a01
+        if u11 == 0.0:
+            return gm.fail(B, _ERR, gm.SINGULAR_MASS, 0.0, abs(a00), 0)
+        x1 = (b1 - el * b0) / u11
+        B[_DDT], B[_DDT + 1] = (b0 - a01 * x1) / a00, x1
+    else:  # GIVEN
+        B[_DDT], B[_DDT + 1] = drv[1], drv[2]
+    dd0, dd1 = B[_DDT], B[_DDT + 1]
+    for k in range(2):
+        if kind == PD:  # eq. (48)
+            mc = B[_MC + 2 * k] * dd0 + B[_MC + 2 * k + 1] * dd1
+            B[_TAU + k] = mc + B[_CC + k] + B[_NC + k]
+        elif kind == TORQUE:
+            B[_TAU + k] = drv[1 + k]
+        else:
+            B[_TAU + k] = drv[3 + k]
+    ddpsi = (B[_FE] * dd0 + B[_FE + 1] * dd1) + B[_FE1]
+    B[_DDPSI] = ddpsi
+    G = B[_G0:_G1]
+    for k in range(2):  # f_k = B_k θ̈ + s_k + t_k, in the link frame (l̂_k, m̂_k)
+        b, o = _FB + 4 * k, _ROWS + k * _ROW
+        fx = (B[b] * dd0 + B[b + 1] * dd1) + B[_FS + 2 * k] + B[_FT + 2 * k]
+        fy = (B[b + 2] * dd0 + B[b + 3] * dd1) + B[_FS + 2 * k + 1] + B[_FT + 2 * k + 1]
+        B[_FL + 2 * k] = fx * B[o + 2] + fy * B[o + 3]
+        B[_FL + 2 * k + 1] = fx * B[o + 4] + fy * B[o + 5]
+    dz = np.empty(3)
+    dz[0], dz[1], dz[2] = y[2], y[3], y[5]
+    velocity_kernel(P, G, dz, B[_VEL : _VEL + _NVEL])
+    B[_V], B[_V + 1] = gm.object_velocity_k(G, dz)
+    for k in range(2):
+        B[_SA + k] = slip_acceleration_k(G, dz, dd0, dd1, ddpsi, k)
+    B[_POW] = B[_TAU] * y[2] + B[_TAU + 1] * y[3]
+    B[_FRIC] = -(B[_FL] * B[_SLIP] + B[_FL + 2] * B[_SLIP + 1])
+    B[_ENERGY] = hand_energy_k(P, G, y[2], y[3]) + gm.object_energy_k(P, G, dz)
+    return gm.OK
+
+
+@kernel
+def evaluate_kernel(P, y, codes, drv, B):
+    """One full evaluation at the state y (6,) in the mode ``codes`` under the driver
+    ``drv`` into the instant buffer B (:data:`INSTANT`), for a shape with a compiled
+    support; the status."""
+    zeta = np.empty(3)
+    zeta[0], zeta[1], zeta[2] = y[0], y[1], y[4]
+    status = gm.geometry_kernel(P, zeta, codes, B[_G0 : _G1 + gm.ERR])
+    if status != gm.OK:
+        B[_ERR : _ERR + gm.ERR] = B[_G1 : _G1 + gm.ERR]
+        return status
+    status = dynamics_kernel(P, y, codes, B)
+    if status != gm.OK or int(drv[0]) == DYNAMICS_ONLY:
+        return status
+    return instant_kernel(P, y, drv, B)
+
+
+@kernel
+def evaluate_many(P, Y, codes, drv, out):
+    """:func:`evaluate_kernel` on the states Y (n, 6), modes codes (n, ·) and drivers
+    drv (n, ·) into out (n, INSTANT.size): (the first failing row, its status), or
+    (−1, OK)."""
+    for n in range(Y.shape[0]):
+        status = evaluate_kernel(P, Y[n], codes[n], drv[n], out[n])
+        if status != gm.OK:
+            return n, status
+    return -1, gm.OK
+
+
+class Instant:
+    """Everything the model says at (t, y) in one hybrid mode: views of one
+    :data:`INSTANT` buffer, the geometry, force map and dynamics made on first use.
+
+    Attributes:
+        t: s.  y: (6,) (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇), see analytic.state.
+        mode: the hybrid mode.  buf: the :data:`INSTANT` buffer.
+        geom, fmap, dyn: :class:`Geometry`, :class:`ForceMap`, :class:`HandDynamics`.
+        ddtheta: (2,) rad/s².  ddpsi: rad/s².  tau: (2,) N m.
+        f_local: (2, 2) rows (f_il, f_im), N.  slip: (2,) (v_o − v_f)·l̂_i, m/s.
+        v: (2,) object velocity, m/s.  slip_accel: (2,) d(slip_i)/dt, m/s².
+    """
+
+    __slots__ = ("_dyn", "_fmap", "_geom", "buf", "mode", "t", "y")
+
+    def __init__(self, t: float, y: np.ndarray, mode: HybridMode, buf: np.ndarray):
+        self.t, self.y, self.mode, self.buf = t, y, mode, buf
+        self._geom = self._fmap = self._dyn = None
+
+    @property
+    def geom(self) -> Geometry:
+        if self._geom is None:
+            self._geom = Geometry.view(self.buf[_G0:_G1], self.mode.hyp)
+        return self._geom
+
+    @property
+    def fmap(self) -> ForceMap:
+        if self._fmap is None:
+            self._fmap = ForceMap.view(self.buf[_F0:_F1], self.mode.modes)
+        return self._fmap
+
+    @property
+    def dyn(self) -> HandDynamics:
+        if self._dyn is None:
+            self._dyn = HandDynamics.view(self.buf[_H0:_H1])
+        return self._dyn
+
+    ddtheta = property(lambda self: self.buf[_DDT : _DDT + 2])
+    ddpsi = property(lambda self: float(self.buf[_DDPSI]))
+    tau = property(lambda self: self.buf[_TAU : _TAU + 2])
+    f_local = property(lambda self: self.buf[_FL : _FL + 4].reshape(2, 2))
+    slip = property(lambda self: self.buf[_SLIP : _SLIP + 2])
+    v = property(lambda self: self.buf[_V : _V + 2])
+    slip_accel = property(lambda self: self.buf[_SA : _SA + 2])
+    #: d_i, ϑ_i and l̂_1·m̂_2 straight from the buffer (the guards read them).
+    d = property(lambda self: self.buf[_GD : _GD + 2])
+    vartheta = property(lambda self: self.buf[_GVT : _GVT + 2])
+    l1m2 = property(lambda self: float(self.buf[_GL1M2]))
 
 
 def evaluate(system: System, driver: Driver, mode: HybridMode, t: float, y) -> Instant:
-    """Geometry, forces, 𝓜𝒞𝒩, θ̈, ψ̈, τ and slips at (t, y) in ``mode``."""
+    """Geometry, forces, 𝓜𝒞𝒩, θ̈, ψ̈, τ and slips at (t, y) in ``mode``: one compiled
+    evaluation (:func:`evaluate_kernel`), in stages where the shape's support or the
+    driver is Python's."""
     y = np.asarray(y, dtype=float)
-    zeta = y[ZETA]
-    dzeta = y[DZETA]
-    geom = contact_geometry(system, zeta, mode.hyp)
-    fmap = force_map(system, geom, dzeta, mode.modes)
-    dyn = hand_dynamics(system.hand, system.g, geom, fmap, dzeta[:2])
-    ddtheta = driver.accelerations(t, y, dyn)
-    tau = driver.torques(t, y, dyn, ddtheta)
-    ddpsi = float(fmap.e @ ddtheta + fmap.e1)
-    slip = contact_velocity(system, geom, dzeta).slip
-    return Instant(
-        t,
-        y,
-        mode,
-        geom,
-        fmap,
-        dyn,
-        ddtheta,
-        ddpsi,
-        tau,
-        fmap.local(geom, ddtheta),
-        slip,
-        object_velocity(geom, dzeta),
-    )
+    check_modes(mode.modes)
+    P, codes = system.packed, mode.codes
+    drv = driver.compiled(t, y)
+    B = np.empty(INSTANT.size)
+    if int(P[jit.P_KIND]) != jit.GENERIC:
+        status = evaluate_kernel(P, y, codes, _DYNAMICS_ONLY if drv is None else drv, B)
+    else:
+        G = B[_G0 : _G1 + gm.ERR]
+        status = gm.frames_stage(P, y[[0, 1, 4]], codes, G)
+        if status == gm.OK:
+            gm.supported(system, mode.hyp, G)
+            gm.partials_stage(P, G)
+            status = dynamics_kernel(P, y, codes, B)
+            if status == gm.OK and drv is not None:
+                status = instant_kernel(P, y, drv, B)
+        else:
+            B[_ERR : _ERR + gm.ERR] = B[_G1 : _G1 + gm.ERR]
+    gm.raise_status(status, B, _ERR)
+    if drv is None:  # a Python driver: θ̈ and τ from its methods, then the rest
+        dyn = HandDynamics.view(B[_H0:_H1])
+        ddtheta = np.asarray(driver.accelerations(t, y, dyn), dtype=float)
+        tau = np.asarray(driver.torques(t, y, dyn, ddtheta), dtype=float)
+        given = np.zeros(DRIVER_SIZE)
+        given[0], given[1:3], given[3:5] = GIVEN, ddtheta, tau
+        gm.raise_status(instant_kernel(P, y, given, B), B, _ERR)
+    return Instant(t, y, mode, B)
+
+
+_DYNAMICS_ONLY = np.zeros(DRIVER_SIZE)
+_DYNAMICS_ONLY[0] = DYNAMICS_ONLY
+
+
+def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
+    """(n, INSTANT.size) :func:`evaluate` at the times ts (n,), states Y (n, 6) and
+    hybrid modes ``modes`` (n,), in one compiled pass where the shape's support and the
+    driver are compiled (else one :func:`evaluate` per row).
+
+    Raises:
+        the errors of :func:`evaluate`, for the first row that has one.
+    """
+    Y = np.ascontiguousarray(Y, dtype=float)
+    drv = [driver.compiled(t, y) for t, y in zip(ts, Y, strict=True)]
+    if int(system.packed[jit.P_KIND]) == jit.GENERIC or any(d is None for d in drv):
+        rows = zip(ts, Y, modes, strict=True)
+        return np.array([evaluate(system, driver, m, t, y).buf for t, y, m in rows])
+    for m in set(modes):
+        check_modes(m.modes)
+    codes = np.array([m.codes for m in modes]).reshape(len(Y), jit.CODES.size)
+    out = np.empty((len(Y), INSTANT.size))
+    row, status = evaluate_many(system.packed, Y, codes, np.array(drv).reshape(len(Y), -1), out)
+    if row >= 0:
+        gm.raise_status(status, out[row], _ERR)
+    return out
 
 
 # ----------------------------------------------------------------------- consistency
@@ -202,7 +436,7 @@ def check_consistency(
         return Verdict(mode.modes, False, (str(err),))
     reasons = []
     mu = system.mu
-    acc = slip_acceleration(ins.geom, ins.y[DZETA], ins.ddtheta, ins.ddpsi)
+    acc = ins.slip_accel
     scale = tol.CONSISTENCY * (np.abs(ins.f_local).max() + system.obj.m * np.linalg.norm(system.g))
     for i, m in enumerate(mode.modes):
         fl, fm = ins.f_local[i]
@@ -298,16 +532,12 @@ def guards(system: System, mode: HybridMode) -> list[Guard]:
             out.append(Guard(f"slip{i + 1}", "slip", i, int(m.sigma), lambda s, i=i: s.slip[i]))
         out.append(Guard(f"normal{i + 1}", "normal", i, -1, lambda s, i=i: s.f_local[i, 1]))
         L = lengths[mode.hyp.links[i]]
-        out.append(Guard(f"surface{i + 1}0", "surface", i, -1, lambda s, i=i: s.geom.d[i], 0))
-        out.append(
-            Guard(f"surface{i + 1}L", "surface", i, +1, lambda s, i=i, L=L: s.geom.d[i] - L, 1)
-        )
+        out.append(Guard(f"surface{i + 1}0", "surface", i, -1, lambda s, i=i: s.d[i], 0))
+        out.append(Guard(f"surface{i + 1}L", "surface", i, +1, lambda s, i=i, L=L: s.d[i] - L, 1))
         if isinstance(system.obj, Polygon):
             out.extend(_vertex_guards(system.obj, mode, i))
     out.append(
-        Guard(
-            "singular", "singular", None, -1, lambda s: abs(s.geom.l1m2) - 2.0 * tol.SINGULAR_LINKS
-        )
+        Guard("singular", "singular", None, -1, lambda s: abs(s.l1m2) - 2.0 * tol.SINGULAR_LINKS)
     )
     return out
 
@@ -324,8 +554,8 @@ def _vertex_guards(poly: Polygon, mode: HybridMode, i: int) -> list[Guard]:
         dz = poly.z[nb] - poly.z[k]
 
         def fn(s, i=i, dz=dz):
-            th = s.geom.vartheta[i]
-            return dz[0] * np.cos(th) + dz[1] * np.sin(th)
+            th = s.vartheta[i]
+            return dz[0] * math.cos(th) + dz[1] * math.sin(th)
 
         out.append(Guard(f"vertex{i + 1}{tag}", "vertex", i, +1, fn, nb))
     return out
@@ -462,10 +692,8 @@ def _reset_surface(system, driver, mode, i, end, t, y, slip_tol) -> Reset:
 
 
 def object_energy(system: System, geom: Geometry, dzeta) -> float:
-    """Kinetic + potential energy of the object, J."""
-    m, rho = system.obj.m, system.obj.rho
-    v = object_velocity(geom, dzeta)
-    return 0.5 * m * float(v @ v) + 0.5 * rho * float(dzeta[2]) ** 2 - m * float(system.g @ geom.c)
+    """Kinetic + potential energy of the object, J (:func:`geometry.object_energy_k`)."""
+    return gm.object_energy_k(system.packed, geom.buf, np.asarray(dzeta, dtype=float))
 
 
 def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:

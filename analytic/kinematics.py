@@ -21,6 +21,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from analytic import jit
+from analytic.jit import kernel
 from analytic.params import Hand
 
 #: The paper's '±': +1 for finger F_1, −1 for F_2.
@@ -52,7 +54,7 @@ def link_axes(phi) -> tuple[np.ndarray, np.ndarray]:
     """
     phi = np.asarray(phi, dtype=float)
     side = SIDE.reshape((2,) + (1,) * (phi.ndim - 1))  # finger axis first
-    lx, ly, mx, my = axes_from(np.cos(phi), np.sin(phi), side)
+    lx, ly, mx, my = axes_from.py_func(np.cos(phi), np.sin(phi), side)
     lhat = np.empty((*phi.shape, 2))
     mhat = np.empty((*phi.shape, 2))
     lhat[..., 0] = lx
@@ -62,11 +64,12 @@ def link_axes(phi) -> tuple[np.ndarray, np.ndarray]:
     return lhat, mhat
 
 
+@kernel
 def axes_from(c, s, side):
     """Eq. (2) from c = cos φ and s = sin φ: ``(l̂_x, l̂_y, m̂_x, m̂_y) =
     (−cos φ, ∓sin φ, ±sin φ, −cos φ)``, m̂ = J l̂; ``side`` is the paper's ± (+1 for
-    F_1).  Floats or arrays: :func:`link_axes` passes numpy's cos and sin,
-    :func:`finger_rows` (the hot path, on floats) the math module's."""
+    F_1).  Compiled on floats for :func:`finger_row`; :func:`link_axes` runs the
+    same source on arrays (``axes_from.py_func``)."""
     side_s = side * s
     return -c, -side_s, side_s, -c
 
@@ -107,36 +110,52 @@ class Frames(NamedTuple):
     dddelta: np.ndarray  # (2, 2) δ_i'', m/rad²
 
 
-def finger_rows(hand: Hand, theta, lower) -> tuple[list[float], list[float]]:
-    """Per finger, the flat list of :class:`Frames` entries, in plain floats.
+#: Floats per finger in a row of :func:`finger_row`.
+ROW = 26
 
-    The equations on two fingers are too small for numpy to pay off (each numpy call
-    costs ~0.5 µs); the hot path evaluates them on floats, once per finger.  Layout:
-    ``[φ, η, l̂(2), m̂(2), l̂^(u)(2), l̂^(l)(2), m̂^(u)(2), m̂^(l)(2), l̂'(2), m̂'(2),
-    m̂''(2), δ(2), δ'(2), δ''(2)]``, the fields of :class:`Frames` in order.
+
+def finger_rows(hand: Hand, theta, lower) -> np.ndarray:
+    """(2, ROW) the rows of :func:`finger_row` of both fingers at θ (2,), on the lower
+    links where ``lower`` (2,) is true."""
+    out = np.empty((2, ROW))
+    for i in (0, 1):
+        finger_row(hand.packed, i, float(theta[i]), bool(lower[i]), out[i])
+    return out
+
+
+@kernel
+def finger_row(P, i, th, lower, out):
+    """Finger i's link frames and base point at θ_i = th (eqs. (1)–(4)), on its lower
+    link if ``lower``, into ``out`` (ROW floats).  Layout: ``[φ, η, l̂(2), m̂(2),
+    l̂^(u)(2), l̂^(l)(2), m̂^(u)(2), m̂^(l)(2), l̂'(2), m̂'(2), m̂''(2), δ(2), δ'(2),
+    δ''(2)]``, the fields of :class:`Frames` in order.
+
+    δ_i = o_i ± ℓ_u l̂_i^(u) on a lower link (eq. (3)), with δ_i' = ℓ_u m̂_i^(u) and
+    δ_i'' = ∓ℓ_u l̂_i^(u); δ_i = o_i, δ_i' = δ_i'' = 0 on an upper link.
     """
-    return tuple(_finger_row(hand, i, float(theta[i]), lower[i]) for i in (0, 1))
-
-
-def _finger_row(hand: Hand, i: int, th: float, lower) -> list[float]:
-    """Finger i's list of :func:`finger_rows` at θ_i = th, on its lower link if ``lower``."""
-    eps, lu_len = hand.epsilon, hand.l_u
+    eps, lu_len = P[jit.P_EPS], P[jit.P_LU]
     s = 1.0 - 2.0 * i  # the paper's ±
-    pu = hand.alpha + th  # eq. (1), upper
-    pl = pu + hand.beta + eps * th  # eq. (1), lower
+    pu = P[jit.P_ALPHA] + th  # eq. (1), upper
+    pl = pu + P[jit.P_BETA] + eps * th  # eq. (1), lower
     lux, luy, mux, muy = axes_from(math.cos(pu), math.sin(pu), s)  # eq. (2)
     llx, lly, mlx, mly = axes_from(math.cos(pl), math.sin(pl), s)
-    ox = -s * (0.5 * hand.palm_width)
-    if lower:  # δ = j_i = o_i ± ℓ_u l̂^(u) (eq. (3)), δ' = ℓ_u m̂^(u), δ'' = ∓ℓ_u l̂^(u)
+    ox = -s * P[jit.P_HALF_PALM]
+    if lower:
         eta, phi, lx, ly, mx, my = 1.0 + eps, pl, llx, lly, mlx, mly
         k = s * lu_len
-        delta = (ox + k * lux, k * luy, lu_len * mux, lu_len * muy, -k * lux, -k * luy)
+        out[20], out[21] = ox + k * lux, k * luy
+        out[22], out[23] = lu_len * mux, lu_len * muy
+        out[24], out[25] = -k * lux, -k * luy
     else:
         eta, phi, lx, ly, mx, my = 1.0, pu, lux, luy, mux, muy
-        delta = (ox, 0.0, 0.0, 0.0, 0.0, 0.0)
+        out[20], out[21] = ox, 0.0
+        out[22], out[23], out[24], out[25] = 0.0, 0.0, 0.0, 0.0
     se, e2 = s * eta, eta * eta
-    frame = [phi, eta, lx, ly, mx, my, lux, luy, llx, lly, mux, muy, mlx, mly]
-    return [*frame, se * mx, se * my, -se * lx, -se * ly, -e2 * mx, -e2 * my, *delta]
+    out[0], out[1], out[2], out[3], out[4], out[5] = phi, eta, lx, ly, mx, my
+    out[6], out[7], out[8], out[9] = lux, luy, llx, lly
+    out[10], out[11], out[12], out[13] = mux, muy, mlx, mly
+    out[14], out[15], out[16], out[17] = se * mx, se * my, -se * lx, -se * ly
+    out[18], out[19] = -e2 * mx, -e2 * my
 
 
 def frames(hand: Hand, theta, lower, rows=None) -> Frames:
@@ -145,7 +164,7 @@ def frames(hand: Hand, theta, lower, rows=None) -> Frames:
     δ_i = o_i ± ℓ_u l̂_i^(u) on a lower link (eq. (3)), with δ_i' = ℓ_u m̂_i^(u) and
     δ_i'' = ∓ℓ_u l̂_i^(u); δ_i = o_i, δ_i' = δ_i'' = 0 on an upper link.
     """
-    a = np.array(rows if rows is not None else finger_rows(hand, theta, lower))
+    a = rows if rows is not None else finger_rows(hand, theta, lower)
     return Frames(
         a[:, 0],
         a[:, 1],

@@ -28,12 +28,14 @@ g           gravity          gravitational acceleration in the hand's plane (m/s
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import reprlib
 from typing import Any, Literal
 
 import numpy as np
 
+from analytic import jit
 from analytic.errors import ParameterError
 
 INF = math.inf
@@ -243,6 +245,17 @@ class Hand:
             raise ParameterError(
                 f"Hand.theta_min = {lo!r} must be below Hand.theta_max = {hi!r} rad"
             )
+
+    @functools.cached_property
+    def packed(self) -> np.ndarray:
+        """The hand's part of the packed system (:data:`analytic.jit.PARAMS`; the rest
+        zero): what the compiled kinematics and dynamics read."""
+        P = np.zeros(jit.P_VERTICES)
+        for name in ("alpha", "beta", "l_u", "rho_u", "rho_l", "m_u", "m_l", "h_u", "h_l"):
+            P[jit.PARAMS.offset[name]] = getattr(self, name)
+        P[jit.P_EPS] = self.epsilon
+        P[jit.P_HALF_PALM] = 0.5 * self.palm_width
+        return P
 
     @property
     def contact_lengths(self) -> tuple[float, float]:

@@ -27,7 +27,9 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
+from analytic import jit
 from analytic.errors import ParameterError
+from analytic.jit import kernel
 from analytic.params import (
     INERTIA,
     LENGTH,
@@ -68,6 +70,58 @@ class Support(NamedTuple):
 
 
 _CLOSED = dict(lo_open=False, hi_open=False)
+
+
+#: One contact's support data in the compiled code: γ (2), h, h', h'', s, ds.
+SUPPORT = jit.Layout(gamma=2, h=1, h1=1, h2=1, s=1, ds=1)
+
+
+@kernel
+def support_point(P, vt, vertex, out):
+    """Support data of the packed shape of P at the body-frame outward-normal angle
+    ``vt`` (rad) into ``out`` (:data:`SUPPORT`): closed forms for the disk (h = r,
+    h' = h'' = 0), the ellipse (``u = atan2(b sin ϑ, a cos ϑ)``, h'' = 1/κ − h) and the
+    polygon (at ``vertex``, or the supporting hull vertex if ``vertex`` < 0; h'' = −h).
+    Eqs. (11)–(12); see the module docstring."""
+    kind = int(P[jit.P_KIND])
+    ex, ey = math.cos(vt), math.sin(vt)
+    if kind == jit.DISK:
+        r = P[jit.P_A]
+        out[0], out[1], out[2], out[3], out[4] = r * ex, r * ey, r, 0.0, 0.0
+        out[5], out[6] = vt % (2 * math.pi), 1.0
+    elif kind == jit.ELLIPSE:
+        a, b = P[jit.P_A], P[jit.P_B]
+        u = math.atan2(b * ey, a * ex)
+        cu, su = math.cos(u), math.sin(u)
+        gx, gy = a * cu, b * su  # γ(u)
+        g1x, g1y = -a * su, b * cu  # γ'(u)
+        speed = math.sqrt(g1x * g1x + g1y * g1y)
+        kappa = (g1x * (-b * su) - g1y * (-a * cu)) / speed**3  # (γ' × γ'')/|γ'|³
+        h = gx * ex + gy * ey
+        out[0], out[1], out[2] = gx, gy, h
+        out[3], out[4] = gx * -ey + gy * ex, 1.0 / kappa - h  # γ·t̂, 1/κ − h
+        out[5], out[6] = u, 1.0 / (kappa * speed)
+    else:
+        n = int(P[jit.P_NV])
+        k = vertex
+        if k < 0:  # the supporting vertex: the first maximum over the hull
+            hull0 = jit.P_VERTICES + 2 * n
+            best = -math.inf
+            for j in range(int(P[jit.P_NH])):
+                kk = int(P[hull0 + j])
+                val = ex * P[jit.P_VERTICES + 2 * kk] + ey * P[jit.P_VERTICES + 2 * kk + 1]
+                if val > best:
+                    best, k = val, kk
+        gx, gy = P[jit.P_VERTICES + 2 * k], P[jit.P_VERTICES + 2 * k + 1]
+        h = gx * ex + gy * ey
+        out[0], out[1], out[2], out[3], out[4] = gx, gy, h, gx * -ey + gy * ex, -h
+        out[5], out[6] = float(k), math.nan
+
+
+@kernel
+def _support_many(P, vt, vertex, out):
+    for n in range(vt.size):
+        support_point(P, vt[n], vertex[n], out[n])
 
 
 #: |coordinate| of a polygon vertex, m, in any frame (``Polygon.centred`` takes vertices
@@ -164,6 +218,29 @@ class Shape:
     def support(self, vartheta: np.ndarray, vertex=None) -> Support:
         """Support data at body-frame outward-normal angles ``vartheta`` (2,), rad."""
         raise NotImplementedError
+
+    #: The compiled support's shape kind (:mod:`analytic.jit`); GENERIC: none.
+    kind: ClassVar[int] = jit.GENERIC
+
+    @functools.cached_property
+    def packed(self) -> np.ndarray:
+        """The shape's part of the packed system (:data:`analytic.jit.PARAMS`), the
+        rest zero: what the compiled support reads."""
+        P = np.zeros(jit.P_VERTICES)
+        P[jit.P_KIND] = self.kind
+        return P
+
+    def _compiled_support(self, vartheta, vertex) -> Support:
+        """:meth:`support` by the compiled :func:`support_point`, at angles of any shape."""
+        vt = np.asarray(vartheta, dtype=float)
+        flat = np.ascontiguousarray(vt.reshape(-1))
+        v = np.full(flat.size, -1, dtype=np.int64)
+        if vertex is not None:
+            v[:] = np.broadcast_to(np.asarray(vertex, dtype=np.int64), vt.shape).reshape(-1)
+        out = np.empty((flat.size, SUPPORT.size))
+        _support_many(self.packed, flat, v, out)
+        out = out.reshape(*vt.shape, SUPPORT.size)
+        return Support(out[..., 0:2], *(out[..., k] for k in range(2, 7)))
 
     def outline(self, n: int = 256) -> np.ndarray:
         """(k, 2) CCW boundary polygon in the body frame, m (exact for polygons)."""
@@ -335,17 +412,16 @@ class Disk(SmoothCurve):
     def _validate_geometry(self) -> None:
         pass
 
+    kind: ClassVar[int] = jit.DISK
+
+    @functools.cached_property
+    def packed(self) -> np.ndarray:
+        P = Shape.packed.func(self)
+        P[jit.P_A] = self.radius
+        return P
+
     def support(self, vartheta, vertex=None) -> Support:
-        vartheta = np.asarray(vartheta, dtype=float)
-        zero = np.zeros(vartheta.shape)
-        return Support(
-            self.radius * _unit(vartheta),
-            zero + self.radius,
-            zero,
-            zero,
-            vartheta % (2 * math.pi),
-            zero + 1.0,
-        )
+        return self._compiled_support(vartheta, None)
 
     @property
     def size(self) -> float:
@@ -385,10 +461,16 @@ class Ellipse(SmoothCurve):
     def _validate_geometry(self) -> None:
         pass
 
+    kind: ClassVar[int] = jit.ELLIPSE
+
+    @functools.cached_property
+    def packed(self) -> np.ndarray:
+        P = Shape.packed.func(self)
+        P[jit.P_A], P[jit.P_B] = self.a, self.b
+        return P
+
     def support(self, vartheta, vertex=None) -> Support:
-        vartheta = np.asarray(vartheta, dtype=float)
-        u = np.arctan2(self.b * np.sin(vartheta), self.a * np.cos(vartheta))
-        return self._support_at(u, _unit(vartheta))
+        return self._compiled_support(vartheta, None)
 
     @property
     def size(self) -> float:
@@ -517,18 +599,18 @@ class Polygon(Shape):
     def convex(self) -> bool:
         return len(self.hull) == len(self.z)
 
+    kind: ClassVar[int] = jit.POLYGON
+
+    @functools.cached_property
+    def packed(self) -> np.ndarray:
+        """The packed shape: vertices (x_0, y_0, …), then the hull's indices."""
+        P = np.concatenate([Shape.packed.func(self), self.z.reshape(-1), self.hull])
+        P[jit.P_NV], P[jit.P_NH] = len(self.z), len(self.hull)
+        return P
+
     def support(self, vartheta, vertex=None) -> Support:
         """Support at vertices: given ones (the contact hypothesis) or the supporting ones."""
-        e = _unit(vartheta)
-        if vertex is None:
-            hull = self.z[self.hull]
-            k = self.hull[np.argmax(e @ hull.T, axis=1)]
-        else:
-            k = np.asarray(vertex, dtype=int)
-        gamma = self.z[k]
-        h = np.sum(gamma * e, axis=-1)
-        h1 = np.sum(gamma * (e @ _J.T), axis=-1)
-        return Support(gamma, h, h1, -h, k.astype(float), np.full(h.shape, np.nan))
+        return self._compiled_support(vartheta, vertex)
 
     def support_margin(self, vartheta, vertex) -> np.ndarray:
         """h at the given vertices minus the true support (≤ 0; < 0: not supporting), m."""

@@ -51,36 +51,39 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from analytic.contact import slip_acceleration
+from analytic.contact import VELOCITY
 from analytic.control import PDDriver as PDDriver  # re-exported: the θ-driven run's driver
-from analytic.dynamics import HandDynamics, kinetic, potential
+from analytic.dynamics import HandDynamics
 from analytic.errors import ContactValidityError, ParameterError, TwofingerError
-from analytic.geometry import Hypothesis, check_validity
+from analytic.geometry import GEOM, Hypothesis, check_validity
 from analytic.hybrid import (
+    DRIVER_SIZE,
+    INSTANT,
+    TORQUE,
     Driver,
     Guard,
     HybridMode,
     Instant,
     Reset,
     evaluate,
+    evaluate_batch,
     guards,
-    object_energy,
     resolve,
     select_initial_mode,
 )
 from analytic.options import SimOptions as SimOptions  # re-exported: the run's options
 from analytic.state import (
     DISSIPATION,
-    DPSI,
-    DTHETA,
-    DZETA,
     INTEGRALS,
     NAMES,
     STATE,
-    THETA,
     WORK,
 )
 from analytic.system import System
+
+_DDT, _DDPSI = INSTANT.offset["ddtheta"], INSTANT.offset["ddpsi"]
+_POW, _FRIC = INSTANT.offset["power"], INSTANT.offset["friction"]
+_SLIP = VELOCITY.offset["slip"]
 
 #: The most rows a run's sample table may have (one full evaluation and ~40 columns
 #: each): 1 kHz for 1000 s.
@@ -98,6 +101,13 @@ class TorqueDriver(Driver):
 
     def torques(self, t, y, dyn, ddtheta):
         return np.asarray(self.tau(t), dtype=float)
+
+    def compiled(self, t, y):
+        if type(self).accelerations is not TorqueDriver.accelerations:
+            return None
+        drv = np.zeros(DRIVER_SIZE)
+        drv[0], drv[1:3] = TORQUE, self.torques(t, y, None, None)
+        return drv
 
 
 @dataclasses.dataclass(frozen=True)
@@ -226,12 +236,6 @@ class SimResult:
         return out
 
 
-def _state_energy(system: System, ins: Instant) -> float:
-    y = ins.y
-    fingers = kinetic(system.hand, y[THETA], y[DTHETA]) + potential(system.hand, y[THETA], system.g)
-    return float(np.sum(fingers)) + object_energy(system, ins.geom, y[DZETA])
-
-
 # ------------------------------------------------------------------------- the run
 
 
@@ -347,21 +351,9 @@ class _Run:
             raise WorkLimitError(
                 f"{self.options.max_nfev} right-hand-side evaluations reached (SimOptions.max_nfev)"
             )
-        ins = self.instant(m, t, y)
+        b = self.instant(m, t, y).buf
         self.last_t = t
-        dth = y[DTHETA]
-        return np.array(
-            [
-                dth[0],
-                dth[1],
-                ins.ddtheta[0],
-                ins.ddtheta[1],
-                y[DPSI],
-                ins.ddpsi,
-                float(ins.tau @ dth),
-                -float(ins.f_local[:, 0] @ ins.slip),
-            ]
-        )
+        return np.array([y[2], y[3], b[_DDT], b[_DDT + 1], y[5], b[_DDPSI], b[_POW], b[_FRIC]])
 
     def flow(self, t: float, y: np.ndarray, mode: HybridMode) -> None:
         """Segment after segment from (t, y) in ``mode`` until the run ends."""
@@ -501,8 +493,7 @@ class _TurnEvent:
         self.direction = -mode.modes[i].sigma
 
     def __call__(self, t, y):
-        ins = self.run.instant(self.mode, t, y)
-        return slip_acceleration(ins.geom, y[DZETA], ins.ddtheta, ins.ddpsi)[self.i]
+        return self.run.instant(self.mode, t, y).slip_accel[self.i]
 
 
 class WorkLimitError(TwofingerError):
@@ -632,44 +623,34 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
     ddpsi``, and the energy balance ``energy, work, dissipation, impact_loss,
     energy_residual`` (J).
     """
-    rows = [
-        evaluate(system, result.driver, m, t, y)
-        for t, y, m in zip(result.t, result.y, result.modes, strict=True)
-    ]
+    rows = evaluate_batch(system, result.driver, result.modes, result.t, result.y)
+    view = functools.partial(INSTANT.view, rows)
+    geom = functools.partial(GEOM.view, view("geom"))
     col = {"t": result.t}
     for k, name in enumerate(NAMES):
         col[name] = result.y[:, k]
-    col["cx"], col["cy"] = np.array([r.geom.c for r in rows]).T
-    col["vx"], col["vy"] = np.array([r.v for r in rows]).T
-    p, f = np.array([r.geom.p for r in rows]), np.array([r.f_local for r in rows])
+    col["cx"], col["cy"] = geom("c").T
+    col["vx"], col["vy"] = view("v").T
+    p, f, d = geom("p"), view("f_local"), geom("d")
+    slip, tau, dd = view("vel")[:, _SLIP : _SLIP + 2], view("tau"), view("ddtheta")
     for i in (0, 1):
-        col.update(_contact_columns(rows, i, p, f))
-    col["ddpsi"] = np.array([r.ddpsi for r in rows])
-    col.update(_energy_columns(system, result, rows))
+        n = i + 1
+        col[f"mode{n}"] = np.array([m.modes[i].value for m in result.modes])
+        col[f"link{n}"] = np.array([m.hyp.links[i].label for m in result.modes])
+        col[f"vertex{n}"] = np.array(
+            [-1 if m.hyp.vertices[i] is None else m.hyp.vertices[i] for m in result.modes]
+        )
+        col[f"p{n}x"], col[f"p{n}y"] = p[:, i].T
+        col[f"d{n}"] = d[:, i]
+        col[f"f{n}l"], col[f"f{n}m"] = f[:, i].T
+        col[f"slip{n}"], col[f"tau{n}"], col[f"ddtheta{n}"] = slip[:, i], tau[:, i], dd[:, i]
+    col["ddpsi"] = view("ddpsi")[:, 0]
+    col.update(_energy_columns(result, view("energy")[:, 0]))
     return col
 
 
-def _contact_columns(rows: list[Instant], i: int, p, f) -> dict[str, np.ndarray]:
-    """Contact i's columns of :func:`trajectory` (p, f: the stacked points and forces)."""
-    n = i + 1
-    col = {}
-    col[f"mode{n}"] = np.array([r.mode.modes[i].value for r in rows])
-    col[f"link{n}"] = np.array([r.mode.hyp.links[i].label for r in rows])
-    col[f"vertex{n}"] = np.array(
-        [-1 if r.mode.hyp.vertices[i] is None else r.mode.hyp.vertices[i] for r in rows]
-    )
-    col[f"p{n}x"], col[f"p{n}y"] = p[:, i].T
-    col[f"d{n}"] = np.array([r.geom.d[i] for r in rows])
-    col[f"f{n}l"], col[f"f{n}m"] = f[:, i].T
-    col[f"slip{n}"] = np.array([r.slip[i] for r in rows])
-    col[f"tau{n}"] = np.array([r.tau[i] for r in rows])
-    col[f"ddtheta{n}"] = np.array([r.ddtheta[i] for r in rows])
-    return col
-
-
-def _energy_columns(system: System, result: SimResult, rows) -> dict[str, np.ndarray]:
-    """The energy balance columns of :func:`trajectory`, J."""
-    E = np.array([_state_energy(system, r) for r in rows])
+def _energy_columns(result: SimResult, E: np.ndarray) -> dict[str, np.ndarray]:
+    """The energy balance columns of :func:`trajectory` from the energies E (n,), J."""
     loss = result.impact_loss
     return {
         "energy": E,

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
+from analytic import jit
 from analytic.errors import ParameterError
 from analytic.params import (
     LENGTH,
@@ -68,6 +70,17 @@ class System:
     def g(self) -> np.ndarray:
         """Gravity as an array, m/s²."""
         return np.array(self.gravity)
+
+    @functools.cached_property
+    def packed(self) -> np.ndarray:
+        """The system as the compiled code reads it (:data:`analytic.jit.PARAMS`)."""
+        P = self.obj.packed.copy()
+        P[: jit.P_MU] = self.hand.packed[: jit.P_MU]  # the hand's block comes first
+        P[jit.P_MU] = self.mu
+        P[jit.P_G : jit.P_G + 2] = self.gravity
+        P[jit.P_M], P[jit.P_RHO] = self.obj.m, self.obj.rho
+        P[jit.P_EXACT] = 1.0 if self.variant == "exact" else 0.0
+        return P
 
 
 @dataclasses.dataclass(frozen=True)

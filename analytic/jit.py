@@ -1,0 +1,132 @@
+"""The model's equations compiled: numba's ``njit`` and the flat buffers the compiled
+functions share.
+
+Each stage module writes its equations once, as compiled functions on plain floats
+and flat float64 arrays (``@kernel``); its Python API (``contact_geometry``,
+``force_map``, ``hand_dynamics``, ``evaluate`` …) calls them and returns named views
+of their output.  There is no second implementation: the verification tests (finite
+differences, Newton–Euler, energy balance) exercise the compiled path that ships.
+
+Compiled code is cached on disk beside each module (numba's ``cache=True``, in the
+package's ``__pycache__``; ``NUMBA_CACHE_DIR`` moves it), so only the first run
+after an install or a change compiles.  ``NUMBA_DISABLE_JIT=1`` runs the same source
+as plain Python (slowly), e.g. for a debugger.
+
+Three buffers carry everything:
+
+- the *packed system* ``P`` (:data:`PARAMS` offsets): hand, friction, gravity,
+  object mass properties, the model variant and the shape (kind, sizes, polygon
+  vertices and hull), packed once per :class:`~analytic.system.System`;
+- the *codes* of a hybrid mode (:data:`CODES`): links, vertices (−1: the supporting
+  one), contact modes as :data:`analytic.contact.MODE_NAMES` indices;
+- the *instant* buffer (:data:`analytic.hybrid.INSTANT`), one evaluation's output.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+def kernel(fn):
+    """Compile ``fn`` with numba (no Python objects, cached on disk, numpy's error
+    model: a division by zero gives inf or NaN, which the callers check, instead of
+    raising inside compiled code)."""
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+
+
+class Layout:
+    """Named blocks of a flat float64 buffer: ``Layout(c=2, c_z=(2, 3))``.
+
+    ``offset[name]`` is an int the compiled code indexes with; :meth:`view` gives the
+    block as an array of its shape (a view, not a copy).
+    """
+
+    def __init__(self, start: int = 0, **blocks):
+        self.offset, self.shape = {}, {}
+        at = start
+        for name, shape in blocks.items():
+            shape = (shape,) if isinstance(shape, int) else tuple(shape)
+            self.offset[name], self.shape[name] = at, shape
+            at += math.prod(shape)
+        self.start, self.end = start, at
+
+    @property
+    def size(self) -> int:
+        return self.end - self.start
+
+    def view(self, buf: np.ndarray, name: str) -> np.ndarray:
+        o, shape = self.offset[name], self.shape[name]
+        return buf[..., o : o + math.prod(shape)].reshape(*buf.shape[:-1], *shape)
+
+
+# --------------------------------------------------------------- the packed system
+
+#: Shape kinds of the packed system: closed forms for the disk, the ellipse and the
+#: polygon; any other smooth curve's support is computed in Python and passed in.
+DISK, ELLIPSE, POLYGON, GENERIC = 0, 1, 2, 3
+
+#: Offsets of the packed system P (floats; the polygon's vertices and hull follow):
+#: hand (rad, m, kg, kg m²; half_palm = ‖o1 − o2‖/2), μ, g (m/s²), the object's m (kg)
+#: and ρ (kg m²), exact (1.0: the exact variant, 0.0: the paper's), the shape kind,
+#: its sizes a, b (m: disk radius a; ellipse semi-axes a, b) and polygon counts.
+PARAMS = Layout(
+    **{
+        k: (2 if k == "g" else 1)
+        for k in (
+            "alpha",
+            "beta",
+            "eps",
+            "l_u",
+            "half_palm",
+            "rho_u",
+            "rho_l",
+            "m_u",
+            "m_l",
+            "h_u",
+            "h_l",
+            "mu",
+            "g",
+            "m",
+            "rho",
+            "exact",
+            "kind",
+            "a",
+            "b",
+            "n_vertices",
+            "n_hull",
+        )
+    }
+)
+P_ALPHA = PARAMS.offset["alpha"]
+P_BETA = PARAMS.offset["beta"]
+P_EPS = PARAMS.offset["eps"]
+P_LU = PARAMS.offset["l_u"]
+P_HALF_PALM = PARAMS.offset["half_palm"]
+P_RHO_U = PARAMS.offset["rho_u"]
+P_RHO_L = PARAMS.offset["rho_l"]
+P_M_U = PARAMS.offset["m_u"]
+P_M_L = PARAMS.offset["m_l"]
+P_H_U = PARAMS.offset["h_u"]
+P_H_L = PARAMS.offset["h_l"]
+P_MU = PARAMS.offset["mu"]
+P_G = PARAMS.offset["g"]
+P_M = PARAMS.offset["m"]
+P_RHO = PARAMS.offset["rho"]
+P_EXACT = PARAMS.offset["exact"]
+P_KIND = PARAMS.offset["kind"]
+P_A = PARAMS.offset["a"]
+P_B = PARAMS.offset["b"]
+P_NV = PARAMS.offset["n_vertices"]
+P_NH = PARAMS.offset["n_hull"]
+#: Where the polygon's vertices (x_0, y_0, x_1, …) start; its hull indices follow them.
+P_VERTICES = PARAMS.end
+
+#: Offsets of a hybrid mode's codes (int64): link of each finger (0 upper, 1 lower),
+#: vertex of each contact (−1: none given), contact mode of each (MODE_NAMES index).
+CODES = Layout(links=2, vertices=2, modes=2)
+C_LINKS = CODES.offset["links"]
+C_VERTICES = CODES.offset["vertices"]
+C_MODES = CODES.offset["modes"]
