@@ -19,15 +19,18 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 
 import numpy as np
 from scipy.optimize import brentq
 
+from analytic import jit
 from analytic import tolerances as tol
 from analytic.errors import InverseKinematicsError, SingularConfigurationError
 from analytic.geometry import Geometry, Hypothesis, check_validity, contact_geometry
-from analytic.kinematics import SIDE, Link, frames
-from analytic.shapes import Polygon
+from analytic.jit import kernel
+from analytic.kinematics import ROW, Link, finger_row
+from analytic.shapes import SUPPORT, support_point
 from analytic.system import System
 
 #: Samples of the θ range in the scan for sign changes (the range is ~π: 4.4 mrad apart;
@@ -55,43 +58,110 @@ class IKSolution:
     geometry: Geometry
 
 
-def _gap(system: System, c, psi: float, finger: int, link: Link, theta: float):
-    th = np.array([theta, theta])
-    lower = np.array([link == Link.LOWER] * 2)
-    fr = frames(system.hand, th, lower)
-    vartheta = SIDE * fr.phi + 0.5 * np.pi - psi
-    sup = system.obj.support(vartheta, None)
-    i = finger
-    return float((c - fr.delta[i]) @ fr.mhat[i] - sup.h[i]), fr, sup
+_NSUP = SUPPORT.size
+
+
+@kernel
+def _gap_k(P, cx, cy, psi, finger, lower, th, row, sup):
+    """g_i(θ_i) = (c − δ_i)·m̂_i − h(ϑ_i), m, with finger i's row and the support data
+    at θ_i left in ``row`` and ``sup`` (eq. (6) for finger i alone)."""
+    finger_row(P, finger, th, lower, row)
+    vt = ((1.0 - 2.0 * finger) * row[0] + 0.5 * math.pi) - psi  # ϑ_i = ±φ_i + π/2 − ψ
+    support_point(P, vt, -1, sup)
+    return (cx - row[20]) * row[4] + (cy - row[21]) * row[5] - sup[2]
+
+
+@kernel
+def _gap_scan(P, cx, cy, psi, finger, lower, grid, out):
+    """g_i at every θ of ``grid`` into ``out``."""
+    row, sup = np.empty(ROW), np.empty(_NSUP)
+    for n in range(grid.size):
+        out[n] = _gap_k(P, cx, cy, psi, finger, lower, grid[n], row, sup)
+
+
+@kernel
+def _gap_at(th, P, cx, cy, psi, finger, lower):
+    """g_i(θ_i), θ_i first (as Brent's method calls it)."""
+    return _gap_k(P, cx, cy, psi, finger, lower, th, np.empty(ROW), np.empty(_NSUP))
+
+
+@kernel
+def _root_at(P, cx, cy, psi, finger, lower, th):
+    """(d_i, the supporting vertex or −1) at a root θ_i: d_i = ±(p_i − δ_i)·l̂_i with
+    p_i = c + R(ψ)γ_i, eq. (5)."""
+    row, sup = np.empty(ROW), np.empty(_NSUP)
+    _gap_k(P, cx, cy, psi, finger, lower, th, row, sup)
+    cs, sn = math.cos(psi), math.sin(psi)
+    px, py = cx + (cs * sup[0] - sn * sup[1]), cy + (sn * sup[0] + cs * sup[1])
+    d = (1.0 - 2.0 * finger) * ((px - row[20]) * row[2] + (py - row[21]) * row[3])
+    return d, int(sup[5]) if int(P[jit.P_KIND]) == jit.POLYGON else -1
 
 
 def finger_roots(system: System, c, psi: float, finger: int) -> list[FingerRoot]:
-    """All roots of g_i on both links of finger ``finger`` (0 or 1), any d_i."""
-    hand = system.hand
-    c = np.asarray(c, dtype=float)
+    """All roots of g_i on both links of finger ``finger`` (0 or 1), any d_i: the sign
+    changes of g_i on a compiled scan of SCAN_SAMPLES points of the θ range, each
+    refined by Brent's method."""
+    hand, P = system.hand, system.packed
+    if int(P[jit.P_KIND]) == jit.GENERIC:
+        return _finger_roots_python(system, c, psi, finger)
+    cx, cy = (float(x) for x in c)
     grid = np.linspace(*hand.theta_range, SCAN_SAMPLES)
+    vals = np.empty(SCAN_SAMPLES)
     roots = []
     for link in Link:
-        vals = np.array([_gap(system, c, psi, finger, link, t)[0] for t in grid])
-        for k in np.nonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0.0)[0]:
-            if vals[k] == 0.0 and k > 0 and vals[k - 1] == 0.0:
-                continue
+        lower = link == Link.LOWER
+        _gap_scan(P, cx, cy, psi, finger, lower, grid, vals)
+        for k in _brackets(vals):
             th = brentq(
-                lambda t, link=link: _gap(system, c, psi, finger, link, t)[0],
+                _gap_at,
+                grid[k],
+                grid[k + 1],
+                args=(P, cx, cy, psi, finger, lower),
+                xtol=tol.IK_XTOL,
+                rtol=4 * np.finfo(float).eps,
+            )
+            d, vertex = _root_at(P, cx, cy, psi, finger, lower, th)
+            roots.append(FingerRoot(finger, link, float(th), None if vertex < 0 else vertex, d))
+    return roots
+
+
+def _brackets(vals: np.ndarray) -> np.ndarray:
+    """Indices k of the scan where g_i changes sign (or vanishes) over [k, k + 1]; a
+    run of zeros counts once."""
+    ks = np.nonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0.0)[0]
+    return [k for k in ks if not (vals[k] == 0.0 and k > 0 and vals[k - 1] == 0.0)]
+
+
+def _finger_roots_python(system: System, c, psi: float, finger: int) -> list[FingerRoot]:
+    """:func:`finger_roots` for a shape whose support only Python computes."""
+    from analytic.kinematics import SIDE, frames
+
+    c = np.asarray(c, dtype=float)
+
+    def gap(theta, link):
+        th = np.array([theta, theta])
+        fr = frames(system.hand, th, np.array([link == Link.LOWER] * 2))
+        vartheta = SIDE * fr.phi + 0.5 * np.pi - psi
+        sup = system.obj.support(vartheta, None)
+        return float((c - fr.delta[finger]) @ fr.mhat[finger] - sup.h[finger]), fr, sup
+
+    grid = np.linspace(*system.hand.theta_range, SCAN_SAMPLES)
+    roots = []
+    for link in Link:
+        vals = np.array([gap(t, link)[0] for t in grid])
+        for k in _brackets(vals):
+            th = brentq(
+                lambda t, link=link: gap(t, link)[0],
                 grid[k],
                 grid[k + 1],
                 xtol=tol.IK_XTOL,
                 rtol=4 * np.finfo(float).eps,
             )
-            _, fr, sup = _gap(system, c, psi, finger, link, th)
-            p = (
-                c
-                + np.array([[np.cos(psi), -np.sin(psi)], [np.sin(psi), np.cos(psi)]])
-                @ (sup.gamma[finger])
-            )
+            _, fr, sup = gap(th, link)
+            R = np.array([[np.cos(psi), -np.sin(psi)], [np.sin(psi), np.cos(psi)]])
+            p = c + R @ sup.gamma[finger]
             d = float(SIDE[finger] * (p - fr.delta[finger]) @ fr.lhat[finger])
-            vertex = int(sup.s[finger]) if isinstance(system.obj, Polygon) else None
-            roots.append(FingerRoot(finger, link, float(th), vertex, d))
+            roots.append(FingerRoot(finger, link, float(th), None, d))
     return roots
 
 

@@ -165,14 +165,24 @@ class HybridSolution:
     def __call__(self, t) -> np.ndarray:
         if np.ndim(t) == 0:
             return self.augmented(t)[STATE]
+        return self.augmented_at(t)[:, STATE].T
+
+    def augmented_at(self, t) -> np.ndarray:
+        """(n, 8) the augmented states at the times t (n,), one dense-output call per
+        segment (at a time where segments meet, the one starting there)."""
         t = np.asarray(t, dtype=float)
         k = np.searchsorted(np.array(self._starts), t, side="right") - 1
         k = np.clip(k, 0, len(self.segments) - 1)
-        out = np.empty((t.size, 6))
-        for j in np.unique(k):  # one dense-output call per segment
+        out = np.empty((t.size, 8))
+        for j in np.unique(k):
             sel, seg = k == j, self.segments[j]
-            out[sel] = seg.sol(np.clip(t[sel], seg.t0, seg.t1))[STATE].T
-        return out.T
+            out[sel] = np.asarray(seg.sol(np.clip(t[sel], seg.t0, seg.t1))).T
+        return out
+
+    def modes_at(self, t) -> list[HybridMode]:
+        """The hybrid modes at the times t (n,)."""
+        k = np.searchsorted(np.array(self._starts), np.asarray(t, dtype=float), side="right") - 1
+        return [self.segments[j].mode for j in np.clip(k, 0, len(self.segments) - 1)]
 
 
 @dataclasses.dataclass
@@ -333,7 +343,7 @@ class _Run:
     def instant(self, m: HybridMode, t: float, y: np.ndarray) -> Instant:
         """:func:`evaluate` at (t, y[:6]), memoised over the last few instants (the
         right-hand side and every event function of a step ask for the same one)."""
-        key = (t, y[STATE].tobytes(), m)
+        key = (t, y[STATE].tobytes(), m.codes.tobytes())
         hit = self.cache.get(key)
         if hit is None:
             hit = evaluate(self.system, self.driver, m, t, y[STATE])
@@ -570,7 +580,7 @@ class _Hold:
         self.y = np.asarray(y, dtype=float)
 
     def __call__(self, t):
-        return self.y
+        return self.y if np.ndim(t) == 0 else np.repeat(self.y[:, None], np.size(t), axis=1)
 
 
 def _sample(run: _Run, verdicts: list) -> SimResult:
@@ -579,8 +589,8 @@ def _sample(run: _Run, verdicts: list) -> SimResult:
     t0, t1 = run.segments[0].t0, run.segments[-1].t1
     grid = np.arange(t0, t1, 1.0 / run.options.sample_rate)
     ts = np.unique(np.concatenate([grid, [t1], [e.t for e in run.events if e.t <= t1]]))
-    ys = np.array([sol.augmented(tt) for tt in ts])  # W and D ride along
-    modes = [sol.mode_at(tt) for tt in ts]
+    ys = sol.augmented_at(ts)  # W and D ride along
+    modes = sol.modes_at(ts)
     return SimResult(
         ts,
         ys[:, STATE],

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import functools
 import hashlib
 import json
 import os
@@ -24,14 +25,21 @@ HOST_KEYS = ("platform",)
 
 
 def versions() -> dict[str, str]:
-    """Versions of Python and of every package that can change a result."""
+    """Versions of Python and of every package that can change a result (numba compiles
+    the analytic model's equations)."""
+    return dict(_versions())
+
+
+@functools.cache
+def _versions() -> tuple[tuple[str, str], ...]:
+    """:func:`versions`, read once per process (the package metadata costs ~10 ms each)."""
     out = {"python": sys.version.split()[0], "platform": platform.platform()}
-    for dist in ("twofinger", "numpy", "scipy", "mujoco", "rerun-sdk"):
+    for dist in ("twofinger", "numpy", "scipy", "numba", "mujoco", "rerun-sdk"):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:
             out[dist] = "not installed"
-    return out
+    return tuple(out.items())
 
 
 def to_jsonable(obj):

@@ -17,13 +17,17 @@ def test_the_study_recommends_the_committed_defaults_and_finds_the_rates():
     ones (the cheapest that hold the contact and meet |Δc| ≤ 20 µm, |Δψ| ≤ 5 mrad); the
     rigid drive's do not fall — its separation persists at every step (no force in
     most samples).  Orders are least-squares slopes over a factor 8 in t_c: 0.8–1.2
-    brackets first order against the few-% scatter of single runs (measured 1.01)."""
+    brackets first order against the few-% scatter of single runs (measured 1.01).
+    The rigid drive's errors scatter by ±30 % from step to step with no trend (orders
+    −0.08 to 0.11 measured, with reference runs that differ by 1e-13), so whether its
+    *last* halving happens to lower them is a coin flip: its order is what is tested,
+    below half of first order."""
     r = converge.study(scenario.load("paper-disk"), ("kinematic", "kinematic-rigid"), False)
     assert r["recommended"] is not None and r["recommended"]["settings"] == {}
     for key in ("c_m_max", "psi_rad_max"):
         assert 0.8 <= r["rates"]["kinematic"][key]["order"] <= 1.2
         assert not r["rates"]["kinematic"][key]["stalled"]
-        assert r["rates"]["kinematic-rigid"][key]["stalled"]
+        assert r["rates"]["kinematic-rigid"][key]["order"] < 0.5
     rigid = [p for p in r["points"] if p["mode"] == "kinematic-rigid" and p["family"] == "timestep"]
     assert rigid and all(p["early"]["contact1"]["no_force"] > 0.5 for p in rigid)
 
