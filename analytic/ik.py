@@ -27,10 +27,16 @@ from scipy.optimize import brentq
 from analytic import jit
 from analytic import tolerances as tol
 from analytic.errors import InverseKinematicsError, SingularConfigurationError
-from analytic.geometry import Geometry, Hypothesis, check_validity, contact_geometry
+from analytic.geometry import (
+    Geometry,
+    Hypothesis,
+    check_validity,
+    contact_geometry,
+    support_point,
+)
 from analytic.jit import kernel
 from analytic.kinematics import ROW, Link, finger_row
-from analytic.shapes import SUPPORT, support_point
+from analytic.shapes import SUPPORT
 from analytic.system import System
 
 #: Samples of the θ range in the scan for sign changes (the range is ~π: 4.4 mrad apart;

@@ -7,10 +7,14 @@ and flat float64 arrays (``@kernel``); its Python API (``contact_geometry``,
 of their output.  There is no second implementation: the verification tests (finite
 differences, Newton–Euler, energy balance) exercise the compiled path that ships.
 
-Compiled code is cached on disk beside each module (numba's ``cache=True``, in the
-package's ``__pycache__``; ``NUMBA_CACHE_DIR`` moves it), so only the first run
-after an install or a change compiles.  ``NUMBA_DISABLE_JIT=1`` runs the same source
-as plain Python (slowly), e.g. for a debugger.
+Compiled code is cached on disk (numba's ``cache=True``) in a folder named after a
+hash of this package's sources: ``~/.cache/twofinger/numba-<hash>`` (under
+``$XDG_CACHE_HOME`` if set, under ``$NUMBA_CACHE_DIR`` if that is set).  numba checks
+a cached function against its own file only, while a kernel inlines the kernels of
+other modules: naming the folder after every source means no edit anywhere in
+``analytic`` can leave a stale kernel in use.  Only the first run after an install or
+a change compiles (~40 s for every kernel on a 2-core machine).  ``NUMBA_DISABLE_JIT=1``
+runs the same source as plain Python (slowly), e.g. for a debugger.
 
 Three buffers carry everything:
 
@@ -24,16 +28,52 @@ Three buffers carry everything:
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import tempfile
+from pathlib import Path
 
-import numba
 import numpy as np
+
+
+def cache_dir() -> Path:
+    """Where the compiled kernels are cached: a folder named after a hash of this
+    package's sources (see the module docstring), created if need be; under the
+    system's temporary folder if the user's cache cannot be written."""
+    h = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes())
+    name = f"numba-{h.hexdigest()[:16]}"
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+        "twofinger",
+    )
+    for root in (base, os.path.join(tempfile.gettempdir(), "twofinger")):
+        try:
+            path = Path(root) / name
+            path.mkdir(parents=True, exist_ok=True)
+            if os.access(path, os.W_OK):
+                return path
+        except OSError:
+            continue
+    return Path(tempfile.mkdtemp(prefix="twofinger-numba-"))
+
+
+_CONFIGURED = []
 
 
 def kernel(fn):
     """Compile ``fn`` with numba (no Python objects, cached on disk, numpy's error
     model: a division by zero gives inf or NaN, which the callers check, instead of
-    raising inside compiled code)."""
+    raising inside compiled code).  numba loads with the first module that compiles
+    (~0.4 s), not with this one: the parameters and the command line use the layouts
+    below without it."""
+    import numba
+
+    if not _CONFIGURED:  # before the first cached function: numba reads it then
+        numba.config.CACHE_DIR = str(cache_dir())
+        _CONFIGURED.append(True)
     return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
 
 

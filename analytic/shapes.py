@@ -29,7 +29,6 @@ import numpy as np
 
 from analytic import jit
 from analytic.errors import ParameterError
-from analytic.jit import kernel
 from analytic.params import (
     INERTIA,
     LENGTH,
@@ -72,56 +71,9 @@ class Support(NamedTuple):
 _CLOSED = dict(lo_open=False, hi_open=False)
 
 
-#: One contact's support data in the compiled code: γ (2), h, h', h'', s, ds.
+#: One contact's support data in the compiled code: γ (2), h, h', h'', s, ds (its
+#: closed forms: :func:`analytic.geometry.support_point`).
 SUPPORT = jit.Layout(gamma=2, h=1, h1=1, h2=1, s=1, ds=1)
-
-
-@kernel
-def support_point(P, vt, vertex, out):
-    """Support data of the packed shape of P at the body-frame outward-normal angle
-    ``vt`` (rad) into ``out`` (:data:`SUPPORT`): closed forms for the disk (h = r,
-    h' = h'' = 0), the ellipse (``u = atan2(b sin ϑ, a cos ϑ)``, h'' = 1/κ − h) and the
-    polygon (at ``vertex``, or the supporting hull vertex if ``vertex`` < 0; h'' = −h).
-    Eqs. (11)–(12); see the module docstring."""
-    kind = int(P[jit.P_KIND])
-    ex, ey = math.cos(vt), math.sin(vt)
-    if kind == jit.DISK:
-        r = P[jit.P_A]
-        out[0], out[1], out[2], out[3], out[4] = r * ex, r * ey, r, 0.0, 0.0
-        out[5], out[6] = vt % (2 * math.pi), 1.0
-    elif kind == jit.ELLIPSE:
-        a, b = P[jit.P_A], P[jit.P_B]
-        u = math.atan2(b * ey, a * ex)
-        cu, su = math.cos(u), math.sin(u)
-        gx, gy = a * cu, b * su  # γ(u)
-        g1x, g1y = -a * su, b * cu  # γ'(u)
-        speed = math.sqrt(g1x * g1x + g1y * g1y)
-        kappa = (g1x * (-b * su) - g1y * (-a * cu)) / speed**3  # (γ' × γ'')/|γ'|³
-        h = gx * ex + gy * ey
-        out[0], out[1], out[2] = gx, gy, h
-        out[3], out[4] = gx * -ey + gy * ex, 1.0 / kappa - h  # γ·t̂, 1/κ − h
-        out[5], out[6] = u, 1.0 / (kappa * speed)
-    else:
-        n = int(P[jit.P_NV])
-        k = vertex
-        if k < 0:  # the supporting vertex: the first maximum over the hull
-            hull0 = jit.P_VERTICES + 2 * n
-            best = -math.inf
-            for j in range(int(P[jit.P_NH])):
-                kk = int(P[hull0 + j])
-                val = ex * P[jit.P_VERTICES + 2 * kk] + ey * P[jit.P_VERTICES + 2 * kk + 1]
-                if val > best:
-                    best, k = val, kk
-        gx, gy = P[jit.P_VERTICES + 2 * k], P[jit.P_VERTICES + 2 * k + 1]
-        h = gx * ex + gy * ey
-        out[0], out[1], out[2], out[3], out[4] = gx, gy, h, gx * -ey + gy * ex, -h
-        out[5], out[6] = float(k), math.nan
-
-
-@kernel
-def _support_many(P, vt, vertex, out):
-    for n in range(vt.size):
-        support_point(P, vt[n], vertex[n], out[n])
 
 
 #: |coordinate| of a polygon vertex, m, in any frame (``Polygon.centred`` takes vertices
@@ -237,8 +189,10 @@ class Shape:
         v = np.full(flat.size, -1, dtype=np.int64)
         if vertex is not None:
             v[:] = np.broadcast_to(np.asarray(vertex, dtype=np.int64), vt.shape).reshape(-1)
+        from analytic.geometry import support_many  # the compiled code loads numba
+
         out = np.empty((flat.size, SUPPORT.size))
-        _support_many(self.packed, flat, v, out)
+        support_many(self.packed, flat, v, out)
         out = out.reshape(*vt.shape, SUPPORT.size)
         return Support(out[..., 0:2], *(out[..., k] for k in range(2, 7)))
 

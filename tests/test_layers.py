@@ -77,14 +77,15 @@ def test_the_check_can_fail(tmp_path):
 
 def test_the_command_line_starts_without_the_heavy_libraries():
     """`import compare.cli` and building its parser (what `twofinger list`, `--help`
-    and `--version` need) load none of scipy, MuJoCo, Rerun, matplotlib, pyarrow: each
+    and `--version` need) load none of scipy, numba, MuJoCo, Rerun, matplotlib, pyarrow: each
     command imports what it uses when it runs (issue 14's lazy imports)."""
     import subprocess
     import sys
 
     code = (
         "import sys, compare.cli as c; c.build_parser(); "
-        "print(' '.join(m for m in ('scipy', 'mujoco', 'rerun', 'matplotlib', 'pyarrow') "
+        "print(' '.join(m for m in ('scipy', 'numba', 'mujoco', 'rerun', 'matplotlib', "
+        "'pyarrow') "
         "if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
