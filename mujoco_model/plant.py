@@ -378,18 +378,43 @@ class Plant:
     def run_feedback(self, policy, nstep: int, every: int) -> dict:
         """``nstep`` torque-driven steps; every ``every`` steps ``policy(plant)`` returns
         τ (2,) N m from the current state, held until the next call (zero-order hold).
-        Records like :meth:`run`."""
+        Records like :meth:`run`.
+
+        Between two policy calls MuJoCo's ``rollout`` steps this plant's own data in C,
+        recording the state and the sensors of every step (from the state, the
+        warm start and the controls the Python loop would use: the same numbers, tested),
+        so the per-step cost is MuJoCo's alone.
+        """
+        from mujoco import rollout
+
+        m, d = self.model, self.data
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.empty((nstep, mujoco.mj_stateSize(m, spec)))
+        sensors = np.empty((nstep, m.nsensordata))
         ctrl = np.empty((nstep, 2))
-        d = self.data
-
-        def control(k):
+        first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
+        x0 = np.empty((1, state.shape[1]))
+        runner = rollout.Rollout(nthread=0)
+        for k in range(0, nstep, every):
+            n = min(every, nstep - k)
             d.ctrl[:] = policy(self)
-            ctrl[k : k + every] = d.ctrl
-
-        return self._record(nstep, control, every, ctrl)
+            ctrl[k : k + n] = d.ctrl
+            mujoco.mj_getState(m, d, x0[0], spec)
+            runner.rollout(
+                [m],
+                [d],
+                x0,
+                ctrl[None, k : k + n],
+                nstep=n,
+                skip_checks=True,
+                initial_warmstart=d.qacc_warmstart[None],
+                state=state[None, k : k + n],
+                sensordata=sensors[None, k : k + n],
+            )
+        return self._finish(state, sensors, first, ctrl)
 
     def _record(self, nstep: int, before, every: int, ctrl) -> dict:
-        """The stepping loop of :meth:`run_prescribed` and :meth:`run_feedback`: the
+        """The stepping loop of :meth:`run_prescribed` (and of feedback in Python): the
         bare minimum per step (``before(k)`` every ``every`` steps, ``mj_step``, one
         state and one sensor copy); divergence is detected afterwards from the recorded
         times and states and reported with its time; readings decoded once at the end.

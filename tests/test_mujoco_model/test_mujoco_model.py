@@ -419,3 +419,34 @@ def test_smooth_prism_stays_within_its_chord_error():
     err = curve_chord_error(scn.system, scn.mujoco)
     assert 0.0 < err <= scn.mujoco.curve_error * (1 + 1e-6)
     assert curve_chord_error(scenario.load("paper-disk").system, scn.mujoco) == 0.0
+
+
+def test_feedback_in_rollout_chunks_equals_the_python_stepping_loop():
+    """run_feedback steps with MuJoCo's rollout between policy calls; it must give the
+    very numbers of the plain loop (mj_step, then state and sensors, a policy call every
+    ``every`` steps) — same state, warm start and controls, so equality is exact, not
+    within a tolerance.  400 steps of paper-disk, a torque that changes every 40."""
+    from compare.run import scenario
+    from mujoco_model.plant import Plant
+
+    scn = scenario.load("paper-disk")
+
+    def plant():
+        p = Plant(scn.system, scn.mujoco)
+        p.place(scn.task.c0, scn.task.psi0)
+        return p
+
+    def policy(p):
+        return np.array([0.35 + 0.5 * p.data.qvel[0], 0.37])
+
+    fast = plant().run_feedback(policy, 400, 40)
+    ref_plant = plant()
+    ctrl = np.empty((400, 2))
+
+    def control(k):
+        ref_plant.data.ctrl[:] = policy(ref_plant)
+        ctrl[k : k + 40] = ref_plant.data.ctrl
+
+    ref = ref_plant._record(400, control, 40, ctrl)
+    for key in ("t", "qpos", "qvel", "ctrl", "f_m", "slip"):
+        np.testing.assert_array_equal(fast[key], ref[key], err_msg=key)
