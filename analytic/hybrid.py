@@ -117,7 +117,12 @@ class HybridMode:
 
     @functools.cached_property
     def codes(self) -> np.ndarray:
-        """The mode as the compiled code's codes (:data:`analytic.jit.CODES`)."""
+        """The mode as the compiled code's codes (:data:`analytic.jit.CODES`).
+
+        Raises:
+            ValueError: a mode pair without a force map (:func:`contact.check_modes`).
+        """
+        check_modes(self.modes)
         out = self.hyp.codes.copy()
         out[jit.C_MODES : jit.C_MODES + 2] = [CODE[m] for m in self.modes]
         return out
@@ -341,7 +346,6 @@ def evaluate(system: System, driver: Driver, mode: HybridMode, t: float, y) -> I
     evaluation (:func:`evaluate_kernel`), in stages where the shape's support or the
     driver is Python's."""
     y = np.asarray(y, dtype=float)
-    check_modes(mode.modes)
     P, codes = system.packed, mode.codes
     drv = driver.compiled(t, y)
     B = np.empty(INSTANT.size)
@@ -386,8 +390,6 @@ def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
     if int(system.packed[jit.P_KIND]) == jit.GENERIC or any(d is None for d in drv):
         rows = zip(ts, Y, modes, strict=True)
         return np.array([evaluate(system, driver, m, t, y).buf for t, y, m in rows])
-    for m in set(modes):
-        check_modes(m.modes)
     codes = np.array([m.codes for m in modes]).reshape(len(Y), jit.CODES.size)
     out = np.empty((len(Y), INSTANT.size))
     row, status = evaluate_many(system.packed, Y, codes, np.array(drv).reshape(len(Y), -1), out)

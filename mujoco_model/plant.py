@@ -10,6 +10,7 @@ the analytic (16)–(17).
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import mujoco
 import numpy as np
@@ -274,20 +275,30 @@ class Plant:
         return sol
 
     def state(self) -> PlantState:
-        q, dq, ix = self.data.qpos, self.data.qvel, self.ix
-        eps = self.system.hand.epsilon
-        theta = np.array([q[ix.qpos["f1_upper"]], q[ix.qpos["f2_upper"]]])
-        lower = np.array([q[ix.qpos["f1_lower"]], q[ix.qpos["f2_lower"]]])
+        q, dq = self.data.qpos[self._state_qpos], self.data.qvel[self._state_dof]
+        theta, eps = q[0:2], self.system.hand.epsilon
         return PlantState(
             float(self.data.time),
             theta,
-            np.array([dq[ix.dof["f1_upper"]], dq[ix.dof["f2_upper"]]]),
-            np.array([q[ix.qpos["object_x"]], q[ix.qpos["object_y"]]]),
-            np.array([dq[ix.dof["object_x"]], dq[ix.dof["object_y"]]]),
-            float(q[ix.qpos["object_rot"]]),
-            float(dq[ix.dof["object_rot"]]),
-            lower - eps * theta,
+            dq[0:2],
+            q[4:6],
+            dq[2:4],
+            float(q[6]),
+            float(dq[4]),
+            q[2:4] - eps * theta,
         )
+
+    @functools.cached_property
+    def _state_qpos(self) -> np.ndarray:
+        """qpos indices of θ_1, θ_2, the lower joints, the object's x, y and rotation."""
+        names = ("f1_upper", "f2_upper", "f1_lower", "f2_lower", "object_x", "object_y")
+        return np.array([self.ix.qpos[k] for k in (*names, "object_rot")])
+
+    @functools.cached_property
+    def _state_dof(self) -> np.ndarray:
+        """qvel indices of θ̇_1, θ̇_2 and the object's velocity (x, y, rotation)."""
+        names = ("f1_upper", "f2_upper", "object_x", "object_y", "object_rot")
+        return np.array([self.ix.dof[k] for k in names])
 
     # -------------------------------------------------------------------- stepping
     def step(self, tau, n: int = 1) -> None:

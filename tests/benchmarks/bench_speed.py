@@ -1,0 +1,318 @@
+"""Benchmark: every speed figure of issue 14 in one run, each beside its target.
+
+1. The analytic run (``run_analytic``: IK, initial mode, integration, 1 kHz table,
+   metadata — what ``compare`` runs) against a bare ``mj_step`` loop over the
+   scenario's MuJoCo steps, per built-in scenario.
+2. One full evaluation per shape, sliding and rolling: the compiled kernel called
+   from Python with preallocated buffers, the Python API ``evaluate``, and per state
+   in a batch of 1000 (``evaluate_many``).
+3. The MuJoCo side of each comparison mode on paper-disk (``run_mujoco``) against a
+   bare ``mj_step`` loop over the same steps on the mode's own plant.
+4. ``twofinger compare paper-disk`` end to end in a subprocess (interpreter included)
+   with the breakdown of its summary's ``timings``, and the interpreter + imports floor.
+
+Repeats are interleaved and medians reported: these machines are shared and noisy,
+so the ratios measured in the same run are what count.  Each run is warmed up once
+first (numba compiles its kernels, or loads them from the cache, on first use).
+Not a test: nothing is asserted; ``met`` only compares the figure with its target.
+
+    python tests/benchmarks/bench_speed.py [--repeats 7] [--quick] [--readme]
+
+``--readme`` rewrites the table between ``<!-- bench:start -->`` and
+``<!-- bench:end -->`` in README.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import timeit
+from importlib.metadata import version
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parent
+sys.path[:0] = [str(BENCH), str(BENCH.parent)]  # bench_startup; tests/ for conftest
+
+import mujoco
+import numpy as np
+from bench_startup import HERE, _time
+from conftest import SYSTEMS, sample_states
+
+from analytic import hybrid
+from analytic.contact import Mode
+from analytic.control import PDDriver
+from analytic.state import pack
+from compare.run import scenario
+from compare.run.analytic_run import run_analytic
+from compare.run.modes import MODES
+from compare.run.mujoco_run import run_mujoco
+from mujoco_model.plant import Plant
+
+README = HERE / "README.md"
+MARKERS = ("<!-- bench:start -->", "<!-- bench:end -->")
+PAIRS = {"sliding": (Mode.SLIDE_POS, Mode.SLIDE_NEG), "rolling": (Mode.STICK, Mode.SLIDE_POS)}
+FLOOR = "import compare.analyse.comparison, mujoco, rerun"
+
+
+def _clock(fn, *args):
+    t = time.perf_counter()
+    out = fn(*args)
+    return time.perf_counter() - t, out
+
+
+def _steps(plant: Plant, n: int) -> float:
+    """Wall time of ``n`` bare mj_step calls on the plant from its current state."""
+    m, d, step = plant.model, plant.data, mujoco.mj_step
+    t = time.perf_counter()
+    for _ in range(n):
+        step(m, d)
+    return time.perf_counter() - t
+
+
+def _nstep(scn) -> int:
+    return round(scn.task.duration / scn.mujoco.timestep)
+
+
+def _row(fig, item, measured, value, target, ok):
+    return (fig, item, measured, target, "✓" if ok(value) else "✗")
+
+
+def fig_analytic(repeats: int) -> list:
+    """1: run_analytic vs a bare mj_step loop placed at the start under a squeeze."""
+    scns = [scenario.load(name) for name in scenario.builtin_names()]
+    times = {(s.name, k): [] for s in scns for k in ("analytic", "raw")}
+    for _ in range(repeats):
+        for scn in scns:
+            times[scn.name, "analytic"].append(_clock(run_analytic, scn)[0])
+            plant = Plant(scn.system, scn.mujoco)
+            plant.place(scn.task.c0, scn.task.psi0)
+            plant.data.ctrl[:] = (0.35, 0.37)  # a squeeze: both contacts active (bench_compare)
+            times[scn.name, "raw"].append(_steps(plant, _nstep(scn)))
+    rows = []
+    for scn in scns:
+        a, r = (statistics.median(times[scn.name, k]) for k in ("analytic", "raw"))
+        need = 20.0 if scn.name == "paper-disk" else 10.0
+        rows.append(
+            _row(
+                1,
+                f"{scn.name}: raw mj_step loop ({_nstep(scn)} steps) / analytic run",
+                f"{r:.3f} s / {a:.3f} s = {r / a:.1f}×",
+                r / a,
+                f"≥ {need:.0f}×",
+                lambda x, need=need: x >= need,
+            )
+        )
+    return rows
+
+
+def fig_evaluation(repeats: int, number: int) -> list:
+    """2: one full evaluation per shape: kernel, Python API, per state in a batch."""
+    cases = {}
+    for shape, system in SYSTEMS.items():
+        states = sample_states(system, 1000, seed=99)  # bench_equations' seed; [0] as there
+        geom, dzeta = states[0]
+        y = pack(geom.zeta[:2], dzeta[:2], geom.zeta[2], dzeta[2])
+        driver = PDDriver(geom.zeta[:2] + 0.05, 36.0, 12.0)
+        Y = np.array([pack(g.zeta[:2], d[:2], g.zeta[2], d[2]) for g, d in states])
+        drv = np.tile(driver.compiled(0.0, y), (len(Y), 1))
+        out = np.empty((len(Y), hybrid.INSTANT.size))
+        buf = np.empty(hybrid.INSTANT.size)
+        for pair, modes in PAIRS.items():
+            mode = hybrid.HybridMode(modes, geom.hyp)
+            codes = np.array([hybrid.HybridMode(modes, g.hyp).codes for g, _ in states])
+            row, status = hybrid.evaluate_many(system.packed, Y, codes, drv, out)
+            if row >= 0:  # the batch would stop there: its time would mean nothing
+                raise RuntimeError(f"{shape} {pair}: sample state {row} fails ({status})")
+            cases[shape, pair] = {
+                "kernel": (
+                    lambda s=system, m=mode, d=driver, y=y, b=buf: hybrid.evaluate_kernel(
+                        s.packed, y, m.codes, d.compiled(0.0, y), b
+                    ),
+                    number,
+                ),
+                "api": (
+                    lambda s=system, m=mode, d=driver, y=y: hybrid.evaluate(s, d, m, 0.0, y),
+                    number,
+                ),
+                "batch": (
+                    lambda s=system, c=codes, Y=Y, D=drv, o=out: hybrid.evaluate_many(
+                        s.packed, Y, c, D, o
+                    ),
+                    max(1, number // 1000),
+                ),
+            }
+    per = {(c, k): [] for c in cases for k in ("kernel", "api", "batch")}
+    for _ in range(repeats):
+        for case, fns in cases.items():
+            for kind, (fn, n) in fns.items():
+                per_call = timeit.timeit(fn, number=n) / n
+                per[case, kind].append(per_call / (1000 if kind == "batch" else 1) * 1e6)
+    rows = []
+    for shape, pair in cases:
+        k, a, b = (statistics.median(per[(shape, pair), x]) for x in ("kernel", "api", "batch"))
+        need = 5.0 if shape == "disk" else 10.0
+        rows.append(
+            _row(
+                2,
+                f"{shape}, {pair}: evaluation (kernel · API · batch per state)",
+                f"{k:.2f} · {a:.2f} · {b:.2f} µs",
+                k,
+                f"kernel ≤ {need:.0f} µs",
+                lambda x, need=need: x <= need,
+            )
+        )
+    return rows
+
+
+def _at_start(ref, plant: Plant, kinematic: bool, start: dict) -> None:
+    """A mode's plant back at the mode's pre-loaded start, its first drive held: the
+    pins at θ(0) (kinematic), else the analytic τ(0)."""
+    y0, col = ref.result.y[0], ref.columns
+    c = np.array([col["cx"][0], col["cy"][0]]) + start["offset_m"]
+    plant.set_state(y0[:2], y0[2:4], c, y0[4], v=(col["vx"][0], col["vy"][0]), dpsi=y0[5])
+    if kinematic:
+        plant.prescribe(y0[None, :2], y0[None, 2:4], np.zeros((1, 2)))(0)
+    else:
+        plant.data.ctrl[:] = (col["tau1"][0], col["tau2"][0])
+
+
+def fig_modes(repeats: int, modes=("kinematic", "replay", "closed-loop")) -> list:
+    """3: run_mujoco per mode vs a bare mj_step loop on the plant the mode built."""
+    scn = scenario.load("paper-disk")
+    ref = run_analytic(scn)
+    nstep = round((float(ref.result.t[-1]) - float(ref.result.t[0])) / scn.mujoco.timestep)
+    times = {(m, k): [] for m in modes for k in ("mode", "raw")}
+    for mode in modes:
+        run_mujoco(ref, mode)  # warm-up
+    for _ in range(repeats):
+        for mode in modes:
+            t, (_, plant, start) = _clock(run_mujoco, ref, mode)
+            times[mode, "mode"].append(t)
+            _at_start(ref, plant, MODES[mode].kinematic, start)
+            times[mode, "raw"].append(_steps(plant, nstep))
+    rows = []
+    for mode in modes:
+        t, r = (statistics.median(times[mode, k]) for k in ("mode", "raw"))
+        rows.append(
+            _row(
+                3,
+                f"paper-disk {mode}: run_mujoco / raw mj_step loop ({nstep} steps)",
+                f"{t:.3f} s / {r:.3f} s = {t / r:.2f}×",
+                t / r,
+                "≤ 1.25×",
+                lambda x: x <= 1.25,
+            )
+        )
+    return rows
+
+
+def _time_code(code: str, cwd: str) -> float:
+    """Like bench_startup's ``_time``, for ``python -c CODE``."""
+    t = time.perf_counter()
+    env = {**os.environ, "PYTHONPATH": str(HERE)}
+    subprocess.run([sys.executable, "-c", code], env=env, cwd=cwd, capture_output=True, check=True)
+    return time.perf_counter() - t
+
+
+def fig_cli(repeats: int) -> list:
+    """4: `twofinger compare paper-disk` end to end, and the interpreter + imports floor."""
+    total, floor, parts = [], [], []
+    with tempfile.TemporaryDirectory() as cwd, tempfile.TemporaryDirectory() as tmp:
+        summary = Path(tmp) / "summary.json"
+        cmd = ["compare", "paper-disk", "--summary", str(summary)]
+        _time(HERE, cmd, cwd)  # warm-up (the kernel cache, the OS's file cache)
+        for _ in range(repeats):
+            total.append(_time(HERE, cmd, cwd))
+            parts.append(json.loads(summary.read_text())["timings"])
+            floor.append(_time_code(FLOOR, cwd))
+    t = statistics.median(total)
+    part = {
+        k: statistics.median(p[k] for p in parts) for k in ("analytic_s", "mujoco_s", "metrics_s")
+    }
+    rest = t - sum(part.values())
+    return [
+        _row(
+            4,
+            "`twofinger compare paper-disk` end to end (analytic · MuJoCo · metrics · rest)",
+            f"{t:.2f} s ({part['analytic_s']:.2f} · {part['mujoco_s']:.2f} · "
+            f"{part['metrics_s']:.2f} · {rest:.2f})",
+            t,
+            "≤ 1.0 s",
+            lambda x: x <= 1.0,
+        ),
+        (4, f'floor: `python -c "{FLOOR}"`', f"{statistics.median(floor):.2f} s", "—", ""),
+    ]
+
+
+def machine(repeats: int) -> str:
+    cpu = platform.processor()
+    if not cpu or cpu == platform.machine():
+        try:
+            text = Path("/proc/cpuinfo").read_text()
+            cpu = next(
+                ln.split(":", 1)[1].strip()
+                for ln in text.splitlines()
+                if ln.startswith("model name")
+            )
+        except (OSError, StopIteration):
+            cpu = cpu or "unknown CPU"
+    libs = ", ".join(f"{p} {version(p)}" for p in ("numpy", "numba", "mujoco"))
+    return (
+        f"{platform.machine()}, {os.cpu_count()} cores ({cpu}); Python "
+        f"{platform.python_version()}, {libs}; medians of {repeats} interleaved repeats, "
+        f"each run warmed up once first; {time.strftime('%Y-%m-%d')}"
+    )
+
+
+def table(rows: list) -> str:
+    lines = ["| # | figure | measured | target | met |", "|---|---|---|---|:-:|"]
+    lines += [f"| {' | '.join(str(c) for c in r)} |" for r in rows]
+    return "\n".join(lines)
+
+
+def write_readme(block: str) -> None:
+    text = README.read_text()
+    start, end = text.index(MARKERS[0]), text.index(MARKERS[1])  # ValueError if missing
+    README.write_text(f"{text[: start + len(MARKERS[0])]}\n{block}\n{text[end:]}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=None, help="default 7, 1 with --quick")
+    ap.add_argument("--quick", action="store_true", help="a smoke check: fewer repeats and calls")
+    ap.add_argument("--readme", action="store_true", help="rewrite README.md's table")
+    args = ap.parse_args(argv)
+    repeats = args.repeats or (1 if args.quick else 7)
+    t0 = time.perf_counter()
+    for name in scenario.builtin_names():  # warm-up: numba compiles or loads its kernels
+        run_analytic(scenario.load(name))
+    print(
+        f"warm-up (one analytic run per scenario, kernels compiled or loaded): "
+        f"{time.perf_counter() - t0:.1f} s",
+        file=sys.stderr,
+    )
+    rows = []
+    for fig in (
+        lambda: fig_analytic(repeats),
+        lambda: fig_evaluation(repeats, 500 if args.quick else 5000),
+        lambda: fig_modes(repeats),
+        lambda: fig_cli(repeats),
+    ):
+        rows += fig()
+    block = f"{machine(repeats)}\n\n{table(rows)}"
+    print(block)
+    if args.readme:
+        write_readme(block)
+        print(f"table written to {README}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
