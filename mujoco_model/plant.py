@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import os
 
 import mujoco
 import numpy as np
@@ -574,6 +575,38 @@ class Plant:
         mujoco.mj_setState(m, d, state[0, -1], spec)
         mujoco.mj_forward(m, d)
         return self._finish(state[0], sensors[0], first, ctrl)
+
+    def run_batch(self, x0, ctrl, nthread: int | None = None) -> np.ndarray:
+        """Independent runs from the FULLPHYSICS states x0 (nbatch, nstate) under the
+        controls ctrl (nbatch, nstep, 2) N m, on ``nthread`` threads (default: the cores
+        this process may use), each from a zero warm start — so a run's result depends
+        on its own inputs only, not on the order or the thread it ran in.  The plant's
+        own data is left as it was.
+
+        Returns the state after the last step of each run (nbatch, nstate), NaN for a
+        run that MuJoCo reset (a diverging state: its time stops advancing) or that is
+        not finite.
+        """
+        from mujoco import rollout
+
+        m = self.model
+        x0 = np.ascontiguousarray(x0, dtype=float)
+        ctrl = np.ascontiguousarray(ctrl, dtype=float)
+        if nthread is None:
+            cores = getattr(os, "sched_getaffinity", None)
+            nthread = len(cores(0)) if cores else os.cpu_count() or 1
+        nb, n = ctrl.shape[:2]
+        datas = [mujoco.MjData(m) for _ in range(max(1, min(nthread, nb)))]
+        with rollout.Rollout(nthread=len(datas)) as runner:
+            state, _ = runner.rollout(
+                m, datas, x0, ctrl, initial_warmstart=np.zeros((nb, m.nv)), nstep=n
+            )
+        end = state[:, -1].copy()
+        ok = np.all(np.isfinite(state), axis=(1, 2)) & np.all(
+            np.diff(np.concatenate([x0[:, None, 0], state[:, :, 0]], axis=1), axis=1) > 0, axis=1
+        )
+        end[~ok] = np.nan
+        return end
 
     # -------------------------------------------------------------------- manifest
     def manifest(self) -> dict:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 
+import mujoco
 import numpy as np
 
 from analytic.contact import Mode
@@ -328,8 +329,10 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None
     n = max(1, round(interval / dt))
     ts = np.asarray(cols["t"])
     seeds = np.arange(float(ts[0]), float(ts[-1]) - n * dt, interval)
-    out = {"t": [], "theta": [], "psi": [], "c": []}
-    for t0 in seeds:
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x0 = np.empty((len(seeds), mujoco.mj_stateSize(plant.model, spec)))
+    ctrl = np.empty((len(seeds), n, 2))
+    for s, t0 in enumerate(seeds):
         y = res.sol(t0)
         k = int(np.argmin(np.abs(ts - t0)))
         plant.set_state(
@@ -341,19 +344,20 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None
             dpsi=y[5],
             t=t0,
         )
+        mujoco.mj_getState(plant.model, plant.data, x0[s], spec)
         tk = t0 + dt * np.arange(n)
-        ctrl = np.stack([np.interp(tk, ts, cols[f"tau{m}"]) for m in (1, 2)], axis=1)
-        try:
-            plant.run(ctrl)
-        except PlantError:  # a diverging interval is recorded as NaN
-            for key, val in (("t", t0), ("theta", np.nan), ("psi", np.nan), ("c", np.nan)):
-                out[key].append(val)
-            continue
-        st = plant.state()
-        y1 = res.sol(t0 + n * dt)
-        k1 = int(np.argmin(np.abs(ts - (t0 + n * dt))))
-        out["t"].append(t0)
-        out["theta"].append(float(np.max(np.abs(st.theta - y1[:2]))))
-        out["psi"].append(float(st.psi - y1[4]))
-        out["c"].append(float(np.hypot(st.c[0] - cols["cx"][k1], st.c[1] - cols["cy"][k1])))
-    return {key: np.asarray(v, dtype=float) for key, v in out.items()}
+        ctrl[s] = np.stack([np.interp(tk, ts, cols[f"tau{m}"]) for m in (1, 2)], axis=1)
+    end = plant.run_batch(x0, ctrl)  # a diverging interval is NaN
+    ix = plant.ix
+    qpos = end[:, 1 : 1 + plant.model.nq]
+    t1 = seeds + n * dt
+    y1 = res.sol(t1)
+    k1 = np.argmin(np.abs(ts[None, :] - t1[:, None]), axis=1)
+    theta = qpos[:, [ix.qpos["f1_upper"], ix.qpos["f2_upper"]]]
+    c = qpos[:, [ix.qpos["object_x"], ix.qpos["object_y"]]]
+    return {
+        "t": np.asarray(seeds, dtype=float),
+        "theta": np.max(np.abs(theta - y1[:2].T), axis=1),
+        "psi": qpos[:, ix.qpos["object_rot"]] - y1[4],
+        "c": np.hypot(c[:, 0] - cols["cx"][k1], c[:, 1] - cols["cy"][k1]),
+    }

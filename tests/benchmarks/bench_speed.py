@@ -37,13 +37,12 @@ import timeit
 from importlib.metadata import version
 from pathlib import Path
 
-BENCH = Path(__file__).resolve().parent
-sys.path[:0] = [str(BENCH), str(BENCH.parent)]  # bench_startup; tests/ for conftest
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/, for conftest
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # bench_startup, from anywhere
 
 import mujoco
 import numpy as np
 from bench_startup import HERE, _time
-from conftest import SYSTEMS, sample_states
 
 from analytic import hybrid
 from analytic.contact import Mode
@@ -53,6 +52,7 @@ from compare.run import scenario
 from compare.run.analytic_run import run_analytic
 from compare.run.modes import MODES
 from compare.run.mujoco_run import run_mujoco
+from conftest import SYSTEMS, sample_states
 from mujoco_model.plant import Plant
 
 README = HERE / "README.md"
@@ -67,13 +67,22 @@ def _clock(fn, *args):
     return time.perf_counter() - t, out
 
 
-def _steps(plant: Plant, n: int) -> float:
-    """Wall time of ``n`` bare mj_step calls on the plant from its current state."""
-    m, d, step = plant.model, plant.data, mujoco.mj_step
-    t = time.perf_counter()
-    for _ in range(n):
+def _steps(plant: Plant, n: int, before=None) -> float:
+    """Wall time of ``n`` bare mj_step calls on the plant from its current state;
+    ``before(k)``, if given, runs before step k outside the timing."""
+    m, d, step, clock = plant.model, plant.data, mujoco.mj_step, time.perf_counter
+    if before is None:
+        t = clock()
+        for _ in range(n):
+            step(m, d)
+        return clock() - t
+    total = 0.0
+    for k in range(n):
+        before(k)
+        t = clock()
         step(m, d)
-    return time.perf_counter() - t
+        total += clock() - t
+    return total
 
 
 def _nstep(scn) -> int:
@@ -171,16 +180,25 @@ def fig_evaluation(repeats: int, number: int) -> list:
     return rows
 
 
-def _at_start(ref, plant: Plant, kinematic: bool, start: dict) -> None:
-    """A mode's plant back at the mode's pre-loaded start, its first drive held: the
-    pins at θ(0) (kinematic), else the analytic τ(0)."""
+def _at_start(ref, plant: Plant, kinematic: bool, start: dict, nstep: int):
+    """Put a mode's plant back at the mode's pre-loaded start under its first drive;
+    the per-step drive ``pin(k)`` of a kinematic mode (else None, τ(0) held).
+
+    The kinematic pins follow the references compare.run.mujoco_run._prescribed
+    builds: held at θ(0) instead, the pads drift off and the contacts are lost within
+    a few steps, and stepping without contact is twice as cheap."""
     y0, col = ref.result.y[0], ref.columns
     c = np.array([col["cx"][0], col["cy"][0]]) + start["offset_m"]
     plant.set_state(y0[:2], y0[2:4], c, y0[4], v=(col["vx"][0], col["vy"][0]), dpsi=y0[5])
-    if kinematic:
-        plant.prescribe(y0[None, :2], y0[None, 2:4], np.zeros((1, 2)))(0)
-    else:
+    if not kinematic:
         plant.data.ctrl[:] = (col["tau1"][0], col["tau2"][0])
+        return None
+    res = ref.result
+    tk = float(res.t[0]) + plant.model.opt.timestep * np.arange(nstep)
+    y = res.sol(np.minimum(tk, float(res.t[-1]))).T
+    pin = plant.prescribe(y[:, :2], y[:, 2:4], res.driver.accelerations(tk, y.T, None).T)
+    pin(0)
+    return pin
 
 
 def fig_modes(repeats: int, modes=("kinematic", "replay", "closed-loop")) -> list:
@@ -195,8 +213,8 @@ def fig_modes(repeats: int, modes=("kinematic", "replay", "closed-loop")) -> lis
         for mode in modes:
             t, (_, plant, start) = _clock(run_mujoco, ref, mode)
             times[mode, "mode"].append(t)
-            _at_start(ref, plant, MODES[mode].kinematic, start)
-            times[mode, "raw"].append(_steps(plant, nstep))
+            pin = _at_start(ref, plant, MODES[mode].kinematic, start, nstep)
+            times[mode, "raw"].append(_steps(plant, nstep, pin))
     rows = []
     for mode in modes:
         t, r = (statistics.median(times[mode, k]) for k in ("mode", "raw"))

@@ -450,3 +450,25 @@ def test_feedback_in_rollout_chunks_equals_the_python_stepping_loop():
     ref = ref_plant._record(400, control, 40, ctrl)
     for key in ("t", "qpos", "qvel", "ctrl", "f_m", "slip"):
         np.testing.assert_array_equal(fast[key], ref[key], err_msg=key)
+
+
+def test_batch_runs_do_not_depend_on_the_threads_or_the_order():
+    """run_batch (the local-error pass) gives each run a zero warm start: the same end
+    states, exactly, on one thread or two and with the batch reversed."""
+    from compare.run import scenario
+    from mujoco_model.plant import Plant
+
+    scn = scenario.load("paper-disk")
+    p = Plant(scn.system, scn.mujoco)
+    p.place(scn.task.c0, scn.task.psi0)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x = np.empty(mujoco.mj_stateSize(p.model, spec))
+    mujoco.mj_getState(p.model, p.data, x, spec)
+    x0 = np.repeat(x[None], 4, axis=0)
+    ctrl = np.stack([np.full((200, 2), 0.3 + 0.05 * b) for b in range(4)])
+    one = p.run_batch(x0, ctrl, nthread=1)
+    two = p.run_batch(x0, ctrl, nthread=2)
+    rev = p.run_batch(x0[::-1], ctrl[::-1], nthread=2)[::-1]
+    assert np.all(np.isfinite(one)) and not np.array_equal(one[0], one[3])
+    np.testing.assert_array_equal(one, two)
+    np.testing.assert_array_equal(one, rev)
