@@ -367,23 +367,25 @@ class Plant:
         """Switch the pins on for the references (nstep, 2) and return ``pin(k)``, which
         writes step k's targets (and puts the pads back): what :meth:`run_prescribed`
         calls before every step, and what a start set up for it calls once."""
-        target = self._pin_targets(theta, dtheta, ddtheta)
+        targets = self._pin_targets(theta, dtheta, ddtheta).tolist()  # floats: cheaper
         e1, e2 = self._pins
         self.data.eq_active[e1] = self.data.eq_active[e2] = 1
-        eq, d = self.model.eq_data, self.data
-        pq, pv = self.ix.pad_qpos, self.ix.pad_dof
+        # Views bound once (MjData's arrays do not move); the pads' indices as slices
+        # where they are evenly spaced: this runs before every one of ~40k steps.
+        eq, qpos, qvel = self.model.eq_data, self.data.qpos, self.data.qvel
+        pq, pv = _index(self.ix.pad_qpos), _index(self.ix.pad_dof)
 
-        if pq.size:
+        if self.ix.pad_qpos.size:
 
             def pin(k):
-                eq[e1, 0], eq[e2, 0] = target[k]  # qpos0 = 0
-                d.qpos[pq] = 0.0
-                d.qvel[pv] = 0.0
+                eq[e1, 0], eq[e2, 0] = targets[k]  # qpos0 = 0
+                qpos[pq] = 0.0
+                qvel[pv] = 0.0
 
         else:
 
             def pin(k):
-                eq[e1, 0], eq[e2, 0] = target[k]
+                eq[e1, 0], eq[e2, 0] = targets[k]
 
         return pin
 
@@ -436,13 +438,13 @@ class Plant:
         state = np.empty((nstep, mujoco.mj_stateSize(m, spec)))
         sensors = np.empty((nstep, m.nsensordata))
         first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
-        step, get = mujoco.mj_step, mujoco.mj_getState
+        step, get, sensordata = mujoco.mj_step, mujoco.mj_getState, d.sensordata
         for k in range(nstep):
             if k % every == 0:
                 before(k)
             step(m, d)
             get(m, d, state[k], spec)
-            sensors[k] = d.sensordata
+            sensors[k] = sensordata
         return self._finish(state, sensors, first, ctrl)
 
     def _finish(self, state, sensors, first, ctrl) -> dict:
@@ -612,6 +614,15 @@ class Plant:
     def manifest(self) -> dict:
         """Every MuJoCo option and contact parameter in effect (attach to outputs)."""
         return manifest(self.model, self.settings)
+
+
+def _index(idx: np.ndarray):
+    """Indices as a slice where they are evenly spaced (a faster assignment), else as
+    they are."""
+    idx = np.asarray(idx)
+    if idx.size >= 2 and np.all(np.diff(idx) == idx[1] - idx[0]) and idx[1] > idx[0]:
+        return slice(int(idx[0]), int(idx[-1]) + 1, int(idx[1] - idx[0]))
+    return idx
 
 
 def _mean_depth(mean) -> float:

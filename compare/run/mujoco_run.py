@@ -310,7 +310,8 @@ def _prescribed(run: Drive):
     y = res.sol(np.minimum(run.tk, float(res.t[-1]))).T
     ddtheta = res.driver.accelerations(run.tk, y.T, None).T  # the θ-driven run's (51)/(52)
     refs = (y[:, :2], y[:, 2:4], ddtheta)
-    return lambda: plant.prescribe(*refs)(0), lambda: plant.run_prescribed(*refs)
+    first = tuple(r[:1] for r in refs)  # the start needs the first step's pins only
+    return lambda: plant.prescribe(*first)(0), lambda: plant.run_prescribed(*refs)
 
 
 def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None = None) -> dict:

@@ -89,8 +89,8 @@ def _nstep(scn) -> int:
     return round(scn.task.duration / scn.mujoco.timestep)
 
 
-def _row(fig, item, measured, value, target, ok):
-    return (fig, item, measured, target, "✓" if ok(value) else "✗")
+def _row(fig, item: str, measured: str, target: str, met: bool) -> tuple:
+    return (fig, item, measured, target, "✓" if met else "✗")
 
 
 def fig_analytic(repeats: int) -> list:
@@ -113,12 +113,31 @@ def fig_analytic(repeats: int) -> list:
                 1,
                 f"{scn.name}: raw mj_step loop ({_nstep(scn)} steps) / analytic run",
                 f"{r:.3f} s / {a:.3f} s = {r / a:.1f}×",
-                r / a,
                 f"≥ {need:.0f}×",
-                lambda x, need=need: x >= need,
+                r / a >= need,
             )
         )
     return rows
+
+
+def _evaluations(system, driver, mode, y, buf, batch, number: int) -> dict:
+    """The three ways of one evaluation as (callable, calls per timing, states per call)."""
+    Y, codes, drv, out = batch
+
+    def kernel():
+        hybrid.evaluate_kernel(system.packed, y, mode.codes, driver.compiled(0.0, y), buf)
+
+    def api():
+        hybrid.evaluate(system, driver, mode, 0.0, y)
+
+    def many():
+        hybrid.evaluate_many(system.packed, Y, codes, drv, out)
+
+    return {
+        "kernel": (kernel, number, 1),
+        "api": (api, number, 1),
+        "batch": (many, max(1, number // len(Y)), len(Y)),
+    }
 
 
 def fig_evaluation(repeats: int, number: int) -> list:
@@ -139,30 +158,16 @@ def fig_evaluation(repeats: int, number: int) -> list:
             row, status = hybrid.evaluate_many(system.packed, Y, codes, drv, out)
             if row >= 0:  # the batch would stop there: its time would mean nothing
                 raise RuntimeError(f"{shape} {pair}: sample state {row} fails ({status})")
-            cases[shape, pair] = {
-                "kernel": (
-                    lambda s=system, m=mode, d=driver, y=y, b=buf: hybrid.evaluate_kernel(
-                        s.packed, y, m.codes, d.compiled(0.0, y), b
-                    ),
-                    number,
-                ),
-                "api": (
-                    lambda s=system, m=mode, d=driver, y=y: hybrid.evaluate(s, d, m, 0.0, y),
-                    number,
-                ),
-                "batch": (
-                    lambda s=system, c=codes, Y=Y, D=drv, o=out: hybrid.evaluate_many(
-                        s.packed, Y, c, D, o
-                    ),
-                    max(1, number // 1000),
-                ),
-            }
+            batch = (Y, codes, drv, out)
+            cases[shape, pair] = _evaluations(system, driver, mode, y, buf, batch, number)
     per = {(c, k): [] for c in cases for k in ("kernel", "api", "batch")}
+    for fns in cases.values():  # warm-up: any specialisation compiled or loaded now
+        for fn, _, _ in fns.values():
+            fn()
     for _ in range(repeats):
         for case, fns in cases.items():
-            for kind, (fn, n) in fns.items():
-                per_call = timeit.timeit(fn, number=n) / n
-                per[case, kind].append(per_call / (1000 if kind == "batch" else 1) * 1e6)
+            for kind, (fn, n, states) in fns.items():
+                per[case, kind].append(timeit.timeit(fn, number=n) / (n * states) * 1e6)
     rows = []
     for shape, pair in cases:
         k, a, b = (statistics.median(per[(shape, pair), x]) for x in ("kernel", "api", "batch"))
@@ -172,9 +177,8 @@ def fig_evaluation(repeats: int, number: int) -> list:
                 2,
                 f"{shape}, {pair}: evaluation (kernel · API · batch per state)",
                 f"{k:.2f} · {a:.2f} · {b:.2f} µs",
-                k,
                 f"kernel ≤ {need:.0f} µs",
-                lambda x, need=need: x <= need,
+                k <= need,
             )
         )
     return rows
@@ -223,9 +227,8 @@ def fig_modes(repeats: int, modes=("kinematic", "replay", "closed-loop")) -> lis
                 3,
                 f"paper-disk {mode}: run_mujoco / raw mj_step loop ({nstep} steps)",
                 f"{t:.3f} s / {r:.3f} s = {t / r:.2f}×",
-                t / r,
                 "≤ 1.25×",
-                lambda x: x <= 1.25,
+                t / r <= 1.25,
             )
         )
     return rows
@@ -261,9 +264,8 @@ def fig_cli(repeats: int) -> list:
             "`twofinger compare paper-disk` end to end (analytic · MuJoCo · metrics · rest)",
             f"{t:.2f} s ({part['analytic_s']:.2f} · {part['mujoco_s']:.2f} · "
             f"{part['metrics_s']:.2f} · {rest:.2f})",
-            t,
             "≤ 1.0 s",
-            lambda x: x <= 1.0,
+            t <= 1.0,
         ),
         (4, f'floor: `python -c "{FLOOR}"`', f"{statistics.median(floor):.2f} s", "—", ""),
     ]
@@ -298,7 +300,7 @@ def table(rows: list) -> str:
 def write_readme(block: str) -> None:
     text = README.read_text()
     start, end = text.index(MARKERS[0]), text.index(MARKERS[1])  # ValueError if missing
-    README.write_text(f"{text[: start + len(MARKERS[0])]}\n{block}\n{text[end:]}")
+    README.write_text(f"{text[: start + len(MARKERS[0])]}\n\n{block}\n\n{text[end:]}")
 
 
 def main(argv=None) -> int:
@@ -312,9 +314,8 @@ def main(argv=None) -> int:
     for name in scenario.builtin_names():  # warm-up: numba compiles or loads its kernels
         run_analytic(scenario.load(name))
     print(
-        f"warm-up (one analytic run per scenario, kernels compiled or loaded): "
-        f"{time.perf_counter() - t0:.1f} s",
-        file=sys.stderr,
+        f"warm-up (one analytic run per scenario: numba kernels compiled or loaded from "
+        f"the cache), not timed: {time.perf_counter() - t0:.1f} s\n"
     )
     rows = []
     for fig in (
