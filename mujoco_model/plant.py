@@ -435,15 +435,21 @@ class Plant:
         """
         m, d = self.model, self.data
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-        state = np.empty((nstep, mujoco.mj_stateSize(m, spec)))
+        # The FULLPHYSICS layout (time, qpos, qvel, …), of which _finish reads the first
+        # three: copied from views bound once, cheaper per step than mj_getState.
+        state = np.zeros((nstep, mujoco.mj_stateSize(m, spec)))
         sensors = np.empty((nstep, m.nsensordata))
         first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
-        step, get, sensordata = mujoco.mj_step, mujoco.mj_getState, d.sensordata
+        times, qpos = state[:, 0], state[:, 1 : 1 + m.nq]
+        qvel = state[:, 1 + m.nq : 1 + m.nq + m.nv]
+        step, sensordata, dq, dv = mujoco.mj_step, d.sensordata, d.qpos, d.qvel
         for k in range(nstep):
             if k % every == 0:
                 before(k)
             step(m, d)
-            get(m, d, state[k], spec)
+            times[k] = d.time
+            qpos[k] = dq
+            qvel[k] = dv
             sensors[k] = sensordata
         return self._finish(state, sensors, first, ctrl)
 
