@@ -11,10 +11,12 @@ Coupled Joints", one module per stage of the paper:
 - :mod:`analytic.hybrid`, :mod:`analytic.simulate` — the hybrid system of §IV–V and its
   runs (§VII), on the state vector of :mod:`analytic.state`, with the settings of
   :mod:`analytic.options`;
-- :mod:`analytic.planning` — the task of §VI: IK, the θ-driven run, the gain search.
+- :mod:`analytic.planning` — the task of §VI: IK, the θ-driven run, the gain search;
+- :mod:`analytic.jit` — the compiled equations' buffers and their cache.
 
-Pure numpy/scipy: no MuJoCo, no file or console I/O.  Deviations from the printed
-paper are listed in docs/errata.md.
+numpy/scipy, every equation compiled with numba (each stage's kernels, one source:
+docs/architecture.md): no MuJoCo, no file or console I/O but numba's compiler cache.
+Deviations from the printed paper are listed in docs/errata.md.
 """
 
 import importlib

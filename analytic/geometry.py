@@ -459,23 +459,28 @@ def accel_bias(geom: Geometry, dzeta) -> np.ndarray:
 # --------------------------------------------------------------------------- validity
 
 
-def _slab_min(points: np.ndarray, base, axis, normal, length: float) -> float:
-    """Least signed distance along ``normal`` of the closed polygon ``points`` within
-    the slab 0 ≤ (x − base)·axis ≤ length (inf if the polygon misses the slab).
+@kernel
+def slab_min(points, bx, by, ax, ay, nx, ny, length):
+    """Least signed distance along the normal (nx, ny) of the closed polygon ``points``
+    (k, 2) within the slab 0 ≤ (x − b)·a ≤ length (inf if the polygon misses the slab).
 
     Exact for a polygon: the minimum of a linear function over polygon ∩ slab lies at
     a vertex inside the slab or where an edge crosses the slab's sides.
     """
-    t = (points - base) @ axis
-    n = (points - base) @ normal
-    cands = [n[(t >= 0.0) & (t <= length)]]
-    tn, nn = np.roll(t, -1), np.roll(n, -1)
-    for b in (0.0, length):
-        cross = (t - b) * (tn - b) < 0.0
-        lam = (b - t[cross]) / (tn[cross] - t[cross])
-        cands.append(n[cross] + lam * (nn[cross] - n[cross]))
-    allc = np.concatenate(cands)
-    return float(np.min(allc)) if allc.size else np.inf
+    best = math.inf
+    k = points.shape[0]
+    for v in range(k):
+        w = (v + 1) % k
+        ta = (points[v, 0] - bx) * ax + (points[v, 1] - by) * ay
+        na = (points[v, 0] - bx) * nx + (points[v, 1] - by) * ny
+        tb = (points[w, 0] - bx) * ax + (points[w, 1] - by) * ay
+        nb = (points[w, 0] - bx) * nx + (points[w, 1] - by) * ny
+        if 0.0 <= ta <= length:
+            best = min(best, na)
+        for side in (0.0, length):
+            if (ta - side) * (tb - side) < 0.0:
+                best = min(best, na + (side - ta) / (tb - ta) * (nb - na))
+    return best
 
 
 @dataclasses.dataclass(frozen=True)
@@ -551,10 +556,11 @@ def _clearance(system: System, geom: Geometry, outline_samples: int) -> np.ndarr
     lu, ll = geom.fr.lhat_links[:, 0], geom.fr.lhat_links[:, 1]
     mu, ml = geom.fr.mhat_links[:, 0], geom.fr.mhat_links[:, 1]
     j = o + SIDE[:, None] * hand.l_u * lu
+    world = np.ascontiguousarray(world)
     for i in range(2):
         s = SIDE[i]
-        clearance[i, 0] = _slab_min(world, o[i], s * lu[i], mu[i], lengths[0])
-        clearance[i, 1] = _slab_min(world, j[i], s * ll[i], ml[i], lengths[1])
+        for k, (base, ax, nm) in enumerate(((o[i], s * lu[i], mu[i]), (j[i], s * ll[i], ml[i]))):
+            clearance[i, k] = slab_min(world, *base, *ax, *nm, lengths[k])
     return clearance
 
 

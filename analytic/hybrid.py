@@ -349,7 +349,7 @@ def evaluate(system: System, driver: Driver, mode: HybridMode, t: float, y) -> I
     P, codes = system.packed, mode.codes
     drv = driver.compiled(t, y)
     B = np.empty(INSTANT.size)
-    if int(P[jit.P_KIND]) != jit.GENERIC:
+    if system.obj.kind != jit.GENERIC:
         status = evaluate_kernel(P, y, codes, _DYNAMICS_ONLY if drv is None else drv, B)
     else:
         G = B[_G0 : _G1 + gm.ERR]

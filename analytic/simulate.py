@@ -347,7 +347,8 @@ class _Run:
         hit = self.cache.get(key)
         if hit is None:
             hit = evaluate(self.system, self.driver, m, t, y[STATE])
-            if not (np.all(np.isfinite(hit.ddtheta)) and math.isfinite(hit.ddpsi)):
+            b = hit.buf
+            if not all(math.isfinite(b[k]) for k in (_DDT, _DDT + 1, _DDPSI)):
                 raise FloatingPointError(f"non-finite accelerations at t = {t:.6g} s")
             if len(self.cache) > 4:
                 self.cache.clear()
@@ -643,13 +644,21 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
     col["vx"], col["vy"] = view("v").T
     p, f, d = geom("p"), view("f_local"), geom("d")
     slip, tau, dd = view("vel")[:, _SLIP : _SLIP + 2], view("tau"), view("ddtheta")
+    # The mode columns from each distinct mode once (a run has a handful).
+    index, distinct, which = {}, [], np.empty(len(result.modes), dtype=int)
+    for k, m in enumerate(result.modes):
+        if id(m) not in index:
+            index[id(m)] = len(distinct)
+            distinct.append(m)
+        which[k] = index[id(m)]
     for i in (0, 1):
         n = i + 1
-        col[f"mode{n}"] = np.array([m.modes[i].value for m in result.modes])
-        col[f"link{n}"] = np.array([m.hyp.links[i].label for m in result.modes])
-        col[f"vertex{n}"] = np.array(
-            [-1 if m.hyp.vertices[i] is None else m.hyp.vertices[i] for m in result.modes]
-        )
+        for name, value in (
+            (f"mode{n}", lambda m, i=i: m.modes[i].value),
+            (f"link{n}", lambda m, i=i: m.hyp.links[i].label),
+            (f"vertex{n}", lambda m, i=i: -1 if m.hyp.vertices[i] is None else m.hyp.vertices[i]),
+        ):
+            col[name] = np.array([value(m) for m in distinct])[which]
         col[f"p{n}x"], col[f"p{n}y"] = p[:, i].T
         col[f"d{n}"] = d[:, i]
         col[f"f{n}l"], col[f"f{n}m"] = f[:, i].T

@@ -1,0 +1,110 @@
+"""The compiled evaluation (analytic/jit.py, docs/architecture.md): its entry points
+agree with each other, the staged paths (a smooth curve with a Python support, a
+driver with Python methods) run the same kernels, and the cache folder follows the
+sources.  The equations themselves are checked by the oracles of the other test
+files (finite differences, Newton–Euler, energy), all of which run compiled."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from test_properties import SearchedEllipse
+
+from analytic import jit
+from analytic.contact import Mode
+from analytic.control import PDDriver
+from analytic.hybrid import INSTANT, HybridMode, evaluate, evaluate_batch
+from analytic.shapes import Ellipse
+from analytic.state import pack
+from conftest import SYSTEMS, sample_states
+
+MODES = [
+    (Mode.SLIDE_POS, Mode.SLIDE_NEG),
+    (Mode.STICK, Mode.SLIDE_POS),
+    (Mode.SLIDE_NEG, Mode.STICK),
+]
+
+
+def _states(system, n, seed):
+    out = []
+    rng = np.random.default_rng(seed)
+    for geom, dzeta in sample_states(system, n, seed=seed):
+        theta, psi = geom.zeta[:2], geom.zeta[2]
+        y = pack(theta, dzeta[:2], psi, dzeta[2])
+        out.append((HybridMode(MODES[rng.integers(len(MODES))], geom.hyp), y))
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_the_batch_equals_one_evaluation_per_row(name):
+    """evaluate_batch (one compiled pass over rows of different modes and hypotheses)
+    gives, row by row, the buffer of evaluate: bit for bit, the same kernel on the same
+    inputs."""
+    system = SYSTEMS[name]
+    rows = _states(system, 12, seed=5)
+    driver = PDDriver((0.5, 0.7), 36.0, 12.0)
+    ts = np.linspace(0.0, 1.0, len(rows))
+    modes, Y = [m for m, _ in rows], np.array([y for _, y in rows])
+    batch = evaluate_batch(system, driver, modes, ts, Y)
+    assert batch.shape == (len(rows), INSTANT.size)
+    for k, (m, y) in enumerate(rows):
+        np.testing.assert_array_equal(batch[k, : INSTANT.offset["err"]], evaluate(
+            system, driver, m, ts[k], y
+        ).buf[: INSTANT.offset["err"]])  # fmt: skip
+
+
+def test_a_python_support_runs_the_same_kernels():
+    """A smooth curve without a compiled support (the searched ellipse) is evaluated in
+    stages with its Python support between them; it agrees with the closed-form ellipse
+    to the search's rounding (MACHINE-level in the support, amplified by the 2×2 solves
+    of (7) and (21)–(22): 1e-9 relative to each quantity's scale)."""
+    closed = dataclasses.replace(SYSTEMS["ellipse"], obj=Ellipse(a=0.035, b=0.022, density=40.0))
+    searched = dataclasses.replace(closed, obj=SearchedEllipse(a=0.035, b=0.022, density=40.0))
+    assert int(searched.packed[jit.P_KIND]) == jit.GENERIC
+    driver = PDDriver((0.5, 0.7), 36.0, 12.0)
+    for m, y in _states(closed, 6, seed=8):
+        a, b = evaluate(closed, driver, m, 0.0, y), evaluate(searched, driver, m, 0.0, y)
+        for field in ("ddtheta", "tau", "f_local", "slip", "v"):
+            x, z = getattr(a, field), getattr(b, field)
+            np.testing.assert_allclose(z, x, rtol=0, atol=1e-9 * (np.abs(x).max() + 1e-12))
+        np.testing.assert_allclose(b.geom.c_zz, a.geom.c_zz, atol=1e-9 * np.abs(a.geom.c_zz).max())
+
+
+class _PythonPD(PDDriver):
+    """The PD law through the Python methods (compiled() is None for a subclass that
+    overrides them): the staged path."""
+
+    def accelerations(self, t, y, dyn):
+        return super().accelerations(t, y, dyn) + 0.0
+
+
+def test_a_python_driver_gets_the_compiled_dynamics():
+    """A driver the kernels do not know gives θ̈ and τ from its Python methods on the
+    compiled 𝓜, 𝒞, 𝒩: the same instant as the compiled PD law, to the rounding of
+    numpy's matrix products against the kernel's sums (MACHINE, 1e-12 relative)."""
+    system = SYSTEMS["pentagon"]
+    fast, slow = PDDriver((0.5, 0.7), 36.0, 12.0), _PythonPD((0.5, 0.7), 36.0, 12.0)
+    assert slow.compiled(0.0, None) is None and fast.compiled(0.0, None) is not None
+    for m, y in _states(system, 6, seed=3):
+        a, b = evaluate(system, fast, m, 0.0, y), evaluate(system, slow, m, 0.0, y)
+        for field in ("ddtheta", "ddpsi", "tau", "f_local", "slip_accel"):
+            x, z = np.asarray(getattr(a, field)), np.asarray(getattr(b, field))
+            np.testing.assert_allclose(z, x, rtol=1e-12, atol=1e-12 * np.abs(x).max())
+
+
+def test_the_cache_folder_is_named_after_the_sources(tmp_path, monkeypatch):
+    """The compiled kernels' cache folder sits under NUMBA_CACHE_DIR (when set), named
+    after a hash of analytic's sources: a changed source gets a new folder."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    first = jit.cache_dir()
+    assert first.parent == tmp_path and first.name.startswith("numba-") and first.is_dir()
+    src = tmp_path / "analytic"
+    src.mkdir()
+    for path in sorted(jit.Path(jit.__file__).parent.glob("*.py")):
+        (src / path.name).write_bytes(path.read_bytes())
+    monkeypatch.setattr(jit, "__file__", str(src / "jit.py"))
+    assert jit.cache_dir() == first  # same sources, same folder
+    (src / "geometry.py").write_bytes((src / "geometry.py").read_bytes() + b"\n# edited\n")
+    assert jit.cache_dir() != first
