@@ -1,4 +1,6 @@
-"""Benchmark: one full evaluation of the analytic equations per shape, in µs per call.
+"""Benchmark: one full evaluation of the analytic equations per shape, in µs per call,
+through the stage-by-stage Python API (three calls, each a compiled kernel and its
+named views; bench_speed.py times the one-call kernel, the evaluate API and a batch).
 
 One evaluation = contact geometry with all first and second partials of c
 (eqs. (4)–(12)) + contact forces (sliding (18)–(26), or rolling (27)–(41)) + 𝓜, 𝒞, 𝒩
@@ -24,7 +26,9 @@ from analytic.dynamics import hand_dynamics
 from analytic.geometry import contact_geometry
 from conftest import SYSTEMS, sample_states
 
-BUDGET_US = {"disk": 100.0, "ellipse": None, "pentagon": 200.0, "concave_hexagon": 200.0}
+#: Issue 14's targets for one evaluation (µs): met by the one-call kernel (bench_speed);
+#: the three calls here add their Python views on top.
+BUDGET_US = {"disk": 5.0, "ellipse": 10.0, "pentagon": 10.0, "concave_hexagon": 10.0}
 
 
 def full_evaluation(system, zeta, hyp, dzeta, modes):
