@@ -74,7 +74,50 @@ def kernel(fn):
     if not _CONFIGURED:  # before the first cached function: numba reads it then
         numba.config.CACHE_DIR = str(cache_dir())
         _CONFIGURED.append(True)
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+    dispatcher = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+    dispatcher._compile_for_args = _signals_deferred(dispatcher._compile_for_args)
+    return dispatcher
+
+
+#: The signals whose handlers a compile holds back (those a command turns into
+#: exceptions: Ctrl-C and a polite kill).
+_DEFERRED = ("SIGINT", "SIGTERM")
+
+
+def _signals_deferred(compile_):
+    """``compile_`` (a dispatcher's first-call compile or cache load) with SIGINT and
+    SIGTERM held until it returns, then handled as they would have been.
+
+    While numba compiles or loads a kernel, LLVM calls back into Python through ctypes;
+    an exception raised there — the KeyboardInterrupt of Ctrl-C — is printed as
+    "Exception ignored" and lost, and the command runs on.  So the handlers only
+    record a signal during those few hundred ms, and the previous handlers run on it
+    after (main thread only: signal handlers can only be changed there).
+    """
+    import signal
+    import threading
+
+    def wrapped(*args, **kwargs):
+        if threading.current_thread() is not threading.main_thread():
+            return compile_(*args, **kwargs)
+        sigs = [getattr(signal, name) for name in _DEFERRED if hasattr(signal, name)]
+        previous = {sig: signal.getsignal(sig) for sig in sigs}
+        got = []
+        for sig in sigs:
+            signal.signal(sig, lambda signum, frame: got.append(signum))
+        try:
+            return compile_(*args, **kwargs)
+        finally:
+            for sig in sigs:
+                signal.signal(sig, previous[sig])
+            for signum in got[:1]:  # the first one, as it would have been handled
+                handler = previous[signum]
+                if callable(handler):
+                    handler(signum, None)
+                elif handler == signal.SIG_DFL:
+                    signal.raise_signal(signum)
+
+    return wrapped
 
 
 class Layout:

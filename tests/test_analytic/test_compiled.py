@@ -108,3 +108,33 @@ def test_the_cache_folder_is_named_after_the_sources(tmp_path, monkeypatch):
     assert jit.cache_dir() == first  # same sources, same folder
     (src / "geometry.py").write_bytes((src / "geometry.py").read_bytes() + b"\n# edited\n")
     assert jit.cache_dir() != first
+
+
+def test_ctrl_c_during_a_compile_is_handled_after_it():
+    """A SIGINT that arrives while a kernel compiles or loads (LLVM then calls back into
+    Python, where an exception would be lost) waits for the compile to finish, then
+    raises KeyboardInterrupt from the call as the default handler would."""
+    import signal
+
+    done = []
+
+    def compile_():
+        signal.raise_signal(signal.SIGINT)  # Ctrl-C in the middle of the compile
+        done.append("finished")
+        return 7
+
+    wrapped = jit._signals_deferred(compile_)
+    with pytest.raises(KeyboardInterrupt):
+        wrapped()
+    assert done == ["finished"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert jit._signals_deferred(lambda: 7)() == 7  # no signal: the compile's own result
+
+
+def test_every_kernel_defers_the_signals_while_it_compiles():
+    """The wiring of the test above: each compiled function's first-call compile (or
+    cache load) is the deferring wrapper."""
+    from analytic import geometry, hybrid
+
+    for fn in (geometry.frames_stage, hybrid.evaluate_kernel, hybrid.evaluate_many):
+        assert fn._compile_for_args.__qualname__.startswith("_signals_deferred")
