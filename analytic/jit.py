@@ -13,8 +13,8 @@ hash of this package's sources: ``~/.cache/twofinger/numba-<hash>`` (under
 a cached function against its own file only, while a kernel inlines the kernels of
 other modules: naming the folder after every source means no edit anywhere in
 ``analytic`` can leave a stale kernel in use.  Only the first run after an install or
-a change compiles (~40 s for every kernel on a 2-core machine).  ``NUMBA_DISABLE_JIT=1``
-runs the same source as plain Python (slowly), e.g. for a debugger.
+a change compiles (~30 s on a 2-core machine).  ``NUMBA_DISABLE_JIT=1``
+runs the same source as plain Python (tested to agree), e.g. for a debugger.
 
 Three buffers carry everything:
 
@@ -75,6 +75,9 @@ def kernel(fn):
         numba.config.CACHE_DIR = str(cache_dir())
         _CONFIGURED.append(True)
     dispatcher = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+    if not hasattr(dispatcher, "py_func"):  # NUMBA_DISABLE_JIT=1: the plain function
+        fn.py_func = fn
+        return fn
     dispatcher._compile_for_args = _signals_deferred(dispatcher._compile_for_args)
     return dispatcher
 

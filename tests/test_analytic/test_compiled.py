@@ -138,3 +138,37 @@ def test_every_kernel_defers_the_signals_while_it_compiles():
 
     for fn in (geometry.frames_stage, hybrid.evaluate_kernel, hybrid.evaluate_many):
         assert fn._compile_for_args.__qualname__.startswith("_signals_deferred")
+
+
+def test_the_same_source_runs_as_plain_python():
+    """NUMBA_DISABLE_JIT=1 runs the kernels' source as Python (for a debugger): the
+    same evaluation, to the rounding of LLVM's against CPython's float operations and
+    libm (MACHINE, 1e-12 relative)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import json, numpy as np; from conftest import SYSTEMS, sample_states; "
+        "from analytic.contact import Mode; from analytic.control import PDDriver; "
+        "from analytic.hybrid import HybridMode, evaluate; from analytic.state import pack; "
+        "s = SYSTEMS['concave_hexagon']; g, dz = sample_states(s, 1, seed=4)[0]; "
+        "y = pack(g.zeta[:2], dz[:2], g.zeta[2], dz[2]); "
+        "m = HybridMode((Mode.STICK, Mode.SLIDE_NEG), g.hyp); "
+        "d = PDDriver((0.5, 0.7), 36.0, 12.0); "
+        "print(json.dumps(evaluate(s, d, m, 0.0, y).buf[:-3].tolist()))"
+    )
+    tests = str(jit.Path(__file__).resolve().parents[1])
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": tests}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    plain = np.array(json.loads(out.stdout))
+    env["NUMBA_DISABLE_JIT"] = "0"
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    compiled = np.array(json.loads(out.stdout))
+    scale = np.nanmax(np.abs(compiled))  # NaN where a vertex has no curve parameter
+    np.testing.assert_allclose(plain, compiled, rtol=1e-12, atol=1e-12 * scale)
