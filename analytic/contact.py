@@ -159,11 +159,6 @@ def moment_arm(P, G, i):
     return kx, ky
 
 
-def moment_arms(system: System, geom: Geometry) -> np.ndarray:
-    """(2, 2) rows k_i of :func:`moment_arm`."""
-    return np.array([moment_arm(system.packed, geom.buf, i) for i in (0, 1)])
-
-
 class ForceMap(NamedTuple):
     """Contact forces and object accelerations, affine in θ̈ (eq. (41)).
 
@@ -465,14 +460,3 @@ def force_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
     )
     raise_status(status, F, FMAP.size)
     return ForceMap.view(F[: FMAP.size], modes)
-
-
-def sliding_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
-    """Both contacts sliding (:func:`sliding_kernel`)."""
-    return force_map(system, geom, dzeta, modes)
-
-
-def rolling_map(system: System, geom: Geometry, dzeta, i: int, sigma_j: float) -> ForceMap:
-    """Rolling at contact i, sliding with σ_j at j (:func:`rolling_kernel`)."""
-    slide = Mode.SLIDE_POS if sigma_j > 0 else Mode.SLIDE_NEG
-    return force_map(system, geom, dzeta, (Mode.STICK, slide) if i == 0 else (slide, Mode.STICK))

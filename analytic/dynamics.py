@@ -74,6 +74,7 @@ def gravity_torque_k(P, row, gx, gy):
 
 
 def _map(hand: Hand, fn, theta) -> np.ndarray:
+    """The scalar kernel fn(P, θ) at every θ of the array theta (any shape)."""
     th = np.asarray(theta, dtype=float)
     flat = np.ascontiguousarray(th.reshape(-1))
     out = np.empty(flat.size)
@@ -92,9 +93,9 @@ def coriolis(hand: Hand, theta) -> np.ndarray:
     return _map(hand, coriolis_k, theta)
 
 
-def gravity_torque(hand: Hand, theta, g, mhat_links=None) -> np.ndarray:
+def gravity_torque(hand: Hand, theta, g) -> np.ndarray:
     """N(θ_i) (eq. (45), corrected, E2), N m, per finger (:func:`gravity_torque_k`).
-    θ: (2,).  ``mhat_links`` is accepted for compatibility and not needed."""
+    θ: (2,)."""
     rows = _rows(hand, theta)
     gx, gy = (float(x) for x in g)
     return np.array([gravity_torque_k(hand.packed, rows[i], gx, gy) for i in (0, 1)])

@@ -451,11 +451,6 @@ def object_velocity(geom: Geometry, dzeta) -> np.ndarray:
     return np.array(object_velocity_k(geom.buf, np.asarray(dzeta, dtype=float)))
 
 
-def accel_bias(geom: Geometry, dzeta) -> np.ndarray:
-    """a(ζ, ζ̇) of eq. (10), m/s² (:func:`accel_bias_k`)."""
-    return np.array(accel_bias_k(geom.buf, np.asarray(dzeta, dtype=float)))
-
-
 # --------------------------------------------------------------------------- validity
 
 
