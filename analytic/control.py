@@ -40,10 +40,16 @@ class PDDriver(Driver):
     """θ̈ from the error dynamics (51)/(52); τ by the PD law (50) of the current mode."""
 
     def __init__(self, theta_d, kp, kv):
-        self.theta_d = np.asarray(theta_d, dtype=float)
-        self.Kp = gain_matrix(kp)
-        self.Kv = gain_matrix(kv)
-        self._compiled = np.concatenate([[PD], self.theta_d, self.Kp.ravel(), self.Kv.ravel()])
+        self._theta_d = np.asarray(theta_d, dtype=float)
+        self._Kp, self._Kv = gain_matrix(kp), gain_matrix(kv)
+        for a in (self._theta_d, self._Kp, self._Kv):
+            a.setflags(write=False)
+        self._compiled = np.concatenate([[PD], self._theta_d, self._Kp.ravel(), self._Kv.ravel()])
+
+    # Read-only: the compiled law is packed once, at construction.
+    theta_d = property(lambda self: self._theta_d, doc="θ_d (2,), rad")
+    Kp = property(lambda self: self._Kp, doc="K_p (2, 2), 1/s²")
+    Kv = property(lambda self: self._Kv, doc="K_v (2, 2), 1/s")
 
     def compiled(self, t, y):
         """The law's parameters for the compiled evaluation (which writes (51)/(52) and

@@ -71,6 +71,8 @@ class Hypothesis:
         """Links and vertices as the compiled code's codes (:data:`analytic.jit.CODES`;
         both vertices −1 unless both are given), the contact modes left 0."""
         v = self.vertex_array()
+        if v is not None and (v < 0).any():
+            raise ValueError(f"Hypothesis.vertices must be vertex indices ≥ 0 or None, got {v}")
         out = np.zeros(jit.CODES.size, dtype=np.int64)
         out[jit.C_LINKS : jit.C_LINKS + 2] = [int(k) for k in self.links]
         out[jit.C_VERTICES : jit.C_VERTICES + 2] = (-1, -1) if v is None else v
@@ -219,6 +221,7 @@ def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
     """
     zeta = np.asarray(zeta, dtype=float)
     P = system.packed
+    check_vertices(system, hyp)
     G = np.empty(GEOM.size + ERR)
     status = frames_stage(P, zeta, hyp.codes, G)
     if status == OK:
@@ -229,6 +232,21 @@ def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
         partials_stage(P, G)
     raise_status(status, G, GEOM.size)
     return Geometry.view(G[: GEOM.size], hyp)
+
+
+def check_vertices(system: System, hyp: Hypothesis) -> None:
+    """A polygon hypothesis's vertices exist on the polygon (the compiled code does not
+    check its indices; a smooth shape ignores vertices, as it always did).
+
+    Raises:
+        IndexError: a vertex index outside the polygon's.
+    """
+    v = hyp.codes[jit.C_VERTICES : jit.C_VERTICES + 2]
+    if v[0] < 0 or system.obj.kind != jit.POLYGON:
+        return
+    n = int(system.packed[jit.P_NV])
+    if not (v[0] < n and v[1] < n):
+        raise IndexError(f"Hypothesis.vertices {tuple(v.tolist())}: the object has {n} vertices")
 
 
 def supported(system: System, hyp: Hypothesis, G: np.ndarray) -> None:

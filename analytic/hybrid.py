@@ -222,12 +222,11 @@ def instant_kernel(P, y, drv, B):
         swap = abs(a10) > abs(a00)
         if swap:
             a00, a01, a10, a11, b0, b1 = a10, a11, a00, a01, b1, b0
-        if a00 == 0.0:
-            return gm.fail(B, _ERR, gm.SINGULAR_MASS, 0.0, abs(a01), 0)
+        if a00 == 0.0 or a11 - a10 * (1.0 / a00) * a01 == 0.0:  # a zero pivot
+            scale = max(abs(a00), abs(a01), abs(a10), abs(a11)) ** 2
+            return gm.fail(B, _ERR, gm.SINGULAR_MASS, a00 * a11 - a01 * a10, scale, 0)
         el = a10 * (1.0 / a00)
         u11 = a11 - el * a01
-        if u11 == 0.0:
-            return gm.fail(B, _ERR, gm.SINGULAR_MASS, 0.0, abs(a00), 0)
         x1 = (b1 - el * b0) / u11
         B[_DDT], B[_DDT + 1] = (b0 - a01 * x1) / a00, x1
     else:  # GIVEN
@@ -347,6 +346,7 @@ def evaluate(system: System, driver: Driver, mode: HybridMode, t: float, y) -> I
     driver is Python's."""
     y = np.asarray(y, dtype=float)
     P, codes = system.packed, mode.codes
+    gm.check_vertices(system, mode.hyp)
     drv = driver.compiled(t, y)
     B = np.empty(INSTANT.size)
     if system.obj.kind != jit.GENERIC:
@@ -385,7 +385,11 @@ def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
     Raises:
         the errors of :func:`evaluate`, for the first row that has one.
     """
-    Y = np.ascontiguousarray(Y, dtype=float)
+    Y = np.ascontiguousarray(Y, dtype=float).reshape(-1, 6)
+    if not len(Y):
+        return np.empty((0, INSTANT.size))
+    for m in {id(m): m for m in modes}.values():
+        gm.check_vertices(system, m.hyp)
     drv = [driver.compiled(t, y) for t, y in zip(ts, Y, strict=True)]
     if int(system.packed[jit.P_KIND]) == jit.GENERIC or any(d is None for d in drv):
         rows = zip(ts, Y, modes, strict=True)

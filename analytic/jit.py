@@ -15,6 +15,7 @@ other modules: naming the folder after every source means no edit anywhere in
 ``analytic`` can leave a stale kernel in use.  Only the first run after an install or
 a change compiles (~30 s on a 2-core machine).  ``NUMBA_DISABLE_JIT=1``
 runs the same source as plain Python (tested to agree), e.g. for a debugger.
+Constants the kernels read (``analytic.tolerances``) are fixed when they compile.
 
 Three buffers carry everything:
 
@@ -45,15 +46,21 @@ def cache_dir() -> Path:
     for path in sorted(Path(__file__).parent.glob("*.py")):
         h.update(path.name.encode() + b"\0" + path.read_bytes())
     name = f"numba-{h.hexdigest()[:16]}"
-    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
-        "twofinger",
+    home = os.path.expanduser("~")
+    user = os.environ.get("XDG_CACHE_HOME") or (
+        os.path.join(home, ".cache") if os.path.isabs(home) else None  # no home: no cache
     )
-    for root in (base, os.path.join(tempfile.gettempdir(), "twofinger")):
+    roots = [os.environ.get("NUMBA_CACHE_DIR") or (user and os.path.join(user, "twofinger"))]
+    # The shared temporary folder only in a folder of this user's own (numba's index
+    # files are pickles: another user's would be code to run).
+    uid = os.getuid() if hasattr(os, "getuid") else None
+    roots.append(os.path.join(tempfile.gettempdir(), f"twofinger-{uid}"))
+    for root in filter(None, roots):
         try:
             path = Path(root) / name
-            path.mkdir(parents=True, exist_ok=True)
-            if os.access(path, os.W_OK):
+            path.mkdir(parents=True, exist_ok=True, mode=0o700)
+            mine = uid is None or Path(root).stat().st_uid == uid
+            if mine and os.access(path, os.W_OK):
                 return path
         except OSError:
             continue
@@ -105,6 +112,8 @@ def _signals_deferred(compile_):
             return compile_(*args, **kwargs)
         sigs = [getattr(signal, name) for name in _DEFERRED if hasattr(signal, name)]
         previous = {sig: signal.getsignal(sig) for sig in sigs}
+        if None in previous.values():  # a handler not set from Python: leave them be
+            return compile_(*args, **kwargs)
         got = []
         for sig in sigs:
             signal.signal(sig, lambda signum, frame: got.append(signum))

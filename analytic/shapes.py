@@ -189,6 +189,9 @@ class Shape:
         v = np.full(flat.size, -1, dtype=np.int64)
         if vertex is not None:
             v[:] = np.broadcast_to(np.asarray(vertex, dtype=np.int64), vt.shape).reshape(-1)
+            n = int(self.packed[jit.P_NV])
+            if v.size and (v.min() < 0 or v.max() >= n):
+                raise IndexError(f"{type(self).__name__}: vertex {vertex} of {n} vertices")
         from analytic.geometry import support_many  # the compiled code loads numba
 
         out = np.empty((flat.size, SUPPORT.size))

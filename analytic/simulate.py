@@ -103,7 +103,10 @@ class TorqueDriver(Driver):
         return np.asarray(self.tau(t), dtype=float)
 
     def compiled(self, t, y):
-        if type(self).accelerations is not TorqueDriver.accelerations:
+        cls = type(self)
+        if cls.accelerations is not TorqueDriver.accelerations or (
+            cls.torques is not TorqueDriver.torques
+        ):
             return None
         drv = np.zeros(DRIVER_SIZE)
         drv[0], drv[1:3] = TORQUE, self.torques(t, y, None, None)

@@ -397,11 +397,24 @@ class Plant:
         Between two policy calls MuJoCo's ``rollout`` steps this plant's own data in C,
         recording the state and the sensors of every step (from the state, the
         warm start and the controls the Python loop would use: the same numbers, tested),
-        so the per-step cost is MuJoCo's alone.
+        so the per-step cost is MuJoCo's alone.  ``rollout`` sets ``eq_active`` to the
+        model's defaults and clears the applied forces, so those must be at rest
+        (:meth:`release` the pins first); it clears the warning counters and stops a
+        chunk at a warning, which is then reported with its time and the record so far.
+
+        Raises:
+            PlantError: a MuJoCo warning or a reset of a diverging state, with its time.
+            ValueError: pins on, or applied forces set (``rollout`` would drop them).
         """
         from mujoco import rollout
 
         m, d = self.model, self.data
+        if np.any(d.eq_active != m.eq_active0) or d.qfrc_applied.any() or d.xfrc_applied.any():
+            raise ValueError(
+                "run_feedback steps with MuJoCo's rollout, which resets eq_active to the "
+                "model's defaults and clears qfrc_applied/xfrc_applied: release() the pins "
+                "and clear the applied forces first"
+            )
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         state = np.empty((nstep, mujoco.mj_stateSize(m, spec)))
         sensors = np.empty((nstep, m.nsensordata))
@@ -409,6 +422,7 @@ class Plant:
         first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
         x0 = np.empty((1, state.shape[1]))
         runner = rollout.Rollout(nthread=0)
+        self._warnings[:] = 0  # rollout counts each chunk's warnings from zero
         for k in range(0, nstep, every):
             n = min(every, nstep - k)
             d.ctrl[:] = policy(self)
@@ -425,6 +439,11 @@ class Plant:
                 state=state[None, k : k + n],
                 sensordata=sensors[None, k : k + n],
             )
+            if any(w.number for w in d.warning):
+                # The chunk stopped stepping at the warning and repeats that state.
+                t = np.r_[x0[0, 0], state[k : k + n, 0]]
+                stop = k + int(np.argmax(np.diff(t) <= 0)) if np.any(np.diff(t) <= 0) else k + n
+                return self._finish(state[:stop], sensors[:stop], first, ctrl[:stop])
         return self._finish(state, sensors, first, ctrl)
 
     def _record(self, nstep: int, before, every: int, ctrl) -> dict:

@@ -172,3 +172,40 @@ def test_the_same_source_runs_as_plain_python():
     compiled = np.array(json.loads(out.stdout))
     scale = np.nanmax(np.abs(compiled))  # NaN where a vertex has no curve parameter
     np.testing.assert_allclose(plain, compiled, rtol=1e-12, atol=1e-12 * scale)
+
+
+def test_polygon_vertices_outside_the_polygon_are_refused():
+    """The kernels read vertex indices unchecked: the Python API refuses an index past
+    the polygon's vertices, or a negative one, instead of reading past its block."""
+    from analytic.geometry import Hypothesis, contact_geometry
+    from analytic.kinematics import Link
+
+    system = SYSTEMS["pentagon"]
+    zeta = (0.5, 0.73, 0.3)
+    with pytest.raises(IndexError, match="5 vertices"):
+        contact_geometry(system, zeta, Hypothesis((Link.LOWER, Link.LOWER), (7, 0)))
+    with pytest.raises(ValueError, match="≥ 0"):
+        contact_geometry(system, zeta, Hypothesis((Link.LOWER, Link.LOWER), (-1, 2)))
+    with pytest.raises(IndexError, match="vertex"):
+        system.obj.support(np.array([0.1, 0.2]), (0, 9))
+
+
+def test_a_singular_mass_matrix_reports_its_determinant():
+    """The torque driver's forward dynamics on a singular 𝓜: the error names 𝓜 of
+    (48) with its determinant and scale (here a crafted 𝓜 = [[1, 2], [2, 4]])."""
+    from analytic import geometry as gm
+    from analytic.hybrid import TORQUE, instant_kernel
+
+    system = SYSTEMS["disk"]
+    ((m, y),) = _states(system, 1, seed=2)
+    B = evaluate(system, PDDriver((0.5, 0.7), 36.0, 12.0), m, 0.0, y).buf.copy()
+    mc = INSTANT.offset["dyn"]
+    B[mc : mc + 4] = (1.0, 2.0, 2.0, 4.0)
+    drv = np.zeros(11)
+    drv[0] = TORQUE
+    status = instant_kernel(system.packed, y, drv, B)
+    with pytest.raises(
+        gm.SingularConfigurationError,
+        match=r"𝓜 of eq\. \(48\).*det = 0\.000e\+00 \(scale 1\.600e\+01\)",
+    ):
+        gm.raise_status(status, B, INSTANT.offset["err"])

@@ -472,3 +472,41 @@ def test_batch_runs_do_not_depend_on_the_threads_or_the_order():
     assert np.all(np.isfinite(one)) and not np.array_equal(one[0], one[3])
     np.testing.assert_array_equal(one, two)
     np.testing.assert_array_equal(one, rev)
+
+
+def test_feedback_reports_a_warning_with_its_time_and_the_record_before_it():
+    """A NaN torque from the policy (MuJoCo's BADCTRL warning) in the third control
+    interval of a rollout-stepped feedback run: a PlantError naming the warning, at a
+    time inside that interval, carrying the steps before it (rollout clears the warning
+    counters and stops the chunk there; the plant must not call it a reset)."""
+    from compare.run import scenario
+    from mujoco_model.plant import Plant, PlantError
+
+    scn = scenario.load("paper-disk")
+    p = Plant(scn.system, scn.mujoco)
+    p.place(scn.task.c0, scn.task.psi0)
+    calls = []
+
+    def policy(plant):
+        calls.append(1)
+        return np.array([np.nan, 0.37]) if len(calls) == 3 else np.array([0.35, 0.37])
+
+    dt = p.model.opt.timestep
+    with pytest.raises(PlantError, match="mjWARN_BADCTRL") as err:
+        p.run_feedback(policy, 400, 40)
+    assert 80 * dt - 1e-12 <= err.value.t <= 120 * dt + 1e-12
+    assert 80 <= len(err.value.partial["t"]) < 120
+
+
+def test_feedback_refuses_pins_that_rollout_would_drop():
+    """rollout resets eq_active to the model's defaults: with the pins on, run_feedback
+    refuses to run rather than silently dropping them."""
+    from compare.run import scenario
+    from mujoco_model.plant import Plant
+
+    scn = scenario.load("paper-disk")
+    p = Plant(scn.system, scn.mujoco)
+    p.place(scn.task.c0, scn.task.psi0)
+    p.data.eq_active[:] = 1
+    with pytest.raises(ValueError, match="release"):
+        p.run_feedback(lambda plant: np.zeros(2), 40, 40)
