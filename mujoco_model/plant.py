@@ -440,9 +440,13 @@ class Plant:
                 sensordata=sensors[None, k : k + n],
             )
             if any(w.number for w in d.warning):
-                # The chunk stopped stepping at the warning and repeats that state.
-                t = np.r_[x0[0, 0], state[k : k + n, 0]]
-                stop = k + int(np.argmax(np.diff(t) <= 0)) if np.any(np.diff(t) <= 0) else k + n
+                # The chunk stopped stepping at the warning and repeats that state: a
+                # reset (time going back) is named by _finish with its time; another
+                # warning by _check, on the record up to it.
+                dt = np.diff(np.r_[x0[0, 0], state[k : k + n, 0]])
+                stop = k + n
+                if not np.any(dt < 0) and np.any(dt == 0):
+                    stop = k + int(np.argmax(dt == 0))
                 return self._finish(state[:stop], sensors[:stop], first, ctrl[:stop])
         return self._finish(state, sensors, first, ctrl)
 
