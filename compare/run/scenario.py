@@ -154,6 +154,17 @@ def load(name_or_path: str) -> Scenario:
         ParameterError: unknown or ambiguous scenario, an unreadable file, invalid
             TOML, unknown keys or invalid values — naming the field and its range.
     """
+    data, source, name = load_data(name_or_path)
+    return from_data(data, source, name)
+
+
+def load_data(name_or_path: str) -> tuple[dict, str, str]:
+    """The parsed TOML of a scenario (:func:`resolve`), not yet validated, with its
+    source and default name: what :func:`load` validates, and what a sweep varies.
+
+    Raises:
+        ParameterError: unknown or ambiguous scenario, an unreadable file, invalid TOML.
+    """
     path = resolve(name_or_path)
     try:
         text = path.read_text(encoding="utf-8-sig")  # a UTF-8 byte-order mark is fine
@@ -163,18 +174,21 @@ def load(name_or_path: str) -> Scenario:
         ) from None
     except OSError as err:
         raise ParameterError(f"cannot read scenario {path}: {err.strerror}") from None
-    return loads(text, str(path), path.stem)
+    return _parse(text, str(path)), str(path), path.stem
 
 
 def loads(text: str, source: str = "<string>", default_name: str = "scenario") -> Scenario:
     """A scenario from TOML text (``source`` names where it came from in messages)."""
+    return from_data(_parse(text, source), source, default_name)
+
+
+def _parse(text: str, source: str) -> dict:
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ParameterError(f"{source}: not valid TOML: {err}") from None
     except RecursionError:
         raise ParameterError(f"{source}: not valid TOML here: arrays nested too deeply") from None
-    return from_data(data, source, default_name)
 
 
 def from_data(data: dict, source: str = "<data>", default_name: str = "scenario") -> Scenario:

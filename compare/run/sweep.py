@@ -1,0 +1,250 @@
+"""Sweep specifications (issue 15, a first slice): a base scenario, the comparison
+modes, and axes over any scenario field by its dotted name; every combination is a
+*member*, one comparison.
+
+    base = "paper-disk"     # a built-in's name or a scenario file
+    modes = ["kinematic"]   # comparison modes (default: ["kinematic"])
+    seed = 0                # of the random axes (default 0)
+    samples = 20            # joint draws of the random axes (only with random axes)
+
+    [axes]
+    "physics.mu" = { grid = [0.1, 1.0, 10] }            # start, stop, count (both ends in)
+    "task.kp" = { grid = [9.0, 144.0, 5], log = true }  # geometric spacing
+    "task.cd" = { list = [[0.025, -0.1], [0.02, -0.11]] }
+    "task.psid" = { random = [-0.3, 0.0] }              # uniform in [low, high]
+
+The members are the product of the grid and list axes (in the spec's order), crossed
+with ``samples`` joint draws of the random axes (numpy's seeded generator: the same
+spec and seed give the same members), for each mode.  A member's scenario is the
+base's TOML with its values set, validated as a scenario file is; each axis value is
+checked that way when the spec loads, so a bad spec fails with the scenario's own
+field-named error before anything runs.  A member's ``id`` is the content hash of
+its inputs (the base's data, its values, its mode).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import itertools
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from analytic.errors import ParameterError
+from analytic.params import short
+from compare import io
+from compare.run import modes as comparison_modes
+from compare.run import scenario as scenarios
+
+#: The keys a sweep file may have, and those of one axis.
+SPEC_KEYS = ("base", "modes", "seed", "samples", "axes")
+KINDS = ("grid", "list", "random")
+#: The most members a spec may make (each is one comparison).
+MAX_MEMBERS = 1_000_000
+
+
+@dataclasses.dataclass(frozen=True)
+class Axis:
+    """One swept field: ``field`` as "table.key", its kind (grid, list, random) and
+    its values (grid, list) or bounds (random), ``log`` for geometric spacing."""
+
+    field: str
+    kind: str
+    values: tuple
+    log: bool = False
+
+
+@dataclasses.dataclass(frozen=True)
+class Member:
+    """One comparison of a sweep: its place, mode, values by field, and content id."""
+
+    index: int
+    mode: str
+    values: dict
+    id: str
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSpec:
+    """A loaded, checked sweep (see the module docstring)."""
+
+    base: str
+    base_data: dict
+    modes: tuple[str, ...]
+    axes: tuple[Axis, ...]
+    seed: int = 0
+    samples: int = 1
+    source: str = "<data>"
+
+    def members(self) -> list[Member]:
+        """Every member, in a fixed order (mode, then the product of the grid and list
+        axes, then the random draws)."""
+        fixed = [a for a in self.axes if a.kind != "random"]
+        drawn = [a for a in self.axes if a.kind == "random"]
+        draws = _draws(drawn, self.samples if drawn else 1, self.seed)
+        out = []
+        for mode in self.modes:
+            for combo in itertools.product(*(a.values for a in fixed)):
+                for draw in draws:
+                    values = {a.field: v for a, v in zip(fixed, combo, strict=True)} | draw
+                    inputs = {"base": self.base_data, "values": values, "mode": mode}
+                    out.append(Member(len(out), mode, values, io.content_id(inputs)))
+        return out
+
+    def scenario(self, member: Member) -> scenarios.Scenario:
+        """The member's scenario: the base with its values set.
+
+        Raises:
+            ParameterError: the values together make no valid scenario (each alone was
+                checked when the spec loaded), naming the member and the field.
+        """
+        try:
+            return _with(self.base_data, member.values, f"{self.base} (member {member.index})")
+        except ParameterError as err:
+            raise ParameterError(f"sweep member {member.index} {member.values}: {err}") from None
+
+
+def load(path) -> SweepSpec:
+    """A sweep spec from a TOML file.
+
+    Raises:
+        ParameterError: an unreadable file, invalid TOML, an unknown key, a bad axis or
+            a value the scenario refuses — naming the key and the allowed range.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ParameterError(f"cannot read sweep spec {path}: {err}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError(f"{path}: not valid TOML: {err}") from None
+    return from_data(data, str(path), relative_to=path.parent)
+
+
+def from_data(data: dict, source: str = "<data>", relative_to=None) -> SweepSpec:
+    """A sweep spec from parsed TOML (see :func:`load`); a ``base`` that is a path is
+    taken relative to ``relative_to`` (the spec's folder) when it is not absolute."""
+    unknown = sorted(set(data) - set(SPEC_KEYS))
+    if unknown:
+        raise ParameterError(
+            f"{source}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(SPEC_KEYS)}"
+        )
+    base = data.get("base")
+    if not isinstance(base, str):
+        raise ParameterError(f"{source}: base must be a scenario name or file, got {short(base)}")
+    if relative_to is not None and base.endswith(".toml") and not Path(base).is_absolute():
+        base = str(Path(relative_to) / base)
+    base_data, base_source, _ = scenarios.load_data(base)  # the scenario's own errors
+    scenarios.from_data(copy.deepcopy(base_data), base_source)  # the base itself is valid
+    names = data.get("modes", ["kinematic"])
+    if not isinstance(names, list) or not names or not all(isinstance(m, str) for m in names):
+        raise ParameterError(f"{source}: modes must be a list of mode names, got {short(names)}")
+    for name in names:
+        comparison_modes.get(name)  # ParameterError naming the modes
+    seed = _integer(data.get("seed", 0), f"{source}: seed", 0)
+    axes_table = data.get("axes", {})
+    if not isinstance(axes_table, dict):
+        raise ParameterError(f'{source}: [axes] must be a table of "table.key" = {{...}}')
+    axes = tuple(_axis(field, spec, source) for field, spec in axes_table.items())
+    random = any(a.kind == "random" for a in axes)
+    if random and "samples" not in data:
+        raise ParameterError(f"{source}: samples (≥ 1) is needed with random axes")
+    if not random and "samples" in data:
+        raise ParameterError(f"{source}: samples is for random axes, and there are none")
+    samples = _integer(data.get("samples", 1), f"{source}: samples", 1)
+    count = math.prod(len(a.values) for a in axes if a.kind != "random") * len(names)
+    if count * (samples if random else 1) > MAX_MEMBERS:
+        raise ParameterError(
+            f"{source}: {count * samples:,} members; at most {MAX_MEMBERS:,} (one comparison each)"
+        )
+    for a in axes:  # each value alone, with the scenario's own field-named errors
+        for v in a.values:  # (a random axis: its bounds)
+            try:
+                _with(base_data, {a.field: v}, source)
+            except ParameterError as err:
+                raise ParameterError(f"{source}: axis {a.field!r} = {short(v)}: {err}") from None
+    return SweepSpec(base, base_data, tuple(names), axes, seed, samples, source)
+
+
+def _axis(field: str, spec, source: str) -> Axis:
+    """One [axes] entry, checked (its values are checked against the scenario later)."""
+    where = f"{source}: axis {field!r}"
+    table, _, key = field.partition(".")
+    if table not in scenarios.TABLES or not key or "." in key:
+        raise ParameterError(
+            f'{where}: name a scenario field as "table.key", table one of '
+            f"{', '.join(scenarios.TABLES)}"
+        )
+    if not isinstance(spec, dict) or len(set(spec) & set(KINDS)) != 1:
+        raise ParameterError(f"{where}: give exactly one of {', '.join(KINDS)}, got {short(spec)}")
+    extra = sorted(set(spec) - set(KINDS) - {"log"})
+    if extra:
+        raise ParameterError(f"{where}: unknown key(s) {', '.join(extra)}; allowed: kind, log")
+    kind = next(k for k in KINDS if k in spec)
+    log = spec.get("log", False)
+    if not isinstance(log, bool) or (log and kind == "list"):
+        raise ParameterError(f"{where}: log must be true or false, for a grid or random axis")
+    raw = spec[kind]
+    if kind == "list":
+        if not isinstance(raw, list) or not raw:
+            raise ParameterError(f"{where}: list must be a non-empty array of values")
+        return Axis(field, kind, tuple(raw))
+    if kind == "grid":
+        if not (isinstance(raw, list) and len(raw) == 3):
+            raise ParameterError(f"{where}: grid must be [start, stop, count], got {short(raw)}")
+        lo, hi = _bounds(raw[:2], where, log, strict=False)
+        n = _integer(raw[2], f"{where}: grid count", 1)
+        if n == 1 and lo != hi:
+            raise ParameterError(f"{where}: a grid of 1 point needs start = stop")
+        values = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
+        return Axis(field, kind, tuple(float(v) for v in values), log)
+    if not (isinstance(raw, list) and len(raw) == 2):
+        raise ParameterError(f"{where}: random must be [low, high], got {short(raw)}")
+    return Axis(field, kind, _bounds(raw, where, log, strict=True), log)
+
+
+def _bounds(pair, where: str, log: bool, strict: bool) -> tuple[float, float]:
+    """Two finite numbers, the first below (or, not strict, at) the second; positive
+    for a geometric axis."""
+    if not all(isinstance(x, int | float) and not isinstance(x, bool) for x in pair):
+        raise ParameterError(f"{where}: bounds must be numbers, got {short(pair)}")
+    lo, hi = (float(x) for x in pair)
+    if not (math.isfinite(lo) and math.isfinite(hi)) or not (lo < hi or (not strict and lo == hi)):
+        raise ParameterError(f"{where}: needs finite low {'<' if strict else '≤'} high, got {pair}")
+    if log and not lo > 0.0:
+        raise ParameterError(f"{where}: a log axis needs positive bounds, got {pair}")
+    return lo, hi
+
+
+def _integer(value, where: str, lo: int) -> int:
+    if not isinstance(value, int) or isinstance(value, bool) or value < lo:
+        raise ParameterError(f"{where} must be an integer ≥ {lo}, got {short(value)}")
+    return value
+
+
+def _draws(axes: list[Axis], n: int, seed: int) -> list[dict]:
+    """``n`` joint draws of the random axes (uniform, or log-uniform), seeded."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        draw = {}
+        for a in axes:
+            lo, hi = a.values
+            u = rng.uniform(math.log(lo), math.log(hi)) if a.log else rng.uniform(lo, hi)
+            draw[a.field] = float(math.exp(u) if a.log else u)
+        out.append(draw)
+    return out
+
+
+def _with(base_data: dict, values: dict, source: str) -> scenarios.Scenario:
+    """The scenario of ``base_data`` with the dotted fields of ``values`` set."""
+    data = copy.deepcopy(base_data)
+    for field, value in values.items():
+        table, _, key = field.partition(".")
+        data.setdefault(table, {})[key] = value
+    return scenarios.from_data(data, source, data.get("name", "sweep"))
