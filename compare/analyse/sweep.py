@@ -1,0 +1,99 @@
+"""A sweep member's run (issue 15, a second slice): one comparison of the member's
+scenario (:mod:`compare.run.sweep`), its summary flattened into one row of the sweep
+table.  A member that cannot run or fails is a row with its status and message, never
+an exception out of the sweep.
+
+Every row has the columns of :data:`ROW` (name → unit), NaN or "" where a run gave
+nothing, plus one ``value:<field>`` column per swept field (a vector value as JSON
+text).  ``wall_s`` is the one column that is a measurement of this machine, not of the
+models: everything else is the same for the same spec and seed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+from analytic.errors import TwofingerError
+from compare.analyse.comparison import compare
+from compare.run.sweep import Member, SweepSpec
+
+#: The sweep table's fixed columns and their units.
+ROW: dict[str, str] = {
+    "index": "-",
+    "id": "-",
+    "mode": "-",
+    "status": "-",  # "ok", "infeasible" (nothing ran), "mujoco-failed", "analytic-failed"
+    "message": "-",
+    "analytic_status": "-",
+    "mujoco_status": "-",
+    "goal_c_analytic": "m",
+    "goal_psi_analytic": "rad",
+    "goal_c_mujoco": "m",
+    "goal_psi_mujoco": "rad",
+    "onset_t": "s",  # the first divergence onset over every signal
+    "onset_signal": "-",
+    "onset_cause": "-",
+    "mode_agreement_1": "-",  # before the first analytic event (summary's "early")
+    "mode_agreement_2": "-",
+    "early_c_max": "m",
+    "early_psi_max": "rad",
+    "penetration_max": "m",
+    "cone_violation_max": "N",
+    "energy_residual": "J",
+    "local_psi_max": "rad",
+    "wall_s": "s",
+}
+_TEXT = {"id", "mode", "status", "message", "analytic_status", "mujoco_status"}
+_TEXT |= {"onset_signal", "onset_cause"}
+
+
+def run_member(spec: SweepSpec, member: Member) -> dict:
+    """The member's row: its comparison run, or why it did not run."""
+    t0 = time.perf_counter()
+    row = {k: ("" if k in _TEXT else math.nan) for k in ROW}
+    row.update(index=member.index, id=member.id, mode=member.mode)
+    for field, value in member.values.items():
+        row[f"value:{field}"] = value if isinstance(value, int | float) else json.dumps(value)
+    try:
+        summary = compare(spec.scenario(member), member.mode)["summary"]
+    except TwofingerError as err:  # a bad combination, an infeasible start (IK, modes)
+        row.update(status="infeasible", message=f"{type(err).__name__}: {err}")
+    else:
+        row.update(_from_summary(summary))
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def _from_summary(s: dict) -> dict:
+    """The row's measured columns from a comparison summary."""
+    st = s["status"]
+    out = {"analytic_status": st["analytic"], "mujoco_status": st["mujoco"]}
+    out["status"] = "mujoco-failed" if st["mujoco"] == "failed" else "ok"
+    out["message"] = st.get("mujoco_message") or ""
+    for model in ("analytic", "mujoco"):
+        goal = (s.get("goal") or {}).get(model) or {}
+        out[f"goal_c_{model}"] = goal.get("c_error", math.nan)
+        out[f"goal_psi_{model}"] = goal.get("psi_error", math.nan)
+    onsets = [
+        (v["onset"], name, v.get("cause") or "")
+        for name, v in s.get("divergence", {}).get("signals", {}).items()
+        if v.get("onset") is not None
+    ]
+    if onsets:
+        t, name, cause = min(onsets)
+        out.update(onset_t=t, onset_signal=name, onset_cause=str(cause))
+    early = s.get("early") or {}
+    for i in (1, 2):
+        contact = early.get(f"contact{i}", {})
+        out[f"mode_agreement_{i}"] = contact.get("raw_mode_agreement", math.nan)
+    out["early_c_max"] = early.get("c_m_max", math.nan)
+    out["early_psi_max"] = early.get("psi_rad_max", math.nan)
+    res = s.get("residuals") or {}
+    out["penetration_max"] = res.get("mujoco", {}).get("penetration_m", math.nan)
+    out["cone_violation_max"] = res.get("mujoco", {}).get("cone_violation_N", math.nan)
+    out["energy_residual"] = res.get("analytic", {}).get("energy_residual_J", math.nan)
+    psi = (s.get("local_error") or {}).get("psi_max")
+    out["local_psi_max"] = math.nan if psi is None else psi
+    return {k: (math.nan if v is None else v) for k, v in out.items()}
