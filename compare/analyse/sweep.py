@@ -1,7 +1,13 @@
-"""A sweep member's run (issue 15, a second slice): one comparison of the member's
-scenario (:mod:`compare.run.sweep`), its summary flattened into one row of the sweep
-table.  A member that cannot run or fails is a row with its status and message, never
-an exception out of the sweep.
+"""A sweep's runs (issue 15): one comparison per member of a spec
+(:mod:`compare.run.sweep`), its summary flattened into one row of the sweep table, on
+a local process pool.  A member that cannot run or fails is a row with its status and
+message, never an exception out of the sweep.
+
+Resumable: each finished member's row is written, atomically, to
+``OUT/members/<id>.json`` as it arrives; a sweep run again over the same folder skips
+the members whose rows exist, so a killed sweep loses only the members in flight and
+nothing is run twice.  The table, ``OUT/sweep.parquet``, is assembled from the rows in
+member order: the same spec and seed give the same table.
 
 Every row has the columns of :data:`ROW` (name → unit), NaN or "" where a run gave
 nothing, plus one ``value:<field>`` column per swept field (a vector value as JSON
@@ -11,11 +17,18 @@ models: everything else is the same for the same spec and seed.
 
 from __future__ import annotations
 
+import concurrent.futures
 import json
 import math
+import multiprocessing
+import os
 import time
+from pathlib import Path
+
+import numpy as np
 
 from analytic.errors import TwofingerError
+from compare import io
 from compare.analyse.comparison import compare
 from compare.run.sweep import Member, SweepSpec
 
@@ -97,3 +110,76 @@ def _from_summary(s: dict) -> dict:
     psi = (s.get("local_error") or {}).get("psi_max")
     out["local_psi_max"] = math.nan if psi is None else psi
     return {k: (math.nan if v is None else v) for k, v in out.items()}
+
+
+def sweep(spec: SweepSpec, out, workers: int | None = None, progress=None) -> dict:
+    """Run every member of ``spec`` not yet finished in the folder ``out`` on a local
+    pool of ``workers`` processes (default: the cores this process may use; 1 runs them
+    here, in order), then write and return the table (columns, member order).
+
+    ``progress(done, total, label)``, if given, is called as members finish (a resumed
+    sweep starts at the members already done).
+    """
+    members = spec.members()
+    folder = Path(out) / "members"
+    folder.mkdir(parents=True, exist_ok=True)
+    todo = [m for m in members if not (folder / f"{m.id}.json").exists()]
+    done = len(members) - len(todo)
+    if progress:
+        progress(done, len(members), "resumed" if done else "start")
+    for row in _rows(spec, todo, workers):
+        io.write_json(folder / f"{row['id']}.json", row)
+        done += 1
+        if progress:
+            progress(done, len(members), f"member {row['index']}: {row['status']}")
+    rows = [json.loads((folder / f"{m.id}.json").read_text()) for m in members]
+    table = _columns(rows)
+    io.write_parquet(Path(out) / "sweep.parquet", table, {"twofinger.sweep": _about(spec)})
+    return table
+
+
+def _rows(spec: SweepSpec, todo: list[Member], workers: int | None):
+    """The rows of the members ``todo``, as they finish (here if one worker)."""
+    if workers is None:
+        cores = getattr(os, "sched_getaffinity", None)
+        workers = len(cores(0)) if cores else os.cpu_count() or 1
+    if workers <= 1 or len(todo) <= 1:
+        yield from (run_member(spec, m) for m in todo)
+        return
+    # spawn, not fork: the parent may hold threads (MuJoCo's rollout, numba) that a
+    # forked child would inherit half-way.
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(min(workers, len(todo)), mp_context=ctx) as pool:
+        futures = [pool.submit(run_member, spec, m) for m in todo]
+        for future in concurrent.futures.as_completed(futures):
+            yield future.result()
+
+
+def _columns(rows: list[dict]) -> dict:
+    """The table's columns from the rows: every key any row has, NaN or "" where a row
+    lacks it (a value column of a field another member did not sweep cannot occur: all
+    members of a spec sweep the same fields)."""
+    keys = list(ROW) + sorted({k for r in rows for k in r} - set(ROW))
+    out = {}
+    for k in keys:
+        vals = [r.get(k) for r in rows]
+        text = k in _TEXT or any(isinstance(v, str) for v in vals)
+        out[k] = np.array(
+            ["" if v is None else str(v) for v in vals]
+            if text
+            else [math.nan if v is None else v for v in vals]
+        )
+    return out
+
+
+def _about(spec: SweepSpec) -> dict:
+    """What made the table: the spec, the units, the versions."""
+    return {
+        "base": spec.base,
+        "modes": list(spec.modes),
+        "axes": [{"field": a.field, "kind": a.kind, "values": list(a.values)} for a in spec.axes],
+        "seed": spec.seed,
+        "samples": spec.samples,
+        "units": dict(ROW),
+        "versions": io.versions(),
+    }

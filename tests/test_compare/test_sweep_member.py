@@ -36,3 +36,79 @@ def test_members_become_rows_and_an_infeasible_one_a_row_with_its_reason():
     assert ok[0]["goal_c_analytic"] != ok[1]["goal_c_analytic"]  # the start was swept
     assert bad["status"] == "infeasible" and "InverseKinematicsError" in bad["message"]
     assert math.isnan(bad["goal_c_analytic"]) and bad["analytic_status"] == ""
+
+
+def _short_spec(n: int = 4):
+    """n short (50 ms) paper-disk comparisons from different starts."""
+    starts = [[-0.02, -0.13 + 0.002 * k] for k in range(n)]
+    return sweep.from_data(
+        {
+            "base": "paper-disk",
+            "axes": {"task.duration": {"list": [0.05]}, "task.c0": {"list": starts}},
+        }
+    )
+
+
+def _same(a: dict, b: dict) -> None:
+    """Two tables equal in every column but wall_s (a measurement of the machine)."""
+    import numpy as np
+
+    assert set(a) == set(b)
+    for k in a:
+        if k != "wall_s":
+            np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+def test_a_resumed_sweep_runs_only_the_missing_members_and_gives_the_same_table(tmp_path):
+    spec = _short_spec()
+    full = runs.sweep(spec, tmp_path / "a", workers=1)
+    assert list(full["index"]) == [0, 1, 2, 3] and set(full["status"]) == {"ok"}
+    members = sorted((tmp_path / "a" / "members").iterdir())
+    for path in members[:2]:
+        path.unlink()
+    seen = []
+    again = runs.sweep(spec, tmp_path / "a", workers=1, progress=lambda d, n, what: seen.append(d))
+    assert seen[0] == 2 and seen[-1] == 4 and len(seen) == 3  # resumed at 2, ran 2
+    _same(full, again)
+    from compare.io import read_parquet
+
+    cols, meta = read_parquet(tmp_path / "a" / "sweep.parquet")
+    _same(full, cols)
+    assert meta["twofinger.sweep"]["units"]["goal_c_mujoco"] == "m"
+
+
+def test_a_killed_sweep_rerun_gives_the_uninterrupted_table(tmp_path):
+    """SIGKILL once the first member's row is on disk, then the same sweep again: the
+    table of an uninterrupted run, each member once."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    spec = _short_spec()
+    whole = runs.sweep(spec, tmp_path / "whole", workers=1)
+    out = tmp_path / "killed"
+    code = (
+        "import sys; from compare.analyse import sweep as runs; "
+        "sys.path.insert(0, sys.argv[2]); from test_sweep_member import _short_spec; "
+        "runs.sweep(_short_spec(), sys.argv[1], workers=1)"
+    )
+    here = os.path.dirname(__file__)
+    proc = subprocess.Popen([sys.executable, "-c", code, str(out), here])
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list((out / "members").glob("*.json")):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    finished = len(list((out / "members").glob("*.json")))
+    assert 1 <= finished < 4, finished  # killed half-way
+    assert not (out / "sweep.parquet").exists()
+    _same(whole, runs.sweep(spec, out, workers=1))
+    assert len(list((out / "members").glob("*.json"))) == 4
+
+
+def test_the_pool_gives_the_table_of_one_process(tmp_path):
+    spec = _short_spec()
+    one = runs.sweep(spec, tmp_path / "one", workers=1)
+    _same(one, runs.sweep(spec, tmp_path / "two", workers=2))
