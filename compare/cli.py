@@ -12,6 +12,7 @@ import signal
 import sys
 import threading
 import traceback
+from pathlib import Path
 
 from analytic.errors import ParameterError
 from compare import io
@@ -482,6 +483,25 @@ def _cmd_converge(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from compare.analyse.sweep import pending, sweep
+    from compare.run import sweep as specs
+
+    spec = specs.load(args.spec)
+    out = Path(args.out or f"sweep-{Path(args.spec).stem}")
+    members, todo = spec.members(), pending(spec, out)
+    print(
+        f"sweep of {spec.base} ({', '.join(spec.modes)}): {len(members)} members, "
+        f"{len(members) - len(todo)} already done, into {out}/",
+        flush=True,
+    )
+    with Progress(len(todo), "sweep") as bar:
+        table = sweep(spec, out, workers=args.workers, progress=lambda d, n, what: bar(what))
+    counts = {k: int((table["status"] == k).sum()) for k in sorted(set(table["status"]))}
+    print(f"  wrote {out / 'sweep.parquet'}: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
+    return 0
+
+
 SCENARIO_HELP = "a built-in scenario name (`twofinger list`) or a TOML file"
 
 
@@ -686,6 +706,27 @@ def _add_converge(sub) -> None:
     s.add_argument("--no-fit", action="store_true", help="skip the least-squares fit")
 
 
+def _add_sweep(sub) -> None:
+    s = _subcommand(
+        sub,
+        "sweep",
+        _cmd_sweep,
+        "run a sweep spec: one comparison per member, a resumable parquet table",
+        "Run every member of the sweep spec (a base scenario, comparison modes, grid / "
+        "list / random axes over scenario fields by dotted name) on a local process "
+        "pool. Each finished member's row is kept in OUT/members/; running the same spec "
+        "again skips them. Writes OUT/sweep.parquet, one row per member.",
+    )
+    s.add_argument("spec", help="a sweep spec (TOML)")
+    s.add_argument("--out", help="output folder (default sweep-SPEC/, SPEC the file's stem)")
+    s.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="processes (default: the cores this process may use; 1 runs in this one)",
+    )
+
+
 def _add_report(sub) -> None:
     what = "regenerate reports/ from runs of every scenario and mode"
     _add_out_folder(_subcommand(sub, "report", _cmd_report, what))
@@ -703,6 +744,7 @@ SUBCOMMANDS = (
     _add_view,
     _add_baseline,
     _add_converge,
+    _add_sweep,
     _add_report,
 )
 

@@ -117,16 +117,14 @@ def sweep(spec: SweepSpec, out, workers: int | None = None, progress=None) -> di
     pool of ``workers`` processes (default: the cores this process may use; 1 runs them
     here, in order), then write and return the table (columns, member order).
 
-    ``progress(done, total, label)``, if given, is called as members finish (a resumed
-    sweep starts at the members already done).
+    ``progress(done, total, label)``, if given, is called as each member finishes
+    (``done`` counts the members found done too).
     """
     members = spec.members()
     folder = Path(out) / "members"
     folder.mkdir(parents=True, exist_ok=True)
-    todo = [m for m in members if not (folder / f"{m.id}.json").exists()]
+    todo = pending(spec, out)
     done = len(members) - len(todo)
-    if progress:
-        progress(done, len(members), "resumed" if done else "start")
     for row in _rows(spec, todo, workers):
         io.write_json(folder / f"{row['id']}.json", row)
         done += 1
@@ -136,6 +134,12 @@ def sweep(spec: SweepSpec, out, workers: int | None = None, progress=None) -> di
     table = _columns(rows)
     io.write_parquet(Path(out) / "sweep.parquet", table, {"twofinger.sweep": _about(spec)})
     return table
+
+
+def pending(spec: SweepSpec, out) -> list[Member]:
+    """The members of ``spec`` whose rows are not yet in the folder ``out``."""
+    folder = Path(out) / "members"
+    return [m for m in spec.members() if not (folder / f"{m.id}.json").exists()]
 
 
 def _rows(spec: SweepSpec, todo: list[Member], workers: int | None):

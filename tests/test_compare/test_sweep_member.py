@@ -68,7 +68,7 @@ def test_a_resumed_sweep_runs_only_the_missing_members_and_gives_the_same_table(
         path.unlink()
     seen = []
     again = runs.sweep(spec, tmp_path / "a", workers=1, progress=lambda d, n, what: seen.append(d))
-    assert seen[0] == 2 and seen[-1] == 4 and len(seen) == 3  # resumed at 2, ran 2
+    assert seen == [3, 4]  # resumed with 2 done, ran the 2 missing
     _same(full, again)
     from compare.io import read_parquet
 
@@ -112,3 +112,34 @@ def test_the_pool_gives_the_table_of_one_process(tmp_path):
     spec = _short_spec()
     one = runs.sweep(spec, tmp_path / "one", workers=1)
     _same(one, runs.sweep(spec, tmp_path / "two", workers=2))
+
+
+def test_the_sweep_command_writes_the_table_and_resumes(tmp_path):
+    """`twofinger sweep SPEC --out DIR --workers 1` twice: the table, then a resume with
+    every member already done (nothing run again, the same table)."""
+    from compare import cli
+    from compare.io import read_parquet
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(
+        'base = "paper-disk"\n[axes]\n"task.duration" = { list = [0.05] }\n'
+        '"physics.mu" = { list = [0.2, 0.3] }\n'
+    )
+    args = ["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1"]
+    assert cli.main(args) == 0
+    first, _ = read_parquet(tmp_path / "o" / "sweep.parquet")
+    assert list(first["value:physics.mu"]) == [0.2, 0.3] and set(first["status"]) == {"ok"}
+    stamps = sorted(p.stat().st_mtime_ns for p in (tmp_path / "o" / "members").iterdir())
+    assert cli.main(args) == 0
+    again = sorted(p.stat().st_mtime_ns for p in (tmp_path / "o" / "members").iterdir())
+    assert again == stamps  # no member ran twice
+    _same(first, read_parquet(tmp_path / "o" / "sweep.parquet")[0])
+
+
+def test_a_bad_sweep_spec_exits_2_naming_the_field(tmp_path, capsys):
+    from compare import cli
+
+    spec = tmp_path / "s.toml"
+    spec.write_text('base = "paper-disk"\n[axes]\n"physics.mu" = { list = [50.0] }\n')
+    assert cli.main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == cli.EXIT_BAD_INPUT
+    assert "physics.mu" in capsys.readouterr().err
