@@ -37,7 +37,8 @@ ROW: dict[str, str] = {
     "index": "-",
     "id": "-",
     "mode": "-",
-    "status": "-",  # "ok", "infeasible" (nothing ran), "mujoco-failed", "analytic-failed"
+    # "ok", "infeasible" (nothing ran), "analytic-failed", "mujoco-failed", "error" (a bug)
+    "status": "-",
     "message": "-",
     "analytic_status": "-",
     "mujoco_status": "-",
@@ -73,6 +74,8 @@ def run_member(spec: SweepSpec, member: Member) -> dict:
         summary = compare(spec.scenario(member), member.mode)["summary"]
     except TwofingerError as err:  # a bad combination, an infeasible start (IK, modes)
         row.update(status="infeasible", message=f"{type(err).__name__}: {err}")
+    except Exception as err:  # a bug in one member must not end the sweep: its row says so
+        row.update(status="error", message=f"{type(err).__name__}: {err}")
     else:
         row.update(_from_summary(summary))
     row["wall_s"] = time.perf_counter() - t0
@@ -83,7 +86,13 @@ def _from_summary(s: dict) -> dict:
     """The row's measured columns from a comparison summary."""
     st = s["status"]
     out = {"analytic_status": st["analytic"], "mujoco_status": st["mujoco"]}
-    out["status"] = "mujoco-failed" if st["mujoco"] == "failed" else "ok"
+    out["status"] = (
+        "analytic-failed"
+        if st["analytic"] == "failed"
+        else "mujoco-failed"
+        if st["mujoco"] == "failed"
+        else "ok"
+    )
     out["message"] = st.get("mujoco_message") or ""
     for model in ("analytic", "mujoco"):
         goal = (s.get("goal") or {}).get(model) or {}

@@ -143,3 +143,17 @@ def test_a_bad_sweep_spec_exits_2_naming_the_field(tmp_path, capsys):
     spec.write_text('base = "paper-disk"\n[axes]\n"physics.mu" = { list = [50.0] }\n')
     assert cli.main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == cli.EXIT_BAD_INPUT
     assert "physics.mu" in capsys.readouterr().err
+
+
+def test_a_member_that_hits_a_bug_is_a_row_not_a_crash(monkeypatch):
+    """An unexpected exception in one member's comparison (a bug) becomes that member's
+    row with status "error" and the exception, and the sweep goes on."""
+
+    def broken(scn, mode):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(runs, "compare", broken)
+    spec = _short_spec(2)
+    rows = [runs.run_member(spec, m) for m in spec.members()]
+    assert [r["status"] for r in rows] == ["error", "error"]
+    assert rows[0]["message"] == "RuntimeError: boom"
