@@ -127,7 +127,9 @@ def sweep(spec: SweepSpec, out, workers: int | None = None, progress=None) -> di
     here, in order), then write and return the table (columns, member order).
 
     ``progress(done, total, label)``, if given, is called as each member finishes
-    (``done`` counts the members found done too).
+    (``done`` counts the members found done too).  The workers are spawned: a script
+    that calls this with several workers needs ``if __name__ == "__main__":``, as for
+    any spawned pool.
     """
     members = spec.members()
     folder = Path(out) / "members"
@@ -135,7 +137,8 @@ def sweep(spec: SweepSpec, out, workers: int | None = None, progress=None) -> di
     todo = pending(spec, out)
     done = len(members) - len(todo)
     for row in _rows(spec, todo, workers):
-        io.write_json(folder / f"{row['id']}.json", row)
+        # NaN as JSON's NaN literal (Python reads it back as a float), not as text
+        io.write_atomic(folder / f"{row['id']}.json", json.dumps(row, indent=1) + "\n")
         done += 1
         if progress:
             progress(done, len(members), f"member {row['index']}: {row['status']}")

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from compare.analyse import sweep as runs
 from compare.run import sweep
 
@@ -75,6 +77,9 @@ def test_a_resumed_sweep_runs_only_the_missing_members_and_gives_the_same_table(
     cols, meta = read_parquet(tmp_path / "a" / "sweep.parquet")
     _same(full, cols)
     assert meta["twofinger.sweep"]["units"]["goal_c_mujoco"] == "m"
+    for k in runs.ROW:  # numbers stay numbers through the row files, NaN (no onset) too
+        assert (cols[k].dtype.kind in "if") == (k not in runs._TEXT), (k, cols[k].dtype)
+    assert np.isnan(cols["onset_t"]).all()  # paper-disk agrees over 50 ms: no onset
 
 
 def test_a_killed_sweep_rerun_gives_the_uninterrupted_table(tmp_path):
