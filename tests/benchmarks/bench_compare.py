@@ -1,6 +1,8 @@
 """Benchmark: `twofinger compare paper-disk --mode kinematic` end to end, with a
 breakdown (imports, analytic, MuJoCo, metrics, recording) and the .rrd size; and the
 MuJoCo part against a raw mj_step loop over the same number of steps, in the same run.
+The raw loop steps the torque-driven model; the kinematic modes step a padded one, so
+for them bench_speed.py (the raw loop on the mode's own plant) is the fair ratio.
 Budget: ≤ 5 s wall, the MuJoCo part ≤ 1.25× the raw loop.  Not a test.
 
     python tests/benchmarks/bench_compare.py [--mode kinematic] [--scenario paper-disk]
