@@ -241,12 +241,18 @@ def _add_object(spec, system: System, settings: MujocoSettings) -> None:
         quat=_zquat(q),
         rgba=(0.1, 0.15, 0.3, 1),
     )
+    obj_r = getattr(system.obj, "radius", 0.0)
     if isinstance(system.obj, Disk):
-        g = body.add_geom(
-            name="object", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[system.obj.radius, hz, 0]
-        )
+        # Collides as a sphere of the disk's radius: its section by the plane z = 0 is
+        # the disk and every face it meets spans z = 0, so contact point, normal and
+        # distance are the cylinder's, from MuJoCo's closed-form sphere–box test
+        # instead of the general convex search a cylinder needs (a third of a step's
+        # time; the search's own tolerance moved |Δc| by 0.03 µm).  It is drawn as
+        # the cylinder (group 3 is hidden in renders and viewers by default).
+        g = body.add_geom(name="object", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[obj_r, 0, 0])
         _contact(g, system, settings, _OBJECT_BITS)
-        g.rgba = rgba
+        g.group, g.rgba = 3, [0, 0, 0, 0]
+        _visual(body, mujoco.mjtGeom.mjGEOM_CYLINDER, (obj_r, hz, 0), rgba=rgba)
         return
     for k, piece in enumerate(object_prisms(system, settings)):
         name = "object" if k == 0 else f"object_{k}"
@@ -301,6 +307,12 @@ def _add_finger(spec, system: System, settings: MujocoSettings, i: int, pads: bo
             name=f"{f}_{part}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, SIDE[i]]
         )
         j.armature = settings.armature
+        j.frictionloss = settings.joint_frictionloss
+        # Dry friction as stiff as the contacts (MuJoCo's default, a 20 ms time
+        # constant, lets a finger creep at 13 % of its free speed under half the
+        # friction torque within 10 ms: measured).
+        j.solref_friction = list(settings.solref_contact)
+        j.damping = [settings.joint_damping, 0.0, 0.0]  # linear (MuJoCo 4: a, b, c)
         _add_link(body, link, system, settings, pads)
         parent, pos = body, hand.l_u * link.u  # the lower body sits at j_i
     _add_drive(spec, hand, settings, f)

@@ -276,10 +276,15 @@ class Plant:
         return sol
 
     def state(self) -> PlantState:
-        q, dq = self.data.qpos[self._state_qpos], self.data.qvel[self._state_dof]
+        """The paper's state now."""
+        return self.state_of(self.data.time, self.data.qpos, self.data.qvel)
+
+    def state_of(self, t, qpos, qvel) -> PlantState:
+        """The paper's state of MuJoCo's ``qpos``, ``qvel`` at time ``t``."""
+        q, dq = qpos[self._state_qpos], qvel[self._state_dof]
         theta, eps = q[0:2], self.system.hand.epsilon
         return PlantState(
-            float(self.data.time),
+            float(t),
             theta,
             dq[0:2],
             q[4:6],
@@ -359,9 +364,29 @@ class Plant:
         face follows the prescribed link.  The record's ``pad`` (nstep, 2, 2) is each
         pad's excursion at the end of its step (m; + towards the object): the drive's
         yield per step.
+
+        The loop is compiled (:mod:`mujoco_model.stepping`): the same calls as
+        :meth:`prescribe`'s ``pin`` and ``mj_step`` from Python, without Python's cost
+        per step.
         """
-        pin = self.prescribe(theta, dtheta, ddtheta)
-        return self._record(len(theta), pin, 1, np.full((len(theta), 2), np.nan))
+        from mujoco_model import stepping
+
+        m, d = self.model, self.data
+        if not stepping.available():
+            pin = self.prescribe(theta, dtheta, ddtheta)
+            return self._record(len(theta), pin, 1, np.full((len(theta), 2), np.nan))
+        first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
+        for e in self._pins:
+            d.eq_active[e] = 1
+        state, sensors = stepping.prescribed_loop(
+            m,
+            d,
+            self._pins,
+            self._pin_targets(theta, dtheta, ddtheta),
+            self.ix.pad_qpos,
+            self.ix.pad_dof,
+        )
+        return self._finish(state, sensors, first, np.full((len(theta), 2), np.nan))
 
     def prescribe(self, theta, dtheta, ddtheta):
         """Switch the pins on for the references (nstep, 2) and return ``pin(k)``, which
@@ -389,10 +414,25 @@ class Plant:
 
         return pin
 
-    def run_feedback(self, policy, nstep: int, every: int) -> dict:
-        """``nstep`` torque-driven steps; every ``every`` steps ``policy(plant)`` returns
-        τ (2,) N m from the current state, held until the next call (zero-order hold).
-        Records like :meth:`run`.
+    def run_feedback(
+        self,
+        policy,
+        nstep: int,
+        every: int,
+        torque_delay: int = 0,
+        measure_delay: int = 0,
+        ctrl_noise=None,
+    ) -> dict:
+        """``nstep`` torque-driven steps; every ``every`` steps ``policy(plant,
+        measured)`` returns the command τ (2,) N m, held until the next call
+        (zero-order hold).  Records like :meth:`run`.
+
+        The loop's plant-side perturbations (:class:`mujoco_model.settings.Perturbation`),
+        in whole steps: ``measured`` is the :class:`PlantState` of ``measure_delay``
+        steps ago (the start's before the start; ``plant.data.time`` is now); the motors
+        apply the command of ``torque_delay`` steps ago (the first command before it),
+        plus ``ctrl_noise`` (nstep, 2) N m if given.  The record's ``ctrl`` is the
+        torque applied.
 
         Between two policy calls MuJoCo's ``rollout`` steps this plant's own data in C,
         recording the state and the sensors of every step (from the state, the
@@ -419,14 +459,28 @@ class Plant:
         state = np.empty((nstep, mujoco.mj_stateSize(m, spec)))
         sensors = np.empty((nstep, m.nsensordata))
         ctrl = np.empty((nstep, 2))
+        command = np.empty((nstep, 2))
         first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
+        start = self.state()
+        nq, nv = m.nq, m.nv
         x0 = np.empty((1, state.shape[1]))
         runner = rollout.Rollout(nthread=0)
         self._warnings[:] = 0  # rollout counts each chunk's warnings from zero
         for k in range(0, nstep, every):
             n = min(every, nstep - k)
-            d.ctrl[:] = policy(self)
-            ctrl[k : k + n] = d.ctrl
+            r = k - 1 - measure_delay  # the row holding the state of measure_delay ago
+            if measure_delay == 0:
+                measured = self.state()
+            elif r < 0:
+                measured = start
+            else:
+                row = state[r]
+                measured = self.state_of(row[0], row[1 : 1 + nq], row[1 + nq : 1 + nq + nv])
+            command[k : k + n] = policy(self, measured)
+            ctrl[k : k + n] = command[np.maximum(np.arange(k, k + n) - torque_delay, 0)]
+            if ctrl_noise is not None:
+                ctrl[k : k + n] += ctrl_noise[k : k + n]
+            d.ctrl[:] = ctrl[k]
             mujoco.mj_getState(m, d, x0[0], spec)
             runner.rollout(
                 [m],
@@ -749,7 +803,10 @@ def manifest(model: mujoco.MjModel, settings: MujocoSettings) -> dict:
         "option": _options(model.opt),
         "geoms": _contact_geoms(model),
         "equalities": eqs,
-        "armature": {n: float(model.dof_armature[model.joint(n).dofadr[0]]) for n in JOINTS[:4]},
+        **{
+            key: {n: float(getattr(model, key)[model.joint(n).dofadr[0]]) for n in JOINTS[:4]}
+            for key in ("dof_armature", "dof_frictionloss", "dof_damping")
+        },
     }
 
 

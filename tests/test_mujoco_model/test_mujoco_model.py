@@ -141,6 +141,34 @@ def test_contacts_at_the_analytic_start(name, pads):
         assert angles[0] <= angle_tol or min(angles[1:], default=9) <= MESH_ANGLE, angles
 
 
+def test_the_disk_touches_a_face_at_one_point_at_the_analytic_distance():
+    """The disk collides as a sphere of its radius (mujoco_model/build.py): one contact
+    per touching face, as the analytic model has, in the plane z = 0, at the analytic
+    gap (a cylinder gave two, at z = ±half_height, each carrying half the force).
+    The sphere–box distance is closed-form: it equals the gap to rounding (1e-15 m)."""
+    scn = scenario.load("paper-disk")
+    system = scn.system
+    model = build_model(system, scn.mujoco)
+    data = mujoco.MjData(model)
+    sol = ik.solve(system, scn.task.c0, scn.task.psi0)
+    obj = model.geom("object").id
+    for gap in (-2e-5, -1e-6, 0.0, 1e-6):
+        c = np.asarray(scn.task.c0) + gap * sol.geometry.fr.mhat[0]
+        set_state(model, data, system.hand.epsilon, sol.theta, (0, 0), c, scn.task.psi0)
+        mujoco.mj_forward(model, data)
+        pairs = [
+            (model.geom(int(k.geom2 if k.geom1 == obj else k.geom1)).name, k)
+            for k in data.contact[: data.ncon]
+            if obj in (k.geom1, k.geom2)
+        ]
+        names = [n for n, _ in pairs]
+        assert len(names) == len(set(names)), names  # one contact per face
+        f1 = [k for n, k in pairs if n.startswith("f1")]
+        assert len(f1) == 1
+        assert abs(f1[0].pos[2]) <= 1e-15
+        assert abs(f1[0].dist - gap) <= 1e-15
+
+
 def test_concave_object_does_not_collide_with_its_hull():
     """A probe sphere in the 6-gon's notch (inside the hull, outside the polygon)
     touches nothing; the same probe inside the polygon penetrates (control)."""
@@ -436,7 +464,7 @@ def test_feedback_in_rollout_chunks_equals_the_python_stepping_loop():
         p.place(scn.task.c0, scn.task.psi0)
         return p
 
-    def policy(p):
+    def policy(p, measured):
         return np.array([0.35 + 0.5 * p.data.qvel[0], 0.37])
 
     fast = plant().run_feedback(policy, 400, 40)
@@ -444,12 +472,42 @@ def test_feedback_in_rollout_chunks_equals_the_python_stepping_loop():
     ctrl = np.empty((400, 2))
 
     def control(k):
-        ref_plant.data.ctrl[:] = policy(ref_plant)
+        ref_plant.data.ctrl[:] = policy(ref_plant, ref_plant.state())
         ctrl[k : k + 40] = ref_plant.data.ctrl
 
     ref = ref_plant._record(400, control, 40, ctrl)
     for key in ("t", "qpos", "qvel", "ctrl", "f_m", "slip"):
         np.testing.assert_array_equal(fast[key], ref[key], err_msg=key)
+
+
+@pytest.mark.parametrize("pads", [False, True], ids=["faces", "pads"])
+def test_the_compiled_kinematic_loop_equals_the_python_loop(pads):
+    """run_prescribed's compiled loop (mujoco_model.stepping: mj_step called from numba)
+    against the Python loop it replaces (prescribe's pin before every mj_step): the
+    same record, bit for bit — the same calls in the same order.  300 steps of
+    paper-disk's analytic θ(t), with the pads put back every step or without pads."""
+    from compare.run import scenario
+    from compare.run.analytic_run import run_analytic
+    from mujoco_model.plant import Plant
+
+    scn = scenario.load("paper-disk")
+    res = run_analytic(scn).result
+
+    def plant():
+        p = Plant(scn.system, scn.mujoco, pads=pads)
+        p.place(scn.task.c0, scn.task.psi0)
+        return p
+
+    tk = plant().model.opt.timestep * np.arange(300)
+    y = res.sol(tk).T
+    refs = (y[:, :2], y[:, 2:4], res.driver.accelerations(tk, y.T, None).T)
+    fast = plant().run_prescribed(*refs)
+    slow_plant = plant()
+    slow = slow_plant._record(300, slow_plant.prescribe(*refs), 1, np.full((300, 2), np.nan))
+    assert set(fast) == set(slow)
+    for key in fast:
+        np.testing.assert_array_equal(fast[key], slow[key], err_msg=key)
+    assert np.ptp(fast["qpos"][:, 0]) > 0  # the fingers moved
 
 
 def test_batch_runs_do_not_depend_on_the_threads_or_the_order():
@@ -487,7 +545,7 @@ def test_feedback_reports_a_warning_with_its_time_and_the_record_before_it():
     p.place(scn.task.c0, scn.task.psi0)
     calls = []
 
-    def policy(plant):
+    def policy(plant, measured):
         calls.append(1)
         return np.array([np.nan, 0.37]) if len(calls) == 3 else np.array([0.35, 0.37])
 
@@ -509,4 +567,4 @@ def test_feedback_refuses_pins_that_rollout_would_drop():
     p.place(scn.task.c0, scn.task.psi0)
     p.data.eq_active[:] = 1
     with pytest.raises(ValueError, match="release"):
-        p.run_feedback(lambda plant: np.zeros(2), 40, 40)
+        p.run_feedback(lambda plant, measured: np.zeros(2), 40, 40)
