@@ -69,6 +69,8 @@ class Support(NamedTuple):
 
 
 _CLOSED = dict(lo_open=False, hi_open=False)
+#: The fields of a shape that are not its size (mass properties).
+_MASS_FIELDS = ("mass", "density", "inertia")
 
 
 #: One contact's support data in the compiled code: γ (2), h, h', h'', s, ds (its
@@ -145,9 +147,14 @@ class Shape:
         rho = self.inertia if self.inertia is not None else sigma * self.polar_moment
         # The resolved mass and inertia, also when derived from the density: the bounds
         # the given ones have (MuJoCo rejects a body below its minimum).
-        check_scalar(name, "mass (resolved from the density)", m, {**MASS, **_CLOSED})
+        # Name the shape's own sizes too: a user changes them as much as the density.
+        sizes = ", ".join(f.name for f in dataclasses.fields(self) if f.name not in _MASS_FIELDS)
+        if self.mass is None:
+            check_scalar(
+                name, f"mass (resolved from the density and the {sizes})", m, {**MASS, **_CLOSED}
+            )
         check_scalar(
-            name, "inertia (resolved from the shape and mass)", rho, {**INERTIA, **_CLOSED}
+            name, f"inertia (resolved from the {sizes} and the mass)", rho, {**INERTIA, **_CLOSED}
         )
         object.__setattr__(self, "m", m)
         object.__setattr__(self, "areal_density", sigma)

@@ -12,6 +12,7 @@ recordings, reports and the ``twofinger`` CLI (docs/architecture.md).
 - :mod:`compare.io` — atomic writes and provenance; :mod:`compare.cli` — the command.
 
 The only package that does file or console I/O.  The Python entry points:
-``compare.run.scenario.load(name_or_path)`` and
-``compare.analyse.comparison.compare(scenario, mode)``.
+``compare.run.scenario.load(name_or_path)``,
+``compare.analyse.comparison.compare(scenario, mode)`` and
+``compare.analyse.sweep.sweep(spec_or_path) -> table``.
 """

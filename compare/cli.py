@@ -487,6 +487,8 @@ def _cmd_sweep(args) -> int:
     from compare.analyse.sweep import pending, sweep
     from compare.run import sweep as specs
 
+    if args.cluster and args.workers is not None:
+        raise ParameterError("--workers sets the local pool: with --cluster the cluster's are used")
     spec = specs.load(args.spec)
     out = Path(args.out or f"sweep-{Path(args.spec).stem}")
     members, todo = spec.members(), pending(spec, out)
@@ -496,9 +498,20 @@ def _cmd_sweep(args) -> int:
         flush=True,
     )
     with Progress(len(todo), "sweep") as bar:
-        table = sweep(spec, out, workers=args.workers, progress=lambda d, n, what: bar(what))
+        table = sweep(
+            spec,
+            out,
+            workers=args.workers,
+            progress=lambda d, n, what: bar(what),
+            cluster=args.cluster,
+        )
     counts = {k: int((table["status"] == k).sum()) for k in sorted(set(table["status"]))}
     print(f"  wrote {out / 'sweep.parquet'}: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
+    if spec.map:
+        from compare.output.maps import write_map
+
+        drawn = write_map(spec, table, out, "map")
+        print(f"  wrote {drawn['png']} and {drawn['rrd']}: {drawn['text']}")
     return 0
 
 
@@ -724,6 +737,13 @@ def _add_sweep(sub) -> None:
         type=int,
         default=None,
         help="processes (default: the cores this process may use; 1 runs in this one)",
+    )
+    s.add_argument(
+        "--cluster",
+        metavar="ADDRESS",
+        help="run the members on the Dask distributed cluster whose scheduler is at "
+        "ADDRESS (e.g. tcp://host:8786; its workers need twofinger installed); default: "
+        "the local pool",
     )
 
 

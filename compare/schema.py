@@ -241,6 +241,12 @@ SUMMARY_UNITS = {
     "mujoco.start.offset_m[]": "m",
     "mujoco.start.f_m_N[]": "N",
     "mujoco.start.target_f_m_N[]": "N",
+    # the loop's plant-side perturbations as applied (mujoco_model.settings.Perturbation)
+    "mujoco.loop.control_steps": "MuJoCo steps per control interval",
+    "mujoco.loop.torque_delay_steps": "MuJoCo steps",
+    "mujoco.loop.torque_delay_s": "s",
+    "mujoco.loop.measure_delay_steps": "MuJoCo steps",
+    "mujoco.loop.measure_delay_s": "s",
     "divergence.signals.*.max": "the signal's unit",
     "divergence.signals.*.rms": "the signal's unit",
     "divergence.signals.*.final": "the signal's unit",

@@ -53,6 +53,8 @@ class MujocoSettings:
         half_height: half of the prisms' extent along z, m (the model is planar).
         curve_error: largest distance between a smooth object and its prism, m.
         armature: joint armature on the finger joints, kg m² (0 keeps M exact).
+        joint_frictionloss, joint_damping: Coulomb friction (N m) and viscous damping
+            (N m s/rad) on the finger joints, which the analytic model has not (0).
         contact_gap: detection distance beyond touching (MuJoCo 4's ``gap``), m.
         pad_mass: mass of each link's normal-only pad in the compliant kinematic drive,
             kg (mujoco_model/README.md, "Kinematic drives": MuJoCo's sliding contact
@@ -97,6 +99,11 @@ class MujocoSettings:
     half_height: float = spec(0.01, unit="m", lo=0.0, lo_open=True, source="model choice")
     curve_error: float = spec(1e-7, unit="m", lo=1e-9, hi=1e-3, source="model choice")
     armature: float = spec(0.0, unit="kg m^2", lo=0.0, source="model choice")
+    # Joint friction the analytic model does not have (a plant perturbation, paper
+    # §VIII): MuJoCo's frictionloss (Coulomb, a constraint row per joint) and damping
+    # on all four finger joints.  0 keeps the plant the analytic model.
+    joint_frictionloss: float = spec(0.0, unit="N m", lo=0.0, hi=10.0, source="model choice")
+    joint_damping: float = spec(0.0, unit="N m s/rad", lo=0.0, hi=100.0, source="model choice")
     contact_gap: float = spec(
         1e-3,
         unit="m",
@@ -159,3 +166,75 @@ class MujocoSettings:
                 raise ParameterError(
                     f"MujocoSettings.{name}: dmin and dmax must be in (0, 1), got {d0}, {d1}"
                 )
+
+
+#: The comparison modes in which the fingers are torque-driven (the others pin them
+#: to the analytic θ(t), so a torque-side perturbation could change nothing).
+TORQUE_DRIVEN = ("replay", "closed-loop")
+
+
+@dataclasses.dataclass(frozen=True)
+class Perturbation:
+    """What the MuJoCo plant and its loop have that the controller's model has not
+    (paper §VIII names torque delay, joint friction and an uncertain μ): applied to the
+    MuJoCo side of a comparison alone, the analytic run is the unperturbed prediction.
+    The defaults perturb nothing.  Joint friction is a property of the MuJoCo model:
+    ``MujocoSettings.joint_frictionloss`` and ``joint_damping``.
+
+    Attributes:
+        mu_scale: the plant's friction coefficient over the model's μ (a μ mismatch
+            between the controller's model and the plant), -.
+        torque_delay: the motors apply the torque commanded this long before, s
+            (before the start: the first command, which the pre-loaded start holds).
+        actuator_noise: standard deviation of zero-mean Gaussian noise on each motor's
+            torque, drawn anew every control interval (1/control_rate) and held, N m.
+        measure_delay: closed loop: the PD law sees the state of this long before, s.
+        noise_angle: closed loop: standard deviation of the noise on the measured θ_1,
+            θ_2 and ψ, rad.
+        noise_rate: closed loop: the same on θ̇_1, θ̇_2 and ψ̇, rad/s.
+        seed: of the noise draws (numpy's seeded generator).
+
+    Delays are whole MuJoCo steps (rounded to the nearest; the run records them).
+    """
+
+    mu_scale: float = spec(1.0, unit="-", lo=0.0, hi=10.0, source="perturbation")
+    torque_delay: float = spec(0.0, unit="s", lo=0.0, hi=0.1, source="perturbation")
+    actuator_noise: float = spec(0.0, unit="N m", lo=0.0, hi=10.0, source="perturbation")
+    measure_delay: float = spec(0.0, unit="s", lo=0.0, hi=0.1, source="perturbation")
+    noise_angle: float = spec(0.0, unit="rad", lo=0.0, hi=1.0, source="perturbation")
+    noise_rate: float = spec(0.0, unit="rad/s", lo=0.0, hi=100.0, source="perturbation")
+    seed: int = spec(0, unit="-", lo=0, hi=2**32 - 1, integer=True, source="perturbation")
+
+    def __post_init__(self):
+        validate_fields(self)
+        object.__setattr__(self, "seed", int(self.seed))
+
+    @property
+    def torque_side(self) -> tuple[str, ...]:
+        """The fields set that act on the motor torques."""
+        return tuple(k for k in ("torque_delay", "actuator_noise") if getattr(self, k) > 0)
+
+    @property
+    def measurement(self) -> tuple[str, ...]:
+        """The fields set that act on the closed loop's measured state."""
+        names = ("measure_delay", "noise_angle", "noise_rate")
+        return tuple(k for k in names if getattr(self, k) > 0)
+
+    def check_mode(self, mode: str, settings: MujocoSettings) -> None:
+        """ParameterError naming the first field set that comparison ``mode`` cannot
+        apply: torque-side ones and joint friction need a torque-driven mode, the
+        measured state's a closed loop."""
+        torque = [f"[perturb].{k}" for k in self.torque_side]
+        torque += [
+            f"[mujoco].{k}" for k in ("joint_frictionloss", "joint_damping") if getattr(settings, k)
+        ]
+        if torque and mode not in TORQUE_DRIVEN:
+            raise ParameterError(
+                f"{torque[0]} acts on the motor torques: mode {mode!r} pins the fingers to "
+                f"the analytic θ(t); use one of {', '.join(TORQUE_DRIVEN)}"
+            )
+        if self.measurement and mode != "closed-loop":
+            raise ParameterError(
+                f"[perturb].{self.measurement[0]} acts on the closed loop's measured state: "
+                f"mode {mode!r} has none; use closed-loop"
+            )

@@ -72,6 +72,15 @@ EXPECT = {
         ],
         "files": ["my-disk.toml", "my-disk-analytic.parquet"],
     },
+    "sweep_robustness.py": {
+        "lines": [
+            r"4 members: task\.duration, perturb\.torque_delay, perturb\.mu_scale",
+            rf"delay 5 ms, μ × 1\.2: ok, goal error MuJoCo {NUM} mm, analytic {NUM} mm",
+            rf"The analytic model predicts a goal error of {NUM} mm whatever the plant",
+            r"map to .*robustness-map\.png",
+        ],
+        "files": ["sweep/sweep.parquet", "robustness-map.png", "robustness-map.rrd"],
+    },
     "mujoco_alone.py": {
         "lines": [
             r"model: nq = 7, nu = 2, timestep 2\.5e-05 s",
@@ -128,7 +137,13 @@ def test_example_runs_prints_units_and_writes_its_outputs(script, tmp_path):
 
 def _check_readable(path: Path, out: Path) -> None:
     """The output reads back with the tool that reads its kind of file."""
-    if path.suffix == ".rrd":
+    if path.suffix == ".rrd" and path.stem.endswith("-map"):
+        from rerun.chunk import RrdReader
+
+        assert list(RrdReader(str(path)).stream().filter(content="/map/members"))
+    elif path.suffix == ".png":
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    elif path.suffix == ".rrd":
         from rerun.chunk import RrdReader
 
         assert path.read_bytes()[:4] == b"RRF2"  # rerun's file magic
@@ -149,7 +164,12 @@ def _check_readable(path: Path, out: Path) -> None:
         from compare import io
 
         columns, meta = io.read_parquet(path)
-        assert len(columns["t"]) > 100 and meta["scenario"] == "my-disk"
+        if "twofinger.sweep" in meta:  # a sweep's table: a row per member, with units
+            assert (
+                len(columns["id"]) == 4 and meta["twofinger.sweep"]["units"]["goal_c_mujoco"] == "m"
+            )
+        else:
+            assert len(columns["t"]) > 100 and meta["scenario"] == "my-disk"
     elif path.suffix == ".xml":
         import mujoco
 

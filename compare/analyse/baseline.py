@@ -233,7 +233,7 @@ def _outcome(summary: dict, m: dict, lab: dict, never: float) -> None:
         for key, v in r.items():
             tier = "penetration" if key == "penetration_m" else _tier_of(who)
             m[f"residuals.{who}.{key}"] = (v, tier)
-    for key, v in summary.get("local_error", {}).items():
+    for key, v in (summary.get("local_error") or {}).items():
         if key not in ("interval_s", "seeds"):
             m[f"local_error.{key}"] = (v, "mujoco")
 

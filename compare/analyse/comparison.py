@@ -17,7 +17,13 @@ from compare.analyse import explain, metrics
 from compare.run import modes
 from compare.run.analytic_run import AnalyticRun, event_records, resolved_parameters, run_analytic
 from compare.run.modes import CONTROL_RATE, MODES
-from compare.run.mujoco_run import MujocoRunError, check_control_rate, local_errors, run_mujoco
+from compare.run.mujoco_run import (
+    MujocoRunError,
+    check_control_rate,
+    local_errors,
+    loop_perturbation,
+    run_mujoco,
+)
 from compare.run.scenario import Scenario
 from compare.schema import POSE, SIGNAL, SIGNALS
 from mujoco_model.plant import smooth_modes
@@ -284,13 +290,18 @@ def compare(
     control_rate: float = CONTROL_RATE,
     mode_source: str = "analytic",
     mujoco_side: Scenario | None = None,
+    local_error: bool = True,
 ) -> dict:
     """Run ``scn`` through both models in comparison ``mode``; return tables and summary
     (:class:`compare.schema.Summary`).
 
-    ``mujoco_side``: build MuJoCo's model from this scenario's system and settings
-    instead of ``scn``'s (a model-mismatch study: the summary then records its
-    parameters under ``mujoco.parameters``).
+    ``local_error``: run the local one-step error pass (as many MuJoCo steps again as
+    the run; the summary's ``local_error`` is None without it).
+
+    ``mujoco_side``: build MuJoCo's model from this scenario's system, settings and
+    perturbations instead of ``scn``'s (a model-mismatch study: the summary then
+    records its parameters under ``mujoco.parameters``); by default ``scn`` with the
+    plant's μ of its ``[perturb]`` table (``Scenario.plant_side``).
 
     Raises:
         InverseKinematicsError, InitialModeError: an infeasible start (nothing ran).
@@ -298,7 +309,10 @@ def compare(
     # Every option checked before any run (ParameterError naming it).
     modes.get(mode)
     modes.check_source(mode_source)
-    check_control_rate(control_rate, (mujoco_side or scn).mujoco.timestep)
+    plant = mujoco_side or scn.plant_side()
+    mujoco_side = None if plant is scn else plant  # recorded when it is not scn
+    check_control_rate(control_rate, plant.mujoco.timestep)
+    plant.perturb.check_mode(mode, plant.mujoco)
     timings = {}
     t0 = time.perf_counter()
     ref: AnalyticRun = run_analytic(scn)
@@ -326,7 +340,10 @@ def compare(
         },
     }
     if side.columns is not None:
-        summary.update(_mujoco_summary(ref, mode, side, summary["analytic"]["events"], mujoco_side))
+        events = summary["analytic"]["events"]
+        summary.update(
+            _mujoco_summary(ref, mode, side, events, mujoco_side, control_rate, local_error)
+        )
     timings["metrics_s"] = time.perf_counter() - t0
     summary["timings"] = timings
     summary["versions"] = io.versions()
@@ -375,7 +392,9 @@ def _run_mujoco(ref, mode, control_rate, mode_source, mujoco_side) -> _MujocoSid
     return _MujocoSide(mj, plant, start)
 
 
-def _mujoco_summary(ref, mode, side: _MujocoSide, a_events, mujoco_side) -> dict:
+def _mujoco_summary(
+    ref, mode, side: _MujocoSide, a_events, mujoco_side, rate, local_error: bool
+) -> dict:
     """The summary's parts that compare MuJoCo's run with the analytic one."""
     scn, mj, plant = ref.scenario, side.columns, side.plant
     n = len(mj["t"])  # a failed MuJoCo run is compared up to its failure
@@ -390,6 +409,9 @@ def _mujoco_summary(ref, mode, side: _MujocoSide, a_events, mujoco_side) -> dict
             "manifest": plant.manifest(),
             "drive": MODES[mode].drive,
             "start": side.start,
+            "loop": loop_perturbation(
+                (mujoco_side or scn).perturb, plant.model.opt.timestep, 0, rate
+            ).record(plant.model.opt.timestep),
         }
     }
     if mujoco_side is not None:
@@ -412,7 +434,7 @@ def _mujoco_summary(ref, mode, side: _MujocoSide, a_events, mujoco_side) -> dict
         "mujoco": _goal_error(mj, scn.task) if side.failed_at is None else None,
     }
     out["residuals"] = residuals(ref.columns, mj)  # the analytic side in full
-    out["local_error"] = _local_error(ref, mujoco_side)
+    out["local_error"] = _local_error(ref, mujoco_side) if local_error else None
     return out
 
 

@@ -3,6 +3,10 @@
 a local process pool.  A member that cannot run or fails is a row with its status and
 message, never an exception out of the sweep.
 
+Where: a local spawn pool (the default), or an existing Dask distributed cluster
+(``cluster=`` a scheduler's address), chosen over Ray by measuring both here
+(README, "Sweeps").
+
 Resumable: each finished member's row is written, atomically, to
 ``OUT/members/<id>.json`` as it arrives; a sweep run again over the same folder skips
 the members whose rows exist, so a killed sweep loses only the members in flight and
@@ -27,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analytic.errors import TwofingerError
+from analytic.errors import ParameterError, TwofingerError
 from compare import io
 from compare.analyse.comparison import compare
 from compare.run.sweep import Member, SweepSpec
@@ -42,6 +46,9 @@ ROW: dict[str, str] = {
     "message": "-",
     "analytic_status": "-",
     "mujoco_status": "-",
+    # the goal's inverse kinematics: 1 the fingers can hold the object at (c_d, ψ_d)
+    "goal_ik": "-",
+    "object_size": "m",
     "goal_c_analytic": "m",
     "goal_psi_analytic": "rad",
     "goal_c_mujoco": "m",
@@ -71,7 +78,9 @@ def run_member(spec: SweepSpec, member: Member) -> dict:
     for field, value in member.values.items():
         row[f"value:{field}"] = value if isinstance(value, int | float) else json.dumps(value)
     try:
-        summary = compare(spec.scenario(member), member.mode)["summary"]
+        scn = spec.scenario(member)
+        row.update(goal_ik=_goal_ik(scn), object_size=scn.system.obj.size)
+        summary = compare(scn, member.mode, local_error=spec.local_error)["summary"]
     except TwofingerError as err:  # a bad combination, an infeasible start (IK, modes)
         row.update(status="infeasible", message=f"{type(err).__name__}: {err}")
     except Exception as err:  # a bug in one member must not end the sweep: its row says so
@@ -80,6 +89,18 @@ def run_member(spec: SweepSpec, member: Member) -> dict:
         row.update(_from_summary(summary))
     row["wall_s"] = time.perf_counter() - t0
     return row
+
+
+def _goal_ik(scn) -> float:
+    """1.0 if the fingers can hold the object at the task's goal (inverse kinematics
+    has a valid solution there), 0.0 if not."""
+    from analytic import ik
+
+    try:
+        ik.solve(scn.system, scn.task.cd, scn.task.psid)
+    except TwofingerError:  # no roots, or only singular ones
+        return 0.0
+    return 1.0
 
 
 def _from_summary(s: dict) -> dict:
@@ -121,22 +142,45 @@ def _from_summary(s: dict) -> dict:
     return {k: (math.nan if v is None else v) for k, v in out.items()}
 
 
-def sweep(spec: SweepSpec, out, workers: int | None = None, progress=None) -> dict:
-    """Run every member of ``spec`` not yet finished in the folder ``out`` on a local
+def sweep(
+    spec: SweepSpec | str,
+    out=None,
+    workers: int | None = None,
+    progress=None,
+    cluster: str | None = None,
+) -> dict:
+    """The sweep table of ``spec`` (a :class:`SweepSpec`, a spec file or a built-in's
+    name), by columns in member order: ``table["goal_c_mujoco"]`` is a float array.
+
+    Runs every member of ``spec`` not yet finished in the folder ``out`` (None: a
+    temporary one, so nothing is kept or resumed) on a local
     pool of ``workers`` processes (default: the cores this process may use; 1 runs them
-    here, in order), then write and return the table (columns, member order).
+    here, in order), or on the Dask distributed cluster whose scheduler is at
+    ``cluster`` (an address such as ``tcp://host:8786``; its workers need this project
+    installed), then write and return the table (columns, member order).  Either way
+    the rows are written here, by this process, as they arrive.
 
     ``progress(done, total, label)``, if given, is called as each member finishes
     (``done`` counts the members found done too).  The workers are spawned: a script
     that calls this with several workers needs ``if __name__ == "__main__":``, as for
     any spawned pool.
     """
+    if not isinstance(spec, SweepSpec):
+        from compare.run.sweep import load
+
+        spec = load(spec)
+    if out is None:
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="twofinger-sweep-") as tmp:
+            return sweep(spec, tmp, workers, progress, cluster)
     members = spec.members()
     folder = Path(out) / "members"
     folder.mkdir(parents=True, exist_ok=True)
     todo = pending(spec, out)
     done = len(members) - len(todo)
-    for row in _rows(spec, todo, workers):
+    rows_of = _cluster_rows(spec, todo, cluster) if cluster else _rows(spec, todo, workers)
+    for row in rows_of:
         # NaN as JSON's NaN literal (Python reads it back as a float), not as text
         io.write_atomic(folder / f"{row['id']}.json", json.dumps(row, indent=1) + "\n")
         done += 1
@@ -171,6 +215,38 @@ def _rows(spec: SweepSpec, todo: list[Member], workers: int | None):
             yield future.result()
 
 
+#: How long to wait for a Dask scheduler to answer, s.
+CLUSTER_TIMEOUT = 20.0
+
+
+def _cluster_rows(spec: SweepSpec, todo: list[Member], address: str):
+    """The rows of the members ``todo`` run on the Dask cluster at ``address``, as they
+    finish.  Dask's own scheduler places, retries and balances them (no home-made
+    one); a member's row is its status, so a task never raises.
+
+    Raises:
+        ParameterError: distributed is not installed, or no scheduler answers there.
+    """
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise ParameterError(
+            "--cluster needs Dask distributed: pip install 'twofinger[cluster]'"
+        ) from None
+    try:
+        client = Client(address, timeout=CLUSTER_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as err:
+        raise ParameterError(f"cluster {address!r}: no Dask scheduler answered: {err}") from None
+    with client:
+        # One task per member, keyed by its content id: the same member is the same task.
+        futures = [
+            client.submit(run_member, spec, m, key=f"twofinger-member-{m.id}", pure=False)
+            for m in todo
+        ]
+        for future in as_completed(futures):
+            yield future.result()
+
+
 def _columns(rows: list[dict]) -> dict:
     """The table's columns from the rows: every key any row has, NaN or "" where a row
     lacks it (a value column of a field another member did not sweep cannot occur: all
@@ -196,6 +272,7 @@ def _about(spec: SweepSpec) -> dict:
         "axes": [{"field": a.field, "kind": a.kind, "values": list(a.values)} for a in spec.axes],
         "seed": spec.seed,
         "samples": spec.samples,
+        "local_error": spec.local_error,
         "units": dict(ROW),
         "versions": io.versions(),
     }

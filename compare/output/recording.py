@@ -491,3 +491,61 @@ def _scene_of(rec, system, name: str, cols: dict, outline, mark) -> None:
             f"/scene/{name}/path",
             rr.LineStrips2D([path[: k + 1]], colors=[colour], radii=0.3 * radius),
         )
+
+
+# ------------------------------------------------------------------------------ sweeps
+def write_sweep_recording(path, table: dict, about: dict, chart: dict, png, text: str) -> Path:
+    """A sweep's ``.rrd`` (atomically): its map as the rendered figure (``png``) and as
+    one point per member at its (x, y) values, coloured and labelled by the map's
+    value; the paragraph ``text`` and the spec, units and versions (``about``)."""
+    from compare.analyse import maps
+    from compare.output.maps import OUTCOME_COLOURS
+
+    x = maps.axis_values(table, chart["x"])
+    y = maps.axis_values(table, chart["y"])
+    if chart["kind"] in ("gain-success", "reachable-goal"):
+        kinds = maps.outcomes(table)
+        colours = [OUTCOME_COLOURS[k] for k in kinds]
+        labels = [maps.OUTCOMES[k] for k in kinds]
+    else:
+        values = (
+            maps.agreement(table)["psi"]
+            if chart["kind"] == "agreement"
+            else np.asarray(table["goal_c_mujoco"], dtype=float)
+        )
+        finite = values[np.isfinite(values) & (values > 0)]
+        lo, hi = (np.log(finite.min()), np.log(finite.max())) if finite.size else (0.0, 1.0)
+        share = np.clip(
+            (np.log(np.where(values > 0, values, np.nan)) - lo) / max(hi - lo, 1e-12), 0, 1
+        )
+        colours = [
+            (128, 128, 128) if not np.isfinite(s) else (round(255 * s), 60, round(255 * (1 - s)))
+            for s in share
+        ]
+        labels = [f"{v:.3g}" for v in values]
+    # Cell-sized points in map units: the axes' spans differ, so both are scaled to 1.
+    span = [max(np.ptp(v), 1e-12) for v in (x, y)]
+    positions = np.c_[(x - x.min()) / span[0], -(y - y.min()) / span[1]]
+    rid = f"sweep-{about.get('base', 'sweep')}-{chart['kind']}"
+    with io.atomic_path(path) as tmp:
+        rec = rr.RecordingStream("twofinger", recording_id=rid)
+        rec.save(tmp)
+        rec.send_recording_name(f"sweep · {chart['kind']}")
+        rec.log("/map/figure", rr.EncodedImage(path=png), static=True)
+        rec.log(
+            "/map/members",
+            rr.Points2D(
+                positions, colors=colours, labels=labels, radii=0.5 / max(len(np.unique(x)), 1)
+            ),
+            static=True,
+        )
+        rec.log("/map/what", rr.TextDocument(text, media_type="text/markdown"), static=True)
+        axes = (
+            f"x: {chart['x']} from {x.min():g} to {x.max():g}; "
+            f"y: {chart['y']} from {y.min():g} to {y.max():g} (drawn downwards)"
+        )
+        rec.log("/map/axes", rr.TextDocument(axes), static=True)
+        rec.log("/info/sweep", rr.TextDocument(_json(about)), static=True)
+        rec.flush()
+        rec.disconnect()
+    return Path(path)

@@ -46,6 +46,7 @@ def resolved_parameters(scn: Scenario) -> dict:
         "gravity": q(s.gravity, "m/s^2"),
         "variant": s.variant,
         "task": describe(scn.task),
+        "perturb": describe(scn.perturb),  # the MuJoCo side's alone
     }
 
 

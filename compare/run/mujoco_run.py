@@ -34,6 +34,7 @@ from compare.run.analytic_run import AnalyticRun
 from compare.run.modes import CONTROL_RATE
 from compare.run.scenario import Scenario
 from mujoco_model.plant import Plant, PlantError
+from mujoco_model.settings import Perturbation
 
 
 class MujocoRunError(PlantError):
@@ -70,8 +71,8 @@ def drive(*names: str) -> Callable:
 @dataclasses.dataclass(frozen=True)
 class Drive:
     """What a drive needs: the analytic run, the plant, the number of MuJoCo steps, the
-    closed loop's rate (Hz) and mode source, the steps' start times ``tk`` (s) and the
-    analytic τ(t) at them (``ctrl``, (nstep, 2), N m)."""
+    closed loop's rate (Hz) and mode source, the steps' start times ``tk`` (s), the
+    analytic τ(t) at them (``ctrl``, (nstep, 2), N m) and the loop's perturbations."""
 
     ref: AnalyticRun
     plant: Plant
@@ -80,6 +81,7 @@ class Drive:
     mode_source: str
     tk: np.ndarray
     ctrl: np.ndarray
+    loop: LoopPerturbation
 
     def torque0(self) -> None:
         """The first step's torque: the PD law on the analytic start is the analytic τ(0)."""
@@ -149,24 +151,33 @@ def _contact_columns(out: dict, k: np.ndarray, i: int) -> dict:
     return col
 
 
-def _closed_loop(ref: AnalyticRun, plant: Plant, nstep: int, rate: float, source: str):
-    """PD law (50) on MuJoCo's state every 1/rate s, zero-order hold in between."""
-    dt = plant.model.opt.timestep
-    per = max(1, round(1.0 / (rate * dt)))
-    return plant.run_feedback(_PDPolicy(ref, source), nstep, per)
+def _closed_loop(run: Drive):
+    """PD law (50) on MuJoCo's measured state every 1/rate s, zero-order hold in
+    between, with the scenario's loop perturbations (:func:`loop_perturbation`)."""
+    lp = run.loop
+    return run.plant.run_feedback(
+        _PDPolicy(run.ref, run.mode_source, lp),
+        run.nstep,
+        lp.per,
+        torque_delay=lp.torque_delay,
+        measure_delay=lp.measure_delay,
+        ctrl_noise=lp.ctrl_noise,
+    )
 
 
 class _PDPolicy:
     """The analytic PD controller (:func:`analytic.control.pd_instant_torque`) on
-    MuJoCo's measured state, in the contact mode the analytic run predicts for the time
-    (``source="analytic"``) or MuJoCo's contacts show (``"mujoco"``; the contact
-    hypothesis then stays the last one).  Where the analytic dynamics have no answer
-    at a state the last torque is held."""
+    MuJoCo's measured state (delayed and noisy as the loop's perturbation says), at
+    the controller's clock (now), in the contact mode the analytic run predicts for the
+    time (``source="analytic"``) or MuJoCo's contacts show now (``"mujoco"``; the
+    contact hypothesis then stays the last one).  Where the analytic dynamics have no
+    answer at a state the last torque is held."""
 
-    def __init__(self, ref: AnalyticRun, source: str):
+    def __init__(self, ref: AnalyticRun, source: str, loop: LoopPerturbation):
         self.system, self.res, self.source = ref.scenario.system, ref.result, source
         self.tau = np.zeros(2)
         self.mode = ref.result.modes[0]
+        self.loop = loop
 
     def _mode(self, plant: Plant, t: float) -> HybridMode:
         if self.source == "analytic":
@@ -177,16 +188,72 @@ class _PDPolicy:
             modes = self.mode.modes  # both sticking is not an analytic mode
         return HybridMode(modes, self.mode.hyp)
 
-    def __call__(self, plant: Plant) -> np.ndarray:
-        st = plant.state()
-        mode = self._mode(plant, st.t)
-        y = pack(st.theta, st.dtheta, st.psi, st.dpsi)
+    def __call__(self, plant: Plant, st) -> np.ndarray:
+        t = float(plant.data.time)
+        mode = self._mode(plant, t)
+        y = pack(st.theta, st.dtheta, st.psi, st.dpsi) + self.loop.measurement_noise()
         try:
-            self.tau = pd_instant_torque(self.system, self.res.driver, mode, st.t, y)
+            self.tau = pd_instant_torque(self.system, self.res.driver, mode, t, y)
             self.mode = mode
         except TwofingerError:
             pass  # no analytic dynamics at this state: hold the last torque
         return self.tau
+
+
+@dataclasses.dataclass
+class LoopPerturbation:
+    """A scenario's loop perturbations (:class:`mujoco_model.settings.Perturbation`) on
+    one MuJoCo run: the control interval ``per`` and the delays in whole steps, the
+    actuator noise per step (None without), and the measured state's noise draws.
+
+    The two noises come from separate streams of the seed (actuator, measurement), so
+    turning one on does not change the other's draws."""
+
+    per: int
+    torque_delay: int
+    measure_delay: int
+    ctrl_noise: np.ndarray | None
+    noise_angle: float
+    noise_rate: float
+    rng: np.random.Generator
+
+    def measurement_noise(self) -> np.ndarray:
+        """The noise on one measurement (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇ in pack's order)."""
+        if not (self.noise_angle or self.noise_rate):
+            return np.zeros(6)
+        a, r = self.noise_angle, self.noise_rate
+        sd = np.array([a, a, r, r, a, r])
+        return self.rng.normal(0.0, 1.0, 6) * sd
+
+    def record(self, dt: float) -> dict:
+        """What the run applied (for the summary): delays in steps and seconds."""
+        return {
+            "control_steps": self.per,
+            "torque_delay_steps": self.torque_delay,
+            "torque_delay_s": self.torque_delay * dt,
+            "measure_delay_steps": self.measure_delay,
+            "measure_delay_s": self.measure_delay * dt,
+        }
+
+
+def loop_perturbation(perturb: Perturbation, dt: float, nstep: int, rate: float):
+    """The loop perturbations of ``perturb`` on a run of ``nstep`` steps of ``dt`` s at
+    the control ``rate`` (Hz)."""
+    per = max(1, round(1.0 / (rate * dt)))
+    actuator = np.random.default_rng([perturb.seed, 0])
+    noise = None
+    if perturb.actuator_noise > 0:
+        draws = actuator.normal(0.0, perturb.actuator_noise, (-(-nstep // per), 2))
+        noise = np.repeat(draws, per, axis=0)[:nstep]
+    return LoopPerturbation(
+        per=per,
+        torque_delay=round(perturb.torque_delay / dt),
+        measure_delay=round(perturb.measure_delay / dt),
+        ctrl_noise=noise,
+        noise_angle=perturb.noise_angle,
+        noise_rate=perturb.noise_rate,
+        rng=np.random.default_rng([perturb.seed, 1]),
+    )
 
 
 def check_control_rate(rate, timestep: float) -> float:
@@ -215,13 +282,15 @@ def run_mujoco(
     """The MuJoCo side of a comparison in ``mode``, on the analytic run's time grid:
     (columns, the plant, its pre-loaded start — :func:`preload`).
 
-    ``side``: the scenario MuJoCo's model is built from (system and settings), when it
-    is not the analytic run's own — a model-mismatch study.
+    ``side``: the scenario MuJoCo's model is built from (system, settings and
+    perturbations), when it is not the analytic run's own — a model-mismatch study;
+    by default the analytic run's with the plant's μ (``Scenario.plant_side``).
     """
     modes.check_source(mode_source)
     spec = modes.get(mode)
-    res, side = ref.result, side or ref.scenario
+    res, side = ref.result, side or ref.scenario.plant_side()
     check_control_rate(rate, side.mujoco.timestep)
+    side.perturb.check_mode(mode, side.mujoco)
     plant = Plant(side.system, side.mujoco, pads=spec.pads)
     y0 = res.y[0]
     plant.set_state(
@@ -236,7 +305,7 @@ def run_mujoco(
     nstep = round((float(res.t[-1]) - float(res.t[0])) / dt)
     eps = ref.scenario.system.hand.epsilon
     try:
-        first, run = _drive(ref, plant, mode, nstep, rate, mode_source)
+        first, run = _drive(ref, plant, mode, nstep, rate, mode_source, side.perturb)
         start = preload(ref, plant, first)
         out = run()
     except PlantError as err:
@@ -276,7 +345,7 @@ def preload(ref: AnalyticRun, plant: Plant, first) -> dict:
     }
 
 
-def _drive(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_source):
+def _drive(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_source, perturb):
     """(first, step_all) of ``mode``'s registered drive (:data:`DRIVERS`)."""
     res, dt = ref.result, plant.model.opt.timestep
     tk = float(res.t[0]) + dt * np.arange(nstep)
@@ -285,21 +354,26 @@ def _drive(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_sou
     # to the MuJoCo steps: a jump at an event is spread over the preceding sample
     # interval (≤ 1 ms).
     ctrl = np.stack([np.interp(tk, ts, ref.columns[f"tau{n}"]) for n in (1, 2)], axis=1)
-    return DRIVERS[mode](Drive(ref, plant, nstep, rate, mode_source, tk, ctrl))
+    loop = loop_perturbation(perturb, dt, nstep, rate)
+    return DRIVERS[mode](Drive(ref, plant, nstep, rate, mode_source, tk, ctrl, loop))
 
 
 @drive("replay")
 def _replay(run: Drive):
-    """The analytic τ(t), open loop."""
-    return run.torque0, lambda: run.plant.run(run.ctrl)
+    """The analytic τ(t), open loop (delayed and noisy as the loop's perturbation says:
+    the torque of ``torque_delay`` steps ago, τ(0) before the start)."""
+    lp, ctrl = run.loop, run.ctrl
+    if lp.torque_delay:
+        ctrl = ctrl[np.maximum(np.arange(run.nstep) - lp.torque_delay, 0)]
+    if lp.ctrl_noise is not None:
+        ctrl = ctrl + lp.ctrl_noise
+    return run.torque0, lambda: run.plant.run(ctrl)
 
 
 @drive("closed-loop")
 def _closed(run: Drive):
     """The PD law (50) on MuJoCo's state (:func:`_closed_loop`)."""
-    return run.torque0, lambda: _closed_loop(
-        run.ref, run.plant, run.nstep, run.rate, run.mode_source
-    )
+    return run.torque0, lambda: _closed_loop(run)
 
 
 @drive("kinematic", "kinematic-rigid")
@@ -318,12 +392,14 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None
     """Local one-step error: every ``interval`` s, re-seed MuJoCo from the analytic state
     (θ, θ̇, c, v, ψ, ψ̇), apply the analytic τ(t) for one interval, and compare with
     the analytic state at its end.  This separates the models' mismatch over one
-    interval from the drift that accumulates in a long open-loop run.
+    interval from the drift that accumulates in a long open-loop run.  The plant is
+    the comparison's (its μ and joint friction); the loop's delays and noises are not
+    applied: they act on a run, not on one interval's model.
 
     Returns arrays over the seeds: ``t`` (seed times, s), ``theta`` (max |Δθ|, rad),
     ``psi`` (Δψ, rad), ``c`` (|Δc|, m).
     """
-    res, side = ref.result, side or ref.scenario
+    res, side = ref.result, side or ref.scenario.plant_side()
     cols = ref.columns
     plant = Plant(side.system, side.mujoco)
     dt = plant.model.opt.timestep

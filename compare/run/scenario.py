@@ -1,9 +1,11 @@
 """Scenario files (TOML): the resolved System and Task of one comparison run.
 
 A scenario is a TOML file with the tables ``[hand]``, ``[object]``, ``[physics]`` and
-``[task]`` (see compare/scenarios/*.toml).  Omitted hand fields take the Hand
-defaults (the paper's Fig. 2 geometry with BH8-282 inertias).  Unknown keys are
-errors, so a typo never silently falls back to a default.
+``[task]`` (see compare/scenarios/*.toml), and optionally ``[mujoco]`` (the MuJoCo
+model's settings) and ``[perturb]`` (what the MuJoCo plant and its loop have that the
+controller's model has not: :class:`mujoco_model.settings.Perturbation`).  Omitted
+hand fields take the Hand defaults (the paper's Fig. 2 geometry with BH8-282
+inertias).  Unknown keys are errors, so a typo never silently falls back to a default.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from analytic.errors import ParameterError
 from analytic.params import short
 from analytic.shapes import SHAPES
 from analytic.system import Task
-from mujoco_model.settings import MujocoSettings
+from mujoco_model.settings import MujocoSettings, Perturbation
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -32,6 +34,8 @@ class Scenario:
     task: Task
     source: str  # the file it came from
     mujoco: MujocoSettings = dataclasses.field(default_factory=MujocoSettings)
+    #: applied to the MuJoCo side alone (mujoco_model.settings.Perturbation)
+    perturb: Perturbation = dataclasses.field(default_factory=Perturbation)
 
     def __post_init__(self):
         steps = self.steps
@@ -40,12 +44,26 @@ class Scenario:
                 f"[task].duration = {self.task.duration:g} s is {steps:.3g} MuJoCo steps of "
                 f"[mujoco].timestep = {self.mujoco.timestep:g} s: at least {MIN_STEPS} are needed"
             )
+        mu = self.system.mu * self.perturb.mu_scale
+        if mu > MU_MAX:
+            raise ParameterError(
+                f"[perturb].mu_scale = {self.perturb.mu_scale:g} gives the plant "
+                f"μ = {mu:g}, outside the allowed range [0, {MU_MAX:g}]"
+            )
         if steps > MAX_STEPS:
             raise ParameterError(
                 f"[task].duration / [mujoco].timestep = {steps:.3g} MuJoCo steps: more than "
                 f"the {MAX_STEPS:,} a comparison may take (about {1.5e-6 * steps:.3g} GB of "
                 "records at ~1.5 kB a step); shorten the run or lengthen the step"
             )
+
+    def plant_side(self) -> Scenario:
+        """The scenario MuJoCo's model is built from: this one with the plant's μ
+        (``perturb.mu_scale``)."""
+        if self.perturb.mu_scale == 1.0:
+            return self
+        system = dataclasses.replace(self.system, mu=self.system.mu * self.perturb.mu_scale)
+        return dataclasses.replace(self, system=system)
 
     @property
     def steps(self) -> float:
@@ -59,14 +77,28 @@ def builtin_names() -> list[str]:
 
 
 #: The tables a scenario file may have, and its two top-level strings.
-TABLES = ("hand", "object", "physics", "task", "mujoco")
+TABLES = ("hand", "object", "physics", "task", "mujoco", "perturb")
 TEXT_KEYS = ("name", "description")
+#: The largest friction coefficient (System.mu's range), also for the plant's.
+MU_MAX = next(f.metadata["hi"] for f in dataclasses.fields(System) if f.name == "mu")
 #: A run shorter than this many MuJoCo steps compares nothing (duration / timestep).
 MIN_STEPS = 10
 #: A run longer than this many MuJoCo steps is refused before it starts: the plant
 #: record and its decode take ~1.5 kB a step (measured: 930,000 steps, 1.4 GB), so
 #: this caps a comparison near 3 GB.
 MAX_STEPS = 2_000_000
+
+
+def table_classes() -> dict:
+    """The parameter class each scenario table's keys are fields of (``object``'s
+    depend on its shape: not listed)."""
+    return {
+        "hand": Hand,
+        "physics": System,
+        "task": Task,
+        "mujoco": MujocoSettings,
+        "perturb": Perturbation,
+    }
 
 
 def _table(data: dict, key: str, where: str) -> dict:
@@ -211,6 +243,7 @@ def from_data(data: dict, source: str = "<data>", default_name: str = "scenario"
     system = System(hand=hand, obj=_shape(tables["object"]), **physics)
     task = Task(**_fields(Task, tables["task"], "[task]"))
     mj = MujocoSettings(**_fields(MujocoSettings, tables["mujoco"], "[mujoco]"))
+    perturb = Perturbation(**_fields(Perturbation, tables["perturb"], "[perturb]"))
     return Scenario(
         name=data.get("name", default_name),
         description=data.get("description", ""),
@@ -218,4 +251,5 @@ def from_data(data: dict, source: str = "<data>", default_name: str = "scenario"
         task=task,
         source=source,
         mujoco=mj,
+        perturb=perturb,
     )

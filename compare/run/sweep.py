@@ -6,20 +6,31 @@ modes, and axes over any scenario field by its dotted name; every combination is
     modes = ["kinematic"]   # comparison modes (default: ["kinematic"])
     seed = 0                # of the random axes (default 0)
     samples = 20            # joint draws of the random axes (only with random axes)
+    local_error = false     # each member's local one-step error pass (default false:
+                            # it costs as many MuJoCo steps again as the run)
+
+    [map]                   # optional: draw the table as a map (compare/analyse/maps.py)
+    kind = "agreement"      # gain-success, reachable-goal, robustness or agreement
+    x = "physics.mu"        # two swept fields
+    y = "task.kp"
 
     [axes]
     "physics.mu" = { grid = [0.1, 1.0, 10] }            # start, stop, count (both ends in)
     "task.kp" = { grid = [9.0, 144.0, 5], log = true }  # geometric spacing
     "task.cd" = { list = [[0.025, -0.1], [0.02, -0.11]] }
+    "task.c0[1]" = { grid = [-0.135, -0.125, 5] }     # one component of a vector
     "task.psid" = { random = [-0.3, 0.0] }              # uniform in [low, high]
+    "perturb.mu_scale" = { grid = [0.8, 1.2, 3] }       # the MuJoCo side alone
 
 The members are the product of the grid and list axes (in the spec's order), crossed
 with ``samples`` joint draws of the random axes (numpy's seeded generator: the same
 spec and seed give the same members), for each mode.  A member's scenario is the
 base's TOML with its values set, validated as a scenario file is; each axis value is
 checked that way when the spec loads, so a bad spec fails with the scenario's own
-field-named error before anything runs.  A member's ``id`` is the content hash of
-its inputs (the base's data, its values, its mode).
+field-named error before anything runs (and a perturbation a mode cannot apply:
+torque delay in a kinematic mode, measurement noise outside the closed loop).  A
+member's ``id`` is the content hash of its inputs (the base's data, its values, its
+mode).
 """
 
 from __future__ import annotations
@@ -40,7 +51,10 @@ from compare.run import modes as comparison_modes
 from compare.run import scenario as scenarios
 
 #: The keys a sweep file may have, and those of one axis.
-SPEC_KEYS = ("base", "modes", "seed", "samples", "axes")
+SPEC_KEYS = ("base", "modes", "seed", "samples", "local_error", "axes", "map")
+#: The keys of a spec's [map] table, and its kinds (compare/analyse/maps.py draws them).
+MAP_KEYS = ("kind", "x", "y")
+MAP_KINDS = ("gain-success", "reachable-goal", "robustness", "agreement")
 KINDS = ("grid", "list", "random")
 #: The most members a spec may make (each is one comparison).
 MAX_MEMBERS = 1_000_000
@@ -78,6 +92,8 @@ class SweepSpec:
     seed: int = 0
     samples: int = 1
     source: str = "<data>"
+    local_error: bool = False
+    map: dict | None = None  # {"kind", "x", "y"}: the map the sweep is drawn as
 
     def members(self) -> list[Member]:
         """Every member, in a fixed order (mode, then the product of the grid and list
@@ -91,6 +107,7 @@ class SweepSpec:
                 for draw in draws:
                     values = {a.field: v for a, v in zip(fixed, combo, strict=True)} | draw
                     inputs = {"base": self.base_data, "values": values, "mode": mode}
+                    inputs["local_error"] = self.local_error
                     out.append(Member(len(out), mode, values, io.content_id(inputs)))
         return out
 
@@ -107,14 +124,26 @@ class SweepSpec:
             raise ParameterError(f"sweep member {member.index} {member.values}: {err}") from None
 
 
+#: The built-in sweeps (``twofinger sweep NAME``; ``twofinger report`` draws their maps).
+SWEEP_DIR = Path(__file__).resolve().parent.parent / "sweeps"
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in sweep specs (compare/sweeps/*.toml)."""
+    return sorted(p.stem for p in SWEEP_DIR.glob("*.toml"))
+
+
 def load(path) -> SweepSpec:
-    """A sweep spec from a TOML file.
+    """A sweep spec from a TOML file, or a built-in's by name (a name that is not a
+    file here).
 
     Raises:
         ParameterError: an unreadable file, invalid TOML, an unknown key, a bad axis or
             a value the scenario refuses — naming the key and the allowed range.
     """
     path = Path(path)
+    if not path.exists() and not path.suffix and path.name in builtin_names():
+        path = SWEEP_DIR / f"{path.name}.toml"
     try:
         text = path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as err:
@@ -165,20 +194,58 @@ def from_data(data: dict, source: str = "<data>", relative_to=None) -> SweepSpec
     for a in axes:  # each value alone, with the scenario's own field-named errors
         for v in a.values:  # (a random axis: its bounds)
             try:
-                _with(base_data, {a.field: v}, source)
+                scn = _with(base_data, {a.field: v}, source)
+                for name in names:  # a perturbation each mode can apply
+                    scn.perturb.check_mode(name, scn.mujoco)
             except ParameterError as err:
                 raise ParameterError(f"{source}: axis {a.field!r} = {short(v)}: {err}") from None
-    return SweepSpec(base, base_data, tuple(names), axes, seed, samples, source)
+    local_error = data.get("local_error", False)
+    if not isinstance(local_error, bool):
+        raise ParameterError(
+            f"{source}: local_error must be true or false, got {short(local_error)}"
+        )
+    chart = _map(data.get("map"), axes, source)
+    return SweepSpec(base, base_data, tuple(names), axes, seed, samples, source, local_error, chart)
+
+
+def _map(table, axes: tuple[Axis, ...], source: str) -> dict | None:
+    """The spec's [map] table, checked: one of :data:`MAP_KINDS` over two swept
+    fields with numbers for values."""
+    if table is None:
+        return None
+    where = f"{source}: [map]"
+    if not isinstance(table, dict) or set(table) != set(MAP_KEYS):
+        raise ParameterError(
+            f"{where} needs exactly the keys {', '.join(MAP_KEYS)}, got {short(table)}"
+        )
+    if table["kind"] not in MAP_KINDS:
+        raise ParameterError(
+            f"{where}.kind must be one of {', '.join(MAP_KINDS)}, got {short(table['kind'])}"
+        )
+    numeric = {
+        a.field
+        for a in axes
+        if all(isinstance(v, int | float) and not isinstance(v, bool) for v in a.values)
+    }
+    for key in ("x", "y"):
+        if table[key] not in numeric:
+            raise ParameterError(
+                f"{where}.{key} must be a swept field with numbers for values "
+                f"({', '.join(sorted(numeric)) or 'none'}), got {short(table[key])}"
+            )
+    if table["x"] == table["y"]:
+        raise ParameterError(f"{where}: x and y must be two different fields")
+    return dict(table)
 
 
 def _axis(field: str, spec, source: str) -> Axis:
     """One [axes] entry, checked (its values are checked against the scenario later)."""
     where = f"{source}: axis {field!r}"
     table, _, key = field.partition(".")
-    if table not in scenarios.TABLES or not key or "." in key:
+    if table not in scenarios.TABLES or not key or "." in key or _component(key) is None:
         raise ParameterError(
-            f'{where}: name a scenario field as "table.key", table one of '
-            f"{', '.join(scenarios.TABLES)}"
+            f'{where}: name a scenario field as "table.key" (a vector\'s component as '
+            f'"table.key[i]"), table one of {", ".join(scenarios.TABLES)}'
         )
     if not isinstance(spec, dict) or len(set(spec) & set(KINDS)) != 1:
         raise ParameterError(f"{where}: give exactly one of {', '.join(KINDS)}, got {short(spec)}")
@@ -241,10 +308,53 @@ def _draws(axes: list[Axis], n: int, seed: int) -> list[dict]:
     return out
 
 
+def _component(key: str) -> tuple[str, int | None] | None:
+    """``key`` as (name, component): ``"cd"`` → ("cd", None), ``"cd[1]"`` → ("cd", 1);
+    None if it is neither."""
+    name, bracket, rest = key.partition("[")
+    if not bracket:
+        return name, None
+    if not (rest.endswith("]") and rest[:-1].isdigit() and name):
+        return None
+    return name, int(rest[:-1])
+
+
 def _with(base_data: dict, values: dict, source: str) -> scenarios.Scenario:
-    """The scenario of ``base_data`` with the dotted fields of ``values`` set."""
+    """The scenario of ``base_data`` with the dotted fields of ``values`` set (a
+    component ``key[i]`` of the base's vector, or of the field's default)."""
     data = copy.deepcopy(base_data)
     for field, value in values.items():
         table, _, key = field.partition(".")
-        data.setdefault(table, {})[key] = value
+        name, i = _component(key)
+        target = data.setdefault(table, {})
+        if i is None:
+            target[name] = value
+            continue
+        vector = list(target.get(name, _default(table, name, field)))
+        if i >= len(vector):
+            raise ParameterError(f"axis {field!r}: {table}.{name} has {len(vector)} components")
+        vector[i] = value
+        target[name] = vector
     return scenarios.from_data(data, source, data.get("name", "sweep"))
+
+
+def field_unit(field: str) -> str:
+    """The unit of a swept field ("task.cd[0]" → "m"; "" where none is recorded)."""
+    table, _, key = field.partition(".")
+    name = (_component(key) or (key, None))[0]
+    cls = scenarios.table_classes().get(table)
+    for f in dataclasses.fields(cls) if cls else ():
+        if f.name == name:
+            return f.metadata.get("unit", "")
+    return ""
+
+
+def _default(table: str, name: str, field: str) -> list:
+    """The default of a vector field the base leaves out."""
+    cls = scenarios.table_classes().get(table)
+    known = {f.name: f for f in dataclasses.fields(cls)} if cls else {}
+    f = known.get(name)
+    default = None if f is None else f.default
+    if not isinstance(default, tuple | list):
+        raise ParameterError(f"axis {field!r}: {table}.{name} is not a vector field with a default")
+    return list(default)

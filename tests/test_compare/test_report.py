@@ -8,11 +8,15 @@ from compare.run import scenario
 
 
 def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
+    from compare.run import sweep
+
     monkeypatch.setattr(scenario, "builtin_names", lambda: ["paper-disk"])
     monkeypatch.setattr(report, "MODES", ("kinematic",))
+    monkeypatch.setattr(sweep, "builtin_names", list)  # test_report_draws_the_sweeps' maps
     steps = []
     index = report.write_reports(tmp_path, progress=steps.append)
     assert len(steps) == report.report_steps() == 2  # the comparison, the reproduction
+    assert "[Sweeps: maps over parameters and perturbations](sweeps.md)" in index.read_text()
     text = (tmp_path / "paper-disk.md").read_text()
     assert "### kinematic" in text and "| psi |" in text and "| mechanism |" in text
     assert "Drive: " in text and "Start: pre-loaded" in text and "Before the first" in text
@@ -23,3 +27,29 @@ def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
     (row,) = [x for x in overview.splitlines() if x.startswith("| [paper-disk]")]
     assert row.count("|") == 7 and "| kinematic | finished |" in row  # one table row
     assert (tmp_path / "reproduction.md").exists()
+
+
+def test_report_draws_the_built_in_sweeps_maps(tmp_path, monkeypatch):
+    """Each built-in sweep spec becomes a section of sweeps.md with its map, its table
+    and its recording beside it; the members run afresh (one progress step each)."""
+    from compare.io import read_parquet
+    from compare.run import sweep
+
+    specs = tmp_path / "specs"
+    specs.mkdir()
+    (specs / "tiny.toml").write_text(
+        'base = "paper-disk"\nmodes = ["kinematic"]\n'
+        '[map]\nkind = "agreement"\nx = "physics.mu"\ny = "task.c0[1]"\n'
+        '[axes]\n"task.duration" = { list = [0.05] }\n'
+        '"physics.mu" = { list = [0.1, 0.2] }\n"task.c0[1]" = { list = [-0.13, -0.128] }\n'
+    )
+    monkeypatch.setattr(sweep, "SWEEP_DIR", specs)
+    steps = []
+    page = report.write_sweeps(tmp_path, steps.append, workers=1).read_text()
+    assert len(steps) == 4 and all(s.startswith("sweep tiny: member") for s in steps)
+    assert "## Agreement map: `tiny`" in page and "![tiny](sweep-tiny.png)" in page
+    assert "4 members over physics.mu from 0.1 to 0.2 (2 values)" in page
+    for suffix in (".png", ".rrd", ".parquet"):
+        assert (tmp_path / f"sweep-tiny{suffix}").stat().st_size > 1000, suffix
+    table, meta = read_parquet(tmp_path / "sweep-tiny.parquet")
+    assert list(table["status"]) == ["ok"] * 4 and meta["twofinger.sweep"]["base"] == "paper-disk"

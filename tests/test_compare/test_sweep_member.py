@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from compare.analyse import sweep as runs
 from compare.run import sweep
@@ -119,6 +120,31 @@ def test_the_pool_gives_the_table_of_one_process(tmp_path):
     _same(one, runs.sweep(spec, tmp_path / "two", workers=2))
 
 
+def test_a_local_dask_cluster_gives_the_table_of_the_pool(tmp_path):
+    """The same spec on a local Dask cluster of 2 worker processes (``--cluster``'s
+    path, by the scheduler's address) and on the local pool: the same table."""
+    from distributed import LocalCluster
+
+    spec = _short_spec()
+    pool = runs.sweep(spec, tmp_path / "pool", workers=2)
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        on_cluster = runs.sweep(spec, tmp_path / "cluster", cluster=cluster.scheduler_address)
+    _same(pool, on_cluster)
+
+
+def test_an_unreachable_cluster_is_a_parameter_error(tmp_path, monkeypatch):
+    """No scheduler at the address: a ParameterError naming it (exit 2 in the CLI),
+    not a traceback; nothing written but the folder."""
+    from analytic.errors import ParameterError
+
+    monkeypatch.setattr(runs, "CLUSTER_TIMEOUT", 1.0)
+    with pytest.raises(ParameterError, match=r"tcp://127\.0\.0\.1:9.*no Dask scheduler"):
+        runs.sweep(_short_spec(), tmp_path / "x", cluster="tcp://127.0.0.1:9")
+    assert not list((tmp_path / "x" / "members").iterdir())
+
+
 def test_the_sweep_command_writes_the_table_and_resumes(tmp_path):
     """`twofinger sweep SPEC --out DIR --workers 1` twice: the table, then a resume with
     every member already done (nothing run again, the same table)."""
@@ -154,7 +180,7 @@ def test_a_member_that_hits_a_bug_is_a_row_not_a_crash(monkeypatch):
     """An unexpected exception in one member's comparison (a bug) becomes that member's
     row with status "error" and the exception, and the sweep goes on."""
 
-    def broken(scn, mode):
+    def broken(scn, mode, **options):
         raise RuntimeError("boom")
 
     monkeypatch.setattr(runs, "compare", broken)

@@ -57,6 +57,24 @@ def test_a_vector_field_takes_a_list_of_vectors():
     assert tuple(scn.task.cd) == (0.02, -0.11)
 
 
+def test_a_vector_component_axis_sets_one_component_of_the_base_vector():
+    """ "task.cd[0]" × "task.cd[1]": a grid over the goal's plane, the other component
+    the base's; an index past the vector, or a component of a scalar, is an error
+    naming the field."""
+    spec = _spec(axes={"task.cd[0]": {"grid": [0.0, 0.03, 3]}, "task.cd[1]": {"list": [-0.11]}})
+    cds = [tuple(spec.scenario(m).task.cd) for m in spec.members()]
+    assert cds == [(0.0, -0.11), (0.015, -0.11), (0.03, -0.11)]
+    (one,) = _spec(axes={"task.c0[1]": {"list": [-0.125]}}).members()
+    assert tuple(_spec().scenario(one).task.c0) == (-0.02, -0.125)  # c0[0]: the base's
+    for field, match in (
+        ("task.cd[2]", r"task\.cd has 2 components"),
+        ("task.kp[0]", r"task\.kp is not a vector field"),
+        ("task.cd[x]", r'a vector\'s component as "table\.key\[i\]"'),
+    ):
+        with pytest.raises(ParameterError, match=match):
+            _spec(axes={field: {"list": [0.0]}})
+
+
 @pytest.mark.parametrize(
     ("kw", "match"),
     [

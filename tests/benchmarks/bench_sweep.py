@@ -1,0 +1,145 @@
+"""Benchmark: issue 15's sweep figures, side by side in one run.
+
+1. Throughput and parallel efficiency: ``--members`` one-second kinematic comparisons
+   of paper-disk over μ × start pose (ranges ``MU`` × ``POSES``) on the 2-process
+   pool, and ``--serial`` members on a coarser grid of the same ranges in this
+   process alone.  Efficiency from 1 to 2 workers = (members/s on the pool) /
+   (2 × members/s in one process); the pool's time includes spawning its workers
+   (each imports the project and loads numba's cache: ~2–3 s).
+2. The cluster path: ``--cluster-members`` members on a local Dask cluster of 2
+   worker processes and on the 2-process pool, each from a fresh folder, the
+   cluster's start-up timed apart; the overhead per member is the difference over
+   the members.
+
+Every run writes into a temporary folder (nothing reused: no member is skipped).
+Not a test: nothing is asserted; ``met`` compares a figure with its target.
+
+    python tests/benchmarks/bench_sweep.py [--members 1000] [--serial 40]
+        [--cluster-members 40] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import sys
+import tempfile
+import time
+from importlib.metadata import version
+from pathlib import Path
+
+import numpy as np
+
+from compare.analyse import sweep as runs
+from compare.run import sweep as specs
+
+#: The spec's axes: μ where paper-disk starts sliding (above ~0.45 no consistent
+#: initial mode: compare/sweeps/agreement.toml's map), the start's height in metres.
+MU = (0.05, 0.45)
+POSES = (-0.14, -0.12)
+
+
+def spec_of(members: int):
+    """``members`` one-second kinematic comparisons (√members-ish μ × pose grid)."""
+    n_mu = max(1, round(math.sqrt(members / 1.6)))
+    n_pose = math.ceil(members / n_mu)
+    data = {
+        "base": "paper-disk",
+        "modes": ["kinematic"],
+        "axes": {
+            "task.duration": {"list": [1.0]},
+            "physics.mu": {"grid": [*MU, n_mu], "log": True},
+            "task.c0[1]": {"grid": [*POSES, n_pose]},
+        },
+    }
+    return specs.from_data(data, "<bench>")
+
+
+def timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--members", type=int, default=1000)
+    ap.add_argument("--serial", type=int, default=40)
+    ap.add_argument("--cluster-members", type=int, default=40)
+    ap.add_argument("--json", help="write the figures here too")
+    args = ap.parse_args()
+    full = spec_of(args.members)
+    members = full.members()
+    out: dict = {
+        "machine": f"{platform.machine()}, {len(os.sched_getaffinity(0))} cores, "
+        f"Python {platform.python_version()}, mujoco {version('mujoco')}, "
+        f"numba {version('numba')}, distributed {version('distributed')}",
+        "members": len(members),
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        # 1. one process (warm: the first member loads numba's cache, as a worker's does)
+        serial = spec_of(args.serial)  # the same ranges on a coarser grid
+        t1 = timed(lambda: runs.sweep(serial, tmp / "serial", workers=1))
+        rate1 = len(serial.members()) / t1
+        print(
+            f"1 process: {len(serial.members())} members in {t1:.1f} s ({rate1:.3f}/s)", flush=True
+        )
+        t2 = timed(lambda: runs.sweep(full, tmp / "pool", workers=2))
+        rate2 = len(members) / t2
+        table, _ = runs.io.read_parquet(tmp / "pool" / "sweep.parquet")
+        status = {k: int(np.sum(table["status"] == k)) for k in sorted(set(table["status"]))}
+        eff = rate2 / (2 * rate1)
+        print(
+            f"2-process pool: {len(members)} members in {t2:.1f} s ({rate2:.3f}/s), "
+            f"efficiency {eff:.1%}, statuses {status}, member wall median "
+            f"{np.median(table['wall_s']):.3f} s",
+            flush=True,
+        )
+        out.update(
+            serial_members=len(serial.members()),
+            serial_s=t1,
+            pool_s=t2,
+            pool_statuses=status,
+            member_wall_median_s=float(np.median(table["wall_s"])),
+            efficiency=eff,
+            met_10_min=t2 <= 600,
+            met_efficiency=eff >= 0.9,
+        )
+        # 2. the cluster path against the pool, the same members
+        from distributed import Client, LocalCluster
+
+        few = spec_of(args.cluster_members)
+        tp = timed(lambda: runs.sweep(few, tmp / "pool-few", workers=2))
+        t0 = time.perf_counter()
+        with LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster:
+            with Client(cluster.scheduler_address) as client:
+                client.run(lambda: None)  # every worker up
+            up = time.perf_counter() - t0
+            tc = timed(lambda: runs.sweep(few, tmp / "cluster", cluster=cluster.scheduler_address))
+        n_few = len(few.members())
+        per = (tc - tp) / n_few
+        print(
+            f"cluster: start-up {up:.1f} s; {n_few} members {tc:.1f} s against "
+            f"the pool's {tp:.1f} s (its spawn included): {per * 1e3:+.0f} ms per member",
+            flush=True,
+        )
+        out.update(
+            cluster_members=n_few,
+            cluster_startup_s=up,
+            cluster_s=tc,
+            pool_few_s=tp,
+            cluster_overhead_per_member_s=per,
+        )
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
