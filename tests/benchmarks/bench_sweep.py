@@ -44,8 +44,8 @@ POSES = (-0.14, -0.12)
 
 def spec_of(members: int):
     """``members`` one-second kinematic comparisons (√members-ish μ × pose grid)."""
-    n_mu = max(1, round(math.sqrt(members / 1.6)))
-    n_pose = math.ceil(members / n_mu)
+    n_mu = max(2, round(math.sqrt(members / 1.6)))
+    n_pose = max(2, math.ceil(members / n_mu))
     data = {
         "base": "paper-disk",
         "modes": ["kinematic"],
@@ -81,38 +81,45 @@ def main() -> None:
     }
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        # Warm-up: numba compiles (or loads) its kernels once, outside every timing;
+        # the pool's workers load them from the cache this leaves.
+        runs.sweep(spec_of(4), tmp / "warm", workers=1)
         # 1. one process (warm: the first member loads numba's cache, as a worker's does)
-        serial = spec_of(args.serial)  # the same ranges on a coarser grid
-        t1 = timed(lambda: runs.sweep(serial, tmp / "serial", workers=1))
-        rate1 = len(serial.members()) / t1
-        print(
-            f"1 process: {len(serial.members())} members in {t1:.1f} s ({rate1:.3f}/s)", flush=True
-        )
+        # Every k-th member of the same spec: the same mix of feasible and infeasible
+        # members (an infeasible one stops at its IK, ~0.05 s) as the pool's run.
+        serial = members[:: max(1, len(members) // args.serial)][: args.serial]
+        serial_rows: list = []
+        t1 = timed(lambda: serial_rows.extend(runs._rows(full, serial, 1)))
+        rate1 = len(serial) / t1
+        ok1 = float(np.median([r["wall_s"] for r in serial_rows if r["status"] == "ok"]))
+        print(f"1 process: {len(serial)} members in {t1:.1f} s ({rate1:.3f}/s)", flush=True)
         t2 = timed(lambda: runs.sweep(full, tmp / "pool", workers=2))
         rate2 = len(members) / t2
         table, _ = runs.io.read_parquet(tmp / "pool" / "sweep.parquet")
         status = {k: int(np.sum(table["status"] == k)) for k in sorted(set(table["status"]))}
+        ok2 = float(np.median(table["wall_s"][table["status"] == "ok"]))
         eff = rate2 / (2 * rate1)
         print(
             f"2-process pool: {len(members)} members in {t2:.1f} s ({rate2:.3f}/s), "
-            f"efficiency {eff:.1%}, statuses {status}, member wall median "
-            f"{np.median(table['wall_s']):.3f} s",
+            f"efficiency {eff:.1%}, statuses {status}; a finished member's wall time "
+            f"(median) {ok1:.3f} s alone, {ok2:.3f} s beside another",
             flush=True,
         )
         out.update(
-            serial_members=len(serial.members()),
+            serial_members=len(serial),
             serial_s=t1,
             pool_s=t2,
             pool_statuses=status,
-            member_wall_median_s=float(np.median(table["wall_s"])),
+            ok_member_wall_median_s={"alone": ok1, "pool": ok2},
             efficiency=eff,
             met_10_min=t2 <= 600,
             met_efficiency=eff >= 0.9,
         )
-        # 2. the cluster path against the pool, the same members
+        # 2. the cluster path against the pool
         from distributed import Client, LocalCluster
 
         few = spec_of(args.cluster_members)
+        n_few = len(few.members())
         tp = timed(lambda: runs.sweep(few, tmp / "pool-few", workers=2))
         t0 = time.perf_counter()
         with LocalCluster(
@@ -121,20 +128,23 @@ def main() -> None:
             with Client(cluster.scheduler_address) as client:
                 client.run(lambda: None)  # every worker up
             up = time.perf_counter() - t0
-            tc = timed(lambda: runs.sweep(few, tmp / "cluster", cluster=cluster.scheduler_address))
-        n_few = len(few.members())
-        per = (tc - tp) / n_few
+            address = cluster.scheduler_address
+            # first run: each worker imports the project and loads numba (as a pool's
+            # spawned worker does); the second, into a fresh folder, on warm workers
+            tc = timed(lambda: runs.sweep(few, tmp / "cluster", cluster=address))
+            tw = timed(lambda: runs.sweep(few, tmp / "cluster-warm", cluster=address))
         print(
-            f"cluster: start-up {up:.1f} s; {n_few} members {tc:.1f} s against "
-            f"the pool's {tp:.1f} s (its spawn included): {per * 1e3:+.0f} ms per member",
+            f"cluster: start-up {up:.1f} s; {n_few} members {tc:.1f} s on cold workers, "
+            f"{tw:.1f} s on warm ones; the pool {tp:.1f} s (spawning its workers included)",
             flush=True,
         )
         out.update(
             cluster_members=n_few,
             cluster_startup_s=up,
-            cluster_s=tc,
+            cluster_cold_s=tc,
+            cluster_warm_s=tw,
             pool_few_s=tp,
-            cluster_overhead_per_member_s=per,
+            cluster_warm_minus_pool_per_member_s=(tw - tp) / n_few,
         )
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
