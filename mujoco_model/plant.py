@@ -323,7 +323,7 @@ class Plant:
         self._check(self.data.time)
 
     def _check(self, t: float) -> None:
-        counts = np.array([w.number for w in self.data.warning])
+        counts = np.array(self.data.warning.number)
         new = np.nonzero(counts > self._warnings)[0]
         self._warnings = counts
         t = float(t)
@@ -493,7 +493,7 @@ class Plant:
                 state=state[None, k : k + n],
                 sensordata=sensors[None, k : k + n],
             )
-            if any(w.number for w in d.warning):
+            if d.warning.number.any():  # (one array: iterating the list costs 0.2 ms)
                 # The chunk stopped stepping at the warning and repeats that state: a
                 # reset (time going back) is named by _finish with its time; another
                 # warning by _check, on the record up to it.

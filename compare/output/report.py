@@ -638,6 +638,48 @@ def write_sweeps(outdir: str | Path = "reports", progress=None, workers: int | N
     return path
 
 
-#: What a reader should take from each built-in map beyond its numbers (the physics
-#: behind the pattern), checked against the tables when the maps were last made.
-SWEEP_NOTES: dict[str, str] = {}
+#: What a reader should take from each built-in map beyond the paragraph's counts,
+#: read off the tables when the maps were last made (2026-12-17; the paragraph above
+#: each note is computed from the current table).
+SWEEP_NOTES: dict[str, str] = {
+    "agreement": (
+        "Reading: with MuJoCo's fingers on the analytic θ(t), the two contact models "
+        "agree before the first mode change at every start that runs, but the margin "
+        "shrinks with friction: the largest |Δc| grows from 0.03 to 0.35 tolerances and "
+        "|Δψ| from 0.003 to 0.36 as μ goes from 0.05 to 0.29. From μ ≈ 0.38 up the "
+        "paper's start has no consistent initial contact mode in the analytic model "
+        "(InitialModeError: none of its contact modes is consistent with the start's "
+        "forces), so nothing is compared there (grey)."
+    ),
+    "gains": (
+        "Reading: within the paper's 0.93 s, c_d is reached in a band along critical "
+        "damping (K_v ≈ 2√K_p: the paper's K_p = 36, K_v = 12 lies on it), widening "
+        "towards more damping at high K_p; weak or lightly damped gains miss it. ψ_d is "
+        "reached only at the paper's own gains (analytic 1.24 mm, −0.031 rad; MuJoCo "
+        "1.32 mm, +0.023 rad). The two models give the same "
+        "outcome in 79 of 81 cells; in the other two (K_p = 6.9 and 12 with light "
+        "damping) MuJoCo ends within 3 mm and the analytic run 3.3–4.1 mm away, both "
+        "0.1–0.3 rad off ψ_d."
+    ),
+    "reach": (
+        "Reading: almost every goal with an IK solution has its c_d reached by both "
+        "models, but ψ_d = −0.151 rad (the paper's, for its own goal) only near the "
+        "paper's c_d: the final orientation varies smoothly with c_d, the analytic ψ "
+        "error running from −1.63 to +1.45 rad across the map. "
+        "The models differ in 5 of 74 cells: three on the edge of the ψ tolerance "
+        "(|ψ − ψ_d| 0.03–0.07 rad on either side of 0.05) and two far goals "
+        "(c_d x = 0.065, 0.08 m) that MuJoCo misses by 3.6–3.8 mm, beyond the 3 mm "
+        "tolerance the analytic run meets."
+    ),
+    "robustness": (
+        "Reading: the PD law is far more sensitive to friction it does not know than to "
+        "a torque delay. At the model's μ a delay of up to 10 ms moves the goal error in "
+        "c only from 1.3 to 2.5 mm but turns ψ away (0.017 → 0.20 rad). A plant with "
+        "25 % or 50 % more friction makes contact 2 stick where the model has it "
+        "sliding (its slip diverges within the first millisecond) and the disk ends "
+        "28.5 mm from c_d, the same result for both; with 25 % or 50 % less, the "
+        "contact forces diverge at once (an f_l or f_m onset within 1 ms) and it ends "
+        "26–42 mm away. The analytic prediction, 1.24 mm, is the plant's own only at "
+        "μ × 1."
+    ),
+}
