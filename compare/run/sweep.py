@@ -204,13 +204,14 @@ def from_data(data: dict, source: str = "<data>", relative_to=None) -> SweepSpec
         raise ParameterError(
             f"{source}: local_error must be true or false, got {short(local_error)}"
         )
-    chart = _map(data.get("map"), axes, source)
+    chart = _map(data.get("map"), axes, source, names)
     return SweepSpec(base, base_data, tuple(names), axes, seed, samples, source, local_error, chart)
 
 
-def _map(table, axes: tuple[Axis, ...], source: str) -> dict | None:
+def _map(table, axes: tuple[Axis, ...], source: str, modes: list) -> dict | None:
     """The spec's [map] table, checked: one of :data:`MAP_KINDS` over two swept
-    fields with numbers for values."""
+    fields with numbers for values, every member on a cell of its own (one mode, one
+    value of every other field, no random axes) — checked here, not after the run."""
     if table is None:
         return None
     where = f"{source}: [map]"
@@ -235,6 +236,17 @@ def _map(table, axes: tuple[Axis, ...], source: str) -> dict | None:
             )
     if table["x"] == table["y"]:
         raise ParameterError(f"{where}: x and y must be two different fields")
+    if len(modes) != 1:
+        raise ParameterError(f"{where}: a map is of one mode, the spec has {len(modes)}")
+    others = [a.field for a in axes if a.field not in (table["x"], table["y"])]
+    shared = [
+        a.field for a in axes if a.field in others and (a.kind == "random" or len(a.values) > 1)
+    ]
+    if shared:
+        raise ParameterError(
+            f"{where}: {', '.join(shared)} would put several members on one cell of the "
+            f"map over {table['x']} × {table['y']}: give it one value"
+        )
     return dict(table)
 
 

@@ -118,14 +118,24 @@ def test_agreement_is_in_units_of_the_divergence_tolerances():
         ({"kind": "agreement", "x": "task.kp", "y": "physics.mu"}, r"\[map\]\.y must be a swept"),
         ({"kind": "agreement", "x": "task.kp", "y": "task.kp"}, "two different fields"),
         ({"kind": "agreement", "x": "task.kp", "y": "task.cd"}, r"\[map\]\.y must be a swept"),
+        ({"kind": "agreement", "x": "task.kp", "y": "task.kv"}, "task.psid would put several"),
     ],
 )
 def test_a_bad_map_table_names_the_key(chart, match):
+    """Checked when the spec loads, not after its run: a map needs its cells to hold
+    one member each (one mode, one value of every other swept field)."""
     axes = {"task.kp": {"list": [16.0, 36.0]}, "task.cd": {"list": [[0.02, -0.1]]}}
+    if "psid" in match:  # a third field with two values
+        axes |= {"task.kv": {"list": [12.0]}, "task.psid": {"list": [-0.1, -0.2]}}
     with pytest.raises(ParameterError, match=match):
         sweep.from_data(
             {"base": "paper-disk", "modes": ["closed-loop"], "axes": axes, "map": chart}
         )
+    if "psid" in match:  # and two modes
+        axes["task.psid"] = {"list": [-0.1]}
+        spec = {"base": "paper-disk", "modes": ["closed-loop", "replay"], "axes": axes}
+        with pytest.raises(ParameterError, match="a map is of one mode, the spec has 2"):
+            sweep.from_data(spec | {"map": chart})
 
 
 @pytest.mark.parametrize("kind", list(maps.KINDS))
