@@ -6,6 +6,8 @@
    process alone.  Efficiency from 1 to 2 workers = (members/s on the pool) /
    (2 × members/s in one process); the pool's time includes spawning its workers
    (each imports the project and loads numba's cache: ~2–3 s).
+   Then, against the machine's drift: ``--rounds`` rounds, each ``--round-members``
+   members alone, then the same members twice over on a warm pool.
 2. The cluster path: ``--cluster-members`` members on a local Dask cluster of 2
    worker processes and on the 2-process pool, each from a fresh folder, the
    cluster's start-up timed apart; the overhead per member is the difference over
@@ -58,6 +60,35 @@ def spec_of(members: int):
     return specs.from_data(data, "<bench>")
 
 
+def interleaved(spec, rounds: int, per_round: int) -> list[float]:
+    """Efficiency per round, the phases interleaved so that the machine's drift hits
+    both alike: ``per_round`` members in this process, then ``2 per_round`` other
+    members on a warm 2-process pool (spawned and warmed once, outside the timings).
+    A round's efficiency = (members/s on the pool) / (2 × members/s alone)."""
+    import concurrent.futures
+    import multiprocessing
+
+    members = spec.members()
+    stride = max(1, len(members) // (rounds * per_round))
+    picks = iter(members[::stride])
+    ctx = multiprocessing.get_context("spawn")
+    out = []
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=ctx) as pool:
+        warm = [pool.submit(runs.run_member, spec, m) for m in members[-2:]]
+        [f.result() for f in warm]
+        for _ in range(rounds):
+            alone = [next(picks) for _ in range(per_round)]
+            both = alone + alone  # the same members twice: the same work as alone, ×2
+            t_alone = timed(lambda a=alone: [runs.run_member(spec, m) for m in a])
+            t_pool = timed(
+                lambda b=both: [
+                    f.result() for f in [pool.submit(runs.run_member, spec, m) for m in b]
+                ]
+            )
+            out.append((2 * per_round / t_pool) / (2 * per_round / t_alone))
+    return out
+
+
 def timed(fn) -> float:
     t0 = time.perf_counter()
     fn()
@@ -70,6 +101,9 @@ def main() -> None:
     ap.add_argument("--serial", type=int, default=40)
     ap.add_argument("--cluster-members", type=int, default=40)
     ap.add_argument("--json", help="write the figures here too")
+    ap.add_argument("--rounds", type=int, default=4, help="interleaved efficiency rounds")
+    ap.add_argument("--round-members", type=int, default=12)
+    ap.add_argument("--interleaved-only", action="store_true", help="only the interleaved rounds")
     args = ap.parse_args()
     full = spec_of(args.members)
     members = full.members()
@@ -84,6 +118,16 @@ def main() -> None:
         # Warm-up: numba compiles (or loads) its kernels once, outside every timing;
         # the pool's workers load them from the cache this leaves.
         runs.sweep(spec_of(4), tmp / "warm", workers=1)
+        effs = interleaved(full, args.rounds, args.round_members)
+        print(
+            f"interleaved: efficiency per round {', '.join(f'{e:.1%}' for e in effs)}; "
+            f"median {np.median(effs):.1%}",
+            flush=True,
+        )
+        out.update(interleaved_efficiency=effs, interleaved_median=float(np.median(effs)))
+        if args.interleaved_only:
+            print(json.dumps(out, indent=1))
+            return
         # 1. one process (warm: the first member loads numba's cache, as a worker's does)
         # Every k-th member of the same spec: the same mix of feasible and infeasible
         # members (an infeasible one stops at its IK, ~0.05 s) as the pool's run.
