@@ -59,11 +59,12 @@ class Scenario:
 
     def plant_side(self) -> Scenario:
         """The scenario MuJoCo's model is built from: this one with the plant's μ
-        (``perturb.mu_scale``)."""
+        (``perturb.mu_scale`` applied to ``system.mu``, so its own scale is 1)."""
         if self.perturb.mu_scale == 1.0:
             return self
         system = dataclasses.replace(self.system, mu=self.system.mu * self.perturb.mu_scale)
-        return dataclasses.replace(self, system=system)
+        applied = dataclasses.replace(self.perturb, mu_scale=1.0)  # in system.mu now
+        return dataclasses.replace(self, system=system, perturb=applied)
 
     @property
     def steps(self) -> float:

@@ -30,24 +30,29 @@ def _short(name="paper-disk", duration=0.03, **perturb):
 
 
 @pytest.mark.parametrize(
-    ("table", "value", "match"),
+    ("table", "match"),
     [
-        ({"torque_delay": -0.001}, None, r"Perturbation\.torque_delay.*\[0, 0\.1\]"),
-        ({"noise_angle": float("nan")}, None, r"Perturbation\.noise_angle"),
-        ({"seed": 1.5}, None, r"Perturbation\.seed"),
-        ({"delay": 0.01}, None, r"\[perturb\]: unknown key\(s\) delay"),
-        ({"mu_scale": 60.0}, None, r"Perturbation\.mu_scale"),
-        ({"mu_scale": 9.0}, None, r"\[perturb\]\.mu_scale = 9 gives the plant μ = 1\.8"),
+        ({"torque_delay": -0.001}, r"Perturbation\.torque_delay.*\[0, 0\.1\]"),
+        ({"noise_angle": float("nan")}, r"Perturbation\.noise_angle"),
+        ({"seed": 1.5}, r"Perturbation\.seed"),
+        ({"delay": 0.01}, r"\[perturb\]: unknown key\(s\) delay"),
+        ({"mu_scale": 60.0}, r"Perturbation\.mu_scale"),
     ],
 )
-def test_perturbations_are_checked_by_field(table, value, match):
+def test_perturbations_are_checked_by_field(table, match):
     data, source, name = scenario.load_data("paper-disk")
     data["perturb"] = table
-    if "mu_scale" in table and table["mu_scale"] == 9.0:
-        data["physics"]["mu"] = 0.2  # 1.8 is allowed: this one must load
+    with pytest.raises(ParameterError, match=match):
         scenario.from_data(data, source, name)
-        data["physics"]["mu"] = 2.0  # 18 is not
-        match = r"\[perturb\]\.mu_scale = 9 gives the plant μ = 18, outside .*\[0, 10\]"
+
+
+def test_the_plant_mu_must_stay_in_the_allowed_range():
+    """mu_scale = 9 is allowed on μ = 0.2 (plant μ 1.8), refused on μ = 2 (18 > 10)."""
+    data, source, name = scenario.load_data("paper-disk")
+    data["perturb"] = {"mu_scale": 9.0}
+    assert scenario.from_data(data, source, name).plant_side().system.mu == pytest.approx(1.8)
+    data["physics"]["mu"] = 2.0
+    match = r"\[perturb\]\.mu_scale = 9 gives the plant μ = 18, outside .*\[0, 10\]"
     with pytest.raises(ParameterError, match=match):
         scenario.from_data(data, source, name)
 
