@@ -349,7 +349,7 @@ class Plant:
         b, k = 2.0 / (dw * tc), d0 / (dw**2 * tc**2 * zeta**2)
         return np.asarray(theta) + (b * np.asarray(dtheta) + np.asarray(ddtheta)) / k
 
-    def run_prescribed(self, theta, dtheta, ddtheta) -> dict:
+    def run_prescribed(self, theta, dtheta, ddtheta, pad_rest=None) -> dict:
         """The kinematic modes: one step per row of the references θ, θ̇, θ̈ (nstep, 2)
         at the start of each step, with the upper joints pinned to θ_ref through the
         ``f{i}_prescribe`` equalities (switched on here; targets by
@@ -358,12 +358,14 @@ class Plant:
         step, contact readings of the state before it); the pins drive the fingers, so
         ``ctrl`` is NaN.
 
-        With pads (``Plant(..., pads=True)``) each pad is put back on its link face,
-        at rest relative to the link, before every step: within a step it may move
-        along m̂ (the normal mobility MuJoCo's sliding contact needs), across steps the
-        face follows the prescribed link.  The record's ``pad`` (nstep, 2, 2) is each
-        pad's excursion at the end of its step (m; + towards the object): the drive's
-        yield per step.
+        With pads (``Plant(..., pads=True)``) each pad is put back before every step
+        at rest relative to its link on its rest position: row k of ``pad_rest``
+        (nstep, 4) m along m̂ (+ towards the object; pads f1 upper, f1 lower, f2
+        upper, f2 lower), or on the link face (0) without.  Within a step it may move along m̂
+        (the normal mobility MuJoCo's sliding contact needs), across steps the face
+        follows the prescribed link.  The record's ``pad`` (nstep, 2, 2) is each pad's
+        excursion from its rest position at the end of its step (m; + towards the
+        object): the drive's yield per step.
 
         The loop is compiled (:mod:`mujoco_model.stepping`): the same calls as
         :meth:`prescribe`'s ``pin`` and ``mj_step`` from Python, without Python's cost
@@ -372,9 +374,10 @@ class Plant:
         from mujoco_model import stepping
 
         m, d = self.model, self.data
+        rest = self._pad_rest(len(theta), pad_rest)
         if not stepping.available():
-            pin = self.prescribe(theta, dtheta, ddtheta)
-            return self._record(len(theta), pin, 1, np.full((len(theta), 2), np.nan))
+            pin = self.prescribe(theta, dtheta, ddtheta, rest)
+            return self._record(len(theta), pin, 1, np.full((len(theta), 2), np.nan), rest)
         first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
         for e in self._pins:
             d.eq_active[e] = 1
@@ -385,26 +388,42 @@ class Plant:
             self._pin_targets(theta, dtheta, ddtheta),
             self.ix.pad_qpos,
             self.ix.pad_dof,
+            rest,
         )
-        return self._finish(state, sensors, first, np.full((len(theta), 2), np.nan))
+        return self._finish(state, sensors, first, np.full((len(theta), 2), np.nan), rest)
 
-    def prescribe(self, theta, dtheta, ddtheta):
+    def _pad_rest(self, nstep: int, pad_rest) -> np.ndarray:
+        """The pads' rest positions (nstep, npad) m: ``pad_rest`` checked, or zeros."""
+        npad = self.ix.pad_qpos.size
+        if pad_rest is None:
+            return np.zeros((nstep, npad))
+        rest = np.asarray(pad_rest, dtype=float)
+        if rest.shape != (nstep, npad) or not np.all(np.isfinite(rest)):
+            raise ValueError(
+                f"pad_rest must be finite, of shape ({nstep}, {npad}) (steps, pads), "
+                f"got shape {rest.shape}"
+            )
+        return rest
+
+    def prescribe(self, theta, dtheta, ddtheta, pad_rest=None):
         """Switch the pins on for the references (nstep, 2) and return ``pin(k)``, which
-        writes step k's targets (and puts the pads back): what :meth:`run_prescribed`
-        calls before every step, and what a start set up for it calls once."""
+        writes step k's targets (and puts the pads back at rest on row k of
+        ``pad_rest``, see :meth:`run_prescribed`): what :meth:`run_prescribed` calls
+        before every step, and what a start set up for it calls once."""
         targets = self._pin_targets(theta, dtheta, ddtheta).tolist()  # floats: cheaper
+        rest = self._pad_rest(len(targets), pad_rest)
         e1, e2 = self._pins
         self.data.eq_active[e1] = self.data.eq_active[e2] = 1
-        # Views bound once (MjData's arrays do not move); the pads' indices as slices
-        # where they are evenly spaced: this runs before every one of ~40k steps.
+        # Views bound once (MjData's arrays do not move): this runs before every one
+        # of ~40k steps.
         eq, qpos, qvel = self.model.eq_data, self.data.qpos, self.data.qvel
-        pq, pv = _index(self.ix.pad_qpos), _index(self.ix.pad_dof)
+        pq, pv = self.ix.pad_qpos, _index(self.ix.pad_dof)
 
         if self.ix.pad_qpos.size:
 
             def pin(k):
                 eq[e1, 0], eq[e2, 0] = targets[k]  # qpos0 = 0
-                qpos[pq] = 0.0
+                qpos[pq] = rest[k]
                 qvel[pv] = 0.0
 
         else:
@@ -504,7 +523,7 @@ class Plant:
                 return self._finish(state[:stop], sensors[:stop], first, ctrl[:stop])
         return self._finish(state, sensors, first, ctrl)
 
-    def _record(self, nstep: int, before, every: int, ctrl) -> dict:
+    def _record(self, nstep: int, before, every: int, ctrl, pad_rest=None) -> dict:
         """The stepping loop of :meth:`run_prescribed` (and of feedback in Python): the
         bare minimum per step (``before(k)`` every ``every`` steps, ``mj_step``, one
         state and one sensor copy); divergence is detected afterwards from the recorded
@@ -528,12 +547,13 @@ class Plant:
             qpos[k] = dq
             qvel[k] = dv
             sensors[k] = sensordata
-        return self._finish(state, sensors, first, ctrl)
+        return self._finish(state, sensors, first, ctrl, pad_rest)
 
-    def _finish(self, state, sensors, first, ctrl) -> dict:
+    def _finish(self, state, sensors, first, ctrl, pad_rest=None) -> dict:
         """Decode a stepped record (FULLPHYSICS states after each step, sensors before
-        it); a reset of a diverging state inside it raises :class:`PlantError` with the
-        time and the record up to that step."""
+        it; ``pad_rest`` the pads' rest positions of each step, 0 without); a reset of a
+        diverging state inside it raises :class:`PlantError` with the time and the
+        record up to that step."""
         m, d, ix = self.model, self.data, self.ix
         nq, nv = m.nq, m.nv
         t, qpos, qvel = state[:, 0], state[:, 1 : 1 + nq], state[:, 1 + nq : 1 + nq + nv]
@@ -541,7 +561,8 @@ class Plant:
         theta_before = np.vstack([first["qpos0"][ups], qpos[:-1, ups]])
         out = {"t": t, "qpos": qpos, "qvel": qvel, "ctrl": ctrl, **first}
         if ix.pad_qpos.size:
-            out["pad"] = qpos[:, ix.pad_qpos].reshape(-1, 2, 2)
+            rest = 0.0 if pad_rest is None else pad_rest[: len(qpos)]
+            out["pad"] = (qpos[:, ix.pad_qpos] - rest).reshape(-1, 2, 2)
         out.update(decode_contacts(sensors, theta_before, self.system, self.thresholds))
         steps = np.diff(np.r_[first["t0"], t])
         if np.any(steps <= 0):  # MuJoCo reset a diverging state

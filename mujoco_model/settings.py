@@ -27,6 +27,10 @@ from analytic.params import check_vector, owned, spec, validate_fields
 
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
 CONES = ("pyramidal", "elliptic")
+#: Where the kinematic drive puts each pad back before a step: forward of the link
+#: face (into the object) by the penetration MuJoCo's contact needs for the analytic
+#: force and slip of that step (mujoco_model/compliance.py), or on the face.
+PAD_RESTS = ("compensated", "face")
 
 
 #: The softest contact time constant a setting may ask for, s (the default is 5e-5 s;
@@ -60,6 +64,11 @@ class MujocoSettings:
             kg (mujoco_model/README.md, "Kinematic drives": MuJoCo's sliding contact
             needs normal mobility; a pad of mass m_p carries a force F at a penetration
             of about F·t_c²/m_p, t_c the contact time constant).
+        pad_rest: where the pads are put back before each step: ``"compensated"``
+            (set back by MuJoCo's penetration at the analytic force and slip of the
+            step, :mod:`mujoco_model.compliance`: the object sits where the rigid
+            analytic contact puts it) or ``"face"`` (on the link face: the object sits
+            deeper by the penetration).
     """
 
     timestep: float = spec(
@@ -121,6 +130,7 @@ class MujocoSettings:
         lo_open=True,
         source="measured: twofinger converge (reports/converge-paper-disk.md)",
     )
+    pad_rest: str = "compensated"
 
     def __post_init__(self):
         validate_fields(self)
@@ -129,6 +139,11 @@ class MujocoSettings:
             raise ParameterError(
                 f"MujocoSettings.integrator must be one of {', '.join(INTEGRATORS)}, "
                 f"got {self.integrator!r}"
+            )
+        if self.pad_rest not in PAD_RESTS:
+            raise ParameterError(
+                f"MujocoSettings.pad_rest must be one of {', '.join(PAD_RESTS)}, "
+                f"got {self.pad_rest!r}"
             )
         if self.cone not in CONES:
             raise ParameterError(

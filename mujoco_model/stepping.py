@@ -52,15 +52,14 @@ def _library() -> str:
 
 
 @kernel
-def _loop(m, d, sig, eq, e1, e2, targets, qpos, qvel, pq, pv, sensordata, state, sensors):
+def _loop(m, d, sig, eq, e1, e2, targets, qpos, qvel, pq, pv, rest, sensordata, state, sensors):
     """The loop of :func:`prescribed_loop`, compiled."""
     for k in range(targets.shape[0]):
         eq[e1, 0] = targets[k, 0]
         eq[e2, 0] = targets[k, 1]
-        for i in pq:
-            qpos[i] = 0.0
-        for i in pv:
-            qvel[i] = 0.0
+        for j in range(pq.size):
+            qpos[pq[j]] = rest[k, j]
+            qvel[pv[j]] = 0.0
         _MJ_STEP(m, d)
         _MJ_GET_STATE(m, d, state[k].ctypes.data, sig)
         sensors[k, :] = sensordata
@@ -71,11 +70,14 @@ def available() -> bool:
     return not numba.config.DISABLE_JIT
 
 
-def prescribed_loop(model, data, pins, targets, pad_qpos, pad_dof) -> tuple[np.ndarray, ...]:
+def prescribed_loop(
+    model, data, pins, targets, pad_qpos, pad_dof, pad_rest
+) -> tuple[np.ndarray, ...]:
     """One step per row of ``targets`` (nstep, 2): before each, the pin equalities
     ``pins`` get the row as their targets (``eq_data[e, 0]``) and the pads (qpos and
-    dof indices) are put back on their faces at rest; after it, MuJoCo's FULLPHYSICS
-    state and the sensors are recorded.
+    dof indices) are put back at rest relative to their links on their rest positions,
+    row k of ``pad_rest`` (nstep, npad) m; after it, MuJoCo's FULLPHYSICS state and the
+    sensors are recorded.
 
     Returns (state (nstep, nstate), sensors (nstep, nsensordata)).
     """
@@ -86,6 +88,7 @@ def prescribed_loop(model, data, pins, targets, pad_qpos, pad_dof) -> tuple[np.n
     targets = np.ascontiguousarray(targets, dtype=float)
     pq = np.asarray(pad_qpos, dtype=np.int64)
     pv = np.asarray(pad_dof, dtype=np.int64)
+    rest = np.ascontiguousarray(pad_rest, dtype=float).reshape(n, pq.size)
     e1, e2 = (int(e) for e in pins)
     _library()
     _loop(
@@ -100,6 +103,7 @@ def prescribed_loop(model, data, pins, targets, pad_qpos, pad_dof) -> tuple[np.n
         data.qvel,
         pq,
         pv,
+        rest,
         data.sensordata,
         state,
         sensors,

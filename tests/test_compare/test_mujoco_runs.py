@@ -101,8 +101,9 @@ PRELOAD_TOL = 1e-6  # N
 def test_the_start_carries_the_analytic_contact_forces(disk_ref, mode):
     """In every mode MuJoCo's first reading (the state before its first step) has the
     analytic normal forces: the object's start moved by the pre-load offset — tens of
-    nm for rigid faces and light fingers, tens of µm on the pads, whose light mass
-    needs that penetration for the force (mujoco_model/README.md)."""
+    nm for rigid faces and light fingers, and on the pads, whose rest positions carry
+    the penetration their light mass needs for the force (mujoco_model/compliance.py:
+    the law's error, ~3e-8 m a contact, amplified ~3× by the wedge of the links)."""
     col, _plant, start = run_mujoco(disk_ref, mode)
     a = disk_ref.columns
     assert start["converged"]
@@ -110,7 +111,7 @@ def test_the_start_carries_the_analytic_contact_forces(disk_ref, mode):
         assert col[f"f{n}m"][0] == pytest.approx(a[f"f{n}m"][0], abs=PRELOAD_TOL)
         assert col[f"mode{n}"][0] != "none"
     offset = np.hypot(*start["offset_m"])
-    assert (1e-6 < offset < 1e-4) if mode == "kinematic" else (offset < 1e-6), offset
+    assert offset < 1e-6, offset
 
 
 def test_the_pad_drive_holds_contact_where_the_rigid_drive_separates(disk_ref):
