@@ -349,7 +349,7 @@ class Plant:
         b, k = 2.0 / (dw * tc), d0 / (dw**2 * tc**2 * zeta**2)
         return np.asarray(theta) + (b * np.asarray(dtheta) + np.asarray(ddtheta)) / k
 
-    def run_prescribed(self, theta, dtheta, ddtheta, pad_rest=None) -> dict:
+    def run_prescribed(self, theta, dtheta, ddtheta, margin=None) -> dict:
         """The kinematic modes: one step per row of the references θ, θ̇, θ̈ (nstep, 2)
         at the start of each step, with the upper joints pinned to θ_ref through the
         ``f{i}_prescribe`` equalities (switched on here; targets by
@@ -358,14 +358,19 @@ class Plant:
         step, contact readings of the state before it); the pins drive the fingers, so
         ``ctrl`` is NaN.
 
-        With pads (``Plant(..., pads=True)``) each pad is put back before every step
-        at rest relative to its link on its rest position: row k of ``pad_rest``
-        (nstep, 4) m along m̂ (+ towards the object; pads f1 upper, f1 lower, f2
-        upper, f2 lower), or on the link face (0) without.  Within a step it may move along m̂
-        (the normal mobility MuJoCo's sliding contact needs), across steps the face
-        follows the prescribed link.  The record's ``pad`` (nstep, 2, 2) is each pad's
-        excursion from its rest position at the end of its step (m; + towards the
-        object): the drive's yield per step.
+        With pads (``Plant(..., pads=True)``) each pad is put back on its link face,
+        at rest relative to the link, before every step: within a step it may move
+        along m̂ (the normal mobility MuJoCo's sliding contact needs), across steps the
+        face follows the prescribed link.  The record's ``pad`` (nstep, 2, 2) is each
+        pad's excursion at the end of its step (m; + towards the object): the drive's
+        yield per step.
+
+        ``margin`` (nstep, 4) m: the contact margins of the link geoms (f1 upper, f1
+        lower, f2 upper, f2 lower) during each step — MuJoCo's force law acts on the
+        distance minus the margin, so a margin carries the depth that law needs
+        without the bodies overlapping (:mod:`mujoco_model.compliance`); the model's
+        own margins (0) without.  The readings' distances are the force law's
+        (distance − margin); the margins are restored after the run.
 
         The loop is compiled (:mod:`mujoco_model.stepping`): the same calls as
         :meth:`prescribe`'s ``pin`` and ``mj_step`` from Python, without Python's cost
@@ -374,62 +379,69 @@ class Plant:
         from mujoco_model import stepping
 
         m, d = self.model, self.data
-        rest = self._pad_rest(len(theta), pad_rest)
-        if not stepping.available():
-            pin = self.prescribe(theta, dtheta, ddtheta, rest)
-            return self._record(len(theta), pin, 1, np.full((len(theta), 2), np.nan), rest)
-        first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
-        for e in self._pins:
-            d.eq_active[e] = 1
-        state, sensors = stepping.prescribed_loop(
-            m,
-            d,
-            self._pins,
-            self._pin_targets(theta, dtheta, ddtheta),
-            self.ix.pad_qpos,
-            self.ix.pad_dof,
-            rest,
-        )
-        return self._finish(state, sensors, first, np.full((len(theta), 2), np.nan), rest)
-
-    def _pad_rest(self, nstep: int, pad_rest) -> np.ndarray:
-        """The pads' rest positions (nstep, npad) m: ``pad_rest`` checked, or zeros."""
-        npad = self.ix.pad_qpos.size
-        if pad_rest is None:
-            return np.zeros((nstep, npad))
-        rest = np.asarray(pad_rest, dtype=float)
-        if rest.shape != (nstep, npad) or not np.all(np.isfinite(rest)):
-            raise ValueError(
-                f"pad_rest must be finite, of shape ({nstep}, {npad}) (steps, pads), "
-                f"got shape {rest.shape}"
+        margin = self._margins(len(theta), margin)
+        keep = m.geom_margin[self._link_geoms].copy()
+        try:
+            if not stepping.available():
+                pin = self.prescribe(theta, dtheta, ddtheta, margin)
+                nan = np.full((len(theta), 2), np.nan)
+                return self._record(len(theta), pin, 1, nan, margin)
+            first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
+            for e in self._pins:
+                d.eq_active[e] = 1
+            state, sensors = stepping.prescribed_loop(
+                m,
+                d,
+                self._pins,
+                self._pin_targets(theta, dtheta, ddtheta),
+                self.ix.pad_qpos,
+                self.ix.pad_dof,
+                self._link_geoms,
+                margin,
             )
-        return rest
+        finally:
+            m.geom_margin[self._link_geoms] = keep
+        return self._finish(state, sensors, first, np.full((len(theta), 2), np.nan), margin)
 
-    def prescribe(self, theta, dtheta, ddtheta, pad_rest=None):
+    @functools.cached_property
+    def _link_geoms(self) -> np.ndarray:
+        """The link geoms' ids: f1 upper, f1 lower, f2 upper, f2 lower."""
+        return np.array([g for pair in self.ix.link_geoms for g in pair], dtype=int)
+
+    def _margins(self, nstep: int, margin) -> np.ndarray:
+        """The link geoms' margins of each step (nstep, 4) m: ``margin`` checked, or the
+        model's own."""
+        if margin is None:
+            return np.tile(self.model.geom_margin[self._link_geoms], (nstep, 1))
+        margin = np.asarray(margin, dtype=float)
+        if margin.shape != (nstep, 4) or not np.all(np.isfinite(margin) & (margin >= 0)):
+            raise ValueError(
+                f"margin must be finite, ≥ 0 and of shape ({nstep}, 4) (steps, link geoms), "
+                f"got shape {margin.shape}"
+            )
+        return margin
+
+    def prescribe(self, theta, dtheta, ddtheta, margin=None):
         """Switch the pins on for the references (nstep, 2) and return ``pin(k)``, which
-        writes step k's targets (and puts the pads back at rest on row k of
-        ``pad_rest``, see :meth:`run_prescribed`): what :meth:`run_prescribed` calls
-        before every step, and what a start set up for it calls once."""
+        writes step k's targets (and puts the pads back, and sets the link geoms'
+        margins to row k of ``margin``: :meth:`run_prescribed`): what
+        :meth:`run_prescribed` calls before every step, and what a start set up for it
+        calls once."""
         targets = self._pin_targets(theta, dtheta, ddtheta).tolist()  # floats: cheaper
-        rest = self._pad_rest(len(targets), pad_rest)
+        margins = self._margins(len(targets), margin)
         e1, e2 = self._pins
         self.data.eq_active[e1] = self.data.eq_active[e2] = 1
-        # Views bound once (MjData's arrays do not move): this runs before every one
-        # of ~40k steps.
+        # Views bound once (MjData's arrays do not move); the pads' indices as slices
+        # where they are evenly spaced: this runs before every one of ~40k steps.
         eq, qpos, qvel = self.model.eq_data, self.data.qpos, self.data.qvel
-        pq, pv = self.ix.pad_qpos, _index(self.ix.pad_dof)
+        gm, geoms = self.model.geom_margin, self._link_geoms
+        pq, pv = _index(self.ix.pad_qpos), _index(self.ix.pad_dof)
 
-        if self.ix.pad_qpos.size:
-
-            def pin(k):
-                eq[e1, 0], eq[e2, 0] = targets[k]  # qpos0 = 0
-                qpos[pq] = rest[k]
-                qvel[pv] = 0.0
-
-        else:
-
-            def pin(k):
-                eq[e1, 0], eq[e2, 0] = targets[k]
+        def pin(k):
+            eq[e1, 0], eq[e2, 0] = targets[k]  # qpos0 = 0
+            qpos[pq] = 0.0
+            qvel[pv] = 0.0
+            gm[geoms] = margins[k]
 
         return pin
 
@@ -523,7 +535,7 @@ class Plant:
                 return self._finish(state[:stop], sensors[:stop], first, ctrl[:stop])
         return self._finish(state, sensors, first, ctrl)
 
-    def _record(self, nstep: int, before, every: int, ctrl, pad_rest=None) -> dict:
+    def _record(self, nstep: int, before, every: int, ctrl, margin=None) -> dict:
         """The stepping loop of :meth:`run_prescribed` (and of feedback in Python): the
         bare minimum per step (``before(k)`` every ``every`` steps, ``mj_step``, one
         state and one sensor copy); divergence is detected afterwards from the recorded
@@ -547,13 +559,13 @@ class Plant:
             qpos[k] = dq
             qvel[k] = dv
             sensors[k] = sensordata
-        return self._finish(state, sensors, first, ctrl, pad_rest)
+        return self._finish(state, sensors, first, ctrl, margin)
 
-    def _finish(self, state, sensors, first, ctrl, pad_rest=None) -> dict:
+    def _finish(self, state, sensors, first, ctrl, margin=None) -> dict:
         """Decode a stepped record (FULLPHYSICS states after each step, sensors before
-        it; ``pad_rest`` the pads' rest positions of each step, 0 without); a reset of a
-        diverging state inside it raises :class:`PlantError` with the time and the
-        record up to that step."""
+        it; ``margin`` the link geoms' margins of each step (nstep, 4), the model's
+        without); a reset of a diverging state inside it raises :class:`PlantError`
+        with the time and the record up to that step."""
         m, d, ix = self.model, self.data, self.ix
         nq, nv = m.nq, m.nv
         t, qpos, qvel = state[:, 0], state[:, 1 : 1 + nq], state[:, 1 + nq : 1 + nq + nv]
@@ -561,9 +573,12 @@ class Plant:
         theta_before = np.vstack([first["qpos0"][ups], qpos[:-1, ups]])
         out = {"t": t, "qpos": qpos, "qvel": qvel, "ctrl": ctrl, **first}
         if ix.pad_qpos.size:
-            rest = 0.0 if pad_rest is None else pad_rest[: len(qpos)]
-            out["pad"] = (qpos[:, ix.pad_qpos] - rest).reshape(-1, 2, 2)
-        out.update(decode_contacts(sensors, theta_before, self.system, self.thresholds))
+            out["pad"] = qpos[:, ix.pad_qpos].reshape(-1, 2, 2)
+        margin = self._margins(len(t), None if margin is None else margin[: len(t)])
+        out["margin"] = margin.reshape(-1, 2, 2)
+        out.update(
+            decode_contacts(sensors, theta_before, self.system, self.thresholds, out["margin"])
+        )
         steps = np.diff(np.r_[first["t0"], t])
         if np.any(steps <= 0):  # MuJoCo reset a diverging state
             k = int(np.argmax(steps <= 0))
@@ -628,9 +643,14 @@ class Plant:
 
     # -------------------------------------------------------------------- contacts
     def _decode_now(self) -> dict:
-        """:func:`decode_contacts` of the current sensors and state (one step)."""
+        """:func:`decode_contacts` of the current sensors, state and margins (one step)."""
+        margin = self.model.geom_margin[self._link_geoms].reshape(1, 2, 2)
         return decode_contacts(
-            self.data.sensordata[None], self.state().theta[None], self.system, self.thresholds
+            self.data.sensordata[None],
+            self.state().theta[None],
+            self.system,
+            self.thresholds,
+            margin,
         )
 
     def contacts(self) -> list[ContactReading]:
@@ -903,13 +923,19 @@ def _mode_codes(f_l, f_m, slip, F, normal, has, mu: float, thresholds: ModeThres
     )
 
 
-def decode_contacts(sensordata, theta, system: System, thresholds: ModeThresholds) -> dict:
+def decode_contacts(
+    sensordata, theta, system: System, thresholds: ModeThresholds, margin=None
+) -> dict:
     """Per-finger contact readings from the contact sensors, vectorized over steps.
 
     Args:
         sensordata: (T, 4 · SENSOR_BLOCK) rows of ``mjData.sensordata`` (per link: the
             net-force sensor, then the nearest-contact sensor; mujoco_model.build).
         theta: (T, 2) finger joint angles of the same states, rad (for l̂_i, m̂_i).
+        margin: (T, 2, 2) the link geoms' contact margins (finger, upper/lower), m, or
+            None (0): distances are read as MuJoCo's force law sees them, distance −
+            margin, so ``dist``, ``penetration`` and ``force_at_distance`` are the
+            law's (the kinematic drive's margin carries its depth).
 
     Returns (T, 2) arrays ``link`` (−1 none, 0 upper, 1 lower), ``f_l, f_m`` (net
     force on the object in the link frame, N), ``slip`` (at the nearest contact, m/s),
@@ -922,6 +948,8 @@ def decode_contacts(sensordata, theta, system: System, thresholds: ModeThreshold
     one when neither pushes).
     """
     r = _link_readings(sensordata)
+    if margin is not None:
+        r["dist"] = r["dist"] - np.asarray(margin, dtype=float)
     lower = _finger_link(r["found"], r["FN"], r["dist"])
     has = r["found"].any(-1)
 

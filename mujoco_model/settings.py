@@ -27,10 +27,10 @@ from analytic.params import check_vector, owned, spec, validate_fields
 
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
 CONES = ("pyramidal", "elliptic")
-#: Where the kinematic drive puts each pad back before a step: forward of the link
-#: face (into the object) by the penetration MuJoCo's contact needs for the analytic
-#: force and slip of that step (mujoco_model/compliance.py), or on the face.
-PAD_RESTS = ("compensated", "face")
+#: How the kinematic drive treats the depth MuJoCo's soft contact needs for its force:
+#: carried by the link geoms' contact margins, step by step, at the analytic force and
+#: slip (mujoco_model/compliance.py), or left to the bodies' overlap.
+DEPTH_COMPENSATIONS = ("margin", "none")
 
 
 #: The softest contact time constant a setting may ask for, s (the default is 5e-5 s;
@@ -64,11 +64,12 @@ class MujocoSettings:
             kg (mujoco_model/README.md, "Kinematic drives": MuJoCo's sliding contact
             needs normal mobility; a pad of mass m_p carries a force F at a penetration
             of about F·t_c²/m_p, t_c the contact time constant).
-        pad_rest: where the pads are put back before each step: ``"compensated"``
-            (set back by MuJoCo's penetration at the analytic force and slip of the
+        depth_compensation: the kinematic drive's treatment of the depth MuJoCo's soft
+            contact needs for its force: ``"margin"`` (each link geom's contact margin
+            carries the depth of MuJoCo's law at the analytic force and slip of the
             step, :mod:`mujoco_model.compliance`: the object sits where the rigid
-            analytic contact puts it) or ``"face"`` (on the link face: the object sits
-            deeper by the penetration).
+            analytic contact puts it, and the contact point on its surface) or
+            ``"none"`` (the object sinks that deep between the fingers).
     """
 
     timestep: float = spec(
@@ -130,7 +131,7 @@ class MujocoSettings:
         lo_open=True,
         source="measured: twofinger converge (reports/converge-paper-disk.md)",
     )
-    pad_rest: str = "compensated"
+    depth_compensation: str = "margin"
 
     def __post_init__(self):
         validate_fields(self)
@@ -140,10 +141,10 @@ class MujocoSettings:
                 f"MujocoSettings.integrator must be one of {', '.join(INTEGRATORS)}, "
                 f"got {self.integrator!r}"
             )
-        if self.pad_rest not in PAD_RESTS:
+        if self.depth_compensation not in DEPTH_COMPENSATIONS:
             raise ParameterError(
-                f"MujocoSettings.pad_rest must be one of {', '.join(PAD_RESTS)}, "
-                f"got {self.pad_rest!r}"
+                f"MujocoSettings.depth_compensation must be one of "
+                f"{', '.join(DEPTH_COMPENSATIONS)}, got {self.depth_compensation!r}"
             )
         if self.cone not in CONES:
             raise ParameterError(

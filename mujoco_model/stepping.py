@@ -52,14 +52,35 @@ def _library() -> str:
 
 
 @kernel
-def _loop(m, d, sig, eq, e1, e2, targets, qpos, qvel, pq, pv, rest, sensordata, state, sensors):
+def _loop(
+    m,
+    d,
+    sig,
+    eq,
+    e1,
+    e2,
+    targets,
+    qpos,
+    qvel,
+    pq,
+    pv,
+    gm,
+    geoms,
+    margin,
+    sensordata,
+    state,
+    sensors,
+):
     """The loop of :func:`prescribed_loop`, compiled."""
     for k in range(targets.shape[0]):
         eq[e1, 0] = targets[k, 0]
         eq[e2, 0] = targets[k, 1]
-        for j in range(pq.size):
-            qpos[pq[j]] = rest[k, j]
-            qvel[pv[j]] = 0.0
+        for i in pq:
+            qpos[i] = 0.0
+        for i in pv:
+            qvel[i] = 0.0
+        for j in range(geoms.size):
+            gm[geoms[j]] = margin[k, j]
         _MJ_STEP(m, d)
         _MJ_GET_STATE(m, d, state[k].ctypes.data, sig)
         sensors[k, :] = sensordata
@@ -71,13 +92,13 @@ def available() -> bool:
 
 
 def prescribed_loop(
-    model, data, pins, targets, pad_qpos, pad_dof, pad_rest
+    model, data, pins, targets, pad_qpos, pad_dof, geoms, margin
 ) -> tuple[np.ndarray, ...]:
     """One step per row of ``targets`` (nstep, 2): before each, the pin equalities
-    ``pins`` get the row as their targets (``eq_data[e, 0]``) and the pads (qpos and
-    dof indices) are put back at rest relative to their links on their rest positions,
-    row k of ``pad_rest`` (nstep, npad) m; after it, MuJoCo's FULLPHYSICS state and the
-    sensors are recorded.
+    ``pins`` get the row as their targets (``eq_data[e, 0]``), the pads (qpos and dof
+    indices) are put back on their faces at rest and the geoms ``geoms`` get row k of
+    ``margin`` (nstep, ngeom) m as their contact margins; after it, MuJoCo's
+    FULLPHYSICS state and the sensors are recorded.
 
     Returns (state (nstep, nstate), sensors (nstep, nsensordata)).
     """
@@ -88,7 +109,8 @@ def prescribed_loop(
     targets = np.ascontiguousarray(targets, dtype=float)
     pq = np.asarray(pad_qpos, dtype=np.int64)
     pv = np.asarray(pad_dof, dtype=np.int64)
-    rest = np.ascontiguousarray(pad_rest, dtype=float).reshape(n, pq.size)
+    gid = np.asarray(geoms, dtype=np.int64)
+    margin = np.ascontiguousarray(margin, dtype=float).reshape(n, gid.size)
     e1, e2 = (int(e) for e in pins)
     _library()
     _loop(
@@ -103,7 +125,9 @@ def prescribed_loop(
         data.qvel,
         pq,
         pv,
-        rest,
+        model.geom_margin,
+        gid,
+        margin,
         data.sensordata,
         state,
         sensors,

@@ -379,48 +379,49 @@ def _closed(run: Drive):
 @drive("kinematic", "kinematic-rigid")
 def _prescribed(run: Drive):
     """The upper joints pinned to the analytic θ(t), θ̇(t), θ̈(t) (pads or not: the plant
-    was built for the mode), the pads put back on their rest positions
-    (:func:`pad_rest`)."""
+    was built for the mode), the contact depth carried by the link geoms' margins
+    (:func:`contact_margins`)."""
     res, plant = run.ref.result, run.plant
     y = res.sol(np.minimum(run.tk, float(res.t[-1]))).T
     ddtheta = res.driver.accelerations(run.tk, y.T, None).T  # the θ-driven run's (51)/(52)
-    rest = pad_rest(run.ref, plant, run.tk)
+    margin = contact_margins(run.ref, plant, run.tk)
     refs = (y[:, :2], y[:, 2:4], ddtheta)
     first = tuple(r[:1] for r in refs)  # the start needs the first step's pins only
     return (
-        lambda: plant.prescribe(*first, None if rest is None else rest[:1])(0),
-        lambda: plant.run_prescribed(*refs, rest),
+        lambda: plant.prescribe(*first, None if margin is None else margin[:1])(0),
+        lambda: plant.run_prescribed(*refs, margin),
     )
 
 
-def pad_rest(ref: AnalyticRun, plant: Plant, tk: np.ndarray) -> np.ndarray | None:
-    """The pads' rest positions at the step times ``tk`` (nstep, 4) m, or None (no pads,
-    or ``pad_rest = "face"``): each contacting link's pad set forward (into the object
-    at its analytic place) by MuJoCo's penetration at the analytic normal force and
-    slip of the step (:func:`mujoco_model.compliance.pad_penetration`, never below 0:
-    where no depth carries the force the pad stays on the face), so that the object
-    carries that force where the rigid analytic contact puts it.  The analytic table is
-    linear in between its samples; a pad changes its link where the analytic contact
-    does."""
+def contact_margins(ref: AnalyticRun, plant: Plant, tk: np.ndarray) -> np.ndarray | None:
+    """The link geoms' contact margins at the step times ``tk`` (nstep, 4) m, or None
+    (no pads, or ``depth_compensation = "none"``): each contacting link's geom gets the
+    depth of MuJoCo's contact law at the analytic normal force and slip of the step
+    (:func:`mujoco_model.compliance.pad_penetration`, never below 0: where no depth
+    carries the force there is none), so that the object carries that force where the
+    rigid analytic contact puts it, with the contact point on its surface (a depth
+    taken as overlap would put it half that depth inside: a lever-arm error on the
+    friction torques).  The analytic table is linear in between its samples; a link
+    gets its margin where the analytic contact is on it."""
     from mujoco_model.compliance import pad_penetration
 
     s = plant.settings
-    if not plant.ix.pad_qpos.size or s.pad_rest == "face":
+    if not plant.ix.pad_qpos.size or s.depth_compensation == "none":
         return None
     cols, mu = ref.columns, plant.system.mu
     ts = np.asarray(cols["t"])
     k = np.clip(np.searchsorted(ts, tk, side="right") - 1, 0, len(ts) - 1)
-    rest = np.zeros((len(tk), 4))
+    margin = np.zeros((len(tk), 4))
     for i in (0, 1):
         n = i + 1
         f = np.interp(tk, ts, cols[f"f{n}m"])
         slip = np.interp(tk, ts, cols[f"slip{n}"])
-        pen = np.maximum(pad_penetration(s, np.maximum(f, 0.0), slip, mu), 0.0)
+        depth = np.maximum(pad_penetration(s, np.maximum(f, 0.0), slip, mu), 0.0)
         lower = np.asarray(cols[f"link{n}"])[k] == "lower"
         contact = np.asarray(cols[f"mode{n}"])[k] != "none"
-        rest[:, 2 * i] = np.where(~lower & contact, pen, 0.0)
-        rest[:, 2 * i + 1] = np.where(lower & contact, pen, 0.0)
-    return rest
+        margin[:, 2 * i] = np.where(~lower & contact, depth, 0.0)
+        margin[:, 2 * i + 1] = np.where(lower & contact, depth, 0.0)
+    return margin
 
 
 def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None = None) -> dict:

@@ -55,7 +55,7 @@ def test_the_law_predicts_mujocos_penetration(disk_ref, kw):
     f t_c² d_max²/(d m_p) and the glide 2 μ |v_t| t_c d_max/d (paper-disk: both contacts
     slide, the glide is ~20 % of the penetration at 0.1 m/s).  Three settings, so that
     the law's dependence on m_p and t_c is checked, not one number."""
-    side = _side(disk_ref, pad_rest="face", **kw)
+    side = _side(disk_ref, depth_compensation="none", **kw)
     mj, _, _ = run_mujoco(disk_ref, "kinematic", side=side)
     w = _early(disk_ref, mj)
     mu = side.system.mu
@@ -78,10 +78,10 @@ def test_compensated_pads_put_the_object_where_the_rigid_contact_does(disk_ref):
     same agreement of the contact state either way."""
     a, ev, mu = disk_ref.columns, event_records(disk_ref.result), disk_ref.scenario.system.mu
     out = {}
-    for rest in ("compensated", "face"):
-        mj, _, start = run_mujoco(disk_ref, "kinematic", side=_side(disk_ref, pad_rest=rest))
+    for rest in ("margin", "none"):
+        mj, _, start = run_mujoco(disk_ref, "kinematic", side=_side(disk_ref, depth_compensation=rest))
         out[rest] = (early_agreement(a, mj, ev, mu, 1e-3), np.hypot(*start["offset_m"]))
-    (comp, off_c), (face, off_f) = out["compensated"], out["face"]
+    (comp, off_c), (face, off_f) = out["margin"], out["none"]
     assert comp["c_m_max"] < 1e-6 < 10e-6 < face["c_m_max"], (comp["c_m_max"], face["c_m_max"])
     assert off_c < 1e-6 < 10e-6 < off_f
     for n in (1, 2):

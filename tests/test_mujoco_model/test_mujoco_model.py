@@ -485,7 +485,9 @@ def test_the_compiled_kinematic_loop_equals_the_python_loop(pads):
     """run_prescribed's compiled loop (mujoco_model.stepping: mj_step called from numba)
     against the Python loop it replaces (prescribe's pin before every mj_step): the
     same record, bit for bit — the same calls in the same order.  300 steps of
-    paper-disk's analytic θ(t), with the pads put back every step or without pads."""
+    paper-disk's analytic θ(t), with the pads put back every step or without pads, and
+    the link geoms' margins changing every step (the depth compensation's writes); the
+    model's margins are back afterwards."""
     from compare.run import scenario
     from compare.run.analytic_run import run_analytic
     from mujoco_model.plant import Plant
@@ -501,13 +503,19 @@ def test_the_compiled_kinematic_loop_equals_the_python_loop(pads):
     tk = plant().model.opt.timestep * np.arange(300)
     y = res.sol(tk).T
     refs = (y[:, :2], y[:, 2:4], res.driver.accelerations(tk, y.T, None).T)
-    fast = plant().run_prescribed(*refs)
+    margin = 1e-6 * np.linspace(0.0, 5.0, 1200).reshape(300, 4)  # m, a few µm
+    fast_plant = plant()
+    before = fast_plant.model.geom_margin.copy()
+    fast = fast_plant.run_prescribed(*refs, margin)
+    np.testing.assert_array_equal(fast_plant.model.geom_margin, before)
     slow_plant = plant()
-    slow = slow_plant._record(300, slow_plant.prescribe(*refs), 1, np.full((300, 2), np.nan))
+    pin = slow_plant.prescribe(*refs, margin)
+    slow = slow_plant._record(300, pin, 1, np.full((300, 2), np.nan), margin)
     assert set(fast) == set(slow)
     for key in fast:
         np.testing.assert_array_equal(fast[key], slow[key], err_msg=key)
     assert np.ptp(fast["qpos"][:, 0]) > 0  # the fingers moved
+    np.testing.assert_array_equal(fast["margin"].reshape(300, 4), margin)
 
 
 def test_batch_runs_do_not_depend_on_the_threads_or_the_order():
