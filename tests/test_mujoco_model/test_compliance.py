@@ -79,7 +79,8 @@ def test_compensated_pads_put_the_object_where_the_rigid_contact_does(disk_ref):
     a, ev, mu = disk_ref.columns, event_records(disk_ref.result), disk_ref.scenario.system.mu
     out = {}
     for rest in ("margin", "none"):
-        mj, _, start = run_mujoco(disk_ref, "kinematic", side=_side(disk_ref, depth_compensation=rest))
+        side = _side(disk_ref, depth_compensation=rest)
+        mj, _, start = run_mujoco(disk_ref, "kinematic", side=side)
         out[rest] = (early_agreement(a, mj, ev, mu, 1e-3), np.hypot(*start["offset_m"]))
     (comp, off_c), (face, off_f) = out["margin"], out["none"]
     assert comp["c_m_max"] < 1e-6 < 10e-6 < face["c_m_max"], (comp["c_m_max"], face["c_m_max"])
