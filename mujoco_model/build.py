@@ -275,6 +275,9 @@ def _set_options(spec, system: System, settings: MujocoSettings) -> None:
     opt.impratio = settings.impratio
     opt.noslip_iterations = settings.noslip_iterations
     opt.gravity = [system.gravity[0], system.gravity[1], 0.0]
+    if not settings.multiccd:
+        opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MULTICCD
+    opt.ccd_tolerance = settings.ccd_tolerance
 
 
 def _finger_links(hand, i: int) -> tuple[_Link, _Link]:

@@ -36,6 +36,8 @@ Two uses:
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from mujoco_model.settings import MujocoSettings
@@ -69,3 +71,179 @@ def pad_mass_limit(s: MujocoSettings, f_n, slip, mu: float) -> np.ndarray:
     slip = np.abs(np.asarray(slip, dtype=float))
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(slip > 0, np.asarray(f_n, dtype=float) * inner / (2.0 * mu * slip), np.inf)
+
+
+# --------------------------------------------------------------------- the choice
+#: The error budget of the kinematic comparison before the first analytic event: the
+#: object's centre and orientation (issue 10's and issue 22's acceptance numbers).
+BUDGET = {"c_m": 20e-6, "psi_rad": 5e-3}
+#: The timesteps the choice considers, s, each with the stiffest contact MuJoCo accepts
+#: (t_c = 2·dt); the convergence study's grid (compare.analyse.converge).
+TIMESTEPS = (2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5)
+#: The settings the choice makes (the rest stay the scenario's).
+CHOSEN = ("timestep", "solref_contact", "solref_coupling", "pad_mass")
+#: The pad's share of the mobility limit: half, so that the glide takes at most half
+#: of the force's depth at the binding sample (:func:`pad_mass_limit`).
+MOBILITY_SHARE = 0.5
+#: The heaviest pad as a share of the object's mass: the law takes MuJoCo's diagonal
+#: Â as the pad's 1/m_p alone, which leaves out the object's share m_p/m.
+PAD_SHARE_MAX = 0.03
+#: The deepest depth the margins may carry, as a share of solimp's width: there the
+#: impedance d has risen by ~1 % of (d_max − d_min) from d_min, which the law leaves out.
+DEPTH_SHARE_MAX = 0.5
+#: The law's relative error on the depth (measured ≤ 0.7 % on paper-disk,
+#: tests/test_mujoco_model/test_compliance.py bounds it by 2 %).
+LAW_ERROR = 0.01
+#: Euler's lag: MuJoCo's semi-implicit step leaves the free coordinate of a sliding
+#: grasp (ψ of a disk, the rolling–sliding of a polygon) behind by about κ·dt·Δψ̇, Δψ̇
+#: its rate's change since the start, and a polygon's centre by the lever times that.
+#: κ measured over the built-ins and the untuned cases at dt 5e-5 … 2e-4 s: ≤ 3.8 on
+#: disks, ≤ 1.8 on slide/slide polygons, 6.6 on one stick/slide square
+#: (docs/mujoco-settings.md).
+EULER_LAG = 4.0
+#: The choice aims at this share of BUDGET: a case whose κ is twice the measured
+#: bound still meets the budget.
+BUDGET_SHARE = 0.5
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskLoad:
+    """What the analytic run says about the contacts and the object, for the choice.
+
+    Attributes:
+        f_n, slip: (T, 2) normal force (N) and slip (m/s) of both contacts at the
+            analytic samples; sliding: (T, 2) where a contact slides; early: (T,) the
+            samples of the early window (before the first analytic event);
+        mu: friction coefficient; mass: the object's, kg;
+        wedge: how much a depth error at the contacts moves the object's centre
+            (the norm of the inverse of the contact normals' matrix), -;
+        lever: the distance from the centre at which a rotation error moves the
+            contacts (0 for a disk), m;
+        dspin: the object's largest change of rotation rate since the start, rad/s.
+    """
+
+    f_n: np.ndarray
+    slip: np.ndarray
+    sliding: np.ndarray
+    early: np.ndarray
+    mu: float
+    mass: float
+    wedge: float
+    lever: float
+    dspin: float
+
+
+def _binding(load: TaskLoad) -> tuple[np.ndarray, ...]:
+    """The samples that bind the pad's mass: every sliding sample of the early window
+    but its last 5 (a contact about to lose its force has none to carry); and the
+    sliding samples of the rest of the run."""
+    early = load.early & (np.cumsum(load.early[::-1])[::-1] > 5)
+    on = load.sliding & early[:, None]
+    late = load.sliding & ~load.early[:, None]
+    return load.f_n[on], load.slip[on], load.f_n[late], load.slip[late]
+
+
+def mobile_pad_mass(s: MujocoSettings, load: TaskLoad) -> float:
+    """The pad mass (kg) at ``s``'s contact: MOBILITY_SHARE of the mobility limit at the
+    early window's binding samples (:func:`_binding`), at most PAD_SHARE_MAX of the
+    object's mass.  One pad mass serves the whole run; the early window is what must
+    hold (after it, :func:`predicted_errors` says how many sliding samples the mass
+    leaves without force)."""
+    f, v, _, _ = _binding(load)
+    mass = PAD_SHARE_MAX * load.mass
+    if f.size:
+        mass = min(mass, MOBILITY_SHARE * float(np.min(pad_mass_limit(s, f, v, load.mu))))
+    return float(mass)
+
+
+def predicted_errors(s: MujocoSettings, load: TaskLoad) -> dict:
+    """The errors the choice predicts for ``s`` before the first analytic event: the
+    depth the margins carry (m), the share of the later sliding samples that the pad is
+    too heavy for (they would go without force), |Δc| (m) from the law's error on it (moved by the
+    wedge of the contact normals) and from Euler's lag of the object's rotation (times
+    its lever), |Δψ| (rad) from Euler's lag."""
+    depth = pad_penetration(s, load.f_n, load.slip, load.mu)
+    deepest = float(np.max(depth[load.early])) if load.early.any() else 0.0
+    lag = EULER_LAG * s.timestep
+    _, _, f_late, v_late = _binding(load)
+    lost = pad_mass_limit(s, f_late, v_late, load.mu) < s.pad_mass
+    return {
+        "depth_m": deepest,
+        "late_no_force": float(lost.mean()) if lost.size else 0.0,
+        "c_m": LAW_ERROR * load.wedge * deepest + lag * load.lever * load.dspin,
+        "psi_rad": lag * load.dspin,
+    }
+
+
+def choose(
+    base: MujocoSettings, load: TaskLoad, pinned=(), min_timestep: float = 0.0
+) -> tuple[MujocoSettings, dict]:
+    """The kinematic drive's settings for a task: the largest timestep of TIMESTEPS
+    (each with t_c = 2·dt, the ε coupling as stiff, the pad mass that keeps the contacts
+    mobile) whose predicted errors meet BUDGET_SHARE of BUDGET and whose depth stays within
+    DEPTH_SHARE_MAX of solimp's width; the smallest (not below ``min_timestep``, s) if
+    none does.  Fields in ``pinned`` (the scenario's own ``[mujoco]`` table) stay
+    ``base``'s, and the choice works around them.
+
+    Returns (the settings, the record: per chosen field its value, source and reason;
+    the prediction; whether the budget is met)."""
+    pinned = set(pinned)
+    width = base.solimp_contact[2]
+
+    def candidate(dt: float) -> MujocoSettings:
+        kw = {}
+        if "timestep" not in pinned:
+            kw["timestep"] = dt
+        step = kw.get("timestep", base.timestep)
+        for name in ("solref_contact", "solref_coupling"):
+            if name not in pinned:
+                kw[name] = (2.0 * step, getattr(base, name)[1])
+        s = dataclasses.replace(base, **kw)
+        if "pad_mass" not in pinned:
+            s = dataclasses.replace(s, pad_mass=mobile_pad_mass(s, load))
+        return s
+
+    steps = [dt for dt in TIMESTEPS if dt >= min_timestep] or [TIMESTEPS[0]]
+    steps = (base.timestep,) if "timestep" in pinned else tuple(steps)
+    tried = []
+    for dt in steps:
+        s = candidate(dt)
+        pred = predicted_errors(s, load)
+        ok = (
+            pred["c_m"] <= BUDGET_SHARE * BUDGET["c_m"]
+            and pred["psi_rad"] <= BUDGET_SHARE * BUDGET["psi_rad"]
+            and pred["depth_m"] <= DEPTH_SHARE_MAX * width
+        )
+        tried.append((s, pred, ok))
+        if ok:
+            break
+    s, pred, ok = tried[-1]
+    reasons = {
+        "timestep": "the largest of "
+        + ", ".join(f"{x:g}" for x in steps)
+        + f" s whose predicted |Δc|, |Δψ| meet {BUDGET_SHARE:g} of the budget and whose depth "
+        "stays within "
+        f"{DEPTH_SHARE_MAX:g} of solimp's width",
+        "solref_contact": "2·timestep, the stiffest contact MuJoCo accepts",
+        "solref_coupling": "2·timestep: the ε coupling as stiff as MuJoCo accepts",
+        "pad_mass": f"{MOBILITY_SHARE:g} of the lightest mobility limit f_n t_c d_max/(2 μ |v_t|) "
+        f"of the sliding samples, at most {PAD_SHARE_MAX:g} of the object's mass",
+    }
+    fields = {
+        name: {
+            "value": getattr(s, name),
+            "source": "scenario" if name in pinned else "automatic",
+            "why": "the scenario's [mujoco] table" if name in pinned else reasons[name],
+        }
+        for name in CHOSEN
+    }
+    sources = {f["source"] for f in fields.values()}
+    return s, {
+        "applied": sources.pop() if len(sources) == 1 else "mixed",
+        "fields": fields,
+        "budget": dict(BUDGET),
+        "aim": BUDGET_SHARE,
+        "predicted": pred,
+        "meets_budget": ok,
+        "tried_timesteps": [t[0].timestep for t in tried],
+    }

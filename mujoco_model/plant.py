@@ -239,11 +239,14 @@ class Plant:
         settings: MujocoSettings | None = None,
         thresholds: ModeThresholds | None = None,
         pads: bool = False,
+        choice: dict | None = None,
     ):
         """``pads``: build the model with the kinematic drive's normal-only pads
         (:func:`mujoco_model.build.build_spec`); they are held at the link faces
-        between steps by :meth:`run_prescribed`."""
+        between steps by :meth:`run_prescribed`.  ``choice``: how ``settings`` were
+        chosen (:func:`mujoco_model.compliance.choose`), for the manifest."""
         self.system = system
+        self.choice = choice
         self.settings = settings or MujocoSettings()
         self.thresholds = thresholds or ModeThresholds()
         self.model = build_model(system, self.settings, pads)
@@ -736,8 +739,9 @@ class Plant:
 
     # -------------------------------------------------------------------- manifest
     def manifest(self) -> dict:
-        """Every MuJoCo option and contact parameter in effect (attach to outputs)."""
-        return manifest(self.model, self.settings)
+        """Every MuJoCo option and contact parameter in effect (attach to outputs), and
+        how the settings were chosen (``choice``: None where they are the scenario's)."""
+        return manifest(self.model, self.settings) | {"choice": self.choice}
 
 
 def _index(idx: np.ndarray):
@@ -822,6 +826,8 @@ def _options(opt) -> dict:
         "tolerance": opt.tolerance,
         "noslip_iterations": opt.noslip_iterations,
         "noslip_tolerance": opt.noslip_tolerance,
+        "ccd_tolerance": opt.ccd_tolerance,
+        "ccd_iterations": opt.ccd_iterations,
         "gravity": opt.gravity.tolist(),
         "disableflags": int(opt.disableflags),
         "enableflags": int(opt.enableflags),

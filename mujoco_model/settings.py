@@ -64,6 +64,12 @@ class MujocoSettings:
             kg (mujoco_model/README.md, "Kinematic drives": MuJoCo's sliding contact
             needs normal mobility; a pad of mass m_p carries a force F at a penetration
             of about F·t_c²/m_p, t_c the contact time constant).
+        multiccd: MuJoCo's multi-point convex collision.  Off: with it, a polygon's
+            edge within 5.13° of a link (MuJoCo's face tolerance, dot < −0.996) makes
+            its vertex contact a face contact with the edge's normal, a normal the
+            analytic vertex contact has not (mujoco_model/README.md, "Vertex contacts").
+        ccd_tolerance: the convex collision's tolerance, m; one point per contact takes
+            its depth from it, so it must sit far below the µm depths of the contacts.
         depth_compensation: the kinematic drive's treatment of the depth MuJoCo's soft
             contact needs for its force: ``"margin"`` (each link geom's contact margin
             carries the depth of MuJoCo's law at the analytic force and slip of the
@@ -131,6 +137,10 @@ class MujocoSettings:
         lo_open=True,
         source="measured: twofinger converge (reports/converge-paper-disk.md)",
     )
+    multiccd: bool = False
+    ccd_tolerance: float = spec(
+        1e-10, unit="m", lo=1e-15, hi=1e-3, source="measured: quad-03 (mujoco_model/README.md)"
+    )
     depth_compensation: str = "margin"
 
     def __post_init__(self):
@@ -140,6 +150,10 @@ class MujocoSettings:
             raise ParameterError(
                 f"MujocoSettings.integrator must be one of {', '.join(INTEGRATORS)}, "
                 f"got {self.integrator!r}"
+            )
+        if not isinstance(self.multiccd, bool):
+            raise ParameterError(
+                f"MujocoSettings.multiccd must be true or false, got {self.multiccd!r}"
             )
         if self.depth_compensation not in DEPTH_COMPENSATIONS:
             raise ParameterError(

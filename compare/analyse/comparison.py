@@ -15,7 +15,13 @@ from analytic.errors import TwofingerError
 from compare import io, schema
 from compare.analyse import explain, metrics
 from compare.run import modes
-from compare.run.analytic_run import AnalyticRun, event_records, resolved_parameters, run_analytic
+from compare.run.analytic_run import (
+    AnalyticRun,
+    event_records,
+    first_change,
+    resolved_parameters,
+    run_analytic,
+)
 from compare.run.modes import CONTROL_RATE, MODES
 from compare.run.mujoco_run import (
     MujocoRunError,
@@ -168,11 +174,6 @@ def _mode_alignment(t, a: dict, b: dict, b_modes: dict, n: int) -> dict:
 #: first analytic event (a mode or link change, an impact), where both models should
 #: be in the same contact state throughout.
 START_SKIP = 0.005  # s
-
-
-def first_change(a_events: list, t_end: float) -> float:
-    """Time of the analytic run's first event (its run's end when there is none)."""
-    return min([float(e["t"]) for e in a_events] + [float(t_end)])
 
 
 def early_agreement(a: dict, b: dict, a_events: list, mu: float, stick_speed: float) -> dict:

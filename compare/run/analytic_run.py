@@ -66,6 +66,11 @@ def event_records(result: SimResult) -> list[dict]:
     ]
 
 
+def first_change(a_events: list, t_end: float) -> float:
+    """Time of the analytic run's first event (its run's end when there is none)."""
+    return min([float(e["t"]) for e in a_events] + [float(t_end)])
+
+
 def run_analytic(scn: Scenario, options: SimOptions | None = None) -> AnalyticRun:
     """Plan (IK at start and goal), run the θ-driven simulation, tabulate it.
 

@@ -278,6 +278,7 @@ def run_mujoco(
     rate: float = CONTROL_RATE,
     mode_source: str = "analytic",
     side: Scenario | None = None,
+    choose: bool = True,
 ) -> tuple[dict, Plant, dict]:
     """The MuJoCo side of a comparison in ``mode``, on the analytic run's time grid:
     (columns, the plant, its pre-loaded start — :func:`preload`).
@@ -285,13 +286,21 @@ def run_mujoco(
     ``side``: the scenario MuJoCo's model is built from (system, settings and
     perturbations), when it is not the analytic run's own — a model-mismatch study;
     by default the analytic run's with the plant's μ (``Scenario.plant_side``).
+    ``choose``: in the pad drive, choose the settings the scenario does not pin from
+    the task (:func:`compare.run.choice.choose_settings`; the plant's manifest records
+    the choice); False runs ``side``'s settings as they are (a convergence study).
     """
+    from compare.run.choice import choose_settings
+
     modes.check_source(mode_source)
     spec = modes.get(mode)
     res, side = ref.result, side or ref.scenario.plant_side()
+    choice = None
+    if choose and spec.pads:
+        side, choice = choose_settings(ref, side)
     check_control_rate(rate, side.mujoco.timestep)
     side.perturb.check_mode(mode, side.mujoco)
-    plant = Plant(side.system, side.mujoco, pads=spec.pads)
+    plant = Plant(side.system, side.mujoco, pads=spec.pads, choice=choice)
     y0 = res.y[0]
     plant.set_state(
         y0[:2],

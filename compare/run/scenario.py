@@ -36,6 +36,9 @@ class Scenario:
     mujoco: MujocoSettings = dataclasses.field(default_factory=MujocoSettings)
     #: applied to the MuJoCo side alone (mujoco_model.settings.Perturbation)
     perturb: Perturbation = dataclasses.field(default_factory=Perturbation)
+    #: the [mujoco] fields the file sets itself: the kinematic drive's automatic choice
+    #: (compare.run.choice) leaves them as they are
+    pinned: tuple[str, ...] = ()
 
     def __post_init__(self):
         steps = self.steps
@@ -253,4 +256,5 @@ def from_data(data: dict, source: str = "<data>", default_name: str = "scenario"
         source=source,
         mujoco=mj,
         perturb=perturb,
+        pinned=tuple(sorted(tables["mujoco"])),
     )
