@@ -88,9 +88,12 @@ MOBILITY_SHARE = 0.5
 #: The heaviest pad as a share of the object's mass: the law takes MuJoCo's diagonal
 #: Â as the pad's 1/m_p alone, which leaves out the object's share m_p/m.
 PAD_SHARE_MAX = 0.03
-#: The deepest depth the margins may carry, as a share of solimp's width: there the
-#: impedance d has risen by ~1 % of (d_max − d_min) from d_min, which the law leaves out.
-DEPTH_SHARE_MAX = 0.5
+#: The deepest depth the margins may carry, as a share of solimp's width (the law takes
+#: the impedance d at zero depth; at a quarter of the width it has risen by 1/8 of
+#: d_max − d_min).  Measured: four untuned disks whose depths reach 380–400 µm at
+#: dt = 2e-4 s miss (|Δc| 24–32 µm or raw modes 94.4 %) where 200 µm at 1e-4 s meet
+#: the targets (docs/mujoco-settings.md).
+DEPTH_SHARE_MAX = 0.25
 #: The law's relative error on the depth (measured ≤ 0.7 % on paper-disk,
 #: tests/test_mujoco_model/test_compliance.py bounds it by 2 %).
 LAW_ERROR = 0.01

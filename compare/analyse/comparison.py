@@ -176,6 +176,44 @@ def _mode_alignment(t, a: dict, b: dict, b_modes: dict, n: int) -> dict:
 START_SKIP = 0.005  # s
 
 
+#: What agreeing before the first analytic event means (issue 22's acceptance numbers):
+#: per contact at most ``no_force`` of the samples without force, at least
+#: ``raw_mode_agreement`` of them in the analytic mode, a normal force at most
+#: ``max_f_m_over_analytic_peak`` × the analytic peak; |Δc| and |Δψ| at most
+#: ``c_m_max`` (m) and ``psi_rad_max`` (rad).
+EARLY_TARGETS = {
+    "no_force": 0.01,
+    "raw_mode_agreement": 0.95,
+    "max_f_m_over_analytic_peak": 1.25,
+    "c_m_max": 20e-6,
+    "psi_rad_max": 5e-3,
+}
+
+
+def target_ratios(early: dict) -> dict[str, float]:
+    """Each target of :data:`EARLY_TARGETS` as measured over allowed (≤ 1 meets it; the
+    raw-mode agreement as its shortfall from 1 over the allowed shortfall; per contact
+    the worse of the two); all NaN for a window without samples."""
+    keys = EARLY_TARGETS
+    if not early or not early.get("samples"):
+        return dict.fromkeys(keys, float("nan"))
+    cs = [early["contact1"], early["contact2"]]
+    out = {
+        "no_force": max(c["no_force"] for c in cs) / keys["no_force"],
+        "raw_mode_agreement": max(1.0 - c["raw_mode_agreement"] for c in cs)
+        / (1.0 - keys["raw_mode_agreement"]),
+        "max_f_m_over_analytic_peak": max(c["max_f_m_over_analytic_peak"] for c in cs)
+        / keys["max_f_m_over_analytic_peak"],
+    }
+    out |= {k: early[k] / keys[k] for k in ("c_m_max", "psi_rad_max")}
+    return out
+
+
+def meets_targets(early: dict) -> bool:
+    """The early window meets every target of :data:`EARLY_TARGETS`."""
+    return all(r <= 1.0 for r in target_ratios(early).values())
+
+
 def early_agreement(a: dict, b: dict, a_events: list, mu: float, stick_speed: float) -> dict:
     """How closely MuJoCo holds the analytic contact state before the first analytic
     event (skipping the first START_SKIP): per contact the share of 1 kHz samples in

@@ -2,10 +2,12 @@
 stiffer and its step smaller, at what rate, where is its floor — per comparison mode.
 
 Each point is one MuJoCo run of the scenario's analytic reference (run once) under
-settings varied one family at a time around the scenario's own: the timestep with the
-stiffest safe contact (solref time constant t_c = 2·dt, and — for the pad drive — the
-pad mass scaled with t_c, keeping the pad's mobility per unit t_c), t_c at the default
-step, impratio, the cone, solimp's impedance, and the pad mass.  For each: the errors
+settings varied one family at a time around the scenario's own — for the pad drive,
+around the settings the comparison chooses for the task (compare.run.choice), so that
+the study checks the choice: the timestep with the stiffest safe contact (solref time
+constant t_c = 2·dt, and — for the pad drive — the pad mass the choice's mobility law
+gives at that t_c), t_c at the base step, impratio, the cone, solimp's impedance, and
+the pad mass.  Every point runs its settings as they are.  For each: the errors
 before the first analytic event (:func:`compare.analyse.comparison.early_agreement`) and the
 MuJoCo wall time.  Then a least-squares fit of the contact's t_c and impedance (and the
 pad mass) to the analytic run (scipy.optimize.least_squares on log-parameters).
@@ -24,11 +26,13 @@ import time
 
 import numpy as np
 
-from compare.analyse.comparison import early_agreement, first_change
+from compare.analyse.comparison import EARLY_TARGETS, early_agreement, first_change
 from compare.run.analytic_run import AnalyticRun, event_records, run_analytic
+from compare.run.choice import choose_settings, task_load
 from compare.run.modes import MODES, STUDY_MODES
 from compare.run.mujoco_run import run_mujoco
 from compare.run.scenario import Scenario
+from mujoco_model.compliance import mobile_pad_mass
 from mujoco_model.plant import ModeThresholds, PlantError
 
 #: The timestep family (s), each with t_c = 2·dt.
@@ -41,9 +45,11 @@ CONES = ("pyramidal", "elliptic")
 IMPEDANCES = ((0.9, 0.95), (0.99, 0.999), (0.999, 0.9999))
 #: Pad masses in multiples of the scenario's.
 PAD_FACTORS = (0.3, 1.0, 2.0, 3.0)
-#: The targets of a held contact and of agreement (issue 10's acceptance numbers).
-HELD = {"no_force": 0.01, "raw_mode_agreement": 0.95, "max_f_m_over_analytic_peak": 2.0}
-TARGET = {"c_m_max": 20e-6, "psi_rad_max": 5e-3}
+#: The targets of a held contact and of agreement (:data:`EARLY_TARGETS`).
+HELD = {
+    k: EARLY_TARGETS[k] for k in ("no_force", "raw_mode_agreement", "max_f_m_over_analytic_peak")
+}
+TARGET = {k: EARLY_TARGETS[k] for k in ("c_m_max", "psi_rad_max")}
 #: A halving of t_c that improves an error by less than this is a stall (a floor).
 STALL = 0.2
 
@@ -84,15 +90,22 @@ class Point:
         return float("nan") if self.early is None else float(self.early.get(key, np.nan))
 
 
-def variants(scn: Scenario, mode: str) -> list[tuple[str, dict]]:
-    """(family, settings to replace) of the study's points for ``mode``."""
+def variants(scn: Scenario, mode: str, load=None) -> list[tuple[str, dict]]:
+    """(family, settings to replace) of the study's points for ``mode``, around
+    ``scn``'s settings (for the pad drive: the automatic choice's,
+    :func:`compare.run.choice.choose_settings`, and ``load`` its task's
+    :class:`mujoco_model.compliance.TaskLoad`: the timestep family then takes the pad
+    mass the choice's mobility law gives at each time constant)."""
     s = scn.mujoco
     tc0 = s.solref_contact[0]
     out = []
     for dt in TIMESTEPS:
         kw = {"timestep": dt, "solref_contact": (2 * dt, 1.0), "solref_coupling": (2 * dt, 1.0)}
         if MODES[mode].pads:
-            kw["pad_mass"] = s.pad_mass * (2 * dt) / tc0
+            if load is None:
+                kw["pad_mass"] = s.pad_mass * (2 * dt) / tc0
+            else:
+                kw["pad_mass"] = mobile_pad_mass(dataclasses.replace(s, **kw), load)
         out.append(("timestep", kw))
     for f in SOLREF_FACTORS:
         if not math.isclose(f * s.timestep, tc0):
@@ -107,13 +120,14 @@ def variants(scn: Scenario, mode: str) -> list[tuple[str, dict]]:
     return out
 
 
-def run_point(ref: AnalyticRun, mode: str, family: str, kw: dict) -> Point:
-    """One MuJoCo run of the reference under the scenario's settings with ``kw``."""
-    scn = ref.scenario
+def run_point(ref: AnalyticRun, mode: str, family: str, kw: dict, base=None) -> Point:
+    """One MuJoCo run of the reference under ``base``'s settings (the scenario's by
+    default) with ``kw``, as they are (no automatic choice)."""
+    scn = base or ref.scenario
     side = dataclasses.replace(scn, mujoco=dataclasses.replace(scn.mujoco, **kw))
     t0 = time.perf_counter()
     try:
-        mj, plant, _ = run_mujoco(ref, mode, side=side)
+        mj, plant, _ = run_mujoco(ref, mode, side=side, choose=False)
     except PlantError as err:
         return Point(mode, family, kw, None, f"failed: {err}", time.perf_counter() - t0)
     wall = time.perf_counter() - t0
@@ -146,17 +160,19 @@ def rate(points: list[Point], key: str) -> dict:
 FIT_SCALES = {"c": TARGET["c_m_max"], "psi": TARGET["psi_rad_max"], "f": 0.1}
 
 
-def fit(ref: AnalyticRun, mode: str, max_nfev: int = 24) -> dict:
+def fit(ref: AnalyticRun, mode: str, max_nfev: int = 24, base=None) -> dict:
     """Least-squares fit of the contact's t_c and impedance d (= dmin = dmax; and the
     pad mass in the pad drive) to the analytic run: residuals Δc, Δψ, Δf_m of both
     contacts sampled every 5 ms before the first analytic event, each over its scale
     (FIT_SCALES), and one per sample where a MuJoCo contact carries no force while the
     analytic one does; parameters in logs (t_c ≥ 2·dt, 1 − d > 0).  A point where
     MuJoCo fails costs as if every residual were 10.  The fitted point is run once more
-    and reported like a grid point."""
+    and reported like a grid point.  ``base``: the scenario whose settings it starts
+    from (the reference's by default)."""
     from scipy.optimize import least_squares
 
-    s = ref.scenario.mujoco
+    base = base or ref.scenario
+    s = base.mujoco
     t = np.asarray(ref.columns["t"])
     t1 = first_change(event_records(ref.result), t[-1])
     pick = np.nonzero((t >= t[0] + 0.005) & (t < t1))[0][::5]
@@ -165,10 +181,10 @@ def fit(ref: AnalyticRun, mode: str, max_nfev: int = 24) -> dict:
     x0 = [math.log(s.solref_contact[0] / (2 * s.timestep) - 1 + 1e-3), math.log(1 - d0)]
     if pads:
         x0.append(math.log(s.pad_mass))
-    residuals = functools.partial(_fit_residuals, ref, mode, pick)
+    residuals = functools.partial(_fit_residuals, ref, mode, pick, base)
     r0 = residuals(np.array(x0))
     sol = least_squares(residuals, x0, diff_step=0.05, max_nfev=max_nfev, x_scale=1.0)
-    point = run_point(ref, mode, "fit", _fit_settings(s, sol.x, pads))
+    point = run_point(ref, mode, "fit", _fit_settings(s, sol.x, pads), base)
     return {
         "start": _fit_settings(s, x0, pads),
         "fitted": _fit_settings(s, sol.x, pads),
@@ -192,15 +208,16 @@ def _fit_settings(s, x, pads: bool) -> dict:
     return kw
 
 
-def _fit_residuals(ref: AnalyticRun, mode: str, pick, x) -> np.ndarray:
-    """The fit's residuals at ``x`` on the samples ``pick`` (see :func:`fit`)."""
-    scn, cols = ref.scenario, ref.columns
+def _fit_residuals(ref: AnalyticRun, mode: str, pick, scn, x) -> np.ndarray:
+    """The fit's residuals at ``x`` on the samples ``pick`` (see :func:`fit`), around
+    ``scn``'s settings."""
+    cols = ref.columns
     s = scn.mujoco
     side = dataclasses.replace(
         scn, mujoco=dataclasses.replace(s, **_fit_settings(s, x, MODES[mode].pads))
     )
     try:
-        mj, _, _ = run_mujoco(ref, mode, side=side)
+        mj, _, _ = run_mujoco(ref, mode, side=side, choose=False)
     except PlantError:
         return np.full(6 * len(pick), 10.0)
     r = [
@@ -219,6 +236,20 @@ def _fit_residuals(ref: AnalyticRun, mode: str, pick, x) -> np.ndarray:
     return np.concatenate(r + lost)
 
 
+def _bases(ref: AnalyticRun, modes) -> dict:
+    """Per mode, the scenario whose settings its points vary, and the automatic
+    choice's record (None for a mode without pads): the pad drive's are the settings
+    the comparison would choose for the task (:func:`compare.run.choice.choose_settings`)."""
+    out = {}
+    for mode in modes:
+        if MODES[mode].pads:
+            side, record = choose_settings(ref, ref.scenario)
+            out[mode] = (side, record, task_load(ref))
+        else:
+            out[mode] = (ref.scenario, None, None)
+    return out
+
+
 def study_steps(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True) -> int:
     """How many times :func:`study` calls its ``progress``: a point per setting of
     each mode (:func:`variants` and the default) and the fit."""
@@ -228,18 +259,23 @@ def study_steps(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True) -> int:
 
 def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None) -> dict:
     """The whole study of ``scn``: points per mode, rates, the fit, the recommendation.
+    The pad drive's points vary the settings the comparison chooses for the task (its
+    ``default`` point is that choice), so that the recommendation — the cheapest point
+    that meets the targets — checks the choice (``automatic``: the choice, and whether
+    the recommended timestep is the chosen one or one grid step away).
 
     ``progress(text)`` is called before each point (the CLI prints it).
     """
     t_start = time.perf_counter()
     ref = run_analytic(scn)
     say = progress or (lambda text: None)
+    bases = _bases(ref, modes)
     points: list[Point] = []
     for mode in modes:
-        base = ("default", {})
-        for family, kw in [base, *variants(scn, mode)]:
+        base, _, load = bases[mode]
+        for family, kw in [("default", {}), *variants(base, mode, load)]:
             say(f"{mode}: {family} {kw}")
-            points.append(run_point(ref, mode, family, kw))
+            points.append(run_point(ref, mode, family, kw, base))
     rates = {
         mode: {
             k: rate([p for p in points if p.mode == mode], k) for k in ("c_m_max", "psi_rad_max")
@@ -249,21 +285,34 @@ def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None
     fitted = None
     if with_fit and "kinematic" in modes:
         say("kinematic: least-squares fit of the contact settings")
-        fitted = fit(ref, "kinematic")
+        fitted = fit(ref, "kinematic", base=bases["kinematic"][0])
+    kin = bases.get("kinematic", (scn, None, None))
+    recommended = recommend(points, kin[0].mujoco.timestep)
     return {
         "scenario": scn.name,
         "reference": {
             "first_event_s": first_change(event_records(ref.result), ref.result.t[-1]),
             "analytic_wall_s": ref.wall_time,
         },
-        "defaults": dataclasses.asdict(scn.mujoco),
+        "defaults": dataclasses.asdict(kin[0].mujoco),
+        "automatic": _agreement(kin[1], kin[0].mujoco.timestep, recommended),
         "points": [dataclasses.asdict(p) | {"held": p.held(), "meets": p.meets()} for p in points],
         "rates": rates,
         "fit": fitted,
-        "recommended": recommend(points, scn.mujoco.timestep),
+        "recommended": recommended,
         "thresholds": {"held": HELD, "target": TARGET, "stick_speed": ModeThresholds().stick_speed},
         "wall_s": time.perf_counter() - t_start,
     }
+
+
+def _agreement(record, dt: float, recommended) -> dict | None:
+    """The automatic choice beside the study's recommendation: its record, and how
+    many grid steps (halvings of the timestep) the recommended timestep lies from the
+    chosen one (+: the recommendation is cheaper)."""
+    if record is None:
+        return None
+    rec_dt = dt if recommended is None else recommended["settings"].get("timestep", dt)
+    return {"choice": record, "grid_steps_to_recommended": round(math.log2(rec_dt / dt))}
 
 
 def recommend(points: list[Point], dt0: float) -> dict | None:

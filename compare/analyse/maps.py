@@ -11,6 +11,9 @@ kinds of map, as arrays (no plotting here: compare/output/maps.py draws them).
   unperturbed run).
 - ``agreement``: over μ × pose, the largest |Δc| and |Δψ| before the first analytic
   mode change against the divergence tolerances (:data:`compare.schema.SIGNAL`).
+- ``targets``: over any two fields (the agreement atlas: force scale × μ), the worst of
+  the early window's targets (:data:`compare.analyse.comparison.EARLY_TARGETS`) as
+  measured over allowed, beside what the member cost in MuJoCo wall time.
 
 A map names its kind and the two swept fields it is drawn over (the spec's ``[map]``
 table); every other swept field must have one value (or the map's cells would mix
@@ -77,6 +80,11 @@ KINDS: dict[str, MapKind] = {
             "Agreement map",
             "largest |Δc|, |Δψ| before the first mode change, against the divergence "
             "tolerances, over μ × pose",
+        ),
+        MapKind(
+            "targets",
+            "Agreement atlas",
+            "the early window's targets at the automatic settings, and MuJoCo's wall time",
         ),
     )
 }

@@ -33,7 +33,7 @@ import numpy as np
 
 from analytic.errors import ParameterError, TwofingerError
 from compare import io
-from compare.analyse.comparison import compare
+from compare.analyse.comparison import compare, target_ratios
 from compare.run.sweep import Member, SweepSpec
 
 #: The sweep table's fixed columns and their units.
@@ -60,6 +60,13 @@ ROW: dict[str, str] = {
     "mode_agreement_2": "-",
     "early_c_max": "m",
     "early_psi_max": "rad",
+    # the worst of the early window's targets as measured over allowed (≤ 1: all met;
+    # compare.analyse.comparison.EARLY_TARGETS), and whether all are met (1 or 0)
+    "early_target_ratio": "-",
+    "early_targets_met": "-",
+    "timestep": "s",  # MuJoCo's, as run (chosen for the task or the scenario's)
+    "pad_mass": "kg",
+    "mujoco_wall_s": "s",  # MuJoCo's part of the member's wall time
     "penetration_max": "m",
     "cone_violation_max": "N",
     "energy_residual": "J",
@@ -133,6 +140,14 @@ def _from_summary(s: dict) -> dict:
         out[f"mode_agreement_{i}"] = contact.get("raw_mode_agreement", math.nan)
     out["early_c_max"] = early.get("c_m_max", math.nan)
     out["early_psi_max"] = early.get("psi_rad_max", math.nan)
+    ratios = target_ratios(early)
+    worst = max(ratios.values())
+    out["early_target_ratio"] = worst
+    out["early_targets_met"] = float(worst <= 1.0) if math.isfinite(worst) else math.nan
+    settings = ((s.get("mujoco") or {}).get("manifest") or {}).get("settings") or {}
+    out["timestep"] = settings.get("timestep", math.nan)
+    out["pad_mass"] = settings.get("pad_mass", math.nan)
+    out["mujoco_wall_s"] = (s.get("timings") or {}).get("mujoco_s", math.nan)
     res = s.get("residuals") or {}
     out["penetration_max"] = res.get("mujoco", {}).get("penetration_m", math.nan)
     out["cone_violation_max"] = res.get("mujoco", {}).get("cone_violation_N", math.nan)

@@ -124,6 +124,21 @@ def outcome_figure(table: dict, chart: dict, units: dict, title: str):
 def _panels(table: dict, kind: str) -> list[dict]:
     """The two panels of a value map: values per member, colour-bar text, the limit
     drawn on the bar and, for the robustness map, the analytic prediction."""
+    if kind == "targets":
+        return [
+            {
+                "values": np.asarray(table["early_target_ratio"], dtype=float),
+                "text": "the worst early target, measured / allowed",
+                "limit": 1.0,
+                "limit_label": "the targets",
+            },
+            {
+                "values": np.asarray(table["mujoco_wall_s"], dtype=float),
+                "text": "MuJoCo's wall time (s)",
+                "limit": np.nan,
+                "limit_label": "",
+            },
+        ]
     if kind == "agreement":
         vals = maps.agreement(table)
         return [
@@ -168,14 +183,16 @@ def value_figure(table: dict, chart: dict, units: dict, title: str):
         mesh = _mesh(ax, g, z, chart, cmap="viridis", norm=LogNorm(lo, hi))
         grey = _not_run(ax, table, chart)
         bar = fig.colorbar(mesh, ax=ax)
-        bar.ax.axhline(limit, color="red", lw=2)
-        marks = [f"red: {panel['limit_label']}"]
+        marks = []
+        if np.isfinite(limit):
+            bar.ax.axhline(limit, color="red", lw=2)
+            marks.append(f"red: {panel['limit_label']}")
         if np.isfinite(panel.get("analytic", np.nan)):
             bar.ax.axhline(panel["analytic"], color=MODEL_BLUE, lw=2)
             marks.append("blue: the analytic prediction")
         if grey:
             marks.append("grey: did not run")
-        bar.set_label(f"{panel['text']}\n({'; '.join(marks)})", fontsize=8)
+        bar.set_label(f"{panel['text']}" + (f"\n({'; '.join(marks)})" if marks else ""), fontsize=8)
         over = np.where(np.isfinite(g.z), g.z > limit, False)
         if over.any() and not over.all() and min(g.z.shape) > 1:
             ax.contour(g.x, g.y, over.astype(float), levels=[0.5], colors="red", linewidths=1)
@@ -220,6 +237,27 @@ def paragraph(table: dict, chart: dict) -> str:
         return (
             f"{head} A model reaches the goal when its run ends within {tol['c']} object "
             f"sizes of c_d and {tol['psi']} rad of ψ_d. {models}. Together: {parts}."
+        )
+    if kind == "targets":
+        r = np.asarray(table["early_target_ratio"], dtype=float)
+        wall = np.asarray(table["mujoco_wall_s"], dtype=float)
+        dt = np.asarray(table["timestep"], dtype=float)
+        ran = np.isfinite(r)
+        met = ran & (r <= 1.0)
+        worst = int(np.nanargmax(r)) if ran.any() else None
+        tail = (
+            f" The worst is {r[worst]:.2g} × its target, at {chart['x']} = "
+            f"{maps.axis_values(table, chart['x'])[worst]:.3g}, {chart['y']} = "
+            f"{maps.axis_values(table, chart['y'])[worst]:.3g}."
+            if worst is not None
+            else ""
+        )
+        steps = ", ".join(f"{v:g} s: {int(np.sum(dt[ran] == v))}" for v in np.unique(dt[ran]))
+        return (
+            f"{head} At the settings the comparison chooses for each task, {int(met.sum())} "
+            f"of {int(ran.sum())} members that ran meet every early target.{tail} Timesteps "
+            f"chosen ({steps}); MuJoCo's wall time {np.nanmin(wall):.2g}–{np.nanmax(wall):.2g} "
+            f"s a member (median {np.nanmedian(wall):.2g} s)."
         )
     if kind == "agreement":
         v = maps.agreement(table)

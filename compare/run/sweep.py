@@ -54,7 +54,7 @@ from compare.run import scenario as scenarios
 SPEC_KEYS = ("base", "modes", "seed", "samples", "local_error", "axes", "map")
 #: The keys of a spec's [map] table, and its kinds (compare/analyse/maps.py draws them).
 MAP_KEYS = ("kind", "x", "y")
-MAP_KINDS = ("gain-success", "reachable-goal", "robustness", "agreement")
+MAP_KINDS = ("gain-success", "reachable-goal", "robustness", "agreement", "targets")
 KINDS = ("grid", "list", "random")
 #: The most members a spec may make (each is one comparison).
 MAX_MEMBERS = 1_000_000
