@@ -177,6 +177,17 @@ def _print_status(s: dict) -> None:
     )
     if s.get("mujoco", {}).get("drive"):
         print(f"  drive: {s['mujoco']['drive']}")
+    choice = s.get("mujoco", {}).get("manifest", {}).get("choice")
+    if choice:
+        f, p = choice["fields"], choice["predicted"]
+        own = [k for k, v in f.items() if v["source"] == "scenario"]
+        how = "chosen around the scenario's " + ", ".join(own) if own else "chosen for this task"
+        print(
+            f"  MuJoCo settings {how}: timestep {f['timestep']['value']:g} s, contact t_c "
+            f"{f['solref_contact']['value'][0]:g} s, pad {1e3 * f['pad_mass']['value']:.3g} g; "
+            f"predicted |Δc| ≤ {1e6 * p['c_m']:.2g} µm, |Δψ| ≤ {1e3 * p['psi_rad']:.2g} mrad "
+            "(docs/mujoco-settings.md)"
+        )
     if s.get("early", {}).get("samples"):
         e = s["early"]
         c1, c2 = e["contact1"], e["contact2"]

@@ -107,6 +107,12 @@ EULER_LAG = 4.0
 #: The choice aims at this share of BUDGET: a case whose κ is twice the measured
 #: bound still meets the budget.
 BUDGET_SHARE = 0.5
+#: The contact must stay stiff enough to measure with: a normal-force error of this
+#: share of the task's peak normal force moves the centre through the contacts'
+#: compliance t_c² d_max² ζ²/(d m_p) (times the wedge) by at most the aimed-at |Δc|.
+#: 10 %: what a 10 % uncertain μ (paper §VIII) does to paper-disk's forces (measured
+#: |Δf_m| 1.43 N of 4.6 N), which a softer contact would turn into |Δc| of 200 µm.
+FORCE_ERROR_SHARE = 0.1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -146,32 +152,40 @@ def _binding(load: TaskLoad) -> tuple[np.ndarray, ...]:
     return load.f_n[on], load.slip[on], load.f_n[late], load.slip[late]
 
 
-def mobile_pad_mass(s: MujocoSettings, load: TaskLoad) -> float:
-    """The pad mass (kg) at ``s``'s contact: MOBILITY_SHARE of the mobility limit at the
-    early window's binding samples (:func:`_binding`), at most PAD_SHARE_MAX of the
-    object's mass.  One pad mass serves the whole run; the early window is what must
-    hold (after it, :func:`predicted_errors` says how many sliding samples the mass
-    leaves without force)."""
+def mobility_limit(s: MujocoSettings, load: TaskLoad) -> float:
+    """The heaviest pad (kg) that keeps every binding sample of the early window
+    (:func:`_binding`) loaded at ``s``'s contact; infinite without a sliding one."""
     f, v, _, _ = _binding(load)
-    mass = PAD_SHARE_MAX * load.mass
-    if f.size:
-        mass = min(mass, MOBILITY_SHARE * float(np.min(pad_mass_limit(s, f, v, load.mu))))
-    return float(mass)
+    return float(np.min(pad_mass_limit(s, f, v, load.mu))) if f.size else np.inf
+
+
+def mobile_pad_mass(s: MujocoSettings, load: TaskLoad) -> float:
+    """The pad mass (kg) at ``s``'s contact: MOBILITY_SHARE of :func:`mobility_limit`,
+    at most PAD_SHARE_MAX of the object's mass.  One pad mass serves the whole run; the
+    early window is what must hold (after it, :func:`predicted_errors` says how many
+    sliding samples the mass leaves without force)."""
+    return float(min(PAD_SHARE_MAX * load.mass, MOBILITY_SHARE * mobility_limit(s, load)))
 
 
 def predicted_errors(s: MujocoSettings, load: TaskLoad) -> dict:
     """The errors the choice predicts for ``s`` before the first analytic event: the
     depth the margins carry (m), the share of the later sliding samples that the pad is
-    too heavy for (they would go without force), |Δc| (m) from the law's error on it (moved by the
-    wedge of the contact normals) and from Euler's lag of the object's rotation (times
-    its lever), |Δψ| (rad) from Euler's lag."""
+    too heavy for (they would go without force), the contacts' compliance (m/N) and the
+    |Δc| a force error of FORCE_ERROR_SHARE of the peak would make through it (m); |Δc|
+    (m) from the law's error on the depth (moved by the wedge of the contact normals)
+    and from Euler's lag of the object's rotation (times its lever); |Δψ| (rad) from
+    Euler's lag."""
     depth = pad_penetration(s, load.f_n, load.slip, load.mu)
     deepest = float(np.max(depth[load.early])) if load.early.any() else 0.0
     lag = EULER_LAG * s.timestep
     _, _, f_late, v_late = _binding(load)
     lost = pad_mass_limit(s, f_late, v_late, load.mu) < s.pad_mass
+    inner, outer = _impedance(s)
+    peak = float(np.max(load.f_n[load.early])) if load.early.any() else 0.0
     return {
         "depth_m": deepest,
+        "compliance_m_per_N": inner * outer / s.pad_mass,
+        "c_per_force_error_m": load.wedge * inner * outer / s.pad_mass * FORCE_ERROR_SHARE * peak,
         "late_no_force": float(lost.mean()) if lost.size else 0.0,
         "c_m": LAW_ERROR * load.wedge * deepest + lag * load.lever * load.dspin,
         "psi_rad": lag * load.dspin,
@@ -214,6 +228,7 @@ def choose(
         pred = predicted_errors(s, load)
         ok = (
             pred["c_m"] <= BUDGET_SHARE * BUDGET["c_m"]
+            and pred["c_per_force_error_m"] <= BUDGET_SHARE * BUDGET["c_m"]
             and pred["psi_rad"] <= BUDGET_SHARE * BUDGET["psi_rad"]
             and pred["depth_m"] <= DEPTH_SHARE_MAX * width
         )
@@ -224,8 +239,9 @@ def choose(
     reasons = {
         "timestep": "the largest of "
         + ", ".join(f"{x:g}" for x in steps)
-        + f" s whose predicted |Δc|, |Δψ| meet {BUDGET_SHARE:g} of the budget and whose depth "
-        "stays within "
+        + f" s whose predicted |Δc|, |Δψ| (and the |Δc| of a force error of "
+        f"{FORCE_ERROR_SHARE:g} of the peak) meet {BUDGET_SHARE:g} of the budget and whose "
+        "depth stays within "
         f"{DEPTH_SHARE_MAX:g} of solimp's width",
         "solref_contact": "2·timestep, the stiffest contact MuJoCo accepts",
         "solref_coupling": "2·timestep: the ε coupling as stiff as MuJoCo accepts",

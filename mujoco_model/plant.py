@@ -372,8 +372,9 @@ class Plant:
         lower, f2 upper, f2 lower) during each step — MuJoCo's force law acts on the
         distance minus the margin, so a margin carries the depth that law needs
         without the bodies overlapping (:mod:`mujoco_model.compliance`); the model's
-        own margins (0) without.  The readings' distances are the force law's
-        (distance − margin); the margins are restored after the run.
+        own margins (0) without.  The readings' distances and penetrations stay the
+        bodies' own (a force beyond the margin is a force "at a distance"); the
+        margins are restored after the run.
 
         The loop is compiled (:mod:`mujoco_model.stepping`): the same calls as
         :meth:`prescribe`'s ``pin`` and ``mj_step`` from Python, without Python's cost
@@ -939,9 +940,10 @@ def decode_contacts(
             net-force sensor, then the nearest-contact sensor; mujoco_model.build).
         theta: (T, 2) finger joint angles of the same states, rad (for l̂_i, m̂_i).
         margin: (T, 2, 2) the link geoms' contact margins (finger, upper/lower), m, or
-            None (0): distances are read as MuJoCo's force law sees them, distance −
-            margin, so ``dist``, ``penetration`` and ``force_at_distance`` are the
-            law's (the kinematic drive's margin carries its depth).
+            None (0): MuJoCo's force law acts on the distance minus the margin, so a
+            force "at a distance" is one beyond the margin (the kinematic drive's
+            margins carry the law's depth), while ``dist`` and ``penetration`` stay
+            the bodies' own.
 
     Returns (T, 2) arrays ``link`` (−1 none, 0 upper, 1 lower), ``f_l, f_m`` (net
     force on the object in the link frame, N), ``slip`` (at the nearest contact, m/s),
@@ -954,9 +956,10 @@ def decode_contacts(
     one when neither pushes).
     """
     r = _link_readings(sensordata)
-    if margin is not None:
-        r["dist"] = r["dist"] - np.asarray(margin, dtype=float)
-    lower = _finger_link(r["found"], r["FN"], r["dist"])
+    # MuJoCo's force law acts on the distance minus the margin: a link's force starts
+    # there (the nearer link, a force "at a distance"); the overlap is the bodies'.
+    law = r["dist"] if margin is None else r["dist"] - np.asarray(margin, dtype=float)
+    lower = _finger_link(r["found"], r["FN"], law)
     has = r["found"].any(-1)
 
     def pick(a):
@@ -966,6 +969,7 @@ def decode_contacts(
     F, FN, v_rel, d_link, normal, point = (
         pick(r[k]) for k in ("F", "FN", "v_rel", "dist", "normal", "point")
     )
+    d_law = pick(law)
     f_l, f_m, slip = _in_link_frame(system.hand, theta, lower, F, v_rel)
     code = _mode_codes(f_l, f_m, slip, F, normal, has, system.mu, thresholds)
     zero = np.zeros_like(f_l)
@@ -982,7 +986,7 @@ def decode_contacts(
         "normal": np.where(has[..., None], normal, np.nan),
         "mode": _MODE_NAMES[code],
         "cone_violation": np.where(has, np.maximum(0.0, np.abs(f_l) - system.mu * f_m), zero),
-        "force_at_distance": np.where(has & (finite_d > 0), FN, zero),
+        "force_at_distance": np.where(has & (np.nan_to_num(d_law) > 0), FN, zero),
     }
 
 

@@ -32,7 +32,7 @@ from compare.run.choice import choose_settings, task_load
 from compare.run.modes import MODES, STUDY_MODES
 from compare.run.mujoco_run import run_mujoco
 from compare.run.scenario import Scenario
-from mujoco_model.compliance import mobile_pad_mass
+from mujoco_model.compliance import BUDGET, BUDGET_SHARE, mobile_pad_mass, predicted_errors
 from mujoco_model.plant import ModeThresholds, PlantError
 
 #: The timestep family (s), each with t_c = 2·dt.
@@ -287,7 +287,8 @@ def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None
         say("kinematic: least-squares fit of the contact settings")
         fitted = fit(ref, "kinematic", base=bases["kinematic"][0])
     kin = bases.get("kinematic", (scn, None, None))
-    recommended = recommend(points, kin[0].mujoco.timestep)
+    usable = aimed(kin[0], kin[2]) if kin[2] is not None else None
+    recommended = recommend(points, kin[0].mujoco.timestep, usable)
     return {
         "scenario": scn.name,
         "reference": {
@@ -315,13 +316,13 @@ def _agreement(record, dt: float, recommended) -> dict | None:
     return {"choice": record, "grid_steps_to_recommended": round(math.log2(rec_dt / dt))}
 
 
-def recommend(points: list[Point], dt0: float) -> dict | None:
+def recommend(points: list[Point], dt0: float, usable=None) -> dict | None:
     """The pad drive's cheapest point (fewest steps per simulated second; among equals
     the default, else the smallest |Δc|) that holds the contact and meets both
-    targets; else, of those
-    that hold it at most twice the default's steps, the one with the smallest |Δc|.
-    Its settings (the scenario's with these replaced; ``{}``: the scenario's own) are
-    what the study recommends as defaults.  ``dt0``: the scenario's timestep, s."""
+    targets — and ``usable(point)`` (the choice's own criteria, :func:`aimed`) where
+    given; else, of those that hold it at most twice the default's steps, the one with
+    the smallest |Δc|.  Its settings (the base's with these replaced; ``{}``: the
+    base's own) are what the study recommends.  ``dt0``: the base's timestep, s."""
     kin = [p for p in points if p.mode == "kinematic" and p.early is not None]
     if not kin:
         return None
@@ -330,14 +331,15 @@ def recommend(points: list[Point], dt0: float) -> dict | None:
     def steps(p):  # steps per simulated second, by the point's timestep
         return 1.0 / p.settings.get("timestep", dt0)
 
-    good = [p for p in kin if p.meets()]
+    good = [p for p in kin if p.meets() and (usable is None or usable(p))]
     if good:
         cheapest = min(steps(p) for p in good)
         tied = [p for p in good if steps(p) == cheapest]
         # The default when it is among them (a 1 % difference in |Δc| between equally
         # cheap points is no reason to move); else the most accurate.
         best = default if default in tied else min(tied, key=lambda p: p.error("c_m_max"))
-        return {"settings": best.settings, "family": best.family, "reason": "meets the targets"}
+        why = "meets the targets" + ("" if usable is None else " at the choice's aim, stiff enough")
+        return {"settings": best.settings, "family": best.family, "reason": why}
     held = [p for p in kin if p.held() and steps(p) <= 2.0 * steps(default)]
     if not held:
         return None
@@ -347,3 +349,17 @@ def recommend(points: list[Point], dt0: float) -> dict | None:
         "family": best.family,
         "reason": "holds the contact at the smallest |Δc| within twice the default's steps",
     }
+
+
+def aimed(base: Scenario, load):
+    """The automatic choice's criteria on a measured point of the pad drive: its |Δc|
+    and |Δψ| within BUDGET_SHARE of the targets, and a contact stiff enough that a
+    force error of FORCE_ERROR_SHARE of the peak moves c by at most that share
+    (:func:`mujoco_model.compliance.predicted_errors`)."""
+
+    def usable(p: Point) -> bool:
+        s = dataclasses.replace(base.mujoco, **p.settings)
+        stiff = predicted_errors(s, load)["c_per_force_error_m"] <= BUDGET_SHARE * BUDGET["c_m"]
+        return stiff and all(p.error(k) <= BUDGET_SHARE * v for k, v in TARGET.items())
+
+    return usable

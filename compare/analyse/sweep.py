@@ -15,8 +15,8 @@ member order: the same spec and seed give the same table.
 
 Every row has the columns of :data:`ROW` (name → unit), NaN or "" where a run gave
 nothing, plus one ``value:<field>`` column per swept field (a vector value as JSON
-text).  ``wall_s`` is the one column that is a measurement of this machine, not of the
-models: everything else is the same for the same spec and seed.
+text).  ``wall_s`` and ``mujoco_wall_s`` (:data:`MEASURED`) are measurements of this
+machine, not of the models: everything else is the same for the same spec and seed.
 """
 
 from __future__ import annotations
@@ -73,6 +73,8 @@ ROW: dict[str, str] = {
     "local_psi_max": "rad",
     "wall_s": "s",
 }
+#: The columns that measure this machine, not the member: they differ between runs.
+MEASURED = ("wall_s", "mujoco_wall_s")
 _TEXT = {"id", "mode", "status", "message", "analytic_status", "mujoco_status"}
 _TEXT |= {"onset_signal", "onset_cause"}
 

@@ -27,6 +27,19 @@ def _settings(scn, **kw):
     return dataclasses.replace(scn, mujoco=dataclasses.replace(scn.mujoco, **kw))
 
 
+def _heavy_pads(scn):
+    """The settings the comparison chooses for the task, with the pads pinned at 4× the
+    glide's mobility limit there (mujoco_model.compliance.mobility_limit)."""
+    from compare.run.analytic_run import run_analytic
+    from compare.run.choice import choose_settings, task_load
+    from mujoco_model.compliance import CHOSEN, mobility_limit
+
+    ref = run_analytic(scn)
+    side, _ = choose_settings(ref, scn)
+    heavy = 4 * mobility_limit(side.mujoco, task_load(ref))
+    return dataclasses.replace(_settings(side, pad_mass=heavy), pinned=CHOSEN)
+
+
 PERTURBATIONS = {
     # ε = 9/28 (Barrett's gearing) in the analytic model, 1/3 in MuJoCo's equalities:
     # MuJoCo's lower joints no longer keep the paper's coupling law.
@@ -50,13 +63,9 @@ PERTURBATIONS = {
         lambda s: _settings(s, face_offset=s.mujoco.link_thickness),
         "residuals.mujoco.penetration_m",
     ),
-    # The kinematic drive's pads 4× heavier: they lose the normal mobility MuJoCo's
-    # sliding contact needs, and the contacts start to separate.
-    "pads-4x-heavier": (
-        "kinematic",
-        lambda s: _settings(s, pad_mass=4 * s.mujoco.pad_mass),
-        "early.contact1.no_force",
-    ),
+    # The kinematic drive's pads 4× heavier than the glide's mobility limit: they lose
+    # the normal mobility MuJoCo's sliding contact needs, and the contacts separate.
+    "pads-4x-heavier": ("kinematic", _heavy_pads, "early.contact1.no_force"),
     # The ε equalities 400× softer (time constant 20 ms instead of 0.05 ms).
     "soft-coupling": (
         "closed-loop",

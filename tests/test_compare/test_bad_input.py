@@ -64,9 +64,9 @@ CASES = {
 
 def _mutated(table, key, value, extra=None) -> dict:
     data = copy.deepcopy(BASE)
-    (data if table is None else data[table])[key] = value
+    (data if table is None else data.setdefault(table, {}))[key] = value
     for t, k, v in extra or ():
-        data[t][k] = v
+        data.setdefault(t, {})[k] = v
     return data
 
 

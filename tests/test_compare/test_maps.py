@@ -20,6 +20,7 @@ SIZE = 0.03  # m: paper-disk's
 def _table(rows: list[dict]) -> dict:
     """A sweep table of ``rows`` (x, y, status, goal errors, …; the rest NaN)."""
     keys = ["status", "message", "mode", "goal_ik", "object_size", "early_c_max", "early_psi_max"]
+    keys += ["early_target_ratio", "mujoco_wall_s", "timestep"]
     keys += [f"goal_{k}_{m}" for k in ("c", "psi") for m in ("analytic", "mujoco")]
     out = {k: [] for k in [*keys, "value:task.kp", "value:task.kv"]}
     for r in rows:
@@ -156,6 +157,9 @@ def test_every_kind_of_map_writes_its_figure_paragraph_and_recording(kind, tmp_p
     for r in rows:
         r.setdefault("early_c_max", 0.002 * SIZE * r["x"])
         r.setdefault("early_psi_max", 0.001 * r["y"])
+        r.setdefault("early_target_ratio", 0.05 * r["x"])  # ≤ 1 but at x = 64
+        r.setdefault("mujoco_wall_s", 0.1 * r["y"])
+        r.setdefault("timestep", 1e-4)
     table = _table(rows)
     spec = sweep.from_data(
         {
@@ -175,6 +179,10 @@ def test_every_kind_of_map_writes_its_figure_paragraph_and_recording(kind, tmp_p
     elif kind == "agreement":  # |Δc| = 0.2 x tolerances (0.8 at x = 4), |Δψ| = 0.1 y
         assert "in 2 of 6 members that ran" in out["text"]
         assert "largest |Δψ| is 0.8 tolerances, at task.kp = 4, task.kv = 8" in out["text"]
+    elif kind == "targets":  # the worst target 0.05 x: met at x = 4, 16, not at 64
+        assert "4 of 6 members that ran meet every early target" in out["text"]
+        assert "The worst is 3.2 × its target, at task.kp = 64" in out["text"]
+        assert "Timesteps chosen (0.0001 s: 6)" in out["text"]
     reader = RrdReader(str(out["rrd"]))
     for entity in ("/map/figure", "/map/members", "/map/what", "/info/sweep"):
         assert list(reader.stream().filter(content=entity)), entity

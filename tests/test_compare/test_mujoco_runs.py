@@ -101,9 +101,9 @@ PRELOAD_TOL = 1e-6  # N
 def test_the_start_carries_the_analytic_contact_forces(disk_ref, mode):
     """In every mode MuJoCo's first reading (the state before its first step) has the
     analytic normal forces: the object's start moved by the pre-load offset — tens of
-    nm for rigid faces and light fingers, and on the pads, whose rest positions carry
-    the penetration their light mass needs for the force (mujoco_model/compliance.py:
-    the law's error, ~3e-8 m a contact, amplified ~3× by the wedge of the links)."""
+    nm for rigid faces and light fingers, and on the pads, whose geoms' margins carry
+    the depth their light mass needs for the force (mujoco_model/compliance.py: the
+    law's error, ~3e-8 m a contact, amplified ~3× by the wedge of the links)."""
     col, _plant, start = run_mujoco(disk_ref, mode)
     a = disk_ref.columns
     assert start["converged"]
@@ -116,9 +116,10 @@ def test_the_start_carries_the_analytic_contact_forces(disk_ref, mode):
 
 def test_the_pad_drive_holds_contact_where_the_rigid_drive_separates(disk_ref):
     """Before the first analytic mode change (paper-disk: both contacts slide until
-    0.49 s) the pad drive keeps MuJoCo's contacts loaded and in the analytic mode, with
-    c within 20 µm and ψ within 5 mrad (measured: 0 % without force, 99.8 % raw-mode
-    agreement, forces ≤ 0.99 × the analytic peak, |Δc| 13.9 µm, |Δψ| 0.51 mrad); the
+    0.49 s) the pad drive at the settings it chooses for the task keeps MuJoCo's
+    contacts loaded and in the analytic mode, with c within 20 µm and ψ within 5 mrad
+    (measured: 0 % without force, 100 % raw-mode agreement, forces ≤ 0.99 × the
+    analytic peak, |Δc| 0.30 µm, |Δψ| 0.23 mrad at dt 5e-5 s); the
     rigid drive's contacts carry no force in most samples (measured 98 %), and where
     they are within reach and slide they separate at a sizeable share of μ|v_t|
     (measured median v_n ≈ 0.2 μ|v_t|).  The thresholds are issue 10's acceptance

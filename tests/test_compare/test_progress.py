@@ -36,12 +36,12 @@ def test_study_steps_match_the_points_it_runs(monkeypatch):
     study_steps says (run_point and fit are replaced by stubs)."""
     scn = scenario.load("paper-disk")
 
-    def fake_point(ref, mode, family, kw):
+    def fake_point(ref, mode, family, kw, base=None):
         return converge.Point(mode, family, kw, None, "finished", 0.0)
 
     monkeypatch.setattr(converge, "run_point", fake_point)
-    monkeypatch.setattr(converge, "fit", lambda ref, mode: None)
-    monkeypatch.setattr(converge, "recommend", lambda points, dt0: None)
+    monkeypatch.setattr(converge, "fit", lambda ref, mode, base=None: None)
+    monkeypatch.setattr(converge, "recommend", lambda points, dt0, usable=None: None)
     monkeypatch.setattr(converge, "rate", lambda points, key: {})
     for with_fit in (True, False):
         calls = []

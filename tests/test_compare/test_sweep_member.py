@@ -53,12 +53,12 @@ def _short_spec(n: int = 4):
 
 
 def _same(a: dict, b: dict) -> None:
-    """Two tables equal in every column but wall_s (a measurement of the machine)."""
+    """Two tables equal in every column but the wall times (measurements of the machine)."""
     import numpy as np
 
     assert set(a) == set(b)
     for k in a:
-        if k != "wall_s":
+        if k not in runs.MEASURED:
             np.testing.assert_array_equal(a[k], b[k], err_msg=k)
 
 

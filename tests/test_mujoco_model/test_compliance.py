@@ -185,3 +185,18 @@ def test_a_task_with_no_sliding_contact_gets_the_heaviest_pad():
     heaviest the law allows (PAD_SHARE_MAX of the object's mass)."""
     s, _ = compliance.choose(MujocoSettings(), _load(sliding=np.zeros((300, 2), bool)))
     assert s.pad_mass == pytest.approx(compliance.PAD_SHARE_MAX * 0.1)
+
+
+def test_a_scenario_s_own_mujoco_fields_are_pinned(disk_ref):
+    """The [mujoco] fields a scenario file sets are its pinned ones: the comparison's
+    choice keeps them and says so in the manifest; a file without the table pins
+    nothing."""
+    text = (scenario.SCENARIO_DIR / "paper-disk.toml").read_text()
+    pinned = scenario.loads(text + "\n[mujoco]\ntimestep = 1e-4\n", "<pinned>")
+    assert pinned.pinned == ("timestep",) and scenario.load("paper-disk").pinned == ()
+    ref = run_analytic(pinned)
+    _, plant, _ = run_mujoco(ref, "kinematic")
+    fields = plant.manifest()["choice"]["fields"]
+    assert plant.settings.timestep == 1e-4 and fields["timestep"]["source"] == "scenario"
+    assert fields["pad_mass"]["source"] == "automatic"
+    assert plant.settings.solref_contact[0] == 2e-4  # follows the pinned step

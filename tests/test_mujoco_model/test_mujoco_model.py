@@ -33,6 +33,11 @@ CONTACT_DIST = 1e-6
 #: over edges ≥ 1 cm turn it by ≤ ~4e-7 rad.
 MESH_ANGLE = 1e-6
 
+#: MuJoCo's one-point convex collision (EPA, multiccd off, ccd_tolerance 1e-10 m) puts
+#: a polygon vertex's witness point within ~4e-8 m of the vertex (measured 3.0e-8 and
+#: 3.8e-8 m on the built-in polygons); the multi-point collision clipped it exactly.
+EPA_POINT = 1e-7
+
 NAMES = scenario.builtin_names()
 
 
@@ -95,11 +100,13 @@ def test_contacts_at_the_analytic_start(name, pads):
 
     Smooth shapes are prisms whose facet normals lie within Δϑ/2 of the curve's
     (mujoco_model.build.prism_samples): the normal may be off by that angle and the
-    point by R_max Δϑ/2.  At a polygon vertex whose neighbouring edge is nearly flush
-    with the link, MuJoCo may report that edge's normal instead of the link's — the
-    test then accepts either, as both are normals of the pair.  Mesh vertices are
-    float32 in MuJoCo (relative rounding 6e-8): polygon points agree to 1e-8 m and
-    edge normals to MESH_ANGLE.
+    point by R_max Δϑ/2.  At a polygon vertex the normal is the link's, also where a
+    neighbouring edge is nearly flush with the link (paper-hexagon's finger 2 at its
+    start, 0.6°): MuJoCo's multi-point collision, which would report that edge's
+    normal within its 5.13° face tolerance, is off (MujocoSettings.multiccd).  Mesh
+    vertices are float32 in MuJoCo (relative rounding 6e-8), and the one-point (EPA)
+    collision works on them: polygon points agree to EPA_POINT and normals to
+    MESH_ANGLE (measured 3.8e-8 m, 3e-8 rad).
     """
     scn = scenario.load(name)
     system = scn.system
@@ -111,8 +118,8 @@ def test_contacts_at_the_analytic_start(name, pads):
     mujoco.mj_forward(model, data)
     fc = finger_contacts(model, data)
     obj = system.obj
-    if hasattr(obj, "z"):
-        angle_tol, point_tol = 1e-9, 1e-8
+    if hasattr(obj, "z"):  # one-point (EPA) contacts on float32 vertices
+        angle_tol, point_tol = MESH_ANGLE, EPA_POINT
     elif type(obj).__name__ == "Disk":
         angle_tol, point_tol = 1e-9, 1e-8
     else:
@@ -137,8 +144,12 @@ def test_contacts_at_the_analytic_start(name, pads):
                 e = np.array([c * e[0] - s * e[1], s * e[0] + c * e[1]])
                 n = np.array([-e[1], e[0]]) / np.linalg.norm(e)
                 normals.append(n if n @ geom.fr.mhat[i] > 0 else -n)
-        angles = [math.acos(min(1.0, abs(float(fc[i].normal @ n)))) for n in normals]
-        assert angles[0] <= angle_tol or min(angles[1:], default=9) <= MESH_ANGLE, angles
+        # atan2 of |n × m̂| and |n · m̂|: acos resolves no angle below 1.5e-8 rad.
+        angles = [
+            math.atan2(abs(fc[i].normal[0] * n[1] - fc[i].normal[1] * n[0]), abs(fc[i].normal @ n))
+            for n in normals
+        ]
+        assert angles[0] <= angle_tol, angles
 
 
 def test_the_disk_touches_a_face_at_one_point_at_the_analytic_distance():
