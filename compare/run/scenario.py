@@ -246,7 +246,15 @@ def from_data(data: dict, source: str = "<data>", default_name: str = "scenario"
             raise ParameterError(f"[physics]: unknown key {key}")
     system = System(hand=hand, obj=_shape(tables["object"]), **physics)
     task = Task(**_fields(Task, tables["task"], "[task]"))
-    mj = MujocoSettings(**_fields(MujocoSettings, tables["mujoco"], "[mujoco]"))
+    mj_fields = _fields(MujocoSettings, tables["mujoco"], "[mujoco]")
+    step = mj_fields.get("timestep")
+    if isinstance(step, int | float) and not isinstance(step, bool) and 0 < step <= 1:
+        # A timestep of one's own brings the stiffest contact and coupling MuJoCo
+        # accepts at it, unless the table sets them too (MujocoSettings' own defaults
+        # are 2 × its default step); a step out of range is refused by MujocoSettings.
+        for name in ("solref_contact", "solref_coupling"):
+            mj_fields.setdefault(name, (2.0 * step, 1.0))
+    mj = MujocoSettings(**mj_fields)
     perturb = Perturbation(**_fields(Perturbation, tables["perturb"], "[perturb]"))
     return Scenario(
         name=data.get("name", default_name),
