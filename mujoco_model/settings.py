@@ -1,21 +1,11 @@
 """MuJoCo contact and solver settings of a scenario: part of the experiment, recorded
 with every output.  Plain data (no MuJoCo import), validated like the parameters.
 
-The defaults are measured.  The timestep, the contact's time constant and the pad mass
-come from the convergence study (``twofinger converge paper-disk``,
-reports/converge-paper-disk.md): dt = 2.5e-5 s with the stiffest safe contact (solref
-time constant 2·dt = 5e-5 s) and a 2.5 g pad is the cheapest point of the study at
-which the kinematic drive holds the analytic contact state and reaches |Δc| ≤ 20 µm and
-|Δψ| ≤ 5 mrad before the first mode change (errors fall linearly with the time
-constant; a static hold penetrates ~7 nm already at 2e-4 s,
-tests/benchmarks/bench_settings.py); an elliptic cone with impratio 100
-cuts sticking creep to ~2e-5 mm/s (10× less than impratio 10, at no cost per step);
-noslip iterations change nothing in this planar model (MuJoCo's 2D noslip block is
-degenerate when the out-of-plane friction direction has no DOF to act on), so they
-are off; a near-exact ε coupling (equality solref 2·dt, solimp 0.9999: 4e-9 rad at the default
-step, 5e-8 at 1e-4 s);
-the Euler integrator, with which a force on one of two coupled joints keeps the
-coupling error smallest (docs/mujoco-and-rerun.md).
+The defaults are what the torque-driven and rigid comparisons run and what a
+scenario's ``[mujoco]`` table starts from; the kinematic comparison chooses its
+timestep, contact time constant and pad mass from the task instead
+(mujoco_model/compliance.py, docs/mujoco-settings.md).  Why each default is what it
+is: docs/mujoco-settings.md and mujoco_model/README.md ("Settings, measured").
 """
 
 from __future__ import annotations

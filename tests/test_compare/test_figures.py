@@ -130,7 +130,12 @@ def test_errors_figure_clips_a_spike_and_survives_nan(run):
     assert hi < 1.0 and np.isfinite(lo)  # the spike does not set the scale
     (note,) = [t.get_text() for t in rad.texts]
     assert note.startswith("clipped") and "max 5 rad" in note
-    assert np.all(np.isfinite(sizes.get_ylim())) and not sizes.texts
+    assert np.all(np.isfinite(sizes.get_ylim()))  # the NaN samples set nothing
+    # A clip of the c panel (kinematic: the one-sample jump of |Δc| at the first
+    # analytic event's duplicated sample) names the largest |Δc| of the defined samples.
+    c = np.hypot(b["cx"] - a["cx"], b["cy"] - a["cy"]) / 0.03
+    for text in (t.get_text() for t in sizes.texts):
+        assert f"max {np.nanmax(c):.3g} object sizes" in text, text
     check_readable(fig)
     plt.close(fig)
 
