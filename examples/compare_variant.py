@@ -52,8 +52,11 @@ def variants(scn: scenario.Scenario) -> dict[str, scenario.Scenario]:
         "radius": dataclasses.replace(
             scn, system=dataclasses.replace(system, obj=dataclasses.replace(disk, radius=0.032))
         ),
-        # MuJoCo's timestep (s): MujocoSettings.timestep (solref_* must stay >= 2 timesteps)
-        "timestep": dataclasses.replace(scn, mujoco=dataclasses.replace(mj, timestep=1.25e-5)),
+        # MuJoCo's timestep (s): MujocoSettings.timestep (solref_* must stay >= 2 timesteps),
+        # pinned so that the kinematic comparison keeps it instead of choosing its own
+        "timestep": dataclasses.replace(
+            scn, mujoco=dataclasses.replace(mj, timestep=1.25e-5), pinned=("timestep",)
+        ),
     }
 
 

@@ -31,8 +31,10 @@ from analytic.params import short
 from analytic.state import pack
 from compare.run import modes
 from compare.run.analytic_run import AnalyticRun
+from compare.run.choice import choose_settings
 from compare.run.modes import CONTROL_RATE
 from compare.run.scenario import Scenario
+from mujoco_model.compliance import pad_penetration
 from mujoco_model.plant import Plant, PlantError
 from mujoco_model.settings import Perturbation
 
@@ -290,8 +292,6 @@ def run_mujoco(
     the task (:func:`compare.run.choice.choose_settings`; the plant's manifest records
     the choice); False runs ``side``'s settings as they are (a convergence study).
     """
-    from compare.run.choice import choose_settings
-
     modes.check_source(mode_source)
     spec = modes.get(mode)
     res, side = ref.result, side or ref.scenario.plant_side()
@@ -412,8 +412,6 @@ def contact_margins(ref: AnalyticRun, plant: Plant, tk: np.ndarray) -> np.ndarra
     taken as overlap would put it half that depth inside: a lever-arm error on the
     friction torques).  The analytic table is linear in between its samples; a link
     gets its margin where the analytic contact is on it."""
-    from mujoco_model.compliance import pad_penetration
-
     s = plant.settings
     if not plant.ix.pad_qpos.size or s.depth_compensation == "none":
         return None
