@@ -468,6 +468,16 @@ def _mujoco_summary(
         dpsi_dmu=lambda: psi_sensitivity(ref)[:n],
     )
     out["early"] = early_agreement(a, mj, a_events, scn.system.mu, stick_speed)
+    choice = out["mujoco"]["manifest"].get("choice")
+    if choice is not None:  # the measured beside the predicted
+        e = out["early"]
+        out["mujoco"]["manifest"]["choice"] = choice | {
+            "measured": {
+                "c_m": e.get("c_m_max"),
+                "psi_rad": e.get("psi_rad_max"),
+                "targets_met": meets_targets(e) if e.get("samples") else None,
+            }
+        }
     out["goal"] = {
         "analytic": _goal_error(ref.columns, scn.task),
         "mujoco": _goal_error(mj, scn.task) if side.failed_at is None else None,

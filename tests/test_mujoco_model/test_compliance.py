@@ -200,3 +200,18 @@ def test_a_scenario_s_own_mujoco_fields_are_pinned(disk_ref):
     assert plant.settings.timestep == 1e-4 and fields["timestep"]["source"] == "scenario"
     assert fields["pad_mass"]["source"] == "automatic"
     assert plant.settings.solref_contact[0] == 2e-4  # follows the pinned step
+
+
+def test_the_summary_records_the_choice_beside_what_it_measured():
+    """A kinematic comparison's summary: every chosen field with its value, source and
+    reason, the predicted |Δc| and |Δψ|, and the measured ones of the early window."""
+    from compare.analyse.comparison import compare
+
+    s = compare(scenario.load("paper-disk"), "kinematic", local_error=False)["summary"]
+    choice = s["mujoco"]["manifest"]["choice"]
+    assert set(choice["fields"]) == set(compliance.CHOSEN) and choice["applied"] == "automatic"
+    assert all(f["why"] for f in choice["fields"].values())
+    assert choice["measured"]["c_m"] == s["early"]["c_m_max"]
+    assert choice["measured"]["targets_met"] is True
+    assert {"c_m", "psi_rad", "depth_m"} <= set(choice["predicted"])
+    assert s["mujoco"]["manifest"]["settings"]["timestep"] == choice["fields"]["timestep"]["value"]
