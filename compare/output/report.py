@@ -441,7 +441,7 @@ def _fmt_settings(kw: dict) -> str:
     from mujoco_model.settings import MujocoSettings
 
     if not kw:
-        return "the scenario's (default)"
+        return "the base settings (the pad drive's: the comparison's choice for the task)"
     units = {f.name: f.metadata.get("unit", "") for f in dataclasses.fields(MujocoSettings)}
     return ", ".join(
         f"{k} = {_g(v)}" + (f" {units[k]}" if units.get(k, "-") not in ("", "-") else "")

@@ -106,8 +106,8 @@ def servo(ref, kp: float = SERVO_KP):
 
 def measure(ref, label: str, run) -> dict:
     t0 = time.perf_counter()
-    if isinstance(run, str):
-        cols, plant, _ = run_mujoco(ref, run)
+    if isinstance(run, str):  # every drive at the same settings: no choice of its own
+        cols, plant, _ = run_mujoco(ref, run, choose=False)
     else:
         plant, out = run()
         cols = _columns(plant, out, np.asarray(ref.columns["t"]), ref.scenario.system.hand.epsilon)
@@ -125,8 +125,10 @@ def measure(ref, label: str, run) -> dict:
 def table(rows: list[dict], scn, first_event: float) -> str:
     s = scn.mujoco
     head = (
-        f"{scn.name} at its committed settings (dt {s.timestep:g} s, contact solref "
-        f"{s.solref_contact[0]:g} s, pad {1e3 * s.pad_mass:g} g), measured over "
+        f"{scn.name}, every drive at the same settings (MujocoSettings' defaults: dt "
+        f"{s.timestep:g} s, contact solref {s.solref_contact[0]:g} s, pad "
+        f"{1e3 * s.pad_mass:g} g, the pads' depth compensated by the margins; the "
+        "comparison's own choice for the task is in docs/mujoco-settings.md), measured over "
         f"0.005–{first_event:.3f} s (before the first analytic event); creep: MuJoCo's "
         "mean |slip| of contact 1 where the analytic contact sticks; wall: MuJoCo's part.\n\n"
         "| drive | tracking (rad) | no force 1 / 2 | raw modes agree 1 / 2 | max f_m / peak "
