@@ -20,18 +20,22 @@ Checked against MuJoCo's own penetration (tests/test_mujoco_model/test_complianc
 on paper-disk at the defaults the law predicts every sample to 3e-8 m of 4.5e-6 m
 (the pad's weight, ~0.5 % of f_n/m_p, is left out).
 
-Two uses:
+Three uses:
 
 - **Compensation.** The kinematic drive knows the analytic normal force and slip of
-  every step in advance, so each pad's rest position can be set back by the δ
-  MuJoCo's contact needs for that force (``MujocoSettings.pad_rest = "compensated"``):
-  the object then sits where the rigid analytic contact puts it, instead of
-  ``≈ 3 δ`` deeper between the fingers.  The force itself stays MuJoCo's.
+  every step in advance, so each contacting link geom's contact margin is set to the
+  δ MuJoCo's contact needs for that force (``MujocoSettings.depth_compensation =
+  "margin"``; MuJoCo's force law acts on distance − margin): the object then sits
+  where the rigid analytic contact puts it, instead of ``≈ 3 δ`` deeper between the
+  fingers, and the contact point on its surface.  The force itself stays MuJoCo's.
 - **Mobility.** δ must stay positive for the contact to carry force at all: a
   sliding contact holds only while ``m_p < f_n t_c d_max/(2 μ |v_t|)``
   (:func:`pad_mass_limit`).  Above it MuJoCo's glide opens the contact — the measured
   loss of force of a heavy pad (paper-disk: 7 % of the samples without force at 5 g
   and t_c = 5e-5 s).
+- **The choice** (:func:`choose`): the kinematic comparison's timestep, contact time
+  constant and pad mass from the task's load (:class:`TaskLoad`), by these laws and
+  Euler's lag, to meet :data:`BUDGET` at the least cost (docs/mujoco-settings.md).
 """
 
 from __future__ import annotations
