@@ -51,7 +51,7 @@ from analytic.state import pack
 from compare.run import scenario
 from compare.run.analytic_run import run_analytic
 from compare.run.modes import MODES
-from compare.run.mujoco_run import run_mujoco
+from compare.run.mujoco_run import contact_margins, run_mujoco
 from conftest import SYSTEMS, sample_states
 from mujoco_model.plant import Plant
 
@@ -200,7 +200,8 @@ def _at_start(ref, plant: Plant, kinematic: bool, start: dict, nstep: int):
     res = ref.result
     tk = float(res.t[0]) + plant.model.opt.timestep * np.arange(nstep)
     y = res.sol(np.minimum(tk, float(res.t[-1]))).T
-    pin = plant.prescribe(y[:, :2], y[:, 2:4], res.driver.accelerations(tk, y.T, None).T)
+    margin = contact_margins(ref, plant, tk)  # the depth the drive's margins carry
+    pin = plant.prescribe(y[:, :2], y[:, 2:4], res.driver.accelerations(tk, y.T, None).T, margin)
     pin(0)
     return pin
 
@@ -209,23 +210,25 @@ def fig_modes(repeats: int, modes=("kinematic", "replay", "closed-loop")) -> lis
     """3: run_mujoco per mode vs a bare mj_step loop on the plant the mode built."""
     scn = scenario.load("paper-disk")
     ref = run_analytic(scn)
-    nstep = round((float(ref.result.t[-1]) - float(ref.result.t[0])) / scn.mujoco.timestep)
+    span = float(ref.result.t[-1]) - float(ref.result.t[0])
     times = {(m, k): [] for m in modes for k in ("mode", "raw")}
+    steps = {}  # each mode's own plant: the kinematic one at the settings it chose
     for mode in modes:
-        run_mujoco(ref, mode)  # warm-up
+        _, plant, _ = run_mujoco(ref, mode)  # warm-up
+        steps[mode] = round(span / plant.model.opt.timestep)
     for _ in range(repeats):
         for mode in modes:
             t, (_, plant, start) = _clock(run_mujoco, ref, mode)
             times[mode, "mode"].append(t)
-            pin = _at_start(ref, plant, MODES[mode].kinematic, start, nstep)
-            times[mode, "raw"].append(_steps(plant, nstep, pin))
+            pin = _at_start(ref, plant, MODES[mode].kinematic, start, steps[mode])
+            times[mode, "raw"].append(_steps(plant, steps[mode], pin))
     rows = []
     for mode in modes:
         t, r = (statistics.median(times[mode, k]) for k in ("mode", "raw"))
         rows.append(
             _row(
                 3,
-                f"paper-disk {mode}: run_mujoco / raw mj_step loop ({nstep} steps)",
+                f"paper-disk {mode}: run_mujoco / raw mj_step loop ({steps[mode]} steps)",
                 f"{t:.3f} s / {r:.3f} s = {t / r:.2f}×",
                 "≤ 1.25×",
                 t / r <= 1.25,
