@@ -11,7 +11,7 @@ chosen timestep and pad mass and the predicted |Δc|, |Δψ| beside the measured
 Not a test: nothing is asserted (tests/test_agreement/test_untuned.py asserts the
 targets).  ``--docs`` rewrites the table between the markers in docs/mujoco-settings.md.
 
-    python tests/benchmarks/bench_untuned.py [--docs]
+    python tests/benchmarks/bench_untuned.py [--docs] [--cases DIR]
 """
 
 from __future__ import annotations
@@ -49,9 +49,12 @@ BEFORE_TABLES = {
 BEFORE_DRIVE = {"depth_compensation": "none", "multiccd": True, "ccd_tolerance": 1e-6}
 
 
-def cases() -> list[str]:
-    untuned = sorted((ROOT / "tests" / "data" / "untuned").glob("*.toml"))
-    return [*scenario.builtin_names(), *map(str, untuned)]
+UNTUNED = ROOT / "tests" / "data" / "untuned"
+
+
+def cases(folder: Path = UNTUNED) -> list[str]:
+    """The built-ins and every scenario file in ``folder``."""
+    return [*scenario.builtin_names(), *map(str, sorted(Path(folder).glob("*.toml")))]
 
 
 def _measure(ref, side, choose: bool) -> dict:
@@ -77,9 +80,9 @@ def _measure(ref, side, choose: bool) -> dict:
     }
 
 
-def run() -> list[dict]:
+def run(folder: Path = UNTUNED) -> list[dict]:
     rows = []
-    for case in cases():
+    for case in cases(folder):
         scn = scenario.load(case)
         ref = run_analytic(scn)
         before = dataclasses.replace(scn.mujoco, **BEFORE_DRIVE, **BEFORE_TABLES.get(scn.name, {}))
@@ -146,8 +149,14 @@ def table(rows: list[dict]) -> str:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--docs", action="store_true", help="rewrite the table in the docs")
+    p.add_argument(
+        "--cases",
+        type=Path,
+        default=UNTUNED,
+        help="a folder of scenario files (make_cases.py --out)",
+    )
     args = p.parse_args(argv)
-    text = table(run())
+    text = table(run(args.cases))
     if args.docs:
         doc = DOCS.read_text()
         head, rest = doc.split(BEGIN)

@@ -292,4 +292,12 @@ def write_md(rows: list[str], rejected: dict) -> None:
 
 
 if __name__ == "__main__":
+    import argparse
+
+    ap = argparse.ArgumentParser(description="Draw the untuned validation cases.")
+    ap.add_argument("--seed", type=int, default=SEED, help="another seed: a held-out set")
+    ap.add_argument("--out", type=Path, default=HERE, help="folder (default: this one)")
+    args = ap.parse_args()
+    SEED, HERE = args.seed, args.out
+    HERE.mkdir(parents=True, exist_ok=True)
     main()
