@@ -139,6 +139,21 @@ def _status_line(st: dict) -> str:
 def _start_lines(mj: dict) -> list[str]:
     """MuJoCo's drive and its pre-loaded start against the analytic contact forces."""
     lines = ["", f"Drive: {mj['drive']}."] if mj.get("drive") else []
+    choice = (mj.get("manifest") or {}).get("choice")
+    if choice:
+        f, pred, got = choice["fields"], choice["predicted"], choice.get("measured") or {}
+        measured = (
+            f"; measured {1e6 * got['c_m']:.3g} µm, {1e3 * got['psi_rad']:.3g} mrad"
+            if got.get("c_m") is not None
+            else ""
+        )
+        lines += [
+            "",
+            f"Settings ({choice['applied']}, docs/mujoco-settings.md): timestep "
+            f"{f['timestep']['value']:g} s, contact t_c {f['solref_contact']['value'][0]:g} s, "
+            f"pad {1e3 * f['pad_mass']['value']:.3g} g; predicted |Δc| ≤ "
+            f"{1e6 * pred['c_m']:.3g} µm, |Δψ| ≤ {1e3 * pred['psi_rad']:.3g} mrad{measured}.",
+        ]
     st = mj.get("start")
     if st:
         lines += [

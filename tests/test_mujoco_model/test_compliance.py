@@ -1,6 +1,6 @@
 """MuJoCo's contact compliance on the kinematic drive's pads (mujoco_model/compliance.py),
 checked against what MuJoCo does: its own penetration readings, and the object's place
-with and without the compensated pad rest positions."""
+with and without the depth carried by the link geoms' margins."""
 
 from __future__ import annotations
 
