@@ -488,7 +488,11 @@ def _cmd_converge(args) -> int:
         same = not rec["settings"]
         print(
             "  recommended: "
-            + ("the scenario's own settings" if same else str(rec["settings"]))
+            + (
+                "the base settings (the pad drive's: the comparison's own choice)"
+                if same
+                else str(rec["settings"])
+            )
             + f" — {rec['reason']}"
         )
     return 0
