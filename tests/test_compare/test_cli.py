@@ -347,3 +347,33 @@ def test_every_option_has_help_and_states_its_default():
             takes_value = action.option_strings and action.nargs != 0
             if takes_value and not action.required:
                 assert "default" in action.help, where
+
+
+def test_a_signal_after_the_command_has_finished_changes_nothing(monkeypatch, capsys):
+    """The console script: while the command runs, SIGINT and SIGTERM are caught (by
+    the command's handlers, and a do-nothing one around them: a caught signal is reset
+    to its default in a child process); once it has returned they are ignored, so one
+    arriving during the interpreter's shutdown cannot end the process by the signal
+    after the outputs are in place (seen: exit −2 for a Ctrl-C 3.5 s into a 3.5 s run)."""
+    import signal
+
+    from compare import entry
+
+    seen = {}
+    real = cli.main
+
+    def command(argv=None):
+        seen["during"] = [signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)]
+        return real(["list"])
+
+    saved = [signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)]
+    monkeypatch.setattr(cli, "main", command)
+    try:
+        assert entry.main() == 0
+        after = [signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)]
+    finally:
+        for sig, handler in zip((signal.SIGINT, signal.SIGTERM), saved, strict=True):
+            signal.signal(sig, handler)
+    assert all(callable(h) for h in seen["during"])  # caught: children get the default
+    assert after == [signal.SIG_IGN, signal.SIG_IGN]
+    assert "paper-disk" in capsys.readouterr().out
