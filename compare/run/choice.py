@@ -46,8 +46,10 @@ def task_load(ref: AnalyticRun) -> TaskLoad:
 def choose_settings(ref: AnalyticRun, side: Scenario) -> tuple[Scenario, dict]:
     """``side`` (the scenario MuJoCo's model is built from) with the kinematic drive's
     settings chosen for ``ref``'s task, and the record of the choice
-    (:func:`mujoco_model.compliance.choose`)."""
+    (:func:`mujoco_model.compliance.choose`).  The contact laws take the plant's μ (a
+    model-mismatch study's, or ``[perturb].mu_scale``'s), as the drive's margins do."""
+    load = dataclasses.replace(task_load(ref), mu=side.system.mu)
     settings, record = choose(
-        side.mujoco, task_load(ref), side.pinned, min_timestep=side.task.duration / MAX_STEPS
+        side.mujoco, load, side.pinned, min_timestep=side.task.duration / MAX_STEPS
     )
     return dataclasses.replace(side, mujoco=settings), record
