@@ -243,7 +243,7 @@ def _bases(ref: AnalyticRun, modes) -> dict:
     out = {}
     for mode in modes:
         if MODES[mode].pads:
-            side, record = choose_settings(ref, ref.scenario)
+            side, record = choose_settings(ref, ref.scenario.plant_side())
             out[mode] = (side, record, task_load(ref))
         else:
             out[mode] = (ref.scenario, None, None)

@@ -61,9 +61,8 @@ ROW: dict[str, str] = {
     "early_c_max": "m",
     "early_psi_max": "rad",
     # the worst of the early window's targets as measured over allowed (≤ 1: all met;
-    # compare.analyse.comparison.EARLY_TARGETS), and whether all are met (1 or 0)
+    # compare.analyse.comparison.EARLY_TARGETS)
     "early_target_ratio": "-",
-    "early_targets_met": "-",
     "timestep": "s",  # MuJoCo's, as run (chosen for the task or the scenario's)
     "pad_mass": "kg",
     "mujoco_wall_s": "s",  # MuJoCo's part of the member's wall time
@@ -142,10 +141,7 @@ def _from_summary(s: dict) -> dict:
         out[f"mode_agreement_{i}"] = contact.get("raw_mode_agreement", math.nan)
     out["early_c_max"] = early.get("c_m_max", math.nan)
     out["early_psi_max"] = early.get("psi_rad_max", math.nan)
-    ratios = target_ratios(early)
-    worst = max(ratios.values())
-    out["early_target_ratio"] = worst
-    out["early_targets_met"] = float(worst <= 1.0) if math.isfinite(worst) else math.nan
+    out["early_target_ratio"] = max(target_ratios(early).values())
     settings = ((s.get("mujoco") or {}).get("manifest") or {}).get("settings") or {}
     out["timestep"] = settings.get("timestep", math.nan)
     out["pad_mass"] = settings.get("pad_mass", math.nan)
