@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import signal
 import sys
 import threading
@@ -178,7 +179,18 @@ def _print_status(s: dict) -> None:
     if s.get("mujoco", {}).get("drive"):
         print(f"  drive: {s['mujoco']['drive']}")
     choice = s.get("mujoco", {}).get("manifest", {}).get("choice")
-    if choice:
+    if choice and choice.get("drive") == "torque":
+        f = choice["fields"]
+        own = [k for k, v in f.items() if v["source"] == "scenario"]
+        tc = s["mujoco"]["manifest"]["settings"]["solref_contact"][0]
+        dt = s["mujoco"]["manifest"]["settings"]["timestep"]
+        how = "the scenario's " + ", ".join(own) if own else "the torque drive's contact"
+        print(
+            f"  MuJoCo contact: {how}, t_c {tc:g} s at timestep {dt:g} s (softer than the "
+            "kinematic drive's: a stiff contact rattles under torque drive; "
+            "docs/mujoco-settings.md)"
+        )
+    elif choice:
         f, p = choice["fields"], choice["predicted"]
         own = [k for k, v in f.items() if v["source"] == "scenario"]
         how = "chosen around the scenario's " + ", ".join(own) if own else "chosen for this task"
@@ -195,9 +207,35 @@ def _print_status(s: dict) -> None:
             f"  before the first analytic event ({e['window_s'][0]:.3f}–{e['window_s'][1]:.3f} "
             f"s): no force {100 * c1['no_force']:.1f} / {100 * c2['no_force']:.1f} %, raw "
             f"modes agree {100 * c1['raw_mode_agreement']:.1f} / "
-            f"{100 * c2['raw_mode_agreement']:.1f} %, |Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, "
-            f"|Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad"
+            f"{100 * c2['raw_mode_agreement']:.1f} %{_mode_window(e)}, force peak "
+            f"{max(c1['max_f_m_over_analytic_peak'], c2['max_f_m_over_analytic_peak']):.2f}× "
+            f"the analytic, penetration ≤ {1e6 * e['penetration_max_m']:.1f} µm, "
+            f"|Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, |Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad"
         )
+    ens = s.get("ensemble")
+    if ens:
+        st = ens["settings"]
+        print(
+            f"  predictability horizon (analytic ensemble: μ × (1 ± {st['mu_rel']:g}), the "
+            f"start moved by MuJoCo's pre-load offset "
+            f"{1e6 * math.hypot(*st['start_offset_m']):.3g} µm"
+            + (", the τ table interpolated" if s["mode"] == "replay" else "")
+            + "): "
+            + ", ".join(
+                f"{k} {'—' if h is None else f'{h:.3f} s'}"
+                for k, h in ens["horizon_s"].items()
+                if not k.startswith("mode")
+            )
+            + " (— : robust over the whole run)"
+        )
+
+
+def _mode_window(e: dict) -> str:
+    """ " (up to …)" where the raw modes were compared over less than the window."""
+    ends = [e[f"contact{n}"].get("raw_mode_window_s", e["window_s"])[1] for n in (1, 2)]
+    if all(abs(x - e["window_s"][1]) < 1e-9 for x in ends):
+        return ""
+    return " (up to the modes' horizons " + " / ".join(f"{x:.3f}" for x in ends) + " s)"
 
 
 def _print_divergence(s: dict) -> None:
@@ -212,11 +250,13 @@ def _print_divergence(s: dict) -> None:
         if cause:
             why += f" (last event: {cause['kind']}, {cause['source']}, t = {cause['t']:.3f} s)"
         unit = v.get("unit", "")
+        if v.get("verdict") == "unpredictable":
+            why = f" — after the horizon {v['horizon']:.3f} s: unpredictable from then on" + why
         print(f"  {name:7s} max {v['max']:.3g} {unit}  onset {onset}{why}".rstrip())
 
 
 def _print_goal(s: dict) -> None:
-    """Each run's final error from the goal pose."""
+    """Each run's final error from the goal pose (and the analytic ensemble's range)."""
     for name, g in s.get("goal", {}).items():
         if g is None:
             print(f"  goal ({name}): not reached (the run failed)")
@@ -225,6 +265,16 @@ def _print_goal(s: dict) -> None:
             f"  goal ({name}): |c − c_d| = {g['c_error'] * 1e3:.2f} mm, "
             f"ψ − ψ_d = {g['psi_error']:+.4f} rad"
         )
+    eg = (s.get("ensemble") or {}).get("goal")
+    if eg and eg["c_error"]["members_min"] is not None:
+        c, p = eg["c_error"], eg["psi_error"]
+        print(
+            f"  goal (analytic ensemble): |c − c_d| {1e3 * c['members_min']:.3f} … "
+            f"{1e3 * c['members_max']:.3f} mm, ψ − ψ_d {p['members_min']:+.4f} … "
+            f"{p['members_max']:+.4f} rad"
+        )
+    elif eg:
+        print("  goal (analytic ensemble): not reached by every member")
 
 
 def _write_trajectories(args, scn, out: dict, staged: dict, outputs: io.OutputSet) -> None:
@@ -259,7 +309,9 @@ def _write_compare_outputs(args, scn, out: dict, outputs: io.OutputSet, staged: 
     if args.rrd:
         from compare.output.recording import write_recording
 
-        write_recording(staged["rrd"], scn, args.mode, out["analytic"], out["mujoco"], s)
+        write_recording(
+            staged["rrd"], scn, args.mode, out["analytic"], out["mujoco"], s, out.get("ensemble")
+        )
     if args.trajectories:
         _write_trajectories(args, scn, out, staged, outputs)
     outputs.commit()
@@ -495,6 +547,10 @@ def _cmd_converge(args) -> int:
             )
             + f" — {rec['reason']}"
         )
+    for mode, t in (result.get("torque") or {}).items():
+        r = t["recommended"]
+        what = "no point holds the contact" if r is None else f"{r['settings'] or 'the base'}"
+        print(f"  {mode}: recommended {what}" + ("" if r is None else f" — {r['reason']}"))
     return 0
 
 
@@ -729,7 +785,7 @@ def _add_converge(sub) -> None:
         "settings it recommends.  Writes converge-SCENARIO.md, .png and .json.",
         scenario="a built-in scenario name or a TOML file",
     )
-    _add_mode_filter(s, STUDY_MODES, "these three")
+    _add_mode_filter(s, STUDY_MODES, "all of them")
     _add_out_folder(s)
     s.add_argument("--no-fit", action="store_true", help="skip the least-squares fit")
 

@@ -210,6 +210,12 @@ class SignalDivergence(TypedDict, total=False):
     onset: float | None  # s
     cause: dict | None  # the event the onset follows: t, kind, contact, source
     mechanism: dict | None  # compare.analyse.explain
+    # torque-driven modes (compare.analyse.horizon): the analytic model's
+    # predictability horizon (s, None: the whole run), the largest error before it, and
+    # agrees / disagrees (an onset before the horizon) / unpredictable (at or after it)
+    horizon: float | None
+    max_predictable: float | None
+    verdict: str
 
 
 class Divergence(TypedDict):
@@ -259,6 +265,8 @@ SUMMARY_UNITS = {
     "divergence.signals.*.cause.contact": "contact number",
     "divergence.signals.*.mechanism.value": "the mechanism's unit",
     "divergence.signals.*.mechanism.contact": "contact number",
+    "divergence.signals.*.horizon": "s",
+    "divergence.signals.*.max_predictable": "the signal's unit",
     "divergence.modes.*.agreement": "share of samples (0–1)",
     "divergence.modes.*.confusion.*.*": "samples (analytic mode, MuJoCo mode)",
     "divergence.modes.*.transitions[].t": "s",
@@ -268,6 +276,7 @@ SUMMARY_UNITS = {
     "early.samples": "samples",
     "early.*.no_force": "share of samples (0–1)",
     "early.*.raw_mode_agreement": "share of samples (0–1)",
+    "early.*.raw_mode_window_s[]": "s",
     "early.*.separating_share": "share of sliding samples (0–1)",
     "early.*.max_f_m_over_analytic_peak": "ratio to the analytic peak f_m",
     "early.*.normal_speed_over_mu_slip_median": "ratio v_n / (μ |v_t|)",
@@ -290,6 +299,17 @@ SUMMARY_UNITS = {
     "local_error.psi_max": "rad",
     "local_error.c_max": "m",
     "timings.*": "s",
+    # the analytic ensemble of a torque-driven comparison (compare.analyse.horizon)
+    "ensemble.settings.mu_rel": "relative (-)",
+    "ensemble.settings.start_offset_m[]": "m",
+    "ensemble.settings.hold_s": "s",
+    "ensemble.members.*.perturbation.mu_scale": "-",
+    "ensemble.members.*.perturbation.c0_offset_m[]": "m",
+    "ensemble.members.*.t_end": "s",
+    "ensemble.horizon_s.*": "s",
+    "ensemble.goal.c_error.*": "m",
+    "ensemble.goal.psi_error.*": "rad",
+    "ensemble.spread_max_before_horizon.*": "the signal's unit",
 }
 
 
@@ -323,6 +343,7 @@ class Summary(TypedDict, total=False):
     goal: dict[str, Any]  # per model: c_error (m), psi_error (rad), None if failed
     residuals: dict[str, Any]
     local_error: dict[str, Any]
+    ensemble: dict[str, Any]  # torque-driven modes: the analytic ensemble's horizons
     timings: dict[str, float]  # s
     versions: dict[str, str]
     units: dict[str, str]  # SUMMARY_UNITS: the unit of every number above

@@ -133,6 +133,8 @@ class TaskLoad:
         lever: the distance from the centre at which a rotation error moves the
             contacts (0 for a disk), m;
         dspin: the object's largest change of rotation rate since the start, rad/s.
+        mobility: (T, 2) the contacts' inverse effective masses A_c, 1/kg, at the
+            early samples (NaN elsewhere; None: not evaluated) — for the torque drive.
     """
 
     f_n: np.ndarray
@@ -144,6 +146,7 @@ class TaskLoad:
     wedge: float
     lever: float
     dspin: float
+    mobility: np.ndarray | None = None
 
 
 def _binding(load: TaskLoad) -> tuple[np.ndarray, ...]:
@@ -269,4 +272,96 @@ def choose(
         "predicted": pred,
         "meets_budget": ok,
         "tried_timesteps": [t[0].timestep for t in tried],
+    }
+
+
+# ------------------------------------------------------------ the torque-driven contact
+#: Under torque drive a sliding contact cycles: MuJoCo's glide (the cone multiplier's
+#: μ b |v_t| in the normal row, b = 2/(d_max t_c)) accelerates the bodies apart
+#: while the contact carries force, and only the contact's own force pulls them back
+#: once it opens (at A_c f_n, A_c the closing mobility of
+#: compare.run.choice.contact_mobility).  The gap's mean acceleration is zero, so the
+#: contact is open for the share Λ = 2 μ |v_t| / (d_max t_c A_c f_n) of the time — no
+#: timestep in it (measured: a finer step does not cure the rattle).  Checked on
+#: MuJoCo over the built-ins and untuned disks at t_c 1e-3 … 1e-2 s: within ~1.5× of
+#: the measured share from 0.1 % to 35 % (docs/mujoco-settings.md).  The torque
+#: drive's t_c is the one at which the early window's mean Λ of the worse contact is
+#: TORQUE_SHARE.
+#: Half the 2 % that holding the contact allows: the law is within ~1.5× of MuJoCo.
+TORQUE_SHARE = 0.01
+#: The softest torque-drive contact (s), open loop and in feedback.  Open loop, from
+#: about here MuJoCo's soft friction holds the sliding contacts sticking, where the
+#: analytic ones slide (paper-disk replay at 1e-2 s: raw modes agree in 61–64 %, at
+#: 7e-3 s in 99 %); a feedback loop drives the fingers along the planned motion and
+#: keeps them sliding (paper-disk closed loop at 1e-2 s: 95.7 / 99.0 %; ellipse and
+#: pentagon ≥ 99 %).
+TORQUE_TC_MAX = {"open loop": 7e-3, "feedback": 1e-2}
+#: The smooth shapes' prism under torque drive, m: a contact sits on one of the
+#: prism's vertices while the analytic contact point moves along the curve, up to half
+#: a vertex spacing away — a lever-arm error f_n × offset on the object that the
+#: open-loop replay integrates (ellipse at 1e-7 m: 30 µm, slip 13 % slow after 0.1 s
+#: and raw modes 91 %; at 1e-8 m: 2.8 µm, 0.3 % and 97.6 %; docs/mujoco-settings.md).
+TORQUE_CURVE_ERROR = 1e-8
+#: The fields the torque drive sets (the rest stay the scenario's).
+TORQUE_CHOSEN = ("solref_contact", "curve_error")
+
+
+def torque_no_force_share(s: MujocoSettings, load: TaskLoad) -> np.ndarray:
+    """Λ of each contact (:data:`TORQUE_SHARE`), the mean over the early window's
+    samples (sticking samples glide not: |v_t| ≈ 0), at ``s``'s t_c and impedance."""
+    tc_dmax, _ = _impedance(s)  # t_c d_max
+    w = load.early & np.all(np.isfinite(load.mobility), axis=1)
+    if not w.any():
+        return np.zeros(2)
+    f = np.maximum(load.f_n[w], 1e-9)
+    lam = 2.0 * load.mu * np.abs(load.slip[w]) / (tc_dmax * load.mobility[w] * f)
+    return np.mean(lam, axis=0)  # Λ ∝ 1/t_c (a share above 1: the contact never holds)
+
+
+def torque_contact(
+    base: MujocoSettings, load: TaskLoad, pinned=(), feedback: bool = False
+) -> tuple[MujocoSettings, dict]:
+    """The torque-driven modes' settings for a task: t_c at which the worse contact's
+    predicted no-force share Λ is TORQUE_SHARE (:func:`torque_no_force_share`),
+    within [2·timestep, TORQUE_TC_MAX] (``feedback``: a closed loop's bound, else the
+    open loop's), and the smooth shapes' prism at TORQUE_CURVE_ERROR.  Fields in
+    ``pinned`` stay ``base``'s.
+
+    Returns (the settings, the record: per field its value, source and reason; the
+    law's t_c; the predicted share at the chosen t_c)."""
+    pinned = set(pinned)
+    top = TORQUE_TC_MAX["feedback" if feedback else "open loop"]
+    probe = dataclasses.replace(base, solref_contact=(top, base.solref_contact[1]))
+    wanted = float(np.max(torque_no_force_share(probe, load))) * top / TORQUE_SHARE  # ∝ 1/t_c
+    s = base
+    if "solref_contact" not in pinned:
+        tc = min(max(wanted, 2.0 * base.timestep), top)
+        s = dataclasses.replace(s, solref_contact=(tc, base.solref_contact[1]))
+    if "curve_error" not in pinned:
+        s = dataclasses.replace(s, curve_error=min(base.curve_error, TORQUE_CURVE_ERROR))
+    reasons = {
+        "solref_contact": f"the time constant at which the rattle law Λ = 2μ|v_t|/(d_max t_c "
+        f"A_c f_n) of the worse contact is {TORQUE_SHARE:g} over the early window, within "
+        f"[2·timestep, {top:g} s] (softer, MuJoCo's friction holds sliding contacts "
+        "sticking" + ("" if feedback else " open loop") + ")",
+        "curve_error": "a smooth shape's prism fine enough that the contact's vertex stays "
+        "within a few µm of the analytic contact point (its lever arm)",
+    }
+    fields = {
+        name: {
+            "value": getattr(s, name),
+            "source": "scenario" if name in pinned else "automatic",
+            "why": "the scenario's [mujoco] table" if name in pinned else reasons[name],
+        }
+        for name in TORQUE_CHOSEN
+    }
+    sources = {f["source"] for f in fields.values()}
+    return s, {
+        "drive": "torque",
+        "applied": sources.pop() if len(sources) == 1 else "mixed",
+        "fields": fields,
+        "law_tc_s": wanted,
+        "aim_no_force": TORQUE_SHARE,
+        "predicted_no_force": torque_no_force_share(s, load).tolist(),
+        "within_bounds": bool(2.0 * base.timestep <= wanted <= top),
     }

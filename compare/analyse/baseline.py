@@ -484,7 +484,9 @@ def keep_recording(directory, scn: Scenario, mode: str, out: dict) -> Path:
     from compare.output.recording import write_recording
 
     path = Path(directory) / f"{scn.name}--{mode}.rrd"
-    return write_recording(path, scn, mode, out["analytic"], out["mujoco"], out["summary"])
+    return write_recording(
+        path, scn, mode, out["analytic"], out["mujoco"], out["summary"], out.get("ensemble")
+    )
 
 
 # ---------------------------------------------------------------------------- files

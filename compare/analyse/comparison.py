@@ -13,7 +13,7 @@ import numpy as np
 
 from analytic.errors import TwofingerError
 from compare import io, schema
-from compare.analyse import explain, metrics
+from compare.analyse import explain, horizon, metrics
 from compare.run import modes
 from compare.run.analytic_run import (
     AnalyticRun,
@@ -67,13 +67,19 @@ def divergence(
     mu: float = 0.0,
     stick_speed: float = 1e-3,
     dpsi_dmu=None,
+    horizon: dict | None = None,
 ) -> dict:
     """Per-signal summaries, onsets attributed to the nearest preceding event of either
     model (the analytic ``a_events``, MuJoCo's mode transitions and its ``b_events``,
     e.g. a failure) and explained by a physical mechanism with its number
     (:func:`compare.analyse.explain.explain`: ``mu``, MuJoCo's ``stick_speed`` and the analytic
     ``dpsi_dmu`` — an array, or a function computing it, called only if ψ has an onset
-    — feed it), and the mode alignment per contact."""
+    — feed it), and the mode alignment per contact.
+
+    ``horizon``: per signal, the analytic model's predictability horizon (s, None for
+    none; :mod:`compare.analyse.horizon`), when an ensemble was run: each signal then
+    gets its ``horizon``, its largest error before it (``max_predictable``) and a
+    ``verdict`` (:func:`verdict`)."""
     t = np.asarray(a["t"])
     events = _events(t, a_events, b_modes, b_events)
     # Mechanisms come from the tables; of the events only the analytic run's and a
@@ -102,8 +108,35 @@ def divergence(
             else None
         )
         signals[name] = _signal_divergence(t, name, err, t_on, events, explain_at)
+        if horizon is not None:
+            h = horizon.get(name)
+            signals[name] |= {
+                "horizon": h,
+                "max_predictable": _max_before(t, err, h),
+                "verdict": verdict(t_on, h),
+            }
     modes = {f"contact{n}": _mode_alignment(t, a, b, b_modes, n) for n in (1, 2)}
     return {"signals": signals, "modes": modes, "events": events}
+
+
+#: A signal's verdict: no onset; an onset before the analytic model's predictability
+#: horizon (or without one): the models disagree, and the onset has its mechanism; an
+#: onset at or after it: unpredictable from the horizon on — no engine could be asked
+#: to follow the model there (compare.analyse.horizon).
+VERDICTS = ("agrees", "disagrees", "unpredictable")
+
+
+def verdict(onset: float | None, horizon: float | None) -> str:
+    """One of :data:`VERDICTS` for a signal's ``onset`` and its ``horizon`` (s)."""
+    if onset is None:
+        return "agrees"
+    return "disagrees" if horizon is None or onset < horizon else "unpredictable"
+
+
+def _max_before(t, err, h: float | None) -> float | None:
+    """The largest |error| before ``h`` (over the whole run without one)."""
+    w = np.isfinite(err) & (t < (np.inf if h is None else h))
+    return float(np.max(np.abs(err[w]))) if w.any() else None
 
 
 def _events(t, a_events, b_modes, b_events) -> list[dict]:
@@ -190,6 +223,27 @@ EARLY_TARGETS = {
 }
 
 
+#: What holding the contact means under torque drive (issue 23's acceptance numbers):
+#: per contact at most 2 % of the early samples without force, the raw modes in the
+#: analytic mode in 95 % of them up to the mode's predictability horizon, a force
+#: peak at most 1.25× the analytic.  (The drive follows MuJoCo's own dynamics, so the
+#: state errors have no target: they are what the comparison measures.)
+TORQUE_HELD = {"no_force": 0.02, "raw_mode_agreement": 0.95, "max_f_m_over_analytic_peak": 1.25}
+
+
+def holds(early: dict, targets: dict) -> bool:
+    """Each contact of the early window meets the contact ``targets`` (a dict with the
+    keys of :data:`TORQUE_HELD`); False for a window without samples."""
+    if not early or not early.get("samples"):
+        return False
+    return all(
+        c["no_force"] <= targets["no_force"]
+        and c["raw_mode_agreement"] >= targets["raw_mode_agreement"]
+        and c["max_f_m_over_analytic_peak"] <= targets["max_f_m_over_analytic_peak"]
+        for c in (early["contact1"], early["contact2"])
+    )
+
+
 def target_ratios(early: dict) -> dict[str, float]:
     """Each target of :data:`EARLY_TARGETS` as measured over allowed (≤ 1 meets it; the
     raw-mode agreement as its shortfall from 1 over the allowed shortfall; per contact
@@ -214,7 +268,9 @@ def meets_targets(early: dict) -> bool:
     return all(r <= 1.0 for r in target_ratios(early).values())
 
 
-def early_agreement(a: dict, b: dict, a_events: list, mu: float, stick_speed: float) -> dict:
+def early_agreement(
+    a: dict, b: dict, a_events: list, mu: float, stick_speed: float, mode_horizon=None
+) -> dict:
     """How closely MuJoCo holds the analytic contact state before the first analytic
     event (skipping the first START_SKIP): per contact the share of 1 kHz samples in
     which MuJoCo's contact carries no force, the share whose raw (unsmoothed) mode
@@ -235,13 +291,16 @@ def early_agreement(a: dict, b: dict, a_events: list, mu: float, stick_speed: fl
     for n in (1, 2):
         mb = np.asarray(b[f"mode{n}"])[w]
         ma = np.asarray(a[f"mode{n}"])[w]
+        h = None if mode_horizon is None else mode_horizon[n - 1]
+        wm = t[w] < (np.inf if h is None else h)
         slip = np.abs(np.asarray(b[f"slip{n}"])[w])
         vn = np.asarray(b[f"normal_speed{n}"])[w]
         sliding = (np.asarray(b[f"link{n}"])[w] != "none") & (slip > stick_speed) & (mu > 0)
         ratio = vn[sliding] / (mu * slip[sliding])
         out[f"contact{n}"] = {
             "no_force": float(np.mean(mb == "none")),
-            "raw_mode_agreement": float(np.mean(mb == ma)),
+            "raw_mode_agreement": float(np.mean(mb[wm] == ma[wm])) if wm.any() else float("nan"),
+            "raw_mode_window_s": [out["window_s"][0], min(t1, np.inf if h is None else h)],
             "max_f_m_over_analytic_peak": float(np.max(np.asarray(b[f"f{n}m"])[w]) / peak),
             "separating_share": float(np.mean(ratio > 0)) if ratio.size else None,
             "normal_speed_over_mu_slip_median": float(np.median(ratio)) if ratio.size else None,
@@ -378,16 +437,18 @@ def compare(
             "final": {k: float(ref.columns[k][-1]) for k in POSE},
         },
     }
+    ens = None
     if side.columns is not None:
         events = summary["analytic"]["events"]
-        summary.update(
-            _mujoco_summary(ref, mode, side, events, mujoco_side, control_rate, local_error)
+        parts, ens = _mujoco_summary(
+            ref, mode, side, events, mujoco_side, control_rate, local_error
         )
+        summary.update(parts)
     timings["metrics_s"] = time.perf_counter() - t0
     summary["timings"] = timings
     summary["versions"] = io.versions()
     summary["units"] = dict(schema.SUMMARY_UNITS)
-    return {"analytic": ref.columns, "mujoco": side.columns, "summary": summary}
+    return {"analytic": ref.columns, "mujoco": side.columns, "summary": summary, "ensemble": ens}
 
 
 def _run_id(scn, mode, control_rate, mode_source, mujoco_side) -> str:
@@ -434,7 +495,9 @@ def _run_mujoco(ref, mode, control_rate, mode_source, mujoco_side) -> _MujocoSid
 def _mujoco_summary(
     ref, mode, side: _MujocoSide, a_events, mujoco_side, rate, local_error: bool
 ) -> dict:
-    """The summary's parts that compare MuJoCo's run with the analytic one."""
+    """The summary's parts that compare MuJoCo's run with the analytic one, and the
+    analytic ensemble (:mod:`compare.analyse.horizon`; None in the kinematic modes,
+    whose fingers follow the analytic θ(t))."""
     scn, mj, plant = ref.scenario, side.columns, side.plant
     n = len(mj["t"])  # a failed MuJoCo run is compared up to its failure
     a = {k: v[:n] for k, v in ref.columns.items()}
@@ -456,6 +519,10 @@ def _mujoco_summary(
     if mujoco_side is not None:
         out["mujoco"]["parameters"] = resolved_parameters(mujoco_side)
     stick_speed = plant.thresholds.stick_speed
+    ens = None
+    if not MODES[mode].kinematic:  # the fingers are free: how far is the model robust?
+        ens = horizon.ensemble(ref, mode, offset=(side.start or {}).get("offset_m"))
+        out["ensemble"] = ens.record()
     out["divergence"] = divergence(
         a,
         mj,
@@ -466,25 +533,44 @@ def _mujoco_summary(
         mu=scn.system.mu,
         stick_speed=stick_speed,
         dpsi_dmu=lambda: psi_sensitivity(ref)[:n],
+        horizon=None if ens is None else ens.horizon,
     )
-    out["early"] = early_agreement(a, mj, a_events, scn.system.mu, stick_speed)
+    out["early"] = early_agreement(
+        a,
+        mj,
+        a_events,
+        scn.system.mu,
+        stick_speed,
+        None if ens is None else (ens.horizon["mode1"], ens.horizon["mode2"]),
+    )
     choice = out["mujoco"]["manifest"].get("choice")
     if choice is not None:  # the measured beside the predicted
-        e = out["early"]
-        out["mujoco"]["manifest"]["choice"] = choice | {
-            "measured": {
-                "c_m": e.get("c_m_max"),
-                "psi_rad": e.get("psi_rad_max"),
-                "targets_met": meets_targets(e) if e.get("samples") else None,
-            }
-        }
+        out["mujoco"]["manifest"]["choice"] = choice | {"measured": _measured(out["early"], choice)}
     out["goal"] = {
         "analytic": _goal_error(ref.columns, scn.task),
         "mujoco": _goal_error(mj, scn.task) if side.failed_at is None else None,
     }
     out["residuals"] = residuals(ref.columns, mj)  # the analytic side in full
     out["local_error"] = _local_error(ref, mujoco_side) if local_error else None
-    return out
+    return out, ens
+
+
+def _measured(e: dict, choice: dict) -> dict:
+    """What the run measured of its settings' aims: the kinematic choice's |Δc|, |Δψ|
+    and targets (:data:`EARLY_TARGETS`); the torque drive's contact held
+    (:data:`TORQUE_HELD`) and its depth."""
+    if not e.get("samples"):
+        return {"samples": 0}
+    if choice.get("drive") == "torque":
+        cs = (e["contact1"], e["contact2"])
+        return {
+            "no_force": max(c["no_force"] for c in cs),
+            "raw_mode_agreement": min(c["raw_mode_agreement"] for c in cs),
+            "max_f_m_over_analytic_peak": max(c["max_f_m_over_analytic_peak"] for c in cs),
+            "penetration_max_m": e["penetration_max_m"],
+            "held": holds(e, TORQUE_HELD),
+        }
+    return {"c_m": e["c_m_max"], "psi_rad": e["psi_rad_max"], "targets_met": meets_targets(e)}
 
 
 def _goal_error(cols: dict, task) -> dict:

@@ -26,13 +26,25 @@ import time
 
 import numpy as np
 
-from compare.analyse.comparison import EARLY_TARGETS, early_agreement, first_change
+from compare.analyse.comparison import (
+    EARLY_TARGETS,
+    TORQUE_HELD,
+    early_agreement,
+    first_change,
+    holds,
+)
+from compare.analyse.horizon import ensemble
 from compare.run.analytic_run import AnalyticRun, event_records, run_analytic
-from compare.run.choice import choose_settings, task_load
+from compare.run.choice import task_load
 from compare.run.modes import MODES, STUDY_MODES
-from compare.run.mujoco_run import run_mujoco
+from compare.run.mujoco_run import mode_settings, run_mujoco
 from compare.run.scenario import Scenario
-from mujoco_model.compliance import BUDGET, BUDGET_SHARE, mobile_pad_mass, predicted_errors
+from mujoco_model.compliance import (
+    BUDGET,
+    BUDGET_SHARE,
+    mobile_pad_mass,
+    predicted_errors,
+)
 from mujoco_model.plant import ModeThresholds, PlantError
 
 #: The timestep family (s), each with t_c = 2·dt.
@@ -45,6 +57,13 @@ CONES = ("pyramidal", "elliptic")
 IMPEDANCES = ((0.9, 0.95), (0.99, 0.999), (0.999, 0.9999))
 #: Pad masses in multiples of the scenario's.
 PAD_FACTORS = (0.3, 1.0, 2.0, 3.0)
+#: The torque-driven modes' families (around the torque drive's choice for the task,
+#: mujoco_model.compliance.torque_contact): contact time constants in multiples of the
+#: chosen one at the base step, timesteps (s) at the chosen contact, solref damping
+#: ratios.
+TORQUE_TC_FACTORS = (0.2, 0.4, 0.6, 0.8, 1.25, 1.6)
+TORQUE_TIMESTEPS = (5e-5, 2.5e-5, 1.25e-5)
+DAMPING_RATIOS = (0.7, 1.0, 2.0)
 #: The targets of a held contact and of agreement (:data:`EARLY_TARGETS`).
 HELD = {
     k: EARLY_TARGETS[k] for k in ("no_force", "raw_mode_agreement", "max_f_m_over_analytic_peak")
@@ -72,16 +91,10 @@ class Point:
     wall_s: float
 
     def held(self) -> bool:
-        """MuJoCo keeps the analytic contact state (HELD) before the first event."""
-        if self.early is None or not self.early.get("samples"):
-            return False
-        cs = [self.early["contact1"], self.early["contact2"]]
-        return all(
-            c["no_force"] <= HELD["no_force"]
-            and c["raw_mode_agreement"] >= HELD["raw_mode_agreement"]
-            and c["max_f_m_over_analytic_peak"] <= HELD["max_f_m_over_analytic_peak"]
-            for c in cs
-        )
+        """MuJoCo keeps the analytic contact state before the first event (HELD in
+        the kinematic drives, TORQUE_HELD under torque drive)."""
+        targets = HELD if MODES[self.mode].kinematic else TORQUE_HELD
+        return self.early is not None and holds(self.early, targets)
 
     def meets(self) -> bool:
         return self.held() and all(self.early[k] <= v for k, v in TARGET.items())
@@ -98,6 +111,8 @@ def variants(scn: Scenario, mode: str, load=None) -> list[tuple[str, dict]]:
     mass the choice's mobility law gives at each time constant)."""
     s = scn.mujoco
     tc0 = s.solref_contact[0]
+    if not MODES[mode].kinematic:
+        return _torque_variants(s)
     out = []
     for dt in TIMESTEPS:
         kw = {"timestep": dt, "solref_contact": (2 * dt, 1.0), "solref_coupling": (2 * dt, 1.0)}
@@ -120,9 +135,35 @@ def variants(scn: Scenario, mode: str, load=None) -> list[tuple[str, dict]]:
     return out
 
 
-def run_point(ref: AnalyticRun, mode: str, family: str, kw: dict, base=None) -> Point:
+def _torque_variants(s) -> list[tuple[str, dict]]:
+    """The torque-driven modes' points around the settings ``s``: t_c, the timestep
+    (the coupling at 2·dt), the damping ratio, solimp's impedance, impratio, the cone."""
+    tc0, damp0 = s.solref_contact
+    safe = 2.0 * s.timestep  # MuJoCo's safe limit
+    out = [("solref", {"solref_contact": (max(f * tc0, safe), damp0)}) for f in TORQUE_TC_FACTORS]
+    for dt in TORQUE_TIMESTEPS:
+        if not math.isclose(dt, s.timestep):
+            kw = {"timestep": dt, "solref_coupling": (2 * dt, 1.0)}
+            out.append(("timestep", kw | {"solref_contact": (max(tc0, 2 * dt), damp0)}))
+    out += [
+        ("damping", {"solref_contact": (tc0, z)})
+        for z in DAMPING_RATIOS
+        if not math.isclose(z, damp0)
+    ]
+    for d0, d1 in IMPEDANCES:
+        if (d0, d1) != tuple(s.solimp_contact[:2]):
+            out.append(("solimp", {"solimp_contact": (d0, d1, *s.solimp_contact[2:])}))
+    out += [("impratio", {"impratio": v}) for v in IMPRATIOS if v != s.impratio]
+    out += [("cone", {"cone": v}) for v in CONES if v != s.cone]
+    return out
+
+
+def run_point(
+    ref: AnalyticRun, mode: str, family: str, kw: dict, base=None, mode_horizon=None
+) -> Point:
     """One MuJoCo run of the reference under ``base``'s settings (the scenario's by
-    default) with ``kw``, as they are (no automatic choice)."""
+    default) with ``kw``, as they are (no automatic choice); ``mode_horizon``: the raw
+    modes' window per contact (:func:`compare.analyse.comparison.early_agreement`)."""
     scn = base or ref.scenario
     side = dataclasses.replace(scn, mujoco=dataclasses.replace(scn.mujoco, **kw))
     t0 = time.perf_counter()
@@ -137,6 +178,7 @@ def run_point(ref: AnalyticRun, mode: str, family: str, kw: dict, base=None) -> 
         event_records(ref.result),
         scn.system.mu,
         plant.thresholds.stick_speed,
+        mode_horizon,
     )
     return Point(mode, family, kw, early, "finished", wall)
 
@@ -237,16 +279,22 @@ def _fit_residuals(ref: AnalyticRun, mode: str, pick, scn, x) -> np.ndarray:
 
 
 def _bases(ref: AnalyticRun, modes) -> dict:
-    """Per mode, the scenario whose settings its points vary, and the automatic
-    choice's record (None for a mode without pads): the pad drive's are the settings
-    the comparison would choose for the task (:func:`compare.run.choice.choose_settings`)."""
+    """Per mode, the scenario whose settings its points vary, the record of how they
+    were set (None where they are the scenario's own), the task's load (pad drive) and
+    the raw modes' window per contact (torque-driven: the ensemble's mode horizons,
+    :mod:`compare.analyse.horizon`).  The pad drive's settings are those the comparison
+    would choose for the task (:func:`compare.run.choice.choose_settings`), the torque
+    modes' the torque drive's contact (:func:`compare.run.mujoco_run.mode_settings`)."""
     out = {}
     for mode in modes:
-        if MODES[mode].pads:
-            side, record = choose_settings(ref, ref.scenario.plant_side())
-            out[mode] = (side, record, task_load(ref))
-        else:
-            out[mode] = (ref.scenario, None, None)
+        spec = MODES[mode]
+        side, record = mode_settings(ref, ref.scenario.plant_side(), spec)
+        load = task_load(ref) if spec.pads else None
+        window = None
+        if not spec.kinematic:
+            h = ensemble(ref, mode).horizon
+            window = (h["mode1"], h["mode2"])
+        out[mode] = (side, record, load, window)
     return out
 
 
@@ -254,6 +302,7 @@ def study_steps(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True) -> int:
     """How many times :func:`study` calls its ``progress``: a point per setting of
     each mode (:func:`variants` and the default) and the fit."""
     fits = with_fit and "kinematic" in modes
+
     return sum(1 + len(variants(scn, mode)) for mode in modes) + int(fits)
 
 
@@ -272,23 +321,29 @@ def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None
     bases = _bases(ref, modes)
     points: list[Point] = []
     for mode in modes:
-        base, _, load = bases[mode]
+        base, _, load, window = bases[mode]
         for family, kw in [("default", {}), *variants(base, mode, load)]:
             say(f"{mode}: {family} {kw}")
-            points.append(run_point(ref, mode, family, kw, base))
-    rates = {
+            points.append(run_point(ref, mode, family, kw, base, window))
+    rates = {  # the timestep family's t_c = 2·dt: the kinematic drives'
         mode: {
             k: rate([p for p in points if p.mode == mode], k) for k in ("c_m_max", "psi_rad_max")
         }
         for mode in modes
+        if MODES[mode].kinematic
     }
     fitted = None
     if with_fit and "kinematic" in modes:
         say("kinematic: least-squares fit of the contact settings")
         fitted = fit(ref, "kinematic", base=bases["kinematic"][0])
-    kin = bases.get("kinematic", (scn, None, None))
+    kin = bases.get("kinematic", (scn, None, None, None))
     usable = aimed(kin[0], kin[2]) if kin[2] is not None else None
     recommended = recommend(points, kin[0].mujoco.timestep, usable)
+    torque = {
+        mode: recommend_torque(points, mode, bases[mode][0].mujoco)
+        for mode in modes
+        if not MODES[mode].kinematic
+    }
     return {
         "scenario": scn.name,
         "reference": {
@@ -301,7 +356,21 @@ def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None
         "rates": rates,
         "fit": fitted,
         "recommended": recommended,
-        "thresholds": {"held": HELD, "target": TARGET, "stick_speed": ModeThresholds().stick_speed},
+        "torque": {
+            mode: {
+                "base": dataclasses.asdict(bases[mode][0].mujoco),
+                "choice": bases[mode][1],
+                "raw_mode_window_end_s": bases[mode][3],
+                "recommended": rec,
+            }
+            for mode, rec in torque.items()
+        },
+        "thresholds": {
+            "held": HELD,
+            "torque_held": TORQUE_HELD,
+            "target": TARGET,
+            "stick_speed": ModeThresholds().stick_speed,
+        },
         "wall_s": time.perf_counter() - t_start,
     }
 
@@ -348,6 +417,27 @@ def recommend(points: list[Point], dt0: float, usable=None) -> dict | None:
         "settings": best.settings,
         "family": best.family,
         "reason": "holds the contact at the smallest |Δc| within twice the default's steps",
+    }
+
+
+def recommend_torque(points: list[Point], mode: str, base) -> dict | None:
+    """A torque-driven mode's recommendation: of its points that hold the contact
+    (:data:`TORQUE_HELD`), the cheapest (fewest steps per simulated second), and among
+    those the stiffest contact (the smallest t_c: the least depth), the default first
+    among equals; None when no point holds it.  ``base``: the mode's settings."""
+    pts = [p for p in points if p.mode == mode and p.held()]
+    if not pts:
+        return None
+
+    def key(p):
+        s = dataclasses.replace(base, **p.settings)
+        return (s.timestep**-1, s.solref_contact[0], p.family != "default")
+
+    best = min(pts, key=key)
+    return {
+        "settings": best.settings,
+        "family": best.family,
+        "reason": "the cheapest, then stiffest, point that holds the contact under torque drive",
     }
 
 

@@ -53,6 +53,7 @@ from analytic.geometry import rotation
 from analytic.kinematics import SIDE, finger_joint, link_frames, palm_joints, view_box
 from compare import io, schema
 from compare.analyse.comparison import error_series
+from compare.analyse.horizon import ENVELOPE
 from compare.output import style
 from compare.schema import MODE_CODE, MODE_NAMES
 
@@ -141,13 +142,17 @@ def _no_legend() -> rrb.PlotLegend:
     return rrb.PlotLegend(visible=False)
 
 
-def _model_view(title: str, cols: tuple[str, ...]) -> rrb.TimeSeriesView:
-    """Both models' ``cols`` in one view, titled with the unit and the colours."""
+def _model_view(title: str, cols: tuple[str, ...], envelope: bool = False) -> rrb.TimeSeriesView:
+    """Both models' ``cols`` in one view, titled with the unit and the colours (and the
+    analytic ensemble's envelope where ``envelope`` and the columns have one)."""
     second = "c_y" if cols[-1] == "cy" else "finger/contact 2"
     two = f" ({second} lighter)" if len(cols) > 1 else ""
+    env = [c for c in cols if c in ENVELOPE] if envelope else []
+    key = "; analytic ensemble's envelope thin light blue" if env else ""
     return rrb.TimeSeriesView(
-        name=f"{title} ({schema.unit(cols[0])}): analytic blue, MuJoCo orange{two}",
-        contents=[f"/{m}/series/{c}" for m in MODELS for c in cols],
+        name=f"{title} ({schema.unit(cols[0])}): analytic blue, MuJoCo orange{two}{key}",
+        contents=[f"/{m}/series/{c}" for m in MODELS for c in cols]
+        + [f"/ensemble/series/{c}/{side}" for c in env for side in ("lo", "hi")],
         plot_legend=_no_legend(),
     )
 
@@ -206,7 +211,7 @@ def _scene_bounds(system) -> rrb.VisualBounds2D:
     return rrb.VisualBounds2D(x_range=[x - half, x + half], y_range=[y - half, y + half])
 
 
-def blueprint(system, error_signals=()) -> rrb.Blueprint:
+def blueprint(system, error_signals=(), envelope: bool = False) -> rrb.Blueprint:
     """The layout saved in the file: the scenes on the left (the overlay above, each
     model below, one shared frame), on the right the errors (a tab per unit), both
     models' signals (a tab per signal), the contact-mode lanes and the events."""
@@ -239,7 +244,7 @@ def blueprint(system, error_signals=()) -> rrb.Blueprint:
     )
     right = rrb.Vertical(
         *([rrb.Tabs(*errors)] if errors else []),
-        rrb.Tabs(*(_model_view(title, cols) for title, cols in SERIES_VIEWS)),
+        rrb.Tabs(*(_model_view(title, cols, envelope) for title, cols in SERIES_VIEWS)),
         rrb.StateTimelineView(
             name="contact modes: per contact, analytic above MuJoCo (smoothed over 11 samples)",
             contents=lanes,
@@ -256,17 +261,22 @@ def blueprint(system, error_signals=()) -> rrb.Blueprint:
 
 # ------------------------------------------------------------------------------ data
 def write_recording(
-    path, scn, mode: str, analytic: dict, mujoco: dict | None, summary: dict
+    path, scn, mode: str, analytic: dict, mujoco: dict | None, summary: dict, ensemble=None
 ) -> Path:
-    """Write the comparison's ``.rrd`` atomically (a temporary file, then a rename)."""
+    """Write the comparison's ``.rrd`` atomically (a temporary file, then a rename);
+    ``ensemble``: the analytic ensemble (:class:`compare.analyse.horizon.Ensemble`),
+    whose envelope is drawn around the analytic lines and whose horizons are events."""
     signals = () if mujoco is None else tuple(_errors_of(scn, analytic, mujoco))
     run_id = summary.get("run_id")
     rid = f"{scn.name}-{mode}" + (f"-{run_id}" if run_id else "")
     with io.atomic_path(path) as tmp:
         rec = rr.RecordingStream("twofinger", recording_id=rid)
-        rec.save(tmp, default_blueprint=blueprint(scn.system, signals))
+        layout = blueprint(scn.system, signals, envelope=ensemble is not None)
+        rec.save(tmp, default_blueprint=layout)
         rec.send_recording_name(f"{scn.name} · {mode}")
         _write(rec, scn, mode, analytic, mujoco, summary)
+        if ensemble is not None:
+            _ensemble(rec, analytic, ensemble)
         rec.flush()
         rec.disconnect()
     return Path(path)
@@ -418,6 +428,26 @@ def _events(rec, summary: dict) -> None:
         c = e.get("contact")
         where = f" · contact {c}" if c else ""
         rec.log("/events", rr.TextLog(f"{who}{where} · {e['kind']}"))
+
+
+def _ensemble(rec, analytic: dict, ensemble) -> None:
+    """``/ensemble/series/{col}/lo|hi``: the analytic ensemble's envelope of each
+    ENVELOPE column (thin, the analytic colour lightened), and each signal's horizon as
+    an event (:mod:`compare.analyse.horizon`)."""
+    times = _times(analytic["t"])
+    colour = style.shade(style.MODEL_COLOURS["analytic"], 2)  # the lighter blue
+    for col, (lo, hi) in ensemble.envelope.items():
+        for side, values in (("lo", lo), ("hi", hi)):
+            text = f"{_symbol(col)} analytic ensemble {'least' if side == 'lo' else 'largest'}"
+            _scalars(rec, f"/ensemble/series/{col}/{side}", times, values, colour, text, 1.0)
+    for sig, h in ensemble.horizon.items():
+        if h is not None:
+            rec.set_time("sim_time", duration=float(h))
+            what = "its mode" if sig.startswith("mode") else _symbol(sig)
+            rec.log(
+                "/events",
+                rr.TextLog(f"analytic ensemble · {sig}: {what} unpredictable from here (horizon)"),
+            )
 
 
 def _scale_bar(rec, system) -> None:

@@ -33,9 +33,11 @@ def _save(fig, path: Path) -> None:
     io.write_png(path, fig, dpi=100)
 
 
-def _errors_figure(a: dict, b: dict, size: float, title: str):
+def _errors_figure(a: dict, b: dict, size: float, title: str, ensemble=None):
     """The state signals' errors as the comparison defines them (error_series), a panel
-    per unit; a short spike is clipped (plots.clip_spikes) and the panel says so."""
+    per unit; a short spike is clipped (plots.clip_spikes) and the panel says so.  With
+    the analytic ensemble (:class:`compare.analyse.horizon.Ensemble`): its spread as a
+    shaded band ±s(t) around zero and each signal's horizon as a dotted line."""
     err = error_series(a, b, size)
     units: dict[str, list[str]] = {}
     for sig in ERROR_SIGNALS:
@@ -49,10 +51,12 @@ def _errors_figure(a: dict, b: dict, size: float, title: str):
         layout="constrained",
     )
     for ax, (unit, sigs) in zip(axes[:, 0], units.items(), strict=True):
-        for sig in sigs:
+        for j, sig in enumerate(sigs):
             label = f"Δ{plots.SYMBOL[sig]}"  # a two-column signal's error is a distance
             label = f"|{label}|" if len(schema.SIGNAL[sig].columns) == 2 else label
             ax.plot(a["t"], err[sig], plots.STYLE[sig], color="k", label=label)
+            if ensemble is not None and sig in ensemble.spread:
+                _spread_band(ax, a["t"], ensemble, sig, label, f"C{j}")
         plots.clip_spikes(ax, a["t"], [err[sig] for sig in sigs], unit)
         ax.set_ylabel(f"MuJoCo − analytic\n({unit})")
         ax.grid(alpha=0.3)
@@ -60,6 +64,24 @@ def _errors_figure(a: dict, b: dict, size: float, title: str):
     axes[0, 0].set_title(title)
     axes[-1, 0].set_xlabel("t (s)")
     return fig
+
+
+def _spread_band(ax, t, ensemble, sig: str, label: str, colour: str) -> None:
+    """The ensemble's spread of ``sig`` as a band ±s(t) and its horizon."""
+    spread = np.asarray(ensemble.spread[sig], dtype=float)
+    n = min(len(t), len(spread))
+    ax.fill_between(
+        t[:n],
+        -spread[:n],
+        spread[:n],
+        color=colour,
+        alpha=0.25,
+        lw=0,
+        label=f"analytic ensemble: ±spread of {label}",
+    )
+    h = ensemble.horizon.get(sig)
+    if h is not None:
+        ax.axvline(h, color=colour, ls=":", lw=1.2, label=f"horizon of {label} {h:.3f} s")
 
 
 def _modes_figure(a: dict, b: dict, title: str):
@@ -123,7 +145,7 @@ def _section(name: str, mode: str, out: dict, outdir: Path, size: float) -> list
         *_figures(name, mode, out, outdir, size),
         *_divergence_table(s["divergence"]["signals"]),
         *_mode_lines(s["divergence"]["modes"]),
-        *_goal_lines(s.get("goal", {})),
+        *_goal_lines(s.get("goal", {}), (s.get("ensemble") or {}).get("goal")),
         "",
     ]
 
@@ -140,7 +162,16 @@ def _start_lines(mj: dict) -> list[str]:
     """MuJoCo's drive and its pre-loaded start against the analytic contact forces."""
     lines = ["", f"Drive: {mj['drive']}."] if mj.get("drive") else []
     choice = (mj.get("manifest") or {}).get("choice")
-    if choice:
+    if choice and choice.get("drive") == "torque":
+        settings = mj["manifest"]["settings"]
+        lines += [
+            "",
+            f"Settings ({choice['applied']}, docs/mujoco-settings.md): the torque drive's "
+            f"contact, t_c {settings['solref_contact'][0]:g} s at timestep "
+            f"{settings['timestep']:g} s — softer than the kinematic drive's (chosen per "
+            "task, t_c = 2·dt): under torque drive a stiff contact rattles.",
+        ]
+    elif choice:
         f, pred, got = choice["fields"], choice["predicted"], choice.get("measured") or {}
         measured = (
             f"; measured {1e6 * got['c_m']:.3g} µm, {1e3 * got['psi_rad']:.3g} mrad"
@@ -201,7 +232,8 @@ def _figures(name: str, mode: str, out: dict, outdir: Path, size: float) -> list
     title = f"{name} {mode}: MuJoCo (thick) and analytic (thin)"
     fig = plots.fig_timeseries(b, events, title, overlay=a, model="mujoco")
     _save(fig, outdir / f"{tag}_series.png")
-    _save(_errors_figure(a, b, size, f"{name} {mode}: errors"), outdir / f"{tag}_errors.png")
+    fig = _errors_figure(a, b, size, f"{name} {mode}: errors", out.get("ensemble"))
+    _save(fig, outdir / f"{tag}_errors.png")
     _save(_modes_figure(a, b, f"{name} {mode}: contact modes"), outdir / f"{tag}_modes.png")
     return [
         "",
@@ -216,15 +248,22 @@ def _figures(name: str, mode: str, out: dict, outdir: Path, size: float) -> list
 
 def _divergence_table(signals: dict) -> list[str]:
     """Per signal its errors, onset and the mechanism and event behind it."""
+    horizons = any("verdict" in v for v in signals.values())
     lines = [
         "| signal | unit | max | RMS | final | coverage | tolerance | onset (s) | mechanism "
-        "| last event |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| last event |" + (" horizon (s) | verdict |" if horizons else ""),
+        "|---|---|---|---|---|---|---|---|---|---|" + ("---|---|" if horizons else ""),
     ]
     for sig, v in signals.items():
         unit = v.get("unit", "")
+        tail = ""
+        if horizons:
+            h = v.get("horizon")
+            tail = f" {'—' if h is None else f'{h:.3f}'} | {v.get('verdict', '—')} |"
         if v["max"] is None:
-            lines.append(f"| {sig} | {unit} | — | — | — | 0 % | {v['tolerance']:g} | — | — | — |")
+            lines.append(
+                f"| {sig} | {unit} | — | — | — | 0 % | {v['tolerance']:g} | — | — | — |{tail}"
+            )
             continue
         c, m = v["cause"], v.get("mechanism")
         after = f"{c['kind']} ({c['source']}, {c['t']:.3f} s)" if c else "—"
@@ -232,8 +271,17 @@ def _divergence_table(signals: dict) -> list[str]:
         onset = "—" if v["onset"] is None else f"{v['onset']:.3f}"
         lines.append(
             f"| {sig} | {unit} | {v['max']:.3g} | {v['rms']:.3g} | {v['final']:.3g} | "
-            f"{100 * v['coverage']:.0f} % | {v['tolerance']:g} | {onset} | {why} | {after} |"
+            f"{100 * v['coverage']:.0f} % | {v['tolerance']:g} | {onset} | {why} | {after} |" + tail
         )
+    if horizons:
+        lines += [
+            "",
+            "Horizon: the time up to which the analytic model itself stays within the "
+            "signal's tolerance under the perturbations no harness avoids (μ ± 0.1 %, "
+            "the pre-loaded start, the τ table's sampling; compare/analyse/horizon.py); "
+            "— : over the whole run.  An onset before it is a disagreement; at or after "
+            "it the signal is unpredictable from the horizon on.",
+        ]
     return [*lines, ""]
 
 
@@ -257,10 +305,22 @@ def _mode_lines(modes: dict) -> list[str]:
     return lines
 
 
-def _goal_lines(g: dict) -> list[str]:
-    """Both models' goal errors |c − c_d| and ψ − ψ_d (none without a goal)."""
+def _goal_lines(g: dict, ensemble: dict | None = None) -> list[str]:
+    """Both models' goal errors |c − c_d| and ψ − ψ_d (none without a goal), and the
+    analytic ensemble's range (its members that reached the end)."""
     if not g:
         return []
+    spread = ""
+    if ensemble and ensemble["c_error"]["members_min"] is not None:
+        c, p = ensemble["c_error"], ensemble["psi_error"]
+        lo_c, hi_c = sorted((c["analytic"], c["members_min"], c["members_max"]))[::2]
+        lo_p, hi_p = sorted((p["analytic"], p["members_min"], p["members_max"]))[::2]
+        spread = (
+            f" The analytic ensemble spans {1e3 * lo_c:.3f} … {1e3 * hi_c:.3f} mm and "
+            f"{lo_p:+.4f} … {hi_p:+.4f} rad."
+        )
+    elif ensemble:
+        spread = " Not every member of the analytic ensemble reached the end."
     ga, gb = g["analytic"], g["mujoco"]
     mj = (
         "not reached (the run failed)"
@@ -269,7 +329,7 @@ def _goal_lines(g: dict) -> list[str]:
     )
     return [
         f"- goal: analytic |c − c_d| = {ga['c_error'] * 1e3:.2f} mm, "
-        f"ψ − ψ_d = {ga['psi_error']:+.3f} rad; MuJoCo {mj}."
+        f"ψ − ψ_d = {ga['psi_error']:+.3f} rad; MuJoCo {mj}.{spread}"
     ]
 
 
@@ -367,9 +427,10 @@ def _scenario_page(name: str, scn, outdir: Path, say) -> tuple[list[str], list[s
 
 # ---------------------------------------------------------------------------- converge
 _FAMILY_MARK = {"default": "*", "timestep": "o", "solref": "s", "impratio": "^", "cone": "v"}
-_FAMILY_MARK |= {"solimp": "D", "pad": "P"}
+_FAMILY_MARK |= {"solimp": "D", "pad": "P", "damping": "h"}
 #: Comparison modes of the study (all MuJoCo runs): no model colour (style.py).
 _MODE_COLOUR = {"kinematic": "tab:purple", "kinematic-rigid": "tab:red", "replay": "tab:green"}
+_MODE_COLOUR |= {"closed-loop": "tab:brown"}
 
 
 def _converge_figure(result: dict):
@@ -494,6 +555,7 @@ def write_converge(result: dict, outdir: str | Path = "reports") -> Path:
         *_fit_lines(result.get("fit")),
         *_recommended_lines(result.get("recommended")),
         *_automatic_lines(result.get("automatic")),
+        *_torque_lines(result.get("torque") or {}, result["thresholds"].get("torque_held")),
     ]
     path = outdir / f"converge-{name}.md"
     io.write_atomic(path, "\n".join(lines) + "\n")
@@ -536,7 +598,11 @@ def _converge_intro(result: dict) -> list[str]:
 def _point_row(p: dict) -> str:
     """A point's row of the study's table (its status alone where it has no samples)."""
     e = p["early"]
-    head = f"| {p['mode']} | {p['family']} | {_fmt_settings(p['settings'])} | "
+    torque = p["mode"] in MODES and not MODES[p["mode"]].kinematic
+    settings = _fmt_settings(p["settings"])
+    if torque and not p["settings"]:
+        settings = "the base settings (the torque drive's contact)"
+    head = f"| {p['mode']} | {p['family']} | {settings} | "
     if e is None or not e.get("samples"):
         return head + f"{p['status']} | | | | | | | | {p['wall_s']:.2f} | no | no |"
     c1, c2 = e["contact1"], e["contact2"]
@@ -547,7 +613,7 @@ def _point_row(p: dict) -> str:
         f"{1e6 * e['c_m_max']:.1f} | {1e3 * e['psi_rad_max']:.2f} | "
         f"{e['f_m_error_N_max']:.3g} | "
         f"{1e6 * e['penetration_max_m']:.2f} | {_ratio(c1)} / {_ratio(c2)} | "
-        f"{p['wall_s']:.2f} | {_yes_no(p['held'])} | {_yes_no(p['meets'])} |"
+        f"{p['wall_s']:.2f} | {_yes_no(p['held'])} | {'—' if torque else _yes_no(p['meets'])} |"
     )
 
 
@@ -632,6 +698,38 @@ def _automatic_lines(auto: dict | None) -> list[str]:
         f"mrad, depth {1e6 * pred['depth_m']:.3g} µm (aiming at {ch['aim']:g} of the budget). "
         f"The study's recommendation lies at {where} (the `default` row is the choice).",
     ]
+
+
+def _torque_lines(torque: dict, held: dict | None) -> list[str]:
+    """The torque-driven modes' contact: the base the study varied, and the point it
+    recommends (the committed setting is mujoco_model.compliance.TORQUE_CONTACT)."""
+    if not torque:
+        return []
+    lines = [
+        "",
+        "## The torque-driven contact (replay, closed loop)",
+        "",
+        "The torque-driven rows vary the torque drive's contact (their `default` row; "
+        "`mujoco_model/compliance.py`, `TORQUE_CONTACT`).  Under torque drive a point holds "
+        f"the contact with ≤ {100 * held['no_force']:.0f} % of the early samples without "
+        f"force, raw modes agreeing in ≥ {100 * held['raw_mode_agreement']:.0f} % up to the "
+        "analytic ensemble's mode horizon and a force peak ≤ "
+        f"{held['max_f_m_over_analytic_peak']:g} × the analytic; its |Δc| and |Δψ| are what "
+        "the comparison measures, not targets.",
+        "",
+    ]
+    for mode, t in torque.items():
+        rec, win = t["recommended"], t["raw_mode_window_end_s"]
+        ends = ", ".join("end" if w is None else f"{w:.3f} s" for w in win)
+        base = _fmt_settings({k: t["base"][k] for k in ("timestep", "solref_contact")})
+        what = (
+            "no point holds the contact"
+            if rec is None
+            else f"recommended {_fmt_settings(rec['settings']) if rec['settings'] else 'the base'} "
+            f"({rec['family']} family): {rec['reason']}"
+        )
+        lines.append(f"- {mode}: base {base}; raw modes compared up to {ends}; {what}.")
+    return lines
 
 
 # ---------------------------------------------------------------------------- sweeps

@@ -27,6 +27,8 @@ class ComparisonMode:
             θ(t) (recorded in the summary as ``mujoco.drive``); None for torque-driven.
         pads: MuJoCo's contact faces on normal-only pads (``build_spec(pads=True)``).
         study: run by the convergence study (``twofinger converge``) by default.
+        feedback: MuJoCo's fingers are torque-driven by a feedback law on its own
+            state (their contact's softest setting differs, mujoco_model/compliance.py).
     """
 
     name: str
@@ -34,6 +36,7 @@ class ComparisonMode:
     drive: str | None = None
     pads: bool = False
     study: bool = False
+    feedback: bool = False
 
     @property
     def kinematic(self) -> bool:
@@ -66,6 +69,8 @@ _REGISTRY = (
     ComparisonMode(
         "closed-loop",
         "the PD law (50) on MuJoCo's measured state at the control rate",
+        study=True,
+        feedback=True,
     ),
 )
 #: The comparison modes by name, in the order the CLI and the report list them.

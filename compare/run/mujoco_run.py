@@ -31,7 +31,7 @@ from analytic.params import short
 from analytic.state import pack
 from compare.run import modes
 from compare.run.analytic_run import AnalyticRun
-from compare.run.choice import choose_settings
+from compare.run.choice import choose_settings, torque_settings
 from compare.run.modes import CONTROL_RATE
 from compare.run.scenario import Scenario
 from mujoco_model.compliance import pad_penetration
@@ -288,16 +288,18 @@ def run_mujoco(
     ``side``: the scenario MuJoCo's model is built from (system, settings and
     perturbations), when it is not the analytic run's own — a model-mismatch study;
     by default the analytic run's with the plant's μ (``Scenario.plant_side``).
-    ``choose``: in the pad drive, choose the settings the scenario does not pin from
-    the task (:func:`compare.run.choice.choose_settings`; the plant's manifest records
-    the choice); False runs ``side``'s settings as they are (a convergence study).
+    ``choose``: the settings the scenario does not pin, chosen from the task — in the
+    pad drive by :func:`compare.run.choice.choose_settings`, in the torque-driven modes
+    by :func:`compare.run.choice.torque_settings`; the
+    plant's manifest records which applied.  False runs ``side``'s settings as they
+    are (a convergence study).
     """
     modes.check_source(mode_source)
     spec = modes.get(mode)
     res, side = ref.result, side or ref.scenario.plant_side()
     choice = None
-    if choose and spec.pads:
-        side, choice = choose_settings(ref, side)
+    if choose:
+        side, choice = mode_settings(ref, side, spec)
     check_control_rate(rate, side.mujoco.timestep)
     side.perturb.check_mode(mode, side.mujoco)
     plant = Plant(side.system, side.mujoco, pads=spec.pads, choice=choice)
@@ -329,22 +331,34 @@ def run_mujoco(
     return _columns(plant, out, np.asarray(ref.columns["t"]), eps), plant, start
 
 
-def preload(ref: AnalyticRun, plant: Plant, first) -> dict:
+def mode_settings(ref: AnalyticRun, side: Scenario, spec) -> tuple[Scenario, dict | None]:
+    """``side`` with the settings comparison mode ``spec`` runs, and their record
+    (None: ``side``'s own, as in the rigid kinematic drive)."""
+    if spec.pads:
+        return choose_settings(ref, side)
+    if not spec.kinematic:
+        return torque_settings(ref, side, spec.feedback)
+    return side, None
+
+
+def preload(ref: AnalyticRun, plant: Plant, first, k: int = 0) -> dict:
     """Start MuJoCo carrying the analytic contact forces: the object's centre moved by
-    the offset with which MuJoCo's contact solve at t = 0, under the first step's drive
-    (``first()``), gives the analytic normal forces (:meth:`Plant.preload`).  Without
-    it MuJoCo's contacts start a hair apart or unloaded and build their force over the
-    first steps — a difference of the start, not of the models.
+    the offset with which MuJoCo's contact solve at the analytic sample ``k`` (the
+    start by default), under the first step's drive (``first()``), gives the analytic
+    normal forces (:meth:`Plant.preload`).  Without it MuJoCo's contacts start a hair
+    apart or unloaded and build their force over the first steps — a difference of the
+    start, not of the models.
 
     Returns the offset (m), the forces reached and aimed at (N), and ``converged``.
     """
     from analytic.kinematics import link_frames
 
     cols = ref.columns
-    links = [1 if cols[f"link{n}"][0] == "lower" else 0 for n in (1, 2)]
-    _, mhat = link_frames(ref.scenario.system.hand, ref.result.y[0][:2])
+    links = [1 if cols[f"link{n}"][k] == "lower" else 0 for n in (1, 2)]
+    theta = np.array([cols["theta1"][k], cols["theta2"][k]], dtype=float)
+    _, mhat = link_frames(ref.scenario.system.hand, theta)
     normals = np.array([mhat[0, links[0]], mhat[1, links[1]]])
-    f_m = [float(cols["f1m"][0]), float(cols["f2m"][0])]
+    f_m = [float(cols["f1m"][k]), float(cols["f2m"][k])]
     got = plant.preload(f_m, normals, first)
     return {
         "offset_m": got["offset"].tolist(),
@@ -437,7 +451,12 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None
     the analytic state at its end.  This separates the models' mismatch over one
     interval from the drift that accumulates in a long open-loop run.  The plant is
     the comparison's (its μ and joint friction); the loop's delays and noises are not
-    applied: they act on a run, not on one interval's model.
+    applied: they act on a run, not on one interval's model.  The contact is the
+    scenario's own (MuJoCo's stiff default, t_c 5e-5 s), not the torque drive's soft
+    one: a 10 ms interval is two of its time constants, and seeded from the rigid
+    analytic state (or pre-loaded, its 15–50 µm depth moving c as much) it measures
+    the soft contact's settling (paper-disk: |Δθ| 6.8e-5 against 1.5e-5 rad, pre-loaded
+    |Δc| 54 against 6.5 µm), not the models' mismatch over the interval.
 
     Returns arrays over the seeds: ``t`` (seed times, s), ``theta`` (max |Δθ|, rad),
     ``psi`` (Δψ, rad), ``c`` (|Δc|, m).
@@ -464,9 +483,9 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None
             dpsi=y[5],
             t=t0,
         )
-        mujoco.mj_getState(plant.model, plant.data, x0[s], spec)
         tk = t0 + dt * np.arange(n)
         ctrl[s] = np.stack([np.interp(tk, ts, cols[f"tau{m}"]) for m in (1, 2)], axis=1)
+        mujoco.mj_getState(plant.model, plant.data, x0[s], spec)
     end = plant.run_batch(x0, ctrl)  # a diverging interval is NaN
     ix = plant.ix
     qpos = end[:, 1 : 1 + plant.model.nq]

@@ -78,13 +78,20 @@ VARTHETA = st.one_of(
 
 @st.composite
 def joint_angles(draw, end_offset=0.0):
-    """(θ_1, θ_2): spread over the valid band, or one of them within 1 mrad above the
-    range's lower end ``Hand.theta_min`` (at least ``end_offset`` above it)."""
+    """(θ_1, θ_2): spread over the valid band within the joint range, or one of them
+    within 1 mrad above the range's lower end ``Hand.theta_min`` (at least
+    ``end_offset`` above it).  The band's corners reach outside the range (θ_2 =
+    −0.4375 < θ_min = −0.428 at θ_1 + θ_2 = 1, |θ_2 − θ_1| = 1.875: a valid contact
+    state no finger can reach, where IK rightly finds nothing); such draws are
+    rejected."""
     total = draw(st.floats(*THETA_SUM))
     where = draw(st.sampled_from(["inside", "end1", "end2"]))
     if where == "inside":
         diff = draw(st.floats(-THETA_DIFF, THETA_DIFF))
-        return np.array([(total - diff) / 2, (total + diff) / 2])
+        theta = np.array([(total - diff) / 2, (total + diff) / 2])
+        lo, hi = HAND.theta_range
+        assume(bool(np.all((theta >= lo) & (theta <= hi))))
+        return theta
     end = HAND.theta_range[0] + draw(st.floats(end_offset, 1e-3))
     return np.array([end, total - end] if where == "end1" else [total - end, end])
 
