@@ -293,9 +293,9 @@ TORQUE_SHARE = 0.01
 #: about here MuJoCo's soft friction holds the sliding contacts sticking, where the
 #: analytic ones slide (paper-disk replay at 1e-2 s: raw modes agree in 61–64 %, at
 #: 7e-3 s in 99 %); a feedback loop drives the fingers along the planned motion and
-#: keeps them sliding (paper-disk closed loop at 1e-2 s: 95.7 / 99.0 %; ellipse and
-#: pentagon ≥ 99 %).
-TORQUE_TC_MAX = {"open loop": 7e-3, "feedback": 1e-2}
+#: keeps them sliding (closed loop at 1e-2 … 2e-2 s: paper-disk 95.7–97.3 / 99–100 %,
+#: paper-hexagon 100 %; at 1e-2 s ellipse and pentagon ≥ 99 %).
+TORQUE_TC_MAX = {"open loop": 7e-3, "feedback": 2e-2}
 #: The smooth shapes' prism under torque drive, m: a contact sits on one of the
 #: prism's vertices while the analytic contact point moves along the curve, up to half
 #: a vertex spacing away — a lever-arm error f_n × offset on the object that the

@@ -635,10 +635,74 @@ class Plant:
             return reading(a)["f_m"][0]
 
         a0 = gap + _mean_depth(lambda s: forces(gap + s).mean() - target.mean())
-        a = _plane_depths(lambda x: forces(x) - target, a0)
+        a = _plane_depths(lambda x: forces(x) - target, a0, gap)
         reached = forces(a)  # leaves the state at the solution, forwarded
         ok = bool(np.all(np.abs(reached - target) <= tol * np.maximum(1.0, np.abs(target))))
         return {"offset": dual @ a, "f_m": reached, "target": target, "converged": ok}
+
+    def settle(self, f_m, normals, prepare=None) -> dict:
+        """Move the object's centre so that each contact sits at the depth MuJoCo's
+        soft contact settles to under its analytic normal force, the static depth
+        ``r_i = (1 − d)/d · Â_i f_i · (d_max t_c ζ)²`` (MuJoCo's a = a_ref − R f at
+        rest: ``d k r = (1 − d) Â f``, ``k = 1/(d_max t_c ζ)²``, R = (1 − d)/d Â with Â
+        MuJoCo's own diagonal ``efc_diagA`` of the contact's normal row) — the start of
+        a torque-driven run on a soft contact.  There :meth:`preload`'s force match is
+        ill-posed: a touching soft contact already carries d times the rigid solve's
+        force (paper-disk at t_c 7e-3 s: 4.598 of 4.606 N at 1 µm, 4.604 at 30 µm,
+        4.618 at 100 µm), so matching the last 0.2 % costs ~100 µm of offset, and at
+        t_c 1.3e-2 s the force falls with depth and the search fails.  The contact
+        then sinks to this depth within ~t_c whatever the start; starting there leaves
+        no such transient.  Only c moves, along the dual basis of ``normals`` (as
+        :meth:`preload`).
+
+        Returns ``{"offset": δc, "f_m": reached (2,), "target": f_m, "depth": (2,)}``.
+        """
+        m, d, ix = self.model, self.data, self.ix
+        qx, qy = ix.qpos["object_x"], ix.qpos["object_y"]
+        c0 = d.qpos[[qx, qy]].copy()
+        dual = -np.linalg.inv(np.asarray(normals, dtype=float))
+        prepare = prepare or (lambda: None)
+        tc, zeta = self.settings.solref_contact
+        dmin, dmax = self.settings.solimp_contact[:2]
+
+        def reading(a):
+            d.qpos[[qx, qy]] = c0 + dual @ a
+            prepare()
+            mujoco.mj_forward(m, d)
+            return self._decode_now()
+
+        r0 = reading(np.zeros(2))
+        gap = np.where(np.isfinite(r0["dist"][0]), np.maximum(r0["dist"][0], 0.0), 0.0)
+        reading(gap + 1e-9)  # touching: the contacts' rows exist, with their diagonal Â
+        diag = self._normal_diagonals()
+        depth = (1 - dmin) / dmin * diag * np.asarray(f_m, dtype=float) * (dmax * tc * zeta) ** 2
+        got = reading(gap + depth)
+        return {
+            "offset": dual @ (gap + depth),
+            "f_m": got["f_m"][0],
+            "target": np.asarray(f_m),
+            "depth": depth,
+        }
+
+    def _normal_diagonals(self) -> np.ndarray:
+        """MuJoCo's ``efc_diagA`` of each finger's deepest object contact's normal row
+        (NaN for a finger without one)."""
+        d, ix = self.data, self.ix
+        out = np.full(2, np.nan)
+        best = np.full(2, np.inf)
+        obj = set(int(g) for g in ix.object_geoms)
+        for k in range(d.ncon):
+            con = d.contact[k]
+            if con.efc_address < 0:
+                continue
+            g1, g2 = int(con.geom1), int(con.geom2)
+            for i in (0, 1):
+                links = set(int(g) for g in np.ravel(ix.link_geoms[i]))
+                if ((g1 in links and g2 in obj) or (g2 in links and g1 in obj)) and con.dist < best[
+                    i
+                ]:
+                    best[i], out[i] = con.dist, float(d.efc_diagA[con.efc_address])
+        return out
 
     def release(self) -> None:
         """Switch the prescribed-finger equalities off (torque-driven again)."""
@@ -774,17 +838,23 @@ def _mean_depth(mean) -> float:
     return s0
 
 
-def _plane_depths(residual, a0) -> np.ndarray:
+def _plane_depths(residual, a0, gap=None) -> np.ndarray:
     """Depths a (2,) m into each contact with ``residual(a)`` (2,) N = 0, from ``a0``:
     scipy's least_squares, in units of the depth, so that the finite-difference steps
     (scipy's diff_step, relative to max(1, |z|)) are 1e-3 of it: pm on fixed faces,
-    tens of nm on the pads — the force is smooth in penetration on that scale."""
+    tens of nm on the pads — the force is smooth in penetration on that scale.  Each
+    a_i stays at least its contact's ``gap`` (m): short of it the contact is open,
+    carries no force and has no gradient, where a soft contact's search could stall
+    (a torque-driven start at t_c 1.3e-2 s did, with one contact at zero force)."""
     from scipy.optimize import least_squares
 
     scale = max(float(np.max(a0)), 1e-12)
+    lo = -np.inf if gap is None else np.asarray(gap, dtype=float) / scale
+    x0 = a0 / scale if gap is None else np.maximum(a0 / scale, lo)
     sol = least_squares(
         lambda z: residual(z * scale),
-        a0 / scale,
+        x0,
+        bounds=(lo, np.inf),
         diff_step=1e-3,
         xtol=1e-12,
         ftol=1e-12,

@@ -187,6 +187,10 @@ def _divergence(summary: dict, m: dict, lab: dict, never: float) -> None:
         )
         why = d.get("mechanism")
         lab[f"divergence.{sig}.mechanism"] = "(none)" if why is None else why["mechanism"]
+        if "verdict" in d:  # torque-driven: the analytic ensemble's horizon
+            m[f"divergence.{sig}.horizon"] = (_when(d["horizon"], never), "onset")
+            m[f"divergence.{sig}.max_predictable"] = (d["max_predictable"], "mujoco")
+            lab[f"divergence.{sig}.verdict"] = d["verdict"]
 
 
 def _modes(summary: dict, m: dict, lab: dict, never: float) -> None:

@@ -317,7 +317,7 @@ def run_mujoco(
     eps = ref.scenario.system.hand.epsilon
     try:
         first, run = _drive(ref, plant, mode, nstep, rate, mode_source, side.perturb)
-        start = preload(ref, plant, first)
+        start = preload(ref, plant, first, settle=not spec.kinematic)
         out = run()
     except PlantError as err:
         # A diverging MuJoCo run is a finding: keep what it did up to then, on the
@@ -341,15 +341,20 @@ def mode_settings(ref: AnalyticRun, side: Scenario, spec) -> tuple[Scenario, dic
     return side, None
 
 
-def preload(ref: AnalyticRun, plant: Plant, first, k: int = 0) -> dict:
+def preload(ref: AnalyticRun, plant: Plant, first, k: int = 0, settle: bool = False) -> dict:
     """Start MuJoCo carrying the analytic contact forces: the object's centre moved by
     the offset with which MuJoCo's contact solve at the analytic sample ``k`` (the
     start by default), under the first step's drive (``first()``), gives the analytic
     normal forces (:meth:`Plant.preload`).  Without it MuJoCo's contacts start a hair
     apart or unloaded and build their force over the first steps — a difference of the
-    start, not of the models.
+    start, not of the models.  ``settle`` (the torque drive's soft contact): each
+    contact at the static depth its analytic force settles to instead
+    (:meth:`Plant.settle`: there a touching contact carries d ≈ 99 % of the force at
+    once, and the force hardly depends on the depth).
 
-    Returns the offset (m), the forces reached and aimed at (N), and ``converged``.
+    Returns the offset (m), the forces reached and aimed at (N), ``converged`` (the
+    forces matched to 1e-7 relative; settled: to the impedance's 1 − d_min) and, when
+    settled, the depths (m).
     """
     from analytic.kinematics import link_frames
 
@@ -359,13 +364,20 @@ def preload(ref: AnalyticRun, plant: Plant, first, k: int = 0) -> dict:
     _, mhat = link_frames(ref.scenario.system.hand, theta)
     normals = np.array([mhat[0, links[0]], mhat[1, links[1]]])
     f_m = [float(cols["f1m"][k]), float(cols["f2m"][k])]
-    got = plant.preload(f_m, normals, first)
+    if settle:
+        got = plant.settle(f_m, normals, first)
+        slack = 1.0 - plant.settings.solimp_contact[0]
+        ok = bool(np.all(np.abs(got["f_m"] - got["target"]) <= slack * np.abs(got["target"])))
+        extra = {"depth_m": got["depth"].tolist(), "how": "settled: the static depth"}
+    else:
+        got = plant.preload(f_m, normals, first)
+        ok, extra = got["converged"], {"how": "force matched"}
     return {
         "offset_m": got["offset"].tolist(),
         "f_m_N": got["f_m"].tolist(),
         "target_f_m_N": f_m,
-        "converged": got["converged"],
-    }
+        "converged": ok,
+    } | extra
 
 
 def _drive(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_source, perturb):

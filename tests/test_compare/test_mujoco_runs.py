@@ -100,18 +100,34 @@ PRELOAD_TOL = 1e-6  # N
 @pytest.mark.parametrize("mode", MODES)
 def test_the_start_carries_the_analytic_contact_forces(disk_ref, mode):
     """In every mode MuJoCo's first reading (the state before its first step) has the
-    analytic normal forces: the object's start moved by the pre-load offset — tens of
-    nm for rigid faces and light fingers, and on the pads, whose geoms' margins carry
-    the depth their light mass needs for the force (mujoco_model/compliance.py: the
-    law's error, ~3e-8 m a contact, amplified ~3× by the wedge of the links)."""
-    col, _plant, start = run_mujoco(disk_ref, mode)
+    analytic normal forces: the object's start moved by the pre-load offset.  In the
+    kinematic drives that is tens of nm (rigid faces; the pads' geoms' margins carry
+    the depth their light mass needs: mujoco_model/compliance.py, the law's error ~3e-8
+    m a contact, amplified ~3× by the wedge of the links).  Under torque drive each
+    soft contact (t_c 7e-3 … 2e-2 s) starts at the static depth its force settles to
+    (Plant.settle, tens of µm), carrying d_min (99 %) of the analytic force or more:
+    the offset is that depth carried through the links' wedge, δc = −N⁻¹ a, with a
+    MuJoCo's own penetrations at the start."""
+    from analytic.kinematics import link_frames
+
+    col, plant, start = run_mujoco(disk_ref, mode)
     a = disk_ref.columns
     assert start["converged"]
+    slack = 0.0 if MODES[mode].kinematic else 1.0 - plant.settings.solimp_contact[0]
     for n in (1, 2):
-        assert col[f"f{n}m"][0] == pytest.approx(a[f"f{n}m"][0], abs=PRELOAD_TOL)
+        f = a[f"f{n}m"][0]
+        assert col[f"f{n}m"][0] == pytest.approx(f, abs=PRELOAD_TOL + slack * f)
         assert col[f"mode{n}"][0] != "none"
     offset = np.hypot(*start["offset_m"])
-    assert offset < 1e-6, offset
+    if MODES[mode].kinematic:
+        assert offset < 1e-6, offset
+        return
+    links = [1 if a[f"link{n}"][0] == "lower" else 0 for n in (1, 2)]
+    _, mhat = link_frames(disk_ref.scenario.system.hand, disk_ref.result.y[0][:2])
+    normals = np.array([mhat[0, links[0]], mhat[1, links[1]]])
+    depth = np.array([col["penetration1"][0], col["penetration2"][0]])
+    assert np.allclose(depth, start["depth_m"], rtol=1e-6, atol=1e-12)
+    assert 1e-5 < offset == pytest.approx(np.linalg.norm(np.linalg.solve(normals, depth)), rel=1e-6)
 
 
 def test_the_pad_drive_holds_contact_where_the_rigid_drive_separates(disk_ref):

@@ -36,7 +36,7 @@ def test_study_steps_match_the_points_it_runs(monkeypatch):
     study_steps says (run_point and fit are replaced by stubs)."""
     scn = scenario.load("paper-disk")
 
-    def fake_point(ref, mode, family, kw, base=None):
+    def fake_point(ref, mode, family, kw, base=None, mode_horizon=None):
         return converge.Point(mode, family, kw, None, "finished", 0.0)
 
     monkeypatch.setattr(converge, "run_point", fake_point)
