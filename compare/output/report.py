@@ -701,16 +701,18 @@ def _automatic_lines(auto: dict | None) -> list[str]:
 
 
 def _torque_lines(torque: dict, held: dict | None) -> list[str]:
-    """The torque-driven modes' contact: the base the study varied, and the point it
-    recommends (the committed setting is mujoco_model.compliance.TORQUE_CONTACT)."""
+    """The torque-driven modes' contact: the base the study varied (the comparison's
+    choice for the task, mujoco_model.compliance.torque_contact), and the point it
+    recommends."""
     if not torque:
         return []
     lines = [
         "",
         "## The torque-driven contact (replay, closed loop)",
         "",
-        "The torque-driven rows vary the torque drive's contact (their `default` row; "
-        "`mujoco_model/compliance.py`, `TORQUE_CONTACT`).  Under torque drive a point holds "
+        "The torque-driven rows vary the torque drive's contact chosen for the task (their "
+        "`default` row; `mujoco_model/compliance.py`, `torque_contact`, "
+        "docs/torque-driven.md).  Under torque drive a point holds "
         f"the contact with ≤ {100 * held['no_force']:.0f} % of the early samples without "
         f"force, raw modes agreeing in ≥ {100 * held['raw_mode_agreement']:.0f} % up to the "
         "analytic ensemble's mode horizon and a force peak ≤ "

@@ -129,7 +129,8 @@ def test_errors_figure_clips_a_spike_and_survives_nan(run):
     lo, hi = rad.get_ylim()
     assert hi < 1.0 and np.isfinite(lo)  # the spike does not set the scale
     (note,) = [t.get_text() for t in rad.texts]
-    assert note.startswith("clipped") and "max 5 rad" in note
+    spike = float(b["psi"][200] - a["psi"][200])  # 5 rad on the run's own error there
+    assert note.startswith("clipped") and f"max {spike:.3g} rad" in note
     assert np.all(np.isfinite(sizes.get_ylim()))  # the NaN samples set nothing
     # A clip of the c panel (kinematic: the one-sample jump of |Δc| at the first
     # analytic event's duplicated sample) names the largest |Δc| of the defined samples.
