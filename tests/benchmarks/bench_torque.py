@@ -31,7 +31,10 @@ def main() -> None:
     p.add_argument("scenarios", nargs="*", default=builtin_names())
     p.add_argument("--repeats", type=int, default=3)
     args = p.parse_args()
-    print("| scenario | mode | MuJoCo, stiff default (s) | MuJoCo, chosen (s) | ratio | ensemble (s) |")
+    print(
+        "| scenario | mode | MuJoCo, stiff default (s) | MuJoCo, chosen (s) | ratio "
+        "| ensemble (s) |"
+    )
     print("|---|---|---|---|---|---|")
     for name in args.scenarios:
         ref = run_analytic(load(name))
