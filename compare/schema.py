@@ -247,6 +247,7 @@ SUMMARY_UNITS = {
     "mujoco.start.offset_m[]": "m",
     "mujoco.start.f_m_N[]": "N",
     "mujoco.start.target_f_m_N[]": "N",
+    "mujoco.start.depth_m[]": "m",
     # the loop's plant-side perturbations as applied (mujoco_model.settings.Perturbation)
     "mujoco.loop.control_steps": "MuJoCo steps per control interval",
     "mujoco.loop.torque_delay_steps": "MuJoCo steps",
