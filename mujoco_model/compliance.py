@@ -199,6 +199,22 @@ def predicted_errors(s: MujocoSettings, load: TaskLoad) -> dict:
     }
 
 
+def _fields_record(s: MujocoSettings, names, pinned, reasons: dict) -> dict:
+    """A choice's record of the fields ``names`` of ``s``: per field its value, its
+    source (the scenario's table where ``pinned``, else automatic) and why, and which
+    source applied (``mixed`` for both)."""
+    fields = {
+        name: {
+            "value": getattr(s, name),
+            "source": "scenario" if name in pinned else "automatic",
+            "why": "the scenario's [mujoco] table" if name in pinned else reasons[name],
+        }
+        for name in names
+    }
+    sources = {f["source"] for f in fields.values()}
+    return {"applied": sources.pop() if len(sources) == 1 else "mixed", "fields": fields}
+
+
 def choose(
     base: MujocoSettings, load: TaskLoad, pinned=(), min_timestep: float = 0.0
 ) -> tuple[MujocoSettings, dict]:
@@ -255,18 +271,8 @@ def choose(
         "pad_mass": f"{MOBILITY_SHARE:g} of the lightest mobility limit f_n t_c d_max/(2 μ |v_t|) "
         f"of the sliding samples, at most {PAD_SHARE_MAX:g} of the object's mass",
     }
-    fields = {
-        name: {
-            "value": getattr(s, name),
-            "source": "scenario" if name in pinned else "automatic",
-            "why": "the scenario's [mujoco] table" if name in pinned else reasons[name],
-        }
-        for name in CHOSEN
-    }
-    sources = {f["source"] for f in fields.values()}
     return s, {
-        "applied": sources.pop() if len(sources) == 1 else "mixed",
-        "fields": fields,
+        **_fields_record(s, CHOSEN, pinned, reasons),
         "budget": dict(BUDGET),
         "aim": BUDGET_SHARE,
         "predicted": pred,
@@ -347,19 +353,9 @@ def torque_contact(
         "curve_error": "a smooth shape's prism fine enough that the contact's vertex stays "
         "within a few µm of the analytic contact point (its lever arm)",
     }
-    fields = {
-        name: {
-            "value": getattr(s, name),
-            "source": "scenario" if name in pinned else "automatic",
-            "why": "the scenario's [mujoco] table" if name in pinned else reasons[name],
-        }
-        for name in TORQUE_CHOSEN
-    }
-    sources = {f["source"] for f in fields.values()}
     return s, {
         "drive": "torque",
-        "applied": sources.pop() if len(sources) == 1 else "mixed",
-        "fields": fields,
+        **_fields_record(s, TORQUE_CHOSEN, pinned, reasons),
         "law_tc_s": wanted,
         "aim_no_force": TORQUE_SHARE,
         "predicted_no_force": torque_no_force_share(s, load).tolist(),

@@ -615,21 +615,8 @@ class Plant:
 
         Returns ``{"offset": δc, "f_m": reached (2,), "target": f_m, "converged"}``.
         """
-        m, d, ix = self.model, self.data, self.ix
-        qx, qy = ix.qpos["object_x"], ix.qpos["object_y"]
-        c0 = d.qpos[[qx, qy]].copy()
         target = np.asarray(f_m, dtype=float)
-        prepare = prepare or (lambda: None)
-        dual = -np.linalg.inv(np.asarray(normals, dtype=float))  # δc = dual @ a
-
-        def reading(a):
-            d.qpos[[qx, qy]] = c0 + dual @ a
-            prepare()
-            mujoco.mj_forward(m, d)
-            return self._decode_now()
-
-        r0 = reading(np.zeros(2))
-        gap = np.where(np.isfinite(r0["dist"][0]), np.maximum(r0["dist"][0], 0.0), 0.0)
+        reading, dual, gap = self._moving_object(normals, prepare)
 
         def forces(a):
             return reading(a)["f_m"][0]
@@ -639,6 +626,28 @@ class Plant:
         reached = forces(a)  # leaves the state at the solution, forwarded
         ok = bool(np.all(np.abs(reached - target) <= tol * np.maximum(1.0, np.abs(target))))
         return {"offset": dual @ a, "f_m": reached, "target": target, "converged": ok}
+
+    def _moving_object(self, normals, prepare=None):
+        """(reading, dual, gap) for moving the object's centre from where it is: the
+        contacts' reading (:meth:`_decode_now`) with c moved by ``dual @ a`` into
+        contact i by a_i (``dual`` the dual basis of the contact normals ``normals``,
+        link → object) after ``prepare()`` has set the first step's drive, and each
+        contact's gap at a = 0 (0 where it touches or has no reading)."""
+        m, d, ix = self.model, self.data, self.ix
+        qx, qy = ix.qpos["object_x"], ix.qpos["object_y"]
+        c0 = d.qpos[[qx, qy]].copy()
+        dual = -np.linalg.inv(np.asarray(normals, dtype=float))  # δc = dual @ a
+        prepare = prepare or (lambda: None)
+
+        def reading(a):
+            d.qpos[[qx, qy]] = c0 + dual @ a
+            prepare()
+            mujoco.mj_forward(m, d)
+            return self._decode_now()
+
+        r0 = reading(np.zeros(2))
+        gap = np.where(np.isfinite(r0["dist"][0]), np.maximum(r0["dist"][0], 0.0), 0.0)
+        return reading, dual, gap
 
     def settle(self, f_m, normals, prepare=None) -> dict:
         """Move the object's centre so that each contact sits at the depth MuJoCo's
@@ -657,22 +666,9 @@ class Plant:
 
         Returns ``{"offset": δc, "f_m": reached (2,), "target": f_m, "depth": (2,)}``.
         """
-        m, d, ix = self.model, self.data, self.ix
-        qx, qy = ix.qpos["object_x"], ix.qpos["object_y"]
-        c0 = d.qpos[[qx, qy]].copy()
-        dual = -np.linalg.inv(np.asarray(normals, dtype=float))
-        prepare = prepare or (lambda: None)
         tc, zeta = self.settings.solref_contact
         dmin, dmax = self.settings.solimp_contact[:2]
-
-        def reading(a):
-            d.qpos[[qx, qy]] = c0 + dual @ a
-            prepare()
-            mujoco.mj_forward(m, d)
-            return self._decode_now()
-
-        r0 = reading(np.zeros(2))
-        gap = np.where(np.isfinite(r0["dist"][0]), np.maximum(r0["dist"][0], 0.0), 0.0)
+        reading, dual, gap = self._moving_object(normals, prepare)
         reading(gap + 1e-9)  # touching: the contacts' rows exist, with their diagonal Â
         diag = self._normal_diagonals()
         depth = (1 - dmin) / dmin * diag * np.asarray(f_m, dtype=float) * (dmax * tc * zeta) ** 2
