@@ -17,6 +17,7 @@ from pathlib import Path
 
 from analytic.errors import ParameterError
 from compare import io
+from compare.output import style
 from compare.run import scenario
 from compare.run.modes import CONTROL_RATE, MODE_SOURCES, MODES, STUDY_MODES
 
@@ -188,7 +189,7 @@ def _print_status(s: dict) -> None:
         print(
             f"  MuJoCo contact: {how}, t_c {tc:g} s at timestep {dt:g} s (softer than the "
             "kinematic drive's: a stiff contact rattles under torque drive; "
-            "docs/mujoco-settings.md)"
+            "docs/torque-driven.md)"
         )
     elif choice:
         f, p = choice["fields"], choice["predicted"]
@@ -207,7 +208,7 @@ def _print_status(s: dict) -> None:
             f"  before the first analytic event ({e['window_s'][0]:.3f}–{e['window_s'][1]:.3f} "
             f"s): no force {100 * c1['no_force']:.1f} / {100 * c2['no_force']:.1f} %, raw "
             f"modes agree {100 * c1['raw_mode_agreement']:.1f} / "
-            f"{100 * c2['raw_mode_agreement']:.1f} %{_mode_window(e)}, force peak "
+            f"{100 * c2['raw_mode_agreement']:.1f} %{style.mode_window_note(e)}, force peak "
             f"{max(c1['max_f_m_over_analytic_peak'], c2['max_f_m_over_analytic_peak']):.2f}× "
             f"the analytic, penetration ≤ {1e6 * e['penetration_max_m']:.1f} µm, "
             f"|Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, |Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad"
@@ -228,14 +229,6 @@ def _print_status(s: dict) -> None:
             )
             + " (— : robust over the whole run)"
         )
-
-
-def _mode_window(e: dict) -> str:
-    """ " (up to …)" where the raw modes were compared over less than the window."""
-    ends = [e[f"contact{n}"].get("raw_mode_window_s", e["window_s"])[1] for n in (1, 2)]
-    if all(abs(x - e["window_s"][1]) < 1e-9 for x in ends):
-        return ""
-    return " (up to the modes' horizons " + " / ".join(f"{x:.3f}" for x in ends) + " s)"
 
 
 def _print_divergence(s: dict) -> None:

@@ -20,7 +20,7 @@ import numpy as np
 from analytic.errors import TwofingerError
 from compare import io, schema
 from compare.analyse.comparison import compare, error_series
-from compare.output import plots
+from compare.output import plots, style
 from compare.run import scenario
 from compare.run.modes import MODES
 from compare.schema import MODE_CODE, MODE_NAMES, TOLERANCES
@@ -92,7 +92,7 @@ def _modes_figure(a: dict, b: dict, title: str):
     fig, axes = plt.subplots(2, 1, figsize=(8.0, 3.8), sharex=True, layout="constrained")
     for i, ax in enumerate(axes):
         n = i + 1
-        for cols, model, style, smooth in (
+        for cols, model, dash, smooth in (
             (a, "analytic", "-", False),
             (b, "mujoco", "--", True),
         ):
@@ -100,7 +100,7 @@ def _modes_figure(a: dict, b: dict, title: str):
             y = [MODE_CODE[str(m)] for m in modes]
             label = plots.MODEL_LABELS[model] + (" (smoothed)" if smooth else "")
             colour = plots.MODEL_COLOURS[model]
-            ax.step(cols["t"], y, style, where="post", label=label, lw=1.4, color=colour)
+            ax.step(cols["t"], y, dash, where="post", label=label, lw=1.4, color=colour)
         ax.set_yticks(range(len(MODE_NAMES)), MODE_NAMES)
         ax.set_ylim(-0.4, len(MODE_NAMES) - 0.6)
         ax.set_ylabel(f"contact {n} mode")
@@ -166,7 +166,7 @@ def _start_lines(mj: dict) -> list[str]:
         settings = mj["manifest"]["settings"]
         lines += [
             "",
-            f"Settings ({choice['applied']}, docs/mujoco-settings.md): the torque drive's "
+            f"Settings ({choice['applied']}, docs/torque-driven.md): the torque drive's "
             f"contact, t_c {settings['solref_contact'][0]:g} s at timestep "
             f"{settings['timestep']:g} s — softer than the kinematic drive's (chosen per "
             "task, t_c = 2·dt): under torque drive a stiff contact rattles.",
@@ -186,7 +186,18 @@ def _start_lines(mj: dict) -> list[str]:
             f"{1e6 * pred['c_m']:.3g} µm, |Δψ| ≤ {1e3 * pred['psi_rad']:.3g} mrad{measured}.",
         ]
     st = mj.get("start")
-    if st:
+    if st and "depth_m" in st:
+        lines += [
+            "",
+            f"Start: settled — each contact at the static depth its analytic force settles "
+            f"to ({1e6 * st['depth_m'][0]:.3g} / {1e6 * st['depth_m'][1]:.3g} µm), the object "
+            f"moved by {1e6 * float(np.hypot(*st['offset_m'])):.3g} µm; MuJoCo's first contact "
+            f"solve carries {st['f_m_N'][0]:.4g} / {st['f_m_N'][1]:.4g} N (analytic "
+            f"{st['target_f_m_N'][0]:.4g} / {st['target_f_m_N'][1]:.4g} N)"
+            + ("" if st["converged"] else "; beyond the impedance's 1 − d_min")
+            + ".",
+        ]
+    elif st:
         lines += [
             "",
             f"Start: pre-loaded — the object moved by "
@@ -209,7 +220,8 @@ def _early_lines(e: dict) -> list[str]:
         f"Before the first analytic event ({e['window_s'][0]:.3f}–{e['window_s'][1]:.3f} "
         f"s): MuJoCo's contacts carry no force in {100 * c1['no_force']:.1f} / "
         f"{100 * c2['no_force']:.1f} % of the samples, raw modes agree in "
-        f"{100 * c1['raw_mode_agreement']:.1f} / {100 * c2['raw_mode_agreement']:.1f} %, "
+        f"{100 * c1['raw_mode_agreement']:.1f} / {100 * c2['raw_mode_agreement']:.1f} %"
+        f"{style.mode_window_note(e)}, "
         f"largest normal force {c1['max_f_m_over_analytic_peak']:.2f} / "
         f"{c2['max_f_m_over_analytic_peak']:.2f} × the analytic peak, "
         f"|Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, |Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad, "

@@ -36,3 +36,13 @@ def shade(rgb: RGB, contact: int | None) -> RGB:
 def unit_float(rgb: RGB) -> tuple[float, float, float]:
     """``rgb`` as matplotlib's 0–1 floats."""
     return tuple(c / 255 for c in rgb)  # type: ignore[return-value]
+
+
+def mode_window_note(early: dict) -> str:
+    """ " (up to the modes' horizons …)" where an early window's raw modes were compared
+    over less than the window (torque-driven runs, compare.analyse.horizon); "" else."""
+    w = early["window_s"][1]
+    ends = [early[f"contact{n}"].get("raw_mode_window_s", early["window_s"])[1] for n in (1, 2)]
+    if all(abs(x - w) < 1e-9 for x in ends):
+        return ""
+    return " (up to the modes' horizons, " + " / ".join(f"{x:.3f}" for x in ends) + " s)"
