@@ -206,7 +206,8 @@ def _print_status(s: dict) -> None:
         c1, c2 = e["contact1"], e["contact2"]
         print(
             f"  before the first analytic event ({e['window_s'][0]:.3f}–{e['window_s'][1]:.3f} "
-            f"s): no force {100 * c1['no_force']:.1f} / {100 * c2['no_force']:.1f} %, raw "
+            f"s): no force {100 * c1['no_force']:.1f} / {100 * c2['no_force']:.1f} %"
+            f"{_steps(c1, c2)}, raw "
             f"modes agree {100 * c1['raw_mode_agreement']:.1f} / "
             f"{100 * c2['raw_mode_agreement']:.1f} %{style.mode_window_note(e)}, force peak "
             f"{max(c1['max_f_m_over_analytic_peak'], c2['max_f_m_over_analytic_peak']):.2f}× "
@@ -229,6 +230,14 @@ def _print_status(s: dict) -> None:
             )
             + " (— : robust over the whole run)"
         )
+
+
+def _steps(c1: dict, c2: dict) -> str:
+    """ " (of MuJoCo's steps a / b %)" where the early window counts them."""
+    if c1.get("no_force_steps") is None:
+        return ""
+    a, b = 100 * c1["no_force_steps"], 100 * c2["no_force_steps"]
+    return f" (of MuJoCo's steps {a:.1f} / {b:.1f} %)"
 
 
 def _print_divergence(s: dict) -> None:

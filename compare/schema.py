@@ -79,6 +79,12 @@ COLUMNS = (
     Column("penetration{n}", "m", "contact penetration", _M),
     Column("cone_violation{n}", "N", "|f_l| beyond μ f_m", _M),
     Column("force_at_distance{n}", "N", "normal force carried at a positive distance", _M),
+    Column(
+        "no_force_steps{n}",
+        "-",
+        "share of MuJoCo's steps since the previous sample whose contact carries no force",
+        _M,
+    ),
     Column("coupling{n}", "rad", "q_lower − ε q_upper (the coupling law's residual)", _M),
 )
 COLUMN = {name: col for col in COLUMNS for name in col.names()}
@@ -276,6 +282,7 @@ SUMMARY_UNITS = {
     "early.window_s[]": "s",
     "early.samples": "samples",
     "early.*.no_force": "share of samples (0–1)",
+    "early.*.no_force_steps": "share of MuJoCo's steps (0–1)",
     "early.*.raw_mode_agreement": "share of samples (0–1)",
     "early.*.raw_mode_window_s[]": "s",
     "early.*.separating_share": "share of sliding samples (0–1)",

@@ -299,6 +299,10 @@ def early_agreement(
         ratio = vn[sliding] / (mu * slip[sliding])
         out[f"contact{n}"] = {
             "no_force": float(np.mean(mb == "none")),
+            # the same over every MuJoCo step of the window (the samples' intervals)
+            "no_force_steps": float(np.mean(np.asarray(b[f"no_force_steps{n}"])[w]))
+            if f"no_force_steps{n}" in b
+            else None,
             "raw_mode_agreement": float(np.mean(mb[wm] == ma[wm])) if wm.any() else float("nan"),
             "raw_mode_window_s": [out["window_s"][0], min(t1, np.inf if h is None else h)],
             "max_f_m_over_analytic_peak": float(np.max(np.asarray(b[f"f{n}m"])[w]) / peak),

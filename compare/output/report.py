@@ -219,7 +219,14 @@ def _early_lines(e: dict) -> list[str]:
         "",
         f"Before the first analytic event ({e['window_s'][0]:.3f}–{e['window_s'][1]:.3f} "
         f"s): MuJoCo's contacts carry no force in {100 * c1['no_force']:.1f} / "
-        f"{100 * c2['no_force']:.1f} % of the samples, raw modes agree in "
+        f"{100 * c2['no_force']:.1f} % of the samples"
+        + (
+            ""
+            if c1.get("no_force_steps") is None
+            else f" ({100 * c1['no_force_steps']:.1f} / {100 * c2['no_force_steps']:.1f} % "
+            "of its steps)"
+        )
+        + ", raw modes agree in "
         f"{100 * c1['raw_mode_agreement']:.1f} / {100 * c2['raw_mode_agreement']:.1f} %"
         f"{style.mode_window_note(e)}, "
         f"largest normal force {c1['max_f_m_over_analytic_peak']:.2f} / "

@@ -125,6 +125,13 @@ def _columns(plant: Plant, out: dict, t_grid: np.ndarray, epsilon: float) -> dic
         col[name] = (q if kind == "qpos" else v)[:, getattr(ix, kind)[joint]]
     for i in (0, 1):
         col.update(_contact_columns(out, k_read, i))
+        # every step's reading between two samples, not only the sample's: a contact
+        # open for a step or two between samples is counted (a short window's shares
+        # are otherwise a few samples' worth)
+        none = np.r_[0, np.cumsum(np.asarray(out["mode"])[:, i] == "none")]
+        prev = np.r_[-1, k_read[:-1]]
+        span = np.maximum(k_read - prev, 1)
+        col[f"no_force_steps{i + 1}"] = (none[k_read + 1] - none[prev + 1]) / span
     col["coupling1"] = q[:, ix.qpos["f1_lower"]] - epsilon * col["theta1"]
     col["coupling2"] = q[:, ix.qpos["f2_lower"]] - epsilon * col["theta2"]
     return col
