@@ -7,14 +7,16 @@ state (the object moved by the pre-load's offset, µm), and in ``replay`` it is 
 by the analytic τ(t) tabulated at 1 kHz and interpolated, not by the exact τ(t).  A
 small ensemble of *analytic* runs, each with one of these perturbations, measures how
 far the analytic model moves under them: per signal, the ensemble's spread
-s(t) = max over members |x_member(t) − x(t)| (the signal's own error measure,
+s(t) = max over members of how far the member departs from the reference beyond the
+difference it starts with (:func:`_departure`, in the signal's own error measure,
 :data:`compare.schema.SIGNALS`).  The **horizon** of a signal is the onset of its
 spread (:func:`compare.analyse.metrics.onset` at the signal's tolerance, held for
-ONSET_HOLD): before it, a MuJoCo run that leaves the tolerance disagrees with the
+HOLD): before it, a MuJoCo run that leaves the tolerance disagrees with the
 model; after it, no engine could be expected to follow, and the signal is
 *unpredictable from then on*, not failed.
 
-The members (each ~30 ms):
+The members (each 20–60 ms; the linearly interpolated ``tau`` 0.5–2 s, its τ kinked at
+every sample):
 
 - ``mu+``, ``mu-``: μ × (1 ± MU_REL);
 - ``start-c``: the object's start c_0 moved by the pre-load's offset δ (m; MuJoCo's
