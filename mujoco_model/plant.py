@@ -786,6 +786,8 @@ class Plant:
             cores = getattr(os, "sched_getaffinity", None)
             nthread = len(cores(0)) if cores else os.cpu_count() or 1
         nb, n = ctrl.shape[:2]
+        if nb == 0 or n == 0:  # mujoco.rollout crashes (SIGSEGV) on an empty batch
+            return x0.copy()  # no run, or runs of no step: where they start
         datas = [mujoco.MjData(m) for _ in range(max(1, min(nthread, nb)))]
         with rollout.Rollout(nthread=len(datas)) as runner:
             state, _ = runner.rollout(

@@ -238,7 +238,7 @@ def _outcome(summary: dict, m: dict, lab: dict, never: float) -> None:
             tier = "penetration" if key == "penetration_m" else _tier_of(who)
             m[f"residuals.{who}.{key}"] = (v, tier)
     for key, v in (summary.get("local_error") or {}).items():
-        if key not in ("interval_s", "seeds"):
+        if key not in ("interval_s", "seeds", "note"):
             m[f"local_error.{key}"] = (v, "mujoco")
 
 

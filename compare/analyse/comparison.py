@@ -589,8 +589,15 @@ def _local_error(ref, mujoco_side) -> dict:
     """The local one-step error's summary (:func:`compare.run.mujoco_run.local_errors`)."""
     le = local_errors(ref, LOCAL_INTERVAL, side=mujoco_side)
     ok = np.isfinite(le["psi"])
+    note = None
+    if not le["t"].size:
+        span = float(ref.columns["t"][-1] - ref.columns["t"][0])
+        note = (
+            f"no seed: the run ({span:g} s) is not longer than one interval ({LOCAL_INTERVAL:g} s)"
+        )
     return {
         "interval_s": LOCAL_INTERVAL,
+        "note": note,
         "seeds": int(le["t"].size),
         "diverged": int((~ok).sum()),
         "theta_max": float(np.max(le["theta"][ok])) if ok.any() else None,

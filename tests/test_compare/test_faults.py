@@ -1,0 +1,48 @@
+"""Faults found by hostile inputs (issue 24), each at its mechanism: a regression test
+that failed before the fix."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from compare.run import scenario
+from mujoco_model.plant import Plant
+
+
+def test_an_empty_batch_runs_nothing_instead_of_crashing():
+    """mujoco.rollout dies with SIGSEGV on a batch of 0 (the local-error pass of a run
+    no longer than its interval called it so); the plant returns no rows instead, and
+    runs of no step end where they start."""
+    scn = scenario.load("paper-disk")
+    plant = Plant(scn.system, scn.mujoco)
+    import mujoco
+
+    size = mujoco.mj_stateSize(plant.model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    assert plant.run_batch(np.empty((0, size)), np.empty((0, 5, 2))).shape == (0, size)
+    x0 = np.ones((2, size))
+    np.testing.assert_array_equal(plant.run_batch(x0, np.empty((2, 0, 2))), x0)
+
+
+def test_a_comparison_shorter_than_the_local_error_interval_runs(tmp_path):
+    """paper-disk with duration = 0.01 s (400 MuJoCo steps: allowed) exited 139 with
+    no message; now it runs, and the summary says why the local-error pass has no
+    seed.  In a fresh process: a regression would crash the interpreter."""
+    src = scenario.resolve("paper-disk").read_text()
+    lines = [
+        "duration = 0.01" if line.strip().startswith("duration") else line
+        for line in src.splitlines()
+    ]
+    path = tmp_path / "short.toml"
+    path.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "s.json"
+    run = "import sys; from compare.entry import main; sys.exit(main())"
+    cmd = [sys.executable, "-c", run, "compare", str(path), "--summary", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, check=False)
+    assert proc.returncode == 0, (proc.returncode, proc.stderr[-500:])
+    le = json.loads(out.read_text())["local_error"]
+    assert le["seeds"] == 0 and le["psi_max"] is None
+    assert "not longer than one interval" in le["note"]
