@@ -418,6 +418,22 @@ def _baseline_check(args, scn, name: str, mode: str, path, old: dict | None, say
     return True
 
 
+def _old_baseline(path, updating: bool, say) -> dict | None:
+    """The baseline at ``path`` (None where there is none).  A corrupt one is bad input
+    to ``check`` (ParameterError, exit 2); ``update`` replaces it, with a note."""
+    from compare.analyse import baseline
+
+    if not path.exists() and not path.is_symlink():
+        return None
+    try:
+        return baseline.load(path)
+    except ParameterError as err:
+        if not updating:
+            raise
+        say(f"  replacing an unreadable baseline: {err}")
+        return None
+
+
 def _cmd_baseline(args) -> int:
     from compare.analyse import baseline
 
@@ -431,7 +447,7 @@ def _cmd_baseline(args) -> int:
             for mode in modes:
                 bar(f"{name} / {mode}")
                 path = baseline.path_for(directory, name, mode)
-                old = baseline.load(path) if path.exists() else None
+                old = _old_baseline(path, args.action == "update", bar.write)
                 if args.action == "update":
                     _baseline_update(scn, name, mode, path, old, bar.write)
                 else:

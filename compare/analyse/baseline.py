@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from analytic.errors import ParameterError
+from analytic.params import short
 from compare import io
 from compare.analyse.comparison import compare
 from compare.run.scenario import Scenario, builtin_names
@@ -567,10 +569,65 @@ def _nan_to_null(obj):
 
 
 def load(path) -> dict:
-    doc = json.loads(Path(path).read_text())
+    """The baseline at ``path``, checked on read: ParameterError (exit 2) naming the
+    path and what is wrong — unreadable (a folder, no permission), not UTF-8 text, not
+    JSON, not a JSON object, another ``format``, or a metric, label or series entry
+    without the fields :func:`check` reads."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ParameterError(f"baseline {path}: not UTF-8 text (a binary file?)") from None
+    except OSError as err:
+        raise ParameterError(f"cannot read baseline {path}: {err.strerror or err}") from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ParameterError(
+            f"baseline {path}: not valid JSON ({err.msg} at line {err.lineno}; truncated?)"
+        ) from None
+    if not isinstance(doc, dict):
+        raise ParameterError(f"baseline {path}: a JSON {type(doc).__name__}, not an object")
     if doc.get("format") != FORMAT:
-        raise ValueError(f"{path}: not a {FORMAT} baseline (format {doc.get('format')!r})")
+        raise ParameterError(
+            f"baseline {path}: not a {FORMAT} baseline (format {short(doc.get('format'))})"
+        )
+    _check_shape(path, doc)
     return doc
+
+
+def _check_shape(path, doc: dict) -> None:
+    """The fields :func:`check` reads: ``metrics`` {name: {value, band, tier}}, with a
+    known tier and numbers (or null) for value and band; ``labels`` {name: {value,
+    stable}}; ``series`` {name: {value, band}} of equal-length lists, and its ``t``."""
+    for key in ("metrics", "labels", "series"):
+        if not isinstance(doc.get(key), dict):
+            raise ParameterError(f"baseline {path}: no {key!r} table")
+    for name, m in doc["metrics"].items():
+        ok = isinstance(m, dict) and m.get("tier") in TIERS
+        ok = ok and all(_number_or_null(m.get(k)) for k in ("value", "band"))
+        if not ok:
+            raise ParameterError(f"baseline {path}: metric {name!r} is not {{value, band, tier}}")
+    for name, lab in doc["labels"].items():
+        if not (isinstance(lab, dict) and "value" in lab and isinstance(lab.get("stable"), bool)):
+            raise ParameterError(f"baseline {path}: label {name!r} is not {{value, stable}}")
+    for name, ser in doc["series"].items():
+        if name in ("t", "t_force"):
+            ok = isinstance(ser, list) and all(_number_or_null(v) for v in ser)
+        else:
+            ok = (
+                isinstance(ser, dict)
+                and isinstance(ser.get("value"), list)
+                and isinstance(ser.get("band"), list)
+                and len(ser["value"]) == len(ser["band"])
+                and all(_number_or_null(v) for v in ser["value"] + ser["band"])
+            )
+        if not ok:
+            raise ParameterError(f"baseline {path}: series {name!r} is malformed")
+
+
+def _number_or_null(v) -> bool:
+    return v is None or (isinstance(v, int | float) and not isinstance(v, bool))
 
 
 def write(doc: dict, path) -> Path:

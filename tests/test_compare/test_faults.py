@@ -46,3 +46,42 @@ def test_a_comparison_shorter_than_the_local_error_interval_runs(tmp_path):
     le = json.loads(out.read_text())["local_error"]
     assert le["seeds"] == 0 and le["psi_max"] is None
     assert "not longer than one interval" in le["note"]
+
+
+def _corruptions(good: str) -> dict:
+    """A committed baseline's text, broken in the ways a file gets broken."""
+    doc = json.loads(good)
+    bad_metric = dict(doc, metrics={"x": {"value": "nan?", "band": 1.0, "tier": "mujoco"}})
+    return {
+        "truncated": good[: len(good) // 2],
+        "empty": "",
+        "a JSON list": "[1, 2, 3]",
+        "another format": json.dumps(dict(doc, format="twofinger-baseline/0")),
+        "no metrics": json.dumps({k: v for k, v in doc.items() if k != "metrics"}),
+        "a malformed metric": json.dumps(bad_metric),
+        "binary": "\udcff\udcfe\x00\x01",
+    }
+
+
+def test_a_corrupt_baseline_is_bad_input_naming_its_path(tmp_path, capsys):
+    """`baseline check --dir` on a truncated, empty, list, wrong-format, malformed or
+    binary baseline, or a folder in its place, exits 2 with one line naming the path
+    (it exited 3, an internal error; the folder said "cannot write" for a read)."""
+    from compare import cli
+    from compare.analyse import baseline
+
+    good = baseline.path_for(baseline.default_dir(), "paper-disk", "kinematic").read_text()
+    cases = _corruptions(good)
+    for label, text in [*cases.items(), ("a folder", None)]:
+        d = tmp_path / label.replace(" ", "-")
+        d.mkdir()
+        target = baseline.path_for(d, "paper-disk", "kinematic")
+        if text is None:
+            target.mkdir()
+        else:
+            target.write_bytes(text.encode("utf-8", "surrogateescape"))
+        argv = ["baseline", "check", "paper-disk", "--mode", "kinematic", "--dir", str(d)]
+        code = cli.main(argv)
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2, (label, code, err)
+        assert len(err) == 1 and str(target) in err[0] and "write" not in err[0], (label, err)
