@@ -79,7 +79,12 @@ class MujocoSettings:
     integrator: str = "Euler"
     cone: str = "elliptic"
     impratio: float = spec(
-        100.0, unit="-", lo=1.0, source="measured: creep 1.6e-5 mm/s at 100, 1.6e-4 at 10"
+        100.0,
+        unit="-",
+        lo=1.0,
+        hi=1e3,
+        source="measured: creep 1.6e-5 mm/s at 100, 1.6e-4 at 10; at most a decade above "
+        "(MuJoCo warns of instability at 1e300)",
     )
     noslip_iterations: int = spec(
         0, unit="-", lo=0, hi=1000, integer=True, source="measured: no effect in this planar model"
@@ -98,13 +103,27 @@ class MujocoSettings:
     solimp_coupling: tuple[float, ...] = owned(
         (0.9999, 0.9999, 0.001, 0.5, 2.0), unit="(-, -, m, -, -)", source="model choice"
     )
-    link_thickness: float = spec(0.004, unit="m", lo=0.0, lo_open=True, source="model choice")
+    link_thickness: float = spec(
+        0.004,
+        unit="m",
+        lo=1e-4,
+        hi=0.1,
+        source="model choice; at most 10 cm: a box thicker than the links are long is no link",
+    )
     face_offset: float = spec(
         0.0, unit="m", lo=-0.01, hi=0.01, source="model choice: on the analytic line"
     )
-    half_height: float = spec(0.01, unit="m", lo=0.0, lo_open=True, source="model choice")
+    half_height: float = spec(
+        0.01, unit="m", lo=1e-4, hi=1.0, source="model choice; the planar prisms' half extent"
+    )
     curve_error: float = spec(1e-7, unit="m", lo=1e-9, hi=1e-3, source="model choice")
-    armature: float = spec(0.0, unit="kg m^2", lo=0.0, source="model choice")
+    armature: float = spec(
+        0.0,
+        unit="kg m^2",
+        lo=0.0,
+        hi=1.0,
+        source="model choice; at most 1 kg m², ~1e4 × the finger links' inertias",
+    )
     # Joint friction the analytic model does not have (a plant perturbation, paper
     # §VIII): MuJoCo's frictionloss (Coulomb, a constraint row per joint) and damping
     # on all four finger joints.  0 keeps the plant the analytic model.

@@ -85,3 +85,27 @@ def test_a_corrupt_baseline_is_bad_input_naming_its_path(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert code == 2, (label, code, err)
         assert len(err) == 1 and str(target) in err[0] and "write" not in err[0], (label, err)
+
+
+def test_every_mujoco_number_is_bounded_both_ways():
+    """Every number of a [mujoco] table has a finite range (link_thickness, half_height,
+    armature and impratio had none above: 1e300 reached MuJoCo's compiler as "vertex
+    coordinate 0 is not finite", or ran), and 1e300 and -1e300 are refused naming the
+    field."""
+    import dataclasses
+    import math
+
+    from analytic.errors import ParameterError
+    from mujoco_model.settings import MujocoSettings
+
+    for f in dataclasses.fields(MujocoSettings):
+        if f.type not in ("float", "int") or "lo" not in f.metadata:
+            continue
+        assert math.isfinite(f.metadata.get("hi", math.inf)), f.name
+        for value in (1e300, -1e300):
+            try:
+                MujocoSettings(**{f.name: value})
+            except ParameterError as err:
+                assert f.name in str(err)
+            else:
+                raise AssertionError(f"{f.name} = {value} accepted")
