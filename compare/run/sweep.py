@@ -152,6 +152,8 @@ def load(path) -> SweepSpec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ParameterError(f"{path}: not valid TOML: {err}") from None
+    except RecursionError:  # arrays or tables nested thousands deep
+        raise ParameterError(f"{path}: not a sweep spec: nested too deep") from None
     return from_data(data, str(path), relative_to=path.parent)
 
 
@@ -192,7 +194,7 @@ def from_data(data: dict, source: str = "<data>", relative_to=None) -> SweepSpec
             f"{source}: {count * samples:,} members; at most {MAX_MEMBERS:,} (one comparison each)"
         )
     for a in axes:  # each value alone, with the scenario's own field-named errors
-        for v in a.values:  # (a random axis: its bounds)
+        for v in _checked_values(a):  # (a random axis: its bounds)
             try:
                 scn = _with(base_data, {a.field: v}, source)
                 for name in names:  # a perturbation each mode can apply
@@ -250,6 +252,21 @@ def _map(table, axes: tuple[Axis, ...], source: str, modes: list) -> dict | None
     return dict(table)
 
 
+#: A grid axis's values checked against the scenario when the spec loads: its ends and
+#: evenly spaced ones between, at most this many (a field's range is an interval, so
+#: the ends bound it; a 1e6-point grid took minutes, one scenario build a value).  A
+#: value that still fails is its member's row, as any member's failure is.
+CHECKED_VALUES = 101
+
+
+def _checked_values(a: Axis) -> tuple:
+    """The values of ``a`` that :func:`from_data` checks (see CHECKED_VALUES)."""
+    if a.kind != "grid" or len(a.values) <= CHECKED_VALUES:
+        return a.values
+    pick = np.unique(np.linspace(0, len(a.values) - 1, CHECKED_VALUES).round().astype(int))
+    return tuple(a.values[k] for k in pick)
+
+
 def _axis(field: str, spec, source: str) -> Axis:
     """One [axes] entry, checked (its values are checked against the scenario later)."""
     where = f"{source}: axis {field!r}"
@@ -278,6 +295,8 @@ def _axis(field: str, spec, source: str) -> Axis:
             raise ParameterError(f"{where}: grid must be [start, stop, count], got {short(raw)}")
         lo, hi = _bounds(raw[:2], where, log, strict=False)
         n = _integer(raw[2], f"{where}: grid count", 1)
+        if n > MAX_MEMBERS:  # before the grid is built (1e10 points: 75 GB)
+            raise ParameterError(f"{where}: grid count {n:,} is above {MAX_MEMBERS:,}")
         if n == 1 and lo != hi:
             raise ParameterError(f"{where}: a grid of 1 point needs start = stop")
         values = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
@@ -292,7 +311,10 @@ def _bounds(pair, where: str, log: bool, strict: bool) -> tuple[float, float]:
     for a geometric axis."""
     if not all(isinstance(x, int | float) and not isinstance(x, bool) for x in pair):
         raise ParameterError(f"{where}: bounds must be numbers, got {short(pair)}")
-    lo, hi = (float(x) for x in pair)
+    try:
+        lo, hi = (float(x) for x in pair)
+    except OverflowError:  # a 400-digit integer
+        raise ParameterError(f"{where}: bounds must be finite numbers, got {short(pair)}") from None
     if not (math.isfinite(lo) and math.isfinite(hi)) or not (lo < hi or (not strict and lo == hi)):
         raise ParameterError(f"{where}: needs finite low {'<' if strict else '≤'} high, got {pair}")
     if log and not lo > 0.0:

@@ -109,3 +109,37 @@ def test_every_mujoco_number_is_bounded_both_ways():
                 assert f.name in str(err)
             else:
                 raise AssertionError(f"{f.name} = {value} accepted")
+
+
+def _spec(axes: str) -> str:
+    return f'base = "paper-disk"\nmodes = ["kinematic"]\n[axes]\n{axes}\n'
+
+
+def test_sweep_specs_refuse_huge_counts_and_bounds_before_allocating(tmp_path):
+    """A grid count of 1e10 (MemoryError, 74.5 GiB), a 400-digit count ("Maximum
+    allowed size exceeded"), a 400-digit bound (OverflowError) and a spec nested 50,000
+    deep (RecursionError) exited 3; each is now a ParameterError naming the axis or the
+    file, checked before any grid is built.  A grid at the limit itself (1e6 points)
+    loads: its values are checked at its ends and between, not one scenario each."""
+    from analytic.errors import ParameterError
+    from compare.run import sweep as specs
+
+    big = "9" * 400
+    cases = {
+        "count 1e10": _spec('"physics.mu" = { grid = [0.1, 1.0, 10000000000] }'),
+        "count 400 digits": _spec(f'"physics.mu" = {{ grid = [0.1, 1.0, {big}] }}'),
+        "bound 400 digits": _spec(f'"physics.mu" = {{ grid = [0.1, {big}, 3] }}'),
+        "nested": "x = " + "[" * 50_000 + "]" * 50_000 + "\n",
+    }
+    for label, text in cases.items():
+        path = tmp_path / f"{label.replace(' ', '-')}.toml"
+        path.write_text(text)
+        try:
+            specs.load(path)
+        except ParameterError as err:
+            assert str(path) in str(err) or "physics.mu" in str(err), (label, err)
+        else:
+            raise AssertionError(f"{label}: accepted")
+    limit = tmp_path / "limit.toml"
+    limit.write_text(_spec(f'"physics.mu" = {{ grid = [0.1, 1.0, {specs.MAX_MEMBERS}] }}'))
+    assert len(specs.load(limit).axes[0].values) == specs.MAX_MEMBERS
