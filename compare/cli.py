@@ -572,12 +572,27 @@ def _cmd_converge(args) -> int:
     return 0
 
 
+def _check_workers(workers: int) -> None:
+    """--workers: 1 … the cores this process may use (more processes than cores only
+    compete for them; none or fewer runs nothing)."""
+    import os
+
+    cores = getattr(os, "sched_getaffinity", None)
+    top = len(cores(0)) if cores else os.cpu_count() or 1
+    if not 1 <= workers <= top:
+        raise ParameterError(
+            f"--workers must be in [1, {top}] (the cores this process may use), got {workers}"
+        )
+
+
 def _cmd_sweep(args) -> int:
     from compare.analyse.sweep import pending, sweep
     from compare.run import sweep as specs
 
     if args.cluster and args.workers is not None:
         raise ParameterError("--workers sets the local pool: with --cluster the cluster's are used")
+    if args.workers is not None:
+        _check_workers(args.workers)
     spec = specs.load(args.spec)
     out = Path(args.out or f"sweep-{Path(args.spec).stem}")
     members, todo = spec.members(), pending(spec, out)

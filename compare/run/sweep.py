@@ -177,11 +177,15 @@ def from_data(data: dict, source: str = "<data>", relative_to=None) -> SweepSpec
         raise ParameterError(f"{source}: modes must be a list of mode names, got {short(names)}")
     for name in names:
         comparison_modes.get(name)  # ParameterError naming the modes
+    twice = sorted({m for m in names if names.count(m) > 1})
+    if twice:  # two rows with one id
+        raise ParameterError(f"{source}: modes lists {', '.join(twice)} more than once")
     seed = _integer(data.get("seed", 0), f"{source}: seed", 0)
     axes_table = data.get("axes", {})
     if not isinstance(axes_table, dict):
         raise ParameterError(f'{source}: [axes] must be a table of "table.key" = {{...}}')
     axes = tuple(_axis(field, spec, source) for field, spec in axes_table.items())
+    _one_axis_per_field(axes, source)
     random = any(a.kind == "random" for a in axes)
     if random and "samples" not in data:
         raise ParameterError(f"{source}: samples (≥ 1) is needed with random axes")
@@ -348,9 +352,29 @@ def _component(key: str) -> tuple[str, int | None] | None:
     name, bracket, rest = key.partition("[")
     if not bracket:
         return name, None
-    if not (rest.endswith("]") and rest[:-1].isdigit() and name):
+    digits = rest[:-1]
+    # one spelling per component: "c0[0]", not "c0[00]" (two axes would be one field)
+    if not (rest.endswith("]") and digits.isdecimal() and digits.isascii() and name):
         return None
-    return name, int(rest[:-1])
+    if digits != str(int(digits)):
+        return None
+    return name, int(digits)
+
+
+def _one_axis_per_field(axes, source: str) -> None:
+    """ParameterError where two axes set the same value: a whole vector and one of its
+    components ("task.c0" and "task.c0[0]"), or the same component twice — the row
+    would record both values while only the later one applied."""
+    seen: dict[tuple[str, str], list[tuple[int | None, str]]] = {}
+    for a in axes:
+        table, _, key = a.field.partition(".")
+        name, comp = _component(key)
+        for prior_comp, prior in seen.get((table, name), []):
+            if comp is None or prior_comp is None or comp == prior_comp:
+                raise ParameterError(
+                    f"{source}: axes {prior!r} and {a.field!r} set the same field; sweep it once"
+                )
+        seen.setdefault((table, name), []).append((comp, a.field))
 
 
 def _with(base_data: dict, values: dict, source: str) -> scenarios.Scenario:

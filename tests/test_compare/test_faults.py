@@ -143,3 +143,50 @@ def test_sweep_specs_refuse_huge_counts_and_bounds_before_allocating(tmp_path):
     limit = tmp_path / "limit.toml"
     limit.write_text(_spec(f'"physics.mu" = {{ grid = [0.1, 1.0, {specs.MAX_MEMBERS}] }}'))
     assert len(specs.load(limit).axes[0].values) == specs.MAX_MEMBERS
+
+
+def test_one_spelling_per_swept_field_and_no_mode_twice(tmp_path):
+    """ "task.c0" with "task.c0[0]", or "task.c0[0]" with "task.c0[00]", were both
+    accepted (the row recorded both values, only the later applied); a mode listed
+    twice gave two rows with one id.  Each is refused naming what repeats."""
+    from analytic.errors import ParameterError
+    from compare.run import sweep as specs
+
+    cases = {
+        "vector and component": _spec(
+            '"task.c0" = { list = [[-0.02, -0.13]] }\n"task.c0[0]" = { list = [-0.01] }'
+        ),
+        "two spellings": _spec(
+            '"task.c0[0]" = { list = [-0.02] }\n"task.c0[00]" = { list = [-0.01] }'
+        ),
+        "a mode twice": 'base = "paper-disk"\nmodes = ["kinematic", "kinematic"]\n'
+        '[axes]\n"physics.mu" = { list = [0.2] }\n',
+    }
+    needles = {"vector and component": "same field", "two spellings": "task.c0[00]",
+               "a mode twice": "more than once"}  # fmt: skip
+    for label, text in cases.items():
+        path = tmp_path / f"{label.replace(' ', '-')}.toml"
+        path.write_text(text)
+        try:
+            specs.load(path)
+        except ParameterError as err:
+            assert needles[label] in str(err), (label, err)
+        else:
+            raise AssertionError(f"{label}: accepted")
+    ok = tmp_path / "ok.toml"
+    ok.write_text(_spec('"task.c0[0]" = { list = [-0.02] }\n"task.c0[1]" = { list = [-0.13] }'))
+    assert len(specs.load(ok).axes) == 2  # two components are two fields
+
+
+def test_workers_are_bounded_by_the_cores(capsys):
+    """--workers 0, -3 and more than the cores were accepted silently."""
+    import os
+
+    from compare import cli
+
+    cores = getattr(os, "sched_getaffinity", None)
+    top = len(cores(0)) if cores else os.cpu_count() or 1
+    for n in (0, -3, top + 1):
+        assert cli.main(["sweep", "robustness", "--workers", str(n)]) == 2
+        err = capsys.readouterr().err
+        assert "--workers must be in [1," in err, (n, err)
