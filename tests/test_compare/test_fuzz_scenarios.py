@@ -160,7 +160,9 @@ def _allowed(cls, key: str, value) -> bool:
                 for p in value
             )
         )
-    return isinstance(value, str)  # variant, integrator, cone
+    if f.type == "bool":  # multiccd
+        return isinstance(value, bool)
+    return isinstance(value, str)  # variant, integrator, cone, depth_compensation
 
 
 def _allowed_top(data: dict, key: str, value) -> bool:
@@ -187,8 +189,8 @@ def test_mutated_scenarios_load_or_are_refused_naming_the_field(case):
     try:
         scn = scenario.loads(text, "<fuzz>")
     except ParameterError as err:
-        text = str(err)
-        assert any(key in text for _, key, _ in done), (text, done)
+        text = str(err).lower()  # a replaced [hand] table is named as its class, Hand.…
+        assert any(key.lower() in text for _, key, _ in done), (text, done)
         return
     for table, key, value in done:  # accepted: every mutation was legitimate
         if table is None:
