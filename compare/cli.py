@@ -963,10 +963,8 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # output piped into a pager that quit
         return EXIT_OK
     except OSError as err:  # an output path that cannot be written
-        print(
-            f"twofinger: error: cannot write {err.filename or ''}: {err.strerror or err}",
-            file=sys.stderr,
-        )
+        where = err.filename or "the outputs"  # a full disk may name no file
+        print(f"twofinger: error: cannot write {where}: {err.strerror or err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("twofinger: interrupted", file=sys.stderr)

@@ -11,6 +11,7 @@ inertias).  Unknown keys are errors, so a typo never silently falls back to a de
 from __future__ import annotations
 
 import dataclasses
+import re
 import tomllib
 from pathlib import Path
 
@@ -168,14 +169,20 @@ def resolve(name_or_path: str) -> Path:
         if not path.suffix and path.name == name_or_path
         else None
     )
+    try:
+        here, is_file = path.exists(), path.is_file()
+    except OSError as err:  # a name too long for the filesystem: a read, not a write
+        raise ParameterError(
+            f"cannot read scenario {short(name_or_path)}: {err.strerror or err}"
+        ) from None
     if builtin is not None and builtin.exists():
-        if path.exists():
+        if here:
             raise ParameterError(
                 f"{name_or_path!r} is both a file here and a built-in scenario: write "
                 f"./{name_or_path} for the file, or run from another folder for the built-in"
             )
         return builtin
-    if not path.is_file():
+    if not is_file:
         raise ParameterError(
             f"no scenario {name_or_path!r}: not a file, and the built-in ones are "
             f"{', '.join(builtin_names())}"
@@ -219,6 +226,10 @@ def loads(text: str, source: str = "<string>", default_name: str = "scenario") -
 
 
 def _parse(text: str, source: str) -> dict:
+    if re.search(r"\r(?!\n)", text):  # TOML's newlines are LF or CRLF; tomllib takes CR
+        raise ParameterError(
+            f"{source}: not valid TOML: a bare CR line ending (an old Mac file?); use LF or CRLF"
+        )
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

@@ -190,3 +190,29 @@ def test_workers_are_bounded_by_the_cores(capsys):
         assert cli.main(["sweep", "robustness", "--workers", str(n)]) == 2
         err = capsys.readouterr().err
         assert "--workers must be in [1," in err, (n, err)
+
+
+def test_an_unreadable_scenario_name_is_a_read_error(capsys):
+    """A scenario path too long for the filesystem said "cannot write …" (the OSError
+    of a read reached the output handler); it is a read, refused naming the path."""
+    from compare import cli
+
+    name = "x" * 5000 + ".toml"
+    assert cli.main(["compare", name]) == 2
+    err = capsys.readouterr().err
+    assert "cannot read scenario" in err and "write" not in err, err
+
+
+def test_bare_cr_line_endings_are_refused(tmp_path):
+    """TOML's newlines are LF or CRLF; tomllib accepted a file with bare CRs."""
+    from analytic.errors import ParameterError
+
+    text = scenario.resolve("paper-disk").read_text().replace("\n", "\r")
+    try:
+        scenario.loads(text, "cr.toml")
+    except ParameterError as err:
+        assert "bare CR" in str(err)
+    else:
+        raise AssertionError("a bare-CR file was accepted")
+    crlf = scenario.resolve("paper-disk").read_text().replace("\n", "\r\n")
+    assert scenario.loads(crlf, "crlf.toml").name  # CRLF is TOML
