@@ -463,6 +463,13 @@ def _cmd_view(args) -> int:
     if not Path(args.file).is_file():
         print(f"twofinger: error: no such recording {args.file!r}", file=sys.stderr)
         return 2
+    exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    problem = _unreadable_recording(exe, args.file)
+    if problem:
+        print(
+            f"twofinger: error: {args.file} is not a readable recording: {problem}", file=sys.stderr
+        )
+        return 2
     if not args.web and _no_display():
         print(
             "twofinger: error: no display here ($DISPLAY and $WAYLAND_DISPLAY are unset): "
@@ -471,11 +478,37 @@ def _cmd_view(args) -> int:
             file=sys.stderr,
         )
         return 2
-    exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
     web = ["--web-viewer", "--renderer", "webgl", "--bind", "127.0.0.1"] if args.web else []
     cmd = [exe, args.file, *web]
     print("running: " + " ".join(cmd), flush=True)
     return subprocess.call(cmd)
+
+
+#: How long `rerun rrd verify` may take on a recording before view gives up on it, s
+#: (a 20 MB report recording verifies in ~0.2 s).
+VERIFY_TIMEOUT = 120.0
+
+
+def _unreadable_recording(exe: str, path: str) -> str | None:
+    """Why ``rerun rrd verify`` refuses the file (its last line), or None: a truncated
+    recording was streamed into whatever viewer held the port, and a corrupt one made
+    Rerun panic with 41 lines."""
+    import subprocess
+
+    try:
+        proc = subprocess.run(
+            [exe, "rrd", "verify", path],
+            capture_output=True,
+            text=True,
+            timeout=VERIFY_TIMEOUT,
+            check=False,
+        )
+    except subprocess.TimeoutExpired:
+        return f"rerun rrd verify did not finish within {VERIFY_TIMEOUT:g} s"
+    if proc.returncode == 0:
+        return None
+    lines = [ln.strip() for ln in (proc.stderr + proc.stdout).splitlines() if ln.strip()]
+    return lines[-1] if lines else f"rerun rrd verify exited {proc.returncode}"
 
 
 def _no_display() -> bool:

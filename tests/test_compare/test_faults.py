@@ -216,3 +216,33 @@ def test_bare_cr_line_endings_are_refused(tmp_path):
         raise AssertionError("a bare-CR file was accepted")
     crlf = scenario.resolve("paper-disk").read_text().replace("\n", "\r\n")
     assert scenario.loads(crlf, "crlf.toml").name  # CRLF is TOML
+
+
+def test_view_refuses_a_truncated_recording(tmp_path, capsys):
+    """`view` streamed a truncated .rrd into whatever viewer held the port and exited
+    0; it now has `rerun rrd verify` read the file first and refuses it, exit 2 in one
+    line naming the file, before any viewer starts."""
+    from compare import cli
+    from compare.output.recording import write_recording
+
+    scn = scenario.load("paper-disk")
+    from compare.analyse.comparison import compare
+
+    out = compare(scn, "kinematic", local_error=False)
+    good = write_recording(
+        tmp_path / "good.rrd", scn, "kinematic", out["analytic"], out["mujoco"], out["summary"]
+    )
+    data = good.read_bytes()
+    bad = tmp_path / "truncated.rrd"
+    bad.write_bytes(data[: len(data) // 2])
+    assert cli._unreadable_recording(_rerun(), str(good)) is None
+    assert cli.main(["view", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(bad) in err[0] and "not a readable recording" in err[0], err
+
+
+def _rerun() -> str:
+    import shutil
+    from pathlib import Path
+
+    return shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
