@@ -74,6 +74,7 @@ class Ensemble:
     """The ensemble of one analytic run.
 
     Attributes:
+        t: the reference's sample times, s (the grid of ``spread``).
         mode: the comparison mode it was run for.
         members: per member, its perturbation, status and end time (s).
         spread: per signal, the spread on the reference's grid (NaN after a member's
@@ -85,6 +86,7 @@ class Ensemble:
             reference's, and the least and largest over the members that finished.
     """
 
+    t: np.ndarray
     mode: str
     members: dict
     spread: dict
@@ -101,7 +103,7 @@ class Ensemble:
     def record(self) -> dict:
         """JSON-ready: members, horizons, settings, and each signal's largest spread
         before its horizon (the part of the run the model predicts)."""
-        t = self._t
+        t = self.t
         out = {}
         for name, s in self.spread.items():
             h = self.horizon[name]
@@ -114,8 +116,6 @@ class Ensemble:
             "goal": self.goal,
             "spread_max_before_horizon": out,
         }
-
-    _t: np.ndarray = dataclasses.field(default=None, repr=False)
 
 
 def _start_offset(offset) -> np.ndarray:
@@ -269,9 +269,7 @@ def ensemble(ref: AnalyticRun, mode: str, offset=None) -> Ensemble:
         "drive": "table τ(t), interpolated" if mode == "replay" else "the θ-driven law (51)/(52)",
         "hold_s": HOLD,
     }
-    out = Ensemble(mode, members, spread, horizon, env, settings, goal)
-    out._t = t
-    return out
+    return Ensemble(t, mode, members, spread, horizon, env, settings, goal)
 
 
 def _goal_spread(ref: AnalyticRun, tables: dict) -> dict:

@@ -111,6 +111,25 @@ def test_every_mujoco_number_is_bounded_both_ways():
                 raise AssertionError(f"{f.name} = {value} accepted")
 
 
+def _refused_specs(tmp_path, cases: dict) -> dict:
+    """Each sweep spec text of ``cases`` written to a file and loaded: {label: (path,
+    the ParameterError's text)}; AssertionError for one that loads."""
+    from analytic.errors import ParameterError
+    from compare.run import sweep as specs
+
+    out = {}
+    for label, text in cases.items():
+        path = tmp_path / f"{label.replace(' ', '-')}.toml"
+        path.write_text(text)
+        try:
+            specs.load(path)
+        except ParameterError as err:
+            out[label] = (path, str(err))
+        else:
+            raise AssertionError(f"{label}: accepted")
+    return out
+
+
 def _spec(axes: str) -> str:
     return f'base = "paper-disk"\nmodes = ["kinematic"]\n[axes]\n{axes}\n'
 
@@ -121,7 +140,6 @@ def test_sweep_specs_refuse_huge_counts_and_bounds_before_allocating(tmp_path):
     deep (RecursionError) exited 3; each is now a ParameterError naming the axis or the
     file, checked before any grid is built.  A grid at the limit itself (1e6 points)
     loads: its values are checked at its ends and between, not one scenario each."""
-    from analytic.errors import ParameterError
     from compare.run import sweep as specs
 
     big = "9" * 400
@@ -131,15 +149,8 @@ def test_sweep_specs_refuse_huge_counts_and_bounds_before_allocating(tmp_path):
         "bound 400 digits": _spec(f'"physics.mu" = {{ grid = [0.1, {big}, 3] }}'),
         "nested": "x = " + "[" * 50_000 + "]" * 50_000 + "\n",
     }
-    for label, text in cases.items():
-        path = tmp_path / f"{label.replace(' ', '-')}.toml"
-        path.write_text(text)
-        try:
-            specs.load(path)
-        except ParameterError as err:
-            assert str(path) in str(err) or "physics.mu" in str(err), (label, err)
-        else:
-            raise AssertionError(f"{label}: accepted")
+    for label, (path, err) in _refused_specs(tmp_path, cases).items():
+        assert str(path) in err or "physics.mu" in err, (label, err)
     limit = tmp_path / "limit.toml"
     limit.write_text(_spec(f'"physics.mu" = {{ grid = [0.1, 1.0, {specs.MAX_MEMBERS}] }}'))
     assert len(specs.load(limit).axes[0].values) == specs.MAX_MEMBERS
@@ -149,7 +160,6 @@ def test_one_spelling_per_swept_field_and_no_mode_twice(tmp_path):
     """ "task.c0" with "task.c0[0]", or "task.c0[0]" with "task.c0[00]", were both
     accepted (the row recorded both values, only the later applied); a mode listed
     twice gave two rows with one id.  Each is refused naming what repeats."""
-    from analytic.errors import ParameterError
     from compare.run import sweep as specs
 
     cases = {
@@ -164,15 +174,8 @@ def test_one_spelling_per_swept_field_and_no_mode_twice(tmp_path):
     }
     needles = {"vector and component": "same field", "two spellings": "task.c0[00]",
                "a mode twice": "more than once"}  # fmt: skip
-    for label, text in cases.items():
-        path = tmp_path / f"{label.replace(' ', '-')}.toml"
-        path.write_text(text)
-        try:
-            specs.load(path)
-        except ParameterError as err:
-            assert needles[label] in str(err), (label, err)
-        else:
-            raise AssertionError(f"{label}: accepted")
+    for label, (_, err) in _refused_specs(tmp_path, cases).items():
+        assert needles[label] in err, (label, err)
     ok = tmp_path / "ok.toml"
     ok.write_text(_spec('"task.c0[0]" = { list = [-0.02] }\n"task.c0[1]" = { list = [-0.13] }'))
     assert len(specs.load(ok).axes) == 2  # two components are two fields
