@@ -63,9 +63,6 @@ START_OFFSET = 1e-5
 HOLD = 0.005  # s
 #: The columns whose ensemble envelope the report and the recording draw.
 ENVELOPE = ("theta1", "theta2", "psi", "cx", "cy", "f1m", "f2m")
-#: The state signals: their horizons bound the window in which contact and mode
-#: agreement are asked of MuJoCo (compare.analyse.comparison.early_agreement).
-STATE = ("theta1", "theta2", "psi", "c")
 MODE_COLUMNS = ("mode1", "mode2")
 
 
@@ -94,11 +91,6 @@ class Ensemble:
     envelope: dict
     settings: dict
     goal: dict
-
-    def state_horizon(self, t_end: float) -> float:
-        """The earliest horizon of the state signals (``t_end`` when none has one)."""
-        hs = [self.horizon[s] for s in STATE if self.horizon.get(s) is not None]
-        return min(hs, default=float(t_end))
 
     def record(self) -> dict:
         """JSON-ready: members, horizons, settings, and each signal's largest spread
