@@ -85,8 +85,74 @@ def kernel(fn):
     if not hasattr(dispatcher, "py_func"):  # NUMBA_DISABLE_JIT=1: the plain function
         fn.py_func = fn
         return fn
-    dispatcher._compile_for_args = _signals_deferred(dispatcher._compile_for_args)
+    dispatcher._compile_for_args = _signals_deferred(
+        _cache_faults_recovered(dispatcher, dispatcher._compile_for_args)
+    )
     return dispatcher
+
+
+class CacheWarning(UserWarning):
+    """The compiled-code cache had a file that could not be read or written: it was
+    discarded and the kernel compiled again (the command line prints it as one
+    line)."""
+
+
+_WARNED: list[str] = []
+
+
+def _cache_faults_recovered(dispatcher, compile_):
+    """``compile_`` that survives a broken cache entry.
+
+    numba unpickles its cache files without a check: a file cut short by a killed
+    compile or a full disk, emptied or overwritten raised ``UnpicklingError`` /
+    ``EOFError`` from numba's caching on every later run, until someone deleted the
+    cache.  A fault raised inside numba's caching (and only there) removes the cache
+    files of the kernel whose entry failed — this one or a kernel it calls, found in
+    the traceback; its index and data, nothing of other kernels — warns once per
+    process (:class:`CacheWarning`) and compiles again, which writes a fresh entry.
+    A failed save (a full disk) leaves the compiled kernel in memory: the retry
+    finds it, and the next run compiles it again."""
+
+    def wrapped(*args, **kwargs):
+        discarded = set()
+        while True:
+            try:
+                return compile_(*args, **kwargs)
+            except Exception as err:
+                files = _broken_cache_entry(err)
+                if files is None or files._index_path in discarded:
+                    raise
+                discarded.add(files._index_path)
+                stem = files._index_name.removesuffix(".nbi")
+                for path in Path(files._cache_path).glob(f"{stem}.*"):
+                    path.unlink(missing_ok=True)
+                if not _WARNED:
+                    import warnings
+
+                    _WARNED.append(stem)
+                    warnings.warn(
+                        CacheWarning(
+                            f"the compiled-code cache in {files._cache_path} had a broken "
+                            f"entry ({type(err).__name__}: {err}): discarded, compiling again"
+                        ),
+                        stacklevel=2,
+                    )
+
+    return wrapped
+
+
+def _broken_cache_entry(err: BaseException):
+    """numba's cache file object (its ``_index_name``, ``_cache_path``) whose load or
+    save raised ``err``, or None if ``err`` was not raised in numba's caching."""
+    found, tb = None, err.__traceback__
+    while tb is not None:
+        frame = tb.tb_frame
+        if frame.f_code.co_filename.replace(os.sep, "/").endswith("numba/core/caching.py"):
+            owner = frame.f_locals.get("self")
+            if hasattr(owner, "_index_name") and hasattr(owner, "_cache_path"):
+                found = owner  # the innermost: the entry that failed
+        tb = tb.tb_next
+    return found
 
 
 #: The signals whose handlers a compile holds back (those a command turns into

@@ -6,6 +6,7 @@ Exit codes: 0 success, 1 the run failed (e.g. no IK solution), 2 bad input.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
@@ -13,6 +14,7 @@ import signal
 import sys
 import threading
 import traceback
+import warnings
 from pathlib import Path
 
 from analytic.errors import ParameterError
@@ -116,7 +118,7 @@ def _cmd_simulate(args) -> int:
             print(f"  t = {e.t:.4f} s  {e.kind:15s} {e.before} -> {e.after or 'end'}")
         if args.out:
             io.write_parquet(staged, run.columns, run.metadata)
-            outputs.commit()
+            _commit(outputs)
             print(f"  {len(run.columns['t'])} rows written to {args.out}")
     finally:
         outputs.abort()
@@ -316,7 +318,7 @@ def _write_compare_outputs(args, scn, out: dict, outputs: io.OutputSet, staged: 
         )
     if args.trajectories:
         _write_trajectories(args, scn, out, staged, outputs)
-    outputs.commit()
+    _commit(outputs)
     if args.summary:
         print(f"  summary written to {args.summary}")
     if args.rrd:
@@ -464,6 +466,8 @@ def _cmd_view(args) -> int:
         print(f"twofinger: error: no such recording {args.file!r}", file=sys.stderr)
         return 2
     exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    with contextlib.suppress(OSError):  # a folder we may only read: view what is there
+        io.recover(Path(args.file).parent)  # a set whose commit was killed: completed first
     problem = _unreadable_recording(exe, args.file)
     if problem:
         print(
@@ -478,10 +482,21 @@ def _cmd_view(args) -> int:
             file=sys.stderr,
         )
         return 2
-    web = ["--web-viewer", "--renderer", "webgl", "--bind", "127.0.0.1"] if args.web else []
-    cmd = [exe, args.file, *web]
+    cmd = _viewer_command(exe, args.file, args.web)
     print("running: " + " ".join(cmd), flush=True)
     return subprocess.call(cmd)
+
+
+def _viewer_command(exe: str, path: str, web: bool) -> list[str]:
+    """The rerun command that shows ``path`` in a viewer of its own.
+
+    By default ``rerun FILE`` hands the file to whatever viewer already listens on
+    127.0.0.1:9876 — another user's, on a shared machine — and exits 0; ``--new``
+    always starts a new one.  The web viewer serves on its own ports (a second one
+    fails with "Address already in use", never streams into the first)."""
+    if web:
+        return [exe, path, "--web-viewer", "--renderer", "webgl", "--bind", "127.0.0.1"]
+    return [exe, path, "--new"]
 
 
 #: How long `rerun rrd verify` may take on a recording before view gives up on it, s
@@ -619,7 +634,7 @@ def _check_workers(workers: int) -> None:
 
 
 def _cmd_sweep(args) -> int:
-    from compare.analyse.sweep import pending, sweep
+    from compare.analyse.sweep import NoWorkersError, pending, sweep
     from compare.run import sweep as specs
 
     if args.cluster and args.workers is not None:
@@ -634,14 +649,18 @@ def _cmd_sweep(args) -> int:
         f"{len(members) - len(todo)} already done, into {out}/",
         flush=True,
     )
-    with Progress(len(todo), "sweep") as bar:
-        table = sweep(
-            spec,
-            out,
-            workers=args.workers,
-            progress=lambda d, n, what: bar(what),
-            cluster=args.cluster,
-        )
+    try:
+        with Progress(len(todo), "sweep") as bar:
+            table = sweep(
+                spec,
+                out,
+                workers=args.workers,
+                progress=lambda d, n, what: bar(what),
+                cluster=args.cluster,
+            )
+    except NoWorkersError as err:
+        print(f"twofinger: error: {err}", file=sys.stderr)
+        return EXIT_NOT_FINISHED
     counts = {k: int((table["status"] == k).sum()) for k in sorted(set(table["status"]))}
     print(f"  wrote {out / 'sweep.parquet'}: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
     if spec.map:
@@ -962,6 +981,39 @@ def _on_sigint(signum, frame):
     raise KeyboardInterrupt
 
 
+def _commit(outputs: io.OutputSet) -> None:
+    """Commit the run's output set; from then on SIGINT and SIGTERM change nothing.
+
+    A signal during the commit, or any later one, finds the new set complete, so
+    ending with 130 / 143 ("the previous outputs untouched") would misreport it.  The
+    handlers go from holding the signals (:func:`compare.io.signals_held`) straight
+    to :func:`_after_commit`: the command finishes its last lines and exits with its
+    own code, the signal noted on stderr.  ``main`` puts the previous handlers back."""
+    with io.signals_held(then=_after_commit) as got:
+        got += outputs.commit()
+    for signum in got[:1]:
+        _after_commit(signum, None)
+
+
+def _after_commit(signum, frame) -> None:
+    name = signal.Signals(signum).name
+    print(f"twofinger: {name} after the outputs were written: they are complete", file=sys.stderr)
+
+
+_SHOW_WARNING = warnings.showwarning
+
+
+def _show_note(message, category, filename, lineno, file=None, line=None) -> None:
+    """twofinger's own warnings (a discarded compiled-code cache) as one line on
+    stderr; any other warning as Python shows it."""
+    from analytic.jit import CacheWarning
+
+    if issubclass(category, CacheWarning):
+        print(f"twofinger: note: {message}", file=sys.stderr)
+    else:
+        _SHOW_WARNING(message, category, filename, lineno, file, line)
+
+
 def _route_mujoco_warnings() -> None:
     """MuJoCo's warnings to stderr instead of its default handler, which also appends
     them to a MUJOCO_LOG.TXT in the current folder: a command writes only the outputs
@@ -985,6 +1037,9 @@ def main(argv=None) -> int:
         )
     _SIGINTS.clear()
     args = None
+    notes = warnings.catch_warnings()
+    notes.__enter__()
+    warnings.showwarning = _show_note
     try:
         args = build_parser().parse_args(argv)
         if _runs_mujoco(args.func):
@@ -1016,6 +1071,7 @@ def main(argv=None) -> int:
         print(f"twofinger: internal error: {type(err).__name__}: {err}{where}", file=sys.stderr)
         return EXIT_INTERNAL
     finally:
+        notes.__exit__(None, None, None)
         if main_thread:
             signal.signal(signal.SIGTERM, previous[0])
             signal.signal(signal.SIGINT, previous[1])

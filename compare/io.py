@@ -115,6 +115,7 @@ class OutputSet:
                 raise OSError(errno.ENAMETOOLONG, f"name longer than {limit} bytes", str(target))
             staged = folder / f".tf-{os.getpid()}-{self.run_id}-{len(self._staged)}.tmp"
             self._staged.append((staged, target))  # before it exists: abort() removes it
+            _TARGET_OF[str(staged)] = str(target)
             staged.touch(exist_ok=False)
         except OSError as err:  # name the user's path, not a temporary one
             raise OSError(err.errno, err.strerror, str(target)) from None
@@ -129,27 +130,25 @@ class OutputSet:
             self._staged.remove((staged, t))
         self._drop.append(target)
 
-    def commit(self) -> None:
-        """Replace the targets by the staged files, as one step for signals and kills."""
+    def commit(self) -> list[int]:
+        """Replace the targets by the staged files, as one step for signals and kills:
+        the signals that arrived meanwhile (SIGINT, SIGTERM: :func:`signals_held`)
+        are returned, not acted on — the new set is complete, the caller decides."""
         if not self._staged:
-            return
+            return []
         # The journal goes into every folder of the set: whichever the next run writes
         # to finishes the whole commit.
         folders = {target.parent for _, target in self._staged}
         journals = [f / f".tf-{os.getpid()}-{self.run_id}.commit" for f in sorted(folders)]
         entries = [[os.path.abspath(a), os.path.abspath(b)] for a, b in self._staged]
         entries += [[None, os.path.abspath(b)] for b in self._drop]
-        held = {signal.SIGINT, signal.SIGTERM}
-        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-        try:
+        doc = {"entries": entries, "journals": [os.path.abspath(j) for j in journals]}
+        with signals_held() as got:
             for journal in journals:
-                write_atomic(journal, json.dumps(entries))
-            _roll_forward(entries)
-            for journal in journals:
-                journal.unlink()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+                write_atomic(journal, json.dumps(doc))
+            _finish(doc)
         self._staged, self._drop = [], []
+        return got
 
     def abort(self) -> None:
         """Remove the staged files: the old set stays."""
@@ -158,13 +157,54 @@ class OutputSet:
         self._staged = []
 
 
-def _roll_forward(entries) -> None:
-    for staged, target in entries:
+#: The user's path of each staged file, for the errors of writing to it.
+_TARGET_OF: dict[str, str] = {}
+
+
+def _finish(doc: dict) -> None:
+    """Carry out a journaled commit (again, if it was cut short: renames already done
+    are skipped), then remove its journals from every folder of the set: no folder
+    keeps the journal of a finished commit (a stale one would, when replayed, remove
+    the files a later run wrote where this one dropped its own)."""
+    for staged, target in doc["entries"]:
         if staged is None:
             Path(target).unlink(missing_ok=True)
         elif Path(staged).exists():
             _public(staged)
             os.replace(staged, target)
+    for journal in doc["journals"]:
+        Path(journal).unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def signals_held(then=None):
+    """SIGINT and SIGTERM recorded, not handled, inside the block (main thread; a list
+    of the signal numbers that came); afterwards the previous handlers again, or
+    ``then`` for both if the block ended without an error.
+
+    The Python handlers are swapped, not the signal mask: in a process with threads
+    (MuJoCo's, Rerun's) a blocked signal is delivered to another thread, and Python
+    runs the handler in the main thread anyway — a mask held nothing, and a SIGTERM
+    in a commit raised half-way through it."""
+    import threading
+
+    got: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield got
+        return
+    sigs = (signal.SIGINT, signal.SIGTERM)
+    previous = [signal.getsignal(sig) for sig in sigs]
+    for sig in sigs:
+        signal.signal(sig, lambda signum, frame: got.append(signum))
+    try:
+        yield got
+    except BaseException:
+        then = None
+        raise
+    finally:
+        for sig, handler in zip(sigs, previous, strict=True):
+            handler = then or (handler if handler is not None else signal.SIG_DFL)
+            signal.signal(sig, handler)
 
 
 def _alive(pid: int) -> bool:
@@ -179,12 +219,14 @@ def _alive(pid: int) -> bool:
 
 def recover(folder) -> None:
     """Finish the commits and remove the staged files that killed runs left in
-    ``folder`` (of processes no longer alive)."""
+    ``folder`` (of processes no longer alive).  Every command that writes to a folder
+    calls it, and so does ``view`` before it reads: a set whose commit was killed is
+    completed before anyone of ours looks at it."""
     folder = Path(folder)
     for path in sorted(folder.glob(".tf-*")):
         m = _JOURNAL.match(path.name)
         if m and not _alive(int(m.group(1))):
-            _roll_forward(json.loads(path.read_text()))
+            _finish(json.loads(path.read_text()))
             path.unlink(missing_ok=True)
     for path in folder.glob(".tf-*.tmp"):
         m = _STAGED.match(path.name)
@@ -229,13 +271,16 @@ def atomic_path(path: str | os.PathLike):
 def write_atomic(path: str | os.PathLike, data: str | bytes) -> Path:
     """Write ``data`` to ``path`` via a temporary file and a rename: never half-written."""
     mode = "wb" if isinstance(data, bytes) else "w"
-    with (
-        atomic_path(path) as tmp,
-        open(tmp, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh,
-    ):
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
+    try:
+        with (
+            atomic_path(path) as tmp,
+            open(tmp, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh,
+        ):
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as err:  # a full disk names no file, a staged one is not the user's
+        raise OSError(err.errno, err.strerror, _TARGET_OF.get(str(path), str(path))) from None
     return Path(path)
 
 

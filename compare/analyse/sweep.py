@@ -241,7 +241,7 @@ def _cluster_rows(spec: SweepSpec, todo: list[Member], address: str):
         ParameterError: distributed is not installed, or no scheduler answers there.
     """
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise ParameterError(
             "--cluster needs Dask distributed: pip install 'twofinger[cluster]'"
@@ -256,8 +256,47 @@ def _cluster_rows(spec: SweepSpec, todo: list[Member], address: str):
             client.submit(run_member, spec, m, key=f"twofinger-member-{m.id}", pure=False)
             for m in todo
         ]
-        for future in as_completed(futures):
+        yield from _as_they_finish(client, address, futures)
+
+
+#: How long a cluster may have no worker at all before the sweep stops, s: Dask waits
+#: for one for ever (a sweep whose workers died waited with no message); a worker that
+#: restarts, or an adaptive cluster scaling up, comes well within a minute.
+NO_WORKER_TIMEOUT = 60.0
+#: How often the scheduler is asked whether it has a worker while no row comes, s.
+WORKER_POLL = 1.0
+
+
+class NoWorkersError(RuntimeError):
+    """The cluster had no worker for :data:`NO_WORKER_TIMEOUT`: the rows that came are
+    kept, the same command resumes (exit 1 in the CLI)."""
+
+
+def _as_they_finish(client, address: str, futures: list):
+    """The results of ``futures`` as they finish; :class:`NoWorkersError` once the cluster
+    has had no worker for :data:`NO_WORKER_TIMEOUT` s with results still to come."""
+    import time
+
+    from distributed import wait
+
+    left, idle_since = set(futures), None
+    while left:
+        try:
+            done, left = wait(left, timeout=WORKER_POLL, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            done = set()
+        for future in [f for f in futures if f in done]:  # in submission order
             yield future.result()
+        if done or client.nthreads():
+            idle_since = None
+            continue
+        idle_since = idle_since or time.monotonic()
+        if time.monotonic() - idle_since >= NO_WORKER_TIMEOUT:
+            raise NoWorkersError(
+                f"the cluster at {address} has had no worker for {NO_WORKER_TIMEOUT:g} s: "
+                f"{len(left)} members not run (the finished rows are kept; the same "
+                "command resumes)"
+            )
 
 
 def _columns(rows: list[dict]) -> dict:

@@ -40,6 +40,8 @@ blueprint is saved in the file, so opening it shows the divergence layout.
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import re
 from pathlib import Path
@@ -269,17 +271,43 @@ def write_recording(
     signals = () if mujoco is None else tuple(_errors_of(scn, analytic, mujoco))
     run_id = summary.get("run_id")
     rid = f"{scn.name}-{mode}" + (f"-{run_id}" if run_id else "")
-    with io.atomic_path(path) as tmp:
-        rec = rr.RecordingStream("twofinger", recording_id=rid)
-        layout = blueprint(scn.system, signals, envelope=ensemble is not None)
-        rec.save(tmp, default_blueprint=layout)
-        rec.send_recording_name(f"{scn.name} · {mode}")
+    layout = blueprint(scn.system, signals, envelope=ensemble is not None)
+    with _stream(path, rid, f"{scn.name} · {mode}", layout) as rec:
         _write(rec, scn, mode, analytic, mujoco, summary)
         if ensemble is not None:
             _ensemble(rec, analytic, ensemble)
-        rec.flush()
-        rec.disconnect()
     return Path(path)
+
+
+#: How long the encoding of a recording may take, s: it is in memory (a 10 s run is
+#: ~1 MB, encoded in well under a second), so a stream that has not flushed by then is
+#: stuck, and is reported as an output that cannot be written.
+FLUSH_TIMEOUT_S = 120.0
+
+
+@contextlib.contextmanager
+def _stream(path, rid: str, name: str, layout=None):
+    """A recording stream whose bytes go to ``path`` when the block ends.
+
+    Rerun encodes into memory (its binary stream), flushed with a timeout; the file is
+    written by :func:`compare.io.write_atomic`.  Rerun's own file sink blocked for good
+    in its flush when the disk filled, deaf to SIGINT and SIGTERM; here a full disk is
+    an ``OSError`` naming ``path``, raised in Python, and the old file stays."""
+    rec = rr.RecordingStream("twofinger", recording_id=rid)
+    stream = rec.binary_stream()
+    if layout is not None:
+        rec.send_blueprint(layout, make_active=False, make_default=True)
+    rec.send_recording_name(name)
+    try:
+        yield rec
+        try:
+            data = stream.read(flush=True, flush_timeout_sec=FLUSH_TIMEOUT_S) or b""
+        except Exception as err:  # rerun's flush timeout: a stuck encoder, not a bug here
+            msg = f"the recording did not flush within {FLUSH_TIMEOUT_S:g} s ({err})"
+            raise OSError(errno.ETIMEDOUT, msg, str(path)) from None
+    finally:
+        rec.disconnect()
+    io.write_atomic(path, data)
 
 
 def _write(rec, scn, mode, analytic, mujoco, summary) -> None:
@@ -557,10 +585,7 @@ def write_sweep_recording(path, table: dict, about: dict, chart: dict, png, text
     span = [max(np.ptp(v), 1e-12) for v in (x, y)]
     positions = np.c_[(x - x.min()) / span[0], -(y - y.min()) / span[1]]
     rid = f"sweep-{about.get('base', 'sweep')}-{chart['kind']}"
-    with io.atomic_path(path) as tmp:
-        rec = rr.RecordingStream("twofinger", recording_id=rid)
-        rec.save(tmp)
-        rec.send_recording_name(f"sweep · {chart['kind']}")
+    with _stream(path, rid, f"sweep · {chart['kind']}") as rec:
         rec.log("/map/figure", rr.EncodedImage(path=png), static=True)
         rec.log(
             "/map/members",
@@ -576,6 +601,4 @@ def write_sweep_recording(path, table: dict, about: dict, chart: dict, png, text
         )
         rec.log("/map/axes", rr.TextDocument(axes), static=True)
         rec.log("/info/sweep", rr.TextDocument(_json(about)), static=True)
-        rec.flush()
-        rec.disconnect()
     return Path(path)

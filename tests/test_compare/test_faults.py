@@ -249,3 +249,297 @@ def _rerun() -> str:
     from pathlib import Path
 
     return shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+
+
+def test_view_starts_a_viewer_of_its_own(tmp_path, monkeypatch, capsys):
+    """With a display, `rerun FILE` handed the file to whatever viewer held
+    127.0.0.1:9876 (another user's) and exited 0; `view` asks for a new viewer, with a
+    flag this Rerun documents as doing that."""
+    import subprocess as sp
+
+    from compare import cli
+
+    help_text = sp.run([_rerun(), "--help"], capture_output=True, text=True, check=True).stdout
+    assert "--new" in help_text and "Always start a new viewer" in help_text
+    good = tmp_path / "r.rrd"
+    _tiny_recording(good)
+    seen = []
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setattr(sp, "call", lambda cmd: seen.append(cmd) or 0)
+    assert cli.main(["view", str(good)]) == 0
+    assert seen and seen[0][1:] == [str(good), "--new"], seen
+
+
+def _tiny_recording(path) -> None:
+    from compare.output.recording import _stream
+
+    with _stream(path, "tiny", "tiny") as rec:
+        import rerun as rr
+
+        rec.log("/x", rr.TextDocument("x"), static=True)
+
+
+def _dead_pid() -> int:
+    proc = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    return int(proc.stdout)
+
+
+def test_a_commit_killed_across_two_folders_is_finished_everywhere(tmp_path):
+    """A set in two folders (the summary here, the trajectories in a subfolder), its
+    commit killed after the first rename: the next run in either folder finishes it,
+    and no folder keeps the journal (a stale one was left in the other folder; replayed
+    later, it would remove what a newer run wrote where this one dropped a file)."""
+    from compare import io
+
+    sub = tmp_path / "traj"
+    sub.mkdir()
+    targets = [tmp_path / "s.json", sub / "analytic.parquet", sub / "mujoco.parquet"]
+    for t in targets:
+        t.write_text("old")
+    outputs = io.OutputSet(io.new_run_id())
+    staged = [outputs.stage(t) for t in targets[:2]]
+    for path in staged:
+        path.write_text("new")
+    outputs.drop(targets[2])
+    # What commit() leaves when killed after its first rename: both journals written,
+    # one target replaced (by a process that is gone).
+    pid = _dead_pid()
+    journals = [f / f".tf-{pid}-{outputs.run_id}.commit" for f in (tmp_path, sub)]
+    entries = [[str(a), str(b)] for a, b in zip(staged, targets[:2], strict=True)]
+    doc = {"entries": [*entries, [None, str(targets[2])]], "journals": [str(j) for j in journals]}
+    for j in journals:
+        j.write_text(json.dumps(doc))
+    staged[0].replace(targets[0])
+    io.recover(sub)  # the next run writing to the trajectories' folder
+    assert [t.read_text() for t in targets[:2]] == ["new", "new"] and not targets[2].exists()
+    assert not list(tmp_path.rglob(".tf-*")), list(tmp_path.rglob(".tf-*"))
+    targets[2].write_text("a later run's")
+    io.recover(tmp_path)  # nothing left to replay
+    assert targets[2].read_text() == "a later run's"
+
+
+def test_a_signal_after_the_commit_does_not_report_the_old_set(tmp_path, monkeypatch, capsys):
+    """SIGTERM held during the commit was delivered right after it: exit 143, "the
+    previous outputs untouched", with the new set in place.  Now the command finishes
+    with its own code and says the outputs are complete."""
+    import os
+    import signal
+
+    from compare import cli, io
+
+    real = io._finish
+
+    def finish_then_signal(doc):
+        real(doc)
+        os.kill(os.getpid(), signal.SIGTERM)  # held: delivered when the commit ends
+
+    monkeypatch.setattr(io, "_finish", finish_then_signal)
+    out = tmp_path / "s.json"
+    scn = tmp_path / "short.toml"
+    scn.write_text(_short_scenario(0.05))
+    assert cli.main(["compare", str(scn), "--summary", str(out)]) == 0
+    assert json.loads(out.read_text())["run_id"]
+    err = capsys.readouterr().err
+    assert "SIGTERM after the outputs were written: they are complete" in err, err
+    assert signal.getsignal(signal.SIGTERM) is not cli._after_commit  # main restored it
+
+
+def _short_scenario(duration: float) -> str:
+    src = scenario.resolve("paper-disk").read_text()
+    return (
+        "\n".join(
+            f"duration = {duration}" if line.strip().startswith("duration") else line
+            for line in src.splitlines()
+        )
+        + "\n"
+    )
+
+
+# ----------------------------------------------------------------- full disks
+
+
+def _mount_tmpfs(folder, size: str) -> None:
+    """A tmpfs of ``size`` at ``folder``, or the test skipped saying why (mounting
+    needs root or a mount namespace; CI machines may not allow it)."""
+    import shutil
+
+    import pytest
+
+    if not sys.platform.startswith("linux") or shutil.which("mount") is None:
+        pytest.skip("a small tmpfs needs Linux and mount(8)")
+    folder.mkdir(exist_ok=True)
+    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)],
+                          capture_output=True, text=True, check=False)  # fmt: skip
+    if proc.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {proc.stderr.strip() or proc.returncode}")
+
+
+def _fill(folder, leave: int) -> None:
+    """Fill the filesystem of ``folder`` up to ``leave`` free bytes."""
+    import os
+
+    st = os.statvfs(folder)
+    free = st.f_bavail * st.f_frsize
+    assert free > leave, (free, leave)
+    with open(folder / "filler", "wb") as fh:
+        fh.write(b"\0" * (free - leave))
+
+
+OUTPUTS = ("s.json", "r.rrd", "traj/analytic.parquet", "traj/mujoco.parquet")
+
+
+def _compare_into(folder, timeout: float = 600.0) -> subprocess.CompletedProcess:
+    """`twofinger compare paper-disk` writing every output kind into ``folder``; the
+    timeout only catches a hang (the run takes seconds)."""
+    run = "import sys; from compare.entry import main; sys.exit(main())"
+    args = ["compare", "paper-disk", "--summary", "s.json", "--rrd", "r.rrd",
+            "--trajectories", "traj"]  # fmt: skip
+    return subprocess.run([sys.executable, "-c", run, *args], cwd=folder, capture_output=True,
+                          text=True, timeout=timeout, check=False)  # fmt: skip
+
+
+def test_a_full_disk_fails_each_output_kind_cleanly(tmp_path):
+    """On a small tmpfs holding an old set, Rerun's file sink blocked for good in its
+    flush (deaf to SIGINT and SIGTERM), and without an old set it exited 3 with four
+    lines of Rerun's.  Now the recording is encoded in memory and written like every
+    other output: for a disk that fills while each kind is written in turn (summary,
+    recording, each table), exit 2 with one line naming that output, the old set
+    byte for byte, and nothing staged left."""
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    assert _compare_into(ref).returncode == 0
+    size = {name: (ref / name).stat().st_size for name in OUTPUTS}
+    disk = tmp_path / "disk"
+    _mount_tmpfs(disk, "8m")
+    try:
+        old = {}
+        for name in OUTPUTS:  # the old set: another run's files in every place
+            (disk / name).parent.mkdir(exist_ok=True)
+            (disk / name).write_bytes(b"old " + name.encode())
+            old[name] = (disk / name).read_bytes()
+        before = 0
+        for name in OUTPUTS:
+            _fill(disk, before + size[name] // 2)  # room for those before, half of this
+            proc = _compare_into(disk)
+            err = proc.stderr.strip().splitlines()
+            assert proc.returncode == 2, (name, proc.returncode, proc.stderr[-800:])
+            assert len(err) == 1 and name.split("/")[-1] in err[0], (name, err)
+            assert "No space left on device" in err[0], err
+            assert {n: (disk / n).read_bytes() for n in OUTPUTS} == old, name
+            assert not list(disk.rglob(".tf-*")), list(disk.rglob(".tf-*"))
+            (disk / "filler").unlink()
+            before += size[name]
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], check=False)
+
+
+def test_a_recording_larger_than_the_file_size_limit_is_bad_input(tmp_path):
+    """Where no tmpfs can be mounted: a file-size limit (RLIMIT_FSIZE, with SIGXFSZ
+    ignored) makes the recording's write fail as a full disk would; exit 2 in one line
+    naming the recording, nothing half-written, no hang."""
+    import resource  # noqa: F401  (POSIX: the limit is set in the child)
+
+    code = (
+        "import resource, signal, sys; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
+        "resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000)); "
+        "from compare.entry import main; sys.exit(main())"
+    )
+    proc = subprocess.run([sys.executable, "-c", code, "compare", "paper-disk", "--rrd", "r.rrd"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=600,
+                          check=False)  # fmt: skip
+    err = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(err) == 1 and "r.rrd" in err[0], proc.stderr[-800:]
+    assert not (tmp_path / "r.rrd").exists() and not list(tmp_path.glob(".tf-*"))
+
+
+# ---------------------------------------------------------- a corrupt numba cache
+
+_KERNELS = """
+from analytic.jit import kernel
+
+@kernel
+def inner(x):
+    return x + 1.0
+
+@kernel
+def outer(x):
+    return 2.0 * inner(x)
+
+print(outer(1.5))
+"""
+
+
+def test_a_corrupt_compiled_code_cache_is_discarded_and_rebuilt(tmp_path):
+    """Cut short, emptied or overwritten cache files (a killed compile, a full disk)
+    gave UnpicklingError / EOFError from numba's caching on every later run; now the
+    broken entry is discarded with one note and compiled again, and the run after
+    that loads the fresh entry with no note.  Two small kernels, one calling the
+    other, both broken: compiling the caller loads the callee's broken entry, which
+    is found in the traceback and discarded too.  In a cache of their own."""
+    import os
+
+    module = tmp_path / "kernels.py"
+    module.write_text(_KERNELS)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(tmp_path), env.get("PYTHONPATH")]))
+
+    def run():
+        code = "import warnings; warnings.simplefilter('always'); import kernels"
+        return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, check=False)  # fmt: skip
+
+    first = run()
+    assert first.returncode == 0 and first.stdout.strip() == "5.0", first.stderr
+    entries = sorted((tmp_path / "cache").rglob("*.nb[ci]"))
+    assert {p.name.split("-")[0] for p in entries} == {"kernels.inner", "kernels.outer"}
+    faults = {
+        "cut short": lambda b: b[: len(b) // 2],
+        "emptied": lambda b: b"",
+        "garbage": lambda b: bytes(range(256)) * 4,
+    }
+    for label, fault in faults.items():
+        for which in ("nbc", "nbi"):
+            for path in sorted((tmp_path / "cache").rglob(f"kernels.*.{which}")):
+                path.write_bytes(fault(path.read_bytes()))
+            broken = run()
+            what = (label, which, broken.stderr)
+            assert broken.returncode == 0 and broken.stdout.strip() == "5.0", what
+            notes = [ln for ln in broken.stderr.splitlines() if "CacheWarning" in ln]
+            assert len(notes) == 1 and "discarded, compiling again" in notes[0], what
+            again = run()
+            assert again.returncode == 0 and "CacheWarning" not in again.stderr, again.stderr
+
+
+def test_the_cli_prints_a_cache_note_as_one_line(capsys):
+    """The CacheWarning reaches the user as one line (Python's default is two, with
+    a source line of twofinger's)."""
+    from analytic.jit import CacheWarning
+    from compare import cli
+
+    cli._show_note(CacheWarning("the cache was broken"), CacheWarning, "x.py", 1)
+    assert capsys.readouterr().err == "twofinger: note: the cache was broken\n"
+
+
+def test_a_cluster_with_no_worker_is_reported_after_a_timeout(tmp_path, monkeypatch):
+    """With no Dask worker left, a sweep waited for ever with no message; now it stops
+    after NO_WORKER_TIMEOUT with the count of members not run (exit 1 in the CLI),
+    and the rows that came are kept for a resume.  A scheduler with no worker at all;
+    the timeout shortened to 2 s."""
+    from distributed import LocalCluster
+
+    from compare.analyse import sweep as runs
+    from compare.run import sweep as specs
+
+    monkeypatch.setattr(runs, "NO_WORKER_TIMEOUT", 2.0)
+    spec = specs.from_data(
+        {"base": "paper-disk", "axes": {"task.duration": {"list": [0.05]},
+                                        "physics.mu": {"list": [0.2, 0.3]}}}
+    )  # fmt: skip
+    with LocalCluster(n_workers=0, dashboard_address=None) as cluster:
+        try:
+            runs.sweep(spec, tmp_path / "o", cluster=cluster.scheduler_address)
+        except runs.NoWorkersError as err:
+            assert "no worker for 2 s: 2 members not run" in str(err), err
+        else:
+            raise AssertionError("a sweep with no worker returned")
