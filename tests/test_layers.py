@@ -1,5 +1,6 @@
 """The packages and compare's rooms import one way only (docs/architecture.md):
-compare → mujoco_model → analytic, and inside compare cli → output → analyse → run →
+compare → drake_model → mujoco_model → analytic (the Drake engine reuses the MuJoCo
+model's geometry and contact readings), and inside compare cli → output → analyse → run →
 schema, io.  Read from the source with ast, so a lazy import inside a function counts
 too — except the few named here, which sit at an edge on purpose."""
 
@@ -13,8 +14,18 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 #: What each layer must not import (prefixes of module names).
 FORBIDDEN = {
-    "analytic": ("mujoco_model", "compare", "mujoco", "rerun", "matplotlib", "pyarrow"),
-    "mujoco_model": ("compare", "rerun", "matplotlib"),
+    "analytic": (
+        "mujoco_model",
+        "drake_model",
+        "compare",
+        "mujoco",
+        "pydrake",
+        "rerun",
+        "matplotlib",
+        "pyarrow",
+    ),
+    "mujoco_model": ("drake_model", "pydrake", "compare", "rerun", "matplotlib"),
+    "drake_model": ("compare", "rerun", "matplotlib"),
     "compare.schema": ("compare.run", "compare.analyse", "compare.output", "compare.cli"),
     "compare.io": ("compare.run", "compare.analyse", "compare.output", "compare.cli"),
     "compare.run": ("compare.analyse", "compare.output", "compare.cli"),
@@ -29,7 +40,7 @@ ALLOWED = {
 
 
 def _modules():
-    for pkg in ("analytic", "mujoco_model", "compare"):
+    for pkg in ("analytic", "mujoco_model", "drake_model", "compare"):
         for path in sorted((ROOT / pkg).rglob("*.py")):
             rel = path.relative_to(ROOT).with_suffix("")
             name = ".".join(p for p in rel.parts if p != "__init__")
