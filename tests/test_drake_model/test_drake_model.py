@@ -112,13 +112,12 @@ def test_the_contact_forces_read_out_in_the_papers_frame(replay):
     has them — a sign or frame error would flip or swap them."""
     ref, cols, _, start = replay
     a = ref.columns
-    later = cols["t"] >= 0.0
     for k in (1, 2):
-        fm, fa = cols[f"f{k}m"][later], a[f"f{k}m"][later]
+        fm, fa = cols[f"f{k}m"], a[f"f{k}m"]
         assert np.max(np.abs(fm / fa - 1.0)) <= FORCE, k
-        fl, fla = cols[f"f{k}l"][later], a[f"f{k}l"][later]
+        fl, fla = cols[f"f{k}l"], a[f"f{k}l"]
         assert np.max(np.abs(fl - fla)) <= FORCE * np.max(np.abs(fa)), k
-        slip, slip_a = cols[f"slip{k}"][later], a[f"slip{k}"][later]
+        slip, slip_a = cols[f"slip{k}"], a[f"slip{k}"]
         moving = np.abs(slip_a) > 1e-3
         assert np.all(np.sign(slip[moving]) == np.sign(slip_a[moving])), k
     assert np.allclose(np.asarray(start["depth_m"]) * DrakeSettings().stiffness,
