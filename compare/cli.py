@@ -21,6 +21,7 @@ from analytic.errors import ParameterError
 from compare import io
 from compare.output import style
 from compare.run import scenario
+from compare.run.engines import ENGINE_CHOICES, ENGINES
 from compare.run.modes import CONTROL_RATE, MODE_SOURCES, MODES, STUDY_MODES
 
 
@@ -168,16 +169,23 @@ def _stage_compare_outputs(args, outputs: io.OutputSet) -> dict:
         if target:
             staged[key] = outputs.stage(target)
     if args.trajectories:
-        for model in ("analytic", "mujoco"):
+        for model in ("analytic", *ENGINES):
             staged[model] = outputs.stage(Path(args.trajectories) / f"{model}.parquet")
     return staged
 
 
+def _engines_of(s: dict) -> list[str]:
+    """The engines a summary ran, the first one (whose comparison is the top level's)
+    first."""
+    return [name for name in ENGINES if name in s["status"]]
+
+
 def _print_status(s: dict) -> None:
-    """Both runs' status, MuJoCo's drive and the agreement before the first analytic event."""
+    """The runs' status, MuJoCo's drive and the agreement before the first analytic event."""
+    ran = _engines_of(s)
     print(
-        f"  analytic: {s['status']['analytic']}; mujoco: {s['status']['mujoco']} "
-        f"{s['status']['mujoco_message']}".rstrip()
+        f"  analytic: {s['status']['analytic']}; "
+        + "; ".join(f"{n}: {s['status'][n]} {s['status'][f'{n}_message']}".rstrip() for n in ran)
     )
     if s.get("mujoco", {}).get("drive"):
         print(f"  drive: {s['mujoco']['drive']}")
@@ -203,19 +211,31 @@ def _print_status(s: dict) -> None:
             f"predicted |Δc| ≤ {1e6 * p['c_m']:.2g} µm, |Δψ| ≤ {1e3 * p['psi_rad']:.2g} mrad "
             "(docs/mujoco-settings.md)"
         )
-    if s.get("early", {}).get("samples"):
-        e = s["early"]
+    _print_early(ENGINES[ran[0]].label if ran else "", s.get("early") or {})
+    for name in ran[1:]:
+        _print_early(ENGINES[name].label, (s.get(name) or {}).get("early") or {})
+    _print_ensemble(s)
+
+
+def _print_early(label: str, e: dict) -> None:
+    """An engine's agreement before the first analytic event (its ``early`` part)."""
+    if e.get("samples"):
         c1, c2 = e["contact1"], e["contact2"]
         print(
-            f"  before the first analytic event ({e['window_s'][0]:.3f}–{e['window_s'][1]:.3f} "
-            f"s): no force {100 * c1['no_force']:.1f} / {100 * c2['no_force']:.1f} %"
-            f"{_steps(c1, c2)}, raw "
+            f"  {label} before the first analytic event ({e['window_s'][0]:.3f}–"
+            f"{e['window_s'][1]:.3f} s): no force {100 * c1['no_force']:.1f} / "
+            f"{100 * c2['no_force']:.1f} %"
+            f"{_steps(c1, c2, label)}, raw "
             f"modes agree {100 * c1['raw_mode_agreement']:.1f} / "
             f"{100 * c2['raw_mode_agreement']:.1f} %{style.mode_window_note(e)}, force peak "
             f"{max(c1['max_f_m_over_analytic_peak'], c2['max_f_m_over_analytic_peak']):.2f}× "
             f"the analytic, penetration ≤ {1e6 * e['penetration_max_m']:.1f} µm, "
             f"|Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, |Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad"
         )
+
+
+def _print_ensemble(s: dict) -> None:
+    """The analytic ensemble's predictability horizons."""
     ens = s.get("ensemble")
     if ens:
         st = ens["settings"]
@@ -234,17 +254,32 @@ def _print_status(s: dict) -> None:
         )
 
 
-def _steps(c1: dict, c2: dict) -> str:
-    """ " (of MuJoCo's steps a / b %)" where the early window counts them."""
+def _steps(c1: dict, c2: dict, label: str = "MuJoCo") -> str:
+    """ " (of the engine's steps a / b %)" where the early window counts them."""
     if c1.get("no_force_steps") is None:
         return ""
     a, b = 100 * c1["no_force_steps"], 100 * c2["no_force_steps"]
-    return f" (of MuJoCo's steps {a:.1f} / {b:.1f} %)"
+    return f" (of {label}'s steps {a:.1f} / {b:.1f} %)"
 
 
 def _print_divergence(s: dict) -> None:
-    """One line per signal: its largest difference, divergence onset and cause."""
-    for name, v in s.get("divergence", {}).get("signals", {}).items():
+    """One line per signal: its largest difference, divergence onset and cause — of the
+    first engine against the analytic run, then of any other, then of the engines
+    against each other."""
+    ran = _engines_of(s)
+    _print_signals(s.get("divergence", {}))
+    for name in ran[1:]:
+        print(f"  {ENGINES[name].label} against the analytic model:")
+        _print_signals((s.get(name) or {}).get("divergence", {}))
+    between = s.get("engines")
+    if between:
+        a, b = (ENGINES[between[k]].label for k in ("reference", "other"))
+        print(f"  {b} against {a}:")
+        _print_signals(between["divergence"])
+
+
+def _print_signals(d: dict) -> None:
+    for name, v in d.get("signals", {}).items():
         cause, mech = v["cause"], v.get("mechanism")
         onset = "none" if v["onset"] is None else f"at t = {v['onset']:.3f} s"
         if v["max"] is None:
@@ -261,7 +296,10 @@ def _print_divergence(s: dict) -> None:
 
 def _print_goal(s: dict) -> None:
     """Each run's final error from the goal pose (and the analytic ensemble's range)."""
-    for name, g in s.get("goal", {}).items():
+    goals = dict(s.get("goal", {}))
+    for name in _engines_of(s)[1:]:
+        goals.update({k: v for k, v in ((s.get(name) or {}).get("goal") or {}).items()})
+    for name, g in goals.items():
         if g is None:
             print(f"  goal ({name}): not reached (the run failed)")
             continue
@@ -282,8 +320,8 @@ def _print_goal(s: dict) -> None:
 
 
 def _write_trajectories(args, scn, out: dict, staged: dict, outputs: io.OutputSet) -> None:
-    """Both runs' tables as DIR/analytic.parquet and DIR/mujoco.parquet (the latter
-    removed if MuJoCo did not run: a set never keeps another run's table)."""
+    """The runs' tables as DIR/analytic.parquet and DIR/ENGINE.parquet per engine (an
+    engine's removed if it did not run: a set never keeps another run's table)."""
     from pathlib import Path
 
     s = out["summary"]
@@ -294,14 +332,13 @@ def _write_trajectories(args, scn, out: dict, staged: dict, outputs: io.OutputSe
         "twofinger.status": s["status"],
     }
     io.write_parquet(staged["analytic"], out["analytic"], {**meta, "twofinger.model": "analytic"})
-    if out["mujoco"] is not None:
-        io.write_parquet(
-            staged["mujoco"],
-            out["mujoco"],
-            {**meta, "twofinger.model": "mujoco", "twofinger.manifest": s["mujoco"]["manifest"]},
-        )
-    else:
-        outputs.drop(Path(args.trajectories) / "mujoco.parquet")
+    for name in ENGINES:
+        if out.get(name) is not None:
+            block = s.get(name) or {}
+            extra = {"twofinger.model": name, "twofinger.manifest": block.get("manifest")}
+            io.write_parquet(staged[name], out[name], {**meta, **extra})
+        else:  # an engine that did not run: no other run's table stays beside these
+            outputs.drop(Path(args.trajectories) / f"{name}.parquet")
 
 
 def _write_compare_outputs(args, scn, out: dict, outputs: io.OutputSet, staged: dict) -> None:
@@ -333,15 +370,26 @@ def _write_compare_outputs(args, scn, out: dict, outputs: io.OutputSet, staged: 
 def _cmd_compare(args) -> int:
     from analytic.errors import TwofingerError
     from compare.analyse.comparison import compare
+    from compare.run import engines
 
     scn = scenario.load(args.scenario)
+    ran = engines.resolve(args.engine, args.mode)  # before anything runs
+    if args.rrd and ran != ("mujoco",):
+        raise ParameterError(
+            "--rrd records a MuJoCo comparison only, so far: with --engine "
+            f"{args.engine} write --summary and --trajectories"
+        )
     outputs = io.OutputSet(io.new_run_id())
     try:
         staged = _stage_compare_outputs(args, outputs)
-        print(f"comparing {scn.name} ({args.mode}) ...", flush=True)
+        print(f"comparing {scn.name} ({args.mode}, {' and '.join(ran)}) ...", flush=True)
         try:
             out = compare(
-                scn, args.mode, control_rate=args.control_rate, mode_source=args.mode_source
+                scn,
+                args.mode,
+                control_rate=args.control_rate,
+                mode_source=args.mode_source,
+                engine=args.engine,
             )
         except ParameterError:
             raise  # bad input: main() reports it
@@ -354,7 +402,7 @@ def _cmd_compare(args) -> int:
         _write_compare_outputs(args, scn, out, outputs, staged)
     finally:
         outputs.abort()  # nothing left staged after a commit; the old set otherwise
-    ok = s["status"]["analytic"] == "finished" and s["status"]["mujoco"] == "finished"
+    ok = all(s["status"][n] == "finished" for n in ("analytic", *ran))
     return 0 if ok else 1
 
 
@@ -803,6 +851,14 @@ def _add_compare(sub) -> None:
         default=MODE_SOURCES[0],
         help="closed-loop: contact mode for 𝓜, 𝒞, 𝒩 from the analytic "
         f"prediction or from MuJoCo's contacts (default {MODE_SOURCES[0]})",
+    )
+    s.add_argument(
+        "--engine",
+        choices=ENGINE_CHOICES,
+        default="mujoco",
+        help="the engine beside the analytic model (default mujoco); 'both' runs every "
+        "engine of the mode and compares them with each other too: "
+        + "; ".join(f"{n}: {e.help}" for n, e in ENGINES.items()),
     )
     s.add_argument(
         "--summary", metavar="FILE.json", help="write the summary as JSON (default: none)"

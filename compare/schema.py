@@ -193,12 +193,18 @@ SIGNAL = {sig.name: sig for sig in SIGNALS}
 
 
 # ---------------------------------------------------------------------------- summary
-class Status(TypedDict):
+class Status(TypedDict, total=False):
+    """Each run's status; an engine's three keys exist when it ran
+    (:mod:`compare.run.engines`)."""
+
     analytic: str  # "finished" or why the run stopped
     analytic_message: str
     mujoco: str  # "finished" or "failed"
     mujoco_message: str
     mujoco_failed_at: float | None  # s
+    drake: str
+    drake_message: str
+    drake_failed_at: float | None  # s
 
 
 class SignalDivergence(TypedDict, total=False):
@@ -336,16 +342,19 @@ def summary_unit(path: str) -> str | None:
 
 class Summary(TypedDict, total=False):
     """A comparison summary (:func:`compare.analyse.comparison.compare`); the keys
-    after ``analytic`` exist only when MuJoCo ran."""
+    after ``analytic`` exist only when an engine ran."""
 
     scenario: str
     mode: str  # a comparison mode, compare.run.modes
+    engine: str  # mujoco, drake or both (compare.run.engines); the first one's parts below
     options: dict[str, Any]  # control_rate (Hz), mode_source
     run_id: str  # content id of the inputs; every file of the run's output set has it
     status: Status
     parameters: dict[str, Any]  # resolved, with units (compare.run.analytic_run)
     analytic: dict[str, Any]  # events, final (POSE)
     mujoco: dict[str, Any]  # final (POSE), manifest, drive, start
+    drake: dict[str, Any]  # the same for Drake; with both engines also its own comparison
+    engines: dict[str, Any]  # both engines: reference, other, divergence of one from the other
     divergence: Divergence
     early: dict[str, Any]  # agreement before the first analytic event
     goal: dict[str, Any]  # per model: c_error (m), psi_error (rad), None if failed

@@ -45,6 +45,27 @@ class DrakePlant:
         self._object = self.plant.GetBodyByName("object")
         self._inspector = None
 
+    @property
+    def timestep(self) -> float:
+        """Drake's discrete step, s."""
+        return float(self.settings.timestep)
+
+    def manifest(self) -> dict:
+        """Drake's version and settings, the contact model and its solver (attach to
+        outputs)."""
+        import dataclasses
+        from importlib import metadata
+
+        return {
+            "drake_version": metadata.version("drake"),
+            "settings": dataclasses.asdict(self.settings),
+            "contact_model": "point",
+            "discrete_contact_approximation": self.settings.approximation,
+            "geometry_stiffness_N_per_m": 2.0 * self.settings.stiffness,
+            "coupling": "coupler constraint q_lower = ε q_upper",
+            "choice": None,
+        }
+
     # ------------------------------------------------------------------ state
     def set_state(self, theta, dtheta, c, psi, v=(0.0, 0.0), dpsi=0.0, t: float = 0.0):
         """Write the paper's state (lower joints at εθ, εθ̇) at time ``t``."""

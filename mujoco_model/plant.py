@@ -801,6 +801,11 @@ class Plant:
         return end
 
     # -------------------------------------------------------------------- manifest
+    @property
+    def timestep(self) -> float:
+        """MuJoCo's step, s."""
+        return float(self.model.opt.timestep)
+
     def manifest(self) -> dict:
         """Every MuJoCo option and contact parameter in effect (attach to outputs), and
         how the settings were chosen (``choice``: None where they are the scenario's)."""

@@ -11,10 +11,10 @@ import time
 
 import numpy as np
 
-from analytic.errors import TwofingerError
+from analytic.errors import ParameterError, TwofingerError
 from compare import io, schema
 from compare.analyse import explain, horizon, metrics
-from compare.run import modes
+from compare.run import engines, modes
 from compare.run.analytic_run import (
     AnalyticRun,
     event_records,
@@ -85,7 +85,7 @@ def divergence(
     # Mechanisms come from the tables; of the events only the analytic run's and a
     # MuJoCo failure count (MuJoCo's own mode flicker is what they explain).
     mechanisms_of = [
-        e for e in events if e["source"] == "analytic" or e["kind"] == "mujoco-failure"
+        e for e in events if e["source"] == "analytic" or e["kind"].endswith("-failure")
     ]
     signals = {}
     for name, err in error_series(a, b, size).items():
@@ -393,15 +393,22 @@ def compare(
     mode_source: str = "analytic",
     mujoco_side: Scenario | None = None,
     local_error: bool = True,
+    engine: str = "mujoco",
 ) -> dict:
-    """Run ``scn`` through both models in comparison ``mode``; return tables and summary
-    (:class:`compare.schema.Summary`).
+    """Run ``scn`` through the analytic model and the engine(s) in comparison ``mode``;
+    return tables and summary (:class:`compare.schema.Summary`).
 
-    ``local_error``: run the local one-step error pass (as many MuJoCo steps again as
-    the run; the summary's ``local_error`` is None without it).
+    ``engine``: ``"mujoco"``, ``"drake"`` or ``"both"`` (:mod:`compare.run.engines`).
+    The summary's comparison parts (``divergence``, ``early``, ``goal``,
+    ``residuals``) are the first engine's against the analytic run, its engine block
+    under the engine's name; with ``both``, ``drake`` holds Drake's block and its own
+    comparison parts, and ``engines`` MuJoCo against Drake.
 
-    ``mujoco_side``: build MuJoCo's model from this scenario's system, settings and
-    perturbations instead of ``scn``'s (a model-mismatch study: the summary then
+    ``local_error``: run the local one-step error pass (MuJoCo only: as many MuJoCo
+    steps again as the run; the summary's ``local_error`` is None without it).
+
+    ``mujoco_side``: build the engines' models from this scenario's system, settings
+    and perturbations instead of ``scn``'s (a model-mismatch study: the summary then
     records its parameters under ``mujoco.parameters``); by default ``scn`` with the
     plant's μ of its ``[perturb]`` table (``Scenario.plant_side``).
 
@@ -411,6 +418,7 @@ def compare(
     # Every option checked before any run (ParameterError naming it).
     modes.get(mode)
     modes.check_source(mode_source)
+    names = engines.resolve(engine, mode)
     plant = mujoco_side or scn.plant_side()
     mujoco_side = None if plant is scn else plant  # recorded when it is not scn
     check_control_rate(control_rate, plant.mujoco.timestep)
@@ -419,22 +427,23 @@ def compare(
     t0 = time.perf_counter()
     ref: AnalyticRun = run_analytic(scn)
     timings["analytic_s"] = time.perf_counter() - t0
+    sides = {}
+    for name in names:
+        t0 = time.perf_counter()
+        sides[name] = _run_engine(name, ref, mode, control_rate, mode_source, mujoco_side)
+        timings[f"{name}_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    side = _run_mujoco(ref, mode, control_rate, mode_source, mujoco_side)
-    timings["mujoco_s"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    status = {"analytic": ref.result.status, "analytic_message": ref.result.message}
+    for name, side in sides.items():
+        status |= {name: side.status, f"{name}_message": side.message}
+        status[f"{name}_failed_at"] = side.failed_at
     summary = {
         "scenario": scn.name,
         "mode": mode,
+        "engine": engine,
         "options": {"control_rate": control_rate, "mode_source": mode_source},
-        "run_id": _run_id(scn, mode, control_rate, mode_source, mujoco_side),
-        "status": {
-            "analytic": ref.result.status,
-            "analytic_message": ref.result.message,
-            "mujoco": side.status,
-            "mujoco_message": side.message,
-            "mujoco_failed_at": side.failed_at,
-        },
+        "run_id": _run_id(scn, mode, control_rate, mode_source, mujoco_side, engine),
+        "status": status,
         "parameters": resolved_parameters(scn),
         "analytic": {
             "events": event_records(ref.result),
@@ -442,21 +451,56 @@ def compare(
         },
     }
     ens = None
-    if side.columns is not None:
-        events = summary["analytic"]["events"]
-        parts, ens = _mujoco_summary(
-            ref, mode, side, events, mujoco_side, control_rate, local_error
+    events = summary["analytic"]["events"]
+    first, *others = names
+    if sides[first].columns is not None:
+        parts, ens = _engine_summary(
+            first, ref, mode, sides[first], events, mujoco_side, control_rate, local_error
         )
         summary.update(parts)
+    for name in others:
+        if sides[name].columns is not None:
+            parts, _ = _engine_summary(
+                name, ref, mode, sides[name], events, mujoco_side, control_rate, False, ens
+            )
+            summary[name] = parts.pop(name) | {k: v for k, v in parts.items() if k != "local_error"}
+    if len(names) == 2 and all(sides[n].columns is not None for n in names):
+        summary["engines"] = _between(ref, sides, names)
     timings["metrics_s"] = time.perf_counter() - t0
     summary["timings"] = timings
     summary["versions"] = io.versions()
     summary["units"] = dict(schema.SUMMARY_UNITS)
-    return {"analytic": ref.columns, "mujoco": side.columns, "summary": summary, "ensemble": ens}
+    out = {"analytic": ref.columns, "mujoco": None, "summary": summary, "ensemble": ens}
+    return out | {name: side.columns for name, side in sides.items()}
 
 
-def _run_id(scn, mode, control_rate, mode_source, mujoco_side) -> str:
-    """The comparison's content id (:func:`compare.io.content_id`)."""
+def _between(ref, sides: dict, names) -> dict:
+    """One engine against the other (the second's error from the first): where the two
+    engines part, each onset explained as in the analytic comparison."""
+    a_name, b_name = names
+    a, b = sides[a_name].columns, sides[b_name].columns
+    n = min(len(a["t"]), len(b["t"]))
+    a, b = ({k: v[:n] for k, v in cols.items()} for cols in (a, b))
+    scn = ref.scenario
+    b_modes = {k: smooth_modes(b[f"mode{k}"]) for k in (1, 2)}
+    return {
+        "reference": a_name,
+        "other": b_name,
+        "divergence": divergence(
+            a,
+            b,
+            [],
+            b_modes,
+            scn.system.obj.size,
+            mu=scn.system.mu,
+            stick_speed=sides[b_name].plant.thresholds.stick_speed,
+        ),
+    }
+
+
+def _run_id(scn, mode, control_rate, mode_source, mujoco_side, engine="mujoco") -> str:
+    """The comparison's content id (:func:`compare.io.content_id`); a MuJoCo-only
+    comparison's is what it was before there were engines to choose."""
     side = mujoco_side or scn
     versions = {k: v for k, v in io.versions().items() if k not in io.HOST_KEYS}
     inputs = {
@@ -467,6 +511,11 @@ def _run_id(scn, mode, control_rate, mode_source, mujoco_side) -> str:
         "options": [control_rate, mode_source],
         "versions": versions,
     }
+    if engine != "mujoco":
+        from compare.run.drake_run import drake_settings
+
+        inputs["engine"] = engine
+        inputs["drake"] = dataclasses.asdict(drake_settings(side))
     return io.content_id(inputs)
 
 
@@ -483,49 +532,55 @@ class _MujocoSide:
     failed_at: float | None = None
 
 
-def _run_mujoco(ref, mode, control_rate, mode_source, mujoco_side) -> _MujocoSide:
-    """The MuJoCo side; a diverging or infeasible MuJoCo run is a finding, recorded."""
+def _run_engine(name, ref, mode, control_rate, mode_source, mujoco_side) -> _MujocoSide:
+    """An engine's side; a diverging or infeasible engine run is a finding, recorded."""
     try:
-        mj, plant, start = run_mujoco(
-            ref, mode, rate=control_rate, mode_source=mode_source, side=mujoco_side
-        )
+        if name == "drake":
+            from compare.run.drake_run import run_drake
+
+            cols, plant, start = run_drake(ref, mode, rate=control_rate, side=mujoco_side)
+        else:
+            cols, plant, start = run_mujoco(
+                ref, mode, rate=control_rate, mode_source=mode_source, side=mujoco_side
+            )
     except MujocoRunError as err:
         return _MujocoSide(err.columns, err.plant, None, "failed", str(err), err.t)
+    except ParameterError:
+        raise  # bad input (a setting, a table the engine cannot apply): not a finding
     except TwofingerError as err:
         return _MujocoSide(None, None, None, "failed", str(err))
-    return _MujocoSide(mj, plant, start)
+    return _MujocoSide(cols, plant, start)
 
 
-def _mujoco_summary(
-    ref, mode, side: _MujocoSide, a_events, mujoco_side, rate, local_error: bool
+def _engine_summary(
+    name, ref, mode, side: _MujocoSide, a_events, mujoco_side, rate, local_error: bool, ens=None
 ) -> dict:
-    """The summary's parts that compare MuJoCo's run with the analytic one, and the
-    analytic ensemble (:mod:`compare.analyse.horizon`; None in the kinematic modes,
-    whose fingers follow the analytic θ(t))."""
+    """The summary's parts that compare engine ``name``'s run with the analytic one,
+    and the analytic ensemble (:mod:`compare.analyse.horizon`; None in the kinematic
+    modes, whose fingers follow the analytic θ(t); ``ens``: one already run)."""
     scn, mj, plant = ref.scenario, side.columns, side.plant
-    n = len(mj["t"])  # a failed MuJoCo run is compared up to its failure
+    n = len(mj["t"])  # a failed engine run is compared up to its failure
     a = {k: v[:n] for k, v in ref.columns.items()}
     b_events = []
     if side.failed_at is not None:
-        b_events.append({"t": side.failed_at, "kind": "mujoco-failure", "contact": None})
+        b_events.append({"t": side.failed_at, "kind": f"{name}-failure", "contact": None})
     b_modes = {k: smooth_modes(mj[f"mode{k}"]) for k in (1, 2)}
-    out = {
-        "mujoco": {
-            "final": {k: float(mj[k][-1]) for k in POSE},
-            "manifest": plant.manifest(),
-            "drive": MODES[mode].drive,
-            "start": side.start,
-            "loop": loop_perturbation(
-                (mujoco_side or scn).perturb, plant.model.opt.timestep, 0, rate
-            ).record(plant.model.opt.timestep),
-        }
+    block = {
+        "final": {k: float(mj[k][-1]) for k in POSE},
+        "manifest": plant.manifest(),
+        "drive": MODES[mode].drive,
+        "start": side.start,
     }
+    if name == "mujoco":
+        dt = plant.timestep
+        block["loop"] = loop_perturbation((mujoco_side or scn).perturb, dt, 0, rate).record(dt)
+    out = {name: block}
     if mujoco_side is not None:
-        out["mujoco"]["parameters"] = resolved_parameters(mujoco_side)
+        block["parameters"] = resolved_parameters(mujoco_side)
     stick_speed = plant.thresholds.stick_speed
-    ens = None
-    if not MODES[mode].kinematic:  # the fingers are free: how far is the model robust?
+    if ens is None and not MODES[mode].kinematic:  # free fingers: how far is the model robust?
         ens = horizon.ensemble(ref, mode, offset=(side.start or {}).get("offset_m"))
+    if ens is not None:
         out["ensemble"] = ens.record()
     out["divergence"] = divergence(
         a,
@@ -547,15 +602,17 @@ def _mujoco_summary(
         stick_speed,
         None if ens is None else (ens.horizon["mode1"], ens.horizon["mode2"]),
     )
-    choice = out["mujoco"]["manifest"].get("choice")
+    choice = block["manifest"].get("choice")
     if choice is not None:  # the measured beside the predicted
-        out["mujoco"]["manifest"]["choice"] = choice | {"measured": _measured(out["early"], choice)}
+        block["manifest"]["choice"] = choice | {"measured": _measured(out["early"], choice)}
     out["goal"] = {
         "analytic": _goal_error(ref.columns, scn.task),
-        "mujoco": _goal_error(mj, scn.task) if side.failed_at is None else None,
+        name: _goal_error(mj, scn.task) if side.failed_at is None else None,
     }
     out["residuals"] = residuals(ref.columns, mj)  # the analytic side in full
-    out["local_error"] = _local_error(ref, mujoco_side) if local_error else None
+    out["local_error"] = (
+        _local_error(ref, mujoco_side) if local_error and name == "mujoco" else None
+    )
     return out, ens
 
 

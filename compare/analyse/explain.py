@@ -137,10 +137,11 @@ class Onset:
 def _failure(o: Onset) -> dict | None:
     """1. MuJoCo's run diverged."""
     for e in o.events:
-        if e.get("kind") == "mujoco-failure" and e["t"] <= o.t_on + LOOKBACK:
-            return _finding(
-                "mujoco-failure", float(e["t"]), "s", f"MuJoCo diverged at {e['t']:.3f} s"
-            )
+        kind = e.get("kind", "")
+        if kind.endswith("-failure") and e["t"] <= o.t_on + LOOKBACK:
+            engine = kind.removesuffix("-failure")
+            label = {"mujoco": "MuJoCo", "drake": "Drake"}.get(engine, engine)
+            return _finding(kind, float(e["t"]), "s", f"{label} diverged at {e['t']:.3f} s")
     return None
 
 

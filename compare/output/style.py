@@ -1,7 +1,8 @@
 """The colours every view of a comparison shares — the Rerun recording and the
 matplotlib figures — as 0–255 RGB (plain data: neither rerun nor matplotlib here).
 
-- The models: analytic blue, MuJoCo orange, everywhere both are drawn.
+- The models: analytic blue, MuJoCo orange, Drake magenta (each engine's colour is
+  its registry entry's, :data:`compare.run.engines.ENGINES`), everywhere drawn.
 - Per contact (or finger) within one model: contact 1 the model's colour, contact 2 a
   lighter shade of it (:func:`shade`).
 - Errors (MuJoCo − analytic) belong to neither model: contact 1 purple, contact 2
@@ -11,10 +12,15 @@ matplotlib figures — as 0–255 RGB (plain data: neither rerun nor matplotlib 
 
 from __future__ import annotations
 
+from compare.run.engines import ENGINES
+
 RGB = tuple[int, int, int]
 
-MODEL_COLOURS: dict[str, RGB] = {"analytic": (40, 110, 220), "mujoco": (230, 110, 30)}
-MODEL_LABELS = {"analytic": "analytic", "mujoco": "MuJoCo"}
+MODEL_COLOURS: dict[str, RGB] = {
+    "analytic": (40, 110, 220),
+    **{name: e.colour for name, e in ENGINES.items()},
+}
+MODEL_LABELS = {"analytic": "analytic", **{name: e.label for name, e in ENGINES.items()}}
 #: Error series by contact number (None: a signal of the whole object).
 ERROR_COLOURS: dict[int | None, RGB] = {1: (140, 70, 190), 2: (40, 150, 80), None: (60, 60, 60)}
 ERROR_COLOUR_NAMES = {1: "purple", 2: "green", None: "grey"}

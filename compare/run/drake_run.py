@@ -34,14 +34,22 @@ from mujoco_model.settings import Perturbation
 DRAKE_MODES = ("replay", "closed-loop")
 
 
+def drake_settings(scn) -> DrakeSettings:
+    """The Drake settings a scenario runs (the defaults: no scenario sets its own yet)."""
+    del scn
+    return DrakeSettings()
+
+
 def run_drake(
     ref: AnalyticRun,
     mode: str,
     rate: float = CONTROL_RATE,
     settings: DrakeSettings | None = None,
+    side=None,
 ) -> tuple[dict, object, dict]:
     """The Drake side of a comparison in ``mode``: (columns on the analytic grid, the
-    plant, its pre-loaded start).
+    plant, its pre-loaded start).  ``side``: the scenario Drake's model is built from
+    (a model-mismatch study), by default the analytic run's.
 
     Raises:
         ParameterError: a mode Drake does not run, or perturbations (applied to
@@ -54,17 +62,18 @@ def run_drake(
             f"the Drake engine runs the modes {', '.join(DRAKE_MODES)}, not {mode!r} "
             "(docs/engines.md: why not the kinematic ones)"
         )
-    if ref.scenario.perturb != Perturbation():
+    side = side or ref.scenario
+    if side.perturb != Perturbation():
         raise ParameterError(
             "the Drake engine does not apply a scenario's [perturb] table yet: "
             "run it on a scenario without one"
         )
-    settings = settings or DrakeSettings()
+    settings = settings or drake_settings(side)
     cols, res = ref.columns, ref.result
     t_grid = np.asarray(cols["t"], dtype=float)
     tau = np.stack([cols["tau1"], cols["tau2"]], axis=1)
     torque = (t_grid, tau) if mode == "replay" else None
-    plant = DrakePlant(ref.scenario.system, settings, torque=torque)
+    plant = DrakePlant(side.system, settings, torque=torque)
     y0 = res.y[0]
     start = preload(ref, settings)
     c0 = np.array([cols["cx"][0], cols["cy"][0]]) + start["offset_m"]

@@ -32,7 +32,11 @@ def test_both_tables_have_exactly_the_schema_columns(out):
 def test_the_summary_has_the_schema_keys_and_signals(out):
     s = out["summary"]
     assert set(s) <= set(typing.get_type_hints(schema.Summary))
-    assert set(s["status"]) == set(typing.get_type_hints(schema.Status))
+    ran = {"both": ("mujoco", "drake")}.get(s["engine"], (s["engine"],))
+    status = {"analytic", "analytic_message"} | {
+        f"{n}{k}" for n in ran for k in ("", "_message", "_failed_at")
+    }
+    assert set(s["status"]) == status <= set(typing.get_type_hints(schema.Status))
     assert set(s["divergence"]) == set(typing.get_type_hints(schema.Divergence))
     torque = out["summary"]["mode"] == "replay"
     expected = [g.name for g in schema.SIGNALS if torque or not g.torque_driven_only]

@@ -1,0 +1,70 @@
+"""The engine registry (compare/run/engines.py): choices checked by name before any
+run, an absent optional engine named with its extra, and the three-way comparison's
+summary (analytic against each engine, and MuJoCo against Drake)."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+
+import pytest
+
+from analytic.errors import ParameterError
+from compare.run import engines, scenario
+
+
+def test_choices_are_checked_by_name():
+    assert engines.resolve("mujoco", "kinematic") == ("mujoco",)
+    with pytest.raises(ParameterError, match="engine must be one of mujoco, drake, both"):
+        engines.resolve("bullet", "replay")
+    with pytest.raises(ParameterError, match="drake engine runs the modes replay, closed-loop"):
+        engines.resolve("drake", "kinematic")
+    with pytest.raises(ParameterError, match="drake engine runs the modes"):
+        engines.resolve("both", "kinematic-rigid")
+
+
+def test_an_absent_engine_names_its_extra(monkeypatch):
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "pydrake" else real(name, *a)
+    )
+    with pytest.raises(ParameterError, match=r"pip install 'twofinger\[drake\]'"):
+        engines.resolve("drake", "replay")
+
+
+def test_the_recording_of_another_engine_is_refused_before_the_run(tmp_path, capsys):
+    from compare import cli
+
+    if engines.ENGINES["drake"].missing():
+        pytest.skip(engines.ENGINES["drake"].missing())
+    code = cli.main(
+        ["compare", "paper-disk", "--mode", "replay", "--engine", "drake", "--rrd",
+         str(tmp_path / "r.rrd")]
+    )  # fmt: skip
+    out, err = capsys.readouterr()
+    assert code == 2 and "comparing" not in out and "--rrd records a MuJoCo comparison" in err
+
+
+@pytest.mark.slow
+def test_both_engines_give_three_comparisons():
+    """paper-disk's first 50 ms replayed in both engines: the top level is MuJoCo's
+    comparison (as before there were engines), ``drake`` holds Drake's, ``engines``
+    MuJoCo against Drake, each with every signal."""
+    pytest.importorskip("pydrake", reason="the Drake engine is optional")
+    from compare.analyse.comparison import compare
+
+    scn = scenario.load("paper-disk")
+    scn = dataclasses.replace(scn, task=dataclasses.replace(scn.task, duration=0.05))
+    out = compare(scn, "replay", engine="both", local_error=False)
+    s = out["summary"]
+    assert out["mujoco"] is not None and out["drake"] is not None
+    assert s["status"]["mujoco"] == s["status"]["drake"] == "finished"
+    signals = set(s["divergence"]["signals"])
+    assert set(s["drake"]["divergence"]["signals"]) == signals
+    assert set(s["engines"]["divergence"]["signals"]) == signals
+    assert (s["engines"]["reference"], s["engines"]["other"]) == ("mujoco", "drake")
+    assert set(s["drake"]["goal"]) == {"analytic", "drake"}
+    assert s["drake"]["manifest"]["discrete_contact_approximation"] == "sap"
+    assert s["drake"]["early"]["samples"] > 0
+    mujoco_only = compare(scn, "replay", local_error=False)["summary"]
+    assert mujoco_only["run_id"] != s["run_id"]  # the engines are part of what made it
