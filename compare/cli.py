@@ -468,7 +468,7 @@ def _baseline_check(args, scn, name: str, mode: str, path, old: dict | None, say
     return True
 
 
-def _old_baseline(path, updating: bool, say) -> dict | None:
+def _old_baseline(path, updating: bool, say, scenario=None, mode=None) -> dict | None:
     """The baseline at ``path`` (None where there is none).  A corrupt one is bad input
     to ``check`` (ParameterError, exit 2); ``update`` replaces it, with a note."""
     from compare.analyse import baseline
@@ -476,7 +476,7 @@ def _old_baseline(path, updating: bool, say) -> dict | None:
     if not path.exists() and not path.is_symlink():
         return None
     try:
-        return baseline.load(path)
+        return baseline.load(path, scenario, mode)
     except ParameterError as err:
         if not updating:
             raise
@@ -497,7 +497,7 @@ def _cmd_baseline(args) -> int:
             for mode in modes:
                 bar(f"{name} / {mode}")
                 path = baseline.path_for(directory, name, mode)
-                old = _old_baseline(path, args.action == "update", bar.write)
+                old = _old_baseline(path, args.action == "update", bar.write, name, mode)
                 if args.action == "update":
                     _baseline_update(scn, name, mode, path, old, bar.write)
                 else:
@@ -556,8 +556,11 @@ def _unreadable_recording(exe: str, path: str) -> str | None:
     """Why ``rerun rrd verify`` refuses the file (its last line), or None: a truncated
     recording was streamed into whatever viewer held the port, and a corrupt one made
     Rerun panic with 41 lines."""
+    import os
     import subprocess
 
+    if os.path.getsize(path) == 0:  # rerun rrd verify passes an empty file
+        return "an empty file"
     try:
         proc = subprocess.run(
             [exe, "rrd", "verify", path],
@@ -990,8 +993,16 @@ EXIT_SIGINT = 130  # interrupted (Ctrl-C), 128 + SIGINT
 EXIT_SIGTERM = 143  # terminated, 128 + SIGTERM
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser whose usage errors are one line (argparse prints the usage
+    block first): ``twofinger: error: …`` and where to find the usage, exit 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="twofinger",
         description="The analytic two-finger coupled-joint hand model beside MuJoCo.",
         epilog="Exit codes: 0 finished; 1 a model did not finish or a check failed; "
@@ -1000,7 +1011,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--debug", action="store_true", help="on an internal error, print the traceback")
     p.add_argument("--version", action="version", version=_version())
-    sub = p.add_subparsers(dest="command", required=True)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for add in SUBCOMMANDS:
         add(sub)
     return p

@@ -26,6 +26,12 @@ DEPTH_COMPENSATIONS = ("margin", "none")
 #: The softest contact time constant a setting may ask for, s (the default is 5e-5 s;
 #: at 0.1 s a 5 N squeeze sinks the disk by centimetres).
 SOLREF_TC_MAX = 0.1
+#: A solref damping ratio's range: below 0.01 the contact rings for hundreds of periods
+#: (and the automatic choice's laws, which take ζ ≈ 1, do not hold), above 100 it is a
+#: dashpot with no spring left.
+DAMPING_RATIO = (0.01, 100.0)
+#: solimp's dmin and dmax: MuJoCo clamps the impedance to [mjMINIMP, mjMAXIMP].
+IMPEDANCE = (1e-4, 0.9999)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -141,9 +147,8 @@ class MujocoSettings:
     pad_mass: float = spec(
         0.0025,
         unit="kg",
-        lo=0.0,
+        lo=1e-6,
         hi=10.0,
-        lo_open=True,
         source="measured: twofinger converge (reports/converge-paper-disk.md)",
     )
     multiccd: bool = False
@@ -187,6 +192,10 @@ class MujocoSettings:
             tc, damp = getattr(self, name)
             # MuJoCo clamps a time constant below 2·dt (refsafe); a stiffer request would
             # silently not be what the user asked for.
+            if not tc > 0:
+                raise ParameterError(
+                    f"MujocoSettings.{name}[0] (time constant) must be > 0 s, got {tc:g}"
+                )
             if tc > SOLREF_TC_MAX:
                 raise ParameterError(
                     f"MujocoSettings.{name}[0] = {tc:g} s: a contact time constant above "
@@ -197,13 +206,23 @@ class MujocoSettings:
                     f"MujocoSettings.{name}[0] = {tc:g} s is below MuJoCo's safe limit "
                     f"2·timestep = {2 * self.timestep:g} s (it would be clamped)"
                 )
-            if not damp > 0:
-                raise ParameterError(f"MujocoSettings.{name}[1] (damping ratio) must be > 0")
-        for name in ("solimp_contact", "solimp_coupling"):
-            d0, d1 = getattr(self, name)[:2]
-            if not (0 < d0 < 1 and 0 < d1 < 1):
+            if not DAMPING_RATIO[0] <= damp <= DAMPING_RATIO[1]:
                 raise ParameterError(
-                    f"MujocoSettings.{name}: dmin and dmax must be in (0, 1), got {d0}, {d1}"
+                    f"MujocoSettings.{name}[1] (damping ratio) must be in "
+                    f"[{DAMPING_RATIO[0]:g}, {DAMPING_RATIO[1]:g}], got {damp:g}"
+                )
+        for name in ("solimp_contact", "solimp_coupling"):
+            d0, d1, width, mid, power = getattr(self, name)
+            lo, hi = IMPEDANCE
+            if not (lo <= d0 <= hi and lo <= d1 <= hi):
+                raise ParameterError(
+                    f"MujocoSettings.{name}: dmin and dmax must be in [{lo:g}, {hi:g}] "
+                    f"(MuJoCo clamps to that), got {d0:g}, {d1:g}"
+                )
+            if not (width > 0 and 0 < mid < 1 and power >= 1):
+                raise ParameterError(
+                    f"MujocoSettings.{name}: width must be > 0 m, midpoint in (0, 1) and "
+                    f"power ≥ 1, got {width:g}, {mid:g}, {power:g}"
                 )
 
 

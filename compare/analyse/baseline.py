@@ -31,6 +31,7 @@ import difflib
 import json
 import math
 import os
+import stat
 import subprocess
 import sys
 import tempfile
@@ -568,13 +569,28 @@ def _nan_to_null(obj):
     return obj
 
 
-def load(path) -> dict:
+#: The largest baseline file read, bytes: a committed one is ~100 kB; a device or a
+#: runaway file in its place (a symlink to /dev/zero was read for ever) is refused.
+MAX_BASELINE_BYTES = 64 * 2**20
+
+
+def load(path, scenario: str | None = None, mode: str | None = None) -> dict:
     """The baseline at ``path``, checked on read: ParameterError (exit 2) naming the
-    path and what is wrong — unreadable (a folder, no permission), not UTF-8 text, not
-    JSON, not a JSON object, another ``format``, or a metric, label or series entry
-    without the fields :func:`check` reads."""
+    path and what is wrong — unreadable (a folder, no permission), not a regular file
+    or larger than :data:`MAX_BASELINE_BYTES`, not UTF-8 text, not JSON (or nested
+    too deep to read), not a JSON object, another ``format``, another scenario or mode
+    than the one it is read for, or a metric, label or series entry without the fields
+    :func:`check` reads (bands are numbers ≥ 0 or null)."""
     path = Path(path)
     try:
+        st = path.stat()
+        if not stat.S_ISREG(st.st_mode):
+            raise ParameterError(f"baseline {path}: not a regular file")
+        if st.st_size > MAX_BASELINE_BYTES:
+            raise ParameterError(
+                f"baseline {path}: {st.st_size} bytes, more than a baseline's "
+                f"{MAX_BASELINE_BYTES} at most"
+            )
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise ParameterError(f"baseline {path}: not UTF-8 text (a binary file?)") from None
@@ -586,12 +602,20 @@ def load(path) -> dict:
         raise ParameterError(
             f"baseline {path}: not valid JSON ({err.msg} at line {err.lineno}; truncated?)"
         ) from None
+    except RecursionError:
+        raise ParameterError(f"baseline {path}: not a baseline (nested too deep)") from None
     if not isinstance(doc, dict):
         raise ParameterError(f"baseline {path}: a JSON {type(doc).__name__}, not an object")
     if doc.get("format") != FORMAT:
         raise ParameterError(
             f"baseline {path}: not a {FORMAT} baseline (format {short(doc.get('format'))})"
         )
+    for key, want in (("scenario", scenario), ("mode", mode)):
+        if want is not None and doc.get(key) != want:
+            raise ParameterError(
+                f"baseline {path}: {key} {short(doc.get(key))}, not {want!r} (a file of "
+                "another comparison in its place)"
+            )
     _check_shape(path, doc)
     return doc
 
@@ -606,6 +630,7 @@ def _check_shape(path, doc: dict) -> None:
     for name, m in doc["metrics"].items():
         ok = isinstance(m, dict) and m.get("tier") in TIERS
         ok = ok and all(_number_or_null(m.get(k)) for k in ("value", "band"))
+        ok = ok and (m["band"] is None or m["band"] >= 0)
         if not ok:
             raise ParameterError(f"baseline {path}: metric {name!r} is not {{value, band, tier}}")
     for name, lab in doc["labels"].items():
@@ -621,6 +646,7 @@ def _check_shape(path, doc: dict) -> None:
                 and isinstance(ser.get("band"), list)
                 and len(ser["value"]) == len(ser["band"])
                 and all(_number_or_null(v) for v in ser["value"] + ser["band"])
+                and all(b is None or b >= 0 for b in ser["band"])
             )
         if not ok:
             raise ParameterError(f"baseline {path}: series {name!r} is malformed")

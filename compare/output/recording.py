@@ -305,6 +305,13 @@ def _stream(path, rid: str, name: str, layout=None):
         except Exception as err:  # rerun's flush timeout: a stuck encoder, not a bug here
             msg = f"the recording did not flush within {FLUSH_TIMEOUT_S:g} s ({err})"
             raise OSError(errno.ETIMEDOUT, msg, str(path)) from None
+    except BaseException:
+        # Interrupted (Ctrl-C, SIGTERM) or failed: what was encoded is read and let go,
+        # else Rerun warns on stderr that it drops the unread bytes.
+        with contextlib.suppress(Exception):
+            rec.disconnect()  # the batcher's last bytes into the storage, then read
+            stream.read(flush=False)
+        raise
     finally:
         rec.disconnect()
     io.write_atomic(path, data)

@@ -210,22 +210,25 @@ def load_data(name_or_path: str) -> tuple[dict, str, str]:
     """
     path = resolve(name_or_path)
     try:
-        text = path.read_text(encoding="utf-8-sig")  # a UTF-8 byte-order mark is fine
+        # bytes, then text: read_text() would turn a bare CR into a newline unseen
+        text = path.read_bytes().decode("utf-8-sig")  # a UTF-8 byte-order mark is fine
     except UnicodeDecodeError as err:
         raise ParameterError(
             f"{path}: not a UTF-8 text file ({err.reason} at byte {err.start})"
         ) from None
     except OSError as err:
         raise ParameterError(f"cannot read scenario {path}: {err.strerror}") from None
-    return _parse(text, str(path)), str(path), path.stem
+    return parse_toml(text, str(path)), str(path), path.stem
 
 
 def loads(text: str, source: str = "<string>", default_name: str = "scenario") -> Scenario:
     """A scenario from TOML text (``source`` names where it came from in messages)."""
-    return from_data(_parse(text, source), source, default_name)
+    return from_data(parse_toml(text, source), source, default_name)
 
 
-def _parse(text: str, source: str) -> dict:
+def parse_toml(text: str, source: str) -> dict:
+    """TOML text as a dict; ParameterError naming ``source`` for what TOML is not (a
+    bare CR line ending, which tomllib takes) and what tomllib refuses."""
     if re.search(r"\r(?!\n)", text):  # TOML's newlines are LF or CRLF; tomllib takes CR
         raise ParameterError(
             f"{source}: not valid TOML: a bare CR line ending (an old Mac file?); use LF or CRLF"
@@ -235,7 +238,9 @@ def _parse(text: str, source: str) -> dict:
     except tomllib.TOMLDecodeError as err:
         raise ParameterError(f"{source}: not valid TOML: {err}") from None
     except RecursionError:
-        raise ParameterError(f"{source}: not valid TOML here: arrays nested too deeply") from None
+        raise ParameterError(
+            f"{source}: not valid TOML here: arrays or tables nested too deeply"
+        ) from None
 
 
 def from_data(data: dict, source: str = "<data>", default_name: str = "scenario") -> Scenario:

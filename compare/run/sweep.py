@@ -39,7 +39,6 @@ import copy
 import dataclasses
 import itertools
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -56,8 +55,11 @@ SPEC_KEYS = ("base", "modes", "seed", "samples", "local_error", "axes", "map")
 MAP_KEYS = ("kind", "x", "y")
 MAP_KINDS = ("gain-success", "reachable-goal", "robustness", "agreement", "targets")
 KINDS = ("grid", "list", "random")
-#: The most members a spec may make (each is one comparison).
-MAX_MEMBERS = 1_000_000
+#: The most members a spec may make (each is one comparison: 1e5 of them are ~5 days
+#: on two cores).  A spec at the limit builds its members in ~7 s and ~80 MB
+#: (measured); at 1e6 it took minutes and 1.5 GB before the first member ran, which
+#: looked like a hang.
+MAX_MEMBERS = 100_000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,16 +147,10 @@ def load(path) -> SweepSpec:
     if not path.exists() and not path.suffix and path.name in builtin_names():
         path = SWEEP_DIR / f"{path.name}.toml"
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        text = path.read_bytes().decode("utf-8-sig")  # bytes: a bare CR stays visible
     except (OSError, UnicodeDecodeError) as err:
         raise ParameterError(f"cannot read sweep spec {path}: {err}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ParameterError(f"{path}: not valid TOML: {err}") from None
-    except RecursionError:  # arrays or tables nested thousands deep
-        raise ParameterError(f"{path}: not a sweep spec: nested too deep") from None
-    return from_data(data, str(path), relative_to=path.parent)
+    return from_data(scenarios.parse_toml(text, str(path)), str(path), relative_to=path.parent)
 
 
 def from_data(data: dict, source: str = "<data>", relative_to=None) -> SweepSpec:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -60,24 +61,35 @@ def _corruptions(good: str) -> dict:
         "no metrics": json.dumps({k: v for k, v in doc.items() if k != "metrics"}),
         "a malformed metric": json.dumps(bad_metric),
         "binary": "\udcff\udcfe\x00\x01",
+        "nested too deep": "[" * 100_000 + "]" * 100_000,
+        "a negative band": json.dumps(
+            dict(doc, metrics={"x": {"value": 1.0, "band": -1.0, "tier": "mujoco"}})
+        ),
+        "another scenario": json.dumps(dict(doc, scenario="x")),
+        "another mode": json.dumps(dict(doc, mode="x")),
     }
 
 
 def test_a_corrupt_baseline_is_bad_input_naming_its_path(tmp_path, capsys):
-    """`baseline check --dir` on a truncated, empty, list, wrong-format, malformed or
-    binary baseline, or a folder in its place, exits 2 with one line naming the path
-    (it exited 3, an internal error; the folder said "cannot write" for a read)."""
+    """`baseline check --dir` on a truncated, empty, list, wrong-format, malformed,
+    binary or deeply nested baseline, one with a negative band or of another
+    comparison, or a folder or /dev/zero in its place, exits 2 with one line naming
+    the path (it exited 3, an internal error; the folder said "cannot write" for a
+    read; /dev/zero hung; the others were accepted)."""
     from compare import cli
     from compare.analyse import baseline
 
     good = baseline.path_for(baseline.default_dir(), "paper-disk", "kinematic").read_text()
     cases = _corruptions(good)
-    for label, text in [*cases.items(), ("a folder", None)]:
-        d = tmp_path / label.replace(" ", "-")
+    special = [("a folder", None)] + ([("/dev/zero", None)] if Path("/dev/zero").exists() else [])
+    for label, text in [*cases.items(), *special]:
+        d = tmp_path / label.replace(" ", "-").replace("/", "")
         d.mkdir()
         target = baseline.path_for(d, "paper-disk", "kinematic")
-        if text is None:
+        if label == "a folder":
             target.mkdir()
+        elif label == "/dev/zero":  # was read for ever
+            target.symlink_to("/dev/zero")
         else:
             target.write_bytes(text.encode("utf-8", "surrogateescape"))
         argv = ["baseline", "check", "paper-disk", "--mode", "kinematic", "--dir", str(d)]
@@ -207,18 +219,96 @@ def test_an_unreadable_scenario_name_is_a_read_error(capsys):
 
 
 def test_bare_cr_line_endings_are_refused(tmp_path):
-    """TOML's newlines are LF or CRLF; tomllib accepted a file with bare CRs."""
+    """TOML's newlines are LF or CRLF; tomllib accepted a file with bare CRs — and the
+    check on the text never fired on a file, because read_text() turned every CR
+    into a newline first.  Scenario and sweep files are read as bytes now."""
     from analytic.errors import ParameterError
+    from compare.run import sweep as specs
 
-    text = scenario.resolve("paper-disk").read_text().replace("\n", "\r")
-    try:
-        scenario.loads(text, "cr.toml")
-    except ParameterError as err:
-        assert "bare CR" in str(err)
-    else:
-        raise AssertionError("a bare-CR file was accepted")
-    crlf = scenario.resolve("paper-disk").read_text().replace("\n", "\r\n")
-    assert scenario.loads(crlf, "crlf.toml").name  # CRLF is TOML
+    text = scenario.resolve("paper-disk").read_text()
+    cases = {
+        "scenario": (text, scenario.load),
+        "sweep spec": (_spec('"physics.mu" = { list = [0.2, 0.3] }'), specs.load),
+    }
+    for label, (body, load) in cases.items():
+        cr, crlf = tmp_path / f"cr-{label[0]}.toml", tmp_path / f"crlf-{label[0]}.toml"
+        cr.write_bytes(body.replace("\n", "\r").encode())
+        crlf.write_bytes(body.replace("\n", "\r\n").encode())
+        try:
+            load(str(cr))
+        except ParameterError as err:
+            assert "bare CR" in str(err) and str(cr) in str(err), (label, err)
+        else:
+            raise AssertionError(f"a bare-CR {label} file was accepted")
+        assert load(str(crlf))  # CRLF is TOML
+
+
+def test_mujoco_values_in_their_ranges_that_crashed_are_refused():
+    """Values the field ranges let through and MuJoCo then failed on (exit 3): a pad
+    of 1e-300 kg, a zero time constant (ZeroDivisionError), dmin 1e-300 (non-finite
+    residuals), a damping ratio of 1e-300 (the automatic choice then misreported
+    another field)."""
+    import pytest
+
+    from analytic.errors import ParameterError
+    from mujoco_model.settings import MujocoSettings
+
+    cases = {
+        "pad_mass": {"pad_mass": 1e-300},
+        "solref_coupling[0] (time constant)": {"solref_coupling": (0.0, 1.0)},
+        "solref_contact[0] (time constant)": {"solref_contact": (0.0, 1.0)},
+        "solimp_contact: dmin and dmax": {"solimp_contact": (1e-300, 0.999, 0.001, 0.5, 2.0)},
+        "solimp_coupling: dmin and dmax": {"solimp_coupling": (1e-300, 0.999, 0.001, 0.5, 2.0)},
+        "solref_contact[1] (damping ratio)": {"solref_contact": (5e-5, 1e-300)},
+        "solimp_contact: width": {"solimp_contact": (0.9, 0.95, 0.0, 0.5, 2.0)},
+    }
+    for field, kwargs in cases.items():
+        with pytest.raises(ParameterError) as info:
+            MujocoSettings(**kwargs)
+        assert field.split(" ")[0].split(":")[0] in str(info.value), (field, info.value)
+
+
+def test_a_run_shorter_than_ten_steps_is_bad_input(tmp_path, capsys):
+    """8 MuJoCo steps was a MuJoCo failure (exit 1, a summary written) although the
+    README lists the 10-step minimum among the bad inputs."""
+    from compare import cli
+
+    path = tmp_path / "tiny.toml"
+    path.write_text(_short_scenario(0.0004))
+    assert cli.main(["compare", str(path), "--summary", str(tmp_path / "s.json")]) == 2
+    assert "at least 10 are needed" in capsys.readouterr().err
+    assert not (tmp_path / "s.json").exists()
+
+
+def test_usage_errors_are_one_line(capsys):
+    """argparse printed its usage block before the error: four lines for `--workers
+    1.5`."""
+    from compare import cli
+
+    for argv in (["sweep", "robustness", "--workers", "1.5"], ["compare"], ["nonsense"]):
+        try:
+            cli.main(argv)
+        except SystemExit as err:
+            assert err.code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "error:" in err[0] and "--help" in err[0], (argv, err)
+
+
+def test_an_interrupted_recording_leaves_no_rerun_warning(tmp_path, capfd):
+    """SIGTERM while the recording was being written added Rerun's "Dropping data in
+    BinaryStreamStorage" line to the one-line message."""
+    import pytest
+    import rerun as rr
+
+    from compare.output.recording import _stream
+
+    with pytest.raises(KeyboardInterrupt), _stream(tmp_path / "r.rrd", "x", "x") as rec:
+        for i in range(20000):
+            rec.set_time("t", duration=i * 1e-3)
+            rec.log("/a", rr.Scalars(float(i)))
+        raise KeyboardInterrupt
+    assert "Dropping data" not in capfd.readouterr().err
+    assert not (tmp_path / "r.rrd").exists()
 
 
 def test_view_refuses_a_truncated_recording(tmp_path, capsys):
@@ -239,9 +329,12 @@ def test_view_refuses_a_truncated_recording(tmp_path, capsys):
     bad = tmp_path / "truncated.rrd"
     bad.write_bytes(data[: len(data) // 2])
     assert cli._unreadable_recording(_rerun(), str(good)) is None
-    assert cli.main(["view", str(bad)]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and str(bad) in err[0] and "not a readable recording" in err[0], err
+    empty = tmp_path / "empty.rrd"
+    empty.write_bytes(b"")  # rerun rrd verify passes it
+    for path in (bad, empty):
+        assert cli.main(["view", str(path)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and str(path) in err[0] and "not a readable recording" in err[0]
 
 
 def _rerun() -> str:
