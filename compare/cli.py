@@ -289,6 +289,16 @@ def _print_signals(d: dict) -> None:
         if cause:
             why += f" (last event: {cause['kind']}, {cause['source']}, t = {cause['t']:.3f} s)"
         unit = v.get("unit", "")
+        eng = v.get("engines")
+        if eng:
+            other = ENGINES[eng["other"]].label
+            at = eng["other_error_at_onset"]
+            at = "no reading" if at is None else f"{at:.3g} {unit}"
+            why += (
+                f" [{eng['label']}: {other} there {at}, tolerance {eng['tolerance']:g}]"
+                if eng["label"] == "engine-specific"
+                else f" [shared: {other} too, {at} (tolerance {eng['tolerance']:g})]"
+            )
         if v.get("verdict") == "unpredictable":
             why = f" — after the horizon {v['horizon']:.3f} s: unpredictable from then on" + why
         print(f"  {name:7s} max {v['max']:.3g} {unit}  onset {onset}{why}".rstrip())

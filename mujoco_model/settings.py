@@ -147,7 +147,7 @@ class MujocoSettings:
     pad_mass: float = spec(
         0.0025,
         unit="kg",
-        lo=1e-6,
+        lo=1e-9,  # 1 µg: MuJoCo refuses a body below 1e-15 kg; the choice took 0.66 mg
         hi=10.0,
         source="measured: twofinger converge (reports/converge-paper-disk.md)",
     )

@@ -466,12 +466,47 @@ def compare(
             summary[name] = parts.pop(name) | {k: v for k, v in parts.items() if k != "local_error"}
     if len(names) == 2 and all(sides[n].columns is not None for n in names):
         summary["engines"] = _between(ref, sides, names)
+        _label_onsets(summary, ref, sides, names)
     timings["metrics_s"] = time.perf_counter() - t0
     summary["timings"] = timings
     summary["versions"] = io.versions()
     summary["units"] = dict(schema.SUMMARY_UNITS)
     out = {"analytic": ref.columns, "mujoco": None, "summary": summary, "ensemble": ens}
     return out | {name: side.columns for name, side in sides.items()}
+
+
+def _label_onsets(summary: dict, ref, sides: dict, names) -> None:
+    """Each onset of the first engine, labelled by the second: ``"engine-specific"``
+    where the other engine still agrees with the analytic model there — its error at
+    the onset within the signal's tolerance and its own onset (if any) more than
+    :data:`ONSET_HOLD` later — else ``"shared"`` (both engines leave the model: the
+    model's, or the task's).  Adds ``engines`` to each signal with an onset:
+    the label, the other engine's onset and its error at the first one's onset."""
+    first, other = names
+    cols = sides[other].columns
+    n = len(cols["t"])
+    a = {k: v[:n] for k, v in ref.columns.items()}
+    errors = error_series(a, cols, ref.scenario.system.obj.size)
+    theirs = summary[other]["divergence"]["signals"]
+    t = np.asarray(cols["t"])
+    for name, sig in summary["divergence"]["signals"].items():
+        t_on = sig.get("onset")
+        if t_on is None or name not in errors:
+            continue
+        err = np.abs(errors[name])
+        k = min(int(np.searchsorted(t, t_on)), n - 1)
+        at = float(err[k]) if np.isfinite(err[k]) else None
+        their_onset = theirs.get(name, {}).get("onset")
+        agrees = at is not None and at <= SIGNAL[name].tolerance
+        later = their_onset is None or their_onset > t_on + ONSET_HOLD
+        sig["engines"] = {
+            "label": "engine-specific" if agrees and later else "shared",
+            "engine": first,
+            "other": other,
+            "other_onset": their_onset,
+            "other_error_at_onset": at,
+            "tolerance": SIGNAL[name].tolerance,
+        }
 
 
 def _between(ref, sides: dict, names) -> dict:

@@ -317,8 +317,11 @@ def test_version_names_the_engines(capsys):
 
 
 def test_view_serves_on_localhost_and_hints_at_web_without_a_display(tmp_path, monkeypatch, capsys):
+    from compare.output.recording import _stream
+
     rrd = tmp_path / "r.rrd"
-    rrd.write_bytes(b"")
+    with _stream(rrd, "tiny", "tiny"):  # a readable recording (view verifies it first)
+        pass
     calls = []
     monkeypatch.setattr("subprocess.call", lambda cmd: calls.append(cmd) or 0)
     assert cli.main(["view", str(rrd), "--web"]) == 0

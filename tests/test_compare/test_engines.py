@@ -66,5 +66,13 @@ def test_both_engines_give_three_comparisons():
     assert set(s["drake"]["goal"]) == {"analytic", "drake"}
     assert s["drake"]["manifest"]["discrete_contact_approximation"] == "sap"
     assert s["drake"]["early"]["samples"] > 0
+    onsets = {k: v for k, v in s["divergence"]["signals"].items() if v["onset"] is not None}
+    for name, v in onsets.items():  # each MuJoCo onset labelled by Drake's error there
+        lab = v["engines"]
+        assert lab["label"] in ("engine-specific", "shared") and lab["other"] == "drake"
+        drake_ok = lab["other_error_at_onset"] is not None and (
+            lab["other_error_at_onset"] <= lab["tolerance"]
+        )
+        assert (lab["label"] == "engine-specific") <= drake_ok, name
     mujoco_only = compare(scn, "replay", local_error=False)["summary"]
     assert mujoco_only["run_id"] != s["run_id"]  # the engines are part of what made it
