@@ -247,8 +247,7 @@ def test_mujoco_values_in_their_ranges_that_crashed_are_refused():
     """Values the field ranges let through and MuJoCo then failed on (exit 3): a pad
     of 1e-300 kg (below MuJoCo's 1e-15 kg), a zero time constant (ZeroDivisionError),
     dmin 1e-300 (non-finite residuals), a damping ratio of 1e-300 (the automatic
-    choice then misreported
-    another field)."""
+    choice then misreported another field)."""
     import pytest
 
     from analytic.errors import ParameterError
