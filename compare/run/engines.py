@@ -45,7 +45,11 @@ class Engine:
         """Why the engine cannot run here (its package absent), or None."""
         if self.module is None or importlib.util.find_spec(self.module) is not None:
             return None
-        return f"the {self.name} engine needs {self.module}: pip install 'twofinger[{self.extra}]'"
+        return (
+            f"the {self.name} engine needs {self.module}: pip install 'twofinger[{self.extra}]' "
+            "(Drake's wheels: Linux x86_64; on another platform, install Drake as its docs "
+            "say)"
+        )
 
 
 _REGISTRY = (

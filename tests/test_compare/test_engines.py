@@ -50,7 +50,7 @@ def test_both_engines_give_three_comparisons():
     """paper-disk's first 50 ms replayed in both engines: the top level is MuJoCo's
     comparison (as before there were engines), ``drake`` holds Drake's, ``engines``
     MuJoCo against Drake, each with every signal."""
-    pytest.importorskip("pydrake", reason="the Drake engine is optional")
+    pytest.importorskip("pydrake", reason=engines.ENGINES["drake"].missing())
     from compare.analyse.comparison import compare
 
     scn = scenario.load("paper-disk")

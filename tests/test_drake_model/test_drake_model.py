@@ -11,9 +11,9 @@ import mujoco
 import numpy as np
 import pytest
 
-pytest.importorskip(
-    "pydrake", reason="the Drake engine is optional: pip install 'twofinger[drake]'"
-)
+from compare.run.engines import ENGINES
+
+pytest.importorskip("pydrake", reason=ENGINES["drake"].missing())
 
 from analytic.errors import ParameterError
 from compare.run import scenario
