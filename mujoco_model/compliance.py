@@ -41,6 +41,7 @@ Three uses:
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -243,7 +244,14 @@ def choose(
             s = dataclasses.replace(s, pad_mass=mobile_pad_mass(s, load))
         return s
 
-    steps = [dt for dt in TIMESTEPS if dt >= min_timestep] or [TIMESTEPS[0]]
+    # A pinned time constant t_c admits only steps with 2·dt ≤ t_c (MuJoCo's safe
+    # limit): the choice looks among those (t_c/2 itself, if none of them is).
+    top = min(
+        [getattr(base, name)[0] / 2.0 for name in ("solref_contact", "solref_coupling")
+         if name in pinned] or [math.inf]
+    )  # fmt: skip
+    admissible = [dt for dt in TIMESTEPS if dt <= top * (1 + 1e-12)] or [top]
+    steps = [dt for dt in admissible if dt >= min_timestep] or [admissible[0]]
     steps = (base.timestep,) if "timestep" in pinned else tuple(steps)
     tried = []
     for dt in steps:

@@ -219,6 +219,11 @@ class MujocoSettings:
                     f"MujocoSettings.{name}: dmin and dmax must be in [{lo:g}, {hi:g}] "
                     f"(MuJoCo clamps to that), got {d0:g}, {d1:g}"
                 )
+            if d0 > d1:
+                raise ParameterError(
+                    f"MujocoSettings.{name}: dmin ({d0:g}) must not exceed dmax ({d1:g}): "
+                    "an impedance that falls with depth made MuJoCo's step unstable"
+                )
             if not (width > 0 and 0 < mid < 1 and power >= 1):
                 raise ParameterError(
                     f"MujocoSettings.{name}: width must be > 0 m, midpoint in (0, 1) and "

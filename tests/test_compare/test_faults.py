@@ -636,3 +636,32 @@ def test_a_cluster_with_no_worker_is_reported_after_a_timeout(tmp_path, monkeypa
             assert "no worker for 2 s: 2 members not run" in str(err), err
         else:
             raise AssertionError("a sweep with no worker returned")
+
+
+def test_a_pinned_time_constant_bounds_the_chosen_timestep(tmp_path):
+    """A scenario's own solref_contact = [5e-5, ζ] was refused ("below MuJoCo's safe
+    limit 2·timestep = 0.0004 s") for a timestep the choice picked, not the user; the
+    choice now looks only among the steps that the pinned time constant admits."""
+    from compare.run.analytic_run import run_analytic
+    from compare.run.choice import choose_settings
+
+    text = scenario.resolve("paper-disk").read_text()
+    text = text.replace("duration = 0.93", "duration = 0.05")
+    scn = scenario.loads(text + "\n[mujoco]\nsolref_contact = [5e-05, 1.0]\n", "pin.toml")
+    side, record = choose_settings(run_analytic(scn), scn)
+    assert side.mujoco.solref_contact == (5e-05, 1.0)
+    assert 2 * side.mujoco.timestep <= 5e-05
+    assert record["fields"]["solref_contact"]["source"] == "scenario"
+
+
+def test_an_impedance_falling_with_depth_is_refused():
+    """dmin > dmax (each in its range) made MuJoCo's step unstable: 61 lines of "Nan,
+    Inf or huge value in QACC" and a run called finished."""
+    import pytest
+
+    from analytic.errors import ParameterError
+    from mujoco_model.settings import MujocoSettings
+
+    for name in ("solimp_contact", "solimp_coupling"):
+        with pytest.raises(ParameterError, match=rf"{name}: dmin \(0.9999\) must not exceed"):
+            MujocoSettings(**{name: (0.9999, 0.0001, 0.001, 0.5, 2.0)})
