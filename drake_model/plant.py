@@ -25,10 +25,13 @@ class DrakePlant:
 
     ``torque``: the open-loop τ(t) samples a replay runs (``(t, tau)``,
     :func:`drake_model.build.build`); None: τ is set by :meth:`set_torque` (the closed
-    loop)."""
+    loop).  ``choice``: how the settings were chosen (recorded in the manifest)."""
 
-    def __init__(self, system: System, settings: DrakeSettings | None = None, torque=None):
+    def __init__(
+        self, system: System, settings: DrakeSettings | None = None, torque=None, choice=None
+    ):
         pd = _pydrake()
+        self.choice = choice
         self.system, self.settings = system, settings or DrakeSettings()
         self.thresholds = ModeThresholds()
         self.model: DrakeModel = build(system, self.settings, torque)
@@ -63,7 +66,7 @@ class DrakePlant:
             "discrete_contact_approximation": self.settings.approximation,
             "geometry_stiffness_N_per_m": 2.0 * self.settings.stiffness,
             "coupling": "coupler constraint q_lower = ε q_upper",
-            "choice": None,
+            "choice": self.choice,
         }
 
     # ------------------------------------------------------------------ state

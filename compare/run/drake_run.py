@@ -19,6 +19,8 @@ along the dual basis of the link normals.  The columns are named like MuJoCo's
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from analytic.control import pd_instant_torque
@@ -27,6 +29,7 @@ from analytic.kinematics import link_frames
 from analytic.state import pack
 from compare.run.analytic_run import AnalyticRun
 from compare.run.modes import CONTROL_RATE
+from drake_model.compliance import DEPTH_MAX, GLIDE_SHARE, glide_stiffness
 from drake_model.settings import DrakeSettings
 from mujoco_model.settings import Perturbation
 
@@ -35,9 +38,41 @@ DRAKE_MODES = ("replay", "closed-loop")
 
 
 def drake_settings(scn) -> DrakeSettings:
-    """The Drake settings a scenario runs (the defaults: no scenario sets its own yet)."""
+    """The Drake settings a scenario starts from (the defaults: no scenario sets its
+    own yet); :func:`choose` adapts them to the task."""
     del scn
     return DrakeSettings()
+
+
+def choose(ref: AnalyticRun, base: DrakeSettings) -> tuple[DrakeSettings, dict]:
+    """The contact stiffness (and, if need be, the timestep) that keeps the task's
+    sliding contacts closed (:func:`drake_model.compliance.glide_stiffness`), from
+    the analytic run: the smallest f_n / (μ|v_t|) over its sliding samples and its
+    largest normal force.  Returns the settings and their record."""
+    cols, mu = ref.columns, ref.scenario.system.mu
+    ratios, f_max = [np.inf], 0.0
+    for n in (1, 2):
+        f, slip = np.asarray(cols[f"f{n}m"]), np.abs(np.asarray(cols[f"slip{n}"]))
+        sliding = np.char.startswith(np.asarray(cols[f"mode{n}"]).astype(str), "slide")
+        moving = sliding & (slip > 0) & (f > 0)
+        if moving.any():
+            ratios.append(float(np.min(f[moving] / (mu * slip[moving]))))
+        f_max = max(f_max, float(np.max(f)))
+    ratio = min(ratios)
+    k, dt = glide_stiffness(ratio, f_max, base.timestep, base.stiffness)
+    chosen = dataclasses.replace(base, stiffness=k, timestep=dt)
+    return chosen, {
+        "drive": "torque",
+        "law": "μ|v_t|·δt < f_n/k (SAP's glide), kept to a share "
+        f"{GLIDE_SHARE:g}; depth f/k ≤ {DEPTH_MAX:g} m",
+        "min_f_over_mu_slip_Ns_per_m": ratio,
+        "f_max_N": f_max,
+        "fields": {
+            "stiffness": {"value": k, "source": "chosen"},
+            "timestep": {"value": dt, "source": "chosen" if dt != base.timestep else "default"},
+        },
+        "depth_at_f_max_m": f_max / k,
+    }
 
 
 def run_drake(
@@ -68,12 +103,14 @@ def run_drake(
             "the Drake engine does not apply a scenario's [perturb] table yet: "
             "run it on a scenario without one"
         )
-    settings = settings or drake_settings(side)
+    record = None
+    if settings is None:
+        settings, record = choose(ref, drake_settings(side))
     cols, res = ref.columns, ref.result
     t_grid = np.asarray(cols["t"], dtype=float)
     tau = np.stack([cols["tau1"], cols["tau2"]], axis=1)
     torque = (t_grid, tau) if mode == "replay" else None
-    plant = DrakePlant(side.system, settings, torque=torque)
+    plant = DrakePlant(side.system, settings, torque=torque, choice=record)
     y0 = res.y[0]
     start = preload(ref, settings)
     c0 = np.array([cols["cx"][0], cols["cy"][0]]) + start["offset_m"]

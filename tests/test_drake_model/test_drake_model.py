@@ -135,3 +135,30 @@ def test_settings_are_validated_naming_the_field():
         DrakeSettings(approximation="tamsi")
     with pytest.raises(ParameterError, match="timestep"):
         DrakeSettings(timestep=0.0)
+
+
+def test_the_glide_law_keeps_half_the_margin_and_bounds_the_depth():
+    """k = GLIDE_SHARE · min(f_n/(μ|v_t|)) / δt, at most k_max; where that is softer
+    than the largest force's depth allows, k sits at the depth bound and δt is cut."""
+    from drake_model.compliance import DEPTH_MAX, GLIDE_SHARE, glide_stiffness
+
+    k, dt = glide_stiffness(35.0, 1.0, 1e-5, 1e7)
+    assert dt == 1e-5 and k == pytest.approx(GLIDE_SHARE * 35.0 / 1e-5)
+    assert glide_stiffness(1e4, 1.0, 1e-5, 1e7) == (1e7, 1e-5)  # the cap
+    assert glide_stiffness(float("inf"), 1.0, 1e-5, 1e7) == (1e7, 1e-5)  # nothing slides
+    k, dt = glide_stiffness(0.01, 5.0, 1e-5, 1e7)  # a fast slide at a large force
+    assert k == pytest.approx(5.0 / DEPTH_MAX) and dt == pytest.approx(GLIDE_SHARE * 0.01 / k)
+    assert 0.01 / dt * 1.0 >= k  # the law holds at the cut step: f/(μ|v_t|) / δt ≥ k
+
+
+@pytest.mark.slow
+def test_the_chosen_stiffness_holds_a_light_sliding_contact():
+    """paper-hexagon's contact 2 (0.9 N, sliding) opened at 0.014 s at the default
+    k = 1e7 N/m (the glide takes more than the depth f/k); at the chosen stiffness it
+    carries force at every step of the first 20 ms (before the analytic event)."""
+    ref = run_analytic(_short("paper-hexagon", 0.02))
+    cols, plant, _ = run_drake(ref, "replay")
+    assert plant.settings.stiffness < DrakeSettings().stiffness
+    assert np.all(cols["no_force_steps2"] == 0.0) and np.all(cols["mode2"] != "none")
+    stiff, _, _ = run_drake(ref, "replay", settings=DrakeSettings())
+    assert np.any(stiff["mode2"] == "none")  # the default does open it: the law matters
