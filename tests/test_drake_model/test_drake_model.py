@@ -148,7 +148,7 @@ def test_the_glide_law_keeps_half_the_margin_and_bounds_the_depth():
     assert glide_stiffness(float("inf"), 1.0, 1e-5, 1e7) == (1e7, 1e-5)  # nothing slides
     k, dt = glide_stiffness(0.01, 5.0, 1e-5, 1e7)  # a fast slide at a large force
     assert k == pytest.approx(5.0 / DEPTH_MAX) and dt == pytest.approx(GLIDE_SHARE * 0.01 / k)
-    assert 0.01 / dt * 1.0 >= k  # the law holds at the cut step: f/(μ|v_t|) / δt ≥ k
+    assert 0.01 / dt >= k  # the law holds at the cut step: f/(μ|v_t|) / δt ≥ k
 
 
 @pytest.mark.slow
