@@ -167,7 +167,7 @@ def main() -> None:
         tp = timed(lambda: runs.sweep(few, tmp / "pool-few", workers=2))
         t0 = time.perf_counter()
         with LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
         ) as cluster:
             with Client(cluster.scheduler_address) as client:
                 client.run(lambda: None)  # every worker up

@@ -629,7 +629,7 @@ def test_a_cluster_with_no_worker_is_reported_after_a_timeout(tmp_path, monkeypa
         {"base": "paper-disk", "axes": {"task.duration": {"list": [0.05]},
                                         "physics.mu": {"list": [0.2, 0.3]}}}
     )  # fmt: skip
-    with LocalCluster(n_workers=0, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=0, dashboard_address=":0") as cluster:
         try:
             runs.sweep(spec, tmp_path / "o", cluster=cluster.scheduler_address)
         except runs.NoWorkersError as err:

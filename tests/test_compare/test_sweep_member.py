@@ -128,7 +128,7 @@ def test_a_local_dask_cluster_gives_the_table_of_the_pool(tmp_path):
     spec = _short_spec()
     pool = runs.sweep(spec, tmp_path / "pool", workers=2)
     with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
         on_cluster = runs.sweep(spec, tmp_path / "cluster", cluster=cluster.scheduler_address)
     _same(pool, on_cluster)
