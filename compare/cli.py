@@ -361,7 +361,14 @@ def _write_compare_outputs(args, scn, out: dict, outputs: io.OutputSet, staged: 
         from compare.output.recording import write_recording
 
         write_recording(
-            staged["rrd"], scn, args.mode, out["analytic"], out["mujoco"], s, out.get("ensemble")
+            staged["rrd"],
+            scn,
+            args.mode,
+            out["analytic"],
+            out["mujoco"],
+            s,
+            out.get("ensemble"),
+            drake=out.get("drake"),
         )
     if args.trajectories:
         _write_trajectories(args, scn, out, staged, outputs)
@@ -384,11 +391,6 @@ def _cmd_compare(args) -> int:
 
     scn = scenario.load(args.scenario)
     ran = engines.resolve(args.engine, args.mode)  # before anything runs
-    if args.rrd and ran != ("mujoco",):
-        raise ParameterError(
-            "--rrd records a MuJoCo comparison only, so far: with --engine "
-            f"{args.engine} write --summary and --trajectories"
-        )
     outputs = io.OutputSet(io.new_run_id())
     try:
         staged = _stage_compare_outputs(args, outputs)

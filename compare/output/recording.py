@@ -57,11 +57,12 @@ from compare import io, schema
 from compare.analyse.comparison import error_series
 from compare.analyse.horizon import ENVELOPE
 from compare.output import style
+from compare.run.engines import ENGINES
 from compare.schema import MODE_CODE, MODE_NAMES
 
 FRAME_RATE = 50.0  # Hz, 2D scene
 FORCE_SCALE = 0.02  # m of arrow per N of contact force, 2D scene
-MODELS = ("analytic", "mujoco")
+MODELS = ("analytic", "mujoco")  # the default: a MuJoCo comparison
 #: The views of both models' signals, in their tab order: (title, columns).
 SERIES_VIEWS = (
     ("ψ", ("psi",)),
@@ -74,12 +75,13 @@ SERIES_VIEWS = (
 )
 SERIES = tuple(col for _, cols in SERIES_VIEWS for col in cols if not col.startswith("tau"))
 #: Each model's physics residuals, a view each: (title, columns).
+_ENGINE_RESIDUALS = tuple(
+    (name.replace("_", " "), (f"{name}1", f"{name}2"))
+    for name in ("penetration", "cone_violation", "force_at_distance", "coupling")
+)
 RESIDUAL_VIEWS = {
     "analytic": (("energy residual", ("energy_residual",)),),
-    "mujoco": tuple(
-        (name.replace("_", " "), (f"{name}1", f"{name}2"))
-        for name in ("penetration", "cone_violation", "force_at_distance", "coupling")
-    ),
+    **dict.fromkeys(ENGINES, _ENGINE_RESIDUALS),  # every engine's table has these
 }
 RESIDUALS = {m: tuple(c for _, cols in v for c in cols) for m, v in RESIDUAL_VIEWS.items()}
 #: A column's place in its view (1 or 2): the second is drawn in the lighter shade —
@@ -144,16 +146,23 @@ def _no_legend() -> rrb.PlotLegend:
     return rrb.PlotLegend(visible=False)
 
 
-def _model_view(title: str, cols: tuple[str, ...], envelope: bool = False) -> rrb.TimeSeriesView:
-    """Both models' ``cols`` in one view, titled with the unit and the colours (and the
+def _colour_key(models) -> str:
+    """ "analytic blue, MuJoCo orange, Drake magenta" for the models drawn."""
+    return ", ".join(f"{style.MODEL_LABELS[m]} {style.MODEL_COLOUR_NAMES[m]}" for m in models)
+
+
+def _model_view(
+    title: str, cols: tuple[str, ...], envelope: bool = False, models=MODELS
+) -> rrb.TimeSeriesView:
+    """The models' ``cols`` in one view, titled with the unit and the colours (and the
     analytic ensemble's envelope where ``envelope`` and the columns have one)."""
     second = "c_y" if cols[-1] == "cy" else "finger/contact 2"
     two = f" ({second} lighter)" if len(cols) > 1 else ""
     env = [c for c in cols if c in ENVELOPE] if envelope else []
     key = "; analytic ensemble's envelope thin light blue" if env else ""
     return rrb.TimeSeriesView(
-        name=f"{title} ({schema.unit(cols[0])}): analytic blue, MuJoCo orange{two}{key}",
-        contents=[f"/{m}/series/{c}" for m in MODELS for c in cols]
+        name=f"{title} ({schema.unit(cols[0])}): {_colour_key(models)}{two}{key}",
+        contents=[f"/{m}/series/{c}" for m in models for c in cols]
         + [f"/ensemble/series/{c}/{side}" for c in env for side in ("lo", "hi")],
         plot_legend=_no_legend(),
     )
@@ -182,26 +191,26 @@ def _error_colours(names: list[str]) -> dict[str, tuple[tuple[int, int, int], st
     return out
 
 
-def _error_view(unit: str, names: list[str]) -> rrb.TimeSeriesView:
+def _error_view(unit: str, names: list[str], engine: str = "mujoco") -> rrb.TimeSeriesView:
     colours = _error_colours(names)
     key = ", ".join(f"Δ{_symbol(n)} {colours[n][1]}" for n in names)
     return rrb.TimeSeriesView(
-        name=f"error MuJoCo − analytic ({unit}): {key}",
+        name=f"error {style.MODEL_LABELS[engine]} − analytic ({unit}): {key}",
         contents=[f"/diff/{n}" for n in names],
         plot_legend=_no_legend(),
     )
 
 
-def _residual_views() -> list[rrb.TimeSeriesView]:
+def _residual_views(models=MODELS) -> list[rrb.TimeSeriesView]:
     return [
         rrb.TimeSeriesView(
             name=f"{style.MODEL_LABELS[model]} {title} ({schema.unit(cols[0])}): "
-            + ("blue" if model == "analytic" else "orange")
+            + style.MODEL_COLOUR_NAMES[model]
             + (", contact 2 lighter" if len(cols) > 1 else ""),
             contents=[f"/{model}/residuals/{c}" for c in cols],
             plot_legend=_no_legend(),
         )
-        for model in MODELS
+        for model in models
         for title, cols in RESIDUAL_VIEWS[model]
     ]
 
@@ -213,26 +222,35 @@ def _scene_bounds(system) -> rrb.VisualBounds2D:
     return rrb.VisualBounds2D(x_range=[x - half, x + half], y_range=[y - half, y + half])
 
 
-def blueprint(system, error_signals=(), envelope: bool = False) -> rrb.Blueprint:
+def blueprint(system, error_signals=(), envelope: bool = False, models=MODELS) -> rrb.Blueprint:
     """The layout saved in the file: the scenes on the left (the overlay above, each
-    model below, one shared frame), on the right the errors (a tab per unit), both
-    models' signals (a tab per signal), the contact-mode lanes and the events."""
+    model below, one shared frame), on the right the errors of the first engine (a
+    tab per unit), the models' signals (a tab per signal), the contact-mode lanes and
+    the events.  ``models``: the analytic model and the engines that ran."""
     bounds = _scene_bounds(system)
     arrows = f"arrows: force on the object, {1e3 * FORCE_SCALE:g} mm per N"
+    lines = ", ".join(
+        f"{style.MODEL_LABELS[m]} {style.MODEL_COLOUR_NAMES[m]} line" for m in models[1:]
+    )
     scenes = rrb.Vertical(
         rrb.Spatial2DView(
             origin="/scene",
-            name=f"overlay: analytic blue band, MuJoCo orange line; {arrows}",
+            name=f"overlay: analytic blue band, {lines}; {arrows}",
             visual_bounds=bounds,
         ),
         rrb.Horizontal(
-            rrb.Spatial2DView(origin="/scene/analytic", name="analytic", visual_bounds=bounds),
-            rrb.Spatial2DView(origin="/scene/mujoco", name="MuJoCo", visual_bounds=bounds),
+            *(
+                rrb.Spatial2DView(
+                    origin=f"/scene/{m}", name=style.MODEL_LABELS[m], visual_bounds=bounds
+                )
+                for m in models
+            )
         ),
         row_shares=[3, 2],
     )
-    errors = [_error_view(u, names) for u, names in _error_groups(error_signals).items()]
-    lanes = [f"/modes/contact{n}/{m}" for n in schema.CONTACTS for m in MODELS]
+    engine = models[1] if len(models) > 1 else "mujoco"
+    errors = [_error_view(u, names, engine) for u, names in _error_groups(error_signals).items()]
+    lanes = [f"/modes/contact{n}/{m}" for n in schema.CONTACTS for m in models]
     text = rrb.TextLogView(
         origin="/events",
         name="events (model · contact · transition)",
@@ -246,15 +264,17 @@ def blueprint(system, error_signals=(), envelope: bool = False) -> rrb.Blueprint
     )
     right = rrb.Vertical(
         *([rrb.Tabs(*errors)] if errors else []),
-        rrb.Tabs(*(_model_view(title, cols, envelope) for title, cols in SERIES_VIEWS)),
+        rrb.Tabs(*(_model_view(title, cols, envelope, models) for title, cols in SERIES_VIEWS)),
         rrb.StateTimelineView(
-            name="contact modes: per contact, analytic above MuJoCo (smoothed over 11 samples)",
+            name="contact modes: per contact, "
+            + " above ".join(style.MODEL_LABELS[m] for m in models)
+            + " (the engines' smoothed over 11 samples)",
             contents=lanes,
         ),
         rrb.Tabs(
             text,
             rrb.TextDocumentView(origin="/info/key", name="key"),
-            *_residual_views(),
+            *_residual_views(models),
         ),
         row_shares=([3] if errors else []) + [3, 2.4, 1.6],
     )
@@ -263,17 +283,29 @@ def blueprint(system, error_signals=(), envelope: bool = False) -> rrb.Blueprint
 
 # ------------------------------------------------------------------------------ data
 def write_recording(
-    path, scn, mode: str, analytic: dict, mujoco: dict | None, summary: dict, ensemble=None
+    path,
+    scn,
+    mode: str,
+    analytic: dict,
+    mujoco: dict | None,
+    summary: dict,
+    ensemble=None,
+    drake: dict | None = None,
 ) -> Path:
     """Write the comparison's ``.rrd`` atomically (a temporary file, then a rename);
     ``ensemble``: the analytic ensemble (:class:`compare.analyse.horizon.Ensemble`),
-    whose envelope is drawn around the analytic lines and whose horizons are events."""
-    signals = () if mujoco is None else tuple(_errors_of(scn, analytic, mujoco))
+    whose envelope is drawn around the analytic lines and whose horizons are events;
+    ``drake``: Drake's table, drawn beside MuJoCo's (or alone: ``mujoco`` None)."""
+    runs = {"analytic": analytic, "mujoco": mujoco, "drake": drake}
+    runs = {k: v for k, v in runs.items() if v is not None}
+    models = tuple(runs) if len(runs) > 1 else MODELS
+    first = next(iter(k for k in runs if k != "analytic"), None)
+    signals = () if first is None else tuple(_errors_of(scn, analytic, runs[first]))
     run_id = summary.get("run_id")
     rid = f"{scn.name}-{mode}" + (f"-{run_id}" if run_id else "")
-    layout = blueprint(scn.system, signals, envelope=ensemble is not None)
+    layout = blueprint(scn.system, signals, envelope=ensemble is not None, models=models)
     with _stream(path, rid, f"{scn.name} · {mode}", layout) as rec:
-        _write(rec, scn, mode, analytic, mujoco, summary)
+        _write(rec, scn, mode, runs, summary)
         if ensemble is not None:
             _ensemble(rec, analytic, ensemble)
     return Path(path)
@@ -317,16 +349,16 @@ def _stream(path, rid: str, name: str, layout=None):
     io.write_atomic(path, data)
 
 
-def _write(rec, scn, mode, analytic, mujoco, summary) -> None:
-    """Log the info documents, both runs' series, their errors, the events and the scene."""
-    _info(rec, scn, mode, mujoco, summary)
-    runs = {"analytic": analytic, "mujoco": mujoco}
+def _write(rec, scn, mode, runs: dict, summary) -> None:
+    """Log the info documents, the runs' series, the first engine's errors, the events
+    and the scene."""
+    _info(rec, scn, mode, runs, summary)
     for name, cols in runs.items():
-        if cols is not None:
-            _series(rec, name, cols)
-            _modes(rec, name, cols)
-    if mujoco is not None:
-        _errors(rec, scn, analytic, mujoco)
+        _series(rec, name, cols)
+        _modes(rec, name, cols)
+    engines = [k for k in runs if k != "analytic"]
+    if engines:
+        _errors(rec, scn, runs["analytic"], runs[engines[0]])
     _events(rec, summary)
     _scene(rec, scn, runs)
 
@@ -337,10 +369,10 @@ def _json(obj) -> str:
 
 
 _KEY = """\
-**Colours.** Analytic model blue, MuJoCo orange (in the overlay: a wide translucent
-blue band under a thin orange line). Contact / finger 2 is the lighter shade of its
-model's colour. Errors (MuJoCo − analytic): contact 1 purple, contact 2 green, the
-object (ψ, c) grey. Contact modes: stick dark grey, slide− purple, slide+ green,
+**Colours.** {models} (in the overlay: a wide translucent blue band under each
+engine's thin line). Contact / finger 2 is the lighter shade of its model's colour.
+Errors ({first} − analytic): contact 1 purple, contact 2 green, the object (ψ, c)
+grey. Contact modes: stick dark grey, slide− purple, slide+ green,
 none light grey.
 
 **Units.** Every view's title names its unit: angles rad, positions m, the c and
@@ -353,13 +385,15 @@ object's centre is its orientation mark.
 """
 
 
-def _info(rec, scn, mode, mujoco, summary) -> None:
+def _info(rec, scn, mode, runs: dict, summary) -> None:
     """The static ``/info/*`` documents."""
     text = _json(summary.get("parameters", {}))
     rec.log(
         "/info/scenario", rr.TextDocument(f"{scn.name} ({mode}): {scn.description}"), static=True
     )
     key = _KEY.format(
+        models=_colour_key(runs if len(runs) > 1 else MODELS),
+        first=style.MODEL_LABELS[next((k for k in runs if k != "analytic"), "mujoco")],
         size=scn.system.obj.size,
         scale=1e3 * FORCE_SCALE,
         name=scn.name,
@@ -368,9 +402,11 @@ def _info(rec, scn, mode, mujoco, summary) -> None:
     )
     rec.log("/info/key", rr.TextDocument(key, media_type="text/markdown"), static=True)
     rec.log("/info/parameters", rr.TextDocument(text, media_type="text/markdown"), static=True)
-    if mujoco is not None:
-        man = _json(summary["mujoco"]["manifest"])
-        rec.log("/info/mujoco_manifest", rr.TextDocument(man), static=True)
+    for name in runs:
+        block = summary.get(name) if name != "analytic" else None
+        if block and "manifest" in block:
+            man = _json(block["manifest"])
+            rec.log(f"/info/{name}_manifest", rr.TextDocument(man), static=True)
     rec.log("/info/status", rr.TextDocument(_json(summary["status"])), static=True)
     if "run_id" in summary:  # the id every file of the run's output set carries
         rec.log("/info/run_id", rr.TextDocument(summary["run_id"]), static=True)
@@ -425,7 +461,7 @@ def _modes(rec, name: str, cols: dict) -> None:
     )
     for n in schema.CONTACTS:
         raw = cols[f"mode{n}"]
-        modes = np.array([str(m) for m in (smooth_modes(raw) if name == "mujoco" else raw)])
+        modes = np.array([str(m) for m in (raw if name == "analytic" else smooth_modes(raw))])
         change = np.flatnonzero(np.r_[True, modes[1:] != modes[:-1]])
         entity = f"/modes/contact{n}/{name}"
         rec.log(entity, config, static=True)
@@ -452,11 +488,13 @@ def _errors(rec, scn, analytic: dict, mujoco: dict) -> None:
 
 
 def _events(rec, summary: dict) -> None:
-    """``/events``: every event of either model, and a MuJoCo failure, as a text log."""
+    """``/events``: every event of either model, and an engine's failure, as a text log."""
     events = summary.get("divergence", {}).get("events", summary["analytic"]["events"])
-    failed_at = summary["status"].get("mujoco_failed_at")
-    if failed_at is not None and not any(e["kind"] == "mujoco-failure" for e in events):
-        events = [*events, {"t": failed_at, "kind": "mujoco-failure", "source": "mujoco"}]
+    for name in ENGINES:
+        failed_at = summary["status"].get(f"{name}_failed_at")
+        kind = f"{name}-failure"
+        if failed_at is not None and not any(e["kind"] == kind for e in events):
+            events = [*events, {"t": failed_at, "kind": kind, "source": name}]
     for e in events:
         rec.set_time("sim_time", duration=float(e["t"]))
         who = style.MODEL_LABELS.get(e.get("source", "analytic"), e.get("source"))

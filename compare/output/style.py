@@ -21,6 +21,7 @@ MODEL_COLOURS: dict[str, RGB] = {
     **{name: e.colour for name, e in ENGINES.items()},
 }
 MODEL_LABELS = {"analytic": "analytic", **{name: e.label for name, e in ENGINES.items()}}
+MODEL_COLOUR_NAMES = {"analytic": "blue", **{n: e.colour_name for n, e in ENGINES.items()}}
 #: Error series by contact number (None: a signal of the whole object).
 ERROR_COLOURS: dict[int | None, RGB] = {1: (140, 70, 190), 2: (40, 150, 80), None: (60, 60, 60)}
 ERROR_COLOUR_NAMES = {1: "purple", 2: "green", None: "grey"}

@@ -28,7 +28,7 @@ class Engine:
         label: as plots and text print it.
         help: one line for ``--help``.
         modes: the comparison modes it runs.
-        colour: its colour in plots and recordings (RGB).
+        colour: its colour in plots and recordings (RGB), ``colour_name`` its name.
         module: the Python module it needs (None: a core dependency).
         extra: the pip extra that installs it.
     """
@@ -38,6 +38,7 @@ class Engine:
     help: str
     modes: tuple[str, ...]
     colour: tuple[int, int, int]
+    colour_name: str
     module: str | None = None
     extra: str | None = None
 
@@ -59,6 +60,7 @@ _REGISTRY = (
         "MuJoCo: soft-constraint contact, every comparison mode",
         tuple(MODES),
         (230, 110, 30),
+        "orange",
     ),
     Engine(
         "drake",
@@ -66,6 +68,7 @@ _REGISTRY = (
         "Drake: point contact with the SAP solver, the torque-driven modes",
         ("replay", "closed-loop"),
         (200, 40, 130),
+        "magenta",
         module="pydrake",
         extra="drake",
     ),

@@ -32,21 +32,8 @@ def test_an_absent_engine_names_its_extra(monkeypatch):
         engines.resolve("drake", "replay")
 
 
-def test_the_recording_of_another_engine_is_refused_before_the_run(tmp_path, capsys):
-    from compare import cli
-
-    if engines.ENGINES["drake"].missing():
-        pytest.skip(engines.ENGINES["drake"].missing())
-    code = cli.main(
-        ["compare", "paper-disk", "--mode", "replay", "--engine", "drake", "--rrd",
-         str(tmp_path / "r.rrd")]
-    )  # fmt: skip
-    out, err = capsys.readouterr()
-    assert code == 2 and "comparing" not in out and "--rrd records a MuJoCo comparison" in err
-
-
 @pytest.mark.slow
-def test_both_engines_give_three_comparisons():
+def test_both_engines_give_three_comparisons(tmp_path):
     """paper-disk's first 50 ms replayed in both engines: the top level is MuJoCo's
     comparison (as before there were engines), ``drake`` holds Drake's, ``engines``
     MuJoCo against Drake, each with every signal."""
@@ -74,5 +61,28 @@ def test_both_engines_give_three_comparisons():
             lab["other_error_at_onset"] <= lab["tolerance"]
         )
         assert (lab["label"] == "engine-specific") <= drake_ok, name
+    _drake_in_the_recording(scn, out, tmp_path)
     mujoco_only = compare(scn, "replay", local_error=False)["summary"]
     assert mujoco_only["run_id"] != s["run_id"]  # the engines are part of what made it
+
+
+def _drake_in_the_recording(scn, out, tmp_path) -> None:
+    """The recording holds Drake's run beside MuJoCo's: its series, modes, scene and
+    manifest, and the layout names it in its own colour."""
+    from rerun.chunk import RrdReader
+
+    from compare.output.recording import write_recording
+
+    path = write_recording(
+        tmp_path / "r.rrd", scn, "replay", out["analytic"], out["mujoco"], out["summary"],
+        out["ensemble"], drake=out["drake"],
+    )  # fmt: skip
+    paths = {str(c.entity_path) for c in RrdReader(str(path)).stream()}
+    for entity in ("/drake/series/psi", "/modes/contact1/drake", "/scene/drake/object",
+                   "/info/drake_manifest", "/mujoco/series/psi"):  # fmt: skip
+        assert entity in paths, entity
+    texts = " ".join(
+        str(c.to_record_batch().to_pylist()) for c in RrdReader(str(path)).stream()
+        if str(c.entity_path) == "/info/key"
+    )  # fmt: skip
+    assert "Drake magenta" in texts and "MuJoCo orange" in texts
