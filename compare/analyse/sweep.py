@@ -45,7 +45,9 @@ ROW: dict[str, str] = {
     "status": "-",
     "message": "-",
     "analytic_status": "-",
+    "engine": "-",  # the spec's: mujoco, drake or both
     "mujoco_status": "-",
+    "drake_status": "-",
     # the goal's inverse kinematics: 1 the fingers can hold the object at (c_d, ψ_d)
     "goal_ik": "-",
     "object_size": "m",
@@ -53,6 +55,8 @@ ROW: dict[str, str] = {
     "goal_psi_analytic": "rad",
     "goal_c_mujoco": "m",
     "goal_psi_mujoco": "rad",
+    "goal_c_drake": "m",
+    "goal_psi_drake": "rad",
     "onset_t": "s",  # the first divergence onset over every signal
     "onset_signal": "-",
     "onset_cause": "-",
@@ -74,7 +78,8 @@ ROW: dict[str, str] = {
 }
 #: The columns that measure this machine, not the member: they differ between runs.
 MEASURED = ("wall_s", "mujoco_wall_s")
-_TEXT = {"id", "mode", "status", "message", "analytic_status", "mujoco_status"}
+_TEXT = {"id", "mode", "status", "message", "analytic_status", "mujoco_status", "drake_status"}
+_TEXT |= {"engine"}
 _TEXT |= {"onset_signal", "onset_cause"}
 
 
@@ -82,13 +87,15 @@ def run_member(spec: SweepSpec, member: Member) -> dict:
     """The member's row: its comparison run, or why it did not run."""
     t0 = time.perf_counter()
     row = {k: ("" if k in _TEXT else math.nan) for k in ROW}
-    row.update(index=member.index, id=member.id, mode=member.mode)
+    row.update(index=member.index, id=member.id, mode=member.mode, engine=spec.engine)
     for field, value in member.values.items():
         row[f"value:{field}"] = value if isinstance(value, int | float) else json.dumps(value)
     try:
         scn = spec.scenario(member)
         row.update(goal_ik=_goal_ik(scn), object_size=scn.system.obj.size)
-        summary = compare(scn, member.mode, local_error=spec.local_error)["summary"]
+        summary = compare(scn, member.mode, local_error=spec.local_error, engine=spec.engine)[
+            "summary"
+        ]
     except TwofingerError as err:  # a bad combination, an infeasible start (IK, modes)
         row.update(status="infeasible", message=f"{type(err).__name__}: {err}")
     except Exception as err:  # a bug in one member must not end the sweep: its row says so
@@ -114,17 +121,20 @@ def _goal_ik(scn) -> float:
 def _from_summary(s: dict) -> dict:
     """The row's measured columns from a comparison summary."""
     st = s["status"]
-    out = {"analytic_status": st["analytic"], "mujoco_status": st["mujoco"]}
+    ran = [n for n in ("mujoco", "drake") if n in st]
+    out = {"analytic_status": st["analytic"]} | {f"{n}_status": st[n] for n in ran}
+    failed = [n for n in ran if st[n] == "failed"]
     out["status"] = (
         "analytic-failed"
         if st["analytic"] == "failed"
-        else "mujoco-failed"
-        if st["mujoco"] == "failed"
+        else f"{failed[0]}-failed"
+        if failed
         else "ok"
     )
-    out["message"] = st.get("mujoco_message") or ""
-    for model in ("analytic", "mujoco"):
-        goal = (s.get("goal") or {}).get(model) or {}
+    out["message"] = next((st[f"{n}_message"] for n in ran if st.get(f"{n}_message")), "")
+    goals = dict(s.get("goal") or {}) | ((s.get("drake") or {}).get("goal") or {})
+    for model in ("analytic", *ran):
+        goal = goals.get(model) or {}
         out[f"goal_c_{model}"] = goal.get("c_error", math.nan)
         out[f"goal_psi_{model}"] = goal.get("psi_error", math.nan)
     onsets = [

@@ -50,7 +50,7 @@ from compare.run import modes as comparison_modes
 from compare.run import scenario as scenarios
 
 #: The keys a sweep file may have, and those of one axis.
-SPEC_KEYS = ("base", "modes", "seed", "samples", "local_error", "axes", "map")
+SPEC_KEYS = ("base", "modes", "engine", "seed", "samples", "local_error", "axes", "map")
 #: The keys of a spec's [map] table, and its kinds (compare/analyse/maps.py draws them).
 MAP_KEYS = ("kind", "x", "y")
 MAP_KINDS = ("gain-success", "reachable-goal", "robustness", "agreement", "targets")
@@ -96,6 +96,7 @@ class SweepSpec:
     source: str = "<data>"
     local_error: bool = False
     map: dict | None = None  # {"kind", "x", "y"}: the map the sweep is drawn as
+    engine: str = "mujoco"  # mujoco, drake or both (compare.run.engines)
 
     def members(self) -> list[Member]:
         """Every member, in a fixed order (mode, then the product of the grid and list
@@ -110,6 +111,8 @@ class SweepSpec:
                     values = {a.field: v for a, v in zip(fixed, combo, strict=True)} | draw
                     inputs = {"base": self.base_data, "values": values, "mode": mode}
                     inputs["local_error"] = self.local_error
+                    if self.engine != "mujoco":  # a MuJoCo sweep's ids are as before
+                        inputs["engine"] = self.engine
                     out.append(Member(len(out), mode, values, io.content_id(inputs)))
         return out
 
@@ -201,13 +204,25 @@ def from_data(data: dict, source: str = "<data>", relative_to=None) -> SweepSpec
                     scn.perturb.check_mode(name, scn.mujoco)
             except ParameterError as err:
                 raise ParameterError(f"{source}: axis {a.field!r} = {short(v)}: {err}") from None
+    engine = data.get("engine", "mujoco")
+    if not isinstance(engine, str):
+        raise ParameterError(f"{source}: engine must be a name, got {short(engine)}")
+    from compare.run import engines
+
+    for name in names:  # every mode the engine(s) must run, checked now
+        try:
+            engines.resolve(engine, name)
+        except ParameterError as err:
+            raise ParameterError(f"{source}: {err}") from None
     local_error = data.get("local_error", False)
     if not isinstance(local_error, bool):
         raise ParameterError(
             f"{source}: local_error must be true or false, got {short(local_error)}"
         )
     chart = _map(data.get("map"), axes, source, names)
-    return SweepSpec(base, base_data, tuple(names), axes, seed, samples, source, local_error, chart)
+    return SweepSpec(
+        base, base_data, tuple(names), axes, seed, samples, source, local_error, chart, engine
+    )
 
 
 def _map(table, axes: tuple[Axis, ...], source: str, modes: list) -> dict | None:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import importlib.util
 
+import numpy as np
 import pytest
 
 from analytic.errors import ParameterError
@@ -86,3 +87,28 @@ def _drake_in_the_recording(scn, out, tmp_path) -> None:
         if str(c.entity_path) == "/info/key"
     )  # fmt: skip
     assert "Drake magenta" in texts and "MuJoCo orange" in texts
+
+
+def test_a_sweep_runs_drake_members(tmp_path):
+    """A spec's ``engine = "drake"``: each member's row says which engine ran, with
+    Drake's status and goal; a mode Drake does not run is refused when the spec
+    loads; a MuJoCo spec's member ids are as before there were engines."""
+    pytest.importorskip("pydrake", reason=engines.ENGINES["drake"].missing())
+    from compare.analyse.sweep import sweep
+    from compare.run import sweep as specs
+
+    axes = {"task.duration": {"list": [0.02]}, "physics.mu": {"list": [0.2, 0.25]}}
+    spec = specs.from_data({"base": "paper-disk", "modes": ["replay"], "engine": "drake",
+                            "axes": axes})  # fmt: skip
+    table = sweep(spec, tmp_path / "o", workers=1)
+    assert list(table["engine"]) == ["drake", "drake"] and set(table["status"]) == {"ok"}
+    assert set(table["drake_status"]) == {"finished"} and set(table["mujoco_status"]) == {""}
+    assert all(np.isfinite(table["goal_c_drake"])) and not any(np.isfinite(table["goal_c_mujoco"]))
+    with pytest.raises(ParameterError, match="drake engine runs the modes"):
+        specs.from_data({"base": "paper-disk", "engine": "drake", "axes": axes})  # kinematic
+    mujoco = specs.from_data({"base": "paper-disk", "modes": ["replay"], "axes": axes})
+    explicit = specs.from_data(
+        {"base": "paper-disk", "modes": ["replay"], "engine": "mujoco", "axes": axes}
+    )
+    assert [m.id for m in mujoco.members()] == [m.id for m in explicit.members()]
+    assert [m.id for m in mujoco.members()] != [m.id for m in spec.members()]
