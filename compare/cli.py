@@ -658,6 +658,8 @@ def _cmd_converge(args) -> int:
     from compare.output.report import write_converge
 
     scn = scenario.load(args.scenario)
+    if args.engine == "drake":
+        return _converge_drake(args, scn)
     modes = tuple(args.mode or STUDY_MODES)
     print(f"convergence study of {scn.name} ({', '.join(modes)}) ...", flush=True)
     with Progress(study_steps(scn, modes, not args.no_fit), "converge") as bar:
@@ -680,6 +682,31 @@ def _cmd_converge(args) -> int:
         r = t["recommended"]
         what = "no point holds the contact" if r is None else f"{r['settings'] or 'the base'}"
         print(f"  {mode}: recommended {what}" + ("" if r is None else f" — {r['reason']}"))
+    return 0
+
+
+def _converge_drake(args, scn) -> int:
+    """`converge --engine drake`: Drake's study around its chosen settings."""
+    from compare.analyse import drake_converge
+    from compare.run import engines
+
+    modes = tuple(args.mode or drake_converge.DRAKE_MODES)
+    for mode in modes:
+        engines.resolve("drake", mode)  # ParameterError naming the modes Drake runs
+    print(f"Drake's convergence study of {scn.name} ({', '.join(modes)}) ...", flush=True)
+    with Progress(drake_converge.study_steps(modes), "converge") as bar:
+        result = drake_converge.study(scn, modes, progress=bar)
+    path = drake_converge.write(result, args.out)
+    print(f"  wrote {path} ({result['wall_s']:.0f} s)")
+    for mode, m in result["modes"].items():
+        r = m["recommended"]
+        what = (
+            "no point holds both contacts"
+            if r is None
+            else f"{r['settings']['approximation']}, δt {r['settings']['timestep']:g} s, "
+            f"k {r['settings']['stiffness']:.3g} N/m — {r['reason']}"
+        )
+        print(f"  {mode}: recommended {what}")
     return 0
 
 
@@ -944,6 +971,14 @@ def _add_converge(sub) -> None:
     _add_mode_filter(s, STUDY_MODES, "all of them")
     _add_out_folder(s)
     s.add_argument("--no-fit", action="store_true", help="skip the least-squares fit")
+    s.add_argument(
+        "--engine",
+        choices=tuple(ENGINES),
+        default="mujoco",
+        help="whose settings to study (default mujoco); drake: timestep, solver and "
+        "stiffness around Drake's chosen settings, its modes only, written to "
+        "converge-SCENARIO-drake.md and .json",
+    )
 
 
 def _add_sweep(sub) -> None:
