@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from analytic.contact import MODE_NAMES
 from analytic.system import System
 from drake_model.build import FINGER_JOINTS, DrakeModel, _pydrake, build
 from drake_model.settings import DrakeSettings
 from mujoco_model.plant import ModeThresholds, PlantError, PlantState, _in_link_frame, _mode_codes
 
-#: Per-sample contact columns of a finger, as the MuJoCo plant's record names them.
-CONTACT_KEYS = ("link", "f_l", "f_m", "slip", "normal_speed", "penetration", "point", "mode")
+_MODE_NAMES = np.array(MODE_NAMES)
 
 
 class DrakePlant:
@@ -184,8 +184,6 @@ class DrakePlant:
             self.system.mu,
             self.thresholds,
         )[0]
-        from analytic.contact import MODE_NAMES
-
         return {
             "link": np.where(has, k, -1),
             "f_l": np.where(has, f_l[0], 0.0),
@@ -194,7 +192,7 @@ class DrakePlant:
             "normal_speed": np.where(has, (v_rel * np.nan_to_num(nrm)).sum(-1), 0.0),
             "penetration": np.where(has, depth[rows, k], 0.0),
             "point": point,
-            "mode": np.array(MODE_NAMES)[code],
+            "mode": _MODE_NAMES[code],
         }
 
     def _relative_velocity(self, finger: int, link: int, p) -> np.ndarray:
