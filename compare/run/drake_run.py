@@ -28,13 +28,14 @@ from analytic.errors import ParameterError, TwofingerError
 from analytic.kinematics import link_frames
 from analytic.state import pack
 from compare.run.analytic_run import AnalyticRun
+from compare.run.engines import ENGINES
 from compare.run.modes import CONTROL_RATE
 from drake_model.compliance import DEPTH_MAX, GLIDE_SHARE, glide_stiffness
 from drake_model.settings import DrakeSettings
 from mujoco_model.settings import Perturbation
 
-#: The comparison modes the Drake engine runs.
-DRAKE_MODES = ("replay", "closed-loop")
+#: The comparison modes the Drake engine runs (its registry entry's).
+DRAKE_MODES = ENGINES["drake"].modes
 
 
 def drake_settings(scn) -> DrakeSettings:
