@@ -22,6 +22,7 @@ from compare import io, schema
 from compare.analyse.comparison import compare, error_series
 from compare.output import plots, style
 from compare.run import scenario
+from compare.run.engines import ENGINES
 from compare.run.modes import MODES
 from compare.schema import MODE_CODE, MODE_NAMES, TOLERANCES
 
@@ -147,7 +148,72 @@ def _section(name: str, mode: str, out: dict, outdir: Path, size: float) -> list
         *_mode_lines(s["divergence"]["modes"]),
         *_goal_lines(s.get("goal", {}), (s.get("ensemble") or {}).get("goal")),
         "",
+        *_drake_lines(s),
     ]
+
+
+def _drake_lines(s: dict) -> list[str]:
+    """The Drake part of a three-way comparison (docs/engines.md): its status, its
+    early window, its divergence from the analytic model, how each MuJoCo onset is
+    labelled, MuJoCo against Drake, and its goal."""
+    d = s.get("drake")
+    if not d or "divergence" not in d:
+        return []
+    labels = {
+        k: v["engines"] for k, v in s.get("divergence", {}).get("signals", {}).items()
+        if v.get("engines")
+    }  # fmt: skip
+    k = d["manifest"]["settings"]
+    lines = [
+        "#### Drake beside MuJoCo",
+        "",
+        f"Drake {s['status']['drake']}: SAP, δt {k['timestep']:g} s, k "
+        f"{k['stiffness']:.3g} N/m (chosen by the glide law, docs/engines.md).",
+        *_early_lines(d.get("early", {}), "Drake"),
+        "",
+        "MuJoCo's onsets, labelled by Drake (engine-specific: Drake still agrees with the "
+        "analytic model there; shared: it does not):",
+        "",
+        "| signal | MuJoCo onset (s) | label | Drake's error there | tolerance "
+        "| Drake's onset (s) |",
+        "|---|---|---|---|---|---|",
+        *(
+            _label_row(sig, s["divergence"]["signals"][sig]["onset"], lab)
+            for sig, lab in labels.items()
+        ),
+        "",
+        "Drake against the analytic model:",
+        "",
+        *_divergence_table(d["divergence"]["signals"]),
+    ]
+    between = (s.get("engines") or {}).get("divergence", {}).get("signals", {})
+    if between:
+        lines += [
+            "MuJoCo against Drake, largest difference per signal: "
+            + ", ".join(
+                f"{sig} {v['max']:.3g} {v.get('unit', '')}".rstrip()
+                for sig, v in between.items()
+                if v.get("max") is not None
+            )
+            + ".",
+            "",
+        ]
+    g = (d.get("goal") or {}).get("drake")
+    if g:
+        lines += [
+            f"- goal (Drake): |c − c_d| = {g['c_error'] * 1e3:.2f} mm, "
+            f"ψ − ψ_d = {g['psi_error']:+.3f} rad.",
+            "",
+        ]
+    return lines
+
+
+def _label_row(sig: str, onset: float, lab: dict) -> str:
+    at, other = lab["other_error_at_onset"], lab["other_onset"]
+    return (
+        f"| {sig} | {onset:.3f} | {lab['label']} | {'—' if at is None else f'{at:.3g}'} | "
+        f"{lab['tolerance']:g} | {'—' if other is None else f'{other:.3f}'} |"
+    )
 
 
 def _status_line(st: dict) -> str:
@@ -210,15 +276,15 @@ def _start_lines(mj: dict) -> list[str]:
     return lines
 
 
-def _early_lines(e: dict) -> list[str]:
-    """How MuJoCo holds the contacts before the first analytic event."""
+def _early_lines(e: dict, label: str = "MuJoCo") -> list[str]:
+    """How the engine (``label``) holds the contacts before the first analytic event."""
     if not e.get("samples"):
         return []
     c1, c2 = e["contact1"], e["contact2"]
     return [
         "",
         f"Before the first analytic event ({e['window_s'][0]:.3f}–{e['window_s'][1]:.3f} "
-        f"s): MuJoCo's contacts carry no force in {100 * c1['no_force']:.1f} / "
+        f"s): {label}'s contacts carry no force in {100 * c1['no_force']:.1f} / "
         f"{100 * c2['no_force']:.1f} % of the samples"
         + (
             ""
@@ -414,7 +480,10 @@ def _index_head(outdir: Path) -> list[str]:
         "the analytic θ(t), their contact faces on normal-only pads; kinematic-rigid: "
         "the same with rigid faces; replay: the analytic τ(t) open loop; closed-loop: "
         "the PD law (50) on MuJoCo's state at 1 kHz with the analytic mode prediction). "
-        "Every MuJoCo run starts pre-loaded with the analytic contact forces.",
+        "Every MuJoCo run starts pre-loaded with the analytic contact forces. In the "
+        "torque-driven modes Drake runs beside MuJoCo where it is installed (the "
+        "three-way comparison, docs/engines.md): each page's 'Drake beside MuJoCo' "
+        "section labels MuJoCo's onsets by Drake's error there.",
         "",
         "Divergence tolerances: "
         + "; ".join(f"{k} {v[0]:g} {v[1]} ({v[2]})" for k, v in TOLERANCES.items())
@@ -428,13 +497,20 @@ def _index_head(outdir: Path) -> list[str]:
     ]
 
 
+def _engine_of(mode: str) -> str:
+    """The engines the report runs in ``mode``: both where Drake runs it and is
+    installed, else MuJoCo alone."""
+    drake = ENGINES["drake"]
+    return "both" if mode in drake.modes and drake.missing() is None else "mujoco"
+
+
 def _scenario_page(name: str, scn, outdir: Path, say) -> tuple[list[str], list[str]]:
     """A scenario's page, a section per comparison mode, and its rows of the overview."""
     page, rows = [f"# {name}", "", scn.description, ""], []
     for mode in MODES:
         say(f"{name} / {mode}")
         try:
-            out = compare(scn, mode)
+            out = compare(scn, mode, engine=_engine_of(mode))
         except TwofingerError as err:
             page += [f"### {mode}", "", f"Infeasible start: {err}", ""]
             rows.append(f"| [{name}]({name}.md) | {mode} | infeasible start | — | — | — |")

@@ -63,6 +63,14 @@ def test_both_engines_give_three_comparisons(tmp_path):
         )
         assert (lab["label"] == "engine-specific") <= drake_ok, name
     _drake_in_the_recording(scn, out, tmp_path)
+    from compare.output import report
+
+    page = "\n".join(report._section("paper-disk", "replay", out, tmp_path, scn.system.obj.size))
+    assert "#### Drake beside MuJoCo" in page and "Drake against the analytic model" in page
+    for name in onsets:  # each labelled onset is a row of the report's table
+        assert (
+            f"| {name} | {onsets[name]['onset']:.3f} | {onsets[name]['engines']['label']} |" in page
+        )
     mujoco_only = compare(scn, "replay", local_error=False)["summary"]
     assert mujoco_only["run_id"] != s["run_id"]  # the engines are part of what made it
 
