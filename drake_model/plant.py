@@ -46,7 +46,6 @@ class DrakePlant:
             name: self.plant.GetBodyByName(name) for pair in FINGER_JOINTS for name in pair
         }
         self._object = self.plant.GetBodyByName("object")
-        self._inspector = None
 
     @property
     def timestep(self) -> float:

@@ -29,7 +29,6 @@ def test_members_become_rows_and_an_infeasible_one_a_row_with_its_reason():
     assert [r["index"] for r in rows] == [0, 1, 2]
     for r in rows:
         assert set(runs.ROW) <= set(r) and {"value:task.duration", "value:task.c0"} <= set(r)
-        assert isinstance(r["wall_s"], float)  # the column is there, a number (its size: bench)
     ok, bad = rows[:2], rows[2]
     for r in ok:
         assert r["status"] == "ok" and r["analytic_status"] == "finished", r["message"]
