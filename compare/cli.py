@@ -448,12 +448,17 @@ def _print_baseline_changes(old: dict, doc: dict, out: dict, path, say=print) ->
         say(f"    ... {len(diff) - 60} more diff lines")
 
 
-def _baseline_update(scn, name: str, mode: str, path, old: dict | None, say=print) -> None:
+def _case(name: str, mode: str, engine: str) -> str:
+    return f"{name} / {mode}" + ("" if engine == "mujoco" else f" / {engine}")
+
+
+def _baseline_update(scn, case, path, old: dict | None, say=print) -> None:
     """Rebuild one baseline (with its probe ensemble), print what changed and write it."""
     from compare.analyse import baseline
 
-    say(f"{name} / {mode}: running it and its probe ensemble ...")
-    doc, out = baseline.build(scn, mode)
+    name, mode, engine = case
+    say(f"{_case(*case)}: running it and its probe ensemble ...")
+    doc, out = baseline.build(scn, mode, engine)
     if old is None:
         say("  new baseline")
     else:
@@ -462,25 +467,26 @@ def _baseline_update(scn, name: str, mode: str, path, old: dict | None, say=prin
     say(f"  written to {path}")
 
 
-def _baseline_check(args, scn, name: str, mode: str, path, old: dict | None, say=print) -> bool:
+def _baseline_check(args, scn, case, path, old: dict | None, say=print) -> bool:
     """Run one comparison against its baseline; True (and a report) if it fails."""
     from compare.analyse import baseline
     from compare.analyse.comparison import compare
 
+    name, mode, engine = case
     if old is None:
-        print(f"{name} / {mode}: no baseline at {path}", file=sys.stderr)
+        print(f"{_case(*case)}: no baseline at {path}", file=sys.stderr)
         return True
-    out = compare(scn, mode)
+    out = compare(scn, mode, engine=engine)
     devs = baseline.check(old, out)
     if not devs:
-        say(f"{name} / {mode}: agrees with its baseline")
+        say(f"{_case(*case)}: agrees with its baseline")
         return False
-    rrd = baseline.keep_recording(args.rrd_dir, scn, mode, out)
+    rrd = baseline.keep_recording(args.rrd_dir, scn, mode, out, engine)
     say(baseline.report(name, mode, devs, doc=old, out=out) + f"\n  recording: {rrd}")
     return True
 
 
-def _old_baseline(path, updating: bool, say, scenario=None, mode=None) -> dict | None:
+def _old_baseline(path, updating: bool, say, scenario=None, mode=None, engine=None):
     """The baseline at ``path`` (None where there is none).  A corrupt one is bad input
     to ``check`` (ParameterError, exit 2); ``update`` replaces it, with a note."""
     from compare.analyse import baseline
@@ -488,7 +494,7 @@ def _old_baseline(path, updating: bool, say, scenario=None, mode=None) -> dict |
     if not path.exists() and not path.is_symlink():
         return None
     try:
-        return baseline.load(path, scenario, mode)
+        return baseline.load(path, scenario, mode, engine)
     except ParameterError as err:
         if not updating:
             raise
@@ -501,20 +507,53 @@ def _cmd_baseline(args) -> int:
 
     names = _baseline_scenarios(args.scenarios)
     directory = args.dir or baseline.default_dir()
-    modes = args.mode or list(MODES)
+    chosen = _baseline_engines(args.engine)
+    cases = [
+        (name, mode, engine)
+        for name, mode, engine in baseline.cases()
+        if name in names and engine in chosen and (not args.mode or mode in args.mode)
+    ]
+    if not cases:
+        raise ParameterError(
+            f"no baseline of engine {'/'.join(chosen)} in mode {'/'.join(args.mode)}: "
+            f"the engines' modes are {_engine_modes()}"
+        )
     failed = 0
-    with Progress(len(names) * len(modes), f"baseline {args.action}", echo=False) as bar:
-        for name in names:
+    with Progress(len(cases), f"baseline {args.action}", echo=False) as bar:
+        for case in cases:
+            name, mode, engine = case
             scn = scenario.load(name)
-            for mode in modes:
-                bar(f"{name} / {mode}")
-                path = baseline.path_for(directory, name, mode)
-                old = _old_baseline(path, args.action == "update", bar.write, name, mode)
-                if args.action == "update":
-                    _baseline_update(scn, name, mode, path, old, bar.write)
-                else:
-                    failed += _baseline_check(args, scn, name, mode, path, old, bar.write)
+            bar(_case(*case))
+            path = baseline.path_for(directory, name, mode, engine)
+            old = _old_baseline(path, args.action == "update", bar.write, *case)
+            if args.action == "update":
+                _baseline_update(scn, case, path, old, bar.write)
+            else:
+                failed += _baseline_check(args, scn, case, path, old, bar.write)
     return 1 if failed else 0
+
+
+def _engine_modes() -> str:
+    return "; ".join(f"{e.name}: {', '.join(e.modes)}" for e in ENGINES.values())
+
+
+def _baseline_engines(asked: list[str] | None) -> list[str]:
+    """The engines whose baselines ``baseline`` runs: those asked for (each must be
+    installed), else every installed one — a note on stderr for each left out."""
+    if asked:
+        for name in asked:
+            why = ENGINES[name].missing()
+            if why:
+                raise ParameterError(why)
+        return asked
+    out = []
+    for name, engine in ENGINES.items():
+        why = engine.missing()
+        if why:
+            print(f"twofinger: note: {name}'s baselines left out: {why}", file=sys.stderr)
+        else:
+            out.append(name)
+    return out
 
 
 def _cmd_view(args) -> int:
@@ -689,13 +728,15 @@ def _converge_drake(args, scn) -> int:
     """`converge --engine drake`: Drake's study around its chosen settings."""
     from compare.analyse import drake_converge
     from compare.run import engines
+    from compare.run.analytic_run import run_analytic
 
     modes = tuple(args.mode or drake_converge.DRAKE_MODES)
     for mode in modes:
         engines.resolve("drake", mode)  # ParameterError naming the modes Drake runs
     print(f"Drake's convergence study of {scn.name} ({', '.join(modes)}) ...", flush=True)
-    with Progress(drake_converge.study_steps(modes), "converge") as bar:
-        result = drake_converge.study(scn, modes, progress=bar)
+    ref = run_analytic(scn)
+    with Progress(drake_converge.study_steps(ref, modes), "converge") as bar:
+        result = drake_converge.study(scn, modes, progress=bar, ref=ref)
     path = drake_converge.write(result, args.out)
     print(f"  wrote {path} ({result['wall_s']:.0f} s)")
     for mode, m in result["modes"].items():
@@ -945,6 +986,13 @@ def _add_baseline(sub) -> None:
     )
     s.add_argument("scenarios", nargs="*", help="built-in scenario names (default: all)")
     _add_mode_filter(s, MODES, "all")
+    s.add_argument(
+        "--engine",
+        action="append",
+        choices=list(ENGINES),
+        help="only this engine's baselines (repeatable; default: every installed engine, "
+        "each in the modes it runs)",
+    )
     s.add_argument(
         "--dir", help="baseline folder (default: compare/baselines, shipped with the package)"
     )

@@ -79,13 +79,17 @@ def _material(pd, system: System, settings: DrakeSettings):
     return props
 
 
-def build(system: System, settings: DrakeSettings | None = None, torque=None) -> DrakeModel:
+def build(
+    system: System, settings: DrakeSettings | None = None, torque=None, noise=None
+) -> DrakeModel:
     """The Drake diagram of ``system`` (see the module docstring).
 
     ``torque``: ``(t, tau)`` samples (s; (n, 2) N m) of an open-loop τ(t), linearly
     interpolated in between (a first-order hold: the discrete plant samples it at each
     step's start, as the MuJoCo replay interpolates its table to the steps) and held
-    beyond; None exports the actuation input as the diagram's input port ``tau``."""
+    beyond; None exports the actuation input as the diagram's input port ``tau``.
+    ``noise``: with ``torque``, ``(edges, draws)`` — (m + 1,) s and (m, 2) N m — an
+    actuator noise added to it, draw j held over [edges[j], edges[j + 1])."""
     pd = _pydrake()
     settings = settings or DrakeSettings()
     builder = pd.DiagramBuilder()
@@ -158,7 +162,18 @@ def build(system: System, settings: DrakeSettings | None = None, torque=None) ->
         source = builder.AddSystem(
             pd.TrajectorySource(pd.PiecewisePolynomial.FirstOrderHold(t, tau.T))
         )
-        builder.Connect(source.get_output_port(), plant.get_actuation_input_port())
+        out = source.get_output_port()
+        if noise is not None:  # τ(t) + the actuator noise, each draw held over its interval
+            edges, draws = (np.asarray(a, dtype=float) for a in noise)
+            held = pd.PiecewisePolynomial.ZeroOrderHold(edges, np.vstack([draws, draws[-1:]]).T)
+            adder = builder.AddSystem(pd.Adder(2, 2))
+            builder.Connect(out, adder.get_input_port(0))
+            builder.Connect(
+                builder.AddSystem(pd.TrajectorySource(held)).get_output_port(),
+                adder.get_input_port(1),
+            )
+            out = adder.get_output_port()
+        builder.Connect(out, plant.get_actuation_input_port())
     diagram = builder.Build()
     return DrakeModel(
         diagram=diagram,

@@ -23,18 +23,24 @@ _MODE_NAMES = np.array(MODE_NAMES)
 class DrakePlant:
     """A Drake diagram of ``system`` with the paper's state in and out.
 
-    ``torque``: the open-loop τ(t) samples a replay runs (``(t, tau)``,
-    :func:`drake_model.build.build`); None: τ is set by :meth:`set_torque` (the closed
-    loop).  ``choice``: how the settings were chosen (recorded in the manifest)."""
+    ``torque``: the open-loop τ(t) samples a replay runs (``(t, tau)``, and ``noise``
+    on them: :func:`drake_model.build.build`); None: τ is set by :meth:`set_torque`
+    (the closed loop).  ``choice``: how the settings were chosen (recorded in the
+    manifest)."""
 
     def __init__(
-        self, system: System, settings: DrakeSettings | None = None, torque=None, choice=None
+        self,
+        system: System,
+        settings: DrakeSettings | None = None,
+        torque=None,
+        choice=None,
+        noise=None,
     ):
         pd = _pydrake()
         self.choice = choice
         self.system, self.settings = system, settings or DrakeSettings()
         self.thresholds = ModeThresholds()
-        self.model: DrakeModel = build(system, self.settings, torque)
+        self.model: DrakeModel = build(system, self.settings, torque, noise)
         self.context = self.model.diagram.CreateDefaultContext()
         self.plant = self.model.plant
         self.pc = self.plant.GetMyMutableContextFromRoot(self.context)
@@ -207,13 +213,17 @@ class DrakePlant:
         return at(self._object) - at(link_body)
 
     # ---------------------------------------------------------------- running
-    def run(self, t_grid, control=None, rate: float | None = None) -> dict:
+    def run(self, t_grid, control=None, stops=()) -> dict:
         """Step to the end of ``t_grid`` (s), recording at its times: the state and
         the contacts at each sample, and per sample the share of Drake's steps since
         the previous one at which each finger carried no force (``no_force_steps``).
 
-        ``control``: the closed loop's ``control(plant) -> τ``, called every 1/``rate``
-        s (τ held in between); None runs the open-loop τ(t) the plant was built with.
+        ``control``: the closed loop's ``control(plant)``, called at each of the times
+        ``stops`` (s, ascending) and setting τ (:meth:`set_torque`), held until it is
+        set again; None runs the open-loop τ(t) the plant was built with.  At a stop
+        the plant has advanced to half a step before it: its state is the one of the
+        step at that time, and a τ set there acts from that step on (a stop exactly on
+        a step's time would fall before or after the step by a rounding).
 
         Raises:
             PlantError: a non-finite state, with the time it appeared and the record
@@ -223,21 +233,23 @@ class DrakePlant:
         t_grid = np.asarray(t_grid, dtype=float)
         dt = self.settings.timestep
         rec = {"t": [], "state": [], "contacts": [], "no_force_steps": [], "tau": []}
+        port = self.plant.get_actuation_input_port()
         counts = {"steps": 0, "none": np.zeros(2)}
         j = [0]
 
         def monitor(context):
             t = context.get_time()
-            counts["steps"] += 1
-            counts["none"] += self.forces_now() <= self.thresholds.min_normal_force
-            while j[0] < len(t_grid) and t >= t_grid[j[0]] - 0.5 * dt:
+            if abs(t / dt - round(t / dt)) < 0.25:  # a step's end, not a stop between
+                counts["steps"] += 1
+                counts["none"] += self.forces_now() <= self.thresholds.min_normal_force
+            while j[0] < len(t_grid) and t >= t_grid[j[0]] - 0.25 * dt:
                 st = self.state()
                 if not (np.all(np.isfinite(st.theta)) and np.all(np.isfinite(st.c))):
                     raise PlantError(f"Drake's state is not finite at t = {t:.6g} s", t)
                 rec["t"].append(t_grid[j[0]])
                 rec["state"].append(st)
                 rec["contacts"].append(self.contacts())
-                rec["tau"].append(self.plant.get_actuation_input_port().Eval(self.pc).copy())
+                rec["tau"].append(port.Eval(self.pc).copy())  # applied from then on
                 rec["no_force_steps"].append(counts["none"] / max(counts["steps"], 1))
                 counts["steps"], counts["none"] = 0, np.zeros(2)
                 j[0] += 1
@@ -245,13 +257,12 @@ class DrakePlant:
 
         self.simulator.set_monitor(monitor)
         self.simulator.Initialize()
-        if control is None:
-            self.simulator.AdvanceTo(float(t_grid[-1]))
-        else:
-            period = 1.0 / rate
-            t = float(self.context.get_time())
-            while t < t_grid[-1] - 0.5 * dt:
-                self.set_torque(control(self))
-                t = min(t + period, float(t_grid[-1]))
-                self.simulator.AdvanceTo(t)
+        end = float(t_grid[-1])
+        for t in stops if control is not None else ():
+            if t >= end - 0.5 * dt:
+                break
+            if t - 0.5 * dt > self.context.get_time():
+                self.simulator.AdvanceTo(float(t) - 0.5 * dt)
+            control(self)
+        self.simulator.AdvanceTo(end)
         return rec

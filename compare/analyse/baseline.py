@@ -1,7 +1,9 @@
 """Agreement baselines: what a comparison run measured, with reasoned tolerance bands.
 
-A baseline is one JSON file per scenario × comparison mode (``compare/baselines/``),
-one metric per line so that a change reads as a text diff:
+A baseline is one JSON file per scenario × comparison mode × engine
+(``compare/baselines/``: ``SCENARIO--MODE.json`` for MuJoCo, ``SCENARIO--MODE--ENGINE.json``
+for another engine of :data:`compare.run.engines.ENGINES`, in the modes it runs), one
+metric per line so that a change reads as a text diff:
 
 - ``metrics``: numbers from the summary (errors per signal, onsets, mode agreement,
   final poses, goal errors, physics residuals, local one-step errors, event times),
@@ -13,14 +15,15 @@ one metric per line so that a change reads as a text diff:
 - ``series``: golden series — θ, ψ, c sampled at 50 Hz, the normal forces as 100 ms
   means — each with a band per point.
 
-The bands come in named :data:`TIERS`, each with its reason.  The MuJoCo-dependent
+The bands come in named :data:`TIERS`, each with its reason.  The engine-dependent
 ones are measured, not chosen: :func:`build` reruns the scenario with the object's
 start moved by :data:`PROBE_SHIFT` to 1000 times that (rounding-level differences, as
 between platforms and builds) in eight directions each, and again in fresh processes
 with numpy's and OpenBLAS's kernels held to older CPUs' (:data:`PLATFORM_VARIANTS`),
 and takes :data:`PROBE_FACTOR` × the
 spread a metric shows over that ensemble — MuJoCo's rattling contacts amplify such
-differences, and the band says how much.  A label that differs
+differences, and the band says how much.  An engine whose runs are dear probes every
+``Engine.probe_stride``-th member only (Drake: 8).  A label that differs
 within the ensemble is not stable, and is recorded but not compared.
 """
 
@@ -43,6 +46,7 @@ from analytic.errors import ParameterError
 from analytic.params import short
 from compare import io
 from compare.analyse.comparison import compare
+from compare.run.engines import ENGINES
 from compare.run.scenario import Scenario, builtin_names
 from compare.run.scenario import load as load_scenario
 
@@ -113,6 +117,16 @@ TIERS = {
         "each; and two platform variants)",
         True,
     ),
+    "drake": Tier(
+        1e-6,
+        1e-12,
+        "depends on Drake: its SAP solver stops at a relative tolerance, and a contact "
+        "that glides or opens amplifies rounding-level differences — the band is "
+        f"{PROBE_FACTOR:g}× the spread over its probe ensemble (every "
+        f"{ENGINES['drake'].probe_stride}th member of MuJoCo's; and two platform "
+        "variants), at least the floor MuJoCo's tier has",
+        True,
+    ),
     "onset": Tier(
         0.0,
         0.0,
@@ -135,33 +149,38 @@ ONSET_FLOOR = 1e-3 + 1e-9  # s: one sample of the 1 kHz grid (plus rounding)
 
 
 # ---------------------------------------------------------------------------- extract
-def extract(summary: dict, analytic: dict, mujoco: dict | None) -> tuple[dict, dict, dict]:
-    """The baseline's quantities from one comparison: (metrics, labels, series).
+def extract(
+    summary: dict, analytic: dict, other: dict | None, engine: str = "mujoco"
+) -> tuple[dict, dict, dict]:
+    """The baseline's quantities from one comparison of the analytic run with
+    ``engine``'s (table ``other``): (metrics, labels, series).
 
     ``metrics`` maps a name to (value or None, tier); ``labels`` a name to a string;
-    ``series`` a name to an array on the decimated grid ``series["t"]``.
+    ``series`` a name to an array on the decimated grid ``series["t"]``.  The engine's
+    quantities are named and tiered by the engine (``status.drake``, tier ``drake``).
     """
     m: dict[str, tuple] = {}
     lab: dict[str, str] = {}
     never = float(analytic["t"][-1]) + 1e-3  # an onset or failure that did not happen
     for part in (_runs, _divergence, _modes, _early, _outcome):
-        part(summary, m, lab, never)
-    series = _decimate(analytic, mujoco)
+        part(summary, m, lab, never, engine)
+    series = _decimate(analytic, other, engine)
     return m, lab, series
 
 
 # Each part adds its metrics ``m`` (name → (value, tier)) and labels ``lab`` in the
-# order the baseline file lists them; ``never`` stands for an onset that did not happen.
+# order the baseline file lists them; ``never`` stands for an onset that did not happen,
+# ``e`` is the engine (and its tier's name).
 def _when(t, never: float) -> float:
     return never if t is None else t
 
 
-def _runs(summary: dict, m: dict, lab: dict, never: float) -> None:
+def _runs(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
     """Both runs' status, final states and the analytic events."""
     st = summary["status"]
     lab["status.analytic"] = st["analytic"]
-    lab["status.mujoco"] = st["mujoco"]
-    m["status.mujoco_failed_at"] = (_when(st.get("mujoco_failed_at"), never), "onset")
+    lab[f"status.{e}"] = st[e]
+    m[f"status.{e}_failed_at"] = (_when(st.get(f"{e}_failed_at"), never), "onset")
     an = summary["analytic"]
     for k, v in an["final"].items():
         m[f"analytic.final.{k}"] = (v, "analytic")
@@ -171,18 +190,18 @@ def _runs(summary: dict, m: dict, lab: dict, never: float) -> None:
     m["analytic.events.count"] = (len(an["events"]), "exact")
     for j, e in enumerate(an["events"]):
         m[f"analytic.events.{j}.t"] = (e["t"], "analytic")
-    for k, v in summary.get("mujoco", {}).get("final", {}).items():
-        m[f"mujoco.final.{k}"] = (v, "mujoco")
+    for k, v in summary.get(e, {}).get("final", {}).items():
+        m[f"{e}.final.{k}"] = (v, e)
 
 
-def _divergence(summary: dict, m: dict, lab: dict, never: float) -> None:
+def _divergence(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
     """Per signal: its summary values, onset, cause and mechanism."""
     for sig, d in summary.get("divergence", {}).get("signals", {}).items():
         for key in ("max", "rms", "integral", "final"):
             if key != "final" or sig in STATE_SIGNALS:
-                m[f"divergence.{sig}.{key}"] = (d[key], "mujoco")
-        if sig in ("p1", "p2"):  # the share of samples where MuJoCo's contact has a point
-            m[f"divergence.{sig}.coverage"] = (d["coverage"], "mujoco")
+                m[f"divergence.{sig}.{key}"] = (d[key], e)
+        if sig in ("p1", "p2"):  # the share of samples where the engine's contact has a point
+            m[f"divergence.{sig}.coverage"] = (d["coverage"], e)
         m[f"divergence.{sig}.onset"] = (_when(d["onset"], never), "onset")
         cause = d["cause"]
         lab[f"divergence.{sig}.cause"] = (
@@ -192,46 +211,47 @@ def _divergence(summary: dict, m: dict, lab: dict, never: float) -> None:
         lab[f"divergence.{sig}.mechanism"] = "(none)" if why is None else why["mechanism"]
         if "verdict" in d:  # torque-driven: the analytic ensemble's horizon
             m[f"divergence.{sig}.horizon"] = (_when(d["horizon"], never), "onset")
-            m[f"divergence.{sig}.max_predictable"] = (d["max_predictable"], "mujoco")
+            m[f"divergence.{sig}.max_predictable"] = (d["max_predictable"], e)
             lab[f"divergence.{sig}.verdict"] = d["verdict"]
 
 
-def _modes(summary: dict, m: dict, lab: dict, never: float) -> None:
-    """Mode alignment per contact and MuJoCo's transitions."""
+def _modes(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
+    """Mode alignment per contact and the engine's transitions."""
     div = summary.get("divergence", {})
     for c, d in div.get("modes", {}).items():
-        m[f"modes.{c}.agreement"] = (d["agreement"], "mujoco")
+        m[f"modes.{c}.agreement"] = (d["agreement"], e)
+        # (the summary's key says MuJoCo: it is the first engine's)
         m[f"modes.{c}.mujoco_slip_while_analytic_sticks"] = (
             d["mujoco_slip_while_analytic_sticks"],
-            "mujoco",
+            e,
         )
         m[f"modes.{c}.matched_transitions"] = (
             sum(bool(x["matched"]) for x in d["transitions"]),
-            "mujoco",
+            e,
         )
-    mj_events = [e for e in div.get("events", []) if e.get("source") == "mujoco"]
-    m["mujoco.transitions.count"] = (len(mj_events), "mujoco")
-    lab["mujoco.transitions"] = (
-        " ".join(f"{e['kind']}/{e['contact'] or '-'}" for e in mj_events) or "(none)"
+    own = [ev for ev in div.get("events", []) if ev.get("source") == e]
+    m[f"{e}.transitions.count"] = (len(own), e)
+    lab[f"{e}.transitions"] = (
+        " ".join(f"{ev['kind']}/{ev['contact'] or '-'}" for ev in own) or "(none)"
     )
 
 
-def _early(summary: dict, m: dict, lab: dict, never: float) -> None:
+def _early(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
     """The agreement before the first analytic event, and the pre-loaded start."""
     early = summary.get("early", {})
     if early.get("samples"):
         for c in ("contact1", "contact2"):
             for key in ("no_force", "raw_mode_agreement", "max_f_m_over_analytic_peak"):
-                m[f"early.{c}.{key}"] = (early[c][key], "mujoco")
+                m[f"early.{c}.{key}"] = (early[c][key], e)
         for key in ("c_m_max", "psi_rad_max", "f_m_error_N_max"):
-            m[f"early.{key}"] = (early[key], "mujoco")
+            m[f"early.{key}"] = (early[key], e)
         m["early.penetration_max_m"] = (early["penetration_max_m"], "penetration")
-    start = summary.get("mujoco", {}).get("start")
-    if start is not None:
-        lab["mujoco.start.converged"] = str(start["converged"])
+    start = summary.get(e, {}).get("start")
+    if start is not None and "converged" in start:  # Drake's static depth has no solve
+        lab[f"{e}.start.converged"] = str(start["converged"])
 
 
-def _outcome(summary: dict, m: dict, lab: dict, never: float) -> None:
+def _outcome(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
     """Goal errors, physics residuals and the local one-step error."""
     for who, g in summary.get("goal", {}).items():
         for key in ("c_error", "psi_error"):
@@ -246,13 +266,14 @@ def _outcome(summary: dict, m: dict, lab: dict, never: float) -> None:
 
 
 def _tier_of(who: str) -> str:
-    return "analytic" if who == "analytic" else "mujoco"
+    """The tier of a model's quantities: ``analytic``, or the engine's own."""
+    return who if who in TIERS else "mujoco"
 
 
-def _decimate(analytic: dict, mujoco: dict | None) -> dict:
+def _decimate(analytic: dict, other: dict | None, engine: str = "mujoco") -> dict:
     """Golden series: states sampled on the SERIES_RATE grid ``t``, normal forces as
     means over the FORCE_WINDOW windows ending at the times ``t_force``.  A failed
-    MuJoCo run is NaN after its end."""
+    engine run is NaN after its end."""
     t = np.asarray(analytic["t"], dtype=float)
 
     def on(grid):
@@ -262,7 +283,7 @@ def _decimate(analytic: dict, mujoco: dict | None) -> dict:
     kf = on(np.arange(t[0] + FORCE_WINDOW, t[-1] + 1e-12, FORCE_WINDOW))
     start = np.r_[0, kf[:-1] + 1]
     out = {"t": t[k], "t_force": t[kf]}
-    for name, cols in (("analytic", analytic), ("mujoco", mujoco)):
+    for name, cols in (("analytic", analytic), (engine, other)):
         if cols is None:
             continue
         n = len(cols["t"])
@@ -296,29 +317,55 @@ def probe_scenarios(
     return out
 
 
-def build(scn: Scenario, mode: str) -> tuple[dict, dict]:
-    """Run ``scn`` in ``mode``, its probe ensemble and (for a built-in scenario) its
-    platform variants; return (baseline doc, nominal comparison output)."""
-    nominal = compare(scn, mode)
-    members = [extract(nominal["summary"], nominal["analytic"], nominal["mujoco"])]
-    for probe in probe_scenarios(scn):
-        out = compare(probe, mode)
-        members.append(extract(out["summary"], out["analytic"], out["mujoco"]))
+def cases() -> list[tuple[str, str, str]]:
+    """Every (scenario, mode, engine) with a committed baseline: each built-in scenario
+    in each mode each engine runs (:data:`compare.run.engines.ENGINES`)."""
+    return [
+        (name, mode, engine.name)
+        for name in builtin_names()
+        for engine in ENGINES.values()
+        for mode in engine.modes
+    ]
+
+
+def _compare(scn: Scenario, mode: str, engine: str) -> dict:
+    return compare(scn, mode, engine=engine)
+
+
+def _extract(out: dict, engine: str) -> tuple[dict, dict, dict]:
+    return extract(out["summary"], out["analytic"], out[engine], engine)
+
+
+def build(scn: Scenario, mode: str, engine: str = "mujoco") -> tuple[dict, dict]:
+    """Run ``scn`` in ``mode`` on ``engine``, its probe ensemble and (for a built-in
+    scenario) its platform variants; return (baseline doc, nominal comparison output)."""
+    nominal = _compare(scn, mode, engine)
+    members = [_extract(nominal, engine)]
+    probes = probe_scenarios(scn)[:: ENGINES[engine].probe_stride]
+    for probe in probes:
+        members.append(_extract(_compare(probe, mode, engine), engine))
     variants = PLATFORM_VARIANTS if scn.name in builtin_names() else ()
-    members += [platform_member(scn.name, mode, env) for env in variants]
+    members += [platform_member(scn.name, mode, env, engine) for env in variants]
     (metrics, labels, series), rest = members[0], members[1:]
+    settings = {"mujoco_settings": dataclasses.asdict(scn.mujoco)}
+    if engine == "drake":
+        from compare.run.drake_run import drake_settings
+
+        settings = {"drake_settings": dataclasses.asdict(drake_settings(scn))}
     doc = {
         "format": FORMAT,
         "scenario": scn.name,
         "mode": mode,
+        **({} if engine == "mujoco" else {"engine": engine}),
         "generated_with": {
             # Package versions only: a host string (kernel release, hostname) would make
             # every machine's `update` differ from the committed file.
             "versions": {
                 k: v for k, v in nominal["summary"]["versions"].items() if k not in HOST_KEYS
-            },
+            }
+            | _engine_version(nominal["summary"], engine),
             "options": nominal["summary"]["options"],
-            "mujoco_settings": dataclasses.asdict(scn.mujoco),
+            **settings,
             "probe": {
                 "shift_m": PROBE_SHIFT,
                 "members": len(rest),
@@ -350,12 +397,23 @@ def build(scn: Scenario, mode: str) -> tuple[dict, dict]:
     return doc, nominal
 
 
-def platform_member(name: str, mode: str, env: dict) -> tuple[dict, dict, dict]:
+def _engine_version(summary: dict, engine: str) -> dict:
+    """An optional engine's version (``{"drake": …}``; MuJoCo's is a core package's,
+    already in the summary's ``versions``)."""
+    if engine == "mujoco":
+        return {}
+    return {engine: summary.get(engine, {}).get("manifest", {}).get(f"{engine}_version")}
+
+
+def platform_member(
+    name: str, mode: str, env: dict, engine: str = "mujoco"
+) -> tuple[dict, dict, dict]:
     """:func:`member` of the built-in scenario in a fresh interpreter with ``env`` added
     to its environment (a platform variant: the variables act when numpy and OpenBLAS
-    load, so they need a new process): ``python -m compare.analyse.baseline NAME MODE``.
+    load, so they need a new process): ``python -m compare.analyse.baseline NAME MODE
+    ENGINE``.
     """
-    cmd = [sys.executable, "-m", __name__, name, mode]
+    cmd = [sys.executable, "-m", __name__, name, mode, engine]
     with tempfile.TemporaryDirectory() as cwd:  # MuJoCo may write MUJOCO_LOG.TXT there
         proc = subprocess.run(
             cmd, env={**os.environ, **env}, cwd=cwd, capture_output=True, text=True, check=False
@@ -367,11 +425,10 @@ def platform_member(name: str, mode: str, env: dict) -> tuple[dict, dict, dict]:
     return {k: tuple(v) for k, v in m.items()}, lab, series
 
 
-def member(name: str, mode: str) -> list:
+def member(name: str, mode: str, engine: str = "mujoco") -> list:
     """:func:`extract` of a built-in scenario's run, as the JSON-safe lists a baseline
     stores (NaN as None) — what :func:`platform_member` gets back from its process."""
-    out = compare(load_scenario(name), mode)
-    m, lab, ser = extract(out["summary"], out["analytic"], out["mujoco"])
+    m, lab, ser = _extract(_compare(load_scenario(name), mode, engine), engine)
     return json.loads(json.dumps(_nan_to_null(io.to_jsonable([m, lab, ser]))))
 
 
@@ -420,9 +477,9 @@ def _fmt(v) -> str:
 
 
 def check(doc: dict, out: dict) -> list[Deviation]:
-    """Compare one comparison's output with a baseline; the deviations, most severe
-    first (ties in baseline order)."""
-    metrics, labels, series = extract(out["summary"], out["analytic"], out["mujoco"])
+    """Compare one comparison's output with a baseline (of the engine it names); the
+    deviations, most severe first (ties in baseline order)."""
+    metrics, labels, series = _extract(out, engine_of(doc))
     devs = []
     for name, ref in doc["metrics"].items():
         new = metrics.get(name, (None, ref["tier"]))[0]
@@ -470,7 +527,8 @@ def report(
 ) -> str:
     """A failure message: which quantities moved, from what to what (and, given the
     baseline and the run, the package versions that differ between them)."""
-    head = f"{scenario} / {mode}: {len(devs)} quantities moved beyond their bands"
+    engine = "" if doc is None or engine_of(doc) == "mujoco" else f" / {engine_of(doc)}"
+    head = f"{scenario} / {mode}{engine}: {len(devs)} quantities moved beyond their bands"
     lines = [f"  {d}" for d in devs[:limit]]
     if len(devs) > limit:
         lines.append(f"  ... and {len(devs) - limit} more")
@@ -486,13 +544,20 @@ def report(
     return "\n".join([head, *lines])
 
 
-def keep_recording(directory, scn: Scenario, mode: str, out: dict) -> Path:
+def keep_recording(directory, scn: Scenario, mode: str, out: dict, engine="mujoco") -> Path:
     """Write the ``.rrd`` of a run that left its baseline, for a person to open."""
     from compare.output.recording import write_recording
 
-    path = Path(directory) / f"{scn.name}--{mode}.rrd"
+    path = path_for(directory, scn.name, mode, engine).with_suffix(".rrd")
     return write_recording(
-        path, scn, mode, out["analytic"], out["mujoco"], out["summary"], out.get("ensemble")
+        path,
+        scn,
+        mode,
+        out["analytic"],
+        out.get("mujoco"),
+        out["summary"],
+        out.get("ensemble"),
+        drake=out.get("drake"),
     )
 
 
@@ -502,8 +567,15 @@ def default_dir() -> Path:
     return Path(__file__).resolve().parent.parent / "baselines"
 
 
-def path_for(directory, scenario: str, mode: str) -> Path:
-    return Path(directory) / f"{scenario}--{mode}.json"
+def path_for(directory, scenario: str, mode: str, engine: str = "mujoco") -> Path:
+    """``SCENARIO--MODE.json`` (MuJoCo's), ``SCENARIO--MODE--ENGINE.json`` (another's)."""
+    tail = "" if engine == "mujoco" else f"--{engine}"
+    return Path(directory) / f"{scenario}--{mode}{tail}.json"
+
+
+def engine_of(doc: dict) -> str:
+    """The engine a baseline is of (MuJoCo's files name none)."""
+    return doc.get("engine", "mujoco")
 
 
 def dumps(doc: dict) -> str:
@@ -574,12 +646,14 @@ def _nan_to_null(obj):
 MAX_BASELINE_BYTES = 64 * 2**20
 
 
-def load(path, scenario: str | None = None, mode: str | None = None) -> dict:
+def load(
+    path, scenario: str | None = None, mode: str | None = None, engine: str | None = None
+) -> dict:
     """The baseline at ``path``, checked on read: ParameterError (exit 2) naming the
     path and what is wrong — unreadable (a folder, no permission), not a regular file
     or larger than :data:`MAX_BASELINE_BYTES`, not UTF-8 text, not JSON (or nested
-    too deep to read), not a JSON object, another ``format``, another scenario or mode
-    than the one it is read for, or a metric, label or series entry without the fields
+    too deep to read), not a JSON object, another ``format``, another scenario, mode or
+    engine than the one it is read for, or a metric, label or series entry without the fields
     :func:`check` reads (bands are numbers ≥ 0 or null)."""
     path = Path(path)
     try:
@@ -610,10 +684,13 @@ def load(path, scenario: str | None = None, mode: str | None = None) -> dict:
         raise ParameterError(
             f"baseline {path}: not a {FORMAT} baseline (format {short(doc.get('format'))})"
         )
-    for key, want in (("scenario", scenario), ("mode", mode)):
-        if want is not None and doc.get(key) != want:
+    if doc.get("engine", "mujoco") not in ENGINES:
+        raise ParameterError(f"baseline {path}: engine {short(doc.get('engine'))} is not known")
+    got = {"scenario": doc.get("scenario"), "mode": doc.get("mode"), "engine": engine_of(doc)}
+    for key, want in (("scenario", scenario), ("mode", mode), ("engine", engine)):
+        if want is not None and got[key] != want:
             raise ParameterError(
-                f"baseline {path}: {key} {short(doc.get(key))}, not {want!r} (a file of "
+                f"baseline {path}: {key} {short(got[key])}, not {want!r} (a file of "
                 "another comparison in its place)"
             )
     _check_shape(path, doc)
@@ -661,4 +738,4 @@ def write(doc: dict, path) -> Path:
 
 
 if __name__ == "__main__":  # platform_member's child process: one member as JSON
-    print(json.dumps(member(*sys.argv[1:3])))
+    print(json.dumps(member(*sys.argv[1:4])))

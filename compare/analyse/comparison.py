@@ -68,6 +68,7 @@ def divergence(
     stick_speed: float = 1e-3,
     dpsi_dmu=None,
     horizon: dict | None = None,
+    source: str = "mujoco",
 ) -> dict:
     """Per-signal summaries, onsets attributed to the nearest preceding event of either
     model (the analytic ``a_events``, MuJoCo's mode transitions and its ``b_events``,
@@ -79,9 +80,10 @@ def divergence(
     ``horizon``: per signal, the analytic model's predictability horizon (s, None for
     none; :mod:`compare.analyse.horizon`), when an ensemble was run: each signal then
     gets its ``horizon``, its largest error before it (``max_predictable``) and a
-    ``verdict`` (:func:`verdict`)."""
+    ``verdict`` (:func:`verdict`).  ``source``: the engine ``b`` is (its events'
+    ``source``)."""
     t = np.asarray(a["t"])
-    events = _events(t, a_events, b_modes, b_events)
+    events = _events(t, a_events, b_modes, b_events, source)
     # Mechanisms come from the tables; of the events only the analytic run's and a
     # MuJoCo failure count (MuJoCo's own mode flicker is what they explain).
     mechanisms_of = [
@@ -139,16 +141,17 @@ def _max_before(t, err, h: float | None) -> float | None:
     return float(np.max(np.abs(err[w]))) if w.any() else None
 
 
-def _events(t, a_events, b_modes, b_events) -> list[dict]:
+def _events(t, a_events, b_modes, b_events, source: str = "mujoco") -> list[dict]:
     """Both models' events, time-ordered, each with its ``source``: the analytic run's,
-    MuJoCo's mode transitions (of the smoothed modes) and its ``b_events``.  An onset
+    the engine's (``source``) mode transitions (of the smoothed modes) and its
+    ``b_events``.  An onset
     before any event has no event cause: its mechanism explains it (the start is not
     a cause)."""
     events = [dict(e, source="analytic") for e in a_events]
     for n in (1, 2):
         for tt, fr, to in metrics.transitions(t, b_modes[n]):
-            events.append({"t": tt, "kind": f"{fr}→{to}", "contact": n, "source": "mujoco"})
-    events += [dict(e, source="mujoco") for e in b_events]
+            events.append({"t": tt, "kind": f"{fr}→{to}", "contact": n, "source": source})
+    events += [dict(e, source=source) for e in b_events]
     events.sort(key=lambda e: e["t"])
     return events
 
@@ -359,10 +362,11 @@ def psi_sensitivity(ref: AnalyticRun) -> np.ndarray:
     return np.where(t < t1, d, np.nan)
 
 
-def residuals(a: dict, b: dict) -> dict:
-    """Physics-law residuals of both sides over the run (their maxima).
+def residuals(a: dict, b: dict, name: str = "mujoco") -> dict:
+    """Physics-law residuals of both sides over the run (their maxima), under
+    ``"analytic"`` and the engine's ``name``.
 
-    MuJoCo: penetration, friction-cone violation, normal force carried at positive
+    The engine: penetration, friction-cone violation, normal force carried at positive
     distance, coupling residual q_lower − ε q_upper.  Analytic: the energy balance
     (work − ΔE − dissipation − impact losses) and the least normal force (a pulling
     contact would be negative — the simulator stops before).
@@ -372,7 +376,7 @@ def residuals(a: dict, b: dict) -> dict:
         return float(np.nanmax(np.abs(np.asarray(b[name], dtype=float))))
 
     return {
-        "mujoco": {
+        name: {
             "penetration_m": max(mx("penetration1"), mx("penetration2")),
             "cone_violation_N": max(mx("cone_violation1"), mx("cone_violation2")),
             "force_at_distance_N": max(mx("force_at_distance1"), mx("force_at_distance2")),
@@ -529,6 +533,7 @@ def _between(ref, sides: dict, names) -> dict:
             scn.system.obj.size,
             mu=scn.system.mu,
             stick_speed=sides[b_name].plant.thresholds.stick_speed,
+            source=b_name,
         ),
     }
 
@@ -606,9 +611,8 @@ def _engine_summary(
         "drive": MODES[mode].drive,
         "start": side.start,
     }
-    if name == "mujoco":
-        dt = plant.timestep
-        block["loop"] = loop_perturbation((mujoco_side or scn).perturb, dt, 0, rate).record(dt)
+    dt = plant.timestep  # the loop's delays, in the engine's whole steps
+    block["loop"] = loop_perturbation((mujoco_side or scn).perturb, dt, 0, rate).record(dt)
     out = {name: block}
     if mujoco_side is not None:
         block["parameters"] = resolved_parameters(mujoco_side)
@@ -628,6 +632,7 @@ def _engine_summary(
         stick_speed=stick_speed,
         dpsi_dmu=lambda: psi_sensitivity(ref)[:n],
         horizon=None if ens is None else ens.horizon,
+        source=name,
     )
     out["early"] = early_agreement(
         a,
@@ -644,7 +649,7 @@ def _engine_summary(
         "analytic": _goal_error(ref.columns, scn.task),
         name: _goal_error(mj, scn.task) if side.failed_at is None else None,
     }
-    out["residuals"] = residuals(ref.columns, mj)  # the analytic side in full
+    out["residuals"] = residuals(ref.columns, mj, name)  # the analytic side in full
     out["local_error"] = (
         _local_error(ref, mujoco_side) if local_error and name == "mujoco" else None
     )

@@ -51,14 +51,19 @@ def points_of(base, ratio: float) -> list[tuple[str, object]]:
     return out
 
 
-def study(scn: Scenario, modes=DRAKE_MODES, progress=None) -> dict:
+def _around(ref) -> tuple[object, dict, list]:
+    """The chosen settings, their record and the study's points around them."""
+    base, record = choose(ref, drake_settings(ref.scenario))
+    return base, record, points_of(base, record["min_f_over_mu_slip_Ns_per_m"])
+
+
+def study(scn: Scenario, modes=DRAKE_MODES, progress=None, ref=None) -> dict:
     """Every point of every mode: its settings, early-window agreement, whether it
     holds the contacts (TORQUE_HELD), its wall time and cost per step; and the
-    recommendation per mode."""
+    recommendation per mode.  ``ref``: ``scn``'s analytic run, if already run."""
     t_start = time.perf_counter()
-    ref = run_analytic(scn)
-    base, record = choose(ref, drake_settings(scn))
-    ratio = record["min_f_over_mu_slip_Ns_per_m"]
+    ref = ref or run_analytic(scn)
+    base, record, points = _around(ref)
     events = event_records(ref.result)
     first = events[0]["t"] if events else float(ref.result.t[-1])
     # Each point runs to the first analytic event only: what the early window reads.
@@ -67,7 +72,7 @@ def study(scn: Scenario, modes=DRAKE_MODES, progress=None) -> dict:
     out = {"scenario": scn.name, "engine": "drake", "choice": record, "modes": {}}
     for mode in modes:
         rows = []
-        for family, s in points_of(base, ratio):
+        for family, s in points:
             if progress:
                 progress(
                     f"{mode}: {family} {s.approximation} {s.timestep:g} s, k {s.stiffness:.3g}"
@@ -93,9 +98,10 @@ def study(scn: Scenario, modes=DRAKE_MODES, progress=None) -> dict:
     return out
 
 
-def study_steps(modes=DRAKE_MODES) -> int:
-    """The study's runs (for a progress bar)."""
-    return len(modes) * (1 + len(TIMESTEPS) - 1 + len(LAGGED_TIMESTEPS) + len(STIFFNESS_FACTORS))
+def study_steps(ref, modes=DRAKE_MODES) -> int:
+    """The study's runs (for a progress bar) on the analytic run ``ref``: the timestep
+    family has one point fewer where the choice's step is one of :data:`TIMESTEPS`."""
+    return len(modes) * len(_around(ref)[2])
 
 
 def recommend(rows: list[dict]) -> dict | None:

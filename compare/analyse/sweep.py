@@ -67,7 +67,7 @@ ROW: dict[str, str] = {
     # the worst of the early window's targets as measured over allowed (≤ 1: all met;
     # compare.analyse.comparison.EARLY_TARGETS)
     "early_target_ratio": "-",
-    "timestep": "s",  # MuJoCo's, as run (chosen for the task or the scenario's)
+    "timestep": "s",  # the first engine's, as run (chosen for the task or the scenario's)
     "pad_mass": "kg",
     "mujoco_wall_s": "s",  # MuJoCo's part of the member's wall time
     "penetration_max": "m",
@@ -152,13 +152,14 @@ def _from_summary(s: dict) -> dict:
     out["early_c_max"] = early.get("c_m_max", math.nan)
     out["early_psi_max"] = early.get("psi_rad_max", math.nan)
     out["early_target_ratio"] = max(target_ratios(early).values())
-    settings = ((s.get("mujoco") or {}).get("manifest") or {}).get("settings") or {}
+    first = ran[0] if ran else "mujoco"  # the summary's top-level comparison's engine
+    settings = ((s.get(first) or {}).get("manifest") or {}).get("settings") or {}
     out["timestep"] = settings.get("timestep", math.nan)
     out["pad_mass"] = settings.get("pad_mass", math.nan)
     out["mujoco_wall_s"] = (s.get("timings") or {}).get("mujoco_s", math.nan)
     res = s.get("residuals") or {}
-    out["penetration_max"] = res.get("mujoco", {}).get("penetration_m", math.nan)
-    out["cone_violation_max"] = res.get("mujoco", {}).get("cone_violation_N", math.nan)
+    out["penetration_max"] = res.get(first, {}).get("penetration_m", math.nan)
+    out["cone_violation_max"] = res.get(first, {}).get("cone_violation_N", math.nan)
     out["energy_residual"] = res.get("analytic", {}).get("energy_residual_J", math.nan)
     psi = (s.get("local_error") or {}).get("psi_max")
     out["local_psi_max"] = math.nan if psi is None else psi

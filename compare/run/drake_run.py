@@ -6,6 +6,11 @@
 - ``closed-loop``: the paper's PD law (50) on Drake's state at the control rate, τ
   held in between, with the analytic 𝓜, 𝒞, 𝒩 of the mode the analytic run predicts.
 
+Both apply the scenario's ``[perturb]`` table as MuJoCo's runs do
+(:func:`compare.run.mujoco_run.loop_perturbation`, on Drake's steps): the plant's μ,
+the torque and measurement delays in whole steps, and the same actuator and
+measurement noise draws (the same seeded streams, one draw per control interval).
+
 The kinematic modes need a finger whose angle *is* the analytic θ(t) while its
 contacts push it; Drake offers that only through a stiff PD on the upper joints, whose
 tracking error is a new artefact the comparison would have to measure first — not
@@ -30,9 +35,9 @@ from analytic.state import pack
 from compare.run.analytic_run import AnalyticRun
 from compare.run.engines import ENGINES
 from compare.run.modes import CONTROL_RATE
+from compare.run.mujoco_run import LoopPerturbation, loop_perturbation
 from drake_model.compliance import DEPTH_MAX, GLIDE_SHARE, glide_stiffness
 from drake_model.settings import DrakeSettings
-from mujoco_model.settings import Perturbation
 
 #: The comparison modes the Drake engine runs (its registry entry's).
 DRAKE_MODES = ENGINES["drake"].modes
@@ -85,11 +90,12 @@ def run_drake(
 ) -> tuple[dict, object, dict]:
     """The Drake side of a comparison in ``mode``: (columns on the analytic grid, the
     plant, its pre-loaded start).  ``side``: the scenario Drake's model is built from
-    (a model-mismatch study), by default the analytic run's.
+    (a model-mismatch study), by default the analytic run's with the plant's μ of its
+    ``[perturb]`` table (``Scenario.plant_side``), whose loop perturbations apply.
 
     Raises:
-        ParameterError: a mode Drake does not run, or perturbations (applied to
-            MuJoCo's side only, not yet to Drake's).
+        ParameterError: a mode Drake does not run, a perturbation the mode cannot
+            apply, or MuJoCo's joint friction (not in Drake's model).
     """
     from drake_model.plant import DrakePlant
 
@@ -98,32 +104,95 @@ def run_drake(
             f"the Drake engine runs the modes {', '.join(DRAKE_MODES)}, not {mode!r} "
             "(docs/engines.md: why not the kinematic ones)"
         )
-    side = side or ref.scenario
-    if side.perturb != Perturbation():
-        raise ParameterError(
-            "the Drake engine does not apply a scenario's [perturb] table yet: "
-            "run it on a scenario without one"
-        )
+    side = side or ref.scenario.plant_side()
+    side.perturb.check_mode(mode, side.mujoco)
+    for name in ("joint_frictionloss", "joint_damping"):
+        if getattr(side.mujoco, name):
+            raise ParameterError(
+                f"[mujoco].{name} is MuJoCo's joint friction, which the Drake model does "
+                "not have: run this scenario with --engine mujoco"
+            )
     record = None
     if settings is None:
         settings, record = choose(ref, drake_settings(side))
     cols, res = ref.columns, ref.result
     t_grid = np.asarray(cols["t"], dtype=float)
     tau = np.stack([cols["tau1"], cols["tau2"]], axis=1)
-    torque = (t_grid, tau) if mode == "replay" else None
-    plant = DrakePlant(side.system, settings, torque=torque, choice=record)
+    dt = settings.timestep
+    nstep = round((float(t_grid[-1]) - float(t_grid[0])) / dt)
+    lp = loop_perturbation(side.perturb, dt, nstep, rate)
+    torque = noise = None
+    if mode == "replay":
+        torque, noise = _open_loop(t_grid, tau, lp, dt)
+    plant = DrakePlant(side.system, settings, torque=torque, choice=record, noise=noise)
     y0 = res.y[0]
     start = preload(ref, settings)
     c0 = np.array([cols["cx"][0], cols["cy"][0]]) + start["offset_m"]
     plant.set_state(
         y0[:2], y0[2:4], c0, y0[4], v=(cols["vx"][0], cols["vy"][0]), dpsi=y0[5], t=t_grid[0]
     )
-    control = None
+    control, stops = None, ()
     if mode == "closed-loop":
-        control = _pd_law(ref)
         plant.set_torque(tau[0])
-    rec = plant.run(t_grid, control=control, rate=rate)
+        control, stops = _closed_loop(_pd_law(ref, lp), lp, t_grid, dt, rate)
+    rec = plant.run(t_grid, control=control, stops=stops)
     return columns(ref, rec), plant, start
+
+
+def _open_loop(t_grid, tau, lp: LoopPerturbation, dt: float):
+    """The replay's τ table and actuator noise for :func:`drake_model.build.build`: the
+    table delayed by the loop's whole steps (τ(0) held before), the noise's draws on
+    the control intervals they are held over."""
+    t, table = t_grid, tau
+    if lp.torque_delay:
+        t = np.r_[t_grid[0], t_grid + lp.torque_delay * dt]
+        table = np.vstack([tau[:1], tau])
+    noise = None
+    if lp.ctrl_noise is not None:
+        draws = lp.ctrl_noise[:: lp.per]
+        noise = (t_grid[0] + lp.per * dt * np.arange(len(draws) + 1), draws)
+    return (t, table), noise
+
+
+def _closed_loop(law, lp: LoopPerturbation, t_grid, dt: float, rate: float):
+    """The closed loop as stops of the plant's run (:meth:`DrakePlant.run`): the
+    command k computed at t_k = t_0 + k/rate (the controller's clock, on Drake's steps)
+    from the state measured ``measure_delay`` steps before (the start's before the
+    start), applied ``torque_delay`` steps after (the first command before that) plus
+    the actuator noise draw of the control interval; each held until the next change.
+    Returns (control, stops)."""
+    t0, end = float(t_grid[0]), float(t_grid[-1])
+    per = lp.per  # Drake steps per control interval
+    commands = list(t0 + dt * per * np.arange(int(np.ceil((end - t0) / (per * dt) - 1e-9))))
+    dm, da = lp.measure_delay * dt, lp.torque_delay * dt
+    # (time, order, what, k): measure before command before apply at a shared time
+    events = [(max(tk - dm, t0), 0, "measure", k) for k, tk in enumerate(commands)]
+    events += [(tk, 1, "command", k) for k, tk in enumerate(commands)]
+    events += [(tk + da, 2, "apply", k) for k, tk in enumerate(commands) if da]
+    events.sort()
+    stops = [e[0] for e in events]
+    queue = iter(events)
+    measured, sent, now = {}, {}, {"cmd": None}
+    noise = lp.ctrl_noise[:: lp.per] if lp.ctrl_noise is not None else None
+
+    def control(plant) -> None:
+        when, _, what, k = next(queue)
+        if what == "measure":
+            measured[k] = plant.state()
+            return
+        if what == "command":
+            sent[k] = law(measured.pop(k), commands[k])
+            if not da or now["cmd"] is None:  # undelayed, or the first command until then
+                now["cmd"] = sent[k]
+        else:
+            now["cmd"] = sent.pop(k)
+        if noise is not None:  # the draw of the control interval ``when`` falls in
+            j = int(np.searchsorted(commands, when + 0.5 * dt)) - 1
+            plant.set_torque(now["cmd"] + noise[min(max(j, 0), len(noise) - 1)])
+        else:
+            plant.set_torque(now["cmd"])
+
+    return control, stops
 
 
 def preload(ref: AnalyticRun, settings: DrakeSettings) -> dict:
@@ -145,18 +214,19 @@ def preload(ref: AnalyticRun, settings: DrakeSettings) -> dict:
     }
 
 
-def _pd_law(ref: AnalyticRun):
-    """The PD law (50) on the plant's state, in the analytic run's mode at the time;
-    where the analytic dynamics have no answer the last τ is held."""
+def _pd_law(ref: AnalyticRun, lp: LoopPerturbation):
+    """The PD law (50) on a measured state ``law(st, t=st.t)`` (with the loop's
+    measurement noise) at the controller's clock ``t``, in the analytic run's mode at
+    that time; where the analytic dynamics have no answer the last τ is held."""
     system, res = ref.scenario.system, ref.result
     last = {"tau": np.array([ref.columns["tau1"][0], ref.columns["tau2"][0]])}
 
-    def law(plant) -> np.ndarray:
-        st = plant.state()
-        mode = res.mode_at(min(st.t, float(res.t[-1])))
-        y = pack(st.theta, st.dtheta, st.psi, st.dpsi)
+    def law(st, t: float | None = None) -> np.ndarray:
+        t = st.t if t is None else t
+        mode = res.mode_at(min(t, float(res.t[-1])))
+        y = pack(st.theta, st.dtheta, st.psi, st.dpsi) + lp.measurement_noise()
         try:
-            last["tau"] = pd_instant_torque(system, res.driver, mode, st.t, y)
+            last["tau"] = pd_instant_torque(system, res.driver, mode, t, y)
         except TwofingerError:
             pass
         return last["tau"]

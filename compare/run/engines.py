@@ -31,6 +31,9 @@ class Engine:
         colour: its colour in plots and recordings (RGB), ``colour_name`` its name.
         module: the Python module it needs (None: a core dependency).
         extra: the pip extra that installs it.
+        probe_stride: its agreement baselines probe every ``probe_stride``-th member of
+            the probe ensemble (:func:`compare.analyse.baseline.probe_scenarios`), for
+            an engine whose runs are too dear for all 32.
     """
 
     name: str
@@ -41,6 +44,7 @@ class Engine:
     colour_name: str
     module: str | None = None
     extra: str | None = None
+    probe_stride: int = 1
 
     def missing(self) -> str | None:
         """Why the engine cannot run here (its package absent), or None."""
@@ -71,6 +75,9 @@ _REGISTRY = (
         "magenta",
         module="pydrake",
         extra="drake",
+        # A run costs 30–90 s on a 2-core machine (against MuJoCo's 1–5 s): 8 probes,
+        # each of the four scales in two opposite directions.
+        probe_stride=4,
     ),
 )
 #: The engines by name, MuJoCo first (the comparison's default and its baselines').

@@ -1,5 +1,7 @@
-"""Agreement regression: every built-in scenario × comparison mode against its committed
-baseline (``compare/baselines/``, regenerated on purpose by ``twofinger baseline update``).
+"""Agreement regression: every built-in scenario × comparison mode × engine (each in the
+modes it runs) against its committed baseline (``compare/baselines/``, regenerated on
+purpose by ``twofinger baseline update``).  An engine not installed here skips, saying
+so.
 
 A failure names each quantity that left its band, from what to what, and leaves the
 run's recording in ``agreement-failures/`` (or ``$TWOFINGER_FAILURE_DIR``)."""
@@ -14,31 +16,41 @@ import pytest
 from compare.analyse import baseline
 from compare.analyse.comparison import compare
 from compare.run import scenario
-from compare.run.modes import MODES
+from compare.run.engines import ENGINES
 
 FAILURE_DIR = Path(
     os.environ.get(
         "TWOFINGER_FAILURE_DIR", Path(__file__).resolve().parents[2] / "agreement-failures"
     )
 )
-CASES = [(name, mode) for name in scenario.builtin_names() for mode in MODES]
+CASES = baseline.cases()
+IDS = [f"{n}-{m}" + ("" if e == "mujoco" else f"-{e}") for n, m, e in CASES]
 
 
 def test_every_case_has_a_baseline_and_no_baseline_is_stale():
     have = {p.name for p in baseline.default_dir().glob("*.json")}
-    want = {baseline.path_for("", n, m).name for n, m in CASES}
+    want = {baseline.path_for("", *case).name for case in CASES}
     assert have == want, f"missing {sorted(want - have)}, stale {sorted(have - want)}"
+    # every engine in every mode it runs, every built-in scenario
+    for engine in ENGINES.values():
+        for mode in engine.modes:
+            for name in scenario.builtin_names():
+                assert (name, mode, engine.name) in CASES
 
 
 @pytest.mark.agreement
-@pytest.mark.parametrize(("name", "mode"), CASES, ids=[f"{n}-{m}" for n, m in CASES])
-def test_agreement_with_baseline(name, mode):
-    doc = baseline.load(baseline.path_for(baseline.default_dir(), name, mode))
+@pytest.mark.parametrize(("name", "mode", "engine"), CASES, ids=IDS)
+def test_agreement_with_baseline(name, mode, engine):
+    why = ENGINES[engine].missing()
+    if why:
+        pytest.skip(why)
+    path = baseline.path_for(baseline.default_dir(), name, mode, engine)
+    doc = baseline.load(path, name, mode, engine)
     scn = scenario.load(name)
-    out = compare(scn, mode)
+    out = compare(scn, mode, engine=engine)
     devs = baseline.check(doc, out)
     if devs:
-        rrd = baseline.keep_recording(FAILURE_DIR, scn, mode, out)
+        rrd = baseline.keep_recording(FAILURE_DIR, scn, mode, out, engine)
         pytest.fail(
             baseline.report(name, mode, devs, doc=doc, out=out)
             + f"\n  recording of the failing run: {rrd}",
@@ -46,14 +58,15 @@ def test_agreement_with_baseline(name, mode):
         )
 
 
-@pytest.mark.parametrize(("name", "mode"), CASES, ids=[f"{n}-{m}" for n, m in CASES])
-def test_baseline_files_are_well_formed(name, mode):
+@pytest.mark.parametrize(("name", "mode", "engine"), CASES, ids=IDS)
+def test_baseline_files_are_well_formed(name, mode, engine):
     """A hand-edited or truncated baseline is caught before it is trusted: every band
     belongs to a known tier, is ≥ 0 and at least the tier's floor; every series has a
     band per point on its grid; the file is what `baseline.dumps` writes."""
-    path = baseline.path_for(baseline.default_dir(), name, mode)
+    path = baseline.path_for(baseline.default_dir(), name, mode, engine)
     doc = baseline.load(path)
     assert doc["scenario"] == name and doc["mode"] == mode
+    assert baseline.engine_of(doc) == engine
     assert path.read_text() == baseline.dumps(doc)
     # No host string: a file made on one machine must read the same on any other.
     assert not set(baseline.HOST_KEYS) & set(doc["generated_with"]["versions"])

@@ -5,6 +5,7 @@ not run refused by name.  Skipped where Drake is not installed."""
 from __future__ import annotations
 
 import json
+import types
 
 import pytest
 
@@ -15,6 +16,7 @@ pytest.importorskip("pydrake", reason=ENGINES["drake"].missing())
 from compare import cli
 from compare.analyse import drake_converge
 from compare.run import scenario
+from compare.run.analytic_run import run_analytic
 
 
 @pytest.mark.slow
@@ -28,7 +30,8 @@ def test_the_drake_study_runs_every_family_and_recommends_a_held_point(tmp_path)
     rows = result["modes"]["replay"]["points"]
     families = {r["family"] for r in rows}
     assert families == {"chosen", "timestep", "solver", "stiffness"}
-    assert len(rows) == drake_converge.study_steps(("replay",))
+    ref = run_analytic(scenario.load(path))
+    assert len(rows) == drake_converge.study_steps(ref, ("replay",))
     rec = result["modes"]["replay"]["recommended"]
     held = [r for r in rows if r["held"]]
     assert rec is not None and held
@@ -44,6 +47,25 @@ def test_the_drake_study_runs_every_family_and_recommends_a_held_point(tmp_path)
         .read_text()
         .startswith("# Drake's convergence study: paper-disk")
     )
+
+
+@pytest.mark.parametrize("timestep", [1e-5, 7e-6])
+def test_study_steps_count_the_points_when_the_choice_cuts_the_step(monkeypatch, timestep):
+    """The choice's step is one of the study's TIMESTEPS (that point is not run twice)
+    or was cut to keep the depth small (then every timestep point runs): the progress
+    bar's total follows."""
+    from drake_model.settings import DrakeSettings
+
+    base = DrakeSettings(timestep=timestep)
+    record = {"min_f_over_mu_slip_Ns_per_m": 100.0}
+    monkeypatch.setattr(drake_converge, "choose", lambda ref, settings: (base, record))
+    points = drake_converge.points_of(base, 100.0)
+    in_family = sum(1 for dt in drake_converge.TIMESTEPS if abs(dt - timestep) < 1e-12)
+    assert len(points) == 1 + len(drake_converge.TIMESTEPS) - in_family + len(
+        drake_converge.LAGGED_TIMESTEPS
+    ) + len(drake_converge.STIFFNESS_FACTORS)
+    ref = types.SimpleNamespace(scenario=None)  # the choice is stubbed: no analytic run
+    assert drake_converge.study_steps(ref, ("replay", "closed-loop")) == 2 * len(points)
 
 
 def test_a_mode_drake_does_not_run_is_refused(tmp_path, capsys):
