@@ -456,7 +456,7 @@ def _baseline_update(scn, case, path, old: dict | None, say=print) -> None:
     """Rebuild one baseline (with its probe ensemble), print what changed and write it."""
     from compare.analyse import baseline
 
-    name, mode, engine = case
+    _, mode, engine = case
     say(f"{_case(*case)}: running it and its probe ensemble ...")
     doc, out = baseline.build(scn, mode, engine)
     if old is None:

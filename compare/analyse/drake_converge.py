@@ -63,7 +63,7 @@ def study(scn: Scenario, modes=DRAKE_MODES, progress=None, ref=None) -> dict:
     recommendation per mode.  ``ref``: ``scn``'s analytic run, if already run."""
     t_start = time.perf_counter()
     ref = ref or run_analytic(scn)
-    base, record, points = _around(ref)
+    _, record, points = _around(ref)
     events = event_records(ref.result)
     first = events[0]["t"] if events else float(ref.result.t[-1])
     # Each point runs to the first analytic event only: what the early window reads.
