@@ -558,9 +558,12 @@ def _baseline_engines(asked: list[str] | None) -> list[str]:
 
 def _cmd_view(args) -> int:
     import shutil
-    import subprocess
     from pathlib import Path
 
+    from compare.output import viewer
+
+    if args.port is not None and not args.web:
+        raise ParameterError("--port is the web viewer's: use it with --web")
     if not Path(args.file).is_file():
         print(f"twofinger: error: no such recording {args.file!r}", file=sys.stderr)
         return 2
@@ -581,21 +584,7 @@ def _cmd_view(args) -> int:
             file=sys.stderr,
         )
         return 2
-    cmd = _viewer_command(exe, args.file, args.web)
-    print("running: " + " ".join(cmd), flush=True)
-    return subprocess.call(cmd)
-
-
-def _viewer_command(exe: str, path: str, web: bool) -> list[str]:
-    """The rerun command that shows ``path`` in a viewer of its own.
-
-    By default ``rerun FILE`` hands the file to whatever viewer already listens on
-    127.0.0.1:9876 — another user's, on a shared machine — and exits 0; ``--new``
-    always starts a new one.  The web viewer serves on its own ports (a second one
-    fails with "Address already in use", never streams into the first)."""
-    if web:
-        return [exe, path, "--web-viewer", "--renderer", "webgl", "--bind", "127.0.0.1"]
-    return [exe, path, "--new"]
+    return viewer.run(exe, args.file, args.web, args.port or viewer.WEB_PORT)
 
 
 #: How long `rerun rrd verify` may take on a recording before view gives up on it, s
@@ -954,6 +943,17 @@ def _add_compare(sub) -> None:
     )
 
 
+def _port(text: str) -> int:
+    """A TCP port number, 1024 … 65535 (below 1024 needs privileges)."""
+    try:
+        port = int(text)
+    except ValueError:
+        port = -1
+    if not 1024 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"a port is a number in 1024 … 65535, got {text!r}")
+    return port
+
+
 def _add_view(sub) -> None:
     s = _subcommand(
         sub,
@@ -966,6 +966,12 @@ def _add_view(sub) -> None:
     s.add_argument("file", help="an .rrd written by `twofinger compare --rrd`")
     s.add_argument(
         "--web", action="store_true", help="serve the web viewer on localhost (127.0.0.1) only"
+    )
+    s.add_argument(
+        "--port",
+        type=_port,
+        help="the web viewer page's port on 127.0.0.1 (default 9090; the recording is "
+        "served on a free port beside it)",
     )
 
 

@@ -185,11 +185,11 @@ def _runs(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
     for k, v in an["final"].items():
         m[f"analytic.final.{k}"] = (v, "analytic")
     lab["analytic.events"] = (
-        " ".join(f"{e['kind']}/{e['contact'] or '-'}" for e in an["events"]) or "(none)"
+        " ".join(f"{ev['kind']}/{ev['contact'] or '-'}" for ev in an["events"]) or "(none)"
     )
     m["analytic.events.count"] = (len(an["events"]), "exact")
-    for j, e in enumerate(an["events"]):
-        m[f"analytic.events.{j}.t"] = (e["t"], "analytic")
+    for j, ev in enumerate(an["events"]):
+        m[f"analytic.events.{j}.t"] = (ev["t"], "analytic")
     for k, v in summary.get(e, {}).get("final", {}).items():
         m[f"{e}.final.{k}"] = (v, e)
 

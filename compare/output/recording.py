@@ -490,6 +490,10 @@ def _errors(rec, scn, analytic: dict, mujoco: dict) -> None:
 def _events(rec, summary: dict) -> None:
     """``/events``: every event of either model, and an engine's failure, as a text log."""
     events = summary.get("divergence", {}).get("events", summary["analytic"]["events"])
+    for name in ENGINES:  # a second engine's own events (its block's comparison)
+        own = ((summary.get(name) or {}).get("divergence") or {}).get("events", [])
+        events = [*events, *(e for e in own if e.get("source") == name)]
+    events = sorted(events, key=lambda e: e["t"])
     for name in ENGINES:
         failed_at = summary["status"].get(f"{name}_failed_at")
         kind = f"{name}-failure"

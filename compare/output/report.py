@@ -119,18 +119,37 @@ def _onset(v: dict) -> str:
     return f"{v['onset']:.3f} s" + (f" ({m['mechanism']})" if m else "")
 
 
-def _overview_row(name: str, mode: str, s: dict) -> str:
+def _overview_rows(name: str, mode: str, s: dict) -> list[str]:
+    """The overview's rows of one comparison: one per engine it ran (MuJoCo's, then
+    Drake's in a three-way comparison), each with its status, onsets and goal; the
+    MuJoCo row counts its onsets as Drake labelled them."""
+    rows = [_overview_row(name, mode, "mujoco", s, s)]
+    d = s.get("drake")
+    if d and "divergence" in d:
+        rows.append(_overview_row(name, mode, "drake", s, d))
+    return rows
+
+
+def _overview_row(name: str, mode: str, engine: str, s: dict, part: dict) -> str:
     st = s["status"]
-    status = st["mujoco"] + (
-        f" at {st['mujoco_failed_at']:.3f} s" if st.get("mujoco_failed_at") is not None else ""
-    )
-    sig = s.get("divergence", {}).get("signals", {})
+    failed = st.get(f"{engine}_failed_at")
+    status = st[engine] + (f" at {failed:.3f} s" if failed is not None else "")
+    sig = part.get("divergence", {}).get("signals", {})
     onsets = " / ".join(_onset(sig[k]) if k in sig else "—" for k in ("theta1", "psi", "c"))
     goals = [
         "—" if not g else f"{g['c_error'] * 1e3:.2f} mm, {g['psi_error']:+.3f} rad"
-        for g in (s.get("goal", {}).get(k) for k in ("analytic", "mujoco"))
+        for g in (part.get("goal", {}).get(k) for k in ("analytic", engine))
     ]
-    return f"| [{name}]({name}.md) | {mode} | {status} | {onsets} | {' | '.join(goals)} |"
+    labels = [v["engines"]["label"] for v in sig.values() if v.get("engines")]
+    counted = (
+        ", ".join(f"{labels.count(x)} {x}" for x in ("engine-specific", "shared") if x in labels)
+        or "—"
+    )
+    label = ENGINES[engine].label
+    return (
+        f"| [{name}]({name}.md) | {mode} | {label} | {status} | {onsets} | "
+        f"{' | '.join(goals)} | {counted} |"
+    )
 
 
 def _section(name: str, mode: str, out: dict, outdir: Path, size: float) -> list[str]:
@@ -424,11 +443,15 @@ _OVERVIEW_HEAD = (
     "## Overview",
     "",
     "Divergence onsets of θ1 / ψ / c, each with its mechanism "
-    "(compare/explain.py: the number behind it is on the scenario's page); the goal "
-    "errors ‖c − c_d‖, ψ − ψ_d of both models.",
+    "(compare/analyse/explain.py: the number behind it is on the scenario's page), of "
+    "each engine against the analytic model (Drake beside MuJoCo in the torque-driven "
+    "modes, docs/engines.md); the goal errors ‖c − c_d‖, ψ − ψ_d of the analytic model "
+    "and the engine; and how Drake labels MuJoCo's onsets (engine-specific: Drake "
+    "still agrees with the analytic model there; shared: it does not).",
     "",
-    "| scenario | mode | MuJoCo | onsets θ1 / ψ / c | analytic goal | MuJoCo goal |",
-    "|---|---|---|---|---|---|",
+    "| scenario | mode | engine | status | onsets θ1 / ψ / c | analytic goal "
+    "| engine goal | MuJoCo's onsets by Drake |",
+    "|---|---|---|---|---|---|---|---|",
 )
 
 
@@ -513,10 +536,10 @@ def _scenario_page(name: str, scn, outdir: Path, say) -> tuple[list[str], list[s
             out = compare(scn, mode, engine=_engine_of(mode))
         except TwofingerError as err:
             page += [f"### {mode}", "", f"Infeasible start: {err}", ""]
-            rows.append(f"| [{name}]({name}.md) | {mode} | infeasible start | — | — | — |")
+            rows.append(f"| [{name}]({name}.md) | {mode} | — | infeasible start | — | — | — | — |")
             continue
         page += _section(name, mode, out, outdir, scn.system.obj.size)
-        rows.append(_overview_row(name, mode, out["summary"]))
+        rows += _overview_rows(name, mode, out["summary"])
     return page, rows
 
 

@@ -322,10 +322,16 @@ def test_view_serves_on_localhost_and_hints_at_web_without_a_display(tmp_path, m
     rrd = tmp_path / "r.rrd"
     with _stream(rrd, "tiny", "tiny"):  # a readable recording (view verifies it first)
         pass
+    from compare.output import viewer
+
     calls = []
-    monkeypatch.setattr("subprocess.call", lambda cmd: calls.append(cmd) or 0)
+    monkeypatch.setattr(viewer, "run", lambda *a, **k: calls.append(a) or 0)
     assert cli.main(["view", str(rrd), "--web"]) == 0
-    assert calls[-1][-2:] == ["--bind", "127.0.0.1"] and "--web-viewer" in calls[-1]
+    assert calls[-1][2:] == (True, viewer.WEB_PORT)
+    cmd = viewer.command("rerun", str(rrd), True, 9090, 9999)
+    assert cmd[cmd.index("--bind") + 1] == "127.0.0.1" and "--web-viewer" in cmd
+    assert cmd[cmd.index("--web-viewer-port") + 1] == "9090"
+    assert cmd[cmd.index("--port") + 1] == "9999"
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr(sys, "platform", "linux")

@@ -54,6 +54,12 @@ def test_both_engines_give_three_comparisons(tmp_path):
     assert set(s["drake"]["goal"]) == {"analytic", "drake"}
     assert s["drake"]["manifest"]["discrete_contact_approximation"] == "sap"
     assert s["drake"]["early"]["samples"] > 0
+    # Each comparison's events and residuals are named by the engine it read.
+    assert set(s["residuals"]) == {"analytic", "mujoco"}
+    assert set(s["drake"]["residuals"]) == {"analytic", "drake"}
+    assert {e["source"] for e in s["divergence"]["events"]} <= {"analytic", "mujoco"}
+    assert {e["source"] for e in s["drake"]["divergence"]["events"]} <= {"analytic", "drake"}
+    assert {e["source"] for e in s["engines"]["divergence"]["events"]} <= {"drake"}
     onsets = {k: v for k, v in s["divergence"]["signals"].items() if v["onset"] is not None}
     for name, v in onsets.items():  # each MuJoCo onset labelled by Drake's error there
         lab = v["engines"]

@@ -356,11 +356,14 @@ def test_view_starts_a_viewer_of_its_own(tmp_path, monkeypatch, capsys):
     assert "--new" in help_text and "Always start a new viewer" in help_text
     good = tmp_path / "r.rrd"
     _tiny_recording(good)
+    from compare.output import viewer
+
     seen = []
     monkeypatch.setenv("DISPLAY", ":99")
-    monkeypatch.setattr(sp, "call", lambda cmd: seen.append(cmd) or 0)
+    monkeypatch.setattr(viewer, "run", lambda *a, **k: seen.append(a) or 0)
     assert cli.main(["view", str(good)]) == 0
-    assert seen and seen[0][1:] == [str(good), "--new"], seen
+    assert seen and seen[0][1:3] == (str(good), False), seen
+    assert viewer.command(_rerun(), str(good), False, 0, 0)[1:] == [str(good), "--new"]
 
 
 def _tiny_recording(path) -> None:

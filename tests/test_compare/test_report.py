@@ -25,8 +25,40 @@ def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
     overview = index.read_text()
     assert "[paper-disk](paper-disk.md)" in overview
     (row,) = [x for x in overview.splitlines() if x.startswith("| [paper-disk]")]
-    assert row.count("|") == 7 and "| kinematic | finished |" in row  # one table row
+    assert row.count("|") == 9 and "| kinematic | MuJoCo | finished |" in row  # one row
     assert (tmp_path / "reproduction.md").exists()
+
+
+def test_the_overview_has_a_row_per_engine_with_drakes_labels():
+    """A three-way comparison's summary gives a MuJoCo row (its onsets counted by
+    Drake's labels) and a Drake row (its own onsets and goal)."""
+
+    def sig(onset, label=None):
+        out = {"onset": onset, "mechanism": None}
+        return out | ({"engines": {"label": label}} if label else {})
+
+    goal = {"c_error": 1e-3, "psi_error": -0.03}
+    s = {
+        "status": {"mujoco": "finished", "drake": "failed", "drake_failed_at": 0.5},
+        "divergence": {
+            "signals": {
+                "theta1": sig(0.1, "engine-specific"),
+                "psi": sig(0.2, "shared"),
+                "c": sig(0.3, "engine-specific"),
+            }
+        },
+        "goal": {"analytic": goal, "mujoco": goal},
+        "drake": {
+            "divergence": {"signals": {"theta1": sig(None), "psi": sig(0.4), "c": sig(None)}},
+            "goal": {"analytic": goal, "drake": None},
+        },
+    }
+    mj, dr = report._overview_rows("paper-disk", "replay", s)
+    assert "| replay | MuJoCo | finished | 0.100 s / 0.200 s / 0.300 s |" in mj
+    assert mj.endswith("| 2 engine-specific, 1 shared |")
+    assert "| replay | Drake | failed at 0.500 s | — / 0.400 s / — |" in dr
+    assert dr.endswith("| 1.00 mm, -0.030 rad | — | — |")
+    assert mj.count("|") == dr.count("|") == report._OVERVIEW_HEAD[-1].count("|")
 
 
 def test_report_draws_the_built_in_sweeps_maps(tmp_path, monkeypatch):
