@@ -9,7 +9,6 @@ import argparse
 import contextlib
 import dataclasses
 import json
-import math
 import signal
 import sys
 import threading
@@ -19,7 +18,6 @@ from pathlib import Path
 
 from analytic.errors import ParameterError
 from compare import io
-from compare.output import style
 from compare.run import scenario
 from compare.run.engines import ENGINE_CHOICES, ENGINES
 from compare.run.modes import CONTROL_RATE, MODE_SOURCES, MODES, STUDY_MODES
@@ -174,161 +172,6 @@ def _stage_compare_outputs(args, outputs: io.OutputSet) -> dict:
     return staged
 
 
-def _engines_of(s: dict) -> list[str]:
-    """The engines a summary ran, the first one (whose comparison is the top level's)
-    first."""
-    return [name for name in ENGINES if name in s["status"]]
-
-
-def _print_status(s: dict) -> None:
-    """The runs' status, MuJoCo's drive and the agreement before the first analytic event."""
-    ran = _engines_of(s)
-    print(
-        f"  analytic: {s['status']['analytic']}; "
-        + "; ".join(f"{n}: {s['status'][n]} {s['status'][f'{n}_message']}".rstrip() for n in ran)
-    )
-    if s.get("mujoco", {}).get("drive"):
-        print(f"  drive: {s['mujoco']['drive']}")
-    choice = s.get("mujoco", {}).get("manifest", {}).get("choice")
-    if choice and choice.get("drive") == "torque":
-        f = choice["fields"]
-        own = [k for k, v in f.items() if v["source"] == "scenario"]
-        tc = s["mujoco"]["manifest"]["settings"]["solref_contact"][0]
-        dt = s["mujoco"]["manifest"]["settings"]["timestep"]
-        how = "the scenario's " + ", ".join(own) if own else "the torque drive's contact"
-        print(
-            f"  MuJoCo contact: {how}, t_c {tc:g} s at timestep {dt:g} s (softer than the "
-            "kinematic drive's: a stiff contact rattles under torque drive; "
-            "docs/torque-driven.md)"
-        )
-    elif choice:
-        f, p = choice["fields"], choice["predicted"]
-        own = [k for k, v in f.items() if v["source"] == "scenario"]
-        how = "chosen around the scenario's " + ", ".join(own) if own else "chosen for this task"
-        print(
-            f"  MuJoCo settings {how}: timestep {f['timestep']['value']:g} s, contact t_c "
-            f"{f['solref_contact']['value'][0]:g} s, pad {1e3 * f['pad_mass']['value']:.3g} g; "
-            f"predicted |Δc| ≤ {1e6 * p['c_m']:.2g} µm, |Δψ| ≤ {1e3 * p['psi_rad']:.2g} mrad "
-            "(docs/mujoco-settings.md)"
-        )
-    _print_early(ENGINES[ran[0]].label if ran else "", s.get("early") or {})
-    for name in ran[1:]:
-        _print_early(ENGINES[name].label, (s.get(name) or {}).get("early") or {})
-    _print_ensemble(s)
-
-
-def _print_early(label: str, e: dict) -> None:
-    """An engine's agreement before the first analytic event (its ``early`` part)."""
-    if e.get("samples"):
-        c1, c2 = e["contact1"], e["contact2"]
-        print(
-            f"  {label} before the first analytic event ({e['window_s'][0]:.3f}–"
-            f"{e['window_s'][1]:.3f} s): no force {100 * c1['no_force']:.1f} / "
-            f"{100 * c2['no_force']:.1f} %"
-            f"{_steps(c1, c2, label)}, raw "
-            f"modes agree {100 * c1['raw_mode_agreement']:.1f} / "
-            f"{100 * c2['raw_mode_agreement']:.1f} %{style.mode_window_note(e)}, force peak "
-            f"{max(c1['max_f_m_over_analytic_peak'], c2['max_f_m_over_analytic_peak']):.2f}× "
-            f"the analytic, penetration ≤ {1e6 * e['penetration_max_m']:.1f} µm, "
-            f"|Δc| ≤ {1e6 * e['c_m_max']:.1f} µm, |Δψ| ≤ {1e3 * e['psi_rad_max']:.2f} mrad"
-        )
-
-
-def _print_ensemble(s: dict) -> None:
-    """The analytic ensemble's predictability horizons."""
-    ens = s.get("ensemble")
-    if ens:
-        st = ens["settings"]
-        print(
-            f"  predictability horizon (analytic ensemble: μ × (1 ± {st['mu_rel']:g}), the "
-            f"start moved by MuJoCo's pre-load offset "
-            f"{1e6 * math.hypot(*st['start_offset_m']):.3g} µm"
-            + (", the τ table interpolated" if s["mode"] == "replay" else "")
-            + "): "
-            + ", ".join(
-                f"{k} {'—' if h is None else f'{h:.3f} s'}"
-                for k, h in ens["horizon_s"].items()
-                if not k.startswith("mode")
-            )
-            + " (— : robust over the whole run)"
-        )
-
-
-def _steps(c1: dict, c2: dict, label: str = "MuJoCo") -> str:
-    """ " (of the engine's steps a / b %)" where the early window counts them."""
-    if c1.get("no_force_steps") is None:
-        return ""
-    a, b = 100 * c1["no_force_steps"], 100 * c2["no_force_steps"]
-    return f" (of {label}'s steps {a:.1f} / {b:.1f} %)"
-
-
-def _print_divergence(s: dict) -> None:
-    """One line per signal: its largest difference, divergence onset and cause — of the
-    first engine against the analytic run, then of any other, then of the engines
-    against each other."""
-    ran = _engines_of(s)
-    _print_signals(s.get("divergence", {}))
-    for name in ran[1:]:
-        print(f"  {ENGINES[name].label} against the analytic model:")
-        _print_signals((s.get(name) or {}).get("divergence", {}))
-    between = s.get("engines")
-    if between:
-        a, b = (ENGINES[between[k]].label for k in ("reference", "other"))
-        print(f"  {b} against {a}:")
-        _print_signals(between["divergence"])
-
-
-def _print_signals(d: dict) -> None:
-    for name, v in d.get("signals", {}).items():
-        cause, mech = v["cause"], v.get("mechanism")
-        onset = "none" if v["onset"] is None else f"at t = {v['onset']:.3f} s"
-        if v["max"] is None:
-            print(f"  {name:7s} no samples to compare (MuJoCo's contact never carried force)")
-            continue
-        why = f": {mech['mechanism']} — {mech['text']}" if mech else ""
-        if cause:
-            why += f" (last event: {cause['kind']}, {cause['source']}, t = {cause['t']:.3f} s)"
-        unit = v.get("unit", "")
-        eng = v.get("engines")
-        if eng:
-            other = ENGINES[eng["other"]].label
-            at = eng["other_error_at_onset"]
-            at = "no reading" if at is None else f"{at:.3g} {unit}"
-            why += (
-                f" [{eng['label']}: {other} there {at}, tolerance {eng['tolerance']:g}]"
-                if eng["label"] == "engine-specific"
-                else f" [shared: {other} too, {at} (tolerance {eng['tolerance']:g})]"
-            )
-        if v.get("verdict") == "unpredictable":
-            why = f" — after the horizon {v['horizon']:.3f} s: unpredictable from then on" + why
-        print(f"  {name:7s} max {v['max']:.3g} {unit}  onset {onset}{why}".rstrip())
-
-
-def _print_goal(s: dict) -> None:
-    """Each run's final error from the goal pose (and the analytic ensemble's range)."""
-    goals = dict(s.get("goal", {}))
-    for name in _engines_of(s)[1:]:
-        goals.update({k: v for k, v in ((s.get(name) or {}).get("goal") or {}).items()})
-    for name, g in goals.items():
-        if g is None:
-            print(f"  goal ({name}): not reached (the run failed)")
-            continue
-        print(
-            f"  goal ({name}): |c − c_d| = {g['c_error'] * 1e3:.2f} mm, "
-            f"ψ − ψ_d = {g['psi_error']:+.4f} rad"
-        )
-    eg = (s.get("ensemble") or {}).get("goal")
-    if eg and eg["c_error"]["members_min"] is not None:
-        c, p = eg["c_error"], eg["psi_error"]
-        print(
-            f"  goal (analytic ensemble): |c − c_d| {1e3 * c['members_min']:.3f} … "
-            f"{1e3 * c['members_max']:.3f} mm, ψ − ψ_d {p['members_min']:+.4f} … "
-            f"{p['members_max']:+.4f} rad"
-        )
-    elif eg:
-        print("  goal (analytic ensemble): not reached by every member")
-
-
 def _write_trajectories(args, scn, out: dict, staged: dict, outputs: io.OutputSet) -> None:
     """The runs' tables as DIR/analytic.parquet and DIR/ENGINE.parquet per engine (an
     engine's removed if it did not run: a set never keeps another run's table)."""
@@ -408,9 +251,10 @@ def _cmd_compare(args) -> int:
         except TwofingerError as err:
             return _infeasible_start(err)
         s = out["summary"]
-        _print_status(s)
-        _print_divergence(s)
-        _print_goal(s)
+        from compare.output.text import summary_lines
+
+        for line in summary_lines(s, scn.system.obj.size):
+            print(f"  {line}")
         _write_compare_outputs(args, scn, out, outputs, staged)
     finally:
         outputs.abort()  # nothing left staged after a commit; the old set otherwise

@@ -57,6 +57,7 @@ from compare import io, schema
 from compare.analyse.comparison import error_series
 from compare.analyse.horizon import ENVELOPE
 from compare.output import style
+from compare.output import text as text_lines
 from compare.run.engines import ENGINES
 from compare.schema import MODE_CODE, MODE_NAMES
 
@@ -161,20 +162,79 @@ def _model_view(
     env = [c for c in cols if c in ENVELOPE] if envelope else []
     key = "; analytic ensemble's envelope thin light blue" if env else ""
     return rrb.TimeSeriesView(
-        name=f"{title} ({schema.unit(cols[0])}): {_colour_key(models)}{two}{key}",
+        name=f"{title} ({schema.unit(cols[0])}): {_colour_key(models)}{two}{key}; "
+        "divergence onsets red",
         contents=[f"/{m}/series/{c}" for m in models for c in cols]
-        + [f"/ensemble/series/{c}/{side}" for c in env for side in ("lo", "hi")],
+        + [f"/ensemble/series/{c}/{side}" for c in env for side in ("lo", "hi")]
+        + [f"/onsets/{m}/{c}" for m in models[1:] for c in cols],
         plot_legend=_no_legend(),
     )
 
 
 def _error_groups(signals) -> dict[str, list[str]]:
-    """The error signals grouped by unit, in SIGNALS order."""
+    """The error signals grouped by kind (θ1 with θ2, ψ alone, …), in SIGNALS order: a
+    view each, so that each is drawn at its own scale (Δθ ~ 5e-7 rad beside Δψ ~ 5e-4
+    rad was a flat line)."""
     groups: dict[str, list[str]] = {}
     for sig in schema.SIGNALS:
         if sig.name in signals:
-            groups.setdefault(sig.unit, []).append(sig.name)
+            groups.setdefault(sig.kind, []).append(sig.name)
     return groups
+
+
+#: The SI unit an error is drawn in: c and the contact points (object sizes in the
+#: summary) as lengths.
+_SI = {"object sizes": "m"}
+
+
+#: A kind's ± tolerance lines are drawn where its largest error reaches this share of
+#: the tolerance; below, the lines would squash the error flat, and the view's title
+#: states the share instead.
+TOLERANCE_SHOWN = 0.1
+
+
+def _largest(errors: dict, names) -> float:
+    return max(float(np.nanmax(np.abs(errors[n]), initial=0.0)) for n in names)
+
+
+def tolerance_drawn(errors: dict, kind: str) -> bool:
+    """Whether ``kind``'s view draws its ± tolerance (:data:`TOLERANCE_SHOWN`)."""
+    names = _error_groups(errors)[kind]
+    return _largest(errors, names) >= TOLERANCE_SHOWN * schema.KINDS[kind].value
+
+
+def error_axes(errors: dict, size: float) -> dict[str, tuple[float, str]]:
+    """Per kind of error signal, (factor from the summary's unit, printed unit) of its
+    view's axis: the prefix its largest |error| (and its tolerance, where drawn) reads
+    in (:func:`compare.output.style.axis_unit`; a length in µm or mm, not object
+    sizes)."""
+    out = {}
+    for kind, names in _error_groups(errors).items():
+        unit = schema.KINDS[kind].unit
+        to_si = size if unit == "object sizes" else 1.0
+        largest = _largest(errors, names)
+        if tolerance_drawn(errors, kind):
+            largest = max(largest, schema.KINDS[kind].value)
+        factor, printed = style.axis_unit(_SI.get(unit, unit), largest * to_si)
+        out[kind] = (factor * to_si, printed)
+    return out
+
+
+def error_notes(errors: dict, size: float, summary: dict, engine: str | None) -> dict:
+    """Each error view's extra title: the tolerance's share where its lines are not
+    drawn, and for c the deliberate pre-load offset at the start."""
+    notes = {}
+    for kind, names in _error_groups(errors).items():
+        if not tolerance_drawn(errors, kind):
+            tol = schema.KINDS[kind].value
+            share = _largest(errors, names) / tol
+            notes[kind] = (
+                f"; at most {100 * share:.2g} % of its tolerance "
+                f"{style.quantity(tol, schema.KINDS[kind].unit, size)} (not drawn)"
+            )
+    if engine and "c" in _error_groups(errors):
+        notes["c"] = notes.get("c", "") + _preload_note(summary, engine)
+    return notes
 
 
 def _error_colours(names: list[str]) -> dict[str, tuple[tuple[int, int, int], str]]:
@@ -191,12 +251,21 @@ def _error_colours(names: list[str]) -> dict[str, tuple[tuple[int, int, int], st
     return out
 
 
-def _error_view(unit: str, names: list[str], engine: str = "mujoco") -> rrb.TimeSeriesView:
+def _error_view(
+    kind: str, names: list[str], engine: str = "mujoco", axis=(1.0, None), note: str = ""
+) -> rrb.TimeSeriesView:
+    """One kind's errors at their own scale, with the tolerance (±, dark grey, where
+    drawn) and the onsets (red dots)."""
     colours = _error_colours(names)
     key = ", ".join(f"Δ{_symbol(n)} {colours[n][1]}" for n in names)
+    unit = axis[1] or schema.KINDS[kind].unit
+    tol = "" if "(not drawn)" in note else "; tolerance ± dark grey"
     return rrb.TimeSeriesView(
-        name=f"error {style.MODEL_LABELS[engine]} − analytic ({unit}): {key}",
-        contents=[f"/diff/{n}" for n in names],
+        name=f"error {style.MODEL_LABELS[engine]} − analytic ({unit}): {key}{tol}, "
+        f"onsets red{note}",
+        contents=[f"/diff/{n}" for n in names]
+        + [f"/tolerance/{kind}/{side}" for side in ("hi", "lo")]
+        + [f"/onsets/diff/{n}" for n in names],
         plot_legend=_no_legend(),
     )
 
@@ -222,11 +291,22 @@ def _scene_bounds(system) -> rrb.VisualBounds2D:
     return rrb.VisualBounds2D(x_range=[x - half, x + half], y_range=[y - half, y + half])
 
 
-def blueprint(system, error_signals=(), envelope: bool = False, models=MODELS) -> rrb.Blueprint:
+def blueprint(
+    system,
+    error_signals=(),
+    envelope: bool = False,
+    models=MODELS,
+    axes: dict | None = None,
+    first_onset: float | None = None,
+    notes: dict | None = None,
+) -> rrb.Blueprint:
     """The layout saved in the file: the scenes on the left (the overlay above, each
     model below, one shared frame), on the right the errors of the first engine (a
-    tab per unit), the models' signals (a tab per signal), the contact-mode lanes and
-    the events.  ``models``: the analytic model and the engines that ran."""
+    tab per kind, each at its own scale: ``axes``, :func:`error_axes`; ``notes``: a
+    view's extra title), the models' signals (a tab per signal), the contact-mode
+    lanes, and the summary, the events and the key.  ``models``: the analytic model
+    and the engines that ran.  The time panel opens on ``sim_time``, with the time
+    around ``first_onset`` (s) selected."""
     bounds = _scene_bounds(system)
     arrows = f"arrows: force on the object, {1e3 * FORCE_SCALE:g} mm per N"
     lines = ", ".join(
@@ -249,7 +329,11 @@ def blueprint(system, error_signals=(), envelope: bool = False, models=MODELS) -
         row_shares=[3, 2],
     )
     engine = models[1] if len(models) > 1 else "mujoco"
-    errors = [_error_view(u, names, engine) for u, names in _error_groups(error_signals).items()]
+    axes, notes = axes or {}, notes or {}
+    errors = [
+        _error_view(kind, names, engine, axes.get(kind, (1.0, None)), notes.get(kind, ""))
+        for kind, names in _error_groups(error_signals).items()
+    ]
     lanes = [f"/modes/contact{n}/{m}" for n in schema.CONTACTS for m in models]
     text = rrb.TextLogView(
         origin="/events",
@@ -265,6 +349,7 @@ def blueprint(system, error_signals=(), envelope: bool = False, models=MODELS) -
     right = rrb.Vertical(
         *([rrb.Tabs(*errors)] if errors else []),
         rrb.Tabs(*(_model_view(title, cols, envelope, models) for title, cols in SERIES_VIEWS)),
+        # (onset markers: each model view shows its signals' onsets, _model_view)
         rrb.StateTimelineView(
             name="contact modes: per contact, "
             + " above ".join(style.MODEL_LABELS[m] for m in models)
@@ -272,13 +357,29 @@ def blueprint(system, error_signals=(), envelope: bool = False, models=MODELS) -
             contents=lanes,
         ),
         rrb.Tabs(
+            rrb.TextDocumentView(origin="/info/summary", name="summary: why and where"),
             text,
             rrb.TextDocumentView(origin="/info/key", name="key"),
             *_residual_views(models),
         ),
         row_shares=([3] if errors else []) + [3, 2.4, 1.6],
     )
-    return rrb.Blueprint(rrb.Horizontal(scenes, right, column_shares=[1, 1]), collapse_panels=True)
+    time = {"timeline": "sim_time", "state": "collapsed", "play_state": "paused"}
+    if first_onset is not None:  # the first onset, selected: where to look first
+        lo, hi = max(0.0, first_onset - ONSET_WINDOW), first_onset + ONSET_WINDOW
+        time["time_selection"] = rr.encodings.AbsoluteTimeRange(
+            min=rr.encodings.TimeInt(seq=round(lo * 1e9)),
+            max=rr.encodings.TimeInt(seq=round(hi * 1e9)),
+        )
+    return rrb.Blueprint(
+        rrb.Horizontal(scenes, right, column_shares=[1, 1]),
+        rrb.TimePanel(**time),
+        collapse_panels=True,
+    )
+
+
+#: The time selected around the first onset when the recording opens, s either side.
+ONSET_WINDOW = 0.02
 
 
 # ------------------------------------------------------------------------------ data
@@ -300,12 +401,22 @@ def write_recording(
     runs = {k: v for k, v in runs.items() if v is not None}
     models = tuple(runs) if len(runs) > 1 else MODELS
     first = next(iter(k for k in runs if k != "analytic"), None)
-    signals = () if first is None else tuple(_errors_of(scn, analytic, runs[first]))
+    errors = {} if first is None else _errors_of(scn, analytic, runs[first])
+    axes = error_axes(errors, scn.system.obj.size)
     run_id = summary.get("run_id")
     rid = f"{scn.name}-{mode}" + (f"-{run_id}" if run_id else "")
-    layout = blueprint(scn.system, signals, envelope=ensemble is not None, models=models)
+    onsets = [v["onset"] for v in _signals(summary).values() if v.get("onset") is not None]
+    layout = blueprint(
+        scn.system,
+        tuple(errors),
+        envelope=ensemble is not None,
+        models=models,
+        axes=axes,
+        first_onset=min(onsets) if onsets else None,
+        notes=error_notes(errors, scn.system.obj.size, summary, first),
+    )
     with _stream(path, rid, f"{scn.name} · {mode}", layout) as rec:
-        _write(rec, scn, mode, runs, summary)
+        _write(rec, scn, mode, runs, summary, axes)
         if ensemble is not None:
             _ensemble(rec, analytic, ensemble)
     return Path(path)
@@ -349,18 +460,37 @@ def _stream(path, rid: str, name: str, layout=None):
     io.write_atomic(path, data)
 
 
-def _write(rec, scn, mode, runs: dict, summary) -> None:
-    """Log the info documents, the runs' series, the first engine's errors, the events
-    and the scene."""
+def _write(rec, scn, mode, runs: dict, summary, axes: dict) -> None:
+    """Log the info documents, the runs' series, the first engine's errors with their
+    tolerances and onsets, the events and the scene."""
     _info(rec, scn, mode, runs, summary)
     for name, cols in runs.items():
         _series(rec, name, cols)
         _modes(rec, name, cols)
     engines = [k for k in runs if k != "analytic"]
     if engines:
-        _errors(rec, scn, runs["analytic"], runs[engines[0]])
-    _events(rec, summary)
+        _errors(rec, scn, runs["analytic"], runs[engines[0]], axes)
+        _onsets(rec, scn, runs, summary, axes)
+    _events(rec, summary, float(runs["analytic"]["t"][0]))
     _scene(rec, scn, runs)
+
+
+def _signals(summary: dict) -> dict:
+    """The first engine's divergence signals of a summary ({} without a comparison)."""
+    return (summary.get("divergence") or {}).get("signals") or {}
+
+
+def _preload_note(summary: dict, engine: str) -> str:
+    """The c error view's note: its value at t = 0 is the engine's deliberate pre-load
+    offset, not a divergence."""
+    start = (summary.get(engine) or {}).get("start") or {}
+    offset = start.get("offset_m")
+    if offset is None:
+        return ""
+    return (
+        f"; the start's {style.length(float(np.hypot(*offset)))} is the deliberate "
+        "pre-load offset (the contact depth the analytic forces need)"
+    )
 
 
 def _json(obj) -> str:
@@ -401,6 +531,8 @@ def _info(rec, scn, mode, runs: dict, summary) -> None:
         run_id=summary.get("run_id", "—"),
     )
     rec.log("/info/key", rr.TextDocument(key, media_type="text/markdown"), static=True)
+    panel = summary_panel(summary, scn.system.obj.size)
+    rec.log("/info/summary", rr.TextDocument(panel, media_type="text/markdown"), static=True)
     rec.log("/info/parameters", rr.TextDocument(text, media_type="text/markdown"), static=True)
     for name in runs:
         block = summary.get(name) if name != "analytic" else None
@@ -413,6 +545,29 @@ def _info(rec, scn, mode, runs: dict, summary) -> None:
     if "divergence" in summary:
         div = {k: summary.get(k) for k in ("divergence", "goal", "residuals", "local_error")}
         rec.log("/info/divergence", rr.TextDocument(_json(div)), static=True)
+
+
+def summary_panel(summary: dict, size: float) -> str:
+    """The summary panel (markdown): the verdict — "no divergence", or the first onset
+    and its mechanism — then the lines the CLI prints (:mod:`compare.output.text`)."""
+    onsets = {k: v for k, v in _signals(summary).items() if v.get("onset") is not None}
+    if not _signals(summary):
+        verdict = "No comparison: no engine ran to the end of a sample."
+    elif not onsets:
+        verdict = (
+            "**No divergence.** Every signal stayed within its tolerance over the whole "
+            "run (the tolerances are the dark grey lines of the error views)."
+        )
+    else:
+        sig, v = min(onsets.items(), key=lambda kv: kv[1]["onset"])
+        verdict = (
+            f"**{len(onsets)} of {len(_signals(summary))} signals diverge.** The first: "
+            f"{sig}, {text_lines.onset_text(v, size)}. The time around it is selected "
+            "in the time panel; each onset is a red dot on its error and its series, and "
+            "a line in the events."
+        )
+    body = "\n".join(f"- {line}" for line in text_lines.summary_lines(summary, size))
+    return f"{verdict}\n\n{body}\n"
 
 
 def _times(t) -> list:
@@ -477,17 +632,61 @@ def _errors_of(scn, analytic: dict, mujoco: dict) -> dict:
     return error_series(a, mujoco, scn.system.obj.size)
 
 
-def _errors(rec, scn, analytic: dict, mujoco: dict) -> None:
-    """``/diff/*``: MuJoCo − analytic, coloured as their views' titles say."""
-    times = _times(mujoco["t"])
+def _errors(rec, scn, analytic: dict, mujoco: dict, axes: dict) -> None:
+    """``/diff/*``: the engine − analytic, coloured as their views' titles say, in
+    their view's unit (``axes``, :func:`error_axes`); ``/tolerance/{kind}/hi|lo``:
+    ± the kind's divergence tolerance, a dark grey line each."""
+    t = np.asarray(mujoco["t"], dtype=float)
+    times = _times(t)
     errors = _errors_of(scn, analytic, mujoco)
-    for names in _error_groups(errors).values():
+    for kind, names in _error_groups(errors).items():
+        factor, unit = axes[kind]
         for sig, (colour, _) in _error_colours(names).items():
-            text = f"Δ{_symbol(sig)} ({schema.SIGNAL[sig].unit})"
-            _scalars(rec, f"/diff/{sig}", times, errors[sig], colour, text)
+            text = f"Δ{_symbol(sig)} ({unit})"
+            _scalars(rec, f"/diff/{sig}", times, factor * errors[sig], colour, text)
+        if not tolerance_drawn(errors, kind):
+            continue
+        tol = factor * schema.KINDS[kind].value
+        ends = _times(t[[0, -1]])
+        for side, sign in (("hi", 1.0), ("lo", -1.0)):
+            label = f"{'+' if sign > 0 else '−'}tolerance {tol:.3g} {unit}"
+            _scalars(rec, f"/tolerance/{kind}/{side}", ends, [sign * tol] * 2, TOLERANCE, label, 1)
 
 
-def _events(rec, summary: dict) -> None:
+#: The tolerance lines' and onset markers' colours.
+TOLERANCE, ONSET = (90, 90, 90), (220, 30, 30)
+
+
+def _onsets(rec, scn, runs: dict, summary: dict, axes: dict) -> None:
+    """Each divergence onset of the first engine as a red dot: on its error
+    (``/onsets/diff/{sig}``) and on the engine's own series of the signal's columns
+    (``/onsets/{engine}/{col}``), named with the mechanism."""
+    engine = next(k for k in runs if k != "analytic")
+    cols, errors = runs[engine], _errors_of(scn, runs["analytic"], runs[engine])
+    t = np.asarray(cols["t"], dtype=float)
+    for sig, v in _signals(summary).items():
+        if v.get("onset") is None or sig not in errors:
+            continue
+        k = int(np.argmin(np.abs(t - v["onset"])))
+        mech = (v.get("mechanism") or {}).get("mechanism", "")
+        name = f"onset of Δ{_symbol(sig)} at {v['onset']:.3f} s" + (f": {mech}" if mech else "")
+        factor, _ = axes[schema.SIGNAL[sig].kind]
+        _points(rec, f"/onsets/diff/{sig}", t[k], factor * float(errors[sig][k]), name)
+        for col in schema.SIGNAL[sig].columns:
+            if col in cols and col in _PLACE:
+                _points(rec, f"/onsets/{engine}/{col}", t[k], float(cols[col][k]), name)
+
+
+def _points(rec, entity: str, t: float, value: float, name: str) -> None:
+    rec.send_columns(entity, indexes=_times([t]), columns=rr.Scalars.columns(scalars=[value]))
+    rec.log(
+        entity,
+        rr.SeriesPoints(colors=[ONSET], names=[name], markers=["circle"], marker_sizes=[6.0]),
+        static=True,
+    )
+
+
+def _events(rec, summary: dict, t0: float = 0.0) -> None:
     """``/events``: every event of either model, and an engine's failure, as a text log."""
     events = summary.get("divergence", {}).get("events", summary["analytic"]["events"])
     for name in ENGINES:  # a second engine's own events (its block's comparison)
@@ -505,6 +704,17 @@ def _events(rec, summary: dict) -> None:
         c = e.get("contact")
         where = f" · contact {c}" if c else ""
         rec.log("/events", rr.TextLog(f"{who}{where} · {e['kind']}"))
+    first = next((n for n in ENGINES if n in summary["status"]), None)
+    note = _preload_note(summary, first) if first else ""
+    if note:  # the start's Δc is deliberate: said where the reader meets it
+        rec.set_time("sim_time", duration=t0)
+        text = f"{style.MODEL_LABELS[first]} · start · {note.removeprefix('; ')}"
+        rec.log("/events", rr.TextLog(text, level=rr.TextLogLevel.INFO))
+    for sig, v in _signals(summary).items():  # each onset, with its why
+        if v.get("onset") is not None:
+            rec.set_time("sim_time", duration=float(v["onset"]))
+            line = f"{sig}: {text_lines.onset_text(v)}"
+            rec.log("/events", rr.TextLog(f"onset · {line}", level=rr.TextLogLevel.WARN))
 
 
 def _ensemble(rec, analytic: dict, ensemble) -> None:

@@ -52,4 +52,71 @@ def mode_window_note(early: dict) -> str:
     ends = [early[f"contact{n}"].get("raw_mode_window_s", early["window_s"])[1] for n in (1, 2)]
     if all(abs(x - w) < 1e-9 for x in ends):
         return ""
-    return " (up to the modes' horizons, " + " / ".join(f"{x:.3f}" for x in ends) + " s)"
+    return f" (up to the modes' horizons: contact 1 {ends[0]:.3f} s, contact 2 {ends[1]:.3f} s)"
+
+
+# ------------------------------------------------------------------ readable numbers
+#: The unit each kind of quantity is printed in (one per quantity: a reader compares
+#: lines at a glance), as (SI unit, printed unit, factor).  Lengths alone change unit
+#: with size (µm below 1 mm, mm above): a contact's depth and a replay's drift differ
+#: by five orders.
+PRINTED = {
+    "rad": ("mrad", 1e3),
+    "m/s": ("mm/s", 1e3),
+    "N": ("N", 1.0),
+    "N m": ("N m", 1.0),
+    "J": ("J", 1.0),
+    "s": ("s", 1.0),
+}
+
+
+def length(metres: float) -> str:
+    """A length in µm below 1 mm, in mm from there: ``30.1 µm``, ``1.39 mm``."""
+    v = abs(metres)
+    if v < 1e-3:
+        return f"{1e6 * metres:.3g} µm"
+    return f"{1e3 * metres:.3g} mm"
+
+
+def quantity(value: float, unit: str, size: float | None = None) -> str:
+    """``value`` in SI ``unit`` as printed (:data:`PRINTED`, three digits): an angle in
+    mrad, a speed in mm/s, a length by :func:`length`.  ``object sizes`` (c and the
+    contact points' errors) read as a length when the object's ``size`` (m) is given,
+    the size as the second reading: ``6.06 mm (0.202 object sizes)``."""
+    if unit == "object sizes":
+        if size is None:
+            return f"{value:.3g} object sizes"
+        return f"{length(value * size)} ({value:.3g} object sizes)"
+    if unit == "m":
+        return length(value)
+    printed, factor = PRINTED.get(unit, (unit, 1.0))
+    return f"{factor * value:.3g} {printed}".rstrip()
+
+
+def shares(c1: float, c2: float) -> str:
+    """Two contacts' shares, each named: ``contact 1 1.2 %, contact 2 0.6 %``."""
+    return f"contact 1 {100 * c1:.1f} %, contact 2 {100 * c2:.1f} %"
+
+
+#: Prefixes a plot axis may use, by SI unit: (factor, printed unit), largest first.
+_PREFIXES = {
+    "rad": ((1.0, "rad"), (1e3, "mrad"), (1e6, "µrad"), (1e9, "nrad")),
+    "m": ((1.0, "m"), (1e3, "mm"), (1e6, "µm"), (1e9, "nm")),
+    "N": ((1.0, "N"), (1e3, "mN"), (1e6, "µN"), (1e9, "nN")),
+    "m/s": ((1.0, "m/s"), (1e3, "mm/s"), (1e6, "µm/s")),
+    "N m": ((1.0, "N m"), (1e3, "mN m"), (1e6, "µN m")),
+    "J": ((1.0, "J"), (1e3, "mJ"), (1e6, "µJ"), (1e9, "nJ"), (1e12, "pJ"), (1e15, "fJ")),
+}
+
+
+def axis_unit(unit: str, largest: float) -> tuple[float, str]:
+    """(factor, printed unit) of a plot axis in SI ``unit`` whose largest |value| is
+    ``largest``: the prefix that puts it at 1 or more (so that ticks read ``3.2``, not
+    ``0.000 000 000 0032``); the unit itself where none fits."""
+    scales = _PREFIXES.get(unit, ((1.0, unit),))
+    if not largest > 0:
+        return scales[0]
+    for factor, name in scales:
+        if largest * factor >= 1.0:
+            return factor, name
+    return scales[-1]

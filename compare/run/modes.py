@@ -49,7 +49,7 @@ _REGISTRY = (
         "kinematic",
         "MuJoCo's fingers follow the analytic θ(t), contact faces on normal-only pads",
         drive="upper joints pinned to the analytic θ(t); each link's contact face on a "
-        "normal-only pad (mass MujocoSettings.pad_mass) put back on the face before every "
+        "normal-only pad (of the pad mass the settings give) put back on the face before every "
         "step: MuJoCo's sliding contact may move it along the normal within a step; the "
         "link geoms' margins carry the depth MuJoCo's contact needs for the analytic force",
         pads=True,

@@ -1,5 +1,6 @@
 """Proof that the agreement regression can fail: perturb one thing the agreement
-depends on — in the MuJoCo model only, so the analytic reference stays put — and
+depends on — in the engine's model only (MuJoCo's, or Drake's against its own
+baselines), so the analytic reference stays put — and
 check that the regression against the committed baseline flags it, naming the right
 quantity far outside its band (≥ MIN_SEVERITY × the band)."""
 
@@ -12,6 +13,7 @@ import pytest
 from compare.analyse import baseline
 from compare.analyse.comparison import compare
 from compare.run import scenario
+from compare.run.engines import ENGINES
 
 #: A perturbation must move its quantity by at least this many bands: flagged
 #: unmistakably, not by a hair.
@@ -75,13 +77,31 @@ PERTURBATIONS = {
 }
 
 
+#: The same on Drake's side, against Drake's baselines (skipped where it is absent).
+DRAKE_PERTURBATIONS = {
+    # μ 10 % higher in Drake's model: the contacts slip differently under the PD law.
+    "mu-plus-10-percent-in-drake": (
+        "closed-loop",
+        lambda s: dataclasses.replace(
+            s, system=dataclasses.replace(s.system, mu=1.1 * s.system.mu)
+        ),
+        "divergence.slip1.rms",
+    ),
+}
+CASES = [(n, "mujoco") for n in PERTURBATIONS] + [(n, "drake") for n in DRAKE_PERTURBATIONS]
+
+
 @pytest.mark.agreement
-@pytest.mark.parametrize("name", list(PERTURBATIONS))
-def test_the_regression_flags_a_perturbation_naming_the_right_quantity(name):
-    mode, perturb, expected = PERTURBATIONS[name]
+@pytest.mark.parametrize(("name", "engine"), CASES, ids=[n for n, _ in CASES])
+def test_the_regression_flags_a_perturbation_naming_the_right_quantity(name, engine):
+    why = ENGINES[engine].missing()
+    if why:
+        pytest.skip(why)
+    mode, perturb, expected = (PERTURBATIONS | DRAKE_PERTURBATIONS)[name]
     scn = scenario.load("paper-disk")
-    doc = baseline.load(baseline.path_for(baseline.default_dir(), scn.name, mode))
-    devs = baseline.check(doc, compare(scn, mode, mujoco_side=perturb(scn)))
+    path = baseline.path_for(baseline.default_dir(), scn.name, mode, engine)
+    doc = baseline.load(path, scn.name, mode, engine)
+    devs = baseline.check(doc, compare(scn, mode, mujoco_side=perturb(scn), engine=engine))
     message = baseline.report(scn.name, mode, devs, limit=len(devs))
     hit = [d for d in devs if d.name == expected]
     assert hit, f"{name}: {expected} not flagged\n{message}"

@@ -42,7 +42,14 @@ def test_recording_holds_both_models_and_the_errors(recorded):
     np.testing.assert_array_equal(psi_mj, out["mujoco"]["psi"])  # bit-exact round trip
     psi_an = _scalars(path, "/analytic/series/psi")
     np.testing.assert_array_equal(psi_an, out["analytic"]["psi"])
-    np.testing.assert_allclose(_scalars(path, "/diff/psi"), psi_mj - psi_an, rtol=0, atol=0)
+    from compare.output import recording
+
+    scn = scenario.load("paper-disk")
+    errors = recording._errors_of(scn, out["analytic"], out["mujoco"])
+    factor, unit = recording.error_axes(errors, scn.system.obj.size)["psi"]
+    # kinematic: Δψ ~ 2e-4 rad, 2 % of its tolerance (whose lines are left out): in µrad
+    assert unit == "µrad" and factor == 1e6
+    np.testing.assert_array_equal(_scalars(path, "/diff/psi"), factor * (psi_mj - psi_an))
     modes = _scalars(path, "/analytic/modes/contact1")
     assert set(np.unique(modes)) <= {0.0, 1.0, 2.0, 3.0} and 1.0 in modes  # F1 sticks
 
@@ -137,9 +144,12 @@ def test_every_series_has_its_models_colour_and_its_unit(recorded):
             assert _static(path, entity, "SeriesLines:colors") == [_rgba(want)], entity
             (name,) = _static(path, entity, "SeriesLines:names")
             assert name.endswith(f"({schema.unit(col)})"), name
+    scn = scenario.load("paper-disk")
+    errors = recording._errors_of(scn, out["analytic"], out["mujoco"])
+    axes = recording.error_axes(errors, scn.system.obj.size)
     for sig in out["summary"]["divergence"]["signals"]:
         (name,) = _static(path, f"/diff/{sig}", "SeriesLines:names")
-        assert name.endswith(f"({schema.SIGNAL[sig].unit})"), name
+        assert name.endswith(f"({axes[schema.SIGNAL[sig].kind][1]})"), name
 
 
 def _views(container):
@@ -163,9 +173,8 @@ def test_blueprint_names_units_and_colours_shares_the_scene_frame():
     sigs = [s.name for s in schema.SIGNALS]
     views = list(_views(recording.blueprint(scn.system, sigs).root_container))
     series = [v for v in views if isinstance(v, rrb.TimeSeriesView)]
-    units = {s.unit for s in schema.SIGNALS}
     errors = [v for v in series if str(v.name).startswith("error")]
-    assert {str(v.name).split("(")[1].split(")")[0] for v in errors} == units  # one per unit
+    assert len(errors) == len(schema.KINDS)  # one per kind: each at its own scale
     for v in series:
         name = str(v.name)
         assert re.search(r"\((rad|m|N|N m|m/s|J|object sizes)\)", name), name
@@ -212,3 +221,107 @@ def test_recording_ids_differ_between_variants(tmp_path):
         assert entry.recording_id.endswith(out["summary"]["run_id"])
         ids.add(entry.recording_id)
     assert len(ids) == 2
+
+
+@pytest.fixture(scope="module")
+def replayed(tmp_path_factory):
+    """paper-disk's first 0.3 s replayed in MuJoCo: onsets to mark."""
+    import dataclasses
+
+    scn = scenario.load("paper-disk")
+    scn = dataclasses.replace(scn, task=dataclasses.replace(scn.task, duration=0.3))
+    out = compare(scn, "replay", local_error=False)
+    path = tmp_path_factory.mktemp("rrd") / "replay.rrd"
+    write_recording(
+        path, scn, "replay", out["analytic"], out["mujoco"], out["summary"], out["ensemble"]
+    )
+    return path, scn, out
+
+
+def _points_at(path, entity) -> list[tuple[float, float]]:
+    """(time s, value) of each scalar logged at ``entity``."""
+    from rerun.chunk import RrdReader
+
+    got = []
+    for ch in RrdReader(str(path)).stream().filter(content=entity):
+        rb = ch.to_record_batch()
+        if "sim_time" not in rb.schema.names:
+            continue
+        t = [
+            x.total_seconds() if hasattr(x, "total_seconds") else x / 1e9
+            for x in rb.column("sim_time").to_pylist()
+        ]
+        cols = [n for n in rb.schema.names if n.endswith("Scalars:scalars")]
+        for col in cols:
+            got += [(tt, v[0]) for tt, v in zip(t, rb.column(col).to_pylist(), strict=True)]
+    return got
+
+
+def _texts(path, entity, component) -> list[str]:
+    from rerun.chunk import RrdReader
+
+    out = []
+    for ch in RrdReader(str(path)).stream().filter(content=entity):
+        rb = ch.to_record_batch()
+        if component in rb.schema.names:
+            out += [v[0] for v in rb.column(component).to_pylist() if v]
+    return out
+
+
+def test_onsets_tolerances_and_the_summary_panel_are_the_summarys(replayed):
+    """Each onset of the summary is a red dot on its error (at its time, the error's
+    value there) and on the engine's series, and a line of the events naming its
+    mechanism; each kind's tolerance is a ± line; the summary panel names the first
+    onset, and says "no divergence" where there is none."""
+    from compare import schema
+    from compare.output import recording
+
+    path, scn, out = replayed
+    s = out["summary"]
+    errors = recording._errors_of(scn, out["analytic"], out["mujoco"])
+    axes = recording.error_axes(errors, scn.system.obj.size)
+    t = np.asarray(out["mujoco"]["t"])
+    onsets = {k: v for k, v in s["divergence"]["signals"].items() if v["onset"] is not None}
+    assert onsets  # the replay diverges within 0.3 s
+    events = _texts(path, "/events", "TextLog:text")
+    for sig, v in onsets.items():
+        ((tt, value),) = _points_at(path, f"/onsets/diff/{sig}")
+        k = int(np.argmin(np.abs(t - v["onset"])))
+        factor = axes[schema.SIGNAL[sig].kind][0]
+        assert tt == pytest.approx(v["onset"], abs=1e-9)
+        assert value == pytest.approx(factor * errors[sig][k], rel=1e-12)
+        line = [
+            e for e in events if e.startswith(f"onset · {sig}: onset at t = {v['onset']:.3f} s")
+        ]
+        assert len(line) == 1, sig
+        if v.get("mechanism"):
+            assert v["mechanism"]["mechanism"] in line[0]
+        for col in schema.SIGNAL[sig].columns:
+            if col in recording._PLACE:
+                ((tc, vc),) = _points_at(path, f"/onsets/mujoco/{col}")
+                assert tc == pytest.approx(v["onset"], abs=1e-9) and vc == out["mujoco"][col][k]
+    drawn = [k for k in axes if recording.tolerance_drawn(errors, k)]
+    assert "psi" in drawn and len(drawn) < len(axes)  # ψ diverges; τ stays far below
+    for kind in set(axes) - set(drawn):
+        assert not _points_at(path, f"/tolerance/{kind}/hi")
+    for kind in drawn:
+        factor = axes[kind][0]
+        hi, lo = (
+            _points_at(path, f"/tolerance/{kind}/hi"),
+            _points_at(path, f"/tolerance/{kind}/lo"),
+        )
+        tol = factor * schema.KINDS[kind].value
+        assert [v for _, v in hi] == [tol, tol] and [v for _, v in lo] == [-tol, -tol]
+    (panel,) = _texts(path, "/info/summary", "TextDocument:text")
+    first, v = min(onsets.items(), key=lambda kv: kv[1]["onset"])
+    assert f"{len(onsets)} of {len(s['divergence']['signals'])} signals diverge" in panel
+    assert f"The first: {first}, onset at t = {v['onset']:.3f} s" in panel
+    assert "start ·" in " ".join(events) and "pre-load offset" in " ".join(events)
+
+
+def test_the_summary_panel_says_no_divergence(recorded):
+    path, out = recorded
+    assert all(v["onset"] is None for v in out["summary"]["divergence"]["signals"].values())
+    (panel,) = _texts(path, "/info/summary", "TextDocument:text")
+    assert panel.startswith("**No divergence.**")
+    assert "no divergence: every signal stayed within its tolerance" in panel
