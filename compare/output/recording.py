@@ -94,6 +94,8 @@ _PLACE = {
 }
 #: Scene line radii (m): the analytic band under MuJoCo's line, and the object's.
 _BAND, _LINE = 0.0024, 0.0007
+#: Force arrows' radius, m: thick enough that the heads show at the hand's scale.
+ARROW_RADIUS = 0.0008
 _SYMBOLS = {"theta": "θ", "psi": "ψ", "tau": "τ"}
 
 
@@ -299,6 +301,7 @@ def blueprint(
     axes: dict | None = None,
     first_onset: float | None = None,
     notes: dict | None = None,
+    exaggerate: float | None = None,
 ) -> rrb.Blueprint:
     """The layout saved in the file: the scenes on the left (the overlay above, each
     model below, one shared frame), on the right the errors of the first engine (a
@@ -306,7 +309,8 @@ def blueprint(
     view's extra title), the models' signals (a tab per signal), the contact-mode
     lanes, and the summary, the events and the key.  ``models``: the analytic model
     and the engines that ran.  The time panel opens on ``sim_time``, with the time
-    around ``first_onset`` (s) selected."""
+    around ``first_onset`` (s) selected.  ``exaggerate``: the exaggerated-error
+    scene's factor k (:func:`exaggeration`), a view beside the models' scenes."""
     bounds = _scene_bounds(system)
     arrows = f"arrows: force on the object, {1e3 * FORCE_SCALE:g} mm per N"
     lines = ", ".join(
@@ -324,7 +328,19 @@ def blueprint(
                     origin=f"/scene/{m}", name=style.MODEL_LABELS[m], visual_bounds=bounds
                 )
                 for m in models
-            )
+            ),
+            *(
+                [
+                    rrb.Spatial2DView(
+                        origin="/exaggerated",
+                        name=f"exaggerated: {style.MODEL_LABELS[models[1]]}'s object at the "
+                        f"analytic pose + {exaggerate:g} × its error in c and ψ",
+                        visual_bounds=bounds,
+                    )
+                ]
+                if exaggerate is not None and len(models) > 1
+                else []
+            ),
         ),
         row_shares=[3, 2],
     )
@@ -414,6 +430,7 @@ def write_recording(
         axes=axes,
         first_onset=min(onsets) if onsets else None,
         notes=error_notes(errors, scn.system.obj.size, summary, first),
+        exaggerate=exaggeration(scn.system, analytic, runs[first]) if first else None,
     )
     with _stream(path, rid, f"{scn.name} · {mode}", layout) as rec:
         _write(rec, scn, mode, runs, summary, axes)
@@ -505,11 +522,18 @@ Errors ({first} − analytic): contact 1 purple, contact 2 green, the object (ψ
 grey. Contact modes: stick dark grey, slide− purple, slide+ green,
 none light grey.
 
-**Units.** Every view's title names its unit: angles rad, positions m, the c and
-contact-point errors in object sizes (the object's size is {size:.4g} m), forces N,
-slips m/s, torques N m; time is the simulated time in s. Scene: force arrows
-{scale:g} mm per N; the bar at the lower left is 10 mm; the dark line from the
-object's centre is its orientation mark.
+**Units.** Every view's title names its unit: the signals in SI (angles rad,
+positions m, forces N, slips m/s, torques N m); each error view in the prefix its
+size reads in (µrad, µm, mN, …), the c and contact-point errors as lengths (the
+object's size is {size:.4g} m); time is the simulated time in s. Scene: force arrows
+{scale:g} mm per N, capped at {cap} (a capped arrow is labelled with its force); the
+bar at the lower left is 10 mm; the line from the object's centre, in a darker shade
+of its model's colour, is its orientation mark. The exaggerated scene draws the
+engine's object at the analytic pose plus k × its error (k in its title).
+
+**Why and where.** The summary tab gives the verdict; each error view draws its
+tolerance (± dark grey, where the error comes near it) and each divergence onset as a
+red dot, also on the signal's own series and as a line in the events.
 
 **Run.** {name} in mode {mode}; run id `{run_id}`.
 """
@@ -526,6 +550,7 @@ def _info(rec, scn, mode, runs: dict, summary) -> None:
         first=style.MODEL_LABELS[next((k for k in runs if k != "analytic"), "mujoco")],
         size=scn.system.obj.size,
         scale=1e3 * FORCE_SCALE,
+        cap=f"{FORCE_CAP:g}× the analytic run's largest contact force",
         name=scn.name,
         mode=mode,
         run_id=summary.get("run_id", "—"),
@@ -752,16 +777,92 @@ def _scale_bar(rec, system) -> None:
 def _scene(rec, scn, runs) -> None:
     system = scn.system
     _scale_bar(rec, system)
+    _finger_labels(rec, system)
     outline = system.obj.outline(128)
     mark = system.obj.mark()
+    cap = force_cap(system, runs["analytic"])
     for name, cols in runs.items():
         if cols is None:
             continue
-        _scene_of(rec, system, name, cols, outline, mark)
+        _scene_of(rec, system, name, cols, outline, mark, cap)
+    engines = [k for k in runs if k != "analytic"]
+    if engines:
+        _exaggerated(rec, system, runs["analytic"], engines[0], runs[engines[0]], outline, mark)
 
 
-def _scene_of(rec, system, name: str, cols: dict, outline, mark) -> None:
-    """One model's scene frames at :data:`FRAME_RATE`."""
+#: Force arrows are capped at this many times the analytic run's largest contact force
+#: (a rattling engine's 170 N impulse would otherwise draw a line across the hand); a
+#: capped arrow is labelled with its force.
+FORCE_CAP = 2.0
+
+
+def force_cap(system, analytic: dict) -> float:
+    """The largest force an arrow is drawn at full length, N (:data:`FORCE_CAP`)."""
+    f = np.hypot(np.asarray(analytic["f1m"], float), np.asarray(analytic["f1l"], float))
+    g = np.hypot(np.asarray(analytic["f2m"], float), np.asarray(analytic["f2l"], float))
+    return FORCE_CAP * max(float(np.max(f, initial=0.0)), float(np.max(g, initial=0.0)), 1e-3)
+
+
+def _finger_labels(rec, system) -> None:
+    """``/scene/fingers``: each finger's number at its palm joint (static)."""
+    o = palm_joints(system.hand)
+    rec.log(
+        "/scene/fingers",
+        rr.Points2D(_flip(o), radii=0.001, colors=[(60, 60, 60)], labels=["finger 1", "finger 2"]),
+        static=True,
+    )
+
+
+def exaggeration(system, analytic: dict, engine: dict) -> float:
+    """The exaggerated view's factor k: a power of ten that draws the largest |Δc| as
+    at most a quarter of the object's size (1 where the error is already that big)."""
+    n = len(engine["t"])
+    dc = np.hypot(
+        np.asarray(engine["cx"], float) - np.asarray(analytic["cx"], float)[:n],
+        np.asarray(engine["cy"], float) - np.asarray(analytic["cy"], float)[:n],
+    )
+    largest = float(np.nanmax(dc, initial=0.0))
+    if not largest > 0:
+        return 1.0
+    return float(10.0 ** max(0, np.floor(np.log10(0.25 * system.obj.size / largest))))
+
+
+def _exaggerated(rec, system, analytic: dict, name: str, cols: dict, outline, mark) -> None:
+    """``/exaggerated/**``: the analytic object, and the engine's at the analytic pose
+    plus k × its error in c and ψ (:func:`exaggeration`), so that a µm difference
+    shows at the hand's scale; k is stated in the view's title and here."""
+    k_x = exaggeration(system, analytic, cols)
+    t = np.asarray(cols["t"], dtype=float)
+    step = max(1, round(1.0 / (FRAME_RATE * (t[1] - t[0])))) if len(t) > 1 else 1
+    rec.log("/exaggerated/k", rr.TextDocument(f"k = {k_x:g}"), static=True)
+    for k in range(0, len(t), step):
+        rec.set_time("sim_time", duration=float(t[k]))
+        ca = np.array([analytic["cx"][k], analytic["cy"][k]])
+        cb = np.array([cols["cx"][k], cols["cy"][k]])
+        pa, pb = float(analytic["psi"][k]), float(cols["psi"][k])
+        for who, c, psi in (
+            ("analytic", ca, pa),
+            (name, ca + k_x * (cb - ca), pa + k_x * (pb - pa)),
+        ):
+            R = rotation(psi)
+            pts = outline @ R.T + c
+            band = who == "analytic"
+            rgb = style.MODEL_COLOURS[who]
+            rec.log(
+                f"/exaggerated/{who}",
+                rr.LineStrips2D(
+                    [_flip(np.vstack([pts, pts[:1]])), _flip(np.array([c, c + R @ mark]))],
+                    colors=[(*rgb, 110) if band else rgb],
+                    radii=0.6 * (_BAND if band else _LINE),
+                    draw_order=10.0 if band else 20.0,
+                ),
+            )
+
+
+def _scene_of(rec, system, name: str, cols: dict, outline, mark, cap: float = np.inf) -> None:
+    """One model's scene frames at :data:`FRAME_RATE`: the hand, the object with its
+    orientation mark (a darker shade), the contact points, the force arrows (capped
+    at ``cap`` N, a capped one labelled) and the path of c."""
     band = name == "analytic"
     rgb = style.MODEL_COLOURS[name]
     colour = (*rgb, 110) if band else rgb  # the band translucent, the line opaque
@@ -781,10 +882,14 @@ def _scene_of(rec, system, name: str, cols: dict, outline, mark) -> None:
         c = np.array([cols["cx"][k], cols["cy"][k]])
         R = rotation(cols["psi"][k])
         pts = outline @ R.T + c
-        strips = [_flip(np.vstack([pts, pts[:1]])), _flip(np.array([c, c + R @ mark]))]
         rec.log(
             f"/scene/{name}/object",
-            rr.LineStrips2D(strips, colors=[colour], radii=0.6 * radius, draw_order=order + 1),
+            rr.LineStrips2D(
+                [_flip(np.vstack([pts, pts[:1]])), _flip(np.array([c, c + R @ mark]))],
+                colors=[colour, style.darker(rgb)],
+                radii=[0.6 * radius, 0.6 * radius],
+                draw_order=order + 1,
+            ),
         )
         p = np.array([[cols["p1x"][k], cols["p1y"][k]], [cols["p2x"][k], cols["p2y"][k]]])
         ok = np.all(np.isfinite(p), axis=1)
@@ -794,13 +899,16 @@ def _scene_of(rec, system, name: str, cols: dict, outline, mark) -> None:
         )
         f = _contact_forces(system, cols, k)
         ok &= np.all(np.isfinite(f), axis=1)
+        size = np.linalg.norm(f[ok], axis=1)
+        drawn = f[ok] * np.minimum(1.0, cap / np.where(size > 0, size, 1.0))[:, None]
         rec.log(
             f"/scene/{name}/forces",
             rr.Arrows2D(
                 origins=_flip(p[ok]),
-                vectors=_flip(FORCE_SCALE * f[ok]),
+                vectors=_flip(FORCE_SCALE * drawn),
                 colors=[colour],
-                radii=0.5 * radius,
+                radii=ARROW_RADIUS,
+                labels=[f"{x:.3g} N (capped)" if x > cap else "" for x in size],
                 draw_order=order + 3,
             ),
         )

@@ -40,6 +40,11 @@ def shade(rgb: RGB, contact: int | None) -> RGB:
     return tuple(round(c + 0.45 * (255 - c)) for c in rgb)  # type: ignore[return-value]
 
 
+def darker(rgb: RGB) -> RGB:
+    """``rgb`` 45 % towards black: a model's orientation mark, on its own outline."""
+    return tuple(round(0.55 * c) for c in rgb)  # type: ignore[return-value]
+
+
 def unit_float(rgb: RGB) -> tuple[float, float, float]:
     """``rgb`` as matplotlib's 0–1 floats."""
     return tuple(c / 255 for c in rgb)  # type: ignore[return-value]

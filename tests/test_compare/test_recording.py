@@ -325,3 +325,35 @@ def test_the_summary_panel_says_no_divergence(recorded):
     (panel,) = _texts(path, "/info/summary", "TextDocument:text")
     assert panel.startswith("**No divergence.**")
     assert "no divergence: every signal stayed within its tolerance" in panel
+
+
+def test_the_exaggerated_scene_draws_k_times_the_error(recorded):
+    """The exaggerated engine object's outline is the analytic pose plus k × the error
+    (c and ψ), k a power of ten that draws the largest |Δc| at most a quarter of the
+    object's size."""
+    from rerun.chunk import RrdReader
+
+    from analytic.geometry import rotation
+    from compare.output import recording
+
+    path, out = recorded
+    scn = scenario.load("paper-disk")
+    a, b = out["analytic"], out["mujoco"]
+    k_x = recording.exaggeration(scn.system, a, b)
+    dc = np.hypot(b["cx"] - a["cx"], b["cy"] - a["cy"]).max()
+    assert k_x >= 1 and np.log10(k_x) == int(np.log10(k_x))
+    assert k_x * dc <= 0.25 * scn.system.obj.size < 10 * k_x * dc
+    chunks = list(RrdReader(str(path)).stream().filter(content="/exaggerated/mujoco"))
+    rb = next(
+        c.to_record_batch()
+        for c in chunks
+        if "LineStrips2D:strips" in c.to_record_batch().schema.names
+    )
+    strips = rb.column("LineStrips2D:strips").to_pylist()[0]
+    outline = np.array(strips[0])[:-1] * [1, -1]  # the first frame, y flipped back
+    c = np.array([a["cx"][0], a["cy"][0]]) + k_x * np.array(
+        [b["cx"][0] - a["cx"][0], b["cy"][0] - a["cy"][0]]
+    )
+    psi = a["psi"][0] + k_x * (b["psi"][0] - a["psi"][0])
+    want = scn.system.obj.outline(128) @ rotation(psi).T + c
+    np.testing.assert_allclose(outline, want, atol=1e-6)  # float32 in the recording
