@@ -14,8 +14,14 @@ Entity layout (the y axis is flipped for Rerun's y-down 2D views):
   contact forces, slips, τ), each named with its unit, in its model's colour
   (compare/output/style.py; contact 2 lighter); ``/diff/*``: their errors as the
   summary computes them (:func:`compare.analyse.comparison.error_series`: MuJoCo −
-  analytic; c and the contact points as distances in object sizes, NaN where MuJoCo's
-  contact has no point), one view per unit.
+  analytic; c and the contact points as distances, NaN where MuJoCo's contact has no
+  point), one view per kind, each in the SI prefix its size reads in
+  (:func:`error_axes`), with ``/tolerance/{kind}/hi|lo`` (± the divergence tolerance)
+  and ``/onsets/diff/{sig}`` (each onset, a red dot; also on the engine's series,
+  ``/onsets/{engine}/{col}``).
+- ``/exaggerated/**``: the analytic object and the engine's at the analytic pose plus
+  k × its error (:func:`exaggeration`).
+- ``/info/summary``: the verdict and the CLI's lines (:func:`summary_panel`).
 - ``/analytic/modes/contact{1,2}``, ``/mujoco/modes/contact{1,2}``: mode codes
   (0 none, 1 stick, 2 slide−, 3 slide+) as scalars; ``/modes/contact{n}/{model}``: the
   same as named states, the lanes of the modes view.

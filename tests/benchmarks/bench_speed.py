@@ -16,10 +16,10 @@ so the ratios measured in the same run are what count.  Each run is warmed up on
 first (numba compiles its kernels, or loads them from the cache, on first use).
 Not a test: nothing is asserted; ``met`` only compares the figure with its target.
 
-    python tests/benchmarks/bench_speed.py [--repeats 7] [--quick] [--readme]
+    python tests/benchmarks/bench_speed.py [--repeats 7] [--quick] [--docs]
 
-``--readme`` rewrites the table between ``<!-- bench:start -->`` and
-``<!-- bench:end -->`` in README.md.
+``--docs`` rewrites the table between ``<!-- bench:start -->`` and
+``<!-- bench:end -->`` in docs/speed.md.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ from compare.run.mujoco_run import contact_margins, run_mujoco
 from conftest import SYSTEMS, sample_states
 from mujoco_model.plant import Plant
 
-README = HERE / "README.md"
+README = HERE / "docs" / "speed.md"
 MARKERS = ("<!-- bench:start -->", "<!-- bench:end -->")
 PAIRS = {"sliding": (Mode.SLIDE_POS, Mode.SLIDE_NEG), "rolling": (Mode.STICK, Mode.SLIDE_POS)}
 FLOOR = "import compare.analyse.comparison, mujoco, rerun"
@@ -310,7 +310,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=None, help="default 7, 1 with --quick")
     ap.add_argument("--quick", action="store_true", help="a smoke check: fewer repeats and calls")
-    ap.add_argument("--readme", action="store_true", help="rewrite README.md's table")
+    ap.add_argument("--docs", action="store_true", help="rewrite docs/speed.md's table")
     args = ap.parse_args(argv)
     repeats = args.repeats or (1 if args.quick else 7)
     t0 = time.perf_counter()
@@ -330,7 +330,7 @@ def main(argv=None) -> int:
         rows += fig()
     block = f"{machine(repeats)}\n\n{table(rows)}"
     print(block)
-    if args.readme:
+    if args.docs:
         write_readme(block)
         print(f"table written to {README}", file=sys.stderr)
     return 0
