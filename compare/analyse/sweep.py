@@ -209,11 +209,36 @@ def sweep(
         io.write_atomic(folder / f"{row['id']}.json", json.dumps(row, indent=1) + "\n")
         done += 1
         if progress:
-            progress(done, len(members), f"member {row['index']}: {row['status']}")
+            progress(done, len(members), member_line(row))
     rows = [json.loads((folder / f"{m.id}.json").read_text()) for m in members]
     table = _columns(rows)
     io.write_parquet(Path(out) / "sweep.parquet", table, {"twofinger.sweep": _about(spec)})
     return table
+
+
+def member_line(row: dict) -> str:
+    """One finished member as a person reads it: its swept values, its status, the
+    models' goal errors and its first divergence onset."""
+    values = ", ".join(
+        f"{k.removeprefix('value:')} = {v:.4g}" if isinstance(v, float) else f"{k[6:]} = {v}"
+        for k, v in row.items()
+        if k.startswith("value:")
+    )
+    mode = f", {row['mode']}" if row.get("mode") else ""
+    parts = [f"member {row['index']} ({values or 'the base'}{mode}): {row['status']}"]
+    goals = [
+        f"{who} {1e3 * row[f'goal_psi_{who}']:+.3g} mrad"
+        for who in ("analytic", "mujoco", "drake")
+        if isinstance(row.get(f"goal_psi_{who}"), float) and math.isfinite(row[f"goal_psi_{who}"])
+    ]
+    if goals:
+        parts.append("ψ − ψ_d " + ", ".join(goals))
+    onset = row.get("onset_t")
+    if isinstance(onset, float) and math.isfinite(onset):
+        parts.append(f"first onset {row['onset_signal']} at {onset:.3f} s")
+    elif row["status"] == "ok":
+        parts.append("no onset")
+    return "; ".join(parts)
 
 
 def pending(spec: SweepSpec, out) -> list[Member]:

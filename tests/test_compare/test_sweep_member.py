@@ -187,3 +187,27 @@ def test_a_member_that_hits_a_bug_is_a_row_not_a_crash(monkeypatch):
     rows = [runs.run_member(spec, m) for m in spec.members()]
     assert [r["status"] for r in rows] == ["error", "error"]
     assert rows[0]["message"] == "RuntimeError: boom"
+
+
+def test_a_finished_member_says_its_values_and_its_result():
+    """The sweep's progress line names the member's swept values, its status, each
+    model's goal error and its first onset (not just ``member 0: ok``)."""
+    from compare.analyse.sweep import member_line
+
+    row = {
+        "index": 3,
+        "mode": "closed-loop",
+        "status": "ok",
+        "value:physics.mu": 0.25,
+        "value:task.c0": "[0.0, -0.13]",
+        "goal_psi_analytic": -0.0314,
+        "goal_psi_mujoco": float("nan"),
+        "onset_t": 0.186,
+        "onset_signal": "psi",
+    }
+    line = member_line(row)
+    assert line.startswith("member 3 (physics.mu = 0.25, task.c0 = [0.0, -0.13], closed-loop): ok")
+    assert "ψ − ψ_d analytic -31.4 mrad" in line and "mujoco" not in line.split("ψ")[1][:40]
+    assert line.endswith("first onset psi at 0.186 s")
+    quiet = member_line(row | {"onset_t": float("nan"), "goal_psi_mujoco": -0.03})
+    assert "mujoco -30 mrad" in quiet and quiet.endswith("no onset")
