@@ -22,14 +22,15 @@ from compare.analyse import maps
 from compare.output import style
 from compare.schema import SIGNAL
 
-#: The outcome classes' colours (maps.OUTCOMES order).
+#: The outcome classes' colours (maps.OUTCOMES order), from Okabe and Ito's palette
+#: for colour-blind readers (no red against green).
 OUTCOME_COLOURS = (
-    (60, 160, 90),  # both reach
-    style.MODEL_COLOURS["analytic"],  # analytic only
-    style.MODEL_COLOURS["mujoco"],  # MuJoCo only
-    (200, 60, 60),  # neither reaches
-    (120, 60, 20),  # MuJoCo failed
-    (30, 50, 110),  # analytic failed
+    (0, 114, 178),  # both reach: blue
+    (86, 180, 233),  # analytic only: sky blue
+    (230, 159, 0),  # MuJoCo only: orange
+    (213, 94, 0),  # neither reaches: vermillion
+    (204, 121, 167),  # MuJoCo failed: reddish purple
+    (60, 60, 60),  # analytic failed: near black
     (170, 170, 170),  # no start
     (235, 235, 235),  # no IK at goal
 )
@@ -38,31 +39,77 @@ MODEL_BLUE = style.unit_float(style.MODEL_COLOURS["analytic"])
 ANNOTATE_MAX = 80
 
 
+#: What a swept field is, as an axis names it (its spec path in brackets).
+FIELD_NAMES = {
+    "physics.mu": "friction coefficient μ",
+    "perturb.mu_scale": "plant μ / model μ",
+    "perturb.torque_delay": "torque delay",
+    "perturb.measure_delay": "measurement delay",
+    "perturb.actuator_noise": "actuator noise",
+    "object.density": "object density",
+    "task.kp": "gain K_p",
+    "task.kv": "gain K_v",
+    "task.c0[0]": "start c₀,x",
+    "task.c0[1]": "start c₀,y",
+    "task.cd[0]": "goal c_d,x",
+    "task.cd[1]": "goal c_d,y",
+    "task.duration": "duration",
+}
+#: Axis units shown in a handier multiple: (printed unit, factor from SI).
+_AXIS_UNITS = {"m": ("mm", 1e3), "s": ("ms", 1e3)}
+
+
 def _label(field: str, units: dict) -> str:
     unit = units.get(field, "")
-    return f"{field} ({unit})" if unit and unit != "-" else field
+    shown = _AXIS_UNITS.get(unit, (unit, 1.0))[0]
+    name = FIELD_NAMES.get(field)
+    text = f"{name} [{field}]" if name else field
+    return f"{text} ({shown})" if shown and shown != "-" else text
+
+
+def _axis_factor(field: str, units: dict) -> float:
+    return _AXIS_UNITS.get(units.get(field, ""), ("", 1.0))[1]
 
 
 def _edges(v: np.ndarray, log: bool = False) -> np.ndarray:
     """Cell edges around sorted centres: half-way between (geometrically on a log
-    axis), half a step beyond the ends."""
+    axis), half a step beyond the ends — but not below zero for a field swept from
+    zero up (a delay's axis does not run to negative delays)."""
     if log:
         return np.exp(_edges(np.log(v)))
     if len(v) == 1:
         return np.array([v[0] - 0.5, v[0] + 0.5]) if v[0] == 0 else v[0] * np.array([0.5, 1.5])
     mid = 0.5 * (v[1:] + v[:-1])
-    return np.r_[v[0] - (mid[0] - v[0]), mid, v[-1] + (v[-1] - mid[-1])]
+    out = np.r_[v[0] - (mid[0] - v[0]), mid, v[-1] + (v[-1] - mid[-1])]
+    if v[0] >= 0 > out[0]:
+        out[0] = 0.0
+    return out
+
+
+#: Ticks at every swept value up to this many; a locator's round numbers beyond.
+TICKS_MAX = 7
 
 
 def _mesh(ax, g: maps.Grid, z, chart: dict, **kw):
-    """``z`` on the grid's cells, each axis logarithmic where its sweep was."""
+    """``z`` on the grid's cells, each axis logarithmic where its sweep was, ticked at
+    the swept values (:data:`TICKS_MAX`) in the axis's unit (mm, ms)."""
     log = chart.get("log", {})
-    for axis, scale, key in ((ax.xaxis, ax.set_xscale, "x"), (ax.yaxis, ax.set_yscale, "y")):
+    scale = chart.get("scale", {})
+    for axis, set_scale, key in ((ax.xaxis, ax.set_xscale, "x"), (ax.yaxis, ax.set_yscale, "y")):
+        values, k = (g.x if key == "x" else g.y), scale.get(key, 1.0)
         if log.get(key):
-            scale("log")
-            axis.set_major_formatter(ticker.FormatStrFormatter("%g"))
-            axis.set_minor_formatter(ticker.NullFormatter())
+            set_scale("log")
+        if len(values) <= TICKS_MAX:
+            axis.set_major_locator(ticker.FixedLocator(values))
+        elif log.get(key):  # 1, 2, 5 per decade: a log axis of one decade still reads
+            axis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        else:
+            axis.set_major_locator(ticker.MaxNLocator(TICKS_MAX))
+        axis.set_major_formatter(ticker.FuncFormatter(lambda v, _, k=k: f"{k * v:.3g}"))
+        axis.set_minor_formatter(ticker.NullFormatter())
     xe, ye = _edges(g.x, log.get("x", False)), _edges(g.y, log.get("y", False))
+    ax.set_xlim(xe[0], xe[-1])
+    ax.set_ylim(ye[0], ye[-1])
     return ax.pcolormesh(xe, ye, z, shading="flat", **kw)
 
 
@@ -76,13 +123,29 @@ def _not_run(ax, table: dict, chart: dict) -> bool:
     return True
 
 
-def _annotate(ax, g: maps.Grid, z) -> None:
+def _annotate(ax, g: maps.Grid, z, mesh=None, factor: float = 1.0, chart=None) -> None:
+    """Each cell's value (× ``factor``), in black on a light cell and white on a dark
+    one (``mesh``'s colours), where there is room (:data:`ANNOTATE_MAX`)."""
     if z.size > ANNOTATE_MAX:
         return
-    for j, y in enumerate(g.y):
-        for i, x in enumerate(g.x):
+    log = chart.get("log", {}) if chart else {}
+    # At each cell's middle: a cell clipped at zero has its value at its edge.
+    xe, ye = _edges(g.x, log.get("x", False)), _edges(g.y, log.get("y", False))
+    mid = {
+        k: np.sqrt(e[1:] * e[:-1]) if log.get(k) else 0.5 * (e[1:] + e[:-1])
+        for k, e in (("x", xe), ("y", ye))
+    }
+    for j, y in enumerate(mid["y"]):
+        for i, x in enumerate(mid["x"]):
             if np.isfinite(z[j, i]):
-                ax.text(x, y, f"{z[j, i]:.2g}", ha="center", va="center", fontsize=6, color="w")
+                colour = "black"
+                if mesh is not None:
+                    r, gg, b, _ = mesh.cmap(mesh.norm(z[j, i]))
+                    colour = "black" if 0.299 * r + 0.587 * gg + 0.114 * b > 0.5 else "white"
+                ax.text(
+                    x, y, f"{factor * z[j, i]:.2g}", ha="center", va="center", fontsize=8,
+                    color=colour,
+                )  # fmt: skip
 
 
 def _axes(ax, chart: dict, units: dict) -> None:
@@ -90,31 +153,45 @@ def _axes(ax, chart: dict, units: dict) -> None:
     ax.set_ylabel(_label(chart["y"], units))
 
 
-#: The per-model outcome classes' colours (maps.MODEL_OUTCOMES order).
+#: The per-model outcome classes' colours (maps.MODEL_OUTCOMES order), Okabe–Ito.
 MODEL_OUTCOME_COLOURS = (
-    (60, 160, 90),  # reaches c_d and ψ_d
-    (240, 200, 80),  # reaches c_d, not ψ_d
-    (200, 60, 60),  # misses c_d
-    (90, 40, 40),  # failed
+    (0, 114, 178),  # reaches c_d and ψ_d: blue
+    (240, 228, 66),  # reaches c_d, not ψ_d: yellow
+    (213, 94, 0),  # misses c_d: vermillion
+    (60, 60, 60),  # failed: near black
     (170, 170, 170),  # no start
     (235, 235, 235),  # no IK at goal
 )
 
 
 def outcome_figure(table: dict, chart: dict, units: dict, title: str):
-    """The gain-success or reachable-goal map: each model's outcome, side by side."""
+    """The gain-success or reachable-goal map: each model's outcome side by side, and
+    a third panel marking where the two models' outcomes differ."""
     cmap = ListedColormap([style.unit_float(c) for c in MODEL_OUTCOME_COLOURS])
     norm = BoundaryNorm(np.arange(len(maps.MODEL_OUTCOMES) + 1) - 0.5, cmap.N)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), layout="constrained", sharey=True)
-    present = set()
-    for ax, model in zip(axes, ("analytic", "mujoco"), strict=True):
-        g = maps.grid(table, chart["x"], chart["y"], maps.model_outcomes(table, model))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), layout="constrained", sharey=True)
+    present, grids = set(), {}
+    for ax, model in zip(axes[:2], ("analytic", "mujoco"), strict=True):
+        g = grids[model] = maps.grid(
+            table, chart["x"], chart["y"], maps.model_outcomes(table, model)
+        )
         _mesh(ax, g, g.z, chart, cmap=cmap, norm=norm, edgecolors="white", linewidth=0.5)
         present |= {int(v) for v in g.z[np.isfinite(g.z)]}
         _axes(ax, chart, units)
         ax.set_title(style.MODEL_LABELS[model], fontsize=9)
+    a, m = grids["analytic"].z, grids["mujoco"].z
+    differ = np.where(np.isfinite(a) & np.isfinite(m), (a != m).astype(float), np.nan)
+    two = ListedColormap([(0.93, 0.93, 0.93), style.unit_float((204, 121, 167))])
+    _mesh(axes[2], grids["analytic"], differ, chart, cmap=two, vmin=-0.5, vmax=1.5,
+          edgecolors="white", linewidth=0.5)  # fmt: skip
+    _axes(axes[2], chart, units)
+    n_diff = int(np.nansum(differ))
+    axes[2].set_title(
+        f"where they differ: {n_diff} of {int(np.isfinite(differ).sum())}", fontsize=9
+    )
     handles = [Patch(color=cmap(i), label=maps.MODEL_OUTCOMES[i]) for i in sorted(present)]
-    axes[1].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    handles.append(Patch(color=two(1), label="outcomes differ"))
+    axes[2].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     tol = maps.SUCCESS
     reach = f"reach: ‖c − c_d‖ ≤ {tol['c']} object sizes and |ψ − ψ_d| ≤ {tol['psi']} rad"
     fig.suptitle(f"{title}\n{reach}", fontsize=10)
@@ -152,20 +229,49 @@ def _panels(table: dict, kind: str) -> list[dict]:
         ]
     size = float(np.nanmedian(np.asarray(table["object_size"], dtype=float)))
     out = []
-    for key, unit, symbol in (("c", "m", "‖c − c_d‖"), ("psi", "rad", "|ψ − ψ_d|")):
-        limit = maps.SUCCESS[key] * (size if key == "c" else 1.0)
+    for key, unit, factor, symbol in (
+        ("c", "mm", 1e3, "‖c − c_d‖"),
+        ("psi", "rad", 1.0, "|ψ − ψ_d|"),
+    ):
+        limit = factor * maps.SUCCESS[key] * (size if key == "c" else 1.0)
         out.append(
             {
-                "values": np.abs(np.asarray(table[f"goal_{key}_mujoco"], dtype=float)),
+                "values": factor * np.abs(np.asarray(table[f"goal_{key}_mujoco"], dtype=float)),
                 "text": f"MuJoCo's goal error {symbol} ({unit})",
                 "limit": limit,
-                "limit_label": f"reached below {limit:.3g}",
-                "analytic": float(
+                "limit_label": f"reached below {limit:.3g} {unit}",
+                "analytic": factor
+                * float(
                     np.nanmedian(np.abs(np.asarray(table[f"goal_{key}_analytic"], dtype=float)))
                 ),
             }
         )
     return out
+
+
+#: A grid this coarse (fewest cells along an axis) gets no contour of its limit —
+#: matplotlib's contour of a coarse mask cuts cells diagonally — but an outline
+#: around each cell within the limit.
+CONTOUR_MIN = 10
+
+
+def _over_limit(ax, g: maps.Grid, over: np.ndarray, chart: dict) -> str:
+    """Mark where the limit is crossed: a contour on a fine grid, a red outline around
+    each cell within the limit on a coarse one; returns what the mark means."""
+    from matplotlib.patches import Rectangle
+
+    if min(g.z.shape) >= CONTOUR_MIN:
+        ax.contour(g.x, g.y, over.astype(float), levels=[0.5], colors="red", linewidths=1)
+        return "red line: the limit"
+    log = chart.get("log", {})
+    xe, ye = _edges(g.x, log.get("x", False)), _edges(g.y, log.get("y", False))
+    within = np.isfinite(g.z) & ~over
+    for j, i in zip(*np.nonzero(within), strict=True):
+        ax.add_patch(
+            Rectangle((xe[i], ye[j]), xe[i + 1] - xe[i], ye[j + 1] - ye[j], fill=False,
+                      edgecolor="red", linewidth=1.5)
+        )  # fmt: skip
+    return "red outline: within the limit"
 
 
 def value_figure(table: dict, chart: dict, units: dict, title: str):
@@ -194,9 +300,10 @@ def value_figure(table: dict, chart: dict, units: dict, title: str):
             marks.append("grey: did not run")
         bar.set_label(f"{panel['text']}" + (f"\n({'; '.join(marks)})" if marks else ""), fontsize=8)
         over = np.where(np.isfinite(g.z), g.z > limit, False)
-        if over.any() and not over.all() and min(g.z.shape) > 1:
-            ax.contour(g.x, g.y, over.astype(float), levels=[0.5], colors="red", linewidths=1)
-        _annotate(ax, g, z)
+        if over.any() and not over.all():
+            meaning = _over_limit(ax, g, over, chart)
+            bar.set_label(bar.ax.get_ylabel() + f"\n({meaning})", fontsize=8)
+        _annotate(ax, g, z, mesh, chart=chart)
         _axes(ax, chart, units)
     fig.suptitle(title, fontsize=10)
     return fig
@@ -300,6 +407,7 @@ def write_map(spec, table: dict, out, name: str) -> dict:
     logs = {a.field: a.log for a in spec.axes}
     chart = dict(spec.map, log={k: logs.get(spec.map[k], False) for k in ("x", "y")})
     units = {f: field_unit(f) for f in (chart["x"], chart["y"])}
+    chart["scale"] = {k: _axis_factor(chart[k], units) for k in ("x", "y")}
     title = f"{maps.KINDS[chart['kind']].title}: {spec.base} — {maps.KINDS[chart['kind']].help}"
     out = Path(out)
     fig = figure(table, chart, units, title)

@@ -957,8 +957,35 @@ def write_sweep_recording(path, table: dict, about: dict, chart: dict, png, text
     # Cell-sized points in map units: the axes' spans differ, so both are scaled to 1.
     span = [max(np.ptp(v), 1e-12) for v in (x, y)]
     positions = np.c_[(x - x.min()) / span[0], -(y - y.min()) / span[1]]
+    n = len(table["status"])
+    index = table.get("index", range(n))
+    labels = [f"#{i}: {lab}" for i, lab in zip(index, labels, strict=True)]
     rid = f"sweep-{about.get('base', 'sweep')}-{chart['kind']}"
-    with _stream(path, rid, f"sweep · {chart['kind']}") as rec:
+    layout = rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial2DView(origin="/map/figure", name="the map (as in the report)"),
+            rrb.Vertical(
+                rrb.Spatial2DView(
+                    origin="/map/members",
+                    name=f"members at ({chart['x']}, {chart['y']}): hover one for its value",
+                ),
+                rrb.Tabs(
+                    rrb.TextDocumentView(origin="/map/what", name="what it shows"),
+                    rrb.TextDocumentView(origin="/map/table", name="every member"),
+                    rrb.TextDocumentView(origin="/map/axes", name="axes"),
+                ),
+                row_shares=[3, 2],
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+    with _stream(path, rid, f"sweep · {chart['kind']}", layout) as rec:
+        rec.log(
+            "/map/table",
+            rr.TextDocument(_member_table(table), media_type="text/markdown"),
+            static=True,
+        )
         rec.log("/map/figure", rr.EncodedImage(path=png), static=True)
         rec.log(
             "/map/members",
@@ -975,3 +1002,30 @@ def write_sweep_recording(path, table: dict, about: dict, chart: dict, png, text
         rec.log("/map/axes", rr.TextDocument(axes), static=True)
         rec.log("/info/sweep", rr.TextDocument(_json(about)), static=True)
     return Path(path)
+
+
+def _member_table(table: dict) -> str:
+    """Every member of a sweep as a markdown table: its swept values, status, goal
+    errors, first onset and the folder its row is in."""
+    fields = [k for k in table if str(k).startswith("value:")]
+    head = ["#", *(f[6:] for f in fields), "mode", "status", "ψ − ψ_d analytic (mrad)",
+            "ψ − ψ_d MuJoCo (mrad)", "first onset"]  # fmt: skip
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+
+    def num(v, k=1.0):
+        v = float(v)
+        return "—" if not np.isfinite(v) else f"{k * v:+.3g}"
+
+    n = len(table["status"])
+    nan = [float("nan")] * n
+    blank = {"index": list(range(n)), "mode": ["—"] * n, "onset_signal": ["—"] * n}
+    blank |= dict.fromkeys(("goal_psi_analytic", "goal_psi_mujoco", "onset_t"), nan)
+    table = blank | dict(table)
+    for j in range(n):
+        onset = float(table["onset_t"][j])
+        first = f"{table['onset_signal'][j]} {onset:.3f} s" if np.isfinite(onset) else "—"
+        row = [str(table["index"][j]), *(f"{table[f][j]}" for f in fields), str(table["mode"][j]),
+               str(table["status"][j]), num(table["goal_psi_analytic"][j], 1e3),
+               num(table["goal_psi_mujoco"][j], 1e3), first]  # fmt: skip
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
