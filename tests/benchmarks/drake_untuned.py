@@ -17,6 +17,7 @@ nothing is asserted; docs/engines.md quotes the table.
 from __future__ import annotations
 
 import dataclasses
+import os
 import platform
 import sys
 import time
@@ -67,7 +68,7 @@ def row(path: Path, mode: str) -> str:
 
 def main() -> None:
     paths = [Path(p) for p in sys.argv[1:]] or [UNTUNED / f"{c}.toml" for c in CASES]
-    print(f"machine: {platform.node() and platform.machine()}, {platform.python_version()}")
+    print(f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     print(
         "| case | mode | k (N/m) | δt (s) | min f/(μ|v_t|) (N s/m) | glide margin "
         "| no force 1 / 2 (%) | raw modes 1 / 2 (%) | peak / analytic | |Δψ| mrad / |Δc| µm "
