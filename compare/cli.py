@@ -212,6 +212,7 @@ def _write_compare_outputs(args, scn, out: dict, outputs: io.OutputSet, staged: 
             s,
             out.get("ensemble"),
             drake=out.get("drake"),
+            render=args.render,
         )
     if args.trajectories:
         _write_trajectories(args, scn, out, staged, outputs)
@@ -232,6 +233,8 @@ def _cmd_compare(args) -> int:
     from compare.analyse.comparison import compare
     from compare.run import engines
 
+    if args.render and not args.rrd:
+        raise ParameterError("--render adds to the recording: give --rrd FILE.rrd too")
     scn = scenario.load(args.scenario)
     ran = engines.resolve(args.engine, args.mode)  # before anything runs
     outputs = io.OutputSet(io.new_run_id())
@@ -781,6 +784,12 @@ def _add_compare(sub) -> None:
     )
     s.add_argument("--rrd", metavar="FILE.rrd", help="write the Rerun recording (default: none)")
     s.add_argument(
+        "--render",
+        action="store_true",
+        help="with --rrd: add MuJoCo's own render of its run (offscreen, camera grasp, "
+        "25 frames/s; EGL without a display; skipped with a note where no GL exists)",
+    )
+    s.add_argument(
         "--trajectories",
         metavar="DIR",
         help="write both runs' tables there, analytic.parquet and mujoco.parquet (default: none)",
@@ -1020,7 +1029,7 @@ def _show_note(message, category, filename, lineno, file=None, line=None) -> Non
     stderr; any other warning as Python shows it."""
     from analytic.jit import CacheWarning
 
-    if issubclass(category, CacheWarning):
+    if issubclass(category, CacheWarning) or category.__name__ == "RenderWarning":
         print(f"twofinger: note: {message}", file=sys.stderr)
     else:
         _SHOW_WARNING(message, category, filename, lineno, file, line)
@@ -1054,6 +1063,10 @@ def main(argv=None) -> int:
     warnings.showwarning = _show_note
     try:
         args = build_parser().parse_args(argv)
+        if getattr(args, "render", False):
+            from compare.output.render import prepare_gl
+
+            prepare_gl()  # before anything imports MuJoCo, which reads MUJOCO_GL then
         if _runs_mujoco(args.func):
             _route_mujoco_warnings()
         return args.func(args)

@@ -308,6 +308,7 @@ def blueprint(
     first_onset: float | None = None,
     notes: dict | None = None,
     exaggerate: float | None = None,
+    render: bool = False,
 ) -> rrb.Blueprint:
     """The layout saved in the file: the scenes on the left (the overlay above, each
     model below, one shared frame), on the right the errors of the first engine (a
@@ -316,18 +317,26 @@ def blueprint(
     lanes, and the summary, the events and the key.  ``models``: the analytic model
     and the engines that ran.  The time panel opens on ``sim_time``, with the time
     around ``first_onset`` (s) selected.  ``exaggerate``: the exaggerated-error
-    scene's factor k (:func:`exaggeration`), a view beside the models' scenes."""
+    scene's factor k (:func:`exaggeration`), a view beside the models' scenes.
+    ``render``: MuJoCo's own render is in the file (:mod:`compare.output.render`), a
+    tab beside the overlay."""
     bounds = _scene_bounds(system)
     arrows = f"arrows: force on the object, {1e3 * FORCE_SCALE:g} mm per N"
     lines = ", ".join(
         f"{style.MODEL_LABELS[m]} {style.MODEL_COLOUR_NAMES[m]} line" for m in models[1:]
     )
+    overlay = rrb.Spatial2DView(
+        origin="/scene",
+        name=f"overlay: analytic blue band, {lines}; {arrows}",
+        visual_bounds=bounds,
+    )
+    if render:
+        overlay = rrb.Tabs(
+            overlay,
+            rrb.Spatial2DView(origin="/render/mujoco", name="MuJoCo's own render (camera grasp)"),
+        )
     scenes = rrb.Vertical(
-        rrb.Spatial2DView(
-            origin="/scene",
-            name=f"overlay: analytic blue band, {lines}; {arrows}",
-            visual_bounds=bounds,
-        ),
+        overlay,
         rrb.Horizontal(
             *(
                 rrb.Spatial2DView(
@@ -414,11 +423,24 @@ def write_recording(
     summary: dict,
     ensemble=None,
     drake: dict | None = None,
+    render: bool = False,
 ) -> Path:
     """Write the comparison's ``.rrd`` atomically (a temporary file, then a rename);
     ``ensemble``: the analytic ensemble (:class:`compare.analyse.horizon.Ensemble`),
     whose envelope is drawn around the analytic lines and whose horizons are events;
-    ``drake``: Drake's table, drawn beside MuJoCo's (or alone: ``mujoco`` None)."""
+    ``drake``: Drake's table, drawn beside MuJoCo's (or alone: ``mujoco`` None);
+    ``render``: MuJoCo's own render of its run (:mod:`compare.output.render`) — where
+    no offscreen GL exists, the file says why at ``/render/why`` and a
+    :class:`RenderWarning` is issued."""
+    frames = None
+    if render and mujoco is not None:
+        from compare.output.render import RenderUnavailableError
+        from compare.output.render import frames as render_frames
+
+        try:
+            frames = render_frames(scn, mujoco)
+        except RenderUnavailableError as err:
+            frames = str(err)
     runs = {"analytic": analytic, "mujoco": mujoco, "drake": drake}
     runs = {k: v for k, v in runs.items() if v is not None}
     models = tuple(runs) if len(runs) > 1 else MODELS
@@ -437,12 +459,26 @@ def write_recording(
         first_onset=min(onsets) if onsets else None,
         notes=error_notes(errors, scn.system.obj.size, summary, first),
         exaggerate=exaggeration(scn.system, analytic, runs[first]) if first else None,
+        render=isinstance(frames, tuple),
     )
     with _stream(path, rid, f"{scn.name} · {mode}", layout) as rec:
         _write(rec, scn, mode, runs, summary, axes)
+        if isinstance(frames, tuple):
+            for t, image in zip(*frames, strict=True):
+                rec.set_time("sim_time", duration=float(t))
+                rec.log("/render/mujoco", rr.Image(image).compress(jpeg_quality=85))
+        elif isinstance(frames, str):
+            rec.log("/render/why", rr.TextDocument(f"no render: {frames}"), static=True)
+            import warnings
+
+            warnings.warn(f"the recording has no MuJoCo render: {frames}", RenderWarning, 2)
         if ensemble is not None:
             _ensemble(rec, analytic, ensemble)
     return Path(path)
+
+
+class RenderWarning(UserWarning):
+    """A render asked for could not be made (the recording is written without it)."""
 
 
 #: How long the encoding of a recording may take, s: it is in memory (a 10 s run is

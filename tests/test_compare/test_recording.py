@@ -357,3 +357,46 @@ def test_the_exaggerated_scene_draws_k_times_the_error(recorded):
     psi = a["psi"][0] + k_x * (b["psi"][0] - a["psi"][0])
     want = scn.system.obj.outline(128) @ rotation(psi).T + c
     np.testing.assert_allclose(outline, want, atol=1e-6)  # float32 in the recording
+
+
+@pytest.mark.parametrize("gl", [None, "osmesa"])  # the default (EGL here), and another
+def test_render_adds_mujocos_frames_or_says_why_not(tmp_path, gl):
+    """`compare --rrd F --render` in a fresh process (MuJoCo reads MUJOCO_GL at
+    import): where offscreen GL exists the recording holds MuJoCo's own frames, one
+    per 40 ms of the run; where it does not, the file says why and stderr has one note.
+    Either way the command succeeds."""
+    import os
+    import subprocess
+    import sys
+
+    from rerun.chunk import RrdReader
+
+    src = scenario.resolve("paper-disk").read_text()
+    toml = tmp_path / "short.toml"
+    toml.write_text(src.replace("duration = 0.93", "duration = 0.1"))
+    rrd = tmp_path / "r.rrd"
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    env |= {"MUJOCO_GL": gl} if gl else {}
+    proc = subprocess.run(
+        [sys.executable, "-m", "compare.cli", "compare", str(toml), "--rrd", str(rrd), "--render"],
+        capture_output=True, text=True, env=env, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    paths = {str(c.entity_path) for c in RrdReader(str(rrd)).stream()}
+    if "/render/why" in paths:
+        notes = [ln for ln in proc.stderr.splitlines() if "no MuJoCo render" in ln]
+        assert len(notes) == 1 and notes[0].startswith("twofinger: note:"), proc.stderr
+        return
+    frames = [
+        c for c in RrdReader(str(rrd)).stream().filter(content="/render/mujoco")
+        if "EncodedImage:blob" in c.to_record_batch().schema.names
+    ]  # fmt: skip
+    n = sum(c.to_record_batch().num_rows for c in frames)
+    assert n == 3  # 0.1 s at 25 frames/s: t = 0, 0.04, 0.08 s
+
+
+def test_render_needs_a_recording(capsys):
+    from compare import cli
+
+    assert cli.main(["compare", "paper-disk", "--render"]) == 2
+    assert "--render adds to the recording" in capsys.readouterr().err
