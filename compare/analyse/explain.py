@@ -159,17 +159,27 @@ def _lost(o: Onset) -> dict | None:
     if worst is None:
         return None
     n, share = worst
-    lost = f"contact {n} without force in {100 * share:.0f} % of the {1e3 * LOOKBACK:.0f} ms before"
+    lost = f"contact {n} without force in {100 * share:.0f} % of {_span(o)}"
     ratio = _separation_ratio(o, n)
     if ratio is not None and ratio > SEPARATION_RATIO:
         return _finding(
             "slip-induced separation",
             share,
             "share of samples without force",
-            f"{lost}; sliding, it moves apart at a median v_n = {ratio:.2f} μ|v_t|",
+            f"{lost}; where it is within reach of its link and slides along it, it moves "
+            f"away from the link at a median v_n = {ratio:.2f} μ|v_t|",
             n,
         )
     return _finding("contact lost", share, "share of samples without force", lost, n)
+
+
+def _span(o: Onset) -> str:
+    """The window read, as text: "the 10 ms before", or "the 1 ms since the start"
+    where the run is younger than the LOOKBACK."""
+    t0 = float(np.asarray(o.a["t"], dtype=float)[0])
+    if o.t_on - LOOKBACK >= t0 - 1e-12:
+        return f"the {1e3 * LOOKBACK:.0f} ms before"
+    return f"the {1e3 * (o.t_on - t0):.2g} ms since the start"
 
 
 def _separation_ratio(o: Onset, n: int) -> float | None:

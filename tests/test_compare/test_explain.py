@@ -1,4 +1,4 @@
-"""The divergence mechanisms (compare/explain.py) on constructed tables whose answer is
+"""The divergence mechanisms (compare/analyse/explain.py) on constructed tables whose answer is
 known by construction: each rule fires on the table built to show it, and not on the
 others."""
 
@@ -125,3 +125,15 @@ def test_a_contact_without_force_at_the_onset_is_lost_even_when_the_lookback_was
     a, b = tables(mode1=mode)
     f = why("f1l", a, b)
     assert f["mechanism"] == "contact lost" and f["value"] == pytest.approx(1 / 11)
+
+
+def test_the_window_is_named_as_long_as_it_is():
+    """An onset 1 ms into the run reads "the 1 ms since the start", not "the 10 ms
+    before" (the lookback is cut at the run's start)."""
+    mode = np.array(["slide+"] * len(T))
+    mode[:] = "none"
+    a, b = tables(mode1=mode)
+    early = why("f1m", a, b, t_on=0.001)
+    assert "of the 1 ms since the start" in early["text"]
+    late = why("f1m", a, b, t_on=0.05)
+    assert "of the 10 ms before" in late["text"]
