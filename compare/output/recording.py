@@ -498,7 +498,10 @@ def _stream(path, rid: str, name: str, layout=None):
     rec = rr.RecordingStream("twofinger", recording_id=rid)
     stream = rec.binary_stream()
     if layout is not None:
-        rec.send_blueprint(layout, make_active=False, make_default=True)
+        # Active as well as default: Rerun 0.41's web viewer, served a file, opened it
+        # on its own heuristic layout when the saved one was only the default (seen in
+        # headless Chromium).
+        rec.send_blueprint(layout, make_active=True, make_default=True)
     rec.send_recording_name(name)
     try:
         yield rec
