@@ -988,8 +988,13 @@ def write_sweep_recording(path, table: dict, about: dict, chart: dict, png, text
         share = np.clip(
             (np.log(np.where(values > 0, values, np.nan)) - lo) / max(hi - lo, 1e-12), 0, 1
         )
+        from matplotlib import colormaps
+
+        viridis = colormaps["viridis"]  # the map's own scale (colour-blind safe)
         colours = [
-            (128, 128, 128) if not np.isfinite(s) else (round(255 * s), 60, round(255 * (1 - s)))
+            (128, 128, 128)
+            if not np.isfinite(s)
+            else tuple(round(255 * c) for c in viridis(float(s))[:3])
             for s in share
         ]
         labels = [f"{v:.3g}" for v in values]
