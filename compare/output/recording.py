@@ -278,10 +278,33 @@ def _error_view(
     )
 
 
-def _residual_views(models=MODELS) -> list[rrb.TimeSeriesView]:
+def residual_units(runs: dict) -> dict[str, tuple[float, str]]:
+    """Per residual column, (factor, printed unit) of its view: the prefix the view's
+    largest |value| reads in (an energy residual of 1e-13 J in fJ, not as
+    ``0.000 000 000 0001``)."""
+    out = {}
+    for model, cols in runs.items():
+        for _, names in RESIDUAL_VIEWS.get(model, ()):
+            present = [c for c in names if c in cols]
+            if not present:
+                continue
+            largest = max(
+                float(np.nanmax(np.abs(np.asarray(cols[c], float)), initial=0.0)) for c in present
+            )
+            axis = style.axis_unit(schema.unit(present[0]), largest)
+            out |= {f"{model}/{c}": axis for c in present}
+    return out
+
+
+def _residual_views(models=MODELS, units: dict | None = None) -> list[rrb.TimeSeriesView]:
+    units = units or {}
+
+    def unit(model, cols):
+        return units.get(f"{model}/{cols[0]}", (1.0, schema.unit(cols[0])))[1]
+
     return [
         rrb.TimeSeriesView(
-            name=f"{style.MODEL_LABELS[model]} {title} ({schema.unit(cols[0])}): "
+            name=f"{style.MODEL_LABELS[model]} {title} ({unit(model, cols)}): "
             + style.MODEL_COLOUR_NAMES[model]
             + (", contact 2 lighter" if len(cols) > 1 else ""),
             contents=[f"/{model}/residuals/{c}" for c in cols],
@@ -309,6 +332,7 @@ def blueprint(
     notes: dict | None = None,
     exaggerate: float | None = None,
     render: bool = False,
+    residuals: dict | None = None,
 ) -> rrb.Blueprint:
     """The layout saved in the file: the scenes on the left (the overlay above, each
     model below, one shared frame), on the right the errors of the first engine (a
@@ -391,7 +415,7 @@ def blueprint(
             rrb.TextDocumentView(origin="/info/summary", name="summary: why and where"),
             text,
             rrb.TextDocumentView(origin="/info/key", name="key"),
-            *_residual_views(models),
+            *_residual_views(models, residuals),
         ),
         row_shares=([3] if errors else []) + [3, 2.4, 1.6],
     )
@@ -460,6 +484,7 @@ def write_recording(
         notes=error_notes(errors, scn.system.obj.size, summary, first),
         exaggerate=exaggeration(scn.system, analytic, runs[first]) if first else None,
         render=isinstance(frames, tuple),
+        residuals=residual_units(runs),
     )
     with _stream(path, rid, f"{scn.name} · {mode}", layout) as rec:
         _write(rec, scn, mode, runs, summary, axes)
@@ -526,8 +551,9 @@ def _write(rec, scn, mode, runs: dict, summary, axes: dict) -> None:
     """Log the info documents, the runs' series, the first engine's errors with their
     tolerances and onsets, the events and the scene."""
     _info(rec, scn, mode, runs, summary)
+    units = residual_units(runs)
     for name, cols in runs.items():
-        _series(rec, name, cols)
+        _series(rec, name, cols, units)
         _modes(rec, name, cols)
     engines = [k for k in runs if k != "analytic"]
     if engines:
@@ -651,19 +677,22 @@ def _scalars(rec, entity: str, times: list, values, colour, label: str, width=1.
     rec.log(entity, rr.SeriesLines(colors=[colour], names=[label], widths=[width]), static=True)
 
 
-def _series(rec, name: str, cols: dict) -> None:
-    """One run's signals, τ, physics residuals and contact-mode codes."""
+def _series(rec, name: str, cols: dict, units: dict | None = None) -> None:
+    """One run's signals (SI), τ, physics residuals (each in its view's unit,
+    ``units``: :func:`residual_units`) and contact-mode codes."""
     times = _times(cols["t"])
     width = 3.0 if name == "analytic" else 1.5  # the analytic line shows under MuJoCo's
     model = style.MODEL_COLOURS[name]
     label = style.MODEL_LABELS[name]
+    units = units or {}
     for sig in (*SERIES, "tau1", "tau2", *RESIDUALS[name]):
         if sig not in cols:
             continue
         kind = "residuals" if sig in RESIDUALS[name] else "series"
         colour = style.shade(model, _PLACE[sig])
-        text = f"{_symbol(sig)} {label} ({schema.unit(sig)})"
-        values = np.asarray(cols[sig], float)
+        factor, unit = units.get(f"{name}/{sig}", (1.0, schema.unit(sig)))
+        text = f"{_symbol(sig)} {label} ({unit})"
+        values = factor * np.asarray(cols[sig], float)
         _scalars(rec, f"/{name}/{kind}/{sig}", times, values, colour, text, width)
     for n in schema.CONTACTS:
         codes = np.array([MODE_CODE[str(m)] for m in cols[f"mode{n}"]], dtype=float)

@@ -147,9 +147,28 @@ def _overview_row(name: str, mode: str, engine: str, s: dict, part: dict) -> str
     )
     label = ENGINES[engine].label
     return (
-        f"| [{name}]({name}.md) | {mode} | {label} | {status} | {onsets} | "
+        f"| [{name}]({name}.md) | {mode} | {label} | {status} | {_verdict(sig)} | {onsets} | "
         f"{' | '.join(goals)} | {counted} |"
     )
+
+
+def _verdict(signals: dict) -> str:
+    """Pass or fail against the divergence tolerances: a signal fails with an onset —
+    in a torque-driven mode, one before the analytic model's own horizon (an onset
+    after it is unpredictable, not failed)."""
+    if not signals:
+        return "—"
+    failed = [
+        (v["onset"], k)
+        for k, v in signals.items()
+        if v.get("onset") is not None and v.get("verdict", "disagrees") == "disagrees"
+    ]
+    late = sum(1 for v in signals.values() if v.get("verdict") == "unpredictable")
+    after = f" ({late} unpredictable after their horizons)" if late else ""
+    if not failed:
+        return f"**pass**{after}"
+    t, first = min(failed)
+    return f"**fail**: {len(failed)} of {len(signals)} (first {first} at {t:.3f} s){after}"
 
 
 def _section(name: str, mode: str, out: dict, outdir: Path, size: float) -> list[str]:
@@ -447,11 +466,13 @@ _OVERVIEW_HEAD = (
     "each engine against the analytic model (Drake beside MuJoCo in the torque-driven "
     "modes, docs/engines.md); the goal errors ‖c − c_d‖, ψ − ψ_d of the analytic model "
     "and the engine; and how Drake labels MuJoCo's onsets (engine-specific: Drake "
-    "still agrees with the analytic model there; shared: it does not).",
+    "still agrees with the analytic model there; shared: it does not). A comparison "
+    "passes when no signal leaves its tolerance — in the torque-driven modes, none "
+    "before the analytic model's own predictability horizon.",
     "",
-    "| scenario | mode | engine | status | onsets θ1 / ψ / c | analytic goal "
-    "| engine goal | MuJoCo's onsets by Drake |",
-    "|---|---|---|---|---|---|---|---|",
+    "| scenario | mode | engine | status | against the tolerances | onsets θ1 / ψ / c "
+    "| analytic goal | engine goal | MuJoCo's onsets by Drake |",
+    "|---|---|---|---|---|---|---|---|---|",
 )
 
 
@@ -536,7 +557,9 @@ def _scenario_page(name: str, scn, outdir: Path, say) -> tuple[list[str], list[s
             out = compare(scn, mode, engine=_engine_of(mode))
         except TwofingerError as err:
             page += [f"### {mode}", "", f"Infeasible start: {err}", ""]
-            rows.append(f"| [{name}]({name}.md) | {mode} | — | infeasible start | — | — | — | — |")
+            rows.append(
+                f"| [{name}]({name}.md) | {mode} | — | infeasible start | — | — | — | — | — |"
+            )
             continue
         page += _section(name, mode, out, outdir, scn.system.obj.size)
         rows += _overview_rows(name, mode, out["summary"])

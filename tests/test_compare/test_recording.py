@@ -82,13 +82,24 @@ def test_failed_write_leaves_no_file(tmp_path):
 
 
 def test_physics_residual_series_are_recorded(recorded):
+    """Each residual in its view's unit: the values × the factor its name states
+    (an energy residual of ~1e-13 J reads in fJ, not as 0.000 000 000 0001 J)."""
+    from compare.output import recording
+
     path, out = recorded
+    units = recording.residual_units({"analytic": out["analytic"], "mujoco": out["mujoco"]})
+    factor, unit = units["analytic/energy_residual"]
+    assert unit != "J" and factor > 1  # a residual this small reads in a prefix
+    (name,) = _static(path, "/analytic/residuals/energy_residual", "SeriesLines:names")
+    assert name.endswith(f"({unit})")
     np.testing.assert_array_equal(
-        _scalars(path, "/analytic/residuals/energy_residual"), out["analytic"]["energy_residual"]
+        _scalars(path, "/analytic/residuals/energy_residual"),
+        factor * out["analytic"]["energy_residual"],
     )
     for name in ("penetration1", "cone_violation2", "force_at_distance1", "coupling2"):
+        factor = units[f"mujoco/{name}"][0]
         np.testing.assert_array_equal(
-            _scalars(path, f"/mujoco/residuals/{name}"), out["mujoco"][name]
+            _scalars(path, f"/mujoco/residuals/{name}"), factor * out["mujoco"][name]
         )
 
 
@@ -134,6 +145,7 @@ def test_every_series_has_its_models_colour_and_its_unit(recorded):
     from compare.output import recording, style
 
     path, out = recorded
+    units = recording.residual_units({m: out[m] for m in recording.MODELS})
     for model in recording.MODELS:
         for col in (*recording.SERIES, *recording.RESIDUALS[model]):
             kind = "residuals" if col in recording.RESIDUALS[model] else "series"
@@ -143,7 +155,8 @@ def test_every_series_has_its_models_colour_and_its_unit(recorded):
             want = style.shade(style.MODEL_COLOURS[model], 2 if second else 1)
             assert _static(path, entity, "SeriesLines:colors") == [_rgba(want)], entity
             (name,) = _static(path, entity, "SeriesLines:names")
-            assert name.endswith(f"({schema.unit(col)})"), name
+            shown = units.get(f"{model}/{col}", (1.0, schema.unit(col)))[1]
+            assert name.endswith(f"({shown})"), name
     scn = scenario.load("paper-disk")
     errors = recording._errors_of(scn, out["analytic"], out["mujoco"])
     axes = recording.error_axes(errors, scn.system.obj.size)

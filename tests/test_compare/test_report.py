@@ -25,7 +25,7 @@ def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
     overview = index.read_text()
     assert "[paper-disk](paper-disk.md)" in overview
     (row,) = [x for x in overview.splitlines() if x.startswith("| [paper-disk]")]
-    assert row.count("|") == 9 and "| kinematic | MuJoCo | finished |" in row  # one row
+    assert row.count("|") == 10 and "| kinematic | MuJoCo | finished | **pass** |" in row
     assert (tmp_path / "reproduction.md").exists()
 
 
@@ -54,9 +54,11 @@ def test_the_overview_has_a_row_per_engine_with_drakes_labels():
         },
     }
     mj, dr = report._overview_rows("paper-disk", "replay", s)
-    assert "| replay | MuJoCo | finished | 0.100 s / 0.200 s / 0.300 s |" in mj
+    assert "| replay | MuJoCo | finished | **fail**: 3 of 3 (first theta1 at 0.100 s) |" in mj
+    assert "| 0.100 s / 0.200 s / 0.300 s |" in mj
     assert mj.endswith("| 2 engine-specific, 1 shared |")
-    assert "| replay | Drake | failed at 0.500 s | — / 0.400 s / — |" in dr
+    assert "| replay | Drake | failed at 0.500 s | **fail**: 1 of 3 (first psi at 0.400 s) |" in dr
+    assert "| — / 0.400 s / — |" in dr
     assert dr.endswith("| 1.00 mm, -0.030 rad | — | — |")
     assert mj.count("|") == dr.count("|") == report._OVERVIEW_HEAD[-1].count("|")
 
