@@ -72,8 +72,12 @@ def main() -> None:
     args = ap.parse_args()
     out = Path(args.out)
     (out / "viewer").mkdir(parents=True, exist_ok=True)
-    lines = ["# The recordings in Rerun's web viewer", "",
-             "Taken by `tests/benchmarks/screenshots.py` (headless Chromium, software WebGL).", ""]  # fmt: skip
+    lines = [
+        "# The recordings in Rerun's web viewer",
+        "",
+        "Taken by `tests/benchmarks/screenshots.py` (headless Chromium, software WebGL).",
+        "",
+    ]
     for k, item in enumerate(args.shots):
         name, rrd = item.split("=", 1)
         png = out / "viewer" / f"{name}.png"
