@@ -20,6 +20,13 @@ from mujoco_model.plant import ModeThresholds, PlantError, PlantState, _in_link_
 _MODE_NAMES = np.array(MODE_NAMES)
 
 
+#: The per-step readout of each finger's force (the no-force share between samples)
+#: reads every READOUT_STRIDE-th step: the readout is Python, and at every step it was
+#: ~45 % of a run (tests/benchmarks/bench_drake.py); a held contact reads 0 % either
+#: way, an opening one's share is estimated from 10 of every 100 steps a sample.
+READOUT_STRIDE = 10
+
+
 class DrakePlant:
     """A Drake diagram of ``system`` with the paper's state in and out.
 
@@ -216,7 +223,8 @@ class DrakePlant:
     def run(self, t_grid, control=None, stops=()) -> dict:
         """Step to the end of ``t_grid`` (s), recording at its times: the state and
         the contacts at each sample, and per sample the share of Drake's steps since
-        the previous one at which each finger carried no force (``no_force_steps``).
+        the previous one at which each finger carried no force (``no_force_steps``,
+        read every :data:`READOUT_STRIDE`-th step).
 
         ``control``: the closed loop's ``control(plant)``, called at each of the times
         ``stops`` (s, ascending) and setting τ (:meth:`set_torque`), held until it is
@@ -239,7 +247,9 @@ class DrakePlant:
 
         def monitor(context):
             t = context.get_time()
-            if abs(t / dt - round(t / dt)) < 0.25:  # a step's end, not a stop between
+            n = round(t / dt)
+            # A step's end (not a stop between), every READOUT_STRIDE-th one.
+            if abs(t / dt - n) < 0.25 and n % READOUT_STRIDE == 0:
                 counts["steps"] += 1
                 counts["none"] += self.forces_now() <= self.thresholds.min_normal_force
             while j[0] < len(t_grid) and t >= t_grid[j[0]] - 0.25 * dt:

@@ -113,7 +113,24 @@ def test_the_cache_folder_is_named_after_the_sources(tmp_path, monkeypatch):
 def test_ctrl_c_during_a_compile_is_handled_after_it():
     """A SIGINT that arrives while a kernel compiles or loads (LLVM then calls back into
     Python, where an exception would be lost) waits for the compile to finish, then
-    raises KeyboardInterrupt from the call as the default handler would."""
+    raises KeyboardInterrupt from the call as the default handler would.
+
+    The test sets Python's default SIGINT handler itself (a CLI process has it): an
+    earlier test in the same worker, or the test runner, may have left another."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        pytest.skip("signal handlers can only be set in the main thread")
+    saved = signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _deferred_interrupt_is_raised_after_the_compile()
+    finally:
+        signal.signal(signal.SIGINT, saved if saved is not None else signal.default_int_handler)
+
+
+def _deferred_interrupt_is_raised_after_the_compile():
     import signal
 
     done = []
