@@ -408,8 +408,9 @@ def test_render_adds_mujocos_frames_or_says_why_not(tmp_path, gl):
     assert n == 3  # 0.1 s at 25 frames/s: t = 0, 0.04, 0.08 s
 
 
-def test_render_needs_a_recording(capsys):
+def test_render_needs_a_recording(capsys, monkeypatch):
     from compare import cli
 
+    monkeypatch.setenv("MUJOCO_GL", "egl")  # prepare_gl leaves a set one: nothing leaks
     assert cli.main(["compare", "paper-disk", "--render"]) == 2
     assert "--render adds to the recording" in capsys.readouterr().err
