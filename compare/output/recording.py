@@ -406,9 +406,11 @@ def blueprint(
         rrb.Tabs(*(_model_view(title, cols, envelope, models) for title, cols in SERIES_VIEWS)),
         # (onset markers: each model view shows its signals' onsets, _model_view)
         rrb.StateTimelineView(
-            name="contact modes: per contact, "
-            + " above ".join(style.MODEL_LABELS[m] for m in models)
-            + " (the engines' smoothed over 11 samples)",
+            # The viewer orders the lanes by entity path, not as listed: each lane is
+            # named by its path (…/contact1/mujoco), so the title claims no order.
+            name="contact modes: a lane per contact and model ("
+            + ", ".join(style.MODEL_LABELS[m] for m in models)
+            + "; each named by its path; the engines' smoothed over 11 samples)",
             contents=lanes,
         ),
         rrb.Tabs(

@@ -3,7 +3,8 @@ served by `twofinger view --web`, opened in headless Chromium with WebGL in soft
 (SwiftShader), photographed after the viewer has loaded.  Writes PNGs and a page
 (`reports/viewer.md` by default) listing them.  Not a test: it needs Chromium
 (Debian's `chromium` package) and Playwright (`pip install playwright`, driving that
-Chromium; no browser download), neither a dependency of the project.
+Chromium; no browser download), neither a dependency of the project; `twofinger` is
+taken from the PATH.
 
     python tests/benchmarks/screenshots.py [--out reports] [--wait 100] NAME=FILE.rrd ...
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -38,7 +40,7 @@ def shot(rrd: str, png: Path, port: int, wait_s: float) -> str:
     """Serve ``rrd``, photograph the page into ``png``; the URL it was served at."""
     from playwright.sync_api import sync_playwright
 
-    exe = str(Path(sys.executable).with_name("twofinger"))
+    exe = shutil.which("twofinger") or str(Path(sys.executable).with_name("twofinger"))
     view = subprocess.Popen(
         [exe, "view", rrd, "--web", "--port", str(port)],
         stdout=subprocess.PIPE,
