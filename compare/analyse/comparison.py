@@ -165,9 +165,11 @@ def _onset_of(t, name: str, err) -> float | None:
 
 
 def _signal_divergence(t, name: str, err, t_on, events, explain_at) -> dict:
-    """One signal's summary, its onset ``t_on`` (:func:`_onset_of`), its cause (the
-    nearest preceding event) and its mechanism (``explain_at(t_on)``, or None when
-    MuJoCo's table cannot say)."""
+    """One signal's summary, its onset ``t_on`` (:func:`_onset_of`), its mechanism
+    (``explain_at(t_on)``, or None when MuJoCo's table cannot say) and its cause: the
+    nearest preceding event — of the contact the mechanism names, where it names one
+    (an event of contact 2 is not the cause of contact 1's separation), else of
+    either contact or the whole system."""
     tol, unit = SIGNAL[name].tolerance, SIGNAL[name].unit
     ok = np.isfinite(err)
     if ok.sum() < 2:
@@ -175,7 +177,10 @@ def _signal_divergence(t, name: str, err, t_on, events, explain_at) -> dict:
         out.update(dict.fromkeys(("max", "rms", "integral", "final", "t_max")))
         out["cause"] = None
         return out
-    cause = metrics.attribute(t_on, events)
+    mechanism = None if explain_at is None else explain_at(t_on)
+    n = (mechanism or {}).get("contact")
+    pool = events if n is None else [e for e in events if e.get("contact") in (None, n)]
+    cause = metrics.attribute(t_on, pool)
     return {
         "unit": unit,
         **dataclasses.asdict(metrics.summarize(t[ok], err[ok])),
@@ -185,7 +190,7 @@ def _signal_divergence(t, name: str, err, t_on, events, explain_at) -> dict:
         "cause": None
         if cause is None
         else {k: cause[k] for k in ("t", "kind", "contact", "source")},
-        "mechanism": None if explain_at is None else explain_at(t_on),
+        "mechanism": mechanism,
     }
 
 

@@ -137,3 +137,29 @@ def test_the_window_is_named_as_long_as_it_is():
     assert "of the 1 ms since the start" in early["text"]
     late = why("f1m", a, b, t_on=0.05)
     assert "of the 10 ms before" in late["text"]
+
+
+def test_the_cause_and_the_mechanism_name_the_same_contact():
+    """The cause is the latest event of the contact the mechanism names: a later
+    contact-2 event is not the cause of contact 1's separation (seen in paper-disk's
+    replay JSON for ψ); a whole-system event (contact None) may be."""
+    from compare.analyse.comparison import _signal_divergence
+
+    t = T
+    err = np.where(t >= 0.05, 1.0, 0.0)
+    events = [
+        {"t": 0.02, "kind": "slide+→stick", "contact": 1, "source": "mujoco"},
+        {"t": 0.04, "kind": "slide-→stick", "contact": 2, "source": "mujoco"},
+    ]
+
+    def mechanism(contact):
+        return lambda t_on: {"mechanism": "contact lost", "contact": contact, "text": ""}
+
+    one = _signal_divergence(t, "psi", err, 0.05, events, mechanism(1))
+    assert one["cause"]["contact"] == one["mechanism"]["contact"] == 1
+    two = _signal_divergence(t, "psi", err, 0.05, events, mechanism(2))
+    assert two["cause"]["contact"] == 2
+    either = _signal_divergence(t, "psi", err, 0.05, events, mechanism(None))
+    assert either["cause"]["t"] == 0.04  # no contact named: the latest event
+    system = [*events, {"t": 0.045, "kind": "mujoco-failure", "contact": None, "source": "mujoco"}]
+    assert _signal_divergence(t, "psi", err, 0.05, system, mechanism(1))["cause"]["t"] == 0.045

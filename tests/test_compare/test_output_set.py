@@ -39,9 +39,9 @@ def _run_ids(folder: Path) -> dict[str, str]:
     return out
 
 
-def _compare(folder: Path, name: str) -> subprocess.Popen:
+def _compare(folder: Path, name: str, stdout=subprocess.DEVNULL) -> subprocess.Popen:
     args = [EXE, "compare", name, "--summary", "s.json", "--rrd", "r.rrd", "--trajectories", "traj"]
-    return subprocess.Popen(args, cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    return subprocess.Popen(args, cwd=folder, stdout=stdout, stderr=subprocess.PIPE)
 
 
 @pytest.fixture(scope="module")
@@ -111,21 +111,31 @@ def test_a_kill_inside_the_commit_is_rolled_forward(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("delay", [0.5, 1.5, 2.5, 3.5])
+@pytest.mark.parametrize("delay", ["in the run", 1.5, 2.5, 3.5])
 def test_sigint_keeps_the_old_set_and_removes_the_staged_files(old_set, tmp_path, delay):
     """Ctrl-C in the run keeps the old set; held during a commit, it lets the commit
-    finish first: either way one whole set, nothing staged left, no traceback."""
+    finish first: either way one whole set, nothing staged left, no traceback.
+
+    "in the run": the signal follows the process's own "comparing …" line, which it
+    prints as the run starts — on any machine, however loaded, before the commit (a
+    sleep of 0.5 s failed under load).  The timed delays land wherever they land."""
     _copy(old_set, tmp_path)
     before = _run_ids(tmp_path)
-    proc = _compare(tmp_path, "pentagon")  # ~4 s
-    time.sleep(delay)
+    synced = not isinstance(delay, float)
+    proc = _compare(tmp_path, "pentagon", subprocess.PIPE if synced else subprocess.DEVNULL)
+    if synced:
+        for line in proc.stdout:
+            if line.startswith(b"comparing "):
+                break
+    else:
+        time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode in (cli.EXIT_SIGINT, 0) and b"Traceback" not in err, err
     ids = _run_ids(tmp_path)
     assert len(ids) == 4 and len(set(ids.values())) == 1, ids
-    if delay == 0.5:  # inside the start-up or the run on any machine: nothing replaced
-        assert ids == before
+    if synced:  # inside the run: nothing replaced
+        assert proc.returncode == cli.EXIT_SIGINT and ids == before
     assert not list(tmp_path.rglob(".tf-*"))
 
 

@@ -296,6 +296,10 @@ def test_onsets_tolerances_and_the_summary_panel_are_the_summarys(replayed):
     t = np.asarray(out["mujoco"]["t"])
     onsets = {k: v for k, v in s["divergence"]["signals"].items() if v["onset"] is not None}
     assert onsets  # the replay diverges within 0.3 s
+    for sig, v in onsets.items():  # cause and mechanism name the same contact
+        n = (v.get("mechanism") or {}).get("contact")
+        if n is not None and v["cause"] is not None:
+            assert v["cause"]["contact"] in (None, n), sig
     events = _texts(path, "/events", "TextLog:text")
     for sig, v in onsets.items():
         ((tt, value),) = _points_at(path, f"/onsets/diff/{sig}")
