@@ -150,19 +150,27 @@ def contact_velocity(system: System, geom: Geometry, dzeta) -> ContactVelocity:
 def moment_arm(P, G, i):
     """k_i with (p_i − c) × f_i = k_i · f_i: ``r_i l̂_i + q_i m̂_i`` (exact), or the
     paper's ``r_i l̂_i`` (14)."""
-    o, so = _ROWS + i * ROW, _SUP + i * _NSUP
-    r = G[so + 2]
-    kx, ky = r * G[o + 2], r * G[o + 3]
     if P[jit.P_EXACT] != 0.0:
-        q = G[so + 3]
-        kx, ky = kx + q * G[o + 4], ky + q * G[o + 5]
-    return kx, ky
+        return exact_arm(G, i)
+    o, r = _ROWS + i * ROW, G[_SUP + i * _NSUP + 2]
+    return r * G[o + 2], r * G[o + 3]
+
+
+@kernel
+def exact_arm(G, i):
+    """k_i = r_i l̂_i + q_i m̂_i, the exact moment arm of :func:`moment_arm`."""
+    o, so = _ROWS + i * ROW, _SUP + i * _NSUP
+    r, q = G[so + 2], G[so + 3]
+    return r * G[o + 2] + q * G[o + 4], r * G[o + 3] + q * G[o + 5]
 
 
 class ForceMap(NamedTuple):
     """Contact forces and object accelerations, affine in θ̈ (eq. (41)).
 
-    ``f_k = B[k] θ̈ + s[k] + t[k]``; ``ψ̈ = e·θ̈ + e1``; ``v̇ = D θ̈ + dv``.
+    ``f_k = B[k] θ̈ + s[k] + t[k]``; ``ψ̈ = e·θ̈ + e1``; ``v̇ = D θ̈ + dv``; and at a
+    flush edge k the first moment of its normal force along the link about the edge's
+    reference vertex, ``u_k = uB[k]·θ̈ + us[k] + ut[k]`` (N m; 0 at a point contact):
+    the centre of pressure lies at d_k + u_k/f_km (:func:`edge_kernel`).
 
     Attributes:
         modes: the mode pair this map holds for.
@@ -171,6 +179,7 @@ class ForceMap(NamedTuple):
         t: (2, 2) gravity part of f_k, N.
         e: (2,) and e1: float: ψ̈ = e·θ̈ + e1 (rad/s²).
         D: (2, 2) and dv: (2,): v̇ = D θ̈ + dv (m/s²).
+        uB: (2, 2), us: (2,), ut: (2,): u_k = uB[k]·θ̈ + us[k] + ut[k] (N m).
         buf: the compiled code's :data:`FMAP` block the arrays are views of.
     """
 
@@ -182,6 +191,9 @@ class ForceMap(NamedTuple):
     e1: float
     D: np.ndarray
     dv: np.ndarray
+    uB: np.ndarray
+    us: np.ndarray
+    ut: np.ndarray
     buf: np.ndarray
 
     @classmethod
@@ -190,8 +202,14 @@ class ForceMap(NamedTuple):
         v = FMAP.view
         return cls(
             tuple(modes), v(buf, "B"), v(buf, "s"), v(buf, "t"), v(buf, "e"),
-            float(buf[_E1]), v(buf, "D"), v(buf, "dv"), buf,
+            float(buf[_E1]), v(buf, "D"), v(buf, "dv"), v(buf, "uB"), v(buf, "us"),
+            v(buf, "ut"), buf,
         )  # fmt: skip
+
+    def moments(self, ddtheta) -> np.ndarray:
+        """(2,) u_k, the first moment of each flush edge's normal force along its link
+        about the edge's reference vertex, N m (0 at a point contact)."""
+        return self.uB @ np.asarray(ddtheta, dtype=float) + self.us + self.ut
 
     def forces(self, ddtheta) -> np.ndarray:
         """(2, 2) contact forces f_k on the object (world frame), N."""
@@ -204,8 +222,11 @@ class ForceMap(NamedTuple):
 
 
 #: A force map in the compiled code: the fields of :class:`ForceMap`.
-FMAP = jit.Layout(B=(2, 2, 2), s=(2, 2), t=(2, 2), e=2, e1=1, D=(2, 2), dv=2)
+FMAP = jit.Layout(
+    B=(2, 2, 2), s=(2, 2), t=(2, 2), e=2, e1=1, D=(2, 2), dv=2, uB=(2, 2), us=2, ut=2
+)
 _B, _S, _T, _E, _E1, _DM, _DV = (FMAP.offset[k] for k in ("B", "s", "t", "e", "e1", "D", "dv"))
+_UB, _US, _UT = (FMAP.offset[k] for k in ("uB", "us", "ut"))
 
 
 @kernel
@@ -415,9 +436,89 @@ def rolling_kernel(P, G, dz, i, sigma_j, F, E):
 
 
 @kernel
-def force_map_kernel(P, G, dz, m0, m1, F, E):
-    """The affine force map (:data:`FMAP`) of the mode pair with codes (m0, m1): both
-    sliding, or one sticking (never both, never none: the caller checks)."""
+def _along(F, k, wx, wy, b0, b1, sv, tv):
+    """f_k = w_k f_km with f_km = (b0, b1)·θ̈ + sv + tv: B_k, s_k, t_k into F."""
+    b = _B + 4 * k
+    F[b], F[b + 1], F[b + 2], F[b + 3] = wx * b0, wx * b1, wy * b0, wy * b1
+    F[_S + 2 * k], F[_S + 2 * k + 1] = wx * sv, wy * sv
+    F[_T + 2 * k], F[_T + 2 * k + 1] = wx * tv, wy * tv
+
+
+@kernel
+def edge_kernel(P, G, dz, i, sigma_i, sigma_j, F, E):
+    """A flush edge at contact i sliding with σ_i, a point contact j sliding with σ_j
+    (docs/edge-contact.md; the paper has no edge contact) into F (:data:`FMAP`); the
+    status (trouble recorded at E).
+
+    The edge locks the object's angle to link i (its body-frame normal angle ϑ_i is
+    fixed), so ψ̇ = ±η_i θ̇_i and ψ̈ = e·θ̈ with e_i = ±η_i (+ for finger 1, as
+    ϑ_i = ±φ_i + π/2 − ψ), e_j = 0, e_1 = 0 (η_i is constant); v̇ = D θ̈ + a with
+    D = c_θ + c_ψ eᵀ.  The unknowns are the edge's total normal force N_i, its first
+    moment u_i = (d_cop − d_i) N_i along the link about the reference vertex, and
+    f_jm; friction is μσ f_m at both (w = m̂ + μσ l̂, (19)).  Newton
+
+        N_i w_i + f_jm w_j = m (D θ̈ + a − g)        (a 2×2 solve: (N_i, f_jm))
+
+    and Euler about c, with the exact arms k (the edge's force at the reference vertex
+    plus the couple of its spread along the link, κ_i = ±(l̂_i × m̂_i) = ±1),
+
+        ρ e·θ̈ = λ_i N_i + κ_i u_i + λ_j f_jm,  λ = k·w   (u_i).
+
+    Both are affine in θ̈: f_k = B_k θ̈ + s_k + t_k and u_i = uB_i·θ̈ + us_i + ut_i.
+    The exact arms are used in both variants: the paper's (14) has no edge.
+    """
+    j = 1 - i
+    mu, m, rho = P[jit.P_MU], P[jit.P_M], P[jit.P_RHO]
+    gx, gy = P[jit.P_G], P[jit.P_G + 1]
+    oi, oj = _ROWS + i * ROW, _ROWS + j * ROW
+    sgn = 1.0 - 2.0 * i
+    ei = sgn * G[oi + 1]  # ψ̇ = ±η_i θ̇_i
+    e0, e1 = (ei, 0.0) if i == 0 else (0.0, ei)
+    cx0, cx1, cx2 = G[_CZ], G[_CZ + 1], G[_CZ + 2]
+    cy0, cy1, cy2 = G[_CZ + 3], G[_CZ + 4], G[_CZ + 5]
+    D00, D01 = cx0 + cx2 * e0, cx1 + cx2 * e1
+    D10, D11 = cy0 + cy2 * e0, cy1 + cy2 * e1
+    ax, ay = gm.accel_bias_k(G, dz)
+    si, sj = mu * sigma_i, mu * sigma_j
+    wix, wiy = G[oi + 4] + si * G[oi + 2], G[oi + 5] + si * G[oi + 3]
+    wjx, wjy = G[oj + 4] + sj * G[oj + 2], G[oj + 5] + sj * G[oj + 3]
+    det, scale, ok = _invertible(wix, wjx, wiy, wjy)
+    if not ok:
+        return gm.fail(E, 0, gm.SINGULAR_A, det, scale, 0)
+    i00, i01, i10, i11 = wjy / det, -wjx / det, -wiy / det, wix / det
+    # (N_i, f_jm) = m W⁻¹ (D θ̈ + a − g): their θ̈, velocity and gravity parts
+    nB0, nB1 = m * (i00 * D00 + i01 * D10), m * (i00 * D01 + i01 * D11)
+    jB0, jB1 = m * (i10 * D00 + i11 * D10), m * (i10 * D01 + i11 * D11)
+    ns, js = m * (i00 * ax + i01 * ay), m * (i10 * ax + i11 * ay)
+    nt, jt = -m * (i00 * gx + i01 * gy), -m * (i10 * gx + i11 * gy)
+    kix, kiy = exact_arm(G, i)
+    kjx, kjy = exact_arm(G, j)
+    lam_i, lam_j = _dot(kix, kiy, wix, wiy), _dot(kjx, kjy, wjx, wjy)
+    kappa = sgn * (G[oi + 2] * G[oi + 5] - G[oi + 3] * G[oi + 4])
+    _along(F, i, wix, wiy, nB0, nB1, ns, nt)
+    _along(F, j, wjx, wjy, jB0, jB1, js, jt)
+    F[_UB + 2 * i] = (rho * e0 - lam_i * nB0 - lam_j * jB0) / kappa
+    F[_UB + 2 * i + 1] = (rho * e1 - lam_i * nB1 - lam_j * jB1) / kappa
+    F[_US + i] = -(lam_i * ns + lam_j * js) / kappa
+    F[_UT + i] = -(lam_i * nt + lam_j * jt) / kappa
+    F[_E], F[_E + 1], F[_E1] = e0, e1, 0.0
+    F[_DM], F[_DM + 1], F[_DM + 2], F[_DM + 3] = D00, D01, D10, D11
+    F[_DV], F[_DV + 1] = ax, ay
+    return gm.OK
+
+
+@kernel
+def force_map_kernel(P, G, dz, m0, m1, x0, x1, F, E):
+    """The affine force map (:data:`FMAP`) of the mode pair with codes (m0, m1) and the
+    flush-edge codes (x0, x1) (−1: a point contact): a flush edge at one contact with
+    both sliding (:func:`edge_kernel`), else both sliding or one sticking (never both,
+    never none, never two edges: the caller checks)."""
+    for k in range(8):  # uB, us, ut: zero but at a flush edge
+        F[_UB + k] = 0.0
+    if x0 >= 0:
+        return edge_kernel(P, G, dz, 0, sigma_of(m0), sigma_of(m1), F, E)
+    if x1 >= 0:
+        return edge_kernel(P, G, dz, 1, sigma_of(m1), sigma_of(m0), F, E)
     if m0 == _STICK:
         return rolling_kernel(P, G, dz, 0, sigma_of(m1), F, E)
     if m1 == _STICK:
@@ -425,13 +526,15 @@ def force_map_kernel(P, G, dz, m0, m1, F, E):
     return sliding_kernel(P, G, dz, sigma_of(m0), sigma_of(m1), F, E)
 
 
-def check_modes(modes) -> tuple[Mode, Mode]:
+def check_modes(modes, flush=(False, False)) -> tuple[Mode, Mode]:
     """The mode pair as Modes, checked: force maps exist for sliding contacts and for
-    exactly one sticking one.
+    exactly one sticking one; with a flush edge (``flush[i]``), for both sliding.
 
     Raises:
-        ValueError: for two sticking contacts (not a mode, paper after (28)) or a
-            contact without a mode (NONE: both contacts are needed by eq. (7)).
+        ValueError: for two sticking contacts (not a mode, paper after (28)), a
+            contact without a mode (NONE: both contacts are needed by eq. (7)), a
+            sticking contact beside a flush edge or two flush edges (each locks the
+            object to a driven link: docs/edge-contact.md).
     """
     modes = tuple(Mode(m) for m in modes)
     if Mode.NONE in modes:
@@ -441,22 +544,32 @@ def check_modes(modes) -> tuple[Mode, Mode]:
             "rolling at both contacts is not a mode: (27)–(28) at both contacts "
             "admit no motion over an interval (paper §IV-B)"
         )
+    if all(flush):
+        raise ValueError("two flush edges lock the object to both links: not a mode")
+    if any(flush) and Mode.STICK in modes:
+        raise ValueError(
+            f"a flush edge fixes the object to its link, so with θ driven both slips are "
+            f"kinematic: a sticking contact beside it is not a mode, got {modes}"
+        )
     return modes
 
 
 def force_map(system: System, geom: Geometry, dzeta, modes) -> ForceMap:
-    """The affine force map for a mode pair (sliding, or one contact sticking):
-    :func:`sliding_kernel` or :func:`rolling_kernel`.
+    """The affine force map for a mode pair (sliding, or one contact sticking; both
+    sliding beside a flush edge of ``geom.hyp``): :func:`sliding_kernel`,
+    :func:`rolling_kernel` or :func:`edge_kernel`.
 
     Raises:
         ValueError: for a mode pair without a force map (:func:`check_modes`).
         SingularConfigurationError: a singular A, L or rolling condition.
     """
-    modes = check_modes(modes)
+    modes = check_modes(modes, geom.hyp.flush)
     F = np.empty(FMAP.size + gm.ERR)
     dz = np.asarray(dzeta, dtype=float)
+    x = [-1 if e is None else e for e in geom.hyp.edges]
     status = force_map_kernel(
-        system.packed, geom.buf, dz, CODE[modes[0]], CODE[modes[1]], F, F[FMAP.size :]
-    )
+        system.packed, geom.buf, dz, CODE[modes[0]], CODE[modes[1]], x[0], x[1], F,
+        F[FMAP.size :],
+    )  # fmt: skip
     raise_status(status, F, FMAP.size)
     return ForceMap.view(F[: FMAP.size], modes)

@@ -18,6 +18,8 @@ both fingers.  The hand (46)–(49): with the contact forces of
                          𝒩 = N + (J_kᵀ t_k)_k,
 
 which is (47) for two sliding contacts (F K = (J_kᵀ w_k K_k)_k) and (49) for one.
+A flush edge adds η_k u_k to row k (its force acts at its centre of pressure;
+:func:`analytic.contact.edge_kernel`).
 """
 
 from __future__ import annotations
@@ -198,6 +200,7 @@ HDYN = jit.Layout(Mc=(2, 2), Cc=2, Nc=2, M=2, C=2, N=2, J=(2, 2))
 _MC, _CC, _NC, _M, _C, _N, _J = (HDYN.offset[k] for k in HDYN.offset)
 _ROWS, _ZETA = GEOM.offset["rows"], GEOM.offset["zeta"]
 _FB, _FS, _FT = FMAP.offset["B"], FMAP.offset["s"], FMAP.offset["t"]
+_FU, _FUS, _FUT = FMAP.offset["uB"], FMAP.offset["us"], FMAP.offset["ut"]
 
 
 @kernel
@@ -218,6 +221,13 @@ def hand_kernel(P, G, F, dth0, dth1, H):
         H[_MC + 3 * k] += M
         H[_CC + k] = C * dth[k] ** 2 + (jx * F[_FS + 2 * k] + jy * F[_FS + 2 * k + 1])
         H[_NC + k] = N + (jx * F[_FT + 2 * k] + jy * F[_FT + 2 * k + 1])
+        # A flush edge's force acts at its centre of pressure d_k + u_k/f_km, whose
+        # J differs from the reference vertex's by (u_k/f_km) η_k m̂_k: + η_k u_k.
+        eta = G[_ROWS + k * ROW + 1]
+        H[_MC + 2 * k] += eta * F[_FU + 2 * k]
+        H[_MC + 2 * k + 1] += eta * F[_FU + 2 * k + 1]
+        H[_CC + k] += eta * F[_FUS + k]
+        H[_NC + k] += eta * F[_FUT + k]
 
 
 def hand_dynamics(hand: Hand, g, geom: Geometry, fmap: ForceMap, dtheta) -> HandDynamics:

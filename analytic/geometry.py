@@ -49,13 +49,31 @@ class Hypothesis:
         links: (link of F_1, link of F_2).
         vertices: vertex index per finger for a polygon; None for smooth shapes (or to
             take the supporting vertex at the evaluated state).
+        edges: per finger, the far vertex of a polygon edge that lies flush on the
+            link (the edge from ``vertices[i]`` to ``edges[i]``; docs/edge-contact.md),
+            or None for a point contact.  The geometry is the vertex's: c, p_i and d_i
+            are those of ``vertices[i]``, the edge's reference end.
     """
 
     links: tuple[Link, Link] = (Link.LOWER, Link.LOWER)
     vertices: tuple[int | None, int | None] = (None, None)
+    edges: tuple[int | None, int | None] = (None, None)
 
     def __post_init__(self):
         object.__setattr__(self, "links", tuple(Link(k) for k in self.links))
+        edges = tuple(None if e is None else int(e) for e in self.edges)
+        object.__setattr__(self, "edges", edges)
+        for i, e in enumerate(edges):
+            if e is not None and (self.vertices[i] is None or e == self.vertices[i] or e < 0):
+                raise ValueError(
+                    f"Hypothesis.edges[{i}] = {e}: an edge needs its reference vertex "
+                    f"(vertices[{i}] = {self.vertices[i]}) and another vertex index ≥ 0"
+                )
+
+    @property
+    def flush(self) -> tuple[bool, bool]:
+        """Whether each contact is a flush edge."""
+        return tuple(e is not None for e in self.edges)
 
     @property
     def lower(self) -> np.ndarray:
@@ -76,6 +94,7 @@ class Hypothesis:
         out = np.zeros(jit.CODES.size, dtype=np.int64)
         out[jit.C_LINKS : jit.C_LINKS + 2] = [int(k) for k in self.links]
         out[jit.C_VERTICES : jit.C_VERTICES + 2] = (-1, -1) if v is None else v
+        out[jit.C_EDGES : jit.C_EDGES + 2] = [-1 if e is None else e for e in self.edges]
         return out
 
 
@@ -242,11 +261,19 @@ def check_vertices(system: System, hyp: Hypothesis) -> None:
         IndexError: a vertex index outside the polygon's.
     """
     v = hyp.codes[jit.C_VERTICES : jit.C_VERTICES + 2]
-    if v[0] < 0 or system.obj.kind != jit.POLYGON:
+    e = hyp.codes[jit.C_EDGES : jit.C_EDGES + 2]
+    if system.obj.kind != jit.POLYGON:
+        if (e >= 0).any():
+            raise ValueError(f"Hypothesis.edges {hyp.edges}: only a polygon has edges")
+        return
+    if v[0] < 0:
         return
     n = int(system.packed[jit.P_NV])
-    if not (v[0] < n and v[1] < n):
-        raise IndexError(f"Hypothesis.vertices {tuple(v.tolist())}: the object has {n} vertices")
+    if not (v[0] < n and v[1] < n and e.max() < n):
+        raise IndexError(
+            f"Hypothesis.vertices {tuple(v.tolist())}, edges {hyp.edges}: the object has "
+            f"{n} vertices"
+        )
 
 
 def supported(system: System, hyp: Hypothesis, G: np.ndarray) -> None:

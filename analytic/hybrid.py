@@ -87,6 +87,9 @@ class InitialModeError(TwofingerError):
         self.verdicts = tuple(verdicts)
 
 
+_KEEP = object()  # HybridMode.replace: leave the edge as it is
+
+
 @dataclasses.dataclass(frozen=True)
 class HybridMode:
     """Contact modes and hypothesis: the discrete state of the hybrid system."""
@@ -94,24 +97,29 @@ class HybridMode:
     modes: tuple[Mode, Mode]
     hyp: Hypothesis
 
-    def replace(self, i: int, mode: Mode | None = None, link=None, vertex=None) -> HybridMode:
-        """This mode with contact i's mode, link or vertex changed."""
+    def replace(
+        self, i: int, mode: Mode | None = None, link=None, vertex=None, edge=_KEEP
+    ) -> HybridMode:
+        """This mode with contact i's mode, link, vertex or flush edge (its far vertex,
+        or None for a point contact) changed."""
         modes, links, verts = list(self.modes), list(self.hyp.links), list(self.hyp.vertices)
+        edges = list(self.hyp.edges)
         if mode is not None:
             modes[i] = mode
         if link is not None:
             links[i] = Link(link)
         if vertex is not None:
             verts[i] = int(vertex)
-        return HybridMode(tuple(modes), Hypothesis(tuple(links), tuple(verts)))
+        if edge is not _KEEP:
+            edges[i] = edge
+        return HybridMode(tuple(modes), Hypothesis(tuple(links), tuple(verts), tuple(edges)))
 
     @property
     def label(self) -> str:
         def one(i):
-            v = self.hyp.vertices[i]
-            return f"{self.modes[i].value}@{self.hyp.links[i].label}" + (
-                f"#{v}" if v is not None else ""
-            )
+            v, e = self.hyp.vertices[i], self.hyp.edges[i]
+            at = "" if v is None else (f"#{v}" if e is None else f"#{v}-{e}")
+            return f"{self.modes[i].value}@{self.hyp.links[i].label}{at}"
 
         return f"<{one(0)}, {one(1)}>"
 
@@ -122,7 +130,7 @@ class HybridMode:
         Raises:
             ValueError: a mode pair without a force map (:func:`contact.check_modes`).
         """
-        check_modes(self.modes)
+        check_modes(self.modes, self.hyp.flush)
         out = self.hyp.codes.copy()
         out[jit.C_MODES : jit.C_MODES + 2] = [CODE[m] for m in self.modes]
         return out
@@ -155,7 +163,10 @@ class Driver:
 #: (:data:`analytic.dynamics.HDYN`) blocks, then what the driver makes of them:
 #: θ̈, ψ̈, τ, the contact forces in the link frames, the contact velocities
 #: (:data:`analytic.contact.VELOCITY`), v, the slip accelerations, the actuator power
-#: τ·θ̇ and the friction dissipation rate −Σ f_il slip_i; then the status's trouble.
+#: τ·θ̇ and the friction dissipation rate −Σ f_il slip_i; the signed length along the
+#: link of a flush edge (d of its far vertex minus d_i; 0 at a point contact), the
+#: centre of pressure's d and the normal force at the edge's two ends (reference
+#: vertex, far vertex; (f_im, 0) at a point contact); then the status's trouble.
 INSTANT = jit.Layout(
     geom=GEOM.size,
     fmap=FMAP.size,
@@ -170,6 +181,9 @@ INSTANT = jit.Layout(
     power=1,
     friction=1,
     energy=1,
+    edge=2,
+    cop=2,
+    ends=(2, 2),
     err=gm.ERR,
 )
 _G0, _F0, _H0 = (INSTANT.offset[k] for k in ("geom", "fmap", "dyn"))
@@ -178,6 +192,9 @@ _DDT, _DDPSI, _TAU, _FL = (INSTANT.offset[k] for k in ("ddtheta", "ddpsi", "tau"
 _VEL, _V, _SA = INSTANT.offset["vel"], INSTANT.offset["v"], INSTANT.offset["slip_accel"]
 _POW, _FRIC, _ERR = INSTANT.offset["power"], INSTANT.offset["friction"], INSTANT.offset["err"]
 _ENERGY = INSTANT.offset["energy"]
+_EDGE, _COP, _ENDS = INSTANT.offset["edge"], INSTANT.offset["cop"], INSTANT.offset["ends"]
+_FU = _F0 + FMAP.offset["uB"]
+_FUS, _FUT = _F0 + FMAP.offset["us"], _F0 + FMAP.offset["ut"]
 _SLIP = _VEL + VELOCITY.offset["slip"]
 _MC, _CC, _NC = (_H0 + HDYN.offset[k] for k in ("Mc", "Cc", "Nc"))
 _FB, _FS, _FT = (_F0 + FMAP.offset[k] for k in ("B", "s", "t"))
@@ -195,11 +212,23 @@ def dynamics_kernel(P, y, codes, B):
     G, F = B[_G0:_G1], B[_F0:_F1]
     dz = np.empty(3)
     dz[0], dz[1], dz[2] = y[2], y[3], y[5]
+    x0, x1 = codes[jit.C_EDGES], codes[jit.C_EDGES + 1]
     status = force_map_kernel(
-        P, G, dz, codes[jit.C_MODES], codes[jit.C_MODES + 1], F, B[_ERR : _ERR + gm.ERR]
-    )
+        P, G, dz, codes[jit.C_MODES], codes[jit.C_MODES + 1], x0, x1, F,
+        B[_ERR : _ERR + gm.ERR],
+    )  # fmt: skip
     if status != gm.OK:
         return status
+    cs, sn = math.cos(y[4]), math.sin(y[4])
+    for k in range(2):  # a flush edge's signed length along its link, d_far − d_k
+        far, ref = codes[jit.C_EDGES + k], codes[jit.C_VERTICES + k]
+        B[_EDGE + k] = 0.0
+        if far >= 0:
+            zx = P[jit.P_VERTICES + 2 * far] - P[jit.P_VERTICES + 2 * ref]
+            zy = P[jit.P_VERTICES + 2 * far + 1] - P[jit.P_VERTICES + 2 * ref + 1]
+            o = _ROWS + k * _ROW
+            along = (cs * zx - sn * zy) * B[o + 2] + (sn * zx + cs * zy) * B[o + 3]
+            B[_EDGE + k] = (1.0 - 2.0 * k) * along
     hand_kernel(P, G, F, y[2], y[3], B[_H0:_H1])
     return gm.OK
 
@@ -248,7 +277,14 @@ def instant_kernel(P, y, drv, B):
         fx = (B[b] * dd0 + B[b + 1] * dd1) + B[_FS + 2 * k] + B[_FT + 2 * k]
         fy = (B[b + 2] * dd0 + B[b + 3] * dd1) + B[_FS + 2 * k + 1] + B[_FT + 2 * k + 1]
         B[_FL + 2 * k] = fx * B[o + 2] + fy * B[o + 3]
-        B[_FL + 2 * k + 1] = fx * B[o + 4] + fy * B[o + 5]
+        fm = fx * B[o + 4] + fy * B[o + 5]
+        B[_FL + 2 * k + 1] = fm
+        # centre of pressure and end forces: u_k = (d_cop − d_k) f_km
+        u = (B[_FU + 2 * k] * dd0 + B[_FU + 2 * k + 1] * dd1) + B[_FUS + k] + B[_FUT + k]
+        length = B[_EDGE + k]
+        far = u / length if length != 0.0 else 0.0
+        B[_ENDS + 2 * k], B[_ENDS + 2 * k + 1] = fm - far, far
+        B[_COP + k] = B[_GD + k] + (u / fm if fm != 0.0 else 0.0)
     dz = np.empty(3)
     dz[0], dz[1], dz[2] = y[2], y[3], y[5]
     velocity_kernel(P, G, dz, B[_VEL : _VEL + _NVEL])
@@ -338,6 +374,12 @@ class Instant:
     d = property(lambda self: self.buf[_GD : _GD + 2])
     vartheta = property(lambda self: self.buf[_GVT : _GVT + 2])
     l1m2 = property(lambda self: float(self.buf[_GL1M2]))
+    #: (2,) a flush edge's signed length along its link (0: a point contact), m;
+    #: (2,) the centre of pressure's distance along the link, m; (2, 2) the normal
+    #: force at each edge's reference and far vertex, N (docs/edge-contact.md).
+    edge = property(lambda self: self.buf[_EDGE : _EDGE + 2])
+    cop = property(lambda self: self.buf[_COP : _COP + 2])
+    ends = property(lambda self: self.buf[_ENDS : _ENDS + 4].reshape(2, 2))
 
 
 def evaluate(system: System, driver: Driver, mode: HybridMode, t: float, y) -> Instant:
@@ -448,6 +490,14 @@ def check_consistency(
         fl, fm = ins.f_local[i]
         if not fm > scale:
             reasons.append(f"contact {i + 1} would pull (f_{i + 1}m = {fm:.4g} N)")
+        if mode.hyp.edges[i] is not None:
+            ends = ins.ends[i]
+            for end, v in zip(ends, (mode.hyp.vertices[i], mode.hyp.edges[i]), strict=True):
+                if not end >= -scale:
+                    reasons.append(
+                        f"contact {i + 1}'s edge would pull at vertex {v} ({end:.4g} N): "
+                        f"its centre of pressure lies off the edge"
+                    )
         if m == Mode.STICK:
             if abs(fl) > mu * fm + scale:
                 reasons.append(
@@ -513,6 +563,9 @@ def guards(system: System, mode: HybridMode) -> list[Guard]:
     mu = system.mu
     lengths = system.hand.contact_lengths
     for i, m in enumerate(mode.modes):
+        if mode.hyp.edges[i] is not None:
+            out.extend(_edge_guards(system, mode, i))
+            continue
         if m == Mode.STICK:
             out.append(
                 Guard(
@@ -546,6 +599,30 @@ def guards(system: System, mode: HybridMode) -> list[Guard]:
         Guard("singular", "singular", None, -1, lambda s: abs(s.l1m2) - 2.0 * tol.SINGULAR_LINKS)
     )
     return out
+
+
+def _edge_guards(system: System, mode: HybridMode, i: int) -> list[Guard]:
+    """The guards of a flush edge at contact i (docs/edge-contact.md): its slip
+    returning to zero (a reversal), the normal force at either end falling to zero
+    (the centre of pressure reaching the other end: the object tips onto it), and
+    either end leaving the link's contact surface."""
+    m, L = mode.modes[i], system.hand.contact_lengths[mode.hyp.links[i]]
+    ref, far = mode.hyp.vertices[i], mode.hyp.edges[i]
+    n = i + 1
+    return [
+        Guard(f"slip{n}", "slip", i, int(m.sigma), lambda s, i=i: s.slip[i]),
+        Guard(f"tip{n}>{far}", "tip", i, -1, lambda s, i=i: s.ends[i, 0], far),
+        Guard(f"tip{n}>{ref}", "tip", i, -1, lambda s, i=i: s.ends[i, 1], ref),
+        Guard(f"surface{n}0", "surface", i, -1, lambda s, i=i: min(s.d[i], s.d[i] + s.edge[i]), 0),
+        Guard(
+            f"surface{n}L",
+            "surface",
+            i,
+            +1,
+            lambda s, i=i, L=L: max(s.d[i], s.d[i] + s.edge[i]) - L,
+            1,
+        ),
+    ]
 
 
 def _vertex_guards(poly: Polygon, mode: HybridMode, i: int) -> list[Guard]:
@@ -613,6 +690,8 @@ def resolve(
         return _reset_surface(system, driver, mode, i, guard.data, t, y, slip_tol)
     if guard.kind == "vertex":
         return _reset_vertex(system, driver, mode, i, guard.data, t, y, slip_tol)
+    if guard.kind == "tip":
+        return _reset_tip(system, driver, mode, i, guard.data, t, y, slip_tol)
     if guard.kind == "singular":
         return Reset(None, y, "singular", "the contact links became parallel (eq. (7))", {})
     raise ValueError(f"unknown guard kind {guard.kind!r}")
@@ -631,7 +710,8 @@ def _project_stick(system: System, mode: HybridMode, i: int, y: np.ndarray) -> n
 def _reset_slip(system, driver, mode, i, t, y, slip_tol) -> Reset:
     j = 1 - i
     candidates = []
-    if mode.modes[j] != Mode.STICK:  # both sticking is not a mode
+    if mode.modes[j] != Mode.STICK and not any(mode.hyp.flush):
+        # both sticking is not a mode, nor is sticking beside a flush edge
         candidates.append(mode.replace(i, Mode.STICK))
     flipped = Mode.SLIDE_NEG if mode.modes[i] == Mode.SLIDE_POS else Mode.SLIDE_POS
     candidates.append(mode.replace(i, flipped))
@@ -666,6 +746,15 @@ def _reset_surface(system, driver, mode, i, end, t, y, slip_tol) -> Reset:
     hyp = mode.hyp
     link = hyp.links[i]
     L = system.hand.contact_lengths[link]
+    if hyp.edges[i] is not None:
+        return Reset(
+            None,
+            y,
+            "surface-end",
+            f"contact {i + 1}'s flush edge reached the {'joint' if end == 0 else 'end'} of "
+            f"the {link.label} link's contact surface (a clipped edge contact is not modelled)",
+            {},
+        )
     at_joint = (link == Link.LOWER and end == 0) or (
         link == Link.UPPER and end == 1 and L >= system.hand.l_u
     )
@@ -703,48 +792,157 @@ def object_energy(system: System, geom: Geometry, dzeta) -> float:
 
 
 def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
-    """Vertex change at contact i: an impact (paper §IV-C).
+    """An edge of contact i comes flush with its link (the hull neighbour ``new_vertex``
+    of its vertex becomes supporting): an impact, paper §IV-C, on the edge's two ends
+    (docs/edge-contact.md).
 
     The hand is taken to be much heavier than the object, so θ and θ̇ do not jump;
-    only ψ̇ does.  ``paper`` variant — the paper's rule: v·l̂_i is kept, v·m̂_i is set
-    by its (27) with the new vertex, the impulse is P = mΔv at the new vertex and
-    Δψ̇ = (R z_new) × P / ρ.  ``exact`` variant — a frictionless plastic impact:
-    impulses λ_i m̂_i and λ_j m̂_j at the two contacts, the post-impact velocity
-    keeping both contacts (v⁺ = ∂c/∂ζ ζ̇⁺ under the new vertex), which is one linear
-    3×3 solve for (λ_i, λ_j, ψ̇⁺).  Both report the kinetic energy lost.
+    only ψ̇ does.  The impact is the plastic one on the contacts after it, whose
+    outcome is one of (tried in order; the first consistent one is kept — a
+    frictionless plastic impact on a rigid body has one):
 
-    If a contact sticks after the impact, rolling (29) fixes ψ̇⁺ instead: the impact
+    1. **landing**: the edge lands flush, ψ̇⁺ = ±η_i θ̇_i (locked to link i); it
+       is consistent if the impulses at both ends of the edge push and a mode of the
+       flush edge (both sliding) is consistent after it;
+    2. **pivot**: the object turns onto the new vertex, ψ̇⁺ by the variant's rule —
+       ``paper``: v·l̂_i kept, v·m̂_i by its (27) with the new vertex, P = mΔv at the
+       new vertex, Δψ̇ = (R z_new) × P / ρ; ``exact``: frictionless plastic, impulses
+       λ_i m̂_i and λ_j m̂_j, v⁺ = ∂c/∂ζ ζ̇⁺ under the new vertex (one 3×3 solve) —
+       consistent if the old vertex then leaves the link.
+
+    Beside a flush edge at the other contact j, the candidates are: i pivots and j
+    stays flush; i lands and j tips onto one end; or neither is flush after it.
+
+    If a contact sticks after a pivot, rolling (29) fixes ψ̇⁺ instead: the impact
     then has a tangential impulse at that contact too, and the exact variant reports
     the impulses (normal ones, and ``tangential_impulse``) of that solve.  The energy
     lost and ``psi_dot`` are those of the state the run continues from.
     """
-    new = mode.replace(i, vertex=new_vertex)
-    imp = _impact(system, mode, new, i, y)
-    info = imp.info
-    # The contact modes after the impact: keep them if consistent, else reselect.
-    for cand in [new] + [HybridMode(mp, new.hyp) for mp in MODE_PAIRS if mp != new.modes]:
-        yy = imp.y
-        for k, mk in enumerate(cand.modes):
-            if mk == Mode.STICK:
-                yy = _project_stick(system, cand, k, imp.y)
-        if check_consistency(system, driver, cand, t, yy, slip_tol).ok:
-            if yy[DPSI] != imp.y[DPSI]:
-                _note_rolling_impact(system, cand, imp, yy)
-            return Reset(
-                cand,
-                yy,
-                "impact",
-                f"contact {i + 1}: vertex {mode.hyp.vertices[i]} → {new_vertex}, "
-                f"impact loses {info['energy_lost']:.3g} J ({cand.label})",
-                info,
-            )
+    hyp, j = mode.hyp, 1 - i
+    k = hyp.vertices[i]
+    lands = _with(hyp, i, k, new_vertex)
+    pivots = _with(hyp, i, new_vertex, None)
+    watch_i = (i, new_vertex, k)  # (contact, vertex, the vertex that must leave)
+    if hyp.edges[j] is None:
+        cands = [(lands, []), (pivots, [watch_i])]
+    else:
+        a, b = hyp.vertices[j], hyp.edges[j]
+        cands = [(pivots, [watch_i])]
+        cands += [(_with(lands, j, p, None), [(j, p, q)]) for p, q in ((a, b), (b, a))]
+        cands += [(_with(pivots, j, p, None), [watch_i, (j, p, q)]) for p, q in ((a, b), (b, a))]
+    tried = []
+    for after, watch in cands:
+        imp = _impact(system, mode, HybridMode(mode.modes, after), i, y)
+        if imp.problems:
+            tried.append(f"{_hyp_text(after)}: " + "; ".join(imp.problems))
+            continue
+        cand, yy = _choose_modes(system, driver, after, mode.modes, t, imp.y, slip_tol)
+        if cand is None:
+            tried.append(f"{_hyp_text(after)}: no contact mode is consistent after it")
+            continue
+        staying = [w for w in watch if _approach_rate(system, cand.hyp, yy, *w) > 0.0]
+        if staying:
+            c, v, w = staying[0]
+            tried.append(f"{_hyp_text(after)}: contact {c + 1}'s vertex {w} would not leave")
+            continue
+        if yy[DPSI] != imp.y[DPSI]:
+            _note_rolling_impact(system, cand, imp, yy)
+        info = imp.info
+        landed = after.edges[i] is not None
+        what = (
+            f"edge {k}–{new_vertex} lands flush"
+            if landed
+            else f"vertex {k} → {new_vertex}"
+        )
+        return Reset(
+            cand,
+            yy,
+            "landing" if landed else "impact",
+            f"contact {i + 1}: {what}, impact loses {info['energy_lost']:.3g} J ({cand.label})",
+            info,
+        )
     return Reset(
         None,
-        imp.y,
+        y,
         "no-mode",
-        f"contact {i + 1}: after the impact at vertex {new_vertex} no contact mode is consistent",
-        info,
+        f"contact {i + 1}: at vertex {new_vertex} no impact outcome is consistent: "
+        + " | ".join(tried),
+        {},
     )
+
+
+def _with(hyp: Hypothesis, i: int, vertex, edge) -> Hypothesis:
+    """``hyp`` with contact i at ``vertex`` and flush edge ``edge`` (None: a point)."""
+    verts, edges = list(hyp.vertices), list(hyp.edges)
+    verts[i], edges[i] = vertex, edge
+    return Hypothesis(hyp.links, tuple(verts), tuple(edges))
+
+
+def _hyp_text(hyp: Hypothesis) -> str:
+    return ", ".join(
+        f"contact {i + 1} " + (f"edge {v}–{e}" if e is not None else f"vertex {v}")
+        for i, (v, e) in enumerate(zip(hyp.vertices, hyp.edges, strict=True))
+    )
+
+
+def _choose_modes(system, driver, hyp, first, t, y, slip_tol, stick_below=None):
+    """The first consistent contact-mode pair for ``hyp`` at (t, y) — ``first``, then
+    the others of MODE_PAIRS (both sliding only beside a flush edge) — and the state
+    (a sticking contact's ψ̇ projected by rolling (29)); (None, None) if none is.
+
+    ``stick_below``: if given (m/s), a contact may only stick where its slip is below
+    it (a reset without an impulse cannot stop a slipping contact)."""
+    pairs = [tuple(first)] + [mp for mp in MODE_PAIRS if mp != tuple(first)]
+    if any(hyp.flush):
+        pairs = [mp for mp in pairs if Mode.STICK not in mp]
+    pairs = [mp for mp in pairs if mp != (Mode.STICK, Mode.STICK)]
+    slips = None
+    for mp in pairs:
+        cand, yy = HybridMode(mp, hyp), y
+        if stick_below is not None and Mode.STICK in mp:
+            if slips is None:
+                slips = evaluate(system, driver, HybridMode(first, hyp), t, y).slip
+            if any(mk == Mode.STICK and abs(slips[k]) > stick_below for k, mk in enumerate(mp)):
+                continue
+        for k, mk in enumerate(mp):
+            if mk == Mode.STICK:
+                yy = _project_stick(system, cand, k, y)
+        if check_consistency(system, driver, cand, t, yy, slip_tol).ok:
+            return cand, yy
+    return None, None
+
+
+def _approach_rate(system, hyp: Hypothesis, y, i: int, vertex: int, other: int) -> float:
+    """d/dt of (z_other − z_vertex)·e(ϑ_i) at contact i resting on ``vertex``: > 0 when
+    ``other`` moves towards link i (the vertex guard's witness rising), m/s."""
+    g = contact_geometry(system, y[ZETA], hyp)
+    z = system.obj.z
+    dz = z[other] - z[vertex]
+    th = g.vartheta[i]
+    eta = g.fr.eta[i]
+    rate = (1.0 - 2.0 * i) * eta * y[DTHETA][i] - y[DPSI]  # ϑ̇_i
+    return float((-dz[0] * math.sin(th) + dz[1] * math.cos(th)) * rate)
+
+
+def _reset_tip(system, driver, mode, i, pivot, t, y, slip_tol) -> Reset:
+    """The normal force at one end of contact i's flush edge falls to zero: its centre
+    of pressure has reached the other end, ``pivot``, and the object tips onto that
+    vertex — a point contact there, the state continuous (no impulse: the edge's
+    relative rotation starts from rest)."""
+    after = _with(mode.hyp, i, pivot, None)
+    cand, yy = _choose_modes(
+        system, driver, after, mode.modes, t, y, slip_tol, stick_below=slip_tol
+    )
+    if cand is None:
+        return Reset(
+            None,
+            y,
+            "no-mode",
+            f"contact {i + 1}'s flush edge tips onto vertex {pivot} and no contact mode is "
+            "consistent there",
+            {},
+        )
+    return Reset(cand, yy, "tip", f"contact {i + 1} tips onto vertex {pivot} ({cand.label})", {})
 
 
 class _Impact(NamedTuple):
@@ -754,26 +952,74 @@ class _Impact(NamedTuple):
     v_minus: np.ndarray  # (2,) object velocity before, m/s
     dzeta: np.ndarray  # (3,) ζ̇ before
     e_minus: float  # object energy before, J
-    y: np.ndarray  # (6,) the state after, ψ̇⁺ by the variant's impact rule
-    info: dict  # rule, impulses (exact variant), energy_lost, psi_dot
+    y: np.ndarray  # (6,) the state after, ψ̇⁺ by the impact's rule
+    info: dict  # rule, impulses (exact variant, flush edges), energy_lost, psi_dot
+    problems: tuple[str, ...]  # why the outcome is inconsistent (an end would pull)
 
 
 def _impact(system, mode: HybridMode, new: HybridMode, i: int, y) -> _Impact:
-    """The impact of the variant's rule (see :func:`_reset_vertex`) at contact i's
-    vertex change from ``mode`` to ``new``."""
+    """The impact (see :func:`_reset_vertex`) at contact i from ``mode`` to ``new``:
+    onto a flush edge of ``new`` by :func:`_impact_flush`, else by the variant's rule."""
     zeta, dzeta = y[ZETA], y[DZETA]
     g_old = contact_geometry(system, zeta, mode.hyp)
     g_new = contact_geometry(system, zeta, new.hyp)
     v_minus = object_velocity(g_old, dzeta)
-    rule = _impact_paper if system.variant == "paper" else _impact_plastic
-    psid_plus, info = rule(system, g_new, v_minus, dzeta, i)
+    flush = [k for k in (0, 1) if new.hyp.edges[k] is not None]
+    problems = ()
+    if flush:
+        psid_plus, info, problems = _impact_flush(system, g_new, v_minus, dzeta, flush[0])
+    else:
+        rule = _impact_paper if system.variant == "paper" else _impact_plastic
+        psid_plus, info = rule(system, g_new, v_minus, dzeta, i)
     y_new = y.copy()
     y_new[DPSI] = psid_plus
     e_minus = object_energy(system, g_old, dzeta)
     e_plus = object_energy(system, g_new, y_new[DZETA])
     info["energy_lost"] = e_minus - e_plus
     info["psi_dot"] = (float(dzeta[2]), float(psid_plus))
-    return _Impact(g_new, v_minus, dzeta, e_minus, y_new, info)
+    return _Impact(g_new, v_minus, dzeta, e_minus, y_new, info, problems)
+
+
+def _impact_flush(system, g_new: Geometry, v_minus, dzeta, k: int) -> tuple[float, dict, tuple]:
+    """ψ̇⁺ and the impulses of a frictionless plastic impact that leaves contact k's
+    edge flush (both variants: the paper has no edge).  The edge locks ψ̇⁺ = ±η_k θ̇_k;
+    the normal impulses λ_q m̂_q at the contacts' reference points take the object to
+    v⁺ = ∂c/∂ζ ζ̇⁺ (Newton, a 2×2 solve), and the edge's first impulse moment υ_k
+    along the link closes Euler: ρ Δψ̇ = Σ (p_q − c) × λ_q m̂_q + κ_k υ_k.  The ends'
+    impulses (λ_k − υ_k/ℓ_k, υ_k/ℓ_k), ℓ_k the edge's signed length along the link,
+    must both push."""
+    m, rho = system.obj.m, system.obj.rho
+    fr, arms, hyp = g_new.fr, g_new.gamma_w, g_new.hyp
+    psid_plus = (1.0 - 2.0 * k) * fr.eta[k] * dzeta[k]
+    dz_plus = np.array([dzeta[0], dzeta[1], psid_plus])
+    dv = object_velocity(g_new, dz_plus) - v_minus
+    lam = np.linalg.solve(np.column_stack([fr.mhat[0], fr.mhat[1]]), m * dv)
+    mom = [arms[q, 0] * fr.mhat[q, 1] - arms[q, 1] * fr.mhat[q, 0] for q in (0, 1)]
+    kappa = (1.0 - 2.0 * k) * (fr.lhat[k, 0] * fr.mhat[k, 1] - fr.lhat[k, 1] * fr.mhat[k, 0])
+    upsilon = (rho * (psid_plus - dzeta[2]) - lam[0] * mom[0] - lam[1] * mom[1]) / kappa
+    length = edge_length(system, g_new, k)
+    ends = (float(lam[k] - upsilon / length), float(upsilon / length))
+    scale = tol.CONSISTENCY * max(np.abs(lam).max(), abs(upsilon / length))
+    problems = tuple(
+        f"the impulse at contact {k + 1}'s vertex {v} would pull ({x:.3g} N s)"
+        for v, x in zip((hyp.vertices[k], hyp.edges[k]), ends, strict=True)
+        if not x >= -scale
+    )
+    info = {
+        "rule": f"frictionless plastic impact, contact {k + 1}'s edge flush",
+        "impulses": lam.tolist(),
+        "edge_impulses": list(ends),
+    }
+    return float(psid_plus), info, problems
+
+
+def edge_length(system, geom: Geometry, k: int) -> float:
+    """The signed length along link k of contact k's flush edge, d(far) − d(reference),
+    m (the instant's ``edge``, from the geometry)."""
+    hyp = geom.hyp
+    z = system.obj.z[hyp.edges[k]] - system.obj.z[hyp.vertices[k]]
+    along = (gm.rotation(geom.zeta[2]) @ z) @ geom.fr.lhat[k]
+    return float((1.0 - 2.0 * k) * along)
 
 
 def _impact_paper(system, g_new: Geometry, v_minus, dzeta, i: int) -> tuple[float, dict]:

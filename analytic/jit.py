@@ -23,7 +23,8 @@ Three buffers carry everything:
   object mass properties, the model variant and the shape (kind, sizes, polygon
   vertices and hull), packed once per :class:`~analytic.system.System`;
 - the *codes* of a hybrid mode (:data:`CODES`): links, vertices (−1: the supporting
-  one), contact modes as :data:`analytic.contact.MODE_NAMES` indices;
+  one), contact modes as :data:`analytic.contact.MODE_NAMES` indices, and the far
+  vertex of an edge lying flush on a link (−1: a point contact);
 - the *instant* buffer (:data:`analytic.hybrid.INSTANT`), one evaluation's output.
 """
 
@@ -286,8 +287,10 @@ P_NH = PARAMS.offset["n_hull"]
 P_VERTICES = PARAMS.end
 
 #: Offsets of a hybrid mode's codes (int64): link of each finger (0 upper, 1 lower),
-#: vertex of each contact (−1: none given), contact mode of each (MODE_NAMES index).
-CODES = Layout(links=2, vertices=2, modes=2)
+#: vertex of each contact (−1: none given), contact mode of each (MODE_NAMES index),
+#: the far vertex of a flush edge at each contact (−1: a point contact).
+CODES = Layout(links=2, vertices=2, modes=2, edges=2)
 C_LINKS = CODES.offset["links"]
 C_VERTICES = CODES.offset["vertices"]
 C_MODES = CODES.offset["modes"]
+C_EDGES = CODES.offset["edges"]
