@@ -729,6 +729,19 @@ def _reset_slip(system, driver, mode, i, t, y, slip_tol) -> Reset:
                 f"contact {i + 1}: {event} ({new.label})",
                 {"dpsi_projection": float(y_new[DPSI] - y[DPSI])},
             )
+    # Both slips at zero at once (beside a flush edge both are θ̇'s, which a PD law
+    # can bring to rest): any consistent pair, a contact sticking only where it does
+    # not slip.
+    cand, y_new = _choose_modes(system, driver, mode.hyp, mode.modes, t, y, slip_tol, slip_tol)
+    if cand is not None:
+        event = "stick" if Mode.STICK in cand.modes else "reverse"
+        return Reset(
+            cand,
+            y_new,
+            event,
+            f"contact {i + 1}: {event}, with contact {j + 1} ({cand.label})",
+            {"dpsi_projection": float(y_new[DPSI] - y[DPSI])},
+        )
     listing = "; ".join(v.text() for v in verdicts)
     return Reset(
         None,
@@ -819,20 +832,30 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
     lost and ``psi_dot`` are those of the state the run continues from.
     """
     hyp, j = mode.hyp, 1 - i
-    k = hyp.vertices[i]
-    lands = _with(hyp, i, k, new_vertex)
-    pivots = _with(hyp, i, new_vertex, None)
-    watch_i = (i, new_vertex, k)  # (contact, vertex, the vertex that must leave)
+    k, n = hyp.vertices[i], new_vertex
+    lands, pivots = _with(hyp, i, k, n), _with(hyp, i, n, None)
+    # (hypothesis of the impact, hypothesis after it, watched vertices: (contact,
+    # vertex it rests on, vertex that must leave the link))
     if hyp.edges[j] is None:
-        cands = [(lands, []), (pivots, [watch_i])]
+        cands = [
+            (lands, lands, []),
+            (lands, pivots, [(i, n, k)]),  # lands, and tips onto n at once
+            (lands, _with(hyp, i, k, None), [(i, k, n)]),  # … or back onto k
+            (pivots, pivots, [(i, n, k)]),
+        ]
     else:
         a, b = hyp.vertices[j], hyp.edges[j]
-        cands = [(pivots, [watch_i])]
-        cands += [(_with(lands, j, p, None), [(j, p, q)]) for p, q in ((a, b), (b, a))]
-        cands += [(_with(pivots, j, p, None), [watch_i, (j, p, q)]) for p, q in ((a, b), (b, a))]
-    tried = []
-    for after, watch in cands:
-        imp = _impact(system, mode, HybridMode(mode.modes, after), i, y)
+        cands = [(pivots, pivots, [(i, n, k)])]
+        for p, q in ((a, b), (b, a)):
+            cands.append((_with(lands, j, p, None), _with(lands, j, p, None), [(j, p, q)]))
+        for p, q in ((a, b), (b, a)):
+            both = _with(pivots, j, p, None)
+            cands.append((both, both, [(i, n, k), (j, p, q)]))
+    tried, impacts = [], {}
+    for at, after, watch in cands:
+        if at not in impacts:
+            impacts[at] = _impact(system, mode, HybridMode(mode.modes, at), i, y)
+        imp = impacts[at]
         if imp.problems:
             tried.append(f"{_hyp_text(after)}: " + "; ".join(imp.problems))
             continue
@@ -840,24 +863,24 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
         if cand is None:
             tried.append(f"{_hyp_text(after)}: no contact mode is consistent after it")
             continue
-        staying = [w for w in watch if _approach_rate(system, cand.hyp, yy, *w) > 0.0]
+        staying = [w for w in watch if _approaches(system, driver, cand, t, yy, *w)]
         if staying:
-            c, v, w = staying[0]
+            c, _, w = staying[0]
             tried.append(f"{_hyp_text(after)}: contact {c + 1}'s vertex {w} would not leave")
             continue
         if yy[DPSI] != imp.y[DPSI]:
             _note_rolling_impact(system, cand, imp, yy)
         info = imp.info
-        landed = after.edges[i] is not None
-        what = (
-            f"edge {k}–{new_vertex} lands flush"
-            if landed
-            else f"vertex {k} → {new_vertex}"
-        )
+        if at.edges[i] is None:
+            kind, what = "impact", f"vertex {k} → {n}"
+        else:
+            kind, what = "landing", f"edge {k}–{n} lands flush"
+            if after.edges[i] is None:
+                what += f" and tips onto vertex {after.vertices[i]}"
         return Reset(
             cand,
             yy,
-            "landing" if landed else "impact",
+            kind,
             f"contact {i + 1}: {what}, impact loses {info['energy_lost']:.3g} J ({cand.label})",
             info,
         )
@@ -912,16 +935,22 @@ def _choose_modes(system, driver, hyp, first, t, y, slip_tol, stick_below=None):
     return None, None
 
 
-def _approach_rate(system, hyp: Hypothesis, y, i: int, vertex: int, other: int) -> float:
-    """d/dt of (z_other − z_vertex)·e(ϑ_i) at contact i resting on ``vertex``: > 0 when
-    ``other`` moves towards link i (the vertex guard's witness rising), m/s."""
-    g = contact_geometry(system, y[ZETA], hyp)
-    z = system.obj.z
-    dz = z[other] - z[vertex]
-    th = g.vartheta[i]
-    eta = g.fr.eta[i]
-    rate = (1.0 - 2.0 * i) * eta * y[DTHETA][i] - y[DPSI]  # ϑ̇_i
-    return float((-dz[0] * math.sin(th) + dz[1] * math.cos(th)) * rate)
+def _approaches(system, driver, mode: HybridMode, t, y, i: int, vertex: int, other: int) -> bool:
+    """Whether, at contact i resting on ``vertex``, the vertex ``other`` moves towards
+    link i: the witness g = (z_other − z_vertex)·e(ϑ_i) of its vertex guard (0 while
+    the edge between them is flush) rising, or at rest and accelerating upwards."""
+    ins = evaluate(system, driver, mode, t, y)
+    dz = system.obj.z[other] - system.obj.z[vertex]
+    th, eta = ins.vartheta[i], ins.geom.fr.eta[i]
+    side = 1.0 - 2.0 * i
+    rate = side * eta * y[DTHETA][i] - y[DPSI]  # ϑ̇_i
+    accel = side * eta * ins.ddtheta[i] - ins.ddpsi  # ϑ̈_i
+    lever = -dz[0] * math.sin(th) + dz[1] * math.cos(th)  # ∂g/∂ϑ
+    scale = abs(eta * y[DTHETA][i]) + abs(y[DPSI])
+    if abs(rate) > tol.CONSISTENCY * scale:
+        return lever * rate > 0.0
+    # at rest relative to the link: g̈ = ∂g/∂ϑ ϑ̈ (the ϑ̇² term vanishes)
+    return lever * accel > 0.0
 
 
 def _reset_tip(system, driver, mode, i, pivot, t, y, slip_tol) -> Reset:
