@@ -627,7 +627,8 @@ def _edge_guards(system: System, mode: HybridMode, i: int) -> list[Guard]:
 
 def _vertex_guards(poly: Polygon, mode: HybridMode, i: int) -> list[Guard]:
     """A hull neighbour k' of the contact vertex k becomes supporting when
-    (z_k' − z_k)·e(ϑ_i) rises through zero: the edge k–k' lies along the link."""
+    (z_k' − z_k)·e(ϑ_i) rises through zero (through tolerances.VERTEX_SLACK): the
+    edge k–k' lies along the link."""
     hull = list(poly.hull)
     k = mode.hyp.vertices[i]
     pos = hull.index(k)
@@ -638,7 +639,7 @@ def _vertex_guards(poly: Polygon, mode: HybridMode, i: int) -> list[Guard]:
 
         def fn(s, i=i, dz=dz):
             th = s.vartheta[i]
-            return dz[0] * math.cos(th) + dz[1] * math.sin(th)
+            return dz[0] * math.cos(th) + dz[1] * math.sin(th) - tol.VERTEX_SLACK
 
         out.append(Guard(f"vertex{i + 1}{tag}", "vertex", i, +1, fn, nb))
     return out
@@ -658,9 +659,19 @@ class Reset(NamedTuple):
 
 
 def resolve(
-    system: System, driver: Driver, mode: HybridMode, guard: Guard, t: float, y, slip_tol: float
+    system: System,
+    driver: Driver,
+    mode: HybridMode,
+    guard: Guard,
+    t: float,
+    y,
+    slip_tol: float,
+    bounce_window: float = 0.0,
 ) -> Reset:
-    """The reset map of ``guard``'s crossing at (t, y) (pure: returns a new state)."""
+    """The reset map of ``guard``'s crossing at (t, y) (pure: returns a new state).
+
+    ``bounce_window`` (s): a vertex change whose old vertex would fall back onto the
+    link within it is taken to its limit, the edge flush (:func:`_reset_vertex`)."""
     y = np.array(y, dtype=float)
     i = guard.contact
     if guard.kind == "slip":
@@ -689,7 +700,7 @@ def resolve(
     if guard.kind == "surface":
         return _reset_surface(system, driver, mode, i, guard.data, t, y, slip_tol)
     if guard.kind == "vertex":
-        return _reset_vertex(system, driver, mode, i, guard.data, t, y, slip_tol)
+        return _reset_vertex(system, driver, mode, i, guard.data, t, y, slip_tol, bounce_window)
     if guard.kind == "tip":
         return _reset_tip(system, driver, mode, i, guard.data, t, y, slip_tol)
     if guard.kind == "singular":
@@ -804,7 +815,7 @@ def object_energy(system: System, geom: Geometry, dzeta) -> float:
     return gm.object_energy_k(system.packed, geom.buf, np.asarray(dzeta, dtype=float))
 
 
-def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
+def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_window=0.0) -> Reset:
     """An edge of contact i comes flush with its link (the hull neighbour ``new_vertex``
     of its vertex becomes supporting): an impact, paper §IV-C, on the edge's two ends
     (docs/edge-contact.md).
@@ -825,6 +836,14 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
 
     Beside a flush edge at the other contact j, the candidates are: i pivots and j
     stays flush; i lands and j tips onto one end; or neither is flush after it.
+
+    A pivot whose old vertex would fall back onto the link within ``bounce_window``
+    (from its lift-off speed and the acceleration pulling it back) starts a rocking
+    sequence whose impacts accumulate (Zeno, like a bouncing ball coming to rest): the
+    reset takes its limit at once — the edge flush, ψ̇⁺ = ±η_i θ̇_i, with the energy
+    lost from the state difference (``info["rule"]`` says so; the end impulses of a
+    single flush impact are then not both pushing, as finite forces act during the
+    bounces).
 
     If a contact sticks after a pivot, rolling (29) fixes ψ̇⁺ instead: the impact
     then has a tangential impulse at that contact too, and the exact variant reports
@@ -851,39 +870,37 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
         for p, q in ((a, b), (b, a)):
             both = _with(pivots, j, p, None)
             cands.append((both, both, [(i, n, k), (j, p, q)]))
-    tried, impacts = [], {}
-    for at, after, watch in cands:
-        if at not in impacts:
-            impacts[at] = _impact(system, mode, HybridMode(mode.modes, at), i, y)
-        imp = impacts[at]
-        if imp.problems:
-            tried.append(f"{_hyp_text(after)}: " + "; ".join(imp.problems))
-            continue
-        cand, yy = _choose_modes(system, driver, after, mode.modes, t, imp.y, slip_tol)
-        if cand is None:
-            tried.append(f"{_hyp_text(after)}: no contact mode is consistent after it")
-            continue
-        staying = [w for w in watch if _approaches(system, driver, cand, t, yy, *w)]
-        if staying:
-            c, _, w = staying[0]
-            tried.append(f"{_hyp_text(after)}: contact {c + 1}'s vertex {w} would not leave")
-            continue
-        if yy[DPSI] != imp.y[DPSI]:
-            _note_rolling_impact(system, cand, imp, yy)
-        info = imp.info
-        if at.edges[i] is None:
-            kind, what = "impact", f"vertex {k} → {n}"
-        else:
-            kind, what = "landing", f"edge {k}–{n} lands flush"
-            if after.edges[i] is None:
-                what += f" and tips onto vertex {after.vertices[i]}"
-        return Reset(
-            cand,
-            yy,
-            kind,
-            f"contact {i + 1}: {what}, impact loses {info['energy_lost']:.3g} J ({cand.label})",
-            info,
-        )
+    tried, impacts, rocking = [], {}, None
+    passes = [cands, [c for c in cands if c[0].edges[i] is not None]]
+    for limit, pass_ in enumerate(passes):
+        if limit and rocking is None:
+            break
+        for at, after, watch in pass_:
+            if at not in impacts:
+                impacts[at] = _impact(system, mode, HybridMode(mode.modes, at), i, y)
+            imp = impacts[at]
+            if imp.problems and not limit:
+                tried.append(f"{_hyp_text(after)}: " + "; ".join(imp.problems))
+                continue
+            # After a flush impact the state is set by the links (ψ̇ locked): a contact
+            # may only stick where it does not slip, rolling may not move ψ̇ again.
+            below = slip_tol if at.edges[i] is not None or at.edges[j] is not None else None
+            cand, yy = _choose_modes(system, driver, after, mode.modes, t, imp.y, slip_tol, below)
+            if cand is None:
+                tried.append(f"{_hyp_text(after)}: no contact mode is consistent after it")
+                continue
+            staying = [w for w in watch if _approaches(system, driver, cand, t, yy, *w)]
+            if staying:
+                c, _, w = staying[0]
+                tried.append(f"{_hyp_text(after)}: contact {c + 1}'s vertex {w} would not leave")
+                continue
+            if not limit and at.edges[i] is None and hyp.edges[j] is None:
+                back = _return_time(system, driver, cand, t, yy, i, n, k)
+                if back < bounce_window:
+                    rocking = back
+                    tried.append(f"{_hyp_text(after)}: vertex {k} falls back in {back:.3g} s")
+                    break
+            return _vertex_reset(system, mode, cand, yy, imp, i, k, n, at, after, rocking)
     return Reset(
         None,
         y,
@@ -891,6 +908,45 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol) -> Reset:
         f"contact {i + 1}: at vertex {new_vertex} no impact outcome is consistent: "
         + " | ".join(tried),
         {},
+    )
+
+
+def _return_time(system, driver, mode: HybridMode, t, y, i: int, vertex: int, other: int) -> float:
+    """After a pivot onto ``vertex`` at contact i: the time until ``other``, lifting off
+    at the witness rate g' < 0 and pulled back at g'' > 0, would land again (2|g'|/g'',
+    s); inf if it is not pulled back."""
+    ins = evaluate(system, driver, mode, t, y)
+    dz = system.obj.z[other] - system.obj.z[vertex]
+    th, eta, side = ins.vartheta[i], ins.geom.fr.eta[i], 1.0 - 2.0 * i
+    lever = -dz[0] * math.sin(th) + dz[1] * math.cos(th)
+    rate = lever * (side * eta * y[DTHETA][i] - y[DPSI])
+    accel = lever * (side * eta * ins.ddtheta[i] - ins.ddpsi)
+    return 2.0 * -rate / accel if accel > 0.0 and rate < 0.0 else math.inf
+
+
+def _vertex_reset(system, mode, cand, yy, imp, i, k, n, at, after, rocking) -> Reset:
+    """The Reset of a vertex change's chosen outcome (:func:`_reset_vertex`)."""
+    if yy[DPSI] != imp.y[DPSI]:
+        _note_rolling_impact(system, cand, imp, yy)
+    info = imp.info
+    if rocking is not None:
+        info = {
+            **info,
+            "rule": f"limit of the rocking impacts (the pivot's vertex {k} would fall back "
+            f"within {rocking:.3g} s): the edge flush",
+        }
+    if at.edges[i] is None:
+        kind, what = "impact", f"vertex {k} → {n}"
+    else:
+        kind, what = "landing", f"edge {k}–{n} lands flush"
+        if after.edges[i] is None:
+            what += f" and tips onto vertex {after.vertices[i]}"
+    return Reset(
+        cand,
+        yy,
+        kind,
+        f"contact {i + 1}: {what}, impact loses {info['energy_lost']:.3g} J ({cand.label})",
+        info,
     )
 
 
@@ -1095,6 +1151,7 @@ def _note_rolling_impact(system, cand: HybridMode, imp: _Impact, yy) -> None:
         lam = _sticking_impulses(system, imp.geom, imp.v_minus, imp.dzeta, yy[DZETA], k)
         info["rule"] = f"plastic impact, {sticking}"
         info["impulses"], info["tangential_impulse"] = lam[:2].tolist(), float(lam[2])
+        info.pop("edge_impulses", None)
     info["energy_lost"] = imp.e_minus - object_energy(system, imp.geom, yy[DZETA])
     info["psi_dot"] = (float(imp.dzeta[2]), float(yy[DPSI]))
 

@@ -442,7 +442,10 @@ class _Run:
     def _reset(self, mode: HybridMode, c: _Crossing) -> Reset:
         """The crossing's reset map (:func:`analytic.hybrid.resolve`), recorded as an Event."""
         g = c.guard
-        reset = resolve(self.system, self.driver, mode, g, c.t, c.y[STATE], self.options.slip_tol)
+        opts = self.options
+        reset = resolve(
+            self.system, self.driver, mode, g, c.t, c.y[STATE], opts.slip_tol, opts.zeno_window
+        )
         if c.grazing:
             reset = reset._replace(info={**reset.info, "grazing": True})
         after = reset.mode.label if reset.mode else None

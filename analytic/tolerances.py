@@ -34,6 +34,15 @@ SINGULAR_LINKS = 1e-3
 #: tolerance of the contact location, ~1e-12 m, with a margin.
 GEOMETRY = 1e-9
 
+#: A polygon's neighbouring vertex counts as reaching the link (its vertex guard
+#: fires) only this far past the contact vertex's support line, in metres.  Error
+#: source: right after a vertex change or a tip the old vertex lies on the line to
+#: rounding (~1e-17 m, of either sign); a witness that starts on zero would let the
+#: integrator's root finder return the segment's start for a crossing that comes
+#: later (the vertex lifts and returns within one step), so the witness is offset
+#: by a length far below any contact's scale and 1000× below GEOMETRY.
+VERTEX_SLACK = 1e-12
+
 #: Root-finding tolerance of inverse kinematics on θ_i, in rad.
 IK_XTOL = 1e-13
 

@@ -18,6 +18,7 @@ import functools
 import numpy as np
 import pytest
 
+import analytic.hybrid as hybrid_module
 import analytic.simulate as simulate_module
 from analytic import Disk, Hand, Hypothesis, Link, System
 from analytic import tolerances as tol
@@ -159,10 +160,10 @@ FOUND_TASKS = {
         c0=(0.007748374684926035, -0.140907586446697), psi0=0.9234328294495555,
         cd=(0.02776269216292894, -0.13769976875228), psid=0.6097441132907387, duration=0.3,
     )),
-    # Pentagon, μ = 0.05: the first impact (vertex 0 → 4 at contact 2, t = 0.0242 s)
-    # reverses the object's rotation relative to the link, so the old vertex comes
-    # straight back: the edge wants to lie flat on the link, which the single-point
-    # contact model has no mode for.
+    # Pentagon, μ = 0.05: at the first vertex change (0 → 4 at contact 2, t = 0.0242 s)
+    # a pivot would reverse the object's rotation relative to the link and send the
+    # old vertex straight back (it chattered, 8 impacts in 1e-12 s, before the model
+    # had a flush edge): the edge lands flush (test_edge.py).
     "impact-chatter": ("pentagon", 0.05, Task(
         c0=(-0.024127784735332683, -0.13567539648333096), psi0=0.4848353454174099,
         cd=(-0.034088276342842755, -0.1196115350477431), psid=0.9121569952568557, duration=0.03,
@@ -558,8 +559,9 @@ def test_impact_at_a_vertex_change():
 
 
 def test_impact_rules_exact_and_paper():
-    """Both impact rules on the same pre-impact state, with both contacts sliding (the
-    first impact of the pentagon chatter run, vertex 0 → 4 at contact 2).
+    """Both pivot rules on the same pre-impact state, with both contacts sliding (the
+    pentagon run's vertex change 0 → 4 at contact 2, taken as a pivot onto the new
+    vertex; the run itself lands the edge flush, test_edge.py).
 
     Exact: a frictionless plastic impact, impulses λ_k m̂_k — checked against Newton
     and Euler directly — both compressive.  Paper (§IV-C): keeps v·l̂_i and applies
@@ -570,27 +572,26 @@ def test_impact_rules_exact_and_paper():
     ev = res.events[0]
     mode_b, y_b, _, _ = _segment_around(res, 0)
     assert all(m.sliding for m in mode_b.modes)
+    i, new_vertex = ev.contact, _guard(system, mode_b, ev.guard).data
+    pivot = mode_b.replace(i, vertex=new_vertex)
     out = {}
     for variant in ("exact", "paper"):
         sv = dataclasses.replace(system, variant=variant)
-        out[variant] = resolve(
-            sv, res.driver, mode_b, _guard(sv, mode_b, ev.guard), ev.t, y_b, SLIP_TOL
-        )
+        out[variant] = hybrid_module._impact(sv, mode_b, pivot, i, y_b)
     exact, paper = out["exact"], out["paper"]
-    assert exact.event == paper.event == "impact"
     assert exact.info["rule"] == "frictionless plastic impact"
     assert paper.info["rule"] == "paper §IV-C"
-    assert exact.info == ev.info  # the run used the exact rule
     for r in (exact, paper):
         np.testing.assert_array_equal(r.y[:5], y_b[:5])
         assert r.info["psi_dot"] == (y_b[DPSI], r.y[DPSI])
         assert np.isfinite(r.info["energy_lost"]) and r.info["energy_lost"] > 0
+        assert not r.problems
     assert abs(exact.y[DPSI] - paper.y[DPSI]) > 0.05  # rad/s: the rules differ
 
     lam = np.array(exact.info["impulses"])
     assert np.all(lam > 0)
     g_old = contact_geometry(system, y_b[ZETA], mode_b.hyp)
-    g_new = contact_geometry(system, y_b[ZETA], exact.mode.hyp)
+    g_new = contact_geometry(system, y_b[ZETA], pivot.hyp)
     lin, ang, scale = _impulse_residuals(system, g_old, g_new, y_b, exact.y, lam)
     assert np.abs(lin).max() <= tol.INDEPENDENT_SOLVE * scale
     assert abs(ang) <= tol.INDEPENDENT_SOLVE * scale * np.abs(g_new.gamma_w).max()
@@ -705,31 +706,6 @@ def test_two_quick_events_stop_as_zeno():
     _, normal = straight_run(0.2, (-0.05, -0.05), 0.06)
     assert normal.status == "finished"
     assert [e.kind for e in normal.events] == ["link-transition", "stick"]
-
-
-def test_impact_chatter_stops_as_zeno_without_penetration():
-    """An impact that reverses the object's rotation on the link sends the old vertex
-    straight back into it: alternating impacts at one instant with geometrically
-    shrinking ψ̇ jumps (the edge comes to rest on the link, a contact the model lacks).
-    The default Zeno test (8 events in 1 µs) stops it.
-
-    Regression: the old vertex's guard starts at +7e-18 after the first impact; scipy
-    only detects a rise from ≤ 0, so the crossing was missed and the object went on
-    crossing finger 2's link (by 1e-5 m after 1.5 ms) with a wrong hypothesis.
-    """
-    system, _, res = found_run("impact-chatter")
-    assert res.status == "zeno"
-    assert "8 events within 1e-06 s" in res.message
-    assert [e.kind for e in res.events] == ["impact"] * 8
-    assert [e.guard for e in res.events] == ["vertex2-", "vertex2+"] * 4
-    assert {e.contact for e in res.events} == {1}
-    assert res.t_events.max() - res.t_events.min() < 1e-12
-    psid = np.array([e.info["psi_dot"] for e in res.events])
-    jumps = np.abs(psid[:, 1] - psid[:, 0])
-    assert np.all(jumps[1:] < 0.1 * jumps[:-1])  # geometric decay
-    y, m = res.sol(res.t[-1]), res.mode_at(res.t[-1])
-    v = check_validity(system, contact_geometry(system, y[ZETA], m.hyp))
-    assert v.ok, v.problems
 
 
 def test_slip_guards_are_direction_aware():
