@@ -634,8 +634,10 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
 
     Columns: ``t, theta1, theta2, dtheta1, dtheta2, psi, dpsi, cx, cy, vx, vy`` (SI
     units), ``mode1, mode2`` (stick / slide+ / slide-), ``link1, link2`` (upper /
-    lower), ``vertex1, vertex2`` (polygon vertex, −1 for smooth shapes), ``p1x … p2y``
-    (contact points), ``d1, d2``, ``f1l, f1m, f2l, f2m`` (contact forces on the object
+    lower), ``vertex1, vertex2`` (polygon vertex, −1 for smooth shapes), ``edge1,
+    edge2`` (the far vertex of a flush edge, −1 for a point contact), ``p1x … p2y``
+    (contact points; a flush edge's reference vertex), ``d1, d2``, ``cop1, cop2`` (the
+    centre of pressure's d, = d at a point), ``f1l, f1m, f2l, f2m`` (contact forces on the object
     in the link frames), ``slip1, slip2``, ``tau1, tau2``, ``ddtheta1, ddtheta2,
     ddpsi``, and the energy balance ``energy, work, dissipation, impact_loss,
     energy_residual`` (J).
@@ -663,10 +665,11 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
             (f"mode{n}", lambda m, i=i: m.modes[i].value),
             (f"link{n}", lambda m, i=i: m.hyp.links[i].label),
             (f"vertex{n}", lambda m, i=i: -1 if m.hyp.vertices[i] is None else m.hyp.vertices[i]),
+            (f"edge{n}", lambda m, i=i: -1 if m.hyp.edges[i] is None else m.hyp.edges[i]),
         ):
             col[name] = np.array([value(m) for m in distinct])[which]
         col[f"p{n}x"], col[f"p{n}y"] = p[:, i].T
-        col[f"d{n}"] = d[:, i]
+        col[f"d{n}"], col[f"cop{n}"] = d[:, i], view("cop")[:, i]
         col[f"f{n}l"], col[f"f{n}m"] = f[:, i].T
         col[f"slip{n}"], col[f"tau{n}"], col[f"ddtheta{n}"] = slip[:, i], tau[:, i], dd[:, i]
     col["ddpsi"] = view("ddpsi")[:, 0]

@@ -60,6 +60,8 @@ COLUMNS = (
     Column("mode{n}", "-", "contact mode: none / stick / slide- / slide+"),
     Column("link{n}", "-", "contacting link: upper / lower (MuJoCo: none without contact)"),
     Column("vertex{n}", "-", "polygon vertex in contact, −1 for smooth shapes", _A),
+    Column("edge{n}", "-", "far vertex of a flush polygon edge, −1 for a point contact", _A),
+    Column("cop{n}", "m", "centre of pressure's distance along the link (d at a point)", _A),
     Column("p{n}x", "m", "contact point, x"),
     Column("p{n}y", "m", "contact point, y"),
     Column("d{n}", "m", "contact point's distance along the link from its joint", _A),
