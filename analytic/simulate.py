@@ -636,8 +636,8 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
     units), ``mode1, mode2`` (stick / slide+ / slide-), ``link1, link2`` (upper /
     lower), ``vertex1, vertex2`` (polygon vertex, −1 for smooth shapes), ``edge1,
     edge2`` (the far vertex of a flush edge, −1 for a point contact), ``p1x … p2y``
-    (contact points; a flush edge's reference vertex), ``d1, d2``, ``cop1, cop2`` (the
-    centre of pressure's d, = d at a point), ``f1l, f1m, f2l, f2m`` (contact forces on the object
+    (contact points; at a flush edge its centre of pressure), ``d1, d2`` (their
+    distance along the link), ``f1l, f1m, f2l, f2m`` (contact forces on the object
     in the link frames), ``slip1, slip2``, ``tau1, tau2``, ``ddtheta1, ddtheta2,
     ddpsi``, and the energy balance ``energy, work, dissipation, impact_loss,
     energy_residual`` (J).
@@ -650,7 +650,12 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
         col[name] = result.y[:, k]
     col["cx"], col["cy"] = geom("c").T
     col["vx"], col["vy"] = view("v").T
-    p, f, d = geom("p"), view("f_local"), geom("d")
+    # The contact point; at a flush edge its centre of pressure, moved along the link
+    # from the reference vertex by d_cop − d (d grows along ±l̂_i).
+    p, f, d, cop = geom("p").copy(), view("f_local"), geom("d"), view("cop")
+    lhat = geom("rows")[:, :, 2:4]
+    for i in (0, 1):
+        p[:, i] += ((1 - 2 * i) * (cop[:, i] - d[:, i]))[:, None] * lhat[:, i]
     slip, tau, dd = view("vel")[:, _SLIP : _SLIP + 2], view("tau"), view("ddtheta")
     # The mode columns from each distinct mode once (a run has a handful).
     index, distinct, which = {}, [], np.empty(len(result.modes), dtype=int)
@@ -669,7 +674,7 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
         ):
             col[name] = np.array([value(m) for m in distinct])[which]
         col[f"p{n}x"], col[f"p{n}y"] = p[:, i].T
-        col[f"d{n}"], col[f"cop{n}"] = d[:, i], view("cop")[:, i]
+        col[f"d{n}"] = cop[:, i]
         col[f"f{n}l"], col[f"f{n}m"] = f[:, i].T
         col[f"slip{n}"], col[f"tau{n}"], col[f"ddtheta{n}"] = slip[:, i], tau[:, i], dd[:, i]
     col["ddpsi"] = view("ddpsi")[:, 0]

@@ -324,3 +324,24 @@ def test_bad_edge_hypotheses_are_refused_by_name():
     with pytest.raises(ValueError, match="only a polygon has edges"):
         contact_geometry(disk, res.y[0][ZETA], Hypothesis((Link.LOWER,) * 2, (0, 1), (None, 2)))
 
+
+
+def test_the_tables_contact_point_of_a_flush_edge_is_its_centre_of_pressure():
+    """trajectory()'s p{n}, d{n} at a flush edge: the centre of pressure (the point
+    the comparison reads against MuJoCo's force-weighted contact centroid), on the
+    link line between the edge's two vertices; edge{n} names the far vertex."""
+    system, res = runs()["square"]
+    cols = trajectory(system, res)
+    flush = cols["edge1"] >= 0
+    assert flush.any() and (cols["edge2"] == -1).all()
+    for k in np.nonzero(flush)[0][::50]:
+        t, y, mode = cols["t"][k], res.y[k], res.modes[k]
+        ins = evaluate(system, res.driver, mode, t, y)
+        g = ins.geom
+        ref = g.p[0]
+        far = g.c + rotation(y[4]) @ system.obj.z[mode.hyp.edges[0]]
+        x = np.array([cols["p1x"][k], cols["p1y"][k]])
+        assert cols["d1"][k] == ins.cop[0]
+        s = (x - ref) @ (far - ref) / ((far - ref) @ (far - ref))
+        assert 0.0 <= s <= 1.0
+        np.testing.assert_allclose(x, ref + s * (far - ref), rtol=0, atol=tol.GEOMETRY)
