@@ -169,7 +169,7 @@ class ForceMap(NamedTuple):
 
     ``f_k = B[k] θ̈ + s[k] + t[k]``; ``ψ̈ = e·θ̈ + e1``; ``v̇ = D θ̈ + dv``; and at a
     flush edge k the first moment of its normal force along the link about the edge's
-    reference vertex, ``u_k = uB[k]·θ̈ + us[k] + ut[k]`` (N m; 0 at a point contact):
+    reference vertex, ``u_k = ub[k]·θ̈ + us[k] + ut[k]`` (N m; 0 at a point contact):
     the centre of pressure lies at d_k + u_k/f_km (:func:`edge_kernel`).
 
     Attributes:
@@ -179,7 +179,7 @@ class ForceMap(NamedTuple):
         t: (2, 2) gravity part of f_k, N.
         e: (2,) and e1: float: ψ̈ = e·θ̈ + e1 (rad/s²).
         D: (2, 2) and dv: (2,): v̇ = D θ̈ + dv (m/s²).
-        uB: (2, 2), us: (2,), ut: (2,): u_k = uB[k]·θ̈ + us[k] + ut[k] (N m).
+        ub: (2, 2), us: (2,), ut: (2,): u_k = ub[k]·θ̈ + us[k] + ut[k] (N m).
         buf: the compiled code's :data:`FMAP` block the arrays are views of.
     """
 
@@ -191,7 +191,7 @@ class ForceMap(NamedTuple):
     e1: float
     D: np.ndarray
     dv: np.ndarray
-    uB: np.ndarray
+    ub: np.ndarray
     us: np.ndarray
     ut: np.ndarray
     buf: np.ndarray
@@ -202,14 +202,14 @@ class ForceMap(NamedTuple):
         v = FMAP.view
         return cls(
             tuple(modes), v(buf, "B"), v(buf, "s"), v(buf, "t"), v(buf, "e"),
-            float(buf[_E1]), v(buf, "D"), v(buf, "dv"), v(buf, "uB"), v(buf, "us"),
+            float(buf[_E1]), v(buf, "D"), v(buf, "dv"), v(buf, "ub"), v(buf, "us"),
             v(buf, "ut"), buf,
         )  # fmt: skip
 
     def moments(self, ddtheta) -> np.ndarray:
         """(2,) u_k, the first moment of each flush edge's normal force along its link
         about the edge's reference vertex, N m (0 at a point contact)."""
-        return self.uB @ np.asarray(ddtheta, dtype=float) + self.us + self.ut
+        return self.ub @ np.asarray(ddtheta, dtype=float) + self.us + self.ut
 
     def forces(self, ddtheta) -> np.ndarray:
         """(2, 2) contact forces f_k on the object (world frame), N."""
@@ -222,11 +222,9 @@ class ForceMap(NamedTuple):
 
 
 #: A force map in the compiled code: the fields of :class:`ForceMap`.
-FMAP = jit.Layout(
-    B=(2, 2, 2), s=(2, 2), t=(2, 2), e=2, e1=1, D=(2, 2), dv=2, uB=(2, 2), us=2, ut=2
-)
+FMAP = jit.Layout(B=(2, 2, 2), s=(2, 2), t=(2, 2), e=2, e1=1, D=(2, 2), dv=2, ub=(2, 2), us=2, ut=2)
 _B, _S, _T, _E, _E1, _DM, _DV = (FMAP.offset[k] for k in ("B", "s", "t", "e", "e1", "D", "dv"))
-_UB, _US, _UT = (FMAP.offset[k] for k in ("uB", "us", "ut"))
+_UB, _US, _UT = (FMAP.offset[k] for k in ("ub", "us", "ut"))
 
 
 @kernel
@@ -464,7 +462,7 @@ def edge_kernel(P, G, dz, i, sigma_i, sigma_j, F, E):
 
         ρ e·θ̈ = λ_i N_i + κ_i u_i + λ_j f_jm,  λ = k·w   (u_i).
 
-    Both are affine in θ̈: f_k = B_k θ̈ + s_k + t_k and u_i = uB_i·θ̈ + us_i + ut_i.
+    Both are affine in θ̈: f_k = B_k θ̈ + s_k + t_k and u_i = ub_i·θ̈ + us_i + ut_i.
     The exact arms are used in both variants: the paper's (14) has no edge.
     """
     j = 1 - i
@@ -513,7 +511,7 @@ def force_map_kernel(P, G, dz, m0, m1, x0, x1, F, E):
     flush-edge codes (x0, x1) (−1: a point contact): a flush edge at one contact with
     both sliding (:func:`edge_kernel`), else both sliding or one sticking (never both,
     never none, never two edges: the caller checks)."""
-    for k in range(8):  # uB, us, ut: zero but at a flush edge
+    for k in range(8):  # ub, us, ut: zero but at a flush edge
         F[_UB + k] = 0.0
     if x0 >= 0:
         return edge_kernel(P, G, dz, 0, sigma_of(m0), sigma_of(m1), F, E)

@@ -200,7 +200,7 @@ HDYN = jit.Layout(Mc=(2, 2), Cc=2, Nc=2, M=2, C=2, N=2, J=(2, 2))
 _MC, _CC, _NC, _M, _C, _N, _J = (HDYN.offset[k] for k in HDYN.offset)
 _ROWS, _ZETA = GEOM.offset["rows"], GEOM.offset["zeta"]
 _FB, _FS, _FT = FMAP.offset["B"], FMAP.offset["s"], FMAP.offset["t"]
-_FU, _FUS, _FUT = FMAP.offset["uB"], FMAP.offset["us"], FMAP.offset["ut"]
+_FU, _FUS, _FUT = FMAP.offset["ub"], FMAP.offset["us"], FMAP.offset["ut"]
 
 
 @kernel

@@ -193,7 +193,7 @@ _VEL, _V, _SA = INSTANT.offset["vel"], INSTANT.offset["v"], INSTANT.offset["slip
 _POW, _FRIC, _ERR = INSTANT.offset["power"], INSTANT.offset["friction"], INSTANT.offset["err"]
 _ENERGY = INSTANT.offset["energy"]
 _EDGE, _COP, _ENDS = INSTANT.offset["edge"], INSTANT.offset["cop"], INSTANT.offset["ends"]
-_FU = _F0 + FMAP.offset["uB"]
+_FU = _F0 + FMAP.offset["ub"]
 _FUS, _FUT = _F0 + FMAP.offset["us"], _F0 + FMAP.offset["ut"]
 _SLIP = _VEL + VELOCITY.offset["slip"]
 _MC, _CC, _NC = (_H0 + HDYN.offset[k] for k in ("Mc", "Cc", "Nc"))
@@ -733,26 +733,14 @@ def _reset_slip(system, driver, mode, i, t, y, slip_tol) -> Reset:
         verdicts.append(v)
         if v.ok:
             event = "stick" if new.modes[i] == Mode.STICK else "reverse"
-            return Reset(
-                new,
-                y_new,
-                event,
-                f"contact {i + 1}: {event} ({new.label})",
-                {"dpsi_projection": float(y_new[DPSI] - y[DPSI])},
-            )
+            return _slip_reset(i, new, y, y_new, event)
     # Both slips at zero at once (beside a flush edge both are θ̇'s, which a PD law
     # can bring to rest): any consistent pair, a contact sticking only where it does
     # not slip.
     cand, y_new = _choose_modes(system, driver, mode.hyp, mode.modes, t, y, slip_tol, slip_tol)
     if cand is not None:
         event = "stick" if Mode.STICK in cand.modes else "reverse"
-        return Reset(
-            cand,
-            y_new,
-            event,
-            f"contact {i + 1}: {event}, with contact {j + 1} ({cand.label})",
-            {"dpsi_projection": float(y_new[DPSI] - y[DPSI])},
-        )
+        return _slip_reset(i, cand, y, y_new, event, f", with contact {j + 1}")
     listing = "; ".join(v.text() for v in verdicts)
     return Reset(
         None,
@@ -760,6 +748,17 @@ def _reset_slip(system, driver, mode, i, t, y, slip_tol) -> Reset:
         "no-mode",
         f"contact {i + 1}'s slip reached zero and no mode is consistent: {listing}",
         {},
+    )
+
+
+def _slip_reset(i, new: HybridMode, y, y_new, event: str, also: str = "") -> Reset:
+    """The Reset of contact i's slip reaching zero, into ``new`` at the state y_new."""
+    return Reset(
+        new,
+        y_new,
+        event,
+        f"contact {i + 1}: {event}{also} ({new.label})",
+        {"dpsi_projection": float(y_new[DPSI] - y[DPSI])},
     )
 
 

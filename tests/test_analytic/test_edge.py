@@ -151,7 +151,9 @@ def test_edge_forces_satisfy_newton_and_euler(name):
         c_dd = (gp.c - 2 * g0.c + gm_.c) / H**2
         assert gp.vartheta[i] == pytest.approx(g0.vartheta[i], abs=1e-13)  # locked
         fr = g0.fr
-        f_world = np.array([ins.f_local[k, 0] * fr.lhat[k] + ins.f_local[k, 1] * fr.mhat[k] for k in (0, 1)])
+        f_world = np.array(
+            [ins.f_local[k, 0] * fr.lhat[k] + ins.f_local[k, 1] * fr.mhat[k] for k in (0, 1)]
+        )
         x = g0.p.copy()
         x[i] = g0.p[i] + (ins.cop[i] - g0.d[i]) * (1 - 2 * i) * fr.lhat[i]
         scale = m * np.abs(c_dd).max() + np.abs(f_world).max() + m * np.linalg.norm(g)
@@ -275,13 +277,15 @@ def test_the_edge_stays_flush(name):
     reference vertex does (within tolerances.GEOMETRY), and the object's angle
     relative to the link does not drift (RK methods keep the linear invariant
     ψ̇ ∓ η θ̇_i)."""
-    system, res, instants = edge_instants(name, n=20)
-    for t, y, mode in instants:
+    system, _, instants = edge_instants(name, n=20)
+    for _, y, mode in instants:
         g = contact_geometry(system, y[ZETA], mode.hyp)
         i = mode.hyp.flush.index(True)
         far = g.c + rotation(y[4]) @ system.obj.z[mode.hyp.edges[i]]
         assert abs((far - g.p[i]) @ g.fr.mhat[i]) <= tol.GEOMETRY
-        assert y[DPSI] == pytest.approx((1 - 2 * i) * g.fr.eta[i] * y[DTHETA][i], rel=1e-9, abs=1e-12)
+        assert y[DPSI] == pytest.approx(
+            (1 - 2 * i) * g.fr.eta[i] * y[DTHETA][i], rel=1e-9, abs=1e-12
+        )
 
 
 def test_a_tip_starts_where_the_end_force_vanishes_and_keeps_the_state():
@@ -317,13 +321,14 @@ def test_bad_edge_hypotheses_are_refused_by_name():
     with pytest.raises(ValueError, match="two flush edges"):
         check_modes((Mode.SLIDE_POS, Mode.SLIDE_POS), (True, True))
     system, res = runs()["pentagon"]
-    mode = HybridMode((Mode.SLIDE_POS, Mode.SLIDE_NEG), Hypothesis((Link.LOWER,) * 2, (3, 0), (None, 99)))
+    mode = HybridMode(
+        (Mode.SLIDE_POS, Mode.SLIDE_NEG), Hypothesis((Link.LOWER,) * 2, (3, 0), (None, 99))
+    )
     with pytest.raises(IndexError, match="the object has 5 vertices"):
         evaluate(system, res.driver, mode, 0.0, res.y[0])
     disk = SYSTEMS["disk"]
     with pytest.raises(ValueError, match="only a polygon has edges"):
         contact_geometry(disk, res.y[0][ZETA], Hypothesis((Link.LOWER,) * 2, (0, 1), (None, 2)))
-
 
 
 def test_the_tables_contact_point_of_a_flush_edge_is_its_centre_of_pressure():
