@@ -15,15 +15,16 @@ Each formula is checked by something that does not share its derivation:
   dissipation, the edge staying flush, and one event per landing and per tip.
 
 The runs: a convex pentagon with μ = 0.05 whose edge landing chattered (8 impacts in
-1e-12 s, status zeno) before the edge mode existed; a square (one of 150 drawn by the
-random square search of docs/edge-contact.md, draw 142) that lands on an edge, tips
-onto a vertex and lands again.
+1e-12 s, status zeno) before the edge mode existed; a square that lands on an edge,
+tips onto a vertex and lands again (tests/data/edge/edge-square-tip.toml); and every
+drawn case of tests/data/edge/ for the whole-run checks.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -52,29 +53,9 @@ ENERGY_RTOL = 1e-9
 #: against accelerations of ~0.1–10 m/s²: FINITE_DIFFERENCE (1e-7) of the scale.
 H = 1e-4
 
-SQUARE = """
-name = "square-142"
-description = "a square that lands on an edge, tips onto a vertex and lands again"
-[hand]
-contact_length_l = 0.13
-[object]
-shape = "polygon"
-vertices = [[0.0191, 0.0191], [-0.0191, 0.0191], [-0.0191, -0.0191], [0.0191, -0.0191]]
-recentre = true
-density = 40.0
-[physics]
-mu = 0.29
-gravity = [0.0, -9.81]
-variant = "exact"
-[task]
-c0 = [0.004, -0.123]
-psi0 = -1.201
-cd = [-0.026, -0.115]
-psid = -1.304
-kp = 44.7
-kv = 11.1
-duration = 0.79
-"""
+#: Drawn polygons that land on an edge (tests/data/edge/make_cases.py: the first draw
+#: of each kind, nothing tuned).
+CASES = sorted((Path(__file__).resolve().parents[1] / "data" / "edge").glob("*.toml"))
 
 #: Pentagon, μ = 0.05: the first vertex change (contact 2, t = 0.0242 s) lays an edge
 #: flat on finger 2's lower link (test_hybrid.py's "impact-chatter" task).
@@ -84,13 +65,16 @@ PENTAGON_TASK = Task(
 )  # fmt: skip
 
 
+CASES_BY_NAME = {p.stem: p for p in CASES}
+
+
 @functools.cache
 def runs():
     pent = dataclasses.replace(SYSTEMS["pentagon"], mu=0.05)
-    square = scenario.loads(SQUARE).system
+    square = scenario.load(str(CASES_BY_NAME["edge-square-tip"]))
     return {
         "pentagon": (pent, run_task(pent, PENTAGON_TASK)[1]),
-        "square": (square, run_task(square, scenario.loads(SQUARE).task)[1]),
+        "square": (square.system, run_task(square.system, square.task)[1]),
     }
 
 
@@ -350,3 +334,32 @@ def test_the_tables_contact_point_of_a_flush_edge_is_its_centre_of_pressure():
         s = (x - ref) @ (far - ref) / ((far - ref) @ (far - ref))
         assert 0.0 <= s <= 1.0
         np.testing.assert_allclose(x, ref + s * (far - ref), rtol=0, atol=tol.GEOMETRY)
+
+
+def _case_run(path):
+    scn = scenario.load(str(path))
+    return scn.system, run_task(scn.system, scn.task)[1]
+
+
+@pytest.mark.parametrize("path", CASES, ids=lambda p: p.stem)
+def test_drawn_polygons_run_to_the_end_without_chattering(path):
+    """Each drawn case (a square that stays flush, one that tips, a quadrilateral that
+    stays flush, one that rocks before it lands) runs to its end: no two events closer
+    than SimOptions.zeno_window (each landing, tip and resolved rocking bounce is one
+    event), the energy balance within ENERGY_RTOL, and every flush edge flush."""
+    system, res = _case_run(path)
+    assert res.status == "finished", res.message
+    assert "landing" in [e.kind for e in res.events]
+    assert np.all(np.diff(res.t_events) > res.options.zeno_window)
+    cols = trajectory(system, res)
+    scale = sum(np.abs(cols[k]).max() for k in ("work", "dissipation", "impact_loss", "energy"))
+    assert np.abs(cols["energy_residual"]).max() <= ENERGY_RTOL * scale
+    for seg in res.segments:
+        if not any(seg.mode.hyp.flush):
+            continue
+        i = seg.mode.hyp.flush.index(True)
+        for t in np.linspace(seg.t0, seg.t1, 7):
+            y = seg.sol(t)[STATE]
+            g = contact_geometry(system, y[ZETA], seg.mode.hyp)
+            far = g.c + rotation(y[4]) @ system.obj.z[seg.mode.hyp.edges[i]]
+            assert abs((far - g.p[i]) @ g.fr.mhat[i]) <= tol.GEOMETRY
