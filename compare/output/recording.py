@@ -937,8 +937,9 @@ def _exaggerated(rec, system, analytic: dict, name: str, cols: dict, outline, ma
 
 def _scene_of(rec, system, name: str, cols: dict, outline, mark, cap: float = np.inf) -> None:
     """One model's scene frames at :data:`FRAME_RATE`: the hand, the object with its
-    orientation mark (a darker shade), the contact points, the force arrows (capped
-    at ``cap`` N, a capped one labelled) and the path of c."""
+    orientation mark (a darker shade), the contact points (a flush edge's centre of
+    pressure, its edge drawn as a thick segment), the force arrows (capped at ``cap``
+    N, a capped one labelled) and the path of c."""
     band = name == "analytic"
     rgb = style.MODEL_COLOURS[name]
     colour = (*rgb, 110) if band else rgb  # the band translucent, the line opaque
@@ -973,6 +974,17 @@ def _scene_of(rec, system, name: str, cols: dict, outline, mark, cap: float = np
             f"/scene/{name}/contacts",
             rr.Points2D(_flip(p[ok]), colors=[rgb], radii=1.5 * radius, draw_order=order + 2),
         )
+        if "edge1" in cols:  # a flush edge: the segment it lies on, p its centre of pressure
+            ends = [
+                _flip(c + np.array([R @ system.obj.z[int(cols[f"vertex{n}"][k])],
+                                    R @ system.obj.z[int(cols[f"edge{n}"][k])]]))
+                for n in (1, 2)
+                if int(cols[f"edge{n}"][k]) >= 0
+            ]  # fmt: skip
+            rec.log(
+                f"/scene/{name}/edges",
+                rr.LineStrips2D(ends, colors=[rgb], radii=2.0 * radius, draw_order=order + 2),
+            )
         f = _contact_forces(system, cols, k)
         ok &= np.all(np.isfinite(f), axis=1)
         size = np.linalg.norm(f[ok], axis=1)

@@ -418,3 +418,38 @@ def test_render_needs_a_recording(capsys, monkeypatch):
     monkeypatch.setenv("MUJOCO_GL", "egl")  # prepare_gl leaves a set one: nothing leaks
     assert cli.main(["compare", "paper-disk", "--render"]) == 2
     assert "--render adds to the recording" in capsys.readouterr().err
+
+
+def test_a_flush_edge_is_drawn_as_its_segment(tmp_path):
+    """tests/data/edge/edge-square-tip.toml (lands, tips, lands): the analytic scene
+    draws the flush edge as a segment from frame to frame while the edge lies on its
+    link — none between the tip and the second landing — and the contact point at its
+    centre of pressure lies on that segment."""
+    from pathlib import Path
+
+    from rerun.chunk import RrdReader
+
+    case = Path(__file__).resolve().parents[1] / "data" / "edge" / "edge-square-tip.toml"
+    scn = scenario.load(str(case))
+    out = compare(scn, "kinematic")
+    path = tmp_path / "edge.rrd"
+    write_recording(path, scn, "kinematic", out["analytic"], out["mujoco"], out["summary"])
+    times, strips = [], []
+    for ch in RrdReader(str(path)).stream().filter(content="/scene/analytic/edges"):
+        rb = ch.to_record_batch()
+        times += [v * 1e-9 for v in rb.column("sim_time").cast("int64").to_pylist()]
+        strips += rb.column("LineStrips2D:strips").to_pylist()
+    assert times
+    a = out["analytic"]
+    for t, s in zip(times, strips, strict=True):
+        k = int(np.argmin(np.abs(a["t"] - t)))
+        flush = a["edge1"][k] >= 0 or a["edge2"][k] >= 0
+        assert (len(s) == 1) == flush, (t, s)
+        if flush:
+            (x0, y0), (x1, y1) = s[0]
+            n = 1 if a["edge1"][k] >= 0 else 2
+            p = np.array([a[f"p{n}x"][k], -a[f"p{n}y"][k]])  # the scene is y-down
+            u = np.array([x1 - x0, y1 - y0])
+            s_along = (p - (x0, y0)) @ u / (u @ u)
+            assert -1e-6 <= s_along <= 1 + 1e-6
+    assert any(len(s) == 0 for s in strips) and any(len(s) == 1 for s in strips)
