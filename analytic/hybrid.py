@@ -889,11 +889,15 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
                 tried.append(f"{_hyp_text(after)}: no contact mode is consistent after it")
                 continue
             staying = [w for w in watch if _approaches(system, driver, cand, t, yy, *w)]
+            pivot = not limit and at.edges[i] is None and hyp.edges[j] is None
             if staying:
                 c, _, w = staying[0]
                 tried.append(f"{_hyp_text(after)}: contact {c + 1}'s vertex {w} would not leave")
+                if pivot and bounce_window > 0.0:  # it falls straight back: a rocking limit
+                    rocking = 0.0
+                    break
                 continue
-            if not limit and at.edges[i] is None and hyp.edges[j] is None:
+            if pivot:
                 back = _return_time(system, driver, cand, t, yy, i, n, k)
                 if back < bounce_window:
                     rocking = back
