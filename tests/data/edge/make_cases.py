@@ -60,6 +60,7 @@ def outcome(res) -> str:
             ("contact surface", "stopped: contact off the contact surface"),
             ("joint", "stopped: contact off the contact surface"),
             ("would pull", "stopped: contact lost"),
+            ("right-hand-side evaluations", "failed: the work limit (a jamming contact)"),
         ):
             if key in m:
                 return text
