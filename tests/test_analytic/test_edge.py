@@ -36,7 +36,7 @@ from analytic.dynamics import coriolis, gravity_torque, mass
 from analytic.geometry import contact_geometry, object_velocity, rotation
 from analytic.hybrid import HybridMode, evaluate
 from analytic.kinematics import frames
-from analytic.planning import run_task
+from analytic.planning import gain_search, run_task
 from analytic.simulate import trajectory
 from analytic.state import DPSI, DTHETA, DZETA, STATE, ZETA
 from analytic.system import Task
@@ -363,3 +363,18 @@ def test_drawn_polygons_run_to_the_end_without_chattering(path):
             g = contact_geometry(system, y[ZETA], seg.mode.hyp)
             far = g.c + rotation(y[4]) @ system.obj.z[seg.mode.hyp.edges[i]]
             assert abs((far - g.p[i]) @ g.fr.mhat[i]) <= tol.GEOMETRY
+
+
+def test_the_gain_search_works_through_a_landing():
+    """§VI's gain search on a square that lands on an edge: every trial run finishes
+    (through its landing, instead of stopping as 'zeno'), the search converges, and
+    the run at the gains found does reach ψ_d within the search's tolerance."""
+    scn = scenario.load(str(CASES_BY_NAME["edge-square-flush"]))
+    found = gain_search(scn.system, scn.task)
+    assert found.status == "converged", found.message
+    assert len(found.history) >= 2
+    assert all(status == "finished" for *_, status in found.history)
+    task = dataclasses.replace(scn.task, kp=found.kp, kv=found.kv)
+    _, res = run_task(scn.system, task)
+    assert "landing" in [e.kind for e in res.events]
+    assert abs(res.y[-1, 4] - scn.task.psid) <= 1e-4  # rad: the search's tol
