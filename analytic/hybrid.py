@@ -833,8 +833,8 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
        λ_i m̂_i and λ_j m̂_j, v⁺ = ∂c/∂ζ ζ̇⁺ under the new vertex (one 3×3 solve) —
        consistent if the old vertex then leaves the link.
 
-    Beside a flush edge at the other contact j, the candidates are: i pivots and j
-    stays flush; i lands and j tips onto one end; or neither is flush after it.
+    Beside a flush edge at the other contact j the run stops (two flush edges would
+    lock the object to both links; which gives way is not modelled).
 
     A pivot whose old vertex would fall back onto the link within ``bounce_window``
     (from its lift-off speed and the acceleration pulling it back) starts a rocking
@@ -854,21 +854,22 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
     lands, pivots = _with(hyp, i, k, n), _with(hyp, i, n, None)
     # (hypothesis of the impact, hypothesis after it, watched vertices: (contact,
     # vertex it rests on, vertex that must leave the link))
-    if hyp.edges[j] is None:
-        cands = [
-            (lands, lands, []),
-            (lands, pivots, [(i, n, k)]),  # lands, and tips onto n at once
-            (lands, _with(hyp, i, k, None), [(i, k, n)]),  # … or back onto k
-            (pivots, pivots, [(i, n, k)]),
-        ]
-    else:
-        a, b = hyp.vertices[j], hyp.edges[j]
-        cands = [(pivots, pivots, [(i, n, k)])]
-        for p, q in ((a, b), (b, a)):
-            cands.append((_with(lands, j, p, None), _with(lands, j, p, None), [(j, p, q)]))
-        for p, q in ((a, b), (b, a)):
-            both = _with(pivots, j, p, None)
-            cands.append((both, both, [(i, n, k), (j, p, q)]))
+    if hyp.edges[j] is not None:
+        return Reset(
+            None,
+            y,
+            "no-mode",
+            f"contact {i + 1}'s edge {k}–{n} lands while contact {j + 1}'s edge is flush: "
+            "two flush edges would lock the object to both links, and which one gives way "
+            "is not modelled",
+            {},
+        )
+    cands = [
+        (lands, lands, []),
+        (lands, pivots, [(i, n, k)]),  # lands, and tips onto n at once
+        (lands, _with(hyp, i, k, None), [(i, k, n)]),  # … or back onto k
+        (pivots, pivots, [(i, n, k)]),
+    ]
     tried, impacts, rocking = [], {}, None
     passes = [cands, [c for c in cands if c[0].edges[i] is not None]]
     for limit, pass_ in enumerate(passes):
@@ -889,7 +890,7 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
                 tried.append(f"{_hyp_text(after)}: no contact mode is consistent after it")
                 continue
             staying = [w for w in watch if _approaches(system, driver, cand, t, yy, *w)]
-            pivot = not limit and at.edges[i] is None and hyp.edges[j] is None
+            pivot = not limit and at.edges[i] is None
             if staying:
                 c, _, w = staying[0]
                 tried.append(f"{_hyp_text(after)}: contact {c + 1}'s vertex {w} would not leave")

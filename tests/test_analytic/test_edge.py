@@ -34,10 +34,10 @@ from analytic import tolerances as tol
 from analytic.contact import Mode, check_modes
 from analytic.dynamics import coriolis, gravity_torque, mass
 from analytic.geometry import contact_geometry, object_velocity, rotation
-from analytic.hybrid import HybridMode, evaluate
+from analytic.hybrid import HybridMode, evaluate, guards, resolve
 from analytic.kinematics import frames
 from analytic.planning import gain_search, run_task
-from analytic.simulate import trajectory
+from analytic.simulate import SimOptions, trajectory
 from analytic.state import DPSI, DTHETA, DZETA, STATE, ZETA
 from analytic.system import Task
 from compare.run import scenario
@@ -47,6 +47,8 @@ from conftest import SYSTEMS
 #: (ENERGY_RTOL there: W and D integrated with the state at rtol 1e-10).  Measured on
 #: the runs below: 1.8e-12 (pentagon) and 3e-11 (square).
 ENERGY_RTOL = 1e-9
+
+SLIP = SimOptions().slip_tol  # m/s
 
 #: Step of the finite differences in time, s.  The second difference of c(ζ(t)) has
 #: truncation error h² c''''/12 ≈ 1e-8 · 1e2 m/s⁴ and rounding eps·|c|/h² ≈ 2e-9 m/s²
@@ -378,3 +380,16 @@ def test_the_gain_search_works_through_a_landing():
     _, res = run_task(scn.system, task)
     assert "landing" in [e.kind for e in res.events]
     assert abs(res.y[-1, 4] - scn.task.psid) <= 1e-4  # rad: the search's tol
+
+
+def test_a_second_flush_edge_ends_the_run_by_name():
+    """A vertex guard of the point contact while the other contact's edge is flush:
+    two flush edges would lock the object to both links, so the reset ends the run
+    and says why (none of the drawn polygons reaches it; docs/edge-contact.md)."""
+    system, res, instants = edge_instants("square", n=1)
+    t, y, mode = instants[0]
+    j = mode.hyp.flush.index(False)
+    guard = next(g for g in guards(system, mode) if g.kind == "vertex" and g.contact == j)
+    reset = resolve(system, res.driver, mode, guard, t, y, SLIP)
+    assert reset.mode is None and reset.event == "no-mode"
+    assert "two flush edges would lock the object to both links" in reset.message
