@@ -827,7 +827,9 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
     1. **landing**: the edge lands flush, ψ̇⁺ = ±η_i θ̇_i (locked to link i); it
        is consistent if the impulses at both ends of the edge push and a mode of the
        flush edge (both sliding) is consistent after it;
-    2. **pivot**: the object turns onto the new vertex, ψ̇⁺ by the variant's rule —
+    2. **landing, then tipping at once** onto either end, from the same impact: if at
+       zero relative rotation the other end accelerates away from the link;
+    3. **pivot**: the object turns onto the new vertex, ψ̇⁺ by the variant's rule —
        ``paper``: v·l̂_i kept, v·m̂_i by its (27) with the new vertex, P = mΔv at the
        new vertex, Δψ̇ = (R z_new) × P / ρ; ``exact``: frictionless plastic, impulses
        λ_i m̂_i and λ_j m̂_j, v⁺ = ∂c/∂ζ ζ̇⁺ under the new vertex (one 3×3 solve) —
@@ -852,8 +854,6 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
     hyp, j = mode.hyp, 1 - i
     k, n = hyp.vertices[i], new_vertex
     lands, pivots = _with(hyp, i, k, n), _with(hyp, i, n, None)
-    # (hypothesis of the impact, hypothesis after it, watched vertices: (contact,
-    # vertex it rests on, vertex that must leave the link))
     if hyp.edges[j] is not None:
         return Reset(
             None,
@@ -864,6 +864,8 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
             "is not modelled",
             {},
         )
+    # (hypothesis of the impact, hypothesis after it, watched vertices: (contact,
+    # vertex it rests on, vertex that must leave the link))
     cands = [
         (lands, lands, []),
         (lands, pivots, [(i, n, k)]),  # lands, and tips onto n at once
@@ -884,7 +886,7 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
                 continue
             # After a flush impact the state is set by the links (ψ̇ locked): a contact
             # may only stick where it does not slip, rolling may not move ψ̇ again.
-            below = slip_tol if at.edges[i] is not None or at.edges[j] is not None else None
+            below = slip_tol if at.edges[i] is not None else None
             cand, yy = _choose_modes(system, driver, after, mode.modes, t, imp.y, slip_tol, below)
             if cand is None:
                 tried.append(f"{_hyp_text(after)}: no contact mode is consistent after it")
@@ -904,7 +906,7 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
                     rocking = back
                     tried.append(f"{_hyp_text(after)}: vertex {k} falls back in {back:.3g} s")
                     break
-            return _vertex_reset(system, mode, cand, yy, imp, i, k, n, at, after, rocking)
+            return _vertex_reset(system, cand, yy, imp, i, k, n, at, after, rocking)
     return Reset(
         None,
         y,
@@ -928,7 +930,7 @@ def _return_time(system, driver, mode: HybridMode, t, y, i: int, vertex: int, ot
     return 2.0 * -rate / accel if accel > 0.0 and rate < 0.0 else math.inf
 
 
-def _vertex_reset(system, mode, cand, yy, imp, i, k, n, at, after, rocking) -> Reset:
+def _vertex_reset(system, cand, yy, imp, i, k, n, at, after, rocking) -> Reset:
     """The Reset of a vertex change's chosen outcome (:func:`_reset_vertex`)."""
     if yy[DPSI] != imp.y[DPSI]:
         _note_rolling_impact(system, cand, imp, yy)
