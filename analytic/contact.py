@@ -206,11 +206,6 @@ class ForceMap(NamedTuple):
             v(buf, "ut"), buf,
         )  # fmt: skip
 
-    def moments(self, ddtheta) -> np.ndarray:
-        """(2,) u_k, the first moment of each flush edge's normal force along its link
-        about the edge's reference vertex, N m (0 at a point contact)."""
-        return self.ub @ np.asarray(ddtheta, dtype=float) + self.us + self.ut
-
     def forces(self, ddtheta) -> np.ndarray:
         """(2, 2) contact forces f_k on the object (world frame), N."""
         return self.B @ np.asarray(ddtheta, dtype=float) + self.s + self.t

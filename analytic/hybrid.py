@@ -203,6 +203,7 @@ _ROWS = _G0 + GEOM.offset["rows"]
 _GD, _GVT = _G0 + GEOM.offset["d"], _G0 + GEOM.offset["vartheta"]
 _GL1M2 = _G0 + GEOM.offset["l1m2"]
 _ROW, _NVEL = gm.ROW, VELOCITY.size
+_GPSI, _GROWS = GEOM.offset["zeta"] + 2, GEOM.offset["rows"]  # within a geometry block
 
 
 @kernel
@@ -219,18 +220,25 @@ def dynamics_kernel(P, y, codes, B):
     )  # fmt: skip
     if status != gm.OK:
         return status
-    cs, sn = math.cos(y[4]), math.sin(y[4])
-    for k in range(2):  # a flush edge's signed length along its link, d_far − d_k
+    for k in range(2):  # a flush edge's signed length along its link (0: a point)
         far, ref = codes[jit.C_EDGES + k], codes[jit.C_VERTICES + k]
-        B[_EDGE + k] = 0.0
-        if far >= 0:
-            zx = P[jit.P_VERTICES + 2 * far] - P[jit.P_VERTICES + 2 * ref]
-            zy = P[jit.P_VERTICES + 2 * far + 1] - P[jit.P_VERTICES + 2 * ref + 1]
-            o = _ROWS + k * _ROW
-            along = (cs * zx - sn * zy) * B[o + 2] + (sn * zx + cs * zy) * B[o + 3]
-            B[_EDGE + k] = (1.0 - 2.0 * k) * along
+        B[_EDGE + k] = edge_length_k(P, G, ref, far, k) if far >= 0 else 0.0
     hand_kernel(P, G, F, y[2], y[3], B[_H0:_H1])
     return gm.OK
+
+
+@kernel
+def edge_length_k(P, G, ref, far, k):
+    """The signed length along link k of the edge from vertex ``ref`` to ``far`` at the
+    geometry G: d(far) − d(ref) = ±(R(ψ)(z_far − z_ref))·l̂_k, m (d grows along ±l̂_k,
+    + for finger 1)."""
+    psi = G[_GPSI]
+    cs, sn = math.cos(psi), math.sin(psi)
+    zx = P[jit.P_VERTICES + 2 * far] - P[jit.P_VERTICES + 2 * ref]
+    zy = P[jit.P_VERTICES + 2 * far + 1] - P[jit.P_VERTICES + 2 * ref + 1]
+    o = _GROWS + k * _ROW
+    along = (cs * zx - sn * zy) * G[o + 2] + (sn * zx + cs * zy) * G[o + 3]
+    return (1.0 - 2.0 * k) * along
 
 
 @kernel
@@ -853,7 +861,8 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
     """
     hyp, j = mode.hyp, 1 - i
     k, n = hyp.vertices[i], new_vertex
-    lands, pivots = _with(hyp, i, k, n), _with(hyp, i, n, None)
+    lands = mode.replace(i, vertex=k, edge=n).hyp
+    pivots = mode.replace(i, vertex=n, edge=None).hyp
     if hyp.edges[j] is not None:
         return Reset(
             None,
@@ -869,7 +878,7 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
     cands = [
         (lands, lands, []),
         (lands, pivots, [(i, n, k)]),  # lands, and tips onto n at once
-        (lands, _with(hyp, i, k, None), [(i, k, n)]),  # … or back onto k
+        (lands, hyp, [(i, k, n)]),  # … or back onto k
         (pivots, pivots, [(i, n, k)]),
     ]
     tried, impacts, rocking = [], {}, None
@@ -919,14 +928,9 @@ def _reset_vertex(system, driver, mode, i, new_vertex, t, y, slip_tol, bounce_wi
 
 def _return_time(system, driver, mode: HybridMode, t, y, i: int, vertex: int, other: int) -> float:
     """After a pivot onto ``vertex`` at contact i: the time until ``other``, lifting off
-    at the witness rate g' < 0 and pulled back at g'' > 0, would land again (2|g'|/g'',
-    s); inf if it is not pulled back."""
-    ins = evaluate(system, driver, mode, t, y)
-    dz = system.obj.z[other] - system.obj.z[vertex]
-    th, eta, side = ins.vartheta[i], ins.geom.fr.eta[i], 1.0 - 2.0 * i
-    lever = -dz[0] * math.sin(th) + dz[1] * math.cos(th)
-    rate = lever * (side * eta * y[DTHETA][i] - y[DPSI])
-    accel = lever * (side * eta * ins.ddtheta[i] - ins.ddpsi)
+    at the witness rate g' < 0 and pulled back at g'' > 0 (:func:`_witness`), would
+    land again (2|g'|/g'', s); inf if it is not pulled back."""
+    rate, accel, _, _ = _witness(system, driver, mode, t, y, i, vertex, other)
     return 2.0 * -rate / accel if accel > 0.0 and rate < 0.0 else math.inf
 
 
@@ -954,13 +958,6 @@ def _vertex_reset(system, cand, yy, imp, i, k, n, at, after, rocking) -> Reset:
         f"contact {i + 1}: {what}, impact loses {info['energy_lost']:.3g} J ({cand.label})",
         info,
     )
-
-
-def _with(hyp: Hypothesis, i: int, vertex, edge) -> Hypothesis:
-    """``hyp`` with contact i at ``vertex`` and flush edge ``edge`` (None: a point)."""
-    verts, edges = list(hyp.vertices), list(hyp.edges)
-    verts[i], edges[i] = vertex, edge
-    return Hypothesis(hyp.links, tuple(verts), tuple(edges))
 
 
 def _hyp_text(hyp: Hypothesis) -> str:
@@ -997,22 +994,29 @@ def _choose_modes(system, driver, hyp, first, t, y, slip_tol, stick_below=None):
     return None, None
 
 
-def _approaches(system, driver, mode: HybridMode, t, y, i: int, vertex: int, other: int) -> bool:
-    """Whether, at contact i resting on ``vertex``, the vertex ``other`` moves towards
-    link i: the witness g = (z_other − z_vertex)·e(ϑ_i) of its vertex guard (0 while
-    the edge between them is flush) rising, or at rest and accelerating upwards."""
+def _witness(system, driver, mode: HybridMode, t, y, i: int, vertex: int, other: int):
+    """At contact i resting on ``vertex``: the rate and acceleration of the vertex
+    guard's witness g = (z_other − z_vertex)·e(ϑ_i) of ``other`` (0 while the edge
+    between them is flush; rising when ``other`` moves towards link i), m/s and
+    m/s², from ϑ_i = ±φ_i + π/2 − ψ (g' = ∂g/∂ϑ ϑ̇; g'' = ∂g/∂ϑ ϑ̈ where ϑ̇ = 0), and
+    the rate's scale |η_i θ̇_i| + |ψ̇| (rad/s)."""
     ins = evaluate(system, driver, mode, t, y)
     dz = system.obj.z[other] - system.obj.z[vertex]
-    th, eta = ins.vartheta[i], ins.geom.fr.eta[i]
-    side = 1.0 - 2.0 * i
+    th, eta, side = ins.vartheta[i], ins.geom.fr.eta[i], 1.0 - 2.0 * i
+    lever = -dz[0] * math.sin(th) + dz[1] * math.cos(th)  # ∂g/∂ϑ
     rate = side * eta * y[DTHETA][i] - y[DPSI]  # ϑ̇_i
     accel = side * eta * ins.ddtheta[i] - ins.ddpsi  # ϑ̈_i
-    lever = -dz[0] * math.sin(th) + dz[1] * math.cos(th)  # ∂g/∂ϑ
-    scale = abs(eta * y[DTHETA][i]) + abs(y[DPSI])
-    if abs(rate) > tol.CONSISTENCY * scale:
-        return lever * rate > 0.0
-    # at rest relative to the link: g̈ = ∂g/∂ϑ ϑ̈ (the ϑ̇² term vanishes)
-    return lever * accel > 0.0
+    return lever * rate, lever * accel, abs(eta * y[DTHETA][i]) + abs(y[DPSI]), lever
+
+
+def _approaches(system, driver, mode: HybridMode, t, y, i: int, vertex: int, other: int) -> bool:
+    """Whether, at contact i resting on ``vertex``, the vertex ``other`` moves towards
+    link i (:func:`_witness` rising), or, at rest relative to the link, accelerates
+    towards it."""
+    rate, accel, scale, lever = _witness(system, driver, mode, t, y, i, vertex, other)
+    if abs(rate) > tol.CONSISTENCY * scale * abs(lever):
+        return rate > 0.0
+    return accel > 0.0
 
 
 def _reset_tip(system, driver, mode, i, pivot, t, y, slip_tol) -> Reset:
@@ -1020,7 +1024,7 @@ def _reset_tip(system, driver, mode, i, pivot, t, y, slip_tol) -> Reset:
     of pressure has reached the other end, ``pivot``, and the object tips onto that
     vertex — a point contact there, the state continuous (no impulse: the edge's
     relative rotation starts from rest)."""
-    after = _with(mode.hyp, i, pivot, None)
+    after = mode.replace(i, vertex=pivot, edge=None).hyp
     cand, yy = _choose_modes(
         system, driver, after, mode.modes, t, y, slip_tol, stick_below=slip_tol
     )
@@ -1088,7 +1092,7 @@ def _impact_flush(system, g_new: Geometry, v_minus, dzeta, k: int) -> tuple[floa
     mom = [arms[q, 0] * fr.mhat[q, 1] - arms[q, 1] * fr.mhat[q, 0] for q in (0, 1)]
     kappa = (1.0 - 2.0 * k) * (fr.lhat[k, 0] * fr.mhat[k, 1] - fr.lhat[k, 1] * fr.mhat[k, 0])
     upsilon = (rho * (psid_plus - dzeta[2]) - lam[0] * mom[0] - lam[1] * mom[1]) / kappa
-    length = edge_length(system, g_new, k)
+    length = edge_length_k(system.packed, g_new.buf, hyp.vertices[k], hyp.edges[k], k)
     ends = (float(lam[k] - upsilon / length), float(upsilon / length))
     scale = tol.CONSISTENCY * max(np.abs(lam).max(), abs(upsilon / length))
     problems = tuple(
@@ -1102,15 +1106,6 @@ def _impact_flush(system, g_new: Geometry, v_minus, dzeta, k: int) -> tuple[floa
         "edge_impulses": list(ends),
     }
     return float(psid_plus), info, problems
-
-
-def edge_length(system, geom: Geometry, k: int) -> float:
-    """The signed length along link k of contact k's flush edge, d(far) − d(reference),
-    m (the instant's ``edge``, from the geometry)."""
-    hyp = geom.hyp
-    z = system.obj.z[hyp.edges[k]] - system.obj.z[hyp.vertices[k]]
-    along = (gm.rotation(geom.zeta[2]) @ z) @ geom.fr.lhat[k]
-    return float((1.0 - 2.0 * k) * along)
 
 
 def _impact_paper(system, g_new: Geometry, v_minus, dzeta, i: int) -> tuple[float, dict]:

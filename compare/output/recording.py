@@ -947,6 +947,8 @@ def _scene_of(rec, system, name: str, cols: dict, outline, mark, cap: float = np
     t = np.asarray(cols["t"], dtype=float)
     path = _flip(np.stack([cols["cx"], cols["cy"]], axis=1))
     step = max(1, round(1.0 / (FRAME_RATE * (t[1] - t[0])))) if len(t) > 1 else 1
+    # Flush edges exist only in the analytic table, and only some runs have one.
+    edges = "edge1" in cols and any((np.asarray(cols[f"edge{n}"]) >= 0).any() for n in (1, 2))
     for k in range(0, len(t), step):
         rec.set_time("sim_time", duration=float(t[k]))
         theta = np.array([cols["theta1"][k], cols["theta2"][k]])
@@ -974,7 +976,7 @@ def _scene_of(rec, system, name: str, cols: dict, outline, mark, cap: float = np
             f"/scene/{name}/contacts",
             rr.Points2D(_flip(p[ok]), colors=[rgb], radii=1.5 * radius, draw_order=order + 2),
         )
-        if "edge1" in cols:  # a flush edge: the segment it lies on, p its centre of pressure
+        if edges:  # a flush edge: the segment it lies on, p its centre of pressure
             ends = [
                 _flip(c + np.array([R @ system.obj.z[int(cols[f"vertex{n}"][k])],
                                     R @ system.obj.z[int(cols[f"edge{n}"][k])]]))

@@ -50,6 +50,19 @@ ENERGY_RTOL = 1e-9
 
 SLIP = SimOptions().slip_tol  # m/s
 
+#: ψ̇ ∓ η_i θ̇_i along a flush segment, relative to ψ̇: RK methods keep a linear
+#: invariant exactly, so only the rounding of the 10–500 steps of a segment adds up
+#: (measured ≤ 1e-12); an absolute floor of 1e-12 rad/s where ψ̇ passes zero.
+INVARIANT = 1e-9
+
+#: N m: a floor of the torque scale, so that a finger at near-zero torque is compared
+#: absolutely (the fingers' torques here are 0.01–1 N m).
+TORQUE_FLOOR = 1e-3
+
+#: J: a floor of the energy comparison for landings that lose almost nothing (a
+#: rocking sequence's limit loses ~1e-8 J; rounding of energies ~0.1 J is ~1e-17 J).
+ENERGY_FLOOR = 1e-15
+
 #: Step of the finite differences in time, s.  The second difference of c(ζ(t)) has
 #: truncation error h² c''''/12 ≈ 1e-8 · 1e2 m/s⁴ and rounding eps·|c|/h² ≈ 2e-9 m/s²
 #: against accelerations of ~0.1–10 m/s²: FINITE_DIFFERENCE (1e-7) of the scale.
@@ -135,7 +148,8 @@ def test_edge_forces_satisfy_newton_and_euler(name):
 
         gp, g0, gm_ = geom_at(H), geom_at(0.0), geom_at(-H)
         c_dd = (gp.c - 2 * g0.c + gm_.c) / H**2
-        assert gp.vartheta[i] == pytest.approx(g0.vartheta[i], abs=1e-13)  # locked
+        # locked: along the path ψ moves with ±η θ_i, so ϑ_i changes by rounding only
+        assert abs(gp.vartheta[i] - g0.vartheta[i]) <= tol.MACHINE
         fr = g0.fr
         f_world = np.array(
             [ins.f_local[k, 0] * fr.lhat[k] + ins.f_local[k, 1] * fr.mhat[k] for k in (0, 1)]
@@ -151,9 +165,10 @@ def test_edge_forces_satisfy_newton_and_euler(name):
         for k in (0, 1):  # Coulomb sliding: |f_l| = μ f_m, against the slip
             fl, fm = ins.f_local[k]
             assert fm > 0 and abs(abs(fl) - mu * fm) <= tol.MACHINE * fm
-            assert fl * ins.slip[k] < 0 or abs(ins.slip[k]) < 1e-9
+            assert fl * ins.slip[k] < 0 or abs(ins.slip[k]) < SLIP
         ends, length = ins.ends[i], ins.edge[i]
-        assert np.all(ends >= 0) and ends.sum() == pytest.approx(ins.f_local[i, 1], rel=1e-12)
+        assert np.all(ends >= 0)
+        assert ends.sum() == pytest.approx(ins.f_local[i, 1], rel=tol.MACHINE)  # its two parts
         d_far = g0.d[i] + length
         assert min(g0.d[i], d_far) <= ins.cop[i] <= max(g0.d[i], d_far)
         far_world = g0.c + rotation(zeta[2]) @ system.obj.z[mode.hyp.edges[i]]
@@ -187,7 +202,7 @@ def test_hand_torques_are_the_virtual_work_of_the_forces_at_their_points(name):
             h = tol.FD_STEP
             J = (point(theta[k] + h) - point(theta[k] - h)) / (2 * h)
             expect[k] += J @ f
-        scale = np.abs(ins.tau).max() + 1e-3
+        scale = np.abs(ins.tau).max() + TORQUE_FLOOR
         np.testing.assert_allclose(ins.tau, expect, rtol=0, atol=tol.FINITE_DIFFERENCE * scale)
 
 
@@ -216,11 +231,12 @@ def test_a_flush_landing_balances_momentum_with_its_impulses():
         g_old = contact_geometry(system, y_b[ZETA], mode_b.hyp)
         g_new = contact_geometry(system, y_a[ZETA], mode_a.hyp)
         fr = g_new.fr
-        assert y_a[DPSI] == pytest.approx((1 - 2 * i) * fr.eta[i] * y_a[DTHETA][i], rel=1e-14)
+        locked = (1 - 2 * i) * fr.eta[i] * y_a[DTHETA][i]
+        assert y_a[DPSI] == pytest.approx(locked, rel=tol.MACHINE)  # the reset's own product
         lam = np.array(ev.info["impulses"])
         ends = np.array(ev.info["edge_impulses"])
         assert np.all(ends >= 0) and np.all(lam > 0)
-        assert ends.sum() == pytest.approx(lam[i], rel=1e-12)
+        assert ends.sum() == pytest.approx(lam[i], rel=tol.MACHINE)  # its two parts
         m, rho = system.obj.m, system.obj.rho
         v_b = object_velocity(g_old, y_b[DZETA])
         v_a = object_velocity(g_new, y_a[DZETA])
@@ -242,7 +258,9 @@ def test_a_flush_landing_balances_momentum_with_its_impulses():
             return 0.5 * m * v @ v + 0.5 * rho * psid**2 - m * np.asarray(system.g) @ c
 
         lost = energy(v_b, y_b[DPSI], g_old.c) - energy(v_a, y_a[DPSI], g_new.c)
-        assert ev.info["energy_lost"] == pytest.approx(lost, rel=1e-9, abs=1e-15)
+        # the same energies from another route (v of eq. (8) under each hypothesis)
+        expect = pytest.approx(lost, rel=tol.INDEPENDENT_SOLVE, abs=ENERGY_FLOOR)
+        assert ev.info["energy_lost"] == expect
 
 
 @pytest.mark.parametrize("name", ["pentagon", "square"])
@@ -270,7 +288,7 @@ def test_the_edge_stays_flush(name):
         far = g.c + rotation(y[4]) @ system.obj.z[mode.hyp.edges[i]]
         assert abs((far - g.p[i]) @ g.fr.mhat[i]) <= tol.GEOMETRY
         assert y[DPSI] == pytest.approx(
-            (1 - 2 * i) * g.fr.eta[i] * y[DTHETA][i], rel=1e-9, abs=1e-12
+            (1 - 2 * i) * g.fr.eta[i] * y[DTHETA][i], rel=INVARIANT, abs=INVARIANT * 1e-3
         )
 
 
@@ -286,7 +304,7 @@ def test_a_tip_starts_where_the_end_force_vanishes_and_keeps_the_state():
     ins = evaluate(system, res.driver, before.mode, ev.t, y_b)
     i = ev.contact
     leaving = 0 if before.mode.hyp.edges[i] == after.mode.hyp.vertices[i] else 1
-    assert abs(ins.ends[i, leaving]) <= 1e-9 * ins.f_local[i, 1]
+    assert abs(ins.ends[i, leaving]) <= tol.CONSISTENCY * ins.f_local[i, 1]
     pivot = after.mode.hyp.vertices[i]
     gone = before.mode.hyp.vertices[i] if leaving == 0 else before.mode.hyp.edges[i]
     assert pivot != gone and after.mode.hyp.edges[i] is None

@@ -71,6 +71,8 @@ def test_recording_has_scene_events_info_and_a_blueprint(recorded):
     ):
         assert list(reader.stream().filter(content=entity)), entity
     assert reader.blueprints()  # the layout travels in the file
+    # a disk has no flush edge: no (empty) edge entity is written for it
+    assert not list(reader.stream().filter(content="/scene/analytic/edges"))
 
 
 def test_failed_write_leaves_no_file(tmp_path):
