@@ -296,6 +296,17 @@ SUMMARY_UNITS = {
     "early.*.max_f_m_over_analytic_peak": "ratio to the analytic peak f_m",
     "early.*.normal_speed_over_mu_slip_median": "ratio v_n / (μ |v_t|)",
     "early.c_m_max": "m",
+    "landings[].t": "s",
+    "landings[].contact": "contact number (1, 2)",
+    "landings[].until_s": "s",
+    "landings[].samples": "samples",
+    "landings[].settle_s": "s",
+    "landings[].mode_agreement": "share of samples (0–1)",
+    "landings[].cop_max": "object sizes",
+    "landings[].f_m_error_N_max": "N",
+    "landings[].settled.cop_max": "object sizes",
+    "landings[].settled.f_m_error_N_max": "N",
+    "landings[].settled.share": "share of the hold's samples (0–1)",
     "early.psi_rad_max": "rad",
     "early.theta_rad_max": "rad",
     "early.f_m_error_N_max": "N",
@@ -358,6 +369,7 @@ class Summary(TypedDict, total=False):
     engines: dict[str, Any]  # both engines: reference, other, divergence of one from the other
     divergence: Divergence
     early: dict[str, Any]  # agreement before the first analytic event
+    landings: list[dict[str, Any]]  # per analytic landing: MuJoCo's hold of the flush edge
     goal: dict[str, Any]  # per model: c_error (m), psi_error (rad), None if failed
     residuals: dict[str, Any]
     local_error: dict[str, Any]

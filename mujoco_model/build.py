@@ -8,7 +8,8 @@ the derivation step by step).  Public names users can script against:
   paper's θ_i and εθ_i) and ``object_x, object_y, object_rot`` (c and ψ);
 - actuators ``f1_motor, f2_motor`` (the paper's τ_i, on the upper joints);
 - link contact geoms ``f1_upper_link, f1_lower_link, f2_upper_link, f2_lower_link``;
-  object geoms whose names start with ``object``.
+  object geoms whose names start with ``object`` (a polygon's contact spheres
+  ``object_vertex_{k}`` at its hull vertices k, its prisms then drawn only).
 
 The world frame is the paper's (x from o_1 to o_2, y up, z out of the plane), the
 bodies are world-aligned at qpos = 0, which is θ = 0.
@@ -40,6 +41,8 @@ ACTUATORS = ("f1_motor", "f2_motor")
 #: with ``pads=True``.
 PAD_JOINTS = ("f1_upper_pad", "f1_lower_pad", "f2_upper_pad", "f2_lower_pad")
 LINK_GEOMS = (("f1_upper_link", "f1_lower_link"), ("f2_upper_link", "f2_lower_link"))
+#: The name prefix of a polygon's vertex spheres (:func:`vertex_spheres`).
+VERTEX_GEOM = "object_vertex_"
 
 # Collision filtering: links (contype 0, conaffinity 1) touch only the object
 # (contype 1, conaffinity 0) — no finger–palm or link–link contacts.
@@ -129,7 +132,8 @@ def _add_link(body, link: _Link, system: System, settings: MujocoSettings, pad: 
 
     The box's contact face lies exactly on the analytic link line (the box extends to
     the far side, −m̂), from the joint to the contact-surface length; ``face_offset``
-    moves it along m̂.  With ``pad`` the box sits on a child body ``{body}_pad`` of
+    moves it along m̂, and a polygon's vertex spheres (:func:`vertex_spheres`) move it
+    back by their radius.  With ``pad`` the box sits on a child body ``{body}_pad`` of
     mass ``settings.pad_mass`` that slides along m̂ (joint ``{body}_pad``, at 0 the
     face is on the line): the kinematic drive's normal-only compliance
     (mujoco_model/README.md, "Kinematic drives"); the link's own inertia is unchanged.
@@ -146,7 +150,8 @@ def _add_link(body, link: _Link, system: System, settings: MujocoSettings, pad: 
         )
         # A point mass along m̂; the tiny rotational inertia never acts (no hinge).
         _inertial(holder, settings.pad_mass, (0.0, 0.0), 1e-12)
-    centre = 0.5 * link.length_contact * link.u + (settings.face_offset - 0.5 * t) * link.mhat
+    offset = settings.face_offset - vertex_spheres(system, settings)
+    centre = 0.5 * link.length_contact * link.u + (offset - 0.5 * t) * link.mhat
     g = holder.add_geom(
         name=link.name,
         type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -220,6 +225,20 @@ def curve_chord_error(system: System, settings: MujocoSettings) -> float:
     return float(np.max(h_true - h_poly))
 
 
+def vertex_spheres(system: System, settings: MujocoSettings) -> float:
+    """The radius of the object's vertex spheres (m), 0 where it has none.
+
+    A polygon with ``settings.vertex_radius`` > 0 collides through one sphere at each
+    hull vertex, and the link faces move back by the radius, so that a sphere touches
+    a face exactly where its vertex reaches the analytic link line (sphere–box is
+    MuJoCo's closed-form test: the distance is the vertex's to the line, to rounding).
+    An edge lying on a link then touches at both ends, and MuJoCo's force-weighted
+    centroid of the two is the edge's centre of pressure.  The convex mesh gives one
+    point per face instead, which jumps between the edge's ends
+    (docs/edge-contact.md, "MuJoCo's side of a flush face")."""
+    return settings.vertex_radius if isinstance(system.obj, Polygon) else 0.0
+
+
 def _add_object(spec, system: System, settings: MujocoSettings) -> None:
     body = spec.worldbody.add_body(name="object")
     # The body is never rotated: slide axes live in its frame (docs/mujoco-and-rerun.md).
@@ -254,6 +273,7 @@ def _add_object(spec, system: System, settings: MujocoSettings) -> None:
         g.group, g.rgba = 3, [0, 0, 0, 0]
         _visual(body, mujoco.mjtGeom.mjGEOM_CYLINDER, (obj_r, hz, 0), rgba=rgba)
         return
+    radius = vertex_spheres(system, settings)
     for k, piece in enumerate(object_prisms(system, settings)):
         name = "object" if k == 0 else f"object_{k}"
         verts = np.concatenate(
@@ -261,8 +281,21 @@ def _add_object(spec, system: System, settings: MujocoSettings) -> None:
         )
         spec.add_mesh(name=f"{name}_mesh", uservert=verts.ravel().tolist())
         g = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{name}_mesh")
-        _contact(g, system, settings, _OBJECT_BITS)
+        _contact(g, system, settings, (0, 0) if radius > 0.0 else _OBJECT_BITS)
         g.rgba = rgba
+    if radius > 0.0:
+        # The contacts: a sphere at every hull vertex, in the plane z = 0 (the links'
+        # faces sit ``radius`` behind the analytic lines, :func:`_add_link`).
+        for k in system.obj.hull:
+            x, y = system.obj.z[k]
+            g = body.add_geom(
+                name=f"{VERTEX_GEOM}{k}",
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[radius, 0, 0],
+                pos=[float(x), float(y), 0.0],
+            )
+            _contact(g, system, settings, _OBJECT_BITS)
+            g.group, g.rgba = 3, [0, 0, 0, 0]
 
 
 def _set_options(spec, system: System, settings: MujocoSettings) -> None:

@@ -27,7 +27,9 @@ from mujoco_model.build import (
     SENSOR_BLOCK,
     SENSOR_NEAR,
     SENSOR_NET,
+    VERTEX_GEOM,
     build_model,
+    vertex_spheres,
 )
 from mujoco_model.settings import MujocoSettings
 
@@ -62,6 +64,7 @@ class Indices:
     dof: dict
     link_geoms: tuple  # ((f1 upper, f1 lower), (f2 upper, f2 lower)) geom ids
     object_geoms: frozenset
+    vertex_geoms: frozenset  # the object's vertex spheres (a polygon's), or none
     link_bodies: tuple  # ((f1 upper, f1 lower), (f2 upper, f2 lower)) body ids
     object_body: int
     pad_qpos: np.ndarray  # (4,) qpos of the pad slides (f1 upper … f2 lower), or (0,)
@@ -76,12 +79,14 @@ class Indices:
         obj = frozenset(
             g for g in range(model.ngeom) if (model.geom(g).name or "").startswith("object")
         )
+        vertex = frozenset(g for g in obj if model.geom(g).name.startswith(VERTEX_GEOM))
         names = [
             n for n in PAD_JOINTS if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) >= 0
         ]
         pad_q = np.array([int(model.joint(n).qposadr[0]) for n in names], dtype=int)
         pad_v = np.array([int(model.joint(n).dofadr[0]) for n in names], dtype=int)
-        return cls(qpos, dof, links, obj, bodies, int(model.body("object").id), pad_q, pad_v)
+        body = int(model.body("object").id)
+        return cls(qpos, dof, links, obj, vertex, bodies, body, pad_q, pad_v)
 
 
 def set_state(model, data, epsilon: float, theta, dtheta, c, psi, v=(0.0, 0.0), dpsi=0.0):
@@ -137,7 +142,11 @@ def _finger_rows(model, data, ix: Indices, i: int) -> dict:
             if gid in (g1, g2) and (g1 in ix.object_geoms or g2 in ix.object_geoms):
                 sign = 1.0 if g1 == gid else -1.0  # frame normal points geom1 → geom2
                 n = sign * np.array(c.frame[:2])
-                rows.setdefault(link, []).append((k, float(c.dist), np.array(c.pos[:2]), n, sign))
+                # A vertex sphere touches the link its radius behind the analytic line.
+                og = g2 if g1 == gid else g1
+                r = model.geom_size[og][0] if og in ix.vertex_geoms else 0.0
+                pos = np.array(c.pos[:2]) + r * n
+                rows.setdefault(link, []).append((k, float(c.dist), pos, n, sign))
     return rows
 
 
@@ -249,6 +258,9 @@ class Plant:
         self.choice = choice
         self.settings = settings or MujocoSettings()
         self.thresholds = thresholds or ModeThresholds()
+        # A polygon's vertex spheres touch the link faces their radius behind the
+        # analytic link lines: the readings move their points back onto the lines.
+        self._shift = vertex_spheres(system, self.settings)
         self.model = build_model(system, self.settings, pads)
         self.data = mujoco.MjData(self.model)
         self.ix = Indices.of(self.model)
@@ -581,7 +593,9 @@ class Plant:
         margin = self._margins(len(t), None if margin is None else margin[: len(t)])
         out["margin"] = margin.reshape(-1, 2, 2)
         out.update(
-            decode_contacts(sensors, theta_before, self.system, self.thresholds, out["margin"])
+            decode_contacts(
+                sensors, theta_before, self.system, self.thresholds, out["margin"], self._shift
+            )
         )
         steps = np.diff(np.r_[first["t0"], t])
         if np.any(steps <= 0):  # MuJoCo reset a diverging state
@@ -715,6 +729,7 @@ class Plant:
             self.system,
             self.thresholds,
             margin,
+            self._shift,
         )
 
     def contacts(self) -> list[ContactReading]:
@@ -1004,7 +1019,7 @@ def _mode_codes(f_l, f_m, slip, F, normal, has, mu: float, thresholds: ModeThres
 
 
 def decode_contacts(
-    sensordata, theta, system: System, thresholds: ModeThresholds, margin=None
+    sensordata, theta, system: System, thresholds: ModeThresholds, margin=None, shift=0.0
 ) -> dict:
     """Per-finger contact readings from the contact sensors, vectorized over steps.
 
@@ -1017,6 +1032,10 @@ def decode_contacts(
             force "at a distance" is one beyond the margin (the kinematic drive's
             margins carry the law's depth), while ``dist`` and ``penetration`` stay
             the bodies' own.
+        shift: the radius of the object's vertex spheres, m
+            (:func:`mujoco_model.build.vertex_spheres`): their contact points lie that
+            far behind the analytic link line, along the normal; the points are moved
+            onto it.
 
     Returns (T, 2) arrays ``link`` (−1 none, 0 upper, 1 lower), ``f_l, f_m`` (net
     force on the object in the link frame, N), ``slip`` (at the nearest contact, m/s),
@@ -1055,7 +1074,7 @@ def decode_contacts(
         "normal_speed": np.where(has, pick(r["v_normal"]), zero),
         "dist": np.where(has, d_link, np.inf),
         "penetration": np.where(has, np.maximum(0.0, -finite_d), zero),
-        "point": np.where(has[..., None], point, np.nan),
+        "point": np.where(has[..., None], point + shift * normal, np.nan),
         "normal": np.where(has[..., None], normal, np.nan),
         "mode": _MODE_NAMES[code],
         "cone_violation": np.where(has, np.maximum(0.0, np.abs(f_l) - system.mu * f_m), zero),

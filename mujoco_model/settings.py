@@ -64,6 +64,13 @@ class MujocoSettings:
             edge within 5.13° of a link (MuJoCo's face tolerance, dot < −0.996) makes
             its vertex contact a face contact with the edge's normal, a normal the
             analytic vertex contact has not (mujoco_model/README.md, "Vertex contacts").
+        vertex_radius: a polygon collides through one sphere of this radius at each
+            vertex of its convex hull, with the link faces moved back by the radius,
+            so that a vertex touches where the analytic one does and an edge lying
+            flat on a link touches at both ends (its centre of pressure readable);
+            0 collides the convex mesh prism instead (one point per face).  The
+            friction force then acts the radius behind the vertex: an error of
+            radius × friction in the object's torque.
         ccd_tolerance: the convex collision's tolerance, m; one point per contact takes
             its depth from it, so it must sit far below the µm depths of the contacts.
         depth_compensation: the kinematic drive's treatment of the depth MuJoCo's soft
@@ -152,6 +159,14 @@ class MujocoSettings:
         source="measured: twofinger converge (reports/converge-paper-disk.md)",
     )
     multiccd: bool = False
+    vertex_radius: float = spec(
+        1e-6,
+        unit="m",
+        lo=0.0,
+        hi=1e-3,
+        source="measured: the results stop depending on it below ~10 µm "
+        "(docs/edge-contact.md, 'MuJoCo's side')",
+    )
     ccd_tolerance: float = spec(
         1e-10, unit="m", lo=1e-15, hi=1e-3, source="measured: quad-03 (mujoco_model/README.md)"
     )

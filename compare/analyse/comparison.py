@@ -337,6 +337,63 @@ def early_agreement(
     return out
 
 
+def landing_agreement(a: dict, b: dict, a_events: list, b_modes: dict, size: float) -> list:
+    """How MuJoCo holds each analytic flush edge: per analytic ``landing`` event, over
+    its hold (to the next analytic event, or the end), the samples at which MuJoCo's
+    contact has the analytic (smoothed) mode and its total normal force and centre of
+    pressure are within the divergence signals' tolerances (``f_m``, ``p``:
+    :data:`compare.schema.KINDS`).
+
+    ``settle_s`` is the time from the landing after which every sample of the hold
+    agrees (None when the last one does not): MuJoCo's landing is a soft impact with
+    friction where the analytic one is plastic and frictionless, and its transient
+    is what this measures (docs/edge-contact.md).  The maxima are over the settled
+    samples and over the whole hold.
+    """
+    t = np.asarray(a["t"])
+    times = sorted(float(e["t"]) for e in a_events)
+    out = []
+    for e in a_events:
+        if e.get("kind") != "landing":
+            continue
+        n, t0 = int(e["contact"]), float(e["t"])
+        t1 = next((x for x in times if x > t0), float(t[-1]) + 1.0)
+        w = (t >= t0) & (t < t1)
+        if not w.any():
+            continue
+        cop = SIGNAL[f"p{n}"].error(a, b, size)[w]
+        fm = np.abs(SIGNAL[f"f{n}m"].error(a, b, size)[w])
+        mode = np.asarray(b_modes[n])[w] == np.asarray(a[f"mode{n}"])[w]
+        ok = (
+            mode
+            & (np.nan_to_num(cop, nan=np.inf) <= SIGNAL[f"p{n}"].tolerance)
+            & (fm <= SIGNAL[f"f{n}m"].tolerance)
+        )
+        tw = t[w]
+        bad = np.flatnonzero(~ok)
+        settled = np.ones_like(ok) if not bad.size else np.arange(len(ok)) > bad[-1]
+        rec = {
+            "t": t0,
+            "contact": n,
+            "until_s": float(min(t1, t[-1])),
+            "samples": int(w.sum()),
+            "settle_s": None
+            if not settled.any()
+            else float(tw[np.argmax(settled)] - t0),
+            "mode_agreement": float(np.mean(mode)),
+            "cop_max": float(np.nanmax(cop)) if np.isfinite(cop).any() else None,
+            "f_m_error_N_max": float(np.max(fm)),
+        }
+        if settled.any():
+            rec["settled"] = {
+                "cop_max": float(np.max(cop[settled])),
+                "f_m_error_N_max": float(np.max(fm[settled])),
+                "share": float(np.mean(settled)),
+            }
+        out.append(rec)
+    return out
+
+
 #: Relative step of the ∂ψ/∂μ difference: ψ's response is smooth in μ while the modes
 #: stay; 1e-4 keeps the truncation (∝ step) below 1e-4 relative and the rounding (DOP853
 #: at rtol 1e-10, ∝ 1/step) below 1e-6 relative.
@@ -647,6 +704,7 @@ def _engine_summary(
         stick_speed,
         None if ens is None else (ens.horizon["mode1"], ens.horizon["mode2"]),
     )
+    out["landings"] = landing_agreement(a, mj, a_events, b_modes, scn.system.obj.size)
     choice = block["manifest"].get("choice")
     if choice is not None:  # the measured beside the predicted
         block["manifest"]["choice"] = choice | {"measured": _measured(out["early"], choice)}

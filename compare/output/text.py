@@ -41,6 +41,7 @@ def status_lines(s: dict) -> list[str]:
         out.append(f"drive: {mj['drive']}")
     out += _settings_lines(mj)
     out += early_lines(ENGINES[ran[0]].label if ran else "", s.get("early") or {})
+    out += landing_lines(ENGINES[ran[0]].label if ran else "", s.get("landings") or [])
     for name in ran[1:]:
         out += early_lines(ENGINES[name].label, (s.get(name) or {}).get("early") or {})
     out += ensemble_lines(s)
@@ -89,6 +90,28 @@ def early_lines(label: str, e: dict) -> list[str]:
         f"{style.length(e['penetration_max_m'])}; |Δc| ≤ {style.length(e['c_m_max'])}; "
         f"|Δψ| ≤ {style.quantity(e['psi_rad_max'], 'rad')}"
     ]
+
+
+def landing_lines(label: str, landings: list) -> list[str]:
+    """How the engine holds each analytic flush edge (the summary's ``landings``)."""
+    out = []
+    for r in landings:
+        head = f"{label} after the analytic landing at {r['t']:.3f} s (contact {r['contact']})"
+        if r["settle_s"] is None:
+            out.append(
+                f"{head}: never settles to the analytic mode, normal force and centre of "
+                f"pressure before {r['until_s']:.3f} s (modes agree in "
+                f"{100 * r['mode_agreement']:.1f} % of the samples)"
+            )
+            continue
+        st = r["settled"]
+        out.append(
+            f"{head}: settles in {style.quantity(r['settle_s'], 's')}, then holds it to "
+            f"{r['until_s']:.3f} s ({100 * st['share']:.0f} % of the hold) with |Δf_m| ≤ "
+            f"{style.quantity(st['f_m_error_N_max'], 'N')} and the centre of pressure within "
+            f"{st['cop_max']:.3g} object sizes"
+        )
+    return out
 
 
 def ensemble_lines(s: dict) -> list[str]:

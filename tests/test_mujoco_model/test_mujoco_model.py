@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
 from analytic import dynamics, ik
+from analytic.tolerances import GEOMETRY
 from compare.run import scenario
 from mujoco_model.build import build_model, build_spec, prism_samples, to_xml
 from mujoco_model.plant import Indices, finger_contacts, set_state
@@ -39,6 +41,7 @@ MESH_ANGLE = 1e-6
 EPA_POINT = 1e-7
 
 NAMES = scenario.builtin_names()
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def _reduced(model, data, ix, f, eps):
@@ -180,10 +183,14 @@ def test_the_disk_touches_a_face_at_one_point_at_the_analytic_distance():
         assert abs(f1[0].dist - gap) <= 1e-15
 
 
-def test_concave_object_does_not_collide_with_its_hull():
+@pytest.mark.parametrize("radius", [0.0, MujocoSettings().vertex_radius])
+def test_concave_object_does_not_collide_with_its_hull(radius):
     """A probe sphere in the 6-gon's notch (inside the hull, outside the polygon)
-    touches nothing; the same probe inside the polygon penetrates (control)."""
+    touches nothing.  With the prisms colliding (vertex_radius 0), the same probe inside
+    the polygon penetrates (control); with the vertex spheres (the default) only a hull
+    vertex collides: the probe inside touches nothing, one at a hull vertex does."""
     scn = scenario.load("paper-hexagon")
+    settings = dataclasses.replace(scn.mujoco, vertex_radius=radius)
     z = np.asarray(scn.system.obj.z)
     from scipy.spatial import ConvexHull
 
@@ -192,8 +199,9 @@ def test_concave_object_does_not_collide_with_its_hull():
     inward = np.mean(z[hull.vertices], axis=0) - z[reflex]
     notch = z[reflex] - 2e-3 * inward / np.linalg.norm(inward)  # just outside, in the notch
     inside = z[reflex] + 3e-3 * inward / np.linalg.norm(inward)
-    for where, expect_contact in ((notch, False), (inside, True)):
-        spec = build_spec(scn.system, scn.mujoco)
+    cases = [(notch, False), (inside, radius == 0.0), (z[hull.vertices[0]], True)]
+    for where, expect_contact in cases:
+        spec = build_spec(scn.system, settings)
         probe = spec.worldbody.add_body(name="probe", pos=[where[0], where[1], 0.0])
         g = probe.add_geom(name="probe", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[5e-4, 0, 0])
         g.contype, g.conaffinity = 0, 1
@@ -204,6 +212,54 @@ def test_concave_object_does_not_collide_with_its_hull():
         pid = model.geom("probe").id
         dists = [c.dist for c in data.contact[: data.ncon] if pid in (c.geom1, c.geom2)]
         assert (min(dists, default=1.0) < 0) == expect_contact, (where, dists)
+
+
+#: A flush edge's ends against MuJoCo's face: the analytic run keeps the far vertex on
+#: the link line to its geometric slack (analytic.tolerances.GEOMETRY, seen 1.0e-12 m:
+#: the vertex witness's VERTEX_SLACK), and MuJoCo's closed-form sphere–box distance
+#: adds float64 rounding (~1e-17 m).
+SPHERE_DIST = GEOMETRY
+
+
+def test_a_flush_edge_touches_its_link_at_both_ends():
+    """At a state of the analytic run where an edge lies on link 1 (the drawn square
+    of tests/data/edge, after its landing), MuJoCo reports exactly two contacts on that
+    link, one per end of the edge (the vertex spheres, mujoco_model.build), each at
+    the analytic distance 0 and, moved back by the sphere radius, at the analytic
+    vertex position; the convex mesh (vertex_radius 0) gives one point instead."""
+    from compare.run.analytic_run import run_analytic
+
+    scn = scenario.load(str(DATA / "edge" / "edge-square-flush.toml"))
+    ref = run_analytic(scn)
+    cols = ref.columns
+    k = int(np.argmax(np.asarray(cols["edge1"]) >= 0)) + 100  # 0.1 s after the landing
+    assert cols["edge1"][k] >= 0
+    y = ref.result.sol(float(cols["t"][k]))
+    c, psi = np.array([cols["cx"][k], cols["cy"][k]]), float(y[4])
+    rot = np.array([[math.cos(psi), -math.sin(psi)], [math.sin(psi), math.cos(psi)]])
+    ends = [int(cols["vertex1"][k]), int(cols["edge1"][k])]
+    for radius, expect in ((scn.mujoco.vertex_radius, 2), (0.0, 1)):
+        settings = dataclasses.replace(scn.mujoco, vertex_radius=radius)
+        model = build_model(scn.system, settings)
+        data = mujoco.MjData(model)
+        set_state(model, data, scn.system.hand.epsilon, y[:2], (0, 0), c, psi)
+        mujoco.mj_forward(model, data)
+        ix = Indices.of(model)
+        link = ix.link_geoms[0][0 if cols["link1"][k] == "upper" else 1]
+        rows = [con for con in data.contact[: data.ncon] if link in (con.geom1, con.geom2)]
+        touching = [con for con in rows if con.dist <= SPHERE_DIST]
+        assert len(touching) == expect, [(model.geom(int(r.geom2)).name, r.dist) for r in rows]
+        if radius == 0.0:
+            continue
+        got = sorted(model.geom(int(r.geom2 if r.geom1 == link else r.geom1)).name for r in touching)
+        assert got == sorted(f"object_vertex_{e}" for e in ends)
+        for con in touching:
+            obj = int(con.geom2 if con.geom1 == link else con.geom1)
+            e = int(model.geom(obj).name.rsplit("_", 1)[1])
+            sign = 1.0 if con.geom1 == link else -1.0
+            point = np.array(con.pos[:2]) + radius * sign * np.array(con.frame[:2])
+            assert abs(con.dist) <= SPHERE_DIST
+            assert np.linalg.norm(point - (c + rot @ scn.system.obj.z[e])) <= SPHERE_DIST
 
 
 @pytest.mark.parametrize("name", NAMES)

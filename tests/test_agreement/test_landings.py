@@ -1,0 +1,96 @@
+"""MuJoCo holds the analytic flush edge after a landing (docs/edge-contact.md).
+
+In the kinematic comparison of the drawn polygons of tests/data/edge/ (drawn by its
+make_cases.py, not tuned), every analytic landing is followed by a hold in which
+MuJoCo's contact has the analytic mode, its total normal force is within the f_m
+tolerance and its centre of pressure within the p tolerance (compare.schema.KINDS:
+0.1 N, 1 % of the object's size), from ``settle_s`` after the landing to the next
+analytic event.  The settling is MuJoCo's soft landing with friction, where the
+analytic impact is plastic and frictionless: after a hard landing it takes a share
+of the hold (measured 66–149 ms, with the object's rotation rate jumping by 2–5
+rad/s), after a gentle one none (the square's second landing, |Δψ̇| 0.002 rad/s).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from compare.analyse.comparison import landing_agreement
+from compare.run import scenario
+from compare.run.analytic_run import event_records, run_analytic
+from compare.run.mujoco_run import run_mujoco
+from compare.schema import SIGNAL
+from mujoco_model.plant import smooth_modes
+
+EDGE = Path(__file__).resolve().parents[1] / "data" / "edge"
+
+#: The share of each hold MuJoCo must spend settled: its landing transient must be
+#: shorter than the hold it starts (measured: 0.58 on square-tip's first landing, the
+#: hardest, with |Δψ̇| = 5.3 rad/s in 0.29 s of hold; 0.67 and 0.90 on the others).
+SETTLED_SHARE = 0.5
+
+#: A landing that changes the rotation rate by less than this (rad/s) is gentle:
+#: MuJoCo's contact follows it at once (square-tip's second landing: 0.002 rad/s,
+#: settled from its first sample).  Within one sample (1 ms) is "at once".
+GENTLE = 0.01
+ONE_SAMPLE = 1e-3
+
+
+def _landings(name: str):
+    scn = scenario.load(str(EDGE / f"{name}.toml"))
+    ref = run_analytic(scn)
+    mj, _, _ = run_mujoco(ref, "kinematic")
+    events = event_records(ref.result)
+    n = len(mj["t"])
+    a = {k: v[:n] for k, v in ref.columns.items()}
+    modes = {k: smooth_modes(mj[f"mode{k}"]) for k in (1, 2)}
+    rate = {e["t"]: abs(np.diff(e["info"]["psi_dot"])[0]) for e in events if e["kind"] == "landing"}
+    return landing_agreement(a, mj, events, modes, scn.system.obj.size), rate
+
+
+@pytest.mark.agreement
+@pytest.mark.parametrize("name", ["edge-square-flush", "edge-square-tip", "edge-quad-flush"])
+def test_mujoco_settles_on_the_analytic_flush_edge_after_each_landing(name):
+    landings, rate = _landings(name)
+    assert landings, "the case lands"
+    for r in landings:
+        assert r["settle_s"] is not None, r
+        assert r["settled"]["share"] >= SETTLED_SHARE, r
+        assert r["settled"]["f_m_error_N_max"] <= SIGNAL[f"f{r['contact']}m"].tolerance
+        assert r["settled"]["cop_max"] <= SIGNAL[f"p{r['contact']}"].tolerance
+        if rate[r["t"]] < GENTLE:
+            assert r["settle_s"] <= ONE_SAMPLE, r
+
+
+@pytest.mark.agreement
+def test_the_landing_check_can_fail():
+    """The rocking quadrilateral's MuJoCo run leaves the analytic one at the first pivot
+    impact, before its landing (|Δψ| 0.52 rad): it never settles on the analytic edge."""
+    landings, _ = _landings("edge-quad-rocking")
+    assert [r["settle_s"] for r in landings] == [None]
+
+
+def test_the_settling_time_is_where_the_last_disagreement_ends():
+    """On constructed tables: the hold from 0.10 s to the next event at 0.20 s, MuJoCo's
+    force off by 1 N up to 0.13 s and its centre of pressure off once at 0.15 s: it
+    settles at the sample after 0.15 s."""
+    t = np.round(np.arange(0.0, 0.3, 0.01), 10)
+    n = len(t)
+    a = {"t": t, "mode1": np.full(n, "slide+"), "f1m": np.full(n, 2.0)}
+    a |= {"p1x": np.zeros(n), "p1y": np.zeros(n)}
+    b = {k: np.array(v, copy=True) for k, v in a.items()}
+    b["f1m"][t <= 0.13] += 1.0
+    b["p1x"][t == 0.15] = 0.5
+    events = [{"t": 0.10, "kind": "landing", "contact": 1}, {"t": 0.20, "kind": "tip", "contact": 1}]
+    (r,) = landing_agreement(a, b, events, {1: b["mode1"], 2: b["mode1"]}, 1.0)
+    assert r["samples"] == 10
+    assert r["settle_s"] == pytest.approx(0.06)
+    assert r["settled"]["share"] == pytest.approx(0.4)
+    assert r["f_m_error_N_max"] == pytest.approx(1.0)
+    assert r["settled"]["f_m_error_N_max"] == 0.0
+    b["f1m"][t == 0.19] += 1.0  # disagreeing at the hold's last sample: never settles
+    (r,) = landing_agreement(a, b, events, {1: b["mode1"], 2: b["mode1"]}, 1.0)
+    assert r["settle_s"] is None and "settled" not in r
