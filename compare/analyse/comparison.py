@@ -337,18 +337,39 @@ def early_agreement(
     return out
 
 
+def _settling(tw, t0, ok) -> tuple[float | None, np.ndarray]:
+    """(the time from ``t0`` after which every sample agrees, or None; that mask)."""
+    bad = np.flatnonzero(~ok)
+    settled = np.ones_like(ok) if not bad.size else np.arange(len(ok)) > bad[-1]
+    return (float(tw[np.argmax(settled)] - t0) if settled.any() else None), settled
+
+
+def _ring_hz(tw, err) -> float | None:
+    """The dominant frequency of a hold's force error (Hz), None for a hold of fewer
+    than 8 samples."""
+    if len(tw) < 8:
+        return None
+    x = err - np.mean(err)
+    f = np.fft.rfftfreq(len(x), float(np.mean(np.diff(tw))))
+    return float(f[1 + np.argmax(np.abs(np.fft.rfft(x * np.hanning(len(x))))[1:])])
+
+
 def landing_agreement(a: dict, b: dict, a_events: list, b_modes: dict, size: float) -> list:
     """How MuJoCo holds each analytic flush edge: per analytic ``landing`` event, over
-    its hold (to the next analytic event, or the end), the samples at which MuJoCo's
-    contact has the analytic (smoothed) mode and its total normal force and centre of
-    pressure are within the divergence signals' tolerances (``f_m``, ``p``:
-    :data:`compare.schema.KINDS`).
+    its hold (to the next analytic event, or the end), when MuJoCo's contact settles
+    to the analytic (smoothed) mode, its centre of pressure to within the ``p``
+    tolerance and its total normal force to within the ``f_m`` tolerance
+    (:data:`compare.schema.KINDS`), each and all together.
 
-    ``settle_s`` is the time from the landing after which every sample of the hold
-    agrees (None when the last one does not): MuJoCo's landing is a soft impact with
-    friction where the analytic one is plastic and frictionless, and its transient
-    is what this measures (docs/edge-contact.md).  The maxima are over the settled
-    samples and over the whole hold.
+    A settling time (s after the landing) is when every later sample of the hold
+    agrees, None when its last one does not.  MuJoCo's landing is a soft impact with
+    friction where the analytic one is plastic and frictionless: its transient is
+    what they measure (docs/edge-contact.md).  The maxima are over the whole hold and
+    over the samples where all three have settled.  ``f_m_error_N_mean`` is the
+    signed mean force error once mode and centre of pressure have settled, and
+    ``ring_hz`` the force error's dominant frequency over the hold: a hard landing
+    rings the kinematic drive's grasp at its pads' contact stiffness, lightly damped
+    (docs/edge-contact.md, "The drive's ring").
     """
     t = np.asarray(a["t"])
     times = sorted(float(e["t"]) for e in a_events)
@@ -361,34 +382,36 @@ def landing_agreement(a: dict, b: dict, a_events: list, b_modes: dict, size: flo
         w = (t >= t0) & (t < t1)
         if not w.any():
             continue
-        cop = SIGNAL[f"p{n}"].error(a, b, size)[w]
-        fm = np.abs(SIGNAL[f"f{n}m"].error(a, b, size)[w])
-        mode = np.asarray(b_modes[n])[w] == np.asarray(a[f"mode{n}"])[w]
-        ok = (
-            mode
-            & (np.nan_to_num(cop, nan=np.inf) <= SIGNAL[f"p{n}"].tolerance)
-            & (fm <= SIGNAL[f"f{n}m"].tolerance)
-        )
         tw = t[w]
-        bad = np.flatnonzero(~ok)
-        settled = np.ones_like(ok) if not bad.size else np.arange(len(ok)) > bad[-1]
+        cop = SIGNAL[f"p{n}"].error(a, b, size)[w]
+        df = SIGNAL[f"f{n}m"].error(a, b, size)[w]
+        ok = {
+            "mode": np.asarray(b_modes[n])[w] == np.asarray(a[f"mode{n}"])[w],
+            "cop": np.nan_to_num(cop, nan=np.inf) <= SIGNAL[f"p{n}"].tolerance,
+            "f_m": np.abs(df) <= SIGNAL[f"f{n}m"].tolerance,
+        }
+        ok["all"] = ok["mode"] & ok["cop"] & ok["f_m"]
+        settle, masks = {}, {}
+        for k, v in ok.items():
+            settle[k], masks[k] = _settling(tw, t0, v)
+        held = masks["mode"] & masks["cop"]
         rec = {
             "t": t0,
             "contact": n,
             "until_s": float(min(t1, t[-1])),
             "samples": int(w.sum()),
-            "settle_s": None
-            if not settled.any()
-            else float(tw[np.argmax(settled)] - t0),
-            "mode_agreement": float(np.mean(mode)),
+            "settle_s": settle,
+            "mode_agreement": float(np.mean(ok["mode"])),
             "cop_max": float(np.nanmax(cop)) if np.isfinite(cop).any() else None,
-            "f_m_error_N_max": float(np.max(fm)),
+            "f_m_error_N_max": float(np.max(np.abs(df))),
+            "f_m_error_N_mean": float(np.mean(df[held])) if held.any() else None,
+            "ring_hz": _ring_hz(tw, df),
         }
-        if settled.any():
+        if masks["all"].any():
             rec["settled"] = {
-                "cop_max": float(np.max(cop[settled])),
-                "f_m_error_N_max": float(np.max(fm[settled])),
-                "share": float(np.mean(settled)),
+                "cop_max": float(np.max(cop[masks["all"]])),
+                "f_m_error_N_max": float(np.max(np.abs(df[masks["all"]]))),
+                "share": float(np.mean(masks["all"])),
             }
         out.append(rec)
     return out

@@ -94,23 +94,31 @@ def early_lines(label: str, e: dict) -> list[str]:
 
 def landing_lines(label: str, landings: list) -> list[str]:
     """How the engine holds each analytic flush edge (the summary's ``landings``)."""
+
+    def when(x):
+        return "never" if x is None else f"in {x:.3f} s"
+
     out = []
     for r in landings:
-        head = f"{label} after the analytic landing at {r['t']:.3f} s (contact {r['contact']})"
-        if r["settle_s"] is None:
-            out.append(
-                f"{head}: never settles to the analytic mode, normal force and centre of "
-                f"pressure before {r['until_s']:.3f} s (modes agree in "
-                f"{100 * r['mode_agreement']:.1f} % of the samples)"
-            )
-            continue
-        st = r["settled"]
-        out.append(
-            f"{head}: settles in {style.quantity(r['settle_s'], 's')}, then holds it to "
-            f"{r['until_s']:.3f} s ({100 * st['share']:.0f} % of the hold) with |Δf_m| ≤ "
-            f"{style.quantity(st['f_m_error_N_max'], 'N')} and the centre of pressure within "
-            f"{st['cop_max']:.3g} object sizes"
+        st = r["settle_s"]
+        line = (
+            f"{label} after the analytic landing at {r['t']:.3f} s (contact {r['contact']}, "
+            f"held to {r['until_s']:.3f} s): settles to the mode {when(st['mode'])}, the "
+            f"centre of pressure {when(st['cop'])}, the normal force {when(st['f_m'])}"
         )
+        if "settled" in r:
+            sd = r["settled"]
+            line += (
+                f"; then |Δf_m| ≤ {style.quantity(sd['f_m_error_N_max'], 'N')}, centre of "
+                f"pressure within {sd['cop_max']:.3g} object sizes"
+            )
+        elif r["f_m_error_N_mean"] is not None:
+            line += (
+                f"; its force error rings at {r['ring_hz']:.0f} Hz up to "
+                f"{style.quantity(r['f_m_error_N_max'], 'N')} about a mean of "
+                f"{style.quantity(r['f_m_error_N_mean'], 'N')}"
+            )
+        out.append(line)
     return out
 
 

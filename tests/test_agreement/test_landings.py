@@ -57,12 +57,12 @@ def test_mujoco_settles_on_the_analytic_flush_edge_after_each_landing(name):
     landings, rate = _landings(name)
     assert landings, "the case lands"
     for r in landings:
-        assert r["settle_s"] is not None, r
+        assert r["settle_s"]["all"] is not None, r
         assert r["settled"]["share"] >= SETTLED_SHARE, r
         assert r["settled"]["f_m_error_N_max"] <= SIGNAL[f"f{r['contact']}m"].tolerance
         assert r["settled"]["cop_max"] <= SIGNAL[f"p{r['contact']}"].tolerance
         if rate[r["t"]] < GENTLE:
-            assert r["settle_s"] <= ONE_SAMPLE, r
+            assert r["settle_s"]["all"] <= ONE_SAMPLE, r
 
 
 @pytest.mark.agreement
@@ -70,7 +70,7 @@ def test_the_landing_check_can_fail():
     """The rocking quadrilateral's MuJoCo run leaves the analytic one at the first pivot
     impact, before its landing (|Δψ| 0.52 rad): it never settles on the analytic edge."""
     landings, _ = _landings("edge-quad-rocking")
-    assert [r["settle_s"] for r in landings] == [None]
+    assert [r["settle_s"]["all"] for r in landings] == [None]
 
 
 def test_the_settling_time_is_where_the_last_disagreement_ends():
@@ -87,10 +87,13 @@ def test_the_settling_time_is_where_the_last_disagreement_ends():
     events = [{"t": 0.10, "kind": "landing", "contact": 1}, {"t": 0.20, "kind": "tip", "contact": 1}]
     (r,) = landing_agreement(a, b, events, {1: b["mode1"], 2: b["mode1"]}, 1.0)
     assert r["samples"] == 10
-    assert r["settle_s"] == pytest.approx(0.06)
+    assert r["settle_s"]["mode"] == 0.0
+    assert r["settle_s"]["f_m"] == pytest.approx(0.04)
+    assert r["settle_s"]["cop"] == pytest.approx(0.06)
+    assert r["settle_s"]["all"] == pytest.approx(0.06)
     assert r["settled"]["share"] == pytest.approx(0.4)
     assert r["f_m_error_N_max"] == pytest.approx(1.0)
     assert r["settled"]["f_m_error_N_max"] == 0.0
     b["f1m"][t == 0.19] += 1.0  # disagreeing at the hold's last sample: never settles
     (r,) = landing_agreement(a, b, events, {1: b["mode1"], 2: b["mode1"]}, 1.0)
-    assert r["settle_s"] is None and "settled" not in r
+    assert r["settle_s"]["all"] is None and "settled" not in r
