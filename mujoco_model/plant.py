@@ -757,6 +757,26 @@ class Plant:
             for i in (0, 1)
         ]
 
+    def touching_vertices(self) -> list[tuple[int, ...]]:
+        """Per finger, the polygon vertices whose spheres (:data:`VERTEX_GEOM`) press on
+        the finger's link with a positive normal force now, ascending: one for a vertex
+        contact, the two ends of an edge lying flush on the link; () for an object
+        without vertex spheres or a finger without such a contact."""
+        m, d, ix = self.model, self.data, self.ix
+        out: list[set] = [set(), set()]
+        for k in range(d.ncon):
+            con = d.contact[k]
+            if con.efc_address < 0 or d.efc_force[con.efc_address] <= 0.0:
+                continue
+            g1, g2 = int(con.geom1), int(con.geom2)
+            obj = g2 if g2 in ix.vertex_geoms else g1 if g1 in ix.vertex_geoms else None
+            if obj is None:
+                continue
+            for i in (0, 1):
+                if (g1 if obj == g2 else g2) in ix.link_geoms[i]:
+                    out[i].add(int(m.geom(obj).name.removeprefix(VERTEX_GEOM)))
+        return [tuple(sorted(v)) for v in out]
+
     def run(self, ctrl) -> dict:
         """Step with ``ctrl`` (nstep, 2) N m from the current state, recording the state
         and the contact sensors every step; the readings are decoded once, vectorized.

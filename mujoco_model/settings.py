@@ -164,8 +164,8 @@ class MujocoSettings:
         unit="m",
         lo=0.0,
         hi=1e-3,
-        source="measured: the results stop depending on it below ~10 µm "
-        "(docs/edge-contact.md, 'MuJoCo's side')",
+        source="measured: at 1 µm the early windows are the mesh's, at 10 µm the "
+        "friction's moment arm shows (docs/edge-contact.md, 'MuJoCo's polygon')",
     )
     ccd_tolerance: float = spec(
         1e-10, unit="m", lo=1e-15, hi=1e-3, source="measured: quad-03 (mujoco_model/README.md)"

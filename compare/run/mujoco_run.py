@@ -26,7 +26,9 @@ import numpy as np
 from analytic.contact import Mode
 from analytic.control import pd_instant_torque
 from analytic.errors import ParameterError, TwofingerError
+from analytic.geometry import Hypothesis
 from analytic.hybrid import HybridMode
+from analytic.kinematics import Link
 from analytic.params import short
 from analytic.state import pack
 from compare.run import modes
@@ -195,7 +197,12 @@ class _PDPolicy:
         modes = tuple(Mode(x.mode) if x.mode != "none" else Mode.SLIDE_POS for x in r)
         if modes == (Mode.STICK, Mode.STICK):
             modes = self.mode.modes  # both sticking is not an analytic mode
-        return HybridMode(modes, self.mode.hyp)
+        hyp = _hypothesis(self.mode.hyp, r, plant.touching_vertices(), self.system.obj)
+        if any(hyp.flush) and Mode.STICK in modes:
+            # a sticking contact beside a flush edge is no analytic mode (θ-driven or
+            # torque-driven, analytic.hybrid.check_modes): the last modes stay
+            modes = self.mode.modes
+        return HybridMode(modes, hyp)
 
     def __call__(self, plant: Plant, st) -> np.ndarray:
         t = float(plant.data.time)
@@ -207,6 +214,26 @@ class _PDPolicy:
         except TwofingerError:
             pass  # no analytic dynamics at this state: hold the last torque
         return self.tau
+
+
+def _hypothesis(last: Hypothesis, readings, touching, obj) -> Hypothesis:
+    """The contact hypothesis MuJoCo's contacts show now: per finger the link its
+    reading is on and, for a polygon with vertex spheres, the vertex it touches, or the
+    edge when both ends of one press on the link (the reference end kept from ``last``
+    where it is one of them).  A finger without a contact, or with a set of vertices
+    that is no vertex or edge, keeps ``last``'s."""
+    links, vertices, edges = list(last.links), list(last.vertices), list(last.edges)
+    hull = {int(k): j for j, k in enumerate(getattr(obj, "hull", ()))}
+    for i, (reading, v) in enumerate(zip(readings, touching, strict=True)):
+        if reading.link is None:
+            continue
+        links[i] = Link(reading.link)
+        if len(v) == 1:
+            vertices[i], edges[i] = v[0], None
+        elif len(v) == 2 and (hull[v[1]] - hull[v[0]]) % len(hull) in (1, len(hull) - 1):
+            ref = vertices[i] if vertices[i] in v else v[0]
+            vertices[i], edges[i] = ref, v[1] if ref == v[0] else v[0]
+    return Hypothesis(tuple(links), tuple(vertices), tuple(edges))
 
 
 @dataclasses.dataclass

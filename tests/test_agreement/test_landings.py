@@ -84,7 +84,10 @@ def test_the_settling_time_is_where_the_last_disagreement_ends():
     b = {k: np.array(v, copy=True) for k, v in a.items()}
     b["f1m"][t <= 0.13] += 1.0
     b["p1x"][t == 0.15] = 0.5
-    events = [{"t": 0.10, "kind": "landing", "contact": 1}, {"t": 0.20, "kind": "tip", "contact": 1}]
+    events = [
+        {"t": 0.10, "kind": "landing", "contact": 1},
+        {"t": 0.20, "kind": "tip", "contact": 1},
+    ]
     (r,) = landing_agreement(a, b, events, {1: b["mode1"], 2: b["mode1"]}, 1.0)
     assert r["samples"] == 10
     assert r["settle_s"]["mode"] == 0.0
@@ -97,3 +100,56 @@ def test_the_settling_time_is_where_the_last_disagreement_ends():
     b["f1m"][t == 0.19] += 1.0  # disagreeing at the hold's last sample: never settles
     (r,) = landing_agreement(a, b, events, {1: b["mode1"], 2: b["mode1"]}, 1.0)
     assert r["settle_s"]["all"] is None and "settled" not in r
+
+
+#: The ring's frequency against √(pad mass): the two runs' ratio within 10 % of the
+#: square root of the masses' (measured 96/48 Hz = 2.00 against √4: the FFT's bins are
+#: 1.3 Hz wide).  The pads are 0.1 and 0.4 g about the 0.197 g the choice takes, both
+#: within the law's mobility limit (at 0.8 g contact 1 loses its force before the
+#: landing, at 0.05 g the edge rocks on the softer pads: its centre of pressure is
+#: 0.5–0.8 mm off for 0.1 s).
+RING_SCALING = 0.10
+RING_PADS = (1e-4, 4e-4)
+
+#: MuJoCo's mode settles within this after the square's landing (measured 1–3 ms at
+#: 0.1, 0.197 and 0.4 g), its centre of pressure within SETTLE_COP at the chosen
+#: pad (measured 30 ms; 65 and 23 ms at 0.1 and 0.4 g).
+SETTLE_MODE = 0.01
+SETTLE_COP = 0.05
+
+
+def _square(extra: str = ""):
+    text = scenario.resolve("square").read_text()
+    scn = scenario.loads(text.replace("[task]", extra + "[task]"))
+    ref = run_analytic(scn)
+    mj, _, _ = run_mujoco(ref, "kinematic")
+    modes = {k: smooth_modes(mj[f"mode{k}"]) for k in (1, 2)}
+    (r,) = landing_agreement(ref.columns, mj, event_records(ref.result), modes, scn.system.obj.size)
+    return r
+
+
+@pytest.mark.agreement
+def test_the_square_holds_its_edge_and_its_force_rings_about_the_analytic():
+    """The built-in square lands hard (|Δψ̇| 2.1 rad/s) into a grasp locked by the flush
+    edge and the other finger: MuJoCo's mode settles within SETTLE_MODE, its centre of
+    pressure within SETTLE_COP, and its force error rings (never within 0.1 N to the
+    end) about a mean within the f_m tolerance."""
+    r = _square()
+    assert r["settle_s"]["mode"] <= SETTLE_MODE, r
+    assert r["settle_s"]["cop"] <= SETTLE_COP, r
+    assert r["settle_s"]["f_m"] is None, r  # the ring: if it settles, say why
+    assert abs(r["f_m_error_N_mean"]) <= SIGNAL["f1m"].tolerance, r
+
+
+@pytest.mark.agreement
+def test_the_ring_is_the_drive_s_pads():
+    """The ring's frequency scales as √(pad mass): the kinematic drive's pads' contact
+    stiffness m_p k acting on the locked object, not the analytic model's dynamics."""
+    hz = {}
+    for pad in RING_PADS:
+        r = _square(f"[mujoco]\npad_mass = {pad}\n\n")
+        assert r["settle_s"]["mode"] <= SETTLE_MODE, r
+        assert abs(r["f_m_error_N_mean"]) <= SIGNAL["f1m"].tolerance, r
+        hz[pad] = r["ring_hz"]
+    lo, hi = RING_PADS
+    assert abs(hz[hi] / hz[lo] / np.sqrt(hi / lo) - 1.0) <= RING_SCALING, hz

@@ -181,3 +181,43 @@ def test_a_preload_below_the_touching_force_says_it_did_not_converge(disk_ref):
     got = plant.preload([0.1, 0.1], mhat[:, 1], first)
     assert not got["converged"] and np.all(np.isfinite(got["f_m"]))
     assert np.all(np.isfinite(got["offset"]))
+
+
+def test_the_mujoco_mode_source_reads_a_flush_edge():
+    """The closed loop's MuJoCo mode source takes its contact hypothesis from the
+    vertex spheres that press on each link: the drawn square lying flush on finger 1
+    (tests/data/edge, 0.1 s after its landing, the analytic state set into the plant)
+    reads as the analytic edge, the other finger as its vertex; a finger whose
+    spheres are not one vertex or one edge keeps the last hypothesis."""
+    from pathlib import Path
+
+    import mujoco
+
+    from analytic.geometry import Hypothesis
+    from compare.run.mujoco_run import _hypothesis
+    from mujoco_model.plant import Plant
+
+    path = Path(__file__).resolve().parents[1] / "data" / "edge" / "edge-square-flush.toml"
+    scn = scenario.load(str(path))
+    ref = run_analytic(scn)
+    cols = ref.columns
+    k = int(np.argmax(np.asarray(cols["edge1"]) >= 0)) + 100
+    t = float(cols["t"][k])
+    y = ref.result.sol(t)
+    plant = Plant(scn.system, scn.mujoco)
+    plant.set_state(y[:2], (0.0, 0.0), (cols["cx"][k], cols["cy"][k]), y[4])
+    # Both links' margins at 1 µm: every touching sphere pushes (MuJoCo's law acts on
+    # the distance minus the margin, as in the kinematic drive).
+    plant.model.geom_margin[np.ravel(plant.ix.link_geoms)] = 1e-6
+    mujoco.mj_forward(plant.model, plant.data)
+    touching = plant.touching_vertices()
+    want = ref.result.mode_at(t).hyp
+    assert sorted(touching[0]) == sorted((want.vertices[0], want.edges[0]))
+    start = Hypothesis(want.links, (want.edges[0], want.vertices[1]), (None, None))
+    got = _hypothesis(start, plant.contacts(), touching, scn.system.obj)
+    assert got.links == want.links
+    assert {got.vertices[0], got.edges[0]} == {want.vertices[0], want.edges[0]}
+    assert got.vertices[0] == want.edges[0]  # the last reference end is kept
+    assert (got.vertices[1], got.edges[1]) == (want.vertices[1], None)
+    odd = _hypothesis(start, plant.contacts(), [(0, 2), touching[1]], scn.system.obj)
+    assert (odd.vertices[0], odd.edges[0]) == (start.vertices[0], None)  # not an edge

@@ -251,7 +251,9 @@ def test_a_flush_edge_touches_its_link_at_both_ends():
         assert len(touching) == expect, [(model.geom(int(r.geom2)).name, r.dist) for r in rows]
         if radius == 0.0:
             continue
-        got = sorted(model.geom(int(r.geom2 if r.geom1 == link else r.geom1)).name for r in touching)
+        got = sorted(
+            model.geom(int(r.geom2 if r.geom1 == link else r.geom1)).name for r in touching
+        )
         assert got == sorted(f"object_vertex_{e}" for e in ends)
         for con in touching:
             obj = int(con.geom2 if con.geom1 == link else con.geom1)
