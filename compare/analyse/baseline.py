@@ -162,7 +162,7 @@ def extract(
     m: dict[str, tuple] = {}
     lab: dict[str, str] = {}
     never = float(analytic["t"][-1]) + 1e-3  # an onset or failure that did not happen
-    for part in (_runs, _divergence, _modes, _early, _outcome):
+    for part in (_runs, _divergence, _modes, _early, _landings, _outcome):
         part(summary, m, lab, never, engine)
     series = _decimate(analytic, other, engine)
     return m, lab, series
@@ -249,6 +249,18 @@ def _early(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
     start = summary.get(e, {}).get("start")
     if start is not None and "converged" in start:  # Drake's static depth has no solve
         lab[f"{e}.start.converged"] = str(start["converged"])
+
+
+def _landings(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
+    """How the engine settles onto each analytic flush edge (the summary's landings)."""
+    landings = summary.get("landings") or []
+    if landings:  # a run without a flush edge has no such metrics
+        m["landings.count"] = (len(landings), "exact")
+    for j, r in enumerate(landings):
+        for q, t in r["settle_s"].items():
+            m[f"landings.{j}.settle_s.{q}"] = (_when(t, never), "onset")
+        m[f"landings.{j}.mode_agreement"] = (r["mode_agreement"], e)
+        m[f"landings.{j}.f_m_error_N_mean"] = (r["f_m_error_N_mean"], e)
 
 
 def _outcome(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
