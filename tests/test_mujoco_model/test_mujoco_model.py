@@ -31,14 +31,13 @@ DYNAMICS_RTOL = 1e-9
 #: routines' rounding (seen ≤ 2.3e-7 m for the ellipse's 1e-7 m prism), within a µm.
 CONTACT_DIST = 1e-6
 
-#: Direction of a mesh edge: float32 vertices (6e-8 relative, ~2e-9 m on these objects)
-#: over edges ≥ 1 cm turn it by ≤ ~4e-7 rad.
-MESH_ANGLE = 1e-6
-
-#: MuJoCo's one-point convex collision (EPA, multiccd off, ccd_tolerance 1e-10 m) puts
-#: a polygon vertex's witness point within ~4e-8 m of the vertex (measured 3.0e-8 and
-#: 3.8e-8 m on the built-in polygons); the multi-point collision clipped it exactly.
-EPA_POINT = 1e-7
+#: A polygon's vertex spheres (mujoco_model.build.vertex_spheres) collide by MuJoCo's
+#: closed-form sphere–box test: the contact point (moved back by the radius) and the
+#: normal agree to float64 rounding (measured ≤ 8.4e-17 m and ≤ 3.3e-16 rad on the
+#: built-in polygons).  The mesh's one-point collision (EPA, multiccd off,
+#: ccd_tolerance 1e-10 m) put the witness within ~4e-8 m of the vertex.
+SPHERE_POINT = 1e-12
+SPHERE_ANGLE = 1e-12
 
 NAMES = scenario.builtin_names()
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -105,11 +104,10 @@ def test_contacts_at_the_analytic_start(name, pads):
     (mujoco_model.build.prism_samples): the normal may be off by that angle and the
     point by R_max Δϑ/2.  At a polygon vertex the normal is the link's, also where a
     neighbouring edge is nearly flush with the link (paper-hexagon's finger 2 at its
-    start, 0.6°): MuJoCo's multi-point collision, which would report that edge's
-    normal within its 5.13° face tolerance, is off (MujocoSettings.multiccd).  Mesh
-    vertices are float32 in MuJoCo (relative rounding 6e-8), and the one-point (EPA)
-    collision works on them: polygon points agree to EPA_POINT and normals to
-    MESH_ANGLE (measured 3.8e-8 m, 3e-8 rad).
+    start, 0.6°): a polygon collides through spheres at its vertices, whose normal is
+    the face's (MuJoCo's multi-point mesh collision would report that edge's normal
+    within its 5.13° face tolerance): points agree to SPHERE_POINT, normals to
+    SPHERE_ANGLE.
     """
     scn = scenario.load(name)
     system = scn.system
@@ -121,8 +119,8 @@ def test_contacts_at_the_analytic_start(name, pads):
     mujoco.mj_forward(model, data)
     fc = finger_contacts(model, data)
     obj = system.obj
-    if hasattr(obj, "z"):  # one-point (EPA) contacts on float32 vertices
-        angle_tol, point_tol = MESH_ANGLE, EPA_POINT
+    if hasattr(obj, "z"):  # the vertex spheres: closed-form sphere–box contacts
+        angle_tol, point_tol = SPHERE_ANGLE, SPHERE_POINT
     elif type(obj).__name__ == "Disk":
         angle_tol, point_tol = 1e-9, 1e-8
     else:
