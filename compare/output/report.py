@@ -20,7 +20,7 @@ import numpy as np
 from analytic.errors import TwofingerError
 from compare import io, schema
 from compare.analyse.comparison import compare, error_series
-from compare.output import plots, style
+from compare.output import plots, style, text
 from compare.run import scenario
 from compare.run.engines import ENGINES
 from compare.run.modes import MODES
@@ -181,6 +181,7 @@ def _section(name: str, mode: str, out: dict, outdir: Path, size: float) -> list
         *lines,
         *_start_lines(s["mujoco"]),
         *_early_lines(s.get("early", {})),
+        *_landing_lines(s.get("landings") or []),
         *_figures(name, mode, out, outdir, size),
         *_divergence_table(s["divergence"]["signals"]),
         *_mode_lines(s["divergence"]["modes"]),
@@ -208,6 +209,7 @@ def _drake_lines(s: dict) -> list[str]:
         f"Drake {s['status']['drake']}: SAP, δt {k['timestep']:g} s, k "
         f"{k['stiffness']:.3g} N/m (chosen by the glide law, docs/engines.md).",
         *_early_lines(d.get("early", {}), "Drake"),
+        *_landing_lines(d.get("landings") or [], "Drake"),
         "",
         "MuJoCo's onsets, labelled by Drake (engine-specific: Drake still agrees with the "
         "analytic model there; shared: it does not):",
@@ -312,6 +314,13 @@ def _start_lines(mj: dict) -> list[str]:
             + ".",
         ]
     return lines
+
+
+def _landing_lines(landings: list, label: str = "MuJoCo") -> list[str]:
+    """How the engine settles onto each analytic flush edge (docs/edge-contact.md)."""
+    if not landings:
+        return []
+    return ["", *(f"- {line}." for line in text.landing_lines(label, landings))]
 
 
 def _early_lines(e: dict, label: str = "MuJoCo") -> list[str]:
