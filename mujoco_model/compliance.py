@@ -20,7 +20,7 @@ Checked against MuJoCo's own penetration (tests/test_mujoco_model/test_complianc
 on paper-disk at the defaults the law predicts every sample to 3e-8 m of 4.5e-6 m
 (the pad's weight, ~0.5 % of f_n/m_p, is left out).
 
-Three uses:
+Four uses:
 
 - **Compensation.** The kinematic drive knows the analytic normal force and slip of
   every step in advance, so each contacting link geom's contact margin is set to the
@@ -33,6 +33,10 @@ Three uses:
   (:func:`pad_mass_limit`).  Above it MuJoCo's glide opens the contact — the measured
   loss of force of a heavy pad (paper-disk: 7 % of the samples without force at 5 g
   and t_c = 5e-5 s).
+- **The object damper** (:func:`object_damper`): the pads' reset leaves the object on
+  the spring ``m_p k`` with the damper ``m_p b``, damped for the pad's mass, not its
+  own; where a flush edge locks the grasp that rings (docs/edge-contact.md, "The
+  drive's ring"), so the drive adds the damper critical for the object.
 - **The choice** (:func:`choose`): the kinematic comparison's timestep, contact time
   constant and pad mass from the task's load (:class:`TaskLoad`), by these laws and
   Euler's lag, to meet :data:`BUDGET` at the least cost (docs/mujoco-settings.md).
@@ -57,6 +61,23 @@ def _impedance(s: MujocoSettings) -> tuple[float, float]:
     tc, zeta = s.solref_contact
     dmin, dmax = s.solimp_contact[:2]
     return tc * dmax, tc * dmax * zeta**2 / dmin
+
+
+def object_damper(s: MujocoSettings, m_eff) -> np.ndarray:
+    """The kinematic drive's contact damper (N s/m) for an object of effective normal
+    mass ``m_eff`` (kg) at the contact: ``object_damping · 2 √(m_p k m_eff)``.
+
+    The pad, reset at rest each step, makes MuJoCo's contact act on the object as a
+    spring ``m_p k`` and a damper ``m_p b`` (module docstring): damping ratio
+    ``(ζ/√d) √(m_p/m_eff)``, a few thousandths where the object is locked by a flush
+    edge (docs/edge-contact.md, "The drive's ring").  This damper is the one that is
+    critical for the object itself on that spring; it acts on the object's normal
+    velocity relative to the link, which the rigid analytic contact holds at zero, so
+    it does no work on the analytic motion."""
+    tc, zeta = s.solref_contact
+    dmin, dmax = s.solimp_contact[:2]
+    k = dmin / (dmax * tc * zeta) ** 2
+    return s.object_damping * 2.0 * np.sqrt(s.pad_mass * k * np.asarray(m_eff, dtype=float))
 
 
 def pad_penetration(s: MujocoSettings, f_n, slip, mu: float) -> np.ndarray:

@@ -132,6 +132,35 @@ class FingerContact:
     count: int
 
 
+@dataclasses.dataclass(frozen=True)
+class Damper:
+    """The kinematic drive's contact dampers, one row per step (:meth:`Plant.run_prescribed`):
+    per finger a damper on the object's velocity relative to the link ``body`` at
+    ``point``, along the link's normal ``mhat`` (given in the link's frame), of
+    ``coef`` N s/m (0: none).  ``obj``: the object's body.
+
+    Attributes:
+        obj: the object body's id.
+        body: (nstep, 2) the link bodies' ids (a pad's, with pads).
+        point: (nstep, 2, 3) the contact points, world, m.
+        mhat: (nstep, 2, 3) the link normals in the links' frames.
+        coef: (nstep, 2) N s/m.
+    """
+
+    obj: int
+    body: np.ndarray
+    point: np.ndarray
+    mhat: np.ndarray
+    coef: np.ndarray
+
+    @classmethod
+    def none(cls, obj: int, nstep: int) -> Damper:
+        return cls(
+            obj, np.zeros((nstep, 2), int), np.zeros((nstep, 2, 3)), np.zeros((nstep, 2, 3)),
+            np.zeros((nstep, 2)),
+        )  # fmt: skip
+
+
 def _finger_rows(model, data, ix: Indices, i: int) -> dict:
     """{link: [(contact index, dist, pos (2,), normal link→object (2,), sign)]}."""
     rows: dict = {}
@@ -364,7 +393,7 @@ class Plant:
         b, k = 2.0 / (dw * tc), d0 / (dw**2 * tc**2 * zeta**2)
         return np.asarray(theta) + (b * np.asarray(dtheta) + np.asarray(ddtheta)) / k
 
-    def run_prescribed(self, theta, dtheta, ddtheta, margin=None) -> dict:
+    def run_prescribed(self, theta, dtheta, ddtheta, margin=None, damper=None) -> dict:
         """The kinematic modes: one step per row of the references θ, θ̇, θ̈ (nstep, 2)
         at the start of each step, with the upper joints pinned to θ_ref through the
         ``f{i}_prescribe`` equalities (switched on here; targets by
@@ -388,6 +417,9 @@ class Plant:
         bodies' own (a force beyond the margin is a force "at a distance"); the
         margins are restored after the run.
 
+        ``damper`` (:class:`Damper`, None: none): before each step, its row's contact
+        dampers are the step's ``qfrc_applied`` (zeroed after the run).
+
         The loop is compiled (:mod:`mujoco_model.stepping`): the same calls as
         :meth:`prescribe`'s ``pin`` and ``mj_step`` from Python, without Python's cost
         per step.
@@ -396,10 +428,11 @@ class Plant:
 
         m, d = self.model, self.data
         margin = self._margins(len(theta), margin)
+        damper = damper or Damper.none(self.ix.object_body, len(theta))
         keep = m.geom_margin[self._link_geoms].copy()
         try:
             if not stepping.available():
-                pin = self.prescribe(theta, dtheta, ddtheta, margin)
+                pin = self.prescribe(theta, dtheta, ddtheta, margin, damper)
                 nan = np.full((len(theta), 2), np.nan)
                 return self._record(len(theta), pin, 1, nan, margin)
             first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
@@ -414,9 +447,11 @@ class Plant:
                 self.ix.pad_dof,
                 self._link_geoms,
                 margin,
+                damper,
             )
         finally:
             m.geom_margin[self._link_geoms] = keep
+            d.qfrc_applied[:] = 0.0
         return self._finish(state, sensors, first, np.full((len(theta), 2), np.nan), margin)
 
     @functools.cached_property
@@ -437,10 +472,11 @@ class Plant:
             )
         return margin
 
-    def prescribe(self, theta, dtheta, ddtheta, margin=None):
+    def prescribe(self, theta, dtheta, ddtheta, margin=None, damper=None):
         """Switch the pins on for the references (nstep, 2) and return ``pin(k)``, which
-        writes step k's targets (and puts the pads back, and sets the link geoms'
-        margins to row k of ``margin``: :meth:`run_prescribed`): what
+        writes step k's targets (and puts the pads back, sets the link geoms' margins
+        to row k of ``margin`` and the dampers of row k of ``damper``:
+        :meth:`run_prescribed`): what
         :meth:`run_prescribed` calls before every step, and what a start set up for it
         calls once."""
         targets = self._pin_targets(theta, dtheta, ddtheta).tolist()  # floats: cheaper
@@ -452,12 +488,28 @@ class Plant:
         eq, qpos, qvel = self.model.eq_data, self.data.qpos, self.data.qvel
         gm, geoms = self.model.geom_margin, self._link_geoms
         pq, pv = _index(self.ix.pad_qpos), _index(self.ix.pad_dof)
+        from mujoco_model import stepping
+
+        m, d = self.model, self.data
+        jobj, jlink = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        qfrc = d.qfrc_applied
 
         def pin(k):
             eq[e1, 0], eq[e2, 0] = targets[k]  # qpos0 = 0
             qpos[pq] = 0.0
             qvel[pv] = 0.0
             gm[geoms] = margins[k]
+            if damper is None:
+                return
+            qfrc[:] = 0.0  # as the compiled loop (mujoco_model.stepping): same calls
+            for c in range(2):
+                if damper.coef[k, c] > 0.0:
+                    point, body = damper.point[k, c], int(damper.body[k, c])
+                    mujoco.mj_jac(m, d, jobj, None, point, damper.obj)
+                    mujoco.mj_jac(m, d, jlink, None, point, body)
+                    stepping.damp(
+                        jobj, jlink, qvel, d.xmat, body, damper.mhat[k, c], damper.coef[k, c], qfrc
+                    )
 
         return pin
 

@@ -79,6 +79,12 @@ class MujocoSettings:
             step, :mod:`mujoco_model.compliance`: the object sits where the rigid
             analytic contact puts it, and the contact point on its surface) or
             ``"none"`` (the object sinks that deep between the fingers).
+        object_damping: the kinematic drive's contact damper on the object's normal
+            velocity relative to each contacting link, as a share of the damping that
+            is critical for the object's own effective normal mass
+            (:func:`mujoco_model.compliance.object_damper`); 0: none.  The pads' reset
+            leaves MuJoCo's contact damped for the pad's mass alone, so a grasp locked
+            by a flush edge rings at damping ratios ~0.003 without it.
     """
 
     timestep: float = spec(
@@ -171,6 +177,14 @@ class MujocoSettings:
         1e-10, unit="m", lo=1e-15, hi=1e-3, source="measured: quad-03 (mujoco_model/README.md)"
     )
     depth_compensation: str = "margin"
+    object_damping: float = spec(
+        1.0,
+        unit="-",
+        lo=0.0,
+        hi=10.0,
+        source="model choice: critical for the object's own normal mass "
+        "(docs/edge-contact.md, 'The drive's ring')",
+    )
 
     def __post_init__(self):
         validate_fields(self)

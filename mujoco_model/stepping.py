@@ -35,6 +35,39 @@ _MJ_STEP = types.ExternalFunction("mj_step", types.void(types.intp, types.intp))
 _MJ_GET_STATE = types.ExternalFunction(
     "mj_getState", types.void(types.intp, types.intp, types.intp, types.intc)
 )
+# void mj_jac(const mjModel*, const mjData*, mjtNum* jacp, mjtNum* jacr,
+#             const mjtNum point[3], int body)
+_MJ_JAC = types.ExternalFunction(
+    "mj_jac", types.void(types.intp, types.intp, types.intp, types.intp, types.intp, types.intc)
+)
+
+
+@kernel
+def damp(jobj, jlink, qvel, xmat, body, mhat, coef, qfrc):
+    """The kinematic drive's contact damper, added to ``qfrc`` (nv,): the object's
+    velocity relative to the link ``body`` at the contact, along the link's normal
+    (``mhat`` in the link's frame, turned by its ``xmat`` (nbody, 9)), opposed with
+    ``coef`` N s/m.  ``jobj``, ``jlink`` (3, nv): the two bodies' translational
+    Jacobians at the contact point (mj_jac).  Returns the normal velocity (m/s)."""
+    r = xmat[body]
+    n0 = r[0] * mhat[0] + r[1] * mhat[1] + r[2] * mhat[2]
+    n1 = r[3] * mhat[0] + r[4] * mhat[1] + r[5] * mhat[2]
+    n2 = r[6] * mhat[0] + r[7] * mhat[1] + r[8] * mhat[2]
+    vn = 0.0
+    for j in range(qvel.size):
+        vn += (
+            n0 * (jobj[0, j] - jlink[0, j])
+            + n1 * (jobj[1, j] - jlink[1, j])
+            + n2 * (jobj[2, j] - jlink[2, j])
+        ) * qvel[j]
+    f = -coef * vn
+    for j in range(qvel.size):
+        qfrc[j] += f * (
+            n0 * (jobj[0, j] - jlink[0, j])
+            + n1 * (jobj[1, j] - jlink[1, j])
+            + n2 * (jobj[2, j] - jlink[2, j])
+        )
+    return vn
 
 
 @functools.cache
@@ -70,6 +103,15 @@ def _loop(
     sensordata,
     state,
     sensors,
+    qfrc,
+    xmat,
+    obj,
+    dbody,
+    dpoint,
+    dmhat,
+    dcoef,
+    jobj,
+    jlink,
 ):
     """The loop of :func:`prescribed_loop`, compiled."""
     for k in range(targets.shape[0]):
@@ -81,6 +123,13 @@ def _loop(
             qvel[i] = 0.0
         for j in range(geoms.size):
             gm[geoms[j]] = margin[k, j]
+        qfrc[:] = 0.0
+        for c in range(dcoef.shape[1]):
+            if dcoef[k, c] > 0.0:
+                point = dpoint[k, c]
+                _MJ_JAC(m, d, jobj.ctypes.data, 0, point.ctypes.data, obj)
+                _MJ_JAC(m, d, jlink.ctypes.data, 0, point.ctypes.data, dbody[k, c])
+                damp(jobj, jlink, qvel, xmat, dbody[k, c], dmhat[k, c], dcoef[k, c], qfrc)
         _MJ_STEP(m, d)
         _MJ_GET_STATE(m, d, state[k].ctypes.data, sig)
         sensors[k, :] = sensordata
@@ -92,13 +141,14 @@ def available() -> bool:
 
 
 def prescribed_loop(
-    model, data, pins, targets, pad_qpos, pad_dof, geoms, margin
+    model, data, pins, targets, pad_qpos, pad_dof, geoms, margin, damper
 ) -> tuple[np.ndarray, ...]:
     """One step per row of ``targets`` (nstep, 2): before each, the pin equalities
     ``pins`` get the row as their targets (``eq_data[e, 0]``), the pads (qpos and dof
-    indices) are put back on their faces at rest and the geoms ``geoms`` get row k of
-    ``margin`` (nstep, ngeom) m as their contact margins; after it, MuJoCo's
-    FULLPHYSICS state and the sensors are recorded.
+    indices) are put back on their faces at rest, the geoms ``geoms`` get row k of
+    ``margin`` (nstep, ngeom) m as their contact margins and ``qfrc_applied`` the
+    contact dampers of row k of ``damper`` (:class:`mujoco_model.plant.Damper`); after
+    it, MuJoCo's FULLPHYSICS state and the sensors are recorded.
 
     Returns (state (nstep, nstate), sensors (nstep, nsensordata)).
     """
@@ -131,5 +181,15 @@ def prescribed_loop(
         data.sensordata,
         state,
         sensors,
+        data.qfrc_applied,
+        data.xmat,
+        int(damper.obj),
+        np.ascontiguousarray(damper.body, dtype=np.int64),
+        np.ascontiguousarray(damper.point, dtype=float),
+        np.ascontiguousarray(damper.mhat, dtype=float),
+        np.ascontiguousarray(damper.coef, dtype=float),
+        np.zeros((3, model.nv)),
+        np.zeros((3, model.nv)),
     )
+    data.qfrc_applied[:] = 0.0
     return state, sensors

@@ -51,7 +51,9 @@ _REGISTRY = (
         drive="upper joints pinned to the analytic θ(t); each link's contact face on a "
         "normal-only pad (of the pad mass the settings give) put back on the face before every "
         "step: MuJoCo's sliding contact may move it along the normal within a step; the "
-        "link geoms' margins carry the depth MuJoCo's contact needs for the analytic force",
+        "link geoms' margins carry the depth MuJoCo's contact needs for the analytic force; "
+        "while a flush edge locks the grasp, each contact has a normal damper critical for "
+        "the object's own mass",
         pads=True,
         study=True,
     ),

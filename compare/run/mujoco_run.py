@@ -28,7 +28,7 @@ from analytic.control import pd_instant_torque
 from analytic.errors import ParameterError, TwofingerError
 from analytic.geometry import Hypothesis
 from analytic.hybrid import HybridMode
-from analytic.kinematics import Link
+from analytic.kinematics import Link, link_axes, link_frames
 from analytic.params import short
 from analytic.state import pack
 from compare.run import modes
@@ -36,8 +36,8 @@ from compare.run.analytic_run import AnalyticRun
 from compare.run.choice import choose_settings, torque_settings
 from compare.run.modes import CONTROL_RATE
 from compare.run.scenario import Scenario
-from mujoco_model.compliance import pad_penetration
-from mujoco_model.plant import Plant, PlantError
+from mujoco_model.compliance import object_damper, pad_penetration
+from mujoco_model.plant import Damper, Plant, PlantError
 from mujoco_model.settings import Perturbation
 
 
@@ -454,12 +454,63 @@ def _prescribed(run: Drive):
     y = res.sol(np.minimum(run.tk, float(res.t[-1]))).T
     ddtheta = res.driver.accelerations(run.tk, y.T, None).T  # the θ-driven run's (51)/(52)
     margin = contact_margins(run.ref, plant, run.tk)
+    damper = contact_dampers(run.ref, plant, run.tk)
     refs = (y[:, :2], y[:, 2:4], ddtheta)
     first = tuple(r[:1] for r in refs)  # the start needs the first step's pins only
     return (
         lambda: plant.prescribe(*first, None if margin is None else margin[:1])(0),
-        lambda: plant.run_prescribed(*refs, margin),
+        lambda: plant.run_prescribed(*refs, margin, damper),
     )
+
+
+def contact_dampers(ref: AnalyticRun, plant: Plant, tk: np.ndarray) -> Damper | None:
+    """The pad drive's contact dampers at the step times ``tk`` (:class:`Damper`), or
+    None (no pads, ``object_damping`` 0, or no flush edge): while the analytic grasp is
+    locked by a flush edge, at both contacts: where the analytic contact is, at its
+    point (the centre of pressure of a flush edge), on the link it is on, along that
+    link's normal, with the coefficient critical for the object's effective normal
+    mass there, 1/m + (r × m̂)²/I (:func:`mujoco_model.compliance.object_damper`)."""
+    s = plant.settings
+    if not plant.ix.pad_qpos.size or s.object_damping == 0.0:
+        return None
+    cols, system = ref.columns, plant.system
+    hand, obj = system.hand, system.obj
+    ts = np.asarray(cols["t"])
+    k = np.clip(np.searchsorted(ts, tk, side="right") - 1, 0, len(ts) - 1)
+    theta = np.stack([np.interp(tk, ts, cols[f"theta{n}"]) for n in (1, 2)])  # (2, nstep)
+    phi = np.stack(
+        [hand.alpha + theta, hand.alpha + hand.beta + (1.0 + hand.epsilon) * theta], axis=1
+    )  # (finger, link, nstep)
+    _, mhat = link_axes(phi)  # (2, 2, nstep, 2)
+    _, mhat0 = link_frames(hand, [0.0, 0.0])  # in the links' frames (θ = 0)
+    c = np.stack([np.interp(tk, ts, cols[x]) for x in ("cx", "cy")], axis=-1)
+    nstep = len(tk)
+    # only while the analytic grasp is locked (a flush edge fixes the object's pose to
+    # θ): a free grasp's normal velocity carries MuJoCo's glide, and a damper there
+    # moves the normal forces (docs/edge-contact.md, "The drive's ring")
+    locked = (np.asarray(cols["edge1"])[k] >= 0) | (np.asarray(cols["edge2"])[k] >= 0)
+    if not locked.any():
+        return None
+    body = np.zeros((nstep, 2), dtype=int)
+    point, frame = np.zeros((nstep, 2, 3)), np.zeros((nstep, 2, 3))
+    coef = np.zeros((nstep, 2))
+    for i in (0, 1):
+        n = i + 1
+        lower = (np.asarray(cols[f"link{n}"])[k] == "lower").astype(int)
+        contact = np.asarray(cols[f"mode{n}"])[k] != "none"
+        p = np.stack([np.interp(tk, ts, cols[f"p{n}{x}"]) for x in "xy"], axis=-1)
+        m_world = np.where(lower[:, None] == 1, mhat[i, 1], mhat[i, 0])
+        r = p - c
+        arm = r[:, 0] * m_world[:, 1] - r[:, 1] * m_world[:, 0]
+        m_eff = 1.0 / (1.0 / obj.m + arm**2 / obj.rho)
+        # the link itself, not its pad: the pad is at rest on it at the step's start (the
+        # same velocity), and a force on its 0.2 g would move it within the step
+        pads = np.asarray(plant.ix.link_bodies[i])
+        body[:, i] = plant.model.body_parentid[pads][lower]
+        point[:, i, :2] = p
+        frame[:, i, :2] = mhat0[i][lower]
+        coef[:, i] = np.where(contact & locked, object_damper(s, m_eff), 0.0)
+    return Damper(plant.ix.object_body, body, point, frame, coef)
 
 
 def contact_margins(ref: AnalyticRun, plant: Plant, tk: np.ndarray) -> np.ndarray | None:

@@ -7,8 +7,9 @@ tolerance and its centre of pressure within the p tolerance (compare.schema.KIND
 0.1 N, 1 % of the object's size), from ``settle_s`` after the landing to the next
 analytic event.  The settling is MuJoCo's soft landing with friction, where the
 analytic impact is plastic and frictionless: after a hard landing it takes a share
-of the hold (measured 66–149 ms, with the object's rotation rate jumping by 2–5
-rad/s), after a gentle one none (the square's second landing, |Δψ̇| 0.002 rad/s).
+of the hold (measured 18–38 ms with the drive's object damper, 52–149 ms without,
+with the object's rotation rate jumping by 2–5 rad/s), after a gentle one none (the
+square's second landing, |Δψ̇| 0.002 rad/s).
 """
 
 from __future__ import annotations
@@ -28,8 +29,9 @@ from mujoco_model.plant import smooth_modes
 EDGE = Path(__file__).resolve().parents[1] / "data" / "edge"
 
 #: The share of each hold MuJoCo must spend settled: its landing transient must be
-#: shorter than the hold it starts (measured: 0.58 on square-tip's first landing, the
-#: hardest, with |Δψ̇| = 5.3 rad/s in 0.29 s of hold; 0.67 and 0.90 on the others).
+#: shorter than the hold it starts (measured with the drive's object damper: 0.90 on
+#: square-tip's first landing, the hardest, |Δψ̇| = 5.3 rad/s in 0.29 s of hold; 0.94
+#: and 0.96 on the others; without it 0.58, 0.90 and 0.67).
 SETTLED_SHARE = 0.5
 
 #: A landing that changes the rotation rate by less than this (rad/s) is gentle:
@@ -102,20 +104,20 @@ def test_the_settling_time_is_where_the_last_disagreement_ends():
     assert r["settle_s"]["all"] is None and "settled" not in r
 
 
-#: The ring's frequency against √(pad mass): the two runs' ratio within 10 % of the
-#: square root of the masses' (measured 96/48 Hz = 2.00 against √4: the FFT's bins are
-#: 1.3 Hz wide).  The pads are 0.1 and 0.4 g about the 0.197 g the choice takes, both
-#: within the law's mobility limit (at 0.8 g contact 1 loses its force before the
-#: landing, at 0.05 g the edge rocks on the softer pads: its centre of pressure is
-#: 0.5–0.8 mm off for 0.1 s).
+#: The ring's frequency against √(pad mass), without the drive's object damper: the
+#: two runs' ratio within 10 % of the square root of the masses' (measured 96/48 Hz =
+#: 2.00 against √4: the FFT's bins are 1.3 Hz wide).  The pads are 0.1 and 0.4 g about
+#: the 0.197 g the choice takes, both within the law's mobility limit (at 0.8 g
+#: contact 1 loses its force before the landing).
 RING_SCALING = 0.10
 RING_PADS = (1e-4, 4e-4)
 
-#: MuJoCo's mode settles within this after the square's landing (measured 1–3 ms at
-#: 0.1, 0.197 and 0.4 g), its centre of pressure within SETTLE_COP at the chosen
-#: pad (measured 30 ms; 65 and 23 ms at 0.1 and 0.4 g).
+#: The built-in square settles, mode, centre of pressure and force, within this after
+#: its landing (measured 17 ms with the object damper; the force never, without it).
+SETTLE_SQUARE = 0.05
+#: Without the damper the mode settles within this (measured 1–3 ms at 0.1, 0.197 and
+#: 0.4 g).
 SETTLE_MODE = 0.01
-SETTLE_COP = 0.05
 
 
 def _square(extra: str = ""):
@@ -129,27 +131,52 @@ def _square(extra: str = ""):
 
 
 @pytest.mark.agreement
-def test_the_square_holds_its_edge_and_its_force_rings_about_the_analytic():
+def test_the_built_in_square_settles_on_its_edge():
     """The built-in square lands hard (|Δψ̇| 2.1 rad/s) into a grasp locked by the flush
-    edge and the other finger: MuJoCo's mode settles within SETTLE_MODE, its centre of
-    pressure within SETTLE_COP, and its force error rings (never within 0.1 N to the
-    end) about a mean within the f_m tolerance."""
+    edge and the other finger; with the drive's object damper (MujocoSettings.
+    object_damping) MuJoCo's mode, centre of pressure and force all settle within
+    SETTLE_SQUARE and hold for most of the 0.78 s hold."""
     r = _square()
-    assert r["settle_s"]["mode"] <= SETTLE_MODE, r
-    assert r["settle_s"]["cop"] <= SETTLE_COP, r
-    assert r["settle_s"]["f_m"] is None, r  # the ring: if it settles, say why
+    assert r["settle_s"]["all"] <= SETTLE_SQUARE, r
+    assert r["settled"]["share"] >= 0.9, r
     assert abs(r["f_m_error_N_mean"]) <= SIGNAL["f1m"].tolerance, r
 
 
 @pytest.mark.agreement
-def test_the_ring_is_the_drive_s_pads():
-    """The ring's frequency scales as √(pad mass): the kinematic drive's pads' contact
-    stiffness m_p k acting on the locked object, not the analytic model's dynamics."""
+def test_without_the_damper_the_square_rings_at_the_drive_s_pads():
+    """Without the object damper the square's force error rings (it never settles)
+    about a mean within the f_m tolerance, and the ring's frequency scales as
+    √(pad mass): the pads' contact stiffness m_p k acting on the locked object, the
+    drive's mode, not the analytic model's."""
     hz = {}
     for pad in RING_PADS:
-        r = _square(f"[mujoco]\npad_mass = {pad}\n\n")
+        r = _square(f"[mujoco]\npad_mass = {pad}\nobject_damping = 0.0\n\n")
         assert r["settle_s"]["mode"] <= SETTLE_MODE, r
+        assert r["settle_s"]["f_m"] is None, r
         assert abs(r["f_m_error_N_mean"]) <= SIGNAL["f1m"].tolerance, r
         hz[pad] = r["ring_hz"]
     lo, hi = RING_PADS
     assert abs(hz[hi] / hz[lo] / np.sqrt(hi / lo) - 1.0) <= RING_SCALING, hz
+
+
+def test_the_damper_acts_only_on_a_locked_grasp():
+    """The drive's contact damper is on only while an analytic flush edge locks the
+    grasp: none on paper-disk (a free grasp, where MuJoCo's glide is in the normal
+    velocity: a damper there moved paper-disk's |Δψ| from 0.23 to 13.6 mrad), on the
+    square from its landing on, at both contacts."""
+    from compare.run.mujoco_run import contact_dampers
+    from mujoco_model.plant import Plant
+
+    for name, lands in (("paper-disk", False), ("square", True)):
+        scn = scenario.load(name)
+        ref = run_analytic(scn)
+        plant = Plant(scn.system, scn.mujoco, pads=True)
+        tk = np.asarray(ref.columns["t"])
+        d = contact_dampers(ref, plant, tk)
+        if not lands:
+            assert d is None
+            continue
+        t_land = next(e.t for e in ref.result.events if e.kind == "landing")
+        on = d.coef > 0
+        assert not on[tk < t_land].any()
+        assert on[tk > t_land + 1e-3].all()

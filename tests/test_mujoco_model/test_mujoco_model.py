@@ -547,14 +547,33 @@ def test_feedback_in_rollout_chunks_equals_the_python_stepping_loop():
         np.testing.assert_array_equal(fast[key], ref[key], err_msg=key)
 
 
+def _damper(plant, nstep: int):
+    """A damper of 50 N s/m at each finger's lower link, at the disk's contact points."""
+    from mujoco_model.plant import Damper, finger_contacts
+
+    mujoco.mj_forward(plant.model, plant.data)
+    fc = finger_contacts(plant.model, plant.data)
+    body = np.array([[plant.ix.link_bodies[i][1] for i in (0, 1)]])
+    point = np.array([[[*fc[i].point, 0.0] for i in (0, 1)]])
+    mhat = np.array([[[*fc[i].normal, 0.0] for i in (0, 1)]])  # a unit vector
+    return Damper(
+        plant.ix.object_body,
+        np.repeat(body, nstep, 0),
+        np.repeat(point, nstep, 0),
+        np.repeat(mhat, nstep, 0),
+        np.full((nstep, 2), 50.0),
+    )
+
+
 @pytest.mark.parametrize("pads", [False, True], ids=["faces", "pads"])
 def test_the_compiled_kinematic_loop_equals_the_python_loop(pads):
     """run_prescribed's compiled loop (mujoco_model.stepping: mj_step called from numba)
     against the Python loop it replaces (prescribe's pin before every mj_step): the
     same record, bit for bit — the same calls in the same order.  300 steps of
-    paper-disk's analytic θ(t), with the pads put back every step or without pads, and
-    the link geoms' margins changing every step (the depth compensation's writes); the
-    model's margins are back afterwards."""
+    paper-disk's analytic θ(t), with the pads put back every step or without pads, the
+    link geoms' margins changing every step (the depth compensation's writes) and a
+    contact damper at both contacts (the locked grasp's, mujoco_model.plant.Damper);
+    the model's margins and applied forces are back afterwards."""
     from compare.run import scenario
     from compare.run.analytic_run import run_analytic
     from mujoco_model.plant import Plant
@@ -573,16 +592,20 @@ def test_the_compiled_kinematic_loop_equals_the_python_loop(pads):
     margin = 1e-6 * np.linspace(0.0, 5.0, 1200).reshape(300, 4)  # m, a few µm
     fast_plant = plant()
     before = fast_plant.model.geom_margin.copy()
-    fast = fast_plant.run_prescribed(*refs, margin)
+    damper = _damper(fast_plant, 300)
+    fast = fast_plant.run_prescribed(*refs, margin, damper)
     np.testing.assert_array_equal(fast_plant.model.geom_margin, before)
+    assert not fast_plant.data.qfrc_applied.any()
     slow_plant = plant()
-    pin = slow_plant.prescribe(*refs, margin)
+    pin = slow_plant.prescribe(*refs, margin, damper)
     slow = slow_plant._record(300, pin, 1, np.full((300, 2), np.nan), margin)
     assert set(fast) == set(slow)
     for key in fast:
         np.testing.assert_array_equal(fast[key], slow[key], err_msg=key)
     assert np.ptp(fast["qpos"][:, 0]) > 0  # the fingers moved
     np.testing.assert_array_equal(fast["margin"].reshape(300, 4), margin)
+    plain = plant().run_prescribed(*refs, margin)  # the damper acted
+    assert not np.array_equal(plain["qvel"], fast["qvel"])
 
 
 def test_batch_runs_do_not_depend_on_the_threads_or_the_order():
