@@ -21,6 +21,7 @@ from compare import io
 from compare.run import scenario
 from compare.run.engines import ENGINE_CHOICES, ENGINES
 from compare.run.modes import CONTROL_RATE, MODE_SOURCES, MODES, STUDY_MODES
+from compare.run.modes import DEFAULT as DEFAULT_MODE
 
 
 def _cmd_list(args) -> int:
@@ -741,11 +742,8 @@ def _add_compare(sub) -> None:
         "compare",
         _cmd_compare,
         "run a scenario through both models and summarise where they diverge",
-        "The analytic run and MuJoCo on the same task: 'kinematic' (MuJoCo's "
-        "fingers follow the analytic θ(t), contact faces on normal-only pads), "
-        "'kinematic-rigid' (the same with rigid faces), 'replay' (the analytic τ(t) open "
-        "loop) or "
-        "'closed-loop' (the PD law (50) on MuJoCo's state). Prints per-signal divergence "
+        "The analytic run and MuJoCo on the same task, in one of the comparison modes "
+        f"({', '.join(MODES)}: see --mode). Prints per-signal divergence "
         "onsets and their causes; writes a JSON summary, a Rerun recording and, "
         "optionally, both trajectories as parquet.",
         scenario=SCENARIO_HELP,
@@ -753,9 +751,9 @@ def _add_compare(sub) -> None:
     s.add_argument(
         "--mode",
         choices=MODES,
-        default="kinematic",
+        default=DEFAULT_MODE,
         metavar="MODE",
-        help="how MuJoCo's fingers are driven (default kinematic): "
+        help=f"how MuJoCo's fingers are driven (default {DEFAULT_MODE}): "
         + "; ".join(f"{name}: {m.help}" for name, m in MODES.items()),
     )
     s.add_argument(

@@ -260,11 +260,6 @@ class MujocoSettings:
                 )
 
 
-#: The comparison modes in which the fingers are torque-driven (the others pin them
-#: to the analytic θ(t), so a torque-side perturbation could change nothing).
-TORQUE_DRIVEN = ("replay", "closed-loop")
-
-
 @dataclasses.dataclass(frozen=True)
 class Perturbation:
     """What the MuJoCo plant and its loop have that the controller's model has not
@@ -312,21 +307,24 @@ class Perturbation:
         names = ("measure_delay", "noise_angle", "noise_rate")
         return tuple(k for k in names if getattr(self, k) > 0)
 
-    def check_mode(self, mode: str, settings: MujocoSettings) -> None:
+    def check_mode(self, mode, settings: MujocoSettings) -> None:
         """ParameterError naming the first field set that comparison ``mode`` cannot
         apply: torque-side ones and joint friction need a torque-driven mode, the
-        measured state's a closed loop."""
+        measured state's a feedback loop.  ``mode``: a comparison mode
+        (:class:`compare.run.modes.ComparisonMode`: its ``name``, ``torque_driven``,
+        ``feedback``, and the modes that can apply each, ``torque_modes`` and
+        ``feedback_modes``)."""
         torque = [f"[perturb].{k}" for k in self.torque_side]
         torque += [
             f"[mujoco].{k}" for k in ("joint_frictionloss", "joint_damping") if getattr(settings, k)
         ]
-        if torque and mode not in TORQUE_DRIVEN:
+        if torque and not mode.torque_driven:
             raise ParameterError(
-                f"{torque[0]} acts on the motor torques: mode {mode!r} pins the fingers to "
-                f"the analytic θ(t); use one of {', '.join(TORQUE_DRIVEN)}"
+                f"{torque[0]} acts on the motor torques: mode {mode.name!r} pins the fingers "
+                f"to the analytic θ(t); use one of {', '.join(mode.torque_modes)}"
             )
-        if self.measurement and mode != "closed-loop":
+        if self.measurement and not mode.feedback:
             raise ParameterError(
                 f"[perturb].{self.measurement[0]} acts on the closed loop's measured state: "
-                f"mode {mode!r} has none; use closed-loop"
+                f"mode {mode.name!r} has none; use {', '.join(mode.feedback_modes)}"
             )

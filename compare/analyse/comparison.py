@@ -505,13 +505,13 @@ def compare(
         InverseKinematicsError, InitialModeError: an infeasible start (nothing ran).
     """
     # Every option checked before any run (ParameterError naming it).
-    modes.get(mode)
+    spec = modes.get(mode)
     modes.check_source(mode_source)
     names = engines.resolve(engine, mode)
     plant = mujoco_side or scn.plant_side()
     mujoco_side = None if plant is scn else plant  # recorded when it is not scn
     check_control_rate(control_rate, plant.mujoco.timestep)
-    plant.perturb.check_mode(mode, plant.mujoco)
+    plant.perturb.check_mode(spec, plant.mujoco)
     timings = {}
     t0 = time.perf_counter()
     ref: AnalyticRun = run_analytic(scn)

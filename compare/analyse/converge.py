@@ -36,7 +36,7 @@ from compare.analyse.comparison import (
 from compare.analyse.horizon import ensemble
 from compare.run.analytic_run import AnalyticRun, event_records, run_analytic
 from compare.run.choice import task_load
-from compare.run.modes import MODES, STUDY_MODES
+from compare.run.modes import MODES, PAD_MODE, STUDY_MODES
 from compare.run.mujoco_run import mode_settings, run_mujoco
 from compare.run.scenario import Scenario
 from mujoco_model.compliance import (
@@ -301,7 +301,7 @@ def _bases(ref: AnalyticRun, modes) -> dict:
 def study_steps(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True) -> int:
     """How many times :func:`study` calls its ``progress``: a point per setting of
     each mode (:func:`variants` and the default) and the fit."""
-    fits = with_fit and "kinematic" in modes
+    fits = with_fit and PAD_MODE in modes
 
     return sum(1 + len(variants(scn, mode)) for mode in modes) + int(fits)
 
@@ -333,10 +333,10 @@ def study(scn: Scenario, modes=STUDY_MODES, with_fit: bool = True, progress=None
         if MODES[mode].kinematic
     }
     fitted = None
-    if with_fit and "kinematic" in modes:
-        say("kinematic: least-squares fit of the contact settings")
-        fitted = fit(ref, "kinematic", base=bases["kinematic"][0])
-    kin = bases.get("kinematic", (scn, None, None, None))
+    if with_fit and PAD_MODE in modes:
+        say(f"{PAD_MODE}: least-squares fit of the contact settings")
+        fitted = fit(ref, PAD_MODE, base=bases[PAD_MODE][0])
+    kin = bases.get(PAD_MODE, (scn, None, None, None))
     usable = aimed(kin[0], kin[2]) if kin[2] is not None else None
     recommended = recommend(points, kin[0].mujoco.timestep, usable)
     torque = {
@@ -392,7 +392,7 @@ def recommend(points: list[Point], dt0: float, usable=None) -> dict | None:
     given; else, of those that hold it at most twice the default's steps, the one with
     the smallest |Δc|.  Its settings (the base's with these replaced; ``{}``: the
     base's own) are what the study recommends.  ``dt0``: the base's timestep, s."""
-    kin = [p for p in points if p.mode == "kinematic" and p.early is not None]
+    kin = [p for p in points if p.mode == PAD_MODE and p.early is not None]
     if not kin:
         return None
     default = next((p for p in kin if p.family == "default"), kin[0])

@@ -51,6 +51,7 @@ from analytic.planning import plan, run_task
 from analytic.simulate import TorqueDriver, simulate, trajectory
 from compare.analyse import metrics
 from compare.run.analytic_run import AnalyticRun
+from compare.run.modes import MODES
 from compare.schema import SIGNAL, SIGNALS
 
 #: Relative perturbation of μ (the issue's "μ ± 1e-3 relative"): μ is a measured
@@ -152,7 +153,7 @@ def _member_runs(ref: AnalyticRun, mode: str, delta: np.ndarray):
     c0 = tuple(float(x) for x in np.asarray(task.c0, dtype=float) + delta)
     moved = dataclasses.replace(task, c0=c0)
     out.append(("start-c", {"c0_offset_m": delta.tolist()}, sysm, moved))
-    if mode == "replay":
+    if MODES[mode].open_loop:
         out.append(("tau", {"tau": "the 1 kHz table, linearly interpolated"}, sysm, task))
     return out
 
@@ -163,7 +164,7 @@ def _run_member(ref: AnalyticRun, mode: str, name: str, system, task, t_end=None
     res = ref.result
     t_span = (float(res.t[0]), float(res.t[-1]) if t_end is None else float(t_end))
     p = plan(system, task)
-    if mode == "replay":
+    if MODES[mode].open_loop:
         r = simulate(
             system,
             TorqueDriver(_table_torque(ref, linear=name == "tau")),
@@ -180,10 +181,10 @@ def _run_member(ref: AnalyticRun, mode: str, name: str, system, task, t_end=None
 
 def _excluded(mode: str, member: str, signal: str) -> bool:
     """Whether a member's ``signal`` is left out of the spread: in the θ-driven law
-    ((51)/(52): every mode but ``replay``) θ(t) follows from θ_0 alone, so the start
+    ((51)/(52): every mode but the open-loop one) θ(t) follows from θ_0 alone, so the start
     member's θ only shows its inverse kinematics' offset decaying — MuJoCo's fingers
     start on the reference's θ_0."""
-    return mode != "replay" and member == "start-c" and signal in ("theta1", "theta2")
+    return not MODES[mode].open_loop and member == "start-c" and signal in ("theta1", "theta2")
 
 
 def _departure(sig, ref: dict, tab: dict, size: float) -> np.ndarray:
@@ -258,7 +259,9 @@ def ensemble(ref: AnalyticRun, mode: str, offset=None) -> Ensemble:
         "mu_rel": MU_REL,
         "start_offset_m": delta.tolist(),
         "start_offset_source": "MuJoCo's pre-load" if offset is not None else "START_OFFSET",
-        "drive": "table τ(t), interpolated" if mode == "replay" else "the θ-driven law (51)/(52)",
+        "drive": "table τ(t), interpolated"
+        if MODES[mode].open_loop
+        else "the θ-driven law (51)/(52)",
         "hold_s": HOLD,
     }
     return Ensemble(t, mode, members, spread, horizon, env, settings, goal)

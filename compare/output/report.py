@@ -579,8 +579,7 @@ def _scenario_page(name: str, scn, outdir: Path, say) -> tuple[list[str], list[s
 _FAMILY_MARK = {"default": "*", "timestep": "o", "solref": "s", "impratio": "^", "cone": "v"}
 _FAMILY_MARK |= {"solimp": "D", "pad": "P", "damping": "h"}
 #: Comparison modes of the study (all MuJoCo runs): no model colour (style.py).
-_MODE_COLOUR = {"kinematic": "tab:purple", "kinematic-rigid": "tab:red", "replay": "tab:green"}
-_MODE_COLOUR |= {"closed-loop": "tab:brown"}
+_MODE_COLOUR = {name: m.colour for name, m in MODES.items()}
 
 
 def _converge_figure(result: dict):

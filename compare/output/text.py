@@ -14,6 +14,7 @@ import math
 
 from compare.output import style
 from compare.run.engines import ENGINES
+from compare.run.modes import MODES
 
 
 def engines_of(s: dict) -> list[str]:
@@ -136,7 +137,7 @@ def ensemble_lines(s: dict) -> list[str]:
     return [
         f"predictability horizon (analytic ensemble: μ × (1 ± {st['mu_rel']:g}), the start "
         f"moved by MuJoCo's pre-load offset {style.length(math.hypot(*st['start_offset_m']))}"
-        + (", the τ table interpolated" if s["mode"] == "replay" else "")
+        + (", the τ table interpolated" if MODES[s["mode"]].open_loop else "")
         + f"): {horizons} (— : robust over the whole run)"
     ]
 

@@ -32,6 +32,7 @@ from analytic.control import pd_instant_torque
 from analytic.errors import ParameterError, TwofingerError
 from analytic.kinematics import link_frames
 from analytic.state import pack
+from compare.run import modes
 from compare.run.analytic_run import AnalyticRun
 from compare.run.engines import ENGINES
 from compare.run.modes import CONTROL_RATE
@@ -105,7 +106,8 @@ def run_drake(
             "(docs/engines.md: why not the kinematic ones)"
         )
     side = side or ref.scenario.plant_side()
-    side.perturb.check_mode(mode, side.mujoco)
+    spec = modes.get(mode)
+    side.perturb.check_mode(spec, side.mujoco)
     for name in ("joint_frictionloss", "joint_damping"):
         if getattr(side.mujoco, name):
             raise ParameterError(
@@ -122,7 +124,7 @@ def run_drake(
     nstep = round((float(t_grid[-1]) - float(t_grid[0])) / dt)
     lp = loop_perturbation(side.perturb, dt, nstep, rate)
     torque = noise = None
-    if mode == "replay":
+    if spec.open_loop:
         torque, noise = _open_loop(t_grid, tau, lp, dt)
     plant = DrakePlant(side.system, settings, torque=torque, choice=record, noise=noise)
     y0 = res.y[0]
@@ -132,7 +134,7 @@ def run_drake(
         y0[:2], y0[2:4], c0, y0[4], v=(cols["vx"][0], cols["vy"][0]), dpsi=y0[5], t=t_grid[0]
     )
     control, stops = None, ()
-    if mode == "closed-loop":
+    if spec.feedback:
         plant.set_torque(tau[0])
         control, stops = _closed_loop(_pd_law(ref, lp), lp, t_grid, dt, rate)
     rec = plant.run(t_grid, control=control, stops=stops)

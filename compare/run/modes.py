@@ -6,7 +6,9 @@ the CLI's choices, the report's sections, the baselines and the tests read
 registers under the same name (a test checks the two agree).  No heavy imports: the
 CLI lists the modes.
 
-To add a mode: an entry here and its drive in ``compare/run/mujoco_run.py``.
+To add a mode: an entry here and its drive in ``compare/run/mujoco_run.py`` (a
+registered mode without a drive, or a drive of no registered mode, is an error when
+that module is imported).  Everything else reads the entry's properties.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ class ComparisonMode:
         study: run by the convergence study (``twofinger converge``) by default.
         feedback: MuJoCo's fingers are torque-driven by a feedback law on its own
             state (their contact's softest setting differs, mujoco_model/compliance.py).
+        colour: the mode's colour in the report's figures (a matplotlib name).
     """
 
     name: str
@@ -37,11 +40,33 @@ class ComparisonMode:
     pads: bool = False
     study: bool = False
     feedback: bool = False
+    colour: str = "k"
 
     @property
     def kinematic(self) -> bool:
         """MuJoCo's fingers follow the analytic θ(t)."""
         return self.drive is not None
+
+    @property
+    def torque_driven(self) -> bool:
+        """MuJoCo's fingers are driven by joint torques (so torque-side perturbations and
+        joint friction act)."""
+        return not self.kinematic
+
+    @property
+    def open_loop(self) -> bool:
+        """Torque-driven by the analytic τ(t) as a table, without feedback."""
+        return self.torque_driven and not self.feedback
+
+    @property
+    def torque_modes(self) -> tuple[str, ...]:
+        """The registered torque-driven modes (for an error naming them)."""
+        return tuple(n for n, m in MODES.items() if m.torque_driven)
+
+    @property
+    def feedback_modes(self) -> tuple[str, ...]:
+        """The registered feedback modes (for an error naming them)."""
+        return tuple(n for n, m in MODES.items() if m.feedback)
 
 
 _REGISTRY = (
@@ -56,27 +81,47 @@ _REGISTRY = (
         "the object's own mass",
         pads=True,
         study=True,
+        colour="tab:purple",
     ),
     ComparisonMode(
         "kinematic-rigid",
         "MuJoCo's fingers follow the analytic θ(t), contact faces fixed to the links",
         drive="upper joints pinned to the analytic θ(t); contact faces fixed to the links",
         study=True,
+        colour="tab:red",
     ),
     ComparisonMode(
         "replay",
         "the analytic joint torques τ(t) applied open loop to MuJoCo",
         study=True,
+        colour="tab:green",
     ),
     ComparisonMode(
         "closed-loop",
         "the PD law (50) on MuJoCo's measured state at the control rate",
         study=True,
         feedback=True,
+        colour="tab:brown",
     ),
 )
+
+
+def _by_name(registry) -> dict[str, ComparisonMode]:
+    """The registry by name; a name registered twice is an error at import."""
+    out: dict[str, ComparisonMode] = {}
+    for m in registry:
+        if m.name in out:
+            raise ValueError(f"comparison mode {m.name!r} is registered twice")
+        out[m.name] = m
+    return out
+
+
 #: The comparison modes by name, in the order the CLI and the report list them.
-MODES: dict[str, ComparisonMode] = {m.name: m for m in _REGISTRY}
+MODES: dict[str, ComparisonMode] = _by_name(_REGISTRY)
+#: The default mode (the first registered): the CLI's and a sweep's.
+DEFAULT = _REGISTRY[0].name
+#: The pad drive's mode, whose settings the convergence study fits.
+PAD_MODE = next(m.name for m in _REGISTRY if m.pads)
 #: The modes the convergence study runs by default (compare.analyse.converge).
 STUDY_MODES = tuple(name for name, m in MODES.items() if m.study)
 #: Closed loop: the default control rate (Hz) and where its contact mode comes from.

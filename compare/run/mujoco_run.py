@@ -62,10 +62,15 @@ DRIVERS: dict[str, Callable] = {}
 
 
 def drive(*names: str) -> Callable:
-    """Register a function as the MuJoCo drive of the comparison modes ``names``."""
+    """Register a function as the MuJoCo drive of the comparison modes ``names``: each a
+    registered mode (:data:`compare.run.modes.MODES`) without a drive yet, else an
+    error at import."""
 
     def register(fn: Callable) -> Callable:
         for name in names:
+            modes.get(name)
+            if name in DRIVERS:
+                raise ValueError(f"comparison mode {name!r} has two MuJoCo drives")
             DRIVERS[name] = fn
         return fn
 
@@ -335,7 +340,7 @@ def run_mujoco(
     if choose:
         side, choice = mode_settings(ref, side, spec)
     check_control_rate(rate, side.mujoco.timestep)
-    side.perturb.check_mode(mode, side.mujoco)
+    side.perturb.check_mode(spec, side.mujoco)
     plant = Plant(side.system, side.mujoco, pads=spec.pads, choice=choice)
     y0 = res.y[0]
     plant.set_state(
@@ -597,3 +602,10 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None
         "psi": qpos[:, ix.qpos["object_rot"]] - y1[4],
         "c": np.hypot(c[:, 0] - cols["cx"][k1], c[:, 1] - cols["cy"][k1]),
     }
+
+
+if set(DRIVERS) != set(modes.MODES):  # every registered mode has its drive
+    raise ImportError(
+        "comparison modes without a MuJoCo drive: "
+        + ", ".join(sorted(set(modes.MODES) - set(DRIVERS)))
+    )

@@ -171,7 +171,7 @@ def from_data(data: dict, source: str = "<data>", relative_to=None) -> SweepSpec
         base = str(Path(relative_to) / base)
     base_data, base_source, _ = scenarios.load_data(base)  # the scenario's own errors
     scenarios.from_data(copy.deepcopy(base_data), base_source)  # the base itself is valid
-    names = data.get("modes", ["kinematic"])
+    names = data.get("modes", [comparison_modes.DEFAULT])
     if not isinstance(names, list) or not names or not all(isinstance(m, str) for m in names):
         raise ParameterError(f"{source}: modes must be a list of mode names, got {short(names)}")
     for name in names:
@@ -201,7 +201,7 @@ def from_data(data: dict, source: str = "<data>", relative_to=None) -> SweepSpec
             try:
                 scn = _with(base_data, {a.field: v}, source)
                 for name in names:  # a perturbation each mode can apply
-                    scn.perturb.check_mode(name, scn.mujoco)
+                    scn.perturb.check_mode(comparison_modes.get(name), scn.mujoco)
             except ParameterError as err:
                 raise ParameterError(f"{source}: axis {a.field!r} = {short(v)}: {err}") from None
     engine = data.get("engine", "mujoco")

@@ -67,11 +67,61 @@ def test_every_selection_names_a_schema_column_or_signal():
 
 
 def test_one_registry_of_comparison_modes():
+    """Every mode is registered once, with its drive; what other modules need of a mode
+    is read from its entry (no mode name elsewhere in package code: a mode added to
+    the registry reaches the CLI, the perturbation checks, the report's colours, the
+    engines and the study from there)."""
     assert set(DRIVERS) == set(modes.MODES)
     assert modes.STUDY_MODES == tuple(n for n, m in modes.MODES.items() if m.study)
-    assert [m.name for m in modes.MODES.values() if m.kinematic] == ["kinematic", "kinematic-rigid"]
-    with pytest.raises(ValueError, match="kinematic, kinematic-rigid, replay, closed-loop"):
+    assert modes.DEFAULT == next(iter(modes.MODES))
+    assert modes.MODES[modes.PAD_MODE].pads
+    for m in modes.MODES.values():
+        assert m.torque_driven != m.kinematic
+        assert not (m.feedback and m.kinematic)
+        assert m.open_loop == (m.torque_driven and not m.feedback)
+    assert len({m.colour for m in modes.MODES.values()}) == len(modes.MODES)
+    with pytest.raises(ValueError, match=", ".join(modes.MODES)):
         modes.get("telepathic")
+    twice = (modes.MODES[modes.DEFAULT],) * 2
+    with pytest.raises(ValueError, match="registered twice"):
+        modes._by_name(twice)
+    from compare.run.mujoco_run import drive
+
+    with pytest.raises(ValueError, match="telepathic"):
+        drive("telepathic")(lambda run: None)
+    with pytest.raises(ValueError, match="two MuJoCo drives"):
+        drive(modes.DEFAULT)(lambda run: None)
+
+
+def test_no_comparison_mode_name_outside_its_registration():
+    """Package code names no comparison mode by a string literal, except the modes'
+    registry (compare/run/modes.py) and the drives' registration (mujoco_run's
+    ``@drive``)."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    allowed = {root / "compare" / "run" / "modes.py"}
+    found = []
+    for pkg in ("analytic", "mujoco_model", "compare", "drake_model"):
+        for path in (root / pkg).rglob("*.py"):
+            if path in allowed:
+                continue
+            tree = ast.parse(path.read_text())
+            drives = {
+                id(a)
+                for node in ast.walk(tree)
+                if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "drive"
+                for a in node.args
+            }
+            for node in ast.walk(tree):
+                if (
+                    isinstance(node, ast.Constant)
+                    and node.value in modes.MODES
+                    and id(node) not in drives
+                ):
+                    found.append(f"{path.relative_to(root)}:{node.lineno} {node.value!r}")
+    assert not found, found
 
 
 def test_one_contact_mode_vocabulary():
