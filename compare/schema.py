@@ -208,16 +208,33 @@ class Status(TypedDict, total=False):
     drake_failed_at: float | None  # s
 
 
-class SignalDivergence(TypedDict, total=False):
-    """One signal's divergence (``Summary["divergence"]["signals"][name]``); the
-    summary values (max, rms, integral, final, t_max) are in the signal's unit."""
+def _statistic(unit: str, baseline: str | None, doc: str):
+    """A field of :class:`ErrorSummary`: its unit (as SUMMARY_UNITS states it), which
+    signals' baselines record it (``"all"``, ``"state"``: the state signals' alone, or
+    None), and what it is."""
+    return dataclasses.field(metadata={"unit": unit, "baseline": baseline, "doc": doc})
 
+
+@dataclasses.dataclass(frozen=True)
+class ErrorSummary:
+    """The statistics of one error series e(t) on its grid (computed by
+    :func:`compare.analyse.metrics.summarize`): the one definition the divergence
+    table, the summary's keys and units and the baselines read.  To add a statistic:
+    a field here and its computation in ``summarize``."""
+
+    max: float = _statistic("the signal's unit", "all", "max |e|")
+    rms: float = _statistic("the signal's unit", "all", "sqrt(∫ e² dt / T) (trapezoid)")
+    integral: float = _statistic("the signal's unit × s", "all", "∫ |e| dt (trapezoid)")
+    final: float = _statistic("the signal's unit", "state", "e at the last sample")
+    t_max: float = _statistic("s", None, "the time of max |e|")
+
+
+#: The statistics' names, in order.
+STATISTICS = tuple(f.name for f in dataclasses.fields(ErrorSummary))
+
+
+class _SignalDivergence(TypedDict, total=False):
     unit: str  # of max, rms, final and the tolerance (the integral's is unit × s)
-    max: float | None
-    rms: float | None
-    integral: float | None  # unit × s
-    final: float | None
-    t_max: float | None  # s
     coverage: float  # share of samples where the error is defined
     tolerance: float
     onset: float | None  # s
@@ -229,6 +246,15 @@ class SignalDivergence(TypedDict, total=False):
     horizon: float | None
     max_predictable: float | None
     verdict: str
+
+
+#: One signal's divergence (``Summary["divergence"]["signals"][name]``): the
+#: :class:`ErrorSummary` statistics (None where the error is undefined) and the rest.
+SignalDivergence = TypedDict(
+    "SignalDivergence",
+    {**{name: float | None for name in STATISTICS}, **_SignalDivergence.__annotations__},
+    total=False,
+)
 
 
 class Divergence(TypedDict):
@@ -267,12 +293,11 @@ SUMMARY_UNITS = {
     "mujoco.loop.torque_delay_s": "s",
     "mujoco.loop.measure_delay_steps": "MuJoCo steps",
     "mujoco.loop.measure_delay_s": "s",
-    "divergence.signals.*.max": "the signal's unit",
-    "divergence.signals.*.rms": "the signal's unit",
-    "divergence.signals.*.final": "the signal's unit",
+    **{
+        f"divergence.signals.*.{f.name}": f.metadata["unit"]
+        for f in dataclasses.fields(ErrorSummary)
+    },
     "divergence.signals.*.tolerance": "the signal's unit",
-    "divergence.signals.*.integral": "the signal's unit × s",
-    "divergence.signals.*.t_max": "s",
     "divergence.signals.*.onset": "s",
     "divergence.signals.*.coverage": "share of samples (0–1)",
     "divergence.signals.*.cause.t": "s",

@@ -49,6 +49,7 @@ from compare.analyse.comparison import compare
 from compare.run.engines import ENGINES
 from compare.run.scenario import Scenario, builtin_names
 from compare.run.scenario import load as load_scenario
+from compare.schema import ErrorSummary
 
 FORMAT = "twofinger-baseline/1"
 #: The probe ensemble: the object's start c0 moved by PROBE_SHIFT × 10^j, j = 0…3 (m),
@@ -197,9 +198,10 @@ def _runs(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
 def _divergence(summary: dict, m: dict, lab: dict, never: float, e: str) -> None:
     """Per signal: its summary values, onset, cause and mechanism."""
     for sig, d in summary.get("divergence", {}).get("signals", {}).items():
-        for key in ("max", "rms", "integral", "final"):
-            if key != "final" or sig in STATE_SIGNALS:
-                m[f"divergence.{sig}.{key}"] = (d[key], e)
+        for f in dataclasses.fields(ErrorSummary):  # the statistics a baseline records
+            which = f.metadata["baseline"]
+            if which == "all" or (which == "state" and sig in STATE_SIGNALS):
+                m[f"divergence.{sig}.{f.name}"] = (d[f.name], e)
         if sig in ("p1", "p2"):  # the share of samples where the engine's contact has a point
             m[f"divergence.{sig}.coverage"] = (d["coverage"], e)
         m[f"divergence.{sig}.onset"] = (_when(d["onset"], never), "onset")

@@ -31,7 +31,7 @@ from compare.run.mujoco_run import (
     run_mujoco,
 )
 from compare.run.scenario import Scenario
-from compare.schema import POSE, SIGNAL, SIGNALS
+from compare.schema import POSE, SIGNAL, SIGNALS, STATISTICS
 from mujoco_model.plant import smooth_modes
 
 ONSET_HOLD = 0.005  # s: shorter excursions are not an onset (sub-step rattle)
@@ -174,7 +174,7 @@ def _signal_divergence(t, name: str, err, t_on, events, explain_at) -> dict:
     ok = np.isfinite(err)
     if ok.sum() < 2:
         out = {"unit": unit, "coverage": float(ok.mean()), "tolerance": tol, "onset": None}
-        out.update(dict.fromkeys(("max", "rms", "integral", "final", "t_max")))
+        out.update(dict.fromkeys(STATISTICS))
         out["cause"] = None
         return out
     mechanism = None if explain_at is None else explain_at(t_on)

@@ -5,33 +5,17 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from analytic.contact import Mode
+from compare.schema import ErrorSummary
 
 #: The contact modes, in the order a confusion matrix lists them (the enum's order).
 MODES = tuple(m.value for m in Mode)
 
 
-@dataclasses.dataclass(frozen=True)
-class Summary:
-    """Summary of an error series e(t) on a grid t.
-
-    Attributes:
-        max: max |e|.
-        rms: sqrt(∫ e² dt / T) (trapezoid).
-        integral: ∫ |e| dt (trapezoid), in the signal's unit × s.
-        final: e at the last sample.
-        t_max: time of max |e|.
-    """
-
-    max: float
-    rms: float
-    integral: float
-    final: float
-    t_max: float
+#: The statistics of an error series: defined once, in compare.schema.
+Summary = ErrorSummary
 
 
 def summarize(t, e) -> Summary:
@@ -47,11 +31,11 @@ def summarize(t, e) -> Summary:
     T = t[-1] - t[0]
     k = int(np.argmax(a))
     return Summary(
-        float(a[k]),
-        float(np.sqrt(np.trapezoid(e * e, t) / T)) if T > 0 else float(a[0]),
-        float(np.trapezoid(a, t)),
-        float(e[-1]),
-        float(t[k]),
+        max=float(a[k]),
+        rms=float(np.sqrt(np.trapezoid(e * e, t) / T)) if T > 0 else float(a[0]),
+        integral=float(np.trapezoid(a, t)),
+        final=float(e[-1]),
+        t_max=float(t[k]),
     )
 
 

@@ -180,3 +180,23 @@ def test_summary_unit_patterns_match_whole_components():
     assert schema.summary_unit("divergence.modes.contact1.transitions[].offset").startswith("s")
     assert schema.summary_unit("goal.c_error") is None  # * is one key, not any number
     assert schema.summary_unit("early.window_s") is None  # a list's items, not the list
+
+
+def test_one_definition_of_the_error_statistics():
+    """The error statistics are schema.ErrorSummary's fields: summarize computes each,
+    the summary's units table states each, the divergence entry has each, and the
+    baselines record those its metadata names (the state signals' final error only)."""
+    import dataclasses
+
+    import numpy as np
+
+    from compare.analyse import metrics
+
+    t = np.linspace(0.0, 1.0, 11)
+    got = dataclasses.asdict(metrics.summarize(t, np.sin(t)))
+    assert tuple(got) == schema.STATISTICS
+    for name in schema.STATISTICS:
+        assert f"divergence.signals.*.{name}" in schema.SUMMARY_UNITS
+        assert name in schema.SignalDivergence.__annotations__
+    for f in dataclasses.fields(schema.ErrorSummary):
+        assert f.metadata["baseline"] in ("all", "state", None), f.name
