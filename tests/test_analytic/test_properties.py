@@ -45,6 +45,7 @@ from analytic.kinematics import Link
 from analytic.params import positive
 from analytic.shapes import Ellipse, Polygon, SmoothCurve
 from conftest import CONCAVE_HEXAGON, CONVEX_PENTAGON, HAND, SYSTEMS
+from tests.profiles import examples
 
 #: Deterministic Hypothesis runs (no randomness between runs, no example database).
 DETERMINISTIC = dict(derandomize=True, database=None, deadline=None, print_blob=True)
@@ -115,7 +116,7 @@ def forward_state(system, theta, psi):
 
 
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
-@settings(max_examples=150, **DETERMINISTIC)
+@settings(max_examples=examples(150), **DETERMINISTIC)
 @given(theta=joint_angles(), psi=PSI)
 def test_contact_point_on_boundary_and_link(name, theta, psi):
     """At a valid state each contact point p_i is on the object's boundary, on link i's
@@ -173,7 +174,7 @@ def _matches(sol, theta, hyp) -> bool:
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
 @settings(
-    max_examples=15,
+    max_examples=examples(15),
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
     **DETERMINISTIC,
 )
@@ -247,7 +248,7 @@ def test_searched_ellipse_uses_the_generic_code():
 AXES = st.tuples(st.floats(0.01, 0.1), st.floats(0.25, 4.0)).map(lambda t: (t[0], t[0] * t[1]))
 
 
-@settings(max_examples=200, **DETERMINISTIC)
+@settings(max_examples=examples(200), **DETERMINISTIC)
 @given(axes=AXES, vartheta=st.tuples(VARTHETA, VARTHETA))
 def test_ellipse_closed_form_support_equals_search(axes, vartheta):
     """Ellipse.support (closed form u = atan2(b sin ϑ, a cos ϑ)) equals the generic
@@ -279,7 +280,7 @@ def test_ellipse_closed_form_support_equals_search(axes, vartheta):
     assert np.all(s1.h >= np.max(e @ dense.T, axis=1) - atol)
 
 
-@settings(max_examples=50, **DETERMINISTIC)
+@settings(max_examples=examples(50), **DETERMINISTIC)
 @given(axes=AXES)
 def test_green_theorem_mass_properties_of_ellipse(axes):
     """The base class's quadrature area and polar moment equal π a b and π a b (a²+b²)/4.
@@ -343,7 +344,7 @@ def test_rectangle_textbook():
     assert rect.rho == pytest.approx(0.5 * (w * w + h * h) / 12, rel=tol.MACHINE, abs=0)
 
 
-@settings(max_examples=100, **DETERMINISTIC)
+@settings(max_examples=examples(100), **DETERMINISTIC)
 @given(
     w=st.floats(0.005, 0.2),
     aspect=st.floats(0.05, 20.0),
@@ -394,7 +395,7 @@ POLYGONS = {
 
 
 @pytest.mark.parametrize("name", sorted(POLYGONS))
-@settings(max_examples=30, **DETERMINISTIC)
+@settings(max_examples=examples(30), **DETERMINISTIC)
 @given(vartheta=st.tuples(VARTHETA, VARTHETA))
 def test_polygon_start_vertex_is_irrelevant(name, vartheta):
     """Starting the vertex list at another vertex (every other start; same polygon)

@@ -19,6 +19,7 @@ import datetime
 import math
 import tomllib
 
+import pytest
 import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -30,6 +31,7 @@ from compare import cli
 from compare.run import scenario
 from compare.run.mujoco_run import check_control_rate
 from mujoco_model.settings import MujocoSettings
+from tests.profiles import examples
 
 BASES = {
     name: tomllib.loads((scenario.SCENARIO_DIR / f"{name}.toml").read_text())
@@ -41,7 +43,7 @@ TABLE_CLASSES = {"hand": Hand, "physics": System, "task": Task, "mujoco": Mujoco
 LENGTHS = {"gravity": 2, "c0": 2, "cd": 2, "solref_contact": 2, "solref_coupling": 2,
            "solimp_contact": 5, "solimp_coupling": 5}  # fmt: skip
 FUZZ = settings(
-    max_examples=10_000,
+    max_examples=examples(10_000),
     derandomize=True,  # seeded: the same 10,000 inputs on every machine
     deadline=None,
     suppress_health_check=list(HealthCheck),
@@ -181,6 +183,7 @@ def _stored(scn, table: str, key: str):
     return getattr(obj, key, None)
 
 
+@pytest.mark.slow  # 10,000 examples: 230–450 s under load
 @FUZZ
 @given(mutations())
 def test_mutated_scenarios_load_or_are_refused_naming_the_field(case):
@@ -210,7 +213,7 @@ def test_mutated_scenarios_load_or_are_refused_naming_the_field(case):
 rates = st.one_of(numbers.map(str), st.text(max_size=6), st.sampled_from(["nan", "-inf", "1e400"]))
 
 
-@settings(max_examples=2_000, derandomize=True, deadline=None, database=None,
+@settings(max_examples=examples(2_000), derandomize=True, deadline=None, database=None,
           suppress_health_check=list(HealthCheck))  # fmt: skip
 @given(
     command=st.sampled_from(["compare", "simulate", "converge", "baseline"]),
