@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 import tomllib
 
 import pytest
@@ -160,14 +159,20 @@ def test_an_internal_error_exits_3_in_one_line(monkeypatch, capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signals_end_cleanly_with_their_code(tmp_path, sig, code):
+    """The signal follows the process's own "comparing …" line, which it prints as the
+    run starts: inside the run on any machine, however fast or loaded (a 2 s sleep
+    arrived after a warm run had finished)."""
     exe = os.path.join(os.path.dirname(sys.executable), "twofinger")
     proc = subprocess.Popen(
         [exe, "compare", "pentagon", "--summary", "s.json", "--rrd", "r.rrd"],
         cwd=tmp_path,
+        stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(2.0)  # inside the run (imports take ~1 s, the run several)
+    for line in proc.stdout:
+        if line.startswith("comparing "):
+            break
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == code, err
