@@ -70,7 +70,7 @@ _REGISTRY = (
         "drake",
         "Drake",
         "Drake: point contact with the SAP solver, the torque-driven modes",
-        tuple(n for n, m in MODES.items() if m.torque_driven),
+        tuple(n for n, m in MODES.items() if m.drake),
         (200, 40, 130),
         "magenta",
         module="pydrake",

@@ -32,6 +32,8 @@ class ComparisonMode:
         feedback: MuJoCo's fingers are torque-driven by a feedback law on its own
             state (their contact's softest setting differs, mujoco_model/compliance.py).
         colour: the mode's colour in the report's figures (a matplotlib name).
+        drake: Drake has a drive for it (compare/run/drake_run.py); the Drake engine
+            runs the modes that have.
     """
 
     name: str
@@ -41,6 +43,7 @@ class ComparisonMode:
     study: bool = False
     feedback: bool = False
     colour: str = "k"
+    drake: bool = False
 
     @property
     def kinematic(self) -> bool:
@@ -95,6 +98,7 @@ _REGISTRY = (
         "the analytic joint torques τ(t) applied open loop to MuJoCo",
         study=True,
         colour="tab:green",
+        drake=True,
     ),
     ComparisonMode(
         "closed-loop",
@@ -102,6 +106,7 @@ _REGISTRY = (
         study=True,
         feedback=True,
         colour="tab:brown",
+        drake=True,
     ),
 )
 

@@ -79,6 +79,10 @@ def test_one_registry_of_comparison_modes():
         assert m.torque_driven != m.kinematic
         assert not (m.feedback and m.kinematic)
         assert m.open_loop == (m.torque_driven and not m.feedback)
+        assert not (m.drake and m.kinematic)  # Drake's drives are torque drives
+    from compare.run.engines import ENGINES
+
+    assert ENGINES["drake"].modes == tuple(n for n, m in modes.MODES.items() if m.drake)
     assert len({m.colour for m in modes.MODES.values()}) == len(modes.MODES)
     with pytest.raises(ValueError, match=", ".join(modes.MODES)):
         modes.get("telepathic")
