@@ -75,11 +75,10 @@ def axes_from(c, s, side):
 
 
 def link_frames(hand: Hand, theta) -> tuple[np.ndarray, np.ndarray]:
-    """l̂ and m̂ of both links of both fingers, (2 fingers, 2 links (upper, lower), 2)."""
+    """l̂ and m̂ of both links of both fingers, (2 fingers, 2 links (upper, lower), 2);
+    ``theta`` (2,) or (2, n): then (2, 2, n, 2), one per column."""
     theta = np.asarray(theta, dtype=float)
-    phi = np.empty((2, 2))
-    phi[:, 0] = hand.alpha + theta
-    phi[:, 1] = hand.alpha + hand.beta + (1.0 + hand.epsilon) * theta
+    phi = np.stack([hand.alpha + theta, hand.alpha + hand.beta + (1.0 + hand.epsilon) * theta], 1)
     return link_axes(phi)
 
 

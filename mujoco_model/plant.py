@@ -141,7 +141,9 @@ class Damper:
 
     Attributes:
         obj: the object body's id.
-        body: (nstep, 2) the link bodies' ids (a pad's, with pads).
+        body: (nstep, 2) the link bodies' ids (the link itself, not its pad: the pad
+            is at rest on it at each step's start, and a force on the pad's small mass
+            would move it within the step).
         point: (nstep, 2, 3) the contact points, world, m.
         mhat: (nstep, 2, 3) the link normals in the links' frames.
         coef: (nstep, 2) N s/m.

@@ -48,26 +48,18 @@ def damp(jobj, jlink, qvel, xmat, body, mhat, coef, qfrc):
     velocity relative to the link ``body`` at the contact, along the link's normal
     (``mhat`` in the link's frame, turned by its ``xmat`` (nbody, 9)), opposed with
     ``coef`` N s/m.  ``jobj``, ``jlink`` (3, nv): the two bodies' translational
-    Jacobians at the contact point (mj_jac).  Returns the normal velocity (m/s)."""
+    Jacobians at the contact point (mj_jac)."""
     r = xmat[body]
     n0 = r[0] * mhat[0] + r[1] * mhat[1] + r[2] * mhat[2]
     n1 = r[3] * mhat[0] + r[4] * mhat[1] + r[5] * mhat[2]
     n2 = r[6] * mhat[0] + r[7] * mhat[1] + r[8] * mhat[2]
+    # the relative normal velocity's row: vn = g · qvel, and the force's Jᵀ is g
+    g = n0 * (jobj[0] - jlink[0]) + n1 * (jobj[1] - jlink[1]) + n2 * (jobj[2] - jlink[2])
     vn = 0.0
     for j in range(qvel.size):
-        vn += (
-            n0 * (jobj[0, j] - jlink[0, j])
-            + n1 * (jobj[1, j] - jlink[1, j])
-            + n2 * (jobj[2, j] - jlink[2, j])
-        ) * qvel[j]
-    f = -coef * vn
+        vn += g[j] * qvel[j]
     for j in range(qvel.size):
-        qfrc[j] += f * (
-            n0 * (jobj[0, j] - jlink[0, j])
-            + n1 * (jobj[1, j] - jlink[1, j])
-            + n2 * (jobj[2, j] - jlink[2, j])
-        )
-    return vn
+        qfrc[j] -= coef * vn * g[j]
 
 
 @functools.cache

@@ -28,7 +28,7 @@ from analytic.control import pd_instant_torque
 from analytic.errors import ParameterError, TwofingerError
 from analytic.geometry import Hypothesis
 from analytic.hybrid import HybridMode
-from analytic.kinematics import Link, link_axes, link_frames
+from analytic.kinematics import Link, link_frames
 from analytic.params import short
 from analytic.state import pack
 from compare.run import modes
@@ -482,20 +482,17 @@ def contact_dampers(ref: AnalyticRun, plant: Plant, tk: np.ndarray) -> Damper | 
     hand, obj = system.hand, system.obj
     ts = np.asarray(cols["t"])
     k = np.clip(np.searchsorted(ts, tk, side="right") - 1, 0, len(ts) - 1)
-    theta = np.stack([np.interp(tk, ts, cols[f"theta{n}"]) for n in (1, 2)])  # (2, nstep)
-    phi = np.stack(
-        [hand.alpha + theta, hand.alpha + hand.beta + (1.0 + hand.epsilon) * theta], axis=1
-    )  # (finger, link, nstep)
-    _, mhat = link_axes(phi)  # (2, 2, nstep, 2)
-    _, mhat0 = link_frames(hand, [0.0, 0.0])  # in the links' frames (θ = 0)
-    c = np.stack([np.interp(tk, ts, cols[x]) for x in ("cx", "cy")], axis=-1)
-    nstep = len(tk)
     # only while the analytic grasp is locked (a flush edge fixes the object's pose to
     # θ): a free grasp's normal velocity carries MuJoCo's glide, and a damper there
     # moves the normal forces (docs/edge-contact.md, "The drive's ring")
     locked = (np.asarray(cols["edge1"])[k] >= 0) | (np.asarray(cols["edge2"])[k] >= 0)
     if not locked.any():
         return None
+    theta = np.stack([np.interp(tk, ts, cols[f"theta{n}"]) for n in (1, 2)])  # (2, nstep)
+    _, mhat = link_frames(hand, theta)  # (2, 2, nstep, 2)
+    _, mhat0 = link_frames(hand, [0.0, 0.0])  # in the links' frames (θ = 0)
+    c = np.stack([np.interp(tk, ts, cols[x]) for x in ("cx", "cy")], axis=-1)
+    nstep = len(tk)
     body = np.zeros((nstep, 2), dtype=int)
     point, frame = np.zeros((nstep, 2, 3)), np.zeros((nstep, 2, 3))
     coef = np.zeros((nstep, 2))

@@ -115,6 +115,9 @@ RING_PADS = (1e-4, 4e-4)
 #: The built-in square settles, mode, centre of pressure and force, within this after
 #: its landing (measured 17 ms with the object damper; the force never, without it).
 SETTLE_SQUARE = 0.05
+#: ... and holds the settled state for at least this share of its 0.78 s hold
+#: (measured 0.98: the 17 ms of settling are 2 % of it).
+HELD_SQUARE = 0.9
 #: Without the damper the mode settles within this (measured 1–3 ms at 0.1, 0.197 and
 #: 0.4 g).
 SETTLE_MODE = 0.01
@@ -138,7 +141,7 @@ def test_the_built_in_square_settles_on_its_edge():
     SETTLE_SQUARE and hold for most of the 0.78 s hold."""
     r = _square()
     assert r["settle_s"]["all"] <= SETTLE_SQUARE, r
-    assert r["settled"]["share"] >= 0.9, r
+    assert r["settled"]["share"] >= HELD_SQUARE, r
     assert abs(r["f_m_error_N_mean"]) <= SIGNAL["f1m"].tolerance, r
 
 
