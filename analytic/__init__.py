@@ -7,9 +7,12 @@ Coupled Joints", one module per stage of the paper:
 - :mod:`analytic.ik` — inverse kinematics (§VI);
 - :mod:`analytic.contact` — §IV, eqs. (13)–(41);
 - :mod:`analytic.dynamics` — §V, eqs. (43)–(49);
-- :mod:`analytic.control` — §VI, eq. (50);
-- :mod:`analytic.hybrid`, :mod:`analytic.simulate` — the hybrid system of §IV–V and its
-  runs (§VII), on the state vector of :mod:`analytic.state`, with the settings of
+- :mod:`analytic.control` — §VI, eq. (50), and the drivers of a run;
+- :mod:`analytic.hybrid` (modes, one evaluation), :mod:`analytic.consistency`,
+  :mod:`analytic.guards`, :mod:`analytic.resets`, :mod:`analytic.impacts` — the hybrid
+  system of §IV–V;
+- :mod:`analytic.simulate`, :mod:`analytic.result`, :mod:`analytic.tabulate` — its runs
+  (§VII), on the state vector of :mod:`analytic.state`, with the settings of
   :mod:`analytic.options`;
 - :mod:`analytic.planning` — the task of §VI: IK, the θ-driven run, the gain search;
 - :mod:`analytic.jit` — the compiled equations' buffers and their cache.

@@ -1,4 +1,4 @@
-"""Control, paper §VI: the computed-torque PD law (50).
+"""Control, paper §VI: the computed-torque PD law (50), and the drivers of a run.
 
 The law is written once, :func:`pd_acceleration`; it serves
 
@@ -7,14 +7,19 @@ The law is written once, :func:`pd_acceleration`; it serves
 - :func:`pd_torque` — (50) for given 𝓜, 𝒞, 𝒩 (with an optional feed-forward θ̈_d);
 - :func:`pd_instant_torque` — (50) at a state in a hybrid mode, the torque a closed
   loop applies (the same τ as the θ-driven run at that state).
+
+:class:`TorqueDriver` drives a run by given torques τ(t) instead: the forward dynamics
+of (48), the check that the computed torques reproduce θ(t).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from analytic.dynamics import HandDynamics
-from analytic.hybrid import PD, Driver, HybridMode, evaluate
+from analytic.hybrid import DRIVER_SIZE, PD, TORQUE, Driver, HybridMode, evaluate
 from analytic.state import DTHETA, THETA
 from analytic.system import System
 
@@ -65,6 +70,29 @@ class PDDriver(Driver):
         y = np.asarray(y)
         theta_d = self.theta_d.reshape((2,) + (1,) * (y.ndim - 1))
         return pd_acceleration(y[THETA], y[DTHETA], theta_d, self.Kp, self.Kv)
+
+
+class TorqueDriver(Driver):
+    """Given joint torques τ(t) (N m): the forward dynamics of (48)."""
+
+    def __init__(self, tau: Callable[[float], np.ndarray]):
+        self.tau = tau
+
+    def accelerations(self, t, y, dyn: HandDynamics):
+        return dyn.acceleration(self.tau(t))
+
+    def torques(self, t, y, dyn, ddtheta):
+        return np.asarray(self.tau(t), dtype=float)
+
+    def compiled(self, t, y):
+        cls = type(self)
+        if cls.accelerations is not TorqueDriver.accelerations or (
+            cls.torques is not TorqueDriver.torques
+        ):
+            return None
+        drv = np.zeros(DRIVER_SIZE)
+        drv[0], drv[1:3] = TORQUE, self.torques(t, y, None, None)
+        return drv
 
 
 def pd_torque(dyn: HandDynamics, theta, dtheta, theta_d, kp, kv, ddtheta_d=(0.0, 0.0)):

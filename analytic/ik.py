@@ -32,11 +32,11 @@ from analytic.geometry import (
     Hypothesis,
     check_validity,
     contact_geometry,
-    support_point,
 )
 from analytic.jit import kernel
 from analytic.kinematics import ROW, Link, finger_row
 from analytic.shapes import SUPPORT
+from analytic.support import support_point
 from analytic.system import System
 
 #: Samples of the θ range in the scan for sign changes (the range is ~π: 4.4 mrad apart;

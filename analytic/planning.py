@@ -10,7 +10,8 @@ import numpy as np
 
 from analytic import ik
 from analytic.control import PDDriver
-from analytic.simulate import SimOptions, SimResult, simulate
+from analytic.result import SimResult
+from analytic.simulate import SimOptions, simulate
 from analytic.state import PSI, pack
 from analytic.system import System, Task
 
@@ -121,7 +122,7 @@ class _GainTrials:
         """ψ(T) − ψ_d of the run with gains (kp, kv), rad; None if it did not finish."""
         task = self.task
         _, res = run_task(self.system, task, self.options, kp=kp, kv=kv, the_plan=self.plan)
-        dev = float(res.y[-1, PSI] - task.psid) if res.success else None
+        dev = float(res.y[PSI, -1] - task.psid) if res.success else None
         self.history.append((float(kp), float(kv), dev, res.status))
         return dev
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Callable
 from typing import ClassVar, NamedTuple
 
 import numpy as np
@@ -74,7 +75,7 @@ _MASS_FIELDS = ("mass", "density", "inertia")
 
 
 #: One contact's support data in the compiled code: γ (2), h, h', h'', s, ds (its
-#: closed forms: :func:`analytic.geometry.support_point`).
+#: closed forms: :func:`analytic.support.support_point`).
 SUPPORT = jit.Layout(gamma=2, h=1, h1=1, h2=1, s=1, ds=1)
 
 
@@ -122,6 +123,14 @@ class Shape:
         **INERTIA,
         source="scenario; computed from the shape at uniform density when not given",
     )
+
+    @classmethod
+    def examples(cls) -> dict[str, Callable[..., Shape]]:
+        """Named examples of this shape: each builds one with the mass fields given
+        (``mass``, ``density``, ``inertia``).  Every shape in :data:`SHAPES` gives at
+        least one: the property tests take each example (``tests/conftest.py``), so a
+        new shape is tested the moment it is registered."""
+        raise NotImplementedError(f"{cls.__name__}.examples(): a registered shape gives examples")
 
     def __post_init__(self):
         validate_fields(self)
@@ -199,7 +208,7 @@ class Shape:
             n = int(self.packed[jit.P_NV])
             if v.size and (v.min() < 0 or v.max() >= n):
                 raise IndexError(f"{type(self).__name__}: vertex {vertex} of {n} vertices")
-        from analytic.geometry import support_many  # the compiled code loads numba
+        from analytic.support import support_many  # the compiled code loads numba
 
         out = np.empty((flat.size, SUPPORT.size))
         support_many(self.packed, flat, v, out)
@@ -356,6 +365,10 @@ class Disk(SmoothCurve):
 
     radius: float = spec(0.03, **LENGTH, source="paper §VII (Fig. 2)")
 
+    @classmethod
+    def examples(cls) -> dict[str, Callable[..., Shape]]:
+        return {"disk": functools.partial(cls, radius=0.03)}
+
     def point(self, u):
         return self.radius * _unit(u)
 
@@ -402,6 +415,10 @@ class Ellipse(SmoothCurve):
 
     a: float = spec(0.035, **LENGTH, source="scenario")
     b: float = spec(0.025, **LENGTH, source="scenario")
+
+    @classmethod
+    def examples(cls) -> dict[str, Callable[..., Shape]]:
+        return {"ellipse": functools.partial(cls, a=0.035, b=0.022)}
 
     def point(self, u):
         u = np.asarray(u, dtype=float)
@@ -506,6 +523,17 @@ class Polygon(Shape):
         v = _vertex_array(vertices)
         _, centroid, _ = _shoelace(v)
         return cls(vertices=tuple(map(tuple, (v - centroid).tolist())), **kwargs)
+
+    @classmethod
+    def examples(cls) -> dict[str, Callable[..., Shape]]:
+        """A convex pentagon and a concave hexagon (its supports jump between hull
+        vertices across a concave notch), about 7 cm across."""
+        pentagon = [(0.03, -0.01), (0.025, 0.025), (-0.01, 0.03), (-0.035, 0.0), (-0.005, -0.03)]
+        hexagon = [(0.035, -0.02), (0.03, 0.03), (0.0, 0.012), (-0.03, 0.03), (-0.035, -0.02)]
+        return {
+            "pentagon": functools.partial(cls.centred, pentagon),
+            "concave_hexagon": functools.partial(cls.centred, [*hexagon, (0.0, -0.035)]),
+        }
 
     @functools.cached_property
     def z(self) -> np.ndarray:

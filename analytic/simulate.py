@@ -5,19 +5,21 @@ Two drivers move the fingers:
 - :class:`PDDriver` (of :mod:`analytic.control`) — the θ-driven run of §VII: θ follows
   the error dynamics (51)/(52), ``θ̈ = −K_v θ̇ − K_p (θ − θ_d)``; the torques are the PD
   law (50), ``τ = 𝓜 θ̈ + 𝒞 + 𝒩`` of the current mode;
-- :class:`TorqueDriver` — the forward-dynamics run: given τ(t), ``θ̈ = 𝓜⁻¹(τ − 𝒞 − 𝒩)``
-  (48) — the check that the computed torques reproduce θ(t).
+- :class:`TorqueDriver` (of :mod:`analytic.control` too) — the forward-dynamics run:
+  given τ(t), ``θ̈ = 𝓜⁻¹(τ − 𝒞 − 𝒩)`` (48) — the check that the computed torques
+  reproduce θ(t).
 
 In both the object's ψ̈ comes from the contact forces of the mode
 (:func:`analytic.contact.force_map`; while one contact sticks it is the rolling
 kinematics (31), which keeps that contact's slip at zero), and c from eq. (7).
 
 The state is ``y = (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇)`` (:mod:`analytic.state`), integrated by
-:func:`scipy.integrate.solve_ivp` with the mode's guards (:mod:`analytic.hybrid`) as
-terminal events; each crossing is resolved by its reset map and the integration
-restarts.  Two more integrals ride along for the energy balance: the actuator work
-``W = ∫ τ·θ̇ dt`` and the friction dissipation ``D = ∫ −Σ f_il slip_i dt``.  The dense
-output of the whole run is ``SimResult.sol`` (:class:`HybridSolution`).
+:func:`scipy.integrate.solve_ivp` with the mode's guards (:mod:`analytic.guards`) as
+terminal events; each crossing is resolved by its reset map (:mod:`analytic.resets`)
+and the integration restarts.  Two more integrals ride along for the energy balance:
+the actuator work ``W = ∫ τ·θ̇ dt`` and the friction dissipation
+``D = ∫ −Σ f_il slip_i dt``.  The dense output of the whole run is ``SimResult.sol``
+(:class:`analytic.result.HybridSolution`).
 
 Chattering and Zeno behaviour: guards are direction-aware, so a sliding contact
 restarted at zero slip (after a reversal) does not re-trigger; a sticking contact
@@ -40,42 +42,25 @@ rather than grinding on.
 
 from __future__ import annotations
 
-import bisect
-import dataclasses
 import functools
 import math
-from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from analytic.contact import VELOCITY
-from analytic.control import PDDriver as PDDriver  # re-exported: the θ-driven run's driver
-from analytic.dynamics import HandDynamics
+from analytic.consistency import select_initial_mode
 from analytic.errors import ContactValidityError, ParameterError, TwofingerError
-from analytic.geometry import GEOM, Hypothesis, check_validity
-from analytic.hybrid import (
-    DRIVER_SIZE,
-    INSTANT,
-    TORQUE,
-    Driver,
-    Guard,
-    HybridMode,
-    Instant,
-    Reset,
-    evaluate,
-    evaluate_batch,
-    guards,
-    resolve,
-    select_initial_mode,
-)
+from analytic.geometry import Hypothesis, check_validity
+from analytic.guards import Guard, guards
+from analytic.hybrid import INSTANT, Driver, HybridMode, Instant, evaluate
 from analytic.options import SimOptions as SimOptions  # re-exported: the run's options
+from analytic.resets import Reset, resolve
+from analytic.result import Event, HybridSolution, Segment, SimResult
 from analytic.state import (
     DISSIPATION,
     INTEGRALS,
-    NAMES,
     STATE,
     WORK,
 )
@@ -83,173 +68,10 @@ from analytic.system import System
 
 _DDT, _DDPSI = INSTANT.offset["ddtheta"], INSTANT.offset["ddpsi"]
 _POW, _FRIC = INSTANT.offset["power"], INSTANT.offset["friction"]
-_SLIP = VELOCITY.offset["slip"]
 
 #: The most rows a run's sample table may have (one full evaluation and ~40 columns
 #: each): 1 kHz for 1000 s.
 MAX_SAMPLES = 1_000_000
-
-
-class TorqueDriver(Driver):
-    """Given joint torques τ(t) (N m): the forward dynamics of (48)."""
-
-    def __init__(self, tau: Callable[[float], np.ndarray]):
-        self.tau = tau
-
-    def accelerations(self, t, y, dyn: HandDynamics):
-        return dyn.acceleration(self.tau(t))
-
-    def torques(self, t, y, dyn, ddtheta):
-        return np.asarray(self.tau(t), dtype=float)
-
-    def compiled(self, t, y):
-        cls = type(self)
-        if cls.accelerations is not TorqueDriver.accelerations or (
-            cls.torques is not TorqueDriver.torques
-        ):
-            return None
-        drv = np.zeros(DRIVER_SIZE)
-        drv[0], drv[1:3] = TORQUE, self.torques(t, y, None, None)
-        return drv
-
-
-@dataclasses.dataclass(frozen=True)
-class Event:
-    """One guard crossing: when, what, which contact, modes before and after."""
-
-    t: float
-    kind: str  # stick, reverse, slip, impact, link-transition, contact-loss, ...
-    contact: int | None  # 0 or 1, None for the configuration
-    guard: str
-    before: str
-    after: str | None
-    message: str
-    info: dict
-
-
-@dataclasses.dataclass
-class Segment:
-    """One interval of continuous flow in one hybrid mode."""
-
-    t0: float
-    t1: float
-    mode: HybridMode
-    sol: object  # scipy OdeSolution over [t0, t1], of the augmented state (y, W, D)
-
-
-class HybridSolution:
-    """The dense output of a whole hybrid run, in the manner of scipy's ``OdeSolution``.
-
-    ``sol(t)``: the state y (6,) at a scalar time t, or the states (6, n) at the times
-    t (n,) (in any order).  ``sol.mode_at(t)``: the hybrid mode at a scalar time t.
-
-    At an event time t_e the segment that starts at t_e wins: state and mode are those
-    after the reset (of the last segment starting at t_e, if several do).  A time
-    before the run or after its end is held at the run's first or last instant.
-    """
-
-    def __init__(self, segments: list[Segment]):
-        self.segments = segments
-        self._starts = [seg.t0 for seg in segments]
-
-    def segment(self, t: float) -> Segment:
-        """The segment whose dense output serves the scalar time t."""
-        return self.segments[max(bisect.bisect_right(self._starts, t) - 1, 0)]
-
-    def augmented(self, t: float) -> np.ndarray:
-        """(8,) the augmented state (y, W, D) at a scalar time t (:mod:`analytic.state`)."""
-        seg = self.segment(t)
-        return seg.sol(min(max(t, seg.t0), seg.t1))
-
-    def mode_at(self, t: float) -> HybridMode:
-        """The hybrid mode at a scalar time t."""
-        return self.segment(t).mode
-
-    def __call__(self, t) -> np.ndarray:
-        if np.ndim(t) == 0:
-            return self.augmented(t)[STATE]
-        return self.augmented_at(t)[:, STATE].T
-
-    def augmented_at(self, t) -> np.ndarray:
-        """(n, 8) the augmented states at the times t (n,), one dense-output call per
-        segment (at a time where segments meet, the one starting there)."""
-        t = np.asarray(t, dtype=float)
-        k = np.searchsorted(np.array(self._starts), t, side="right") - 1
-        k = np.clip(k, 0, len(self.segments) - 1)
-        out = np.empty((t.size, 8))
-        for j in np.unique(k):
-            sel, seg = k == j, self.segments[j]
-            out[sel] = np.asarray(seg.sol(np.clip(t[sel], seg.t0, seg.t1))).T
-        return out
-
-    def modes_at(self, t) -> list[HybridMode]:
-        """The hybrid modes at the times t (n,)."""
-        k = np.searchsorted(np.array(self._starts), np.asarray(t, dtype=float), side="right") - 1
-        return [self.segments[j].mode for j in np.clip(k, 0, len(self.segments) - 1)]
-
-
-@dataclasses.dataclass
-class SimResult:
-    """The run, in the spirit of scipy's ``OdeResult``.
-
-    Attributes:
-        t: (n,) sample times (fixed rate plus every event time), s.
-        y: (n, 6) states (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇) at ``t``.
-        work, dissipation: (n,) actuator work ∫τ·θ̇ and friction dissipation, J.
-        modes: (n,) the hybrid mode of each sample (after the reset at an event time).
-        events: every guard crossing, in order.
-        status: ``"finished"`` (reached the end time), ``"stopped"`` (a terminal
-            event: contact loss, end of a contact surface, …), ``"zeno"``, or
-            ``"failed"`` (numerical trouble); ``success`` is True only for finished.
-        message: what ended the run, with the time.
-        nfev: number of right-hand-side evaluations.
-        sol: the dense output at any time, :class:`HybridSolution`: ``sol(t)`` is the
-            state, :meth:`mode_at` the mode (after the reset at an event time).
-        segments: the continuous pieces with their dense outputs (``sol.segments``).
-        options: the settings used.
-    """
-
-    t: np.ndarray
-    y: np.ndarray
-    work: np.ndarray
-    dissipation: np.ndarray
-    modes: list
-    events: list
-    status: str
-    message: str
-    nfev: int
-    sol: HybridSolution
-    options: SimOptions
-    initial_verdicts: list
-    driver: Driver
-
-    @property
-    def segments(self) -> list[Segment]:
-        return self.sol.segments
-
-    def mode_at(self, t: float) -> HybridMode:
-        """The hybrid mode at time t (after the reset at an event time)."""
-        return self.sol.mode_at(t)
-
-    @property
-    def success(self) -> bool:
-        return self.status == "finished"
-
-    @property
-    def t_events(self) -> np.ndarray:
-        return np.array([e.t for e in self.events])
-
-    @property
-    def impact_loss(self) -> np.ndarray:
-        """(n,) kinetic energy lost in impacts up to each sample, J."""
-        out = np.zeros(len(self.t))
-        for e in self.events:
-            if "energy_lost" in e.info:
-                out[self.t >= e.t] += e.info["energy_lost"]
-        return out
-
-
-# ------------------------------------------------------------------------- the run
 
 
 def simulate(
@@ -440,7 +262,7 @@ class _Run:
         return _Crossing(t_e, gs[k], y_e, graze is not None), t_stop
 
     def _reset(self, mode: HybridMode, c: _Crossing) -> Reset:
-        """The crossing's reset map (:func:`analytic.hybrid.resolve`), recorded as an Event."""
+        """The crossing's reset map (:func:`analytic.resets.resolve`), recorded as an Event."""
         g = c.guard
         opts = self.options
         reset = resolve(
@@ -600,7 +422,7 @@ def _sample(run: _Run, verdicts: list) -> SimResult:
     modes = sol.modes_at(ts)
     return SimResult(
         ts,
-        ys[:, STATE],
+        ys[:, STATE].T,
         ys[:, WORK],
         ys[:, DISSIPATION],
         modes,
@@ -613,82 +435,3 @@ def _sample(run: _Run, verdicts: list) -> SimResult:
         verdicts,
         run.driver,
     )
-
-
-# ------------------------------------------------------------------- reading a run
-
-
-def recorded_torque(system: System, result: SimResult) -> Callable[[float], np.ndarray]:
-    """τ(t) of a run as a function of time (N m), evaluated from its dense output in
-    the mode of the time — to drive a :class:`TorqueDriver` with a θ-driven run's
-    torques (the forward-dynamics consistency check)."""
-
-    def tau(t: float) -> np.ndarray:
-        return evaluate(system, result.driver, result.mode_at(t), t, result.sol(t)).tau
-
-    return tau
-
-
-def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
-    """The run as named columns (one row per sample), evaluated in each sample's mode.
-
-    Columns: ``t, theta1, theta2, dtheta1, dtheta2, psi, dpsi, cx, cy, vx, vy`` (SI
-    units), ``mode1, mode2`` (stick / slide+ / slide-), ``link1, link2`` (upper /
-    lower), ``vertex1, vertex2`` (polygon vertex, −1 for smooth shapes), ``edge1,
-    edge2`` (the far vertex of a flush edge, −1 for a point contact), ``p1x … p2y``
-    (contact points; at a flush edge its centre of pressure), ``d1, d2`` (their
-    distance along the link), ``f1l, f1m, f2l, f2m`` (contact forces on the object
-    in the link frames), ``slip1, slip2``, ``tau1, tau2``, ``ddtheta1, ddtheta2,
-    ddpsi``, and the energy balance ``energy, work, dissipation, impact_loss,
-    energy_residual`` (J).
-    """
-    rows = evaluate_batch(system, result.driver, result.modes, result.t, result.y)
-    view = functools.partial(INSTANT.view, rows)
-    geom = functools.partial(GEOM.view, view("geom"))
-    col = {"t": result.t}
-    for k, name in enumerate(NAMES):
-        col[name] = result.y[:, k]
-    col["cx"], col["cy"] = geom("c").T
-    col["vx"], col["vy"] = view("v").T
-    # The contact point; at a flush edge its centre of pressure, moved along the link
-    # from the reference vertex by d_cop − d (d grows along ±l̂_i).
-    p, f, d, cop = geom("p").copy(), view("f_local"), geom("d"), view("cop")
-    lhat = geom("rows")[:, :, 2:4]
-    for i in (0, 1):
-        p[:, i] += ((1 - 2 * i) * (cop[:, i] - d[:, i]))[:, None] * lhat[:, i]
-    slip, tau, dd = view("vel")[:, _SLIP : _SLIP + 2], view("tau"), view("ddtheta")
-    # The mode columns from each distinct mode once (a run has a handful).
-    index, distinct, which = {}, [], np.empty(len(result.modes), dtype=int)
-    for k, m in enumerate(result.modes):
-        if id(m) not in index:
-            index[id(m)] = len(distinct)
-            distinct.append(m)
-        which[k] = index[id(m)]
-    for i in (0, 1):
-        n = i + 1
-        for name, value in (
-            (f"mode{n}", lambda m, i=i: m.modes[i].value),
-            (f"link{n}", lambda m, i=i: m.hyp.links[i].label),
-            (f"vertex{n}", lambda m, i=i: -1 if m.hyp.vertices[i] is None else m.hyp.vertices[i]),
-            (f"edge{n}", lambda m, i=i: -1 if m.hyp.edges[i] is None else m.hyp.edges[i]),
-        ):
-            col[name] = np.array([value(m) for m in distinct])[which]
-        col[f"p{n}x"], col[f"p{n}y"] = p[:, i].T
-        col[f"d{n}"] = cop[:, i]
-        col[f"f{n}l"], col[f"f{n}m"] = f[:, i].T
-        col[f"slip{n}"], col[f"tau{n}"], col[f"ddtheta{n}"] = slip[:, i], tau[:, i], dd[:, i]
-    col["ddpsi"] = view("ddpsi")[:, 0]
-    col.update(_energy_columns(result, view("energy")[:, 0]))
-    return col
-
-
-def _energy_columns(result: SimResult, E: np.ndarray) -> dict[str, np.ndarray]:
-    """The energy balance columns of :func:`trajectory` from the energies E (n,), J."""
-    loss = result.impact_loss
-    return {
-        "energy": E,
-        "work": result.work,
-        "dissipation": result.dissipation,
-        "impact_loss": loss,
-        "energy_residual": result.work - (E - E[0]) - result.dissipation - loss,
-    }

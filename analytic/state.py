@@ -38,7 +38,7 @@ DPSI = 5  #: ψ̇, rad/s
 ZETA = _rows(0, 1, 4)  #: ζ = (θ_1, θ_2, ψ)
 DZETA = _rows(2, 3, 5)  #: ζ̇ = (θ̇_1, θ̇_2, ψ̇)
 
-#: Column names of the state in :func:`analytic.simulate.trajectory`.
+#: Column names of the state in :func:`analytic.tabulate.trajectory`.
 NAMES = ("theta1", "theta2", "dtheta1", "dtheta2", "psi", "dpsi")
 
 STATE = slice(0, 6)  #: y within the augmented state (y, W, D)

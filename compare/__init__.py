@@ -7,7 +7,7 @@ recordings, reports and the ``twofinger`` CLI (docs/architecture.md).
   MuJoCo runs;
 - :mod:`compare.analyse` — divergence, metrics, mechanisms, the convergence study and
   the agreement baselines;
-- :mod:`compare.output` — the Rerun recording (the only module that imports rerun),
+- :mod:`compare.output` — the Rerun recording (the only package that imports rerun),
   reports, plots and the reproduction of the paper's figures;
 - :mod:`compare.io` — atomic writes and provenance; :mod:`compare.cli` — the command.
 

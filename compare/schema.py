@@ -1,7 +1,7 @@
 """What flows between the stages of a comparison, each signal defined once.
 
 - :data:`COLUMNS`: the columns of a trajectory table — the analytic run's
-  (:func:`analytic.simulate.trajectory`) and MuJoCo's on the same time grid
+  (:func:`analytic.tabulate.trajectory`) and MuJoCo's on the same time grid
   (:func:`compare.run.mujoco_run.run_mujoco`) — with unit, meaning and which model
   has them.  ``{n}`` in a name stands for the contact (finger) number, 1 or 2.
 - :data:`SIGNALS`: the divergence signals (MuJoCo − analytic), their unit, the
@@ -116,7 +116,7 @@ class Tolerance:
 
 
 #: Divergence tolerances per kind of signal.  An onset is the first time the error
-#: exceeds its tolerance for at least compare.analyse.comparison.ONSET_HOLD.
+#: exceeds its tolerance for at least compare.analyse.divergence.ONSET_HOLD.
 KINDS = {
     # MuJoCo's pinned fingers track to ~5e-7 rad; the coupling's softness ~1e-6 rad.
     "theta": Tolerance(1e-4, "rad", "well above the prescribed-finger tracking (5e-7 rad)"),

@@ -8,9 +8,7 @@ takes away — measured (docs/engines.md): a contact holds while
 
     μ |v_t| δt < f_n / k.
 
-paper-hexagon's contact 2 at the default k = 1e7 N/m, δt = 1e-5 s carries 0.9 N at
-a depth f_n/k = 9e-8 m and slides at μ|v_t|δt ≈ 1e-7 m a step: its depth fell by
-8 nm a millisecond and the contact opened at 0.014 s.
+(The measurements behind the rule, and the case that opened: docs/engines.md.)
 
 The choice (:func:`glide_stiffness`): the stiffness at which the worst sliding sample
 keeps :data:`GLIDE_SHARE` of that margin, k = GLIDE_SHARE · min(f_n / (μ|v_t|)) / δt,

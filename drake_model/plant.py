@@ -3,7 +3,7 @@ the paper's terms (as :mod:`mujoco_model.plant` for MuJoCo).
 
 Contact forces are the force *on the object* in the link's (l̂_i, m̂_i) frame, slip is
 ``(v_object − v_link)·l̂_i`` at the contact point, and the mode follows the same
-thresholds as MuJoCo's readings (:class:`mujoco_model.plant.ModeThresholds`), so that
+thresholds as MuJoCo's readings (:class:`mujoco_model.contacts.ModeThresholds`), so that
 the comparison reads both engines alike.
 """
 
@@ -15,7 +15,9 @@ from analytic.contact import MODE_NAMES
 from analytic.system import System
 from drake_model.build import FINGER_JOINTS, DrakeModel, _pydrake, build
 from drake_model.settings import DrakeSettings
-from mujoco_model.plant import ModeThresholds, PlantError, PlantState, _in_link_frame, _mode_codes
+from mujoco_model.contacts import ModeThresholds, _in_link_frame, _mode_codes
+from mujoco_model.plant import PlantError
+from mujoco_model.state import PlantState
 
 _MODE_NAMES = np.array(MODE_NAMES)
 

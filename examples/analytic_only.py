@@ -2,12 +2,13 @@
 
 Shows: loading a scenario from a TOML file of your own; the task of paper §VI with
 ``analytic.planning`` (inverse kinematics for θ_0 and θ_d, then the θ-driven hybrid run);
-the run's status, events and dense output; its table (``analytic.simulate.trajectory``,
+the run's status, events and dense output; its table (``analytic.tabulate.trajectory``,
 units from ``compare.schema``) and the goal error; the gain search of §VI that makes ψ
 reach ψ_d (``analytic.planning.gain_search``); the forward-dynamics check with
-``analytic.simulate.simulate`` and a ``TorqueDriver``; and the errors raised on bad input
-(``ParameterError``) and on an infeasible start (``InverseKinematicsError``), all
-``TwofingerError``.  Writes the scenario file and the run's table (.parquet).
+``analytic.simulate.simulate`` and an ``analytic.control.TorqueDriver``; and the errors
+raised on bad input (``ParameterError``) and on an infeasible start
+(``InverseKinematicsError``), all ``TwofingerError``.  Writes the scenario file and the
+run's table (.parquet).
 
 Run (about 8 s):
 
@@ -24,10 +25,12 @@ import math
 import tempfile
 from pathlib import Path
 
+from analytic.control import TorqueDriver
 from analytic.errors import ParameterError, TwofingerError
 from analytic.planning import gain_search, run_task
-from analytic.simulate import TorqueDriver, recorded_torque, simulate, trajectory
+from analytic.simulate import simulate
 from analytic.state import PSI, THETA
+from analytic.tabulate import recorded_torque, trajectory
 from compare import io
 from compare.run import scenario
 from compare.schema import unit
@@ -106,7 +109,7 @@ def main() -> None:
     )
     tuned = dataclasses.replace(task, kp=found.kp, kv=found.kv)
     _, tuned_result = run_task(system, tuned)
-    print(f"with them: ψ(T) − ψ_d = {tuned_result.y[-1][PSI] - task.psid:+.2e} rad")
+    print(f"with them: ψ(T) − ψ_d = {tuned_result.y[PSI, -1] - task.psid:+.2e} rad")
 
     # simulate() directly: the run's own torques τ(t) through the forward dynamics (48).
     forward = simulate(
@@ -116,7 +119,7 @@ def main() -> None:
         (0.0, task.duration),
         hyp=plan.start.hyp,
     )
-    gap = abs(forward.y[-1][THETA] - result.y[-1][THETA]).max()
+    gap = abs(forward.y[THETA, -1] - result.y[THETA, -1]).max()
     print(f"forward dynamics from τ(t): {forward.status}, max |Δθ(T)| = {gap:.2e} rad")
 
     table = io.write_parquet(out / "my-disk-analytic.parquet", cols, {"scenario": scn.name})

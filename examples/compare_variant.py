@@ -22,7 +22,7 @@ from pathlib import Path
 
 from compare import io
 from compare.analyse.comparison import compare
-from compare.output.recording import write_recording
+from compare.output.recording.comparison import write_recording
 from compare.run import scenario
 from compare.run.modes import MODES
 
@@ -109,17 +109,17 @@ def main() -> None:
         results = {}
         for scn in (base, variant):
             results[scn.name] = compare(scn, mode)
-            report(results[scn.name]["summary"])
+            report(results[scn.name].summary)
 
         result = results[variant.name]
-        summary = result["summary"]
+        summary = result.summary
         io.write_json(staged_json, summary)
-        write_recording(staged_rrd, variant, mode, result["analytic"], result["mujoco"], summary)
+        write_recording(staged_rrd, variant, mode, result.analytic, result.mujoco, summary)
         outputs.commit()
     finally:
         outputs.abort()  # removes whatever was staged and not committed
 
-    psi_base = results[base.name]["summary"]["analytic"]["final"]["psi"]
+    psi_base = results[base.name].summary["analytic"]["final"]["psi"]
     psi_variant = summary["analytic"]["final"]["psi"]
     print(
         f"analytic ψ(T): {psi_base:+.4f} rad (μ = {base.system.mu:g}), {psi_variant:+.4f} rad "

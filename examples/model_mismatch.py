@@ -1,6 +1,6 @@
 """A deliberate model mismatch: MuJoCo's friction 10 % above the analytic model's.
 
-Shows: ``compare(scenario, mode, mujoco_side=...)`` building MuJoCo from a different
+Shows: ``compare(scenario, RunOptions(mode=..., side=...))`` building MuJoCo from a different
 scenario than the analytic run (a model-mismatch study); reading the ψ signal's
 divergence onset, the event it follows and the mechanism that explains it (a number
 with its unit: here the relative μ error that produces the ψ gap, which should come
@@ -24,6 +24,7 @@ from pathlib import Path
 from compare import io
 from compare.analyse.comparison import compare
 from compare.run import scenario
+from compare.run.options import RunOptions
 
 
 def output_dir() -> Path:
@@ -43,7 +44,7 @@ def main() -> None:
     mujoco_side = dataclasses.replace(scn, system=dataclasses.replace(scn.system, mu=mu_mujoco))
     print(f"analytic μ = {scn.system.mu:g}, MuJoCo μ = {mu_mujoco:g}")
 
-    summary = compare(scn, "kinematic", mujoco_side=mujoco_side)["summary"]
+    summary = compare(scn, RunOptions(mode="kinematic", side=mujoco_side)).summary
     print(f"MuJoCo's model was built with μ = {summary['mujoco']['parameters']['mu']['value']:g}")
 
     early = summary["early"]

@@ -487,7 +487,7 @@ def to_xml(
     """Standalone MJCF text (meshes inline) that MuJoCo loads on its own.
 
     ``keyframes``: name → qpos (in the model's joint order, :data:`JOINTS`), e.g. the
-    scenario's IK start as ``start`` (:func:`mujoco_model.plant.start_qpos`).
+    scenario's IK start as ``start`` (:func:`mujoco_model.state.start_qpos`).
     """
     spec = build_spec(system, settings, pads)
     for name, qpos in (keyframes or {}).items():

@@ -16,9 +16,9 @@ Together (:func:`pad_penetration`):
 
     δ = (f_n t_c d_max / m_p − 2 μ |v_t|) · t_c d_max ζ² / d.
 
-Checked against MuJoCo's own penetration (tests/test_mujoco_model/test_compliance.py):
-on paper-disk at the defaults the law predicts every sample to 3e-8 m of 4.5e-6 m
-(the pad's weight, ~0.5 % of f_n/m_p, is left out).
+Checked against MuJoCo's own penetration (tests/test_mujoco_model/test_compliance.py;
+the measurements are in docs/mujoco-settings.md, "The depth law and its
+compensation").
 
 Four uses:
 
@@ -30,9 +30,8 @@ Four uses:
   fingers, and the contact point on its surface.  The force itself stays MuJoCo's.
 - **Mobility.** δ must stay positive for the contact to carry force at all: a
   sliding contact holds only while ``m_p < f_n t_c d_max/(2 μ |v_t|)``
-  (:func:`pad_mass_limit`).  Above it MuJoCo's glide opens the contact — the measured
-  loss of force of a heavy pad (paper-disk: 7 % of the samples without force at 5 g
-  and t_c = 5e-5 s).
+  (:func:`pad_mass_limit`).  Above it MuJoCo's glide opens the contact: a heavy pad
+  loses force (measured in docs/mujoco-settings.md, "The mobility law").
 - **The object damper** (:func:`object_damper`): the pads' reset leaves the object on
   the spring ``m_p k`` with the damper ``m_p b``, damped for the pad's mass, not its
   own; where a flush edge locks the grasp that rings (docs/edge-contact.md, "The

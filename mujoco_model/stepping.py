@@ -139,7 +139,7 @@ def prescribed_loop(
     ``pins`` get the row as their targets (``eq_data[e, 0]``), the pads (qpos and dof
     indices) are put back on their faces at rest, the geoms ``geoms`` get row k of
     ``margin`` (nstep, ngeom) m as their contact margins and ``qfrc_applied`` the
-    contact dampers of row k of ``damper`` (:class:`mujoco_model.plant.Damper`); after
+    contact dampers of row k of ``damper`` (:class:`mujoco_model.prescribe.Damper`); after
     it, MuJoCo's FULLPHYSICS state and the sensors are recorded.
 
     Returns (state (nstep, nstate), sensors (nstep, nsensordata)).

@@ -1,33 +1,33 @@
-"""Shared fixtures: one system per shape kind and seeded samplers of valid states."""
+"""Shared fixtures: one system per example of every registered shape, and seeded samplers
+of valid states."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from analytic import Disk, Ellipse, Hand, Hypothesis, Link, Polygon, System
+from analytic import Hand, Hypothesis, Link, Polygon, System
 from analytic.errors import SingularConfigurationError
 from analytic.geometry import check_validity, contact_geometry
+from analytic.shapes import SHAPES
 
 #: Hand of the paper's Fig. 2 with lower-link contact surfaces long enough for its
 #: disk scenario (contacts at d ≈ 0.084 and 0.095 m, docs/errata.md).
 HAND = Hand(contact_length_l=0.13)
 
-CONVEX_PENTAGON = Polygon.centred(
-    [(0.03, -0.01), (0.025, 0.025), (-0.01, 0.03), (-0.035, 0.0), (-0.005, -0.03)],
-    density=40.0,
-)
-CONCAVE_HEXAGON = Polygon.centred(
-    [(0.035, -0.02), (0.03, 0.03), (0.0, 0.012), (-0.03, 0.03), (-0.035, -0.02), (0.0, -0.035)],
-    density=40.0,
-)
+#: Friction per example (new examples take DEFAULT_MU): a spread of sticking margins.
+MU = {"disk": 0.2, "ellipse": 0.3, "pentagon": 0.5, "concave_hexagon": 0.7}
+DEFAULT_MU = 0.5
 
+#: One system per example of every registered shape (``analytic.shapes.SHAPES``, each
+#: class's ``examples()``), at 40 kg/m²: a new shape reaches every property test.
 SYSTEMS = {
-    "disk": System(hand=HAND, obj=Disk(radius=0.03, density=40.0), mu=0.2),
-    "ellipse": System(hand=HAND, obj=Ellipse(a=0.035, b=0.022, density=40.0), mu=0.3),
-    "pentagon": System(hand=HAND, obj=CONVEX_PENTAGON, mu=0.5),
-    "concave_hexagon": System(hand=HAND, obj=CONCAVE_HEXAGON, mu=0.7),
+    name: System(hand=HAND, obj=build(density=40.0), mu=MU.get(name, DEFAULT_MU))
+    for cls in SHAPES.values()
+    for name, build in cls.examples().items()
 }
+CONVEX_PENTAGON = SYSTEMS["pentagon"].obj
+CONCAVE_HEXAGON = SYSTEMS["concave_hexagon"].obj
 
 
 @pytest.fixture(params=sorted(SYSTEMS))

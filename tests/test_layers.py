@@ -35,7 +35,7 @@ FORBIDDEN = {
 #: Deliberate exceptions, each at an edge: (module, imported module).
 ALLOWED = {
     # A baseline that fails keeps the run's recording for a person to open.
-    ("compare.analyse.baseline", "compare.output.recording"),
+    ("compare.analyse.baseline_check", "compare.output.recording"),
 }
 
 
@@ -77,7 +77,7 @@ def test_imports_go_one_way(module, path):
 
 def test_only_the_recording_imports_rerun():
     users = [m for m, p in _modules() if any(_under(i, "rerun") for i in _imports(p))]
-    assert users == ["compare.output.recording"]
+    assert users and all(_under(m, "compare.output.recording") for m in users), users
 
 
 def test_the_check_can_fail(tmp_path):
@@ -94,10 +94,76 @@ def test_the_command_line_starts_without_the_heavy_libraries():
     import sys
 
     code = (
-        "import sys, compare.cli as c; c.build_parser(); "
+        "import sys, compare.cli, compare.cli.parser as c; c.build_parser(); "
         "print(' '.join(m for m in ('scipy', 'numba', 'mujoco', 'rerun', 'matplotlib', "
         "'pyarrow') "
         "if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", out.stdout
+
+
+def _graph() -> dict[str, set[str]]:
+    """Each package module → the package modules it imports (at module level or inside
+    a function: ``ast.walk`` sees both), ``from pkg import mod`` resolved to the module."""
+    names = {m for m, _ in _modules()}
+
+    def module_of(imp: str) -> str | None:
+        parts = imp.split(".")
+        return next(
+            (".".join(parts[:k]) for k in range(len(parts), 0, -1) if ".".join(parts[:k]) in names),
+            None,
+        )
+
+    return {
+        m: {r for r in map(module_of, _imports(p)) if r is not None and r != m}
+        for m, p in _modules()
+    }
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The graph's strongly connected components of more than one module (Tarjan's)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while not comp or comp[-1] != v:
+                comp.append(stack.pop())
+                on.discard(comp[-1])
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_import_cycles():
+    """No two package modules import each other, directly or around a loop, counting
+    the imports inside functions (a lazy import hides a cycle; it does not break it).
+    A package's ``__init__`` re-exporting its modules is not an edge back: a module
+    imports its package's ``__init__`` only as Python's import machinery does."""
+    graph = _graph()
+    packages = {m for m, p in _modules() if p.name == "__init__.py"}
+    graph = {
+        m: {d for d in deps if not (d in packages and _under(m, d))} for m, deps in graph.items()
+    }
+    assert _cycles(graph) == []
+
+
+def test_the_cycle_check_finds_a_cycle():
+    """The check itself: a loop of three and a pair are found, a chain is not."""
+    g = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"e"}, "e": {"d"}, "f": {"a"}}
+    assert sorted(_cycles(g)) == [["a", "b", "c"], ["d", "e"]]
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": set()}) == []

@@ -8,7 +8,7 @@ the study checks the choice: the timestep with the stiffest safe contact (solref
 constant t_c = 2·dt, and — for the pad drive — the pad mass the choice's mobility law
 gives at that t_c), t_c at the base step, impratio, the cone, solimp's impedance, and
 the pad mass.  Every point runs its settings as they are.  For each: the errors
-before the first analytic event (:func:`compare.analyse.comparison.early_agreement`) and the
+before the first analytic event (:func:`compare.analyse.early.early_agreement`) and the
 MuJoCo wall time.  Then a least-squares fit of the contact's t_c and impedance (and the
 pad mass) to the analytic run (scipy.optimize.least_squares on log-parameters).
 
@@ -26,18 +26,13 @@ import time
 
 import numpy as np
 
-from compare.analyse.comparison import (
-    EARLY_TARGETS,
-    TORQUE_HELD,
-    early_agreement,
-    first_change,
-    holds,
-)
+from compare.analyse.early import EARLY_TARGETS, TORQUE_HELD, early_agreement, holds
 from compare.analyse.horizon import ensemble
-from compare.run.analytic_run import AnalyticRun, event_records, run_analytic
+from compare.run.analytic_run import AnalyticRun, event_records, first_change, run_analytic
 from compare.run.choice import task_load
 from compare.run.modes import MODES, PAD_MODE, STUDY_MODES
 from compare.run.mujoco_run import mode_settings, run_mujoco
+from compare.run.options import RunOptions
 from compare.run.scenario import Scenario
 from mujoco_model.compliance import (
     BUDGET,
@@ -45,7 +40,8 @@ from mujoco_model.compliance import (
     mobile_pad_mass,
     predicted_errors,
 )
-from mujoco_model.plant import ModeThresholds, PlantError
+from mujoco_model.contacts import ModeThresholds
+from mujoco_model.plant import PlantError
 
 #: The timestep family (s), each with t_c = 2·dt.
 TIMESTEPS = (2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5)
@@ -163,12 +159,12 @@ def run_point(
 ) -> Point:
     """One MuJoCo run of the reference under ``base``'s settings (the scenario's by
     default) with ``kw``, as they are (no automatic choice); ``mode_horizon``: the raw
-    modes' window per contact (:func:`compare.analyse.comparison.early_agreement`)."""
+    modes' window per contact (:func:`compare.analyse.early.early_agreement`)."""
     scn = base or ref.scenario
     side = dataclasses.replace(scn, mujoco=dataclasses.replace(scn.mujoco, **kw))
     t0 = time.perf_counter()
     try:
-        mj, plant, _ = run_mujoco(ref, mode, side=side, choose=False)
+        mj, plant, _ = run_mujoco(ref, RunOptions(mode=mode, side=side), choose=False)
     except PlantError as err:
         return Point(mode, family, kw, None, f"failed: {err}", time.perf_counter() - t0)
     wall = time.perf_counter() - t0
@@ -259,7 +255,7 @@ def _fit_residuals(ref: AnalyticRun, mode: str, pick, scn, x) -> np.ndarray:
         scn, mujoco=dataclasses.replace(s, **_fit_settings(s, x, MODES[mode].pads))
     )
     try:
-        mj, _, _ = run_mujoco(ref, mode, side=side, choose=False)
+        mj, _, _ = run_mujoco(ref, RunOptions(mode=mode, side=side), choose=False)
     except PlantError:
         return np.full(6 * len(pick), 10.0)
     r = [

@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from compare import io
-from compare.analyse.comparison import TORQUE_HELD, early_agreement, holds
+from compare.analyse.early import TORQUE_HELD, early_agreement, holds
 from compare.run.analytic_run import event_records, run_analytic
 from compare.run.drake_run import DRAKE_MODES, choose, drake_settings, run_drake
 from compare.run.scenario import Scenario

@@ -40,7 +40,7 @@ import numpy as np
 from compare.schema import MODE_NAMES
 
 #: Look this far back from an onset for its mechanism (s): five 1 kHz samples more
-#: than the onset's own hold (compare.analyse.comparison.ONSET_HOLD).
+#: than the onset's own hold (compare.analyse.divergence.ONSET_HOLD).
 LOOKBACK = 0.01
 #: A contact is lost when MuJoCo's carries no force in this share of the samples.
 LOST_SHARE = 0.2
@@ -91,7 +91,7 @@ def explain(
         events: the analytic run's events and MuJoCo's failure (``t``, ``kind``,
             ``source``); MuJoCo's own mode transitions are not mechanisms.
         mu: the friction coefficient.
-        stick_speed: MuJoCo's stick threshold, m/s (plant.ModeThresholds).
+        stick_speed: MuJoCo's stick threshold, m/s (contacts.ModeThresholds).
         dpsi_dmu: ∂ψ/∂μ of the analytic run on the grid (rad), NaN where unknown.
     """
     if t_on is None:

@@ -46,9 +46,11 @@ import itertools
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from analytic.control import TorqueDriver
 from analytic.errors import TwofingerError
 from analytic.planning import plan, run_task
-from analytic.simulate import TorqueDriver, simulate, trajectory
+from analytic.simulate import simulate
+from analytic.tabulate import trajectory
 from compare.analyse import metrics
 from compare.run.analytic_run import AnalyticRun
 from compare.run.modes import MODES

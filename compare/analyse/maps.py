@@ -12,7 +12,7 @@ kinds of map, as arrays (no plotting here: compare/output/maps.py draws them).
 - ``agreement``: over μ × pose, the largest |Δc| and |Δψ| before the first analytic
   mode change against the divergence tolerances (:data:`compare.schema.SIGNAL`).
 - ``targets``: over any two fields (the agreement atlas: force scale × μ), the worst of
-  the early window's targets (:data:`compare.analyse.comparison.EARLY_TARGETS`) as
+  the early window's targets (:data:`compare.analyse.early.EARLY_TARGETS`) as
   measured over allowed, beside what the member cost in MuJoCo wall time.
 
 A map names its kind and the two swept fields it is drawn over (the spec's ``[map]``

@@ -33,7 +33,8 @@ import numpy as np
 
 from analytic.errors import ParameterError, TwofingerError
 from compare import io
-from compare.analyse.comparison import compare, target_ratios
+from compare.analyse.comparison import compare
+from compare.analyse.early import target_ratios
 from compare.run.sweep import Member, SweepSpec
 
 #: The sweep table's fixed columns and their units.
@@ -65,7 +66,7 @@ ROW: dict[str, str] = {
     "early_c_max": "m",
     "early_psi_max": "rad",
     # the worst of the early window's targets as measured over allowed (≤ 1: all met;
-    # compare.analyse.comparison.EARLY_TARGETS)
+    # compare.analyse.early.EARLY_TARGETS)
     "early_target_ratio": "-",
     "timestep": "s",  # the first engine's, as run (chosen for the task or the scenario's)
     "pad_mass": "kg",
@@ -93,9 +94,9 @@ def run_member(spec: SweepSpec, member: Member) -> dict:
     try:
         scn = spec.scenario(member)
         row.update(goal_ik=_goal_ik(scn), object_size=scn.system.obj.size)
-        summary = compare(scn, member.mode, local_error=spec.local_error, engine=spec.engine)[
-            "summary"
-        ]
+        summary = compare(
+            scn, member.mode, local_error=spec.local_error, engine=spec.engine
+        ).summary
     except TwofingerError as err:  # a bad combination, an infeasible start (IK, modes)
         row.update(status="infeasible", message=f"{type(err).__name__}: {err}")
     except Exception as err:  # a bug in one member must not end the sweep: its row says so

@@ -22,18 +22,6 @@ from compare.analyse import maps
 from compare.output import style
 from compare.schema import SIGNAL
 
-#: The outcome classes' colours (maps.OUTCOMES order), from Okabe and Ito's palette
-#: for colour-blind readers (no red against green).
-OUTCOME_COLOURS = (
-    (0, 114, 178),  # both reach: blue
-    (86, 180, 233),  # analytic only: sky blue
-    (230, 159, 0),  # MuJoCo only: orange
-    (213, 94, 0),  # neither reaches: vermillion
-    (204, 121, 167),  # MuJoCo failed: reddish purple
-    (60, 60, 60),  # analytic failed: near black
-    (170, 170, 170),  # no start
-    (235, 235, 235),  # no IK at goal
-)
 MODEL_BLUE = style.unit_float(style.MODEL_COLOURS["analytic"])
 #: Annotate cells with numbers up to this many cells.
 ANNOTATE_MAX = 80
@@ -153,21 +141,10 @@ def _axes(ax, chart: dict, units: dict) -> None:
     ax.set_ylabel(_label(chart["y"], units))
 
 
-#: The per-model outcome classes' colours (maps.MODEL_OUTCOMES order), Okabe–Ito.
-MODEL_OUTCOME_COLOURS = (
-    (0, 114, 178),  # reaches c_d and ψ_d: blue
-    (240, 228, 66),  # reaches c_d, not ψ_d: yellow
-    (213, 94, 0),  # misses c_d: vermillion
-    (60, 60, 60),  # failed: near black
-    (170, 170, 170),  # no start
-    (235, 235, 235),  # no IK at goal
-)
-
-
 def outcome_figure(table: dict, chart: dict, units: dict, title: str):
     """The gain-success or reachable-goal map: each model's outcome side by side, and
     a third panel marking where the two models' outcomes differ."""
-    cmap = ListedColormap([style.unit_float(c) for c in MODEL_OUTCOME_COLOURS])
+    cmap = ListedColormap([style.unit_float(c) for c in style.MODEL_OUTCOME_COLOURS])
     norm = BoundaryNorm(np.arange(len(maps.MODEL_OUTCOMES) + 1) - 0.5, cmap.N)
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), layout="constrained", sharey=True)
     present, grids = set(), {}
@@ -401,7 +378,7 @@ def write_map(spec, table: dict, out, name: str) -> dict:
     from pathlib import Path
 
     from compare import io
-    from compare.output.recording import write_sweep_recording
+    from compare.output.recording.sweep import write_sweep_recording
     from compare.run.sweep import field_unit
 
     logs = {a.field: a.log for a in spec.axes}

@@ -8,6 +8,8 @@ matplotlib figures — as 0–255 RGB (plain data: neither rerun nor matplotlib 
 - Errors (MuJoCo − analytic) belong to neither model: contact 1 purple, contact 2
   green, a whole-object signal (ψ, c) dark grey.
 - Contact modes: greys, a purple and a green on their own lanes or strips.
+- A sweep's outcome classes: Okabe and Ito's palette, in its map
+  (compare/output/maps.py) and in its recording (compare/output/recording/sweep.py).
 """
 
 from __future__ import annotations
@@ -31,6 +33,28 @@ MODE_COLOURS: dict[str, RGB] = {
     "slide+": (65, 171, 93),
     "none": (224, 224, 224),
 }
+#: The outcome classes' colours (compare.analyse.maps.OUTCOMES order), from Okabe and Ito's palette
+#: for colour-blind readers (no red against green).
+OUTCOME_COLOURS = (
+    (0, 114, 178),  # both reach: blue
+    (86, 180, 233),  # analytic only: sky blue
+    (230, 159, 0),  # MuJoCo only: orange
+    (213, 94, 0),  # neither reaches: vermillion
+    (204, 121, 167),  # MuJoCo failed: reddish purple
+    (60, 60, 60),  # analytic failed: near black
+    (170, 170, 170),  # no start
+    (235, 235, 235),  # no IK at goal
+)
+#: The per-model outcome classes' colours (compare.analyse.maps.MODEL_OUTCOMES order),
+#: Okabe–Ito.
+MODEL_OUTCOME_COLOURS = (
+    (0, 114, 178),  # reaches c_d and ψ_d: blue
+    (240, 228, 66),  # reaches c_d, not ψ_d: yellow
+    (213, 94, 0),  # misses c_d: vermillion
+    (60, 60, 60),  # failed: near black
+    (170, 170, 170),  # no start
+    (235, 235, 235),  # no IK at goal
+)
 
 
 def shade(rgb: RGB, contact: int | None) -> RGB:

@@ -7,7 +7,9 @@ import time
 
 from analytic.params import describe
 from analytic.planning import run_task
-from analytic.simulate import SimOptions, SimResult, trajectory
+from analytic.result import SimResult
+from analytic.simulate import SimOptions
+from analytic.tabulate import trajectory
 from compare import io
 from compare.run.scenario import Scenario
 

@@ -31,7 +31,7 @@ def task_load(ref: AnalyticRun) -> TaskLoad:
     early = t < t1
     modes = np.stack([np.asarray(cols[f"mode{n}"]).astype(str) for n in (1, 2)], axis=1)
     links = [1 if cols[f"link{n}"][0] == "lower" else 0 for n in (1, 2)]
-    _, mhat = link_frames(scn.system.hand, ref.result.y[0][:2])
+    _, mhat = link_frames(scn.system.hand, ref.result.y[:2, 0])
     normals = np.array([mhat[0, links[0]], mhat[1, links[1]]])
     spin = np.asarray(cols["dpsi"])
     return TaskLoad(

@@ -32,11 +32,10 @@ from analytic.control import pd_instant_torque
 from analytic.errors import ParameterError, TwofingerError
 from analytic.kinematics import link_frames
 from analytic.state import pack
-from compare.run import modes
 from compare.run.analytic_run import AnalyticRun
 from compare.run.engines import ENGINES
-from compare.run.modes import CONTROL_RATE
 from compare.run.mujoco_run import LoopPerturbation, loop_perturbation
+from compare.run.options import RunOptions
 from drake_model.compliance import DEPTH_MAX, GLIDE_SHARE, glide_stiffness
 from drake_model.settings import DrakeSettings
 
@@ -83,16 +82,14 @@ def choose(ref: AnalyticRun, base: DrakeSettings) -> tuple[DrakeSettings, dict]:
 
 
 def run_drake(
-    ref: AnalyticRun,
-    mode: str,
-    rate: float = CONTROL_RATE,
-    settings: DrakeSettings | None = None,
-    side=None,
+    ref: AnalyticRun, options: RunOptions | str, settings: DrakeSettings | None = None
 ) -> tuple[dict, object, dict]:
-    """The Drake side of a comparison in ``mode``: (columns on the analytic grid, the
-    plant, its pre-loaded start).  ``side``: the scenario Drake's model is built from
-    (a model-mismatch study), by default the analytic run's with the plant's μ of its
-    ``[perturb]`` table (``Scenario.plant_side``), whose loop perturbations apply.
+    """The Drake side of a comparison as ``options`` say (a
+    :class:`compare.run.options.RunOptions`, or a mode's name with the default options):
+    (columns on the analytic grid, the plant, its pre-loaded start).  ``options.side``:
+    the scenario Drake's model is built from (a model-mismatch study), by default the
+    analytic run's with the plant's μ of its ``[perturb]`` table
+    (``Scenario.plant_side``), whose loop perturbations apply.
 
     Raises:
         ParameterError: a mode Drake does not run, a perturbation the mode cannot
@@ -100,13 +97,14 @@ def run_drake(
     """
     from drake_model.plant import DrakePlant
 
-    if mode not in DRAKE_MODES:
+    options = RunOptions.of(options)
+    if options.mode not in DRAKE_MODES:
         raise ParameterError(
-            f"the Drake engine runs the modes {', '.join(DRAKE_MODES)}, not {mode!r} "
+            f"the Drake engine runs the modes {', '.join(DRAKE_MODES)}, not {options.mode!r} "
             "(docs/engines.md: why not the kinematic ones)"
         )
-    side = side or ref.scenario.plant_side()
-    spec = modes.get(mode)
+    side = options.side or ref.scenario.plant_side()
+    spec, rate = options.entry, options.control_rate
     side.perturb.check_mode(spec, side.mujoco)
     for name in ("joint_frictionloss", "joint_damping"):
         if getattr(side.mujoco, name):
@@ -127,7 +125,7 @@ def run_drake(
     if spec.open_loop:
         torque, noise = _open_loop(t_grid, tau, lp, dt)
     plant = DrakePlant(side.system, settings, torque=torque, choice=record, noise=noise)
-    y0 = res.y[0]
+    y0 = res.y[:, 0]
     start = preload(ref, settings)
     c0 = np.array([cols["cx"][0], cols["cy"][0]]) + start["offset_m"]
     plant.set_state(

@@ -32,7 +32,7 @@ class Engine:
         module: the Python module it needs (None: a core dependency).
         extra: the pip extra that installs it.
         probe_stride: its agreement baselines probe every ``probe_stride``-th member of
-            the probe ensemble (:func:`compare.analyse.baseline.probe_scenarios`), for
+            the probe ensemble (:func:`compare.analyse.baseline_build.probe_scenarios`), for
             an engine whose runs are too dear for all 32.
     """
 

@@ -12,7 +12,7 @@
   at that time, or the mode MuJoCo's contacts show (``mode_source``).
 
 Both return the MuJoCo run as columns on the analytic run's sample times, named like
-the analytic table (``analytic.simulate.trajectory``).
+the analytic table (``analytic.tabulate.trajectory``).
 """
 
 from __future__ import annotations
@@ -23,21 +23,22 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+import mujoco_model.preload
 from analytic.contact import Mode
 from analytic.control import pd_instant_torque
-from analytic.errors import ParameterError, TwofingerError
+from analytic.errors import TwofingerError
 from analytic.geometry import Hypothesis
 from analytic.hybrid import HybridMode
 from analytic.kinematics import Link, link_frames
-from analytic.params import short
 from analytic.state import pack
 from compare.run import modes
 from compare.run.analytic_run import AnalyticRun
 from compare.run.choice import choose_settings, torque_settings
-from compare.run.modes import CONTROL_RATE
+from compare.run.options import RunOptions
 from compare.run.scenario import Scenario
 from mujoco_model.compliance import object_damper, pad_penetration
-from mujoco_model.plant import Damper, Plant, PlantError
+from mujoco_model.plant import Plant, PlantError
+from mujoco_model.prescribe import Damper, prescribe
 from mujoco_model.settings import Perturbation
 
 
@@ -80,14 +81,14 @@ def drive(*names: str) -> Callable:
 @dataclasses.dataclass(frozen=True)
 class Drive:
     """What a drive needs: the analytic run, the plant, the number of MuJoCo steps, the
-    closed loop's rate (Hz) and mode source, the steps' start times ``tk`` (s), the
-    analytic τ(t) at them (``ctrl``, (nstep, 2), N m) and the loop's perturbations."""
+    run's options (the closed loop's rate and mode source), the steps' start times
+    ``tk`` (s), the analytic τ(t) at them (``ctrl``, (nstep, 2), N m) and the loop's
+    perturbations."""
 
     ref: AnalyticRun
     plant: Plant
     nstep: int
-    rate: float
-    mode_source: str
+    options: RunOptions
     tk: np.ndarray
     ctrl: np.ndarray
     loop: LoopPerturbation
@@ -172,7 +173,7 @@ def _closed_loop(run: Drive):
     between, with the scenario's loop perturbations (:func:`loop_perturbation`)."""
     lp = run.loop
     return run.plant.run_feedback(
-        _PDPolicy(run.ref, run.mode_source, lp),
+        _PDPolicy(run.ref, run.options.mode_source, lp),
         run.nstep,
         lp.per,
         torque_delay=lp.torque_delay,
@@ -205,7 +206,7 @@ class _PDPolicy:
         hyp = _hypothesis(self.mode.hyp, r, plant.touching_vertices(), self.system.obj)
         if any(hyp.flush) and Mode.STICK in modes:
             # a sticking contact beside a flush edge is no analytic mode (θ-driven or
-            # torque-driven, analytic.hybrid.check_modes): the last modes stay
+            # torque-driven, analytic.contact.check_modes): the last modes stay
             modes = self.mode.modes
         return HybridMode(modes, hyp)
 
@@ -297,34 +298,15 @@ def loop_perturbation(perturb: Perturbation, dt: float, nstep: int, rate: float)
     )
 
 
-def check_control_rate(rate, timestep: float) -> float:
-    """The closed loop's rate: a number in (0, 1/timestep] Hz (at most one update a
-    MuJoCo step).
-
-    Raises:
-        ParameterError: naming control_rate, the value and the range.
-    """
-    top = 1.0 / timestep
-    ok = isinstance(rate, int | float) and not isinstance(rate, bool) and 0 < rate <= top
-    if not ok:  # NaN fails the comparison too
-        raise ParameterError(
-            f"control_rate must be a number in (0, 1/timestep = {top:g}] Hz, got {short(rate)}"
-        )
-    return float(rate)
-
-
 def run_mujoco(
-    ref: AnalyticRun,
-    mode: str,
-    rate: float = CONTROL_RATE,
-    mode_source: str = "analytic",
-    side: Scenario | None = None,
-    choose: bool = True,
+    ref: AnalyticRun, options: RunOptions | str, choose: bool = True
 ) -> tuple[dict, Plant, dict]:
-    """The MuJoCo side of a comparison in ``mode``, on the analytic run's time grid:
-    (columns, the plant, its pre-loaded start — :func:`preload`).
+    """The MuJoCo side of a comparison as ``options`` say (a
+    :class:`compare.run.options.RunOptions`, or a mode's name with the default options),
+    on the analytic run's time grid: (columns, the plant, its pre-loaded start —
+    :func:`preload`).
 
-    ``side``: the scenario MuJoCo's model is built from (system, settings and
+    ``options.side``: the scenario MuJoCo's model is built from (system, settings and
     perturbations), when it is not the analytic run's own — a model-mismatch study;
     by default the analytic run's with the plant's μ (``Scenario.plant_side``).
     ``choose``: the settings the scenario does not pin, chosen from the task — in the
@@ -333,16 +315,15 @@ def run_mujoco(
     plant's manifest records which applied.  False runs ``side``'s settings as they
     are (a convergence study).
     """
-    modes.check_source(mode_source)
-    spec = modes.get(mode)
-    res, side = ref.result, side or ref.scenario.plant_side()
+    options = RunOptions.of(options)
+    spec, res = options.entry, ref.result
+    side = options.side or ref.scenario.plant_side()
     choice = None
     if choose:
         side, choice = mode_settings(ref, side, spec)
-    check_control_rate(rate, side.mujoco.timestep)
-    side.perturb.check_mode(spec, side.mujoco)
+    options.check(side)  # the chosen step bounds the control rate
     plant = Plant(side.system, side.mujoco, pads=spec.pads, choice=choice)
-    y0 = res.y[0]
+    y0 = res.y[:, 0]
     plant.set_state(
         y0[:2],
         y0[2:4],
@@ -355,7 +336,7 @@ def run_mujoco(
     nstep = round((float(res.t[-1]) - float(res.t[0])) / dt)
     eps = ref.scenario.system.hand.epsilon
     try:
-        first, run = _drive(ref, plant, mode, nstep, rate, mode_source, side.perturb)
+        first, run = _drive(ref, plant, options, nstep, side.perturb)
         start = preload(ref, plant, first, settle=not spec.kinematic)
         out = run()
     except PlantError as err:
@@ -384,12 +365,12 @@ def preload(ref: AnalyticRun, plant: Plant, first, k: int = 0, settle: bool = Fa
     """Start MuJoCo carrying the analytic contact forces: the object's centre moved by
     the offset with which MuJoCo's contact solve at the analytic sample ``k`` (the
     start by default), under the first step's drive (``first()``), gives the analytic
-    normal forces (:meth:`Plant.preload`).  Without it MuJoCo's contacts start a hair
-    apart or unloaded and build their force over the first steps — a difference of the
-    start, not of the models.  ``settle`` (the torque drive's soft contact): each
-    contact at the static depth its analytic force settles to instead
-    (:meth:`Plant.settle`: there a touching contact carries d ≈ 99 % of the force at
-    once, and the force hardly depends on the depth).
+    normal forces (:func:`mujoco_model.preload.preload`).  Without it MuJoCo's contacts
+    start a hair apart or unloaded and build their force over the first steps — a
+    difference of the start, not of the models.  ``settle`` (the torque drive's soft
+    contact): each contact at the static depth its analytic force settles to instead
+    (:func:`mujoco_model.preload.settle`: there a touching contact carries d ≈ 99 % of
+    the force at once, and the force hardly depends on the depth).
 
     Returns the offset (m), the forces reached and aimed at (N), ``converged`` (the
     forces matched to 1e-7 relative; settled: to the impedance's 1 − d_min) and, when
@@ -404,12 +385,12 @@ def preload(ref: AnalyticRun, plant: Plant, first, k: int = 0, settle: bool = Fa
     normals = np.array([mhat[0, links[0]], mhat[1, links[1]]])
     f_m = [float(cols["f1m"][k]), float(cols["f2m"][k])]
     if settle:
-        got = plant.settle(f_m, normals, first)
+        got = mujoco_model.preload.settle(plant, f_m, normals, first)
         slack = 1.0 - plant.settings.solimp_contact[0]
         ok = bool(np.all(np.abs(got["f_m"] - got["target"]) <= slack * np.abs(got["target"])))
         extra = {"depth_m": got["depth"].tolist(), "how": "settled: the static depth"}
     else:
-        got = plant.preload(f_m, normals, first)
+        got = mujoco_model.preload.preload(plant, f_m, normals, first)
         ok, extra = got["converged"], {"how": "force matched"}
     return {
         "offset_m": got["offset"].tolist(),
@@ -419,8 +400,8 @@ def preload(ref: AnalyticRun, plant: Plant, first, k: int = 0, settle: bool = Fa
     } | extra
 
 
-def _drive(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_source, perturb):
-    """(first, step_all) of ``mode``'s registered drive (:data:`DRIVERS`)."""
+def _drive(ref: AnalyticRun, plant: Plant, options: RunOptions, nstep: int, perturb):
+    """(first, step_all) of the mode's registered drive (:data:`DRIVERS`)."""
     res, dt = ref.result, plant.model.opt.timestep
     tk = float(res.t[0]) + dt * np.arange(nstep)
     ts = np.asarray(ref.columns["t"])
@@ -428,8 +409,8 @@ def _drive(ref: AnalyticRun, plant: Plant, mode: str, nstep: int, rate, mode_sou
     # to the MuJoCo steps: a jump at an event is spread over the preceding sample
     # interval (≤ 1 ms).
     ctrl = np.stack([np.interp(tk, ts, ref.columns[f"tau{n}"]) for n in (1, 2)], axis=1)
-    loop = loop_perturbation(perturb, dt, nstep, rate)
-    return DRIVERS[mode](Drive(ref, plant, nstep, rate, mode_source, tk, ctrl, loop))
+    loop = loop_perturbation(perturb, dt, nstep, options.control_rate)
+    return DRIVERS[options.mode](Drive(ref, plant, nstep, options, tk, ctrl, loop))
 
 
 @drive("replay")
@@ -456,14 +437,14 @@ def _prescribed(run: Drive):
     was built for the mode), the contact depth carried by the link geoms' margins
     (:func:`contact_margins`)."""
     res, plant = run.ref.result, run.plant
-    y = res.sol(np.minimum(run.tk, float(res.t[-1]))).T
-    ddtheta = res.driver.accelerations(run.tk, y.T, None).T  # the θ-driven run's (51)/(52)
+    y = res.sol(np.minimum(run.tk, float(res.t[-1])))  # (6, nstep)
+    ddtheta = res.driver.accelerations(run.tk, y, None)  # the θ-driven run's (51)/(52)
     margin = contact_margins(run.ref, plant, run.tk)
     damper = contact_dampers(run.ref, plant, run.tk)
-    refs = (y[:, :2], y[:, 2:4], ddtheta)
+    refs = (y[:2].T, y[2:4].T, ddtheta.T)  # the plant takes one row a step
     first = tuple(r[:1] for r in refs)  # the start needs the first step's pins only
     return (
-        lambda: plant.prescribe(*first, None if margin is None else margin[:1])(0),
+        lambda: prescribe(plant, *first, None if margin is None else margin[:1])(0),
         lambda: plant.run_prescribed(*refs, margin, damper),
     )
 

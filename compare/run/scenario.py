@@ -144,7 +144,14 @@ def _shape(table: dict):
             raise ParameterError("[object].vertices is required for shape = 'polygon'")
         if recentre:
             return Polygon.centred(vertices, **kw)
-        return Polygon(vertices=_vertex_rows(vertices), **kw)
+        try:
+            return Polygon(vertices=_vertex_rows(vertices), **kw)
+        except ParameterError as err:
+            if "centroid" not in str(err):
+                raise
+            raise ParameterError(
+                f"{err}: in a scenario, set [object].recentre = true to shift them"
+            ) from None
     return cls(**kw)
 
 

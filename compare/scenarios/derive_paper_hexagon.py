@@ -58,8 +58,8 @@ from scipy.optimize import brentq
 from analytic import Hand, Polygon, System, ik
 from analytic.errors import InverseKinematicsError, TwofingerError
 from analytic.planning import run_task
-from analytic.simulate import trajectory
 from analytic.system import Task
+from analytic.tabulate import trajectory
 
 #: The paper's numbers (Fig. 5, §VII).
 MASS = 0.14384  # kg
@@ -197,7 +197,7 @@ def run_summary(psid: float, contact_length_l: float = CONTACT_LENGTH_L) -> str:
         return f"no run: {type(err).__name__}: {str(err).splitlines()[0][:90]}"
     init = ",".join(m.value for m in res.modes[0].modes)
     ev = "; ".join(f"{e.t:.4f} s {e.kind} c{e.contact + 1}" for e in res.events)
-    return f"<{init}> {res.status} at {res.t[-1]:.3f} s, psi(T) = {res.y[-1, 4]:+.4f}; {ev}"
+    return f"<{init}> {res.status} at {res.t[-1]:.3f} s, psi(T) = {res.y[4, -1]:+.4f}; {ev}"
 
 
 def toml_vertices() -> str:

@@ -23,7 +23,7 @@ def main(argv=None) -> int:
     ap.add_argument("scenarios", nargs="*")
     ap.add_argument("--nominal", action="store_true", help="the nominal run only")
     args = ap.parse_args(argv)
-    from compare.analyse import baseline
+    from compare.analyse import baseline, baseline_build, baseline_check, baseline_files
     from compare.analyse.comparison import compare
     from compare.run import scenario
     from compare.run.modes import MODES
@@ -32,16 +32,20 @@ def main(argv=None) -> int:
     for name in args.scenarios or scenario.builtin_names():
         scn = scenario.load(name)
         for mode in MODES:
-            doc = baseline.load(baseline.path_for(baseline.default_dir(), name, mode))
+            doc = baseline_files.load(
+                baseline_files.path_for(baseline_files.default_dir(), name, mode)
+            )
             found = []
             # Held out: 3× the smallest shift, directions half-way between the ensemble's.
             probes = (
                 [scn]
                 if args.nominal
-                else baseline.probe_scenarios(scn, 3 * baseline.PROBE_SHIFT, scales=1, turn=0.5)
+                else baseline_build.probe_scenarios(
+                    scn, 3 * baseline.PROBE_SHIFT, scales=1, turn=0.5
+                )
             )
             for probe in probes:
-                devs = baseline.check(doc, compare(probe, mode))
+                devs = baseline_check.check(doc, compare(probe, mode))
                 found += [str(d) for d in devs]
                 total += 1
                 alarms += bool(devs)

@@ -29,18 +29,18 @@ def main(argv=None) -> int:
     import mujoco
 
     from compare.analyse.comparison import compare
-    from compare.output.recording import write_recording
+    from compare.output.recording.comparison import write_recording
     from compare.run import scenario
     from mujoco_model.plant import Plant
 
     t_imports = time.perf_counter() - t0
     scn = scenario.load(args.scenario)
     out = compare(scn, args.mode)
-    tm = out["summary"]["timings"]
+    tm = out.summary["timings"]
     with tempfile.TemporaryDirectory() as tmp:
         t1 = time.perf_counter()
         path = write_recording(
-            Path(tmp) / "x.rrd", scn, args.mode, out["analytic"], out["mujoco"], out["summary"]
+            Path(tmp) / "x.rrd", scn, args.mode, out.analytic, out.mujoco, out.summary
         )
         t_rrd = time.perf_counter() - t1
         size = path.stat().st_size

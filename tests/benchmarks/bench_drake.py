@@ -34,7 +34,7 @@ def main() -> None:
     grid = t_all[t_all <= t_all[0] + args.seconds + 1e-12]
     tau = np.stack([cols["tau1"], cols["tau2"]], axis=1)
     plant = DrakePlant(ref.scenario.system, settings, torque=(t_all, tau))
-    y0, start = ref.result.y[0], drake_run.preload(ref, settings)
+    y0, start = ref.result.y[:, 0], drake_run.preload(ref, settings)
     c0 = np.array([cols["cx"][0], cols["cy"][0]]) + start["offset_m"]
 
     def reset() -> None:

@@ -3,7 +3,7 @@ comparison), side by side on one scenario at its committed settings.
 
 Every drive starts pre-loaded (compare.run.mujoco_run.preload: the object moved so that
 MuJoCo's first contact solve carries the analytic normal forces) and is measured
-before the first analytic event (compare.analyse.comparison.early_agreement) and, where the
+before the first analytic event (compare.analyse.early.early_agreement) and, where the
 analytic contact sticks afterwards, by MuJoCo's slip there:
 
 - ``pads`` — the ``kinematic`` mode: upper joints pinned, the link faces on
@@ -33,9 +33,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from compare.analyse.comparison import early_agreement, first_change
+from compare.analyse.early import early_agreement
 from compare.run import scenario
-from compare.run.analytic_run import event_records, run_analytic
+from compare.run.analytic_run import event_records, first_change, run_analytic
 from compare.run.mujoco_run import _columns, preload, run_mujoco
 from mujoco_model.plant import Plant
 
@@ -46,7 +46,7 @@ FINGER_INERTIA = 3e-4  # kg m², about the upper joint (order of magnitude, for 
 
 
 def _start(ref, plant: Plant) -> None:
-    y0 = ref.result.y[0]
+    y0 = ref.result.y[:, 0]
     cols = ref.columns
     plant.set_state(
         y0[:2], y0[2:4], (cols["cx"][0], cols["cy"][0]), y0[4],

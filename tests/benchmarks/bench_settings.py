@@ -9,7 +9,7 @@ With these torques the rigid grasp is in equilibrium with both contacts sticking
 anything MuJoCo shows beyond rest is the model's: over the last ``--window`` seconds
 (0.4) each settings point reports
 
-- penetration: max(−dist) per finger (``mujoco_model.plant.finger_contacts``), µm;
+- penetration: max(−dist) per finger (``mujoco_model.contacts.finger_contacts``), µm;
 - creep: mean |slip| per finger, the difference of the object's and the link's
   material-point velocities at the contact point (``mj_jac`` of each body) projected
   on the link tangent (−n_y, n_x), mm/s.  After ``mj_step`` the contacts and the
@@ -46,7 +46,8 @@ from analytic import dynamics, ik
 from analytic.contact import finger_jacobian
 from compare.run import scenario
 from mujoco_model.build import build_model
-from mujoco_model.plant import Indices, finger_contacts, set_state
+from mujoco_model.contacts import finger_contacts
+from mujoco_model.state import Indices, set_state
 
 #: Targets the table is read against (issue text): penetration, creep, coupling error.
 TARGET_PEN_M = 10e-6

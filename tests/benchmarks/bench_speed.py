@@ -54,6 +54,7 @@ from compare.run.modes import MODES
 from compare.run.mujoco_run import contact_margins, run_mujoco
 from conftest import SYSTEMS, sample_states
 from mujoco_model.plant import Plant
+from mujoco_model.prescribe import prescribe
 
 README = HERE / "docs" / "speed.md"
 MARKERS = ("<!-- bench:start -->", "<!-- bench:end -->")
@@ -191,7 +192,7 @@ def _at_start(ref, plant: Plant, kinematic: bool, start: dict, nstep: int):
     The kinematic pins follow the references compare.run.mujoco_run._prescribed
     builds: held at θ(0) instead, the pads drift off and the contacts are lost within
     a few steps, and stepping without contact is twice as cheap."""
-    y0, col = ref.result.y[0], ref.columns
+    y0, col = ref.result.y[:, 0], ref.columns
     c = np.array([col["cx"][0], col["cy"][0]]) + start["offset_m"]
     plant.set_state(y0[:2], y0[2:4], c, y0[4], v=(col["vx"][0], col["vy"][0]), dpsi=y0[5])
     if not kinematic:
@@ -201,7 +202,7 @@ def _at_start(ref, plant: Plant, kinematic: bool, start: dict, nstep: int):
     tk = float(res.t[0]) + plant.model.opt.timestep * np.arange(nstep)
     y = res.sol(np.minimum(tk, float(res.t[-1]))).T
     margin = contact_margins(ref, plant, tk)  # the depth the drive's margins carry
-    pin = plant.prescribe(y[:, :2], y[:, 2:4], res.driver.accelerations(tk, y.T, None).T, margin)
+    pin = prescribe(plant, y[:, :2], y[:, 2:4], res.driver.accelerations(tk, y.T, None).T, margin)
     pin(0)
     return pin
 

@@ -6,7 +6,7 @@ built-ins' own [mujoco] tables), side by side in one run: each case's two runs o
 after the other, so that the wall-time ratio is measured on the same machine state.
 
 For each case and configuration: the early window's targets
-(compare.analyse.comparison.EARLY_TARGETS) and MuJoCo's wall time; for the choice, the
+(compare.analyse.early.EARLY_TARGETS) and MuJoCo's wall time; for the choice, the
 chosen timestep and pad mass and the predicted |Δc|, |Δψ| beside the measured ones.
 Not a test: nothing is asserted (tests/test_agreement/test_untuned.py asserts the
 targets).  ``--docs`` rewrites the table between the markers in docs/mujoco-settings.md.
@@ -26,10 +26,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from compare.analyse.comparison import early_agreement, meets_targets
+from compare.analyse.early import early_agreement, meets_targets
 from compare.run import scenario
 from compare.run.analytic_run import event_records, run_analytic
 from compare.run.mujoco_run import run_mujoco
+from compare.run.options import RunOptions
 
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs" / "mujoco-settings.md"
@@ -59,7 +60,7 @@ def cases(folder: Path = UNTUNED) -> list[str]:
 
 def _measure(ref, side, choose: bool) -> dict:
     t0 = time.perf_counter()
-    mj, plant, _ = run_mujoco(ref, "kinematic", side=side, choose=choose)
+    mj, plant, _ = run_mujoco(ref, RunOptions(mode="kinematic", side=side), choose=choose)
     wall = time.perf_counter() - t0
     e = early_agreement(
         ref.columns, mj, event_records(ref.result), side.system.mu, plant.thresholds.stick_speed

@@ -8,7 +8,7 @@ window the choice aims at), at the settings the choice gives.
 Per case and mode: the chosen k and δt, the task's least f_n / (μ|v_t|), the glide
 margin μ|v_t|·δt·k / f_n the choice predicts (≤ GLIDE_SHARE), the early window's
 no-force shares, raw-mode agreement, force peak, |Δψ| and |Δc|, whether the contacts
-hold (compare.analyse.comparison.TORQUE_HELD) and Drake's wall time.  Not a test:
+hold (compare.analyse.early.TORQUE_HELD) and Drake's wall time.  Not a test:
 nothing is asserted; docs/engines.md quotes the table.
 
     python tests/benchmarks/drake_untuned.py [TOML ...]
@@ -23,7 +23,7 @@ import sys
 import time
 from pathlib import Path
 
-from compare.analyse.comparison import TORQUE_HELD, early_agreement, holds
+from compare.analyse.early import TORQUE_HELD, early_agreement, holds
 from compare.run import scenario
 from compare.run.analytic_run import event_records, run_analytic
 from compare.run.drake_run import choose, drake_settings, run_drake

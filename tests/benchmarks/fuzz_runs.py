@@ -60,7 +60,7 @@ def main(n: int = 300, seed: int = 12) -> int:
                 run = run_analytic(scn)
                 outcome = "finished" if run.result.success else "did not finish"
             else:
-                s = compare(dataclasses.replace(scn), "kinematic")["summary"]["status"]
+                s = compare(dataclasses.replace(scn), "kinematic").summary["status"]
                 ok = s["analytic"] == "finished" and s["mujoco"] == "finished"
                 outcome = "finished" if ok else "did not finish"
         except TwofingerError as err:

@@ -19,7 +19,7 @@ UNTUNED = Path(__file__).resolve().parents[1] / "data" / "untuned"
 
 
 def row(name: str, mode: str) -> str:
-    s = compare(load(name), mode, local_error=False)["summary"]
+    s = compare(load(name), mode, local_error=False).summary
     if "early" not in s or not s["early"].get("samples"):
         return f"| {Path(name).stem} | {mode} | {s['status']['mujoco']} | | | | | | | |"
     e, ch = s["early"], s["mujoco"]["manifest"]["choice"]

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from compare.analyse import baseline
+from compare.analyse import baseline, baseline_cases, baseline_check, baseline_files
 from compare.analyse.comparison import compare
 from compare.run import scenario
 from compare.run.engines import ENGINES
@@ -23,13 +23,13 @@ FAILURE_DIR = Path(
         "TWOFINGER_FAILURE_DIR", Path(__file__).resolve().parents[2] / "agreement-failures"
     )
 )
-CASES = baseline.cases()
+CASES = baseline_cases.cases()
 IDS = [f"{n}-{m}" + ("" if e == "mujoco" else f"-{e}") for n, m, e in CASES]
 
 
 def test_every_case_has_a_baseline_and_no_baseline_is_stale():
-    have = {p.name for p in baseline.default_dir().glob("*.json")}
-    want = {baseline.path_for("", *case).name for case in CASES}
+    have = {p.name for p in baseline_files.default_dir().glob("*.json")}
+    want = {baseline_files.path_for("", *case).name for case in CASES}
     assert have == want, f"missing {sorted(want - have)}, stale {sorted(have - want)}"
     # every engine in every mode it runs, every built-in scenario
     for engine in ENGINES.values():
@@ -44,15 +44,15 @@ def test_agreement_with_baseline(name, mode, engine):
     why = ENGINES[engine].missing()
     if why:
         pytest.skip(why)
-    path = baseline.path_for(baseline.default_dir(), name, mode, engine)
-    doc = baseline.load(path, name, mode, engine)
+    path = baseline_files.path_for(baseline_files.default_dir(), name, mode, engine)
+    doc = baseline_files.load(path, name, mode, engine)
     scn = scenario.load(name)
     out = compare(scn, mode, engine=engine)
-    devs = baseline.check(doc, out)
+    devs = baseline_check.check(doc, out)
     if devs:
-        rrd = baseline.keep_recording(FAILURE_DIR, scn, mode, out, engine)
+        rrd = baseline_check.keep_recording(FAILURE_DIR, scn, mode, out, engine)
         pytest.fail(
-            baseline.report(name, mode, devs, doc=doc, out=out)
+            baseline_check.report(name, mode, devs, doc=doc, out=out)
             + f"\n  recording of the failing run: {rrd}",
             pytrace=False,
         )
@@ -62,12 +62,12 @@ def test_agreement_with_baseline(name, mode, engine):
 def test_baseline_files_are_well_formed(name, mode, engine):
     """A hand-edited or truncated baseline is caught before it is trusted: every band
     belongs to a known tier, is ≥ 0 and at least the tier's floor; every series has a
-    band per point on its grid; the file is what `baseline.dumps` writes."""
-    path = baseline.path_for(baseline.default_dir(), name, mode, engine)
-    doc = baseline.load(path)
+    band per point on its grid; the file is what `baseline_files.dumps` writes."""
+    path = baseline_files.path_for(baseline_files.default_dir(), name, mode, engine)
+    doc = baseline_files.load(path)
     assert doc["scenario"] == name and doc["mode"] == mode
-    assert baseline.engine_of(doc) == engine
-    assert path.read_text() == baseline.dumps(doc)
+    assert baseline_files.engine_of(doc) == engine
+    assert path.read_text() == baseline_files.dumps(doc)
     # No host string: a file made on one machine must read the same on any other.
     assert not set(baseline.HOST_KEYS) & set(doc["generated_with"]["versions"])
     for key, m in doc["metrics"].items():

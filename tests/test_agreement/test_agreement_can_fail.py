@@ -10,10 +10,11 @@ import dataclasses
 
 import pytest
 
-from compare.analyse import baseline
+from compare.analyse import baseline_check, baseline_files
 from compare.analyse.comparison import compare
 from compare.run import scenario
 from compare.run.engines import ENGINES
+from compare.run.options import RunOptions
 
 #: A perturbation must move its quantity by at least this many bands: flagged
 #: unmistakably, not by a hair.
@@ -99,10 +100,12 @@ def test_the_regression_flags_a_perturbation_naming_the_right_quantity(name, eng
         pytest.skip(why)
     mode, perturb, expected = (PERTURBATIONS | DRAKE_PERTURBATIONS)[name]
     scn = scenario.load("paper-disk")
-    path = baseline.path_for(baseline.default_dir(), scn.name, mode, engine)
-    doc = baseline.load(path, scn.name, mode, engine)
-    devs = baseline.check(doc, compare(scn, mode, mujoco_side=perturb(scn), engine=engine))
-    message = baseline.report(scn.name, mode, devs, limit=len(devs))
+    path = baseline_files.path_for(baseline_files.default_dir(), scn.name, mode, engine)
+    doc = baseline_files.load(path, scn.name, mode, engine)
+    devs = baseline_check.check(
+        doc, compare(scn, RunOptions(mode=mode, side=perturb(scn)), engine=engine)
+    )
+    message = baseline_check.report(scn.name, mode, devs, limit=len(devs))
     hit = [d for d in devs if d.name == expected]
     assert hit, f"{name}: {expected} not flagged\n{message}"
     assert hit[0].severity >= MIN_SEVERITY, f"{name}: {hit[0]} only\n{message}"
@@ -113,5 +116,7 @@ def test_the_regression_flags_a_perturbation_naming_the_right_quantity(name, eng
 def test_the_unperturbed_run_passes_the_same_check():
     """The control: the same check on the unperturbed model flags nothing."""
     scn = scenario.load("paper-disk")
-    doc = baseline.load(baseline.path_for(baseline.default_dir(), scn.name, "replay"))
-    assert baseline.check(doc, compare(scn, "replay", mujoco_side=scn)) == []
+    doc = baseline_files.load(
+        baseline_files.path_for(baseline_files.default_dir(), scn.name, "replay")
+    )
+    assert baseline_check.check(doc, compare(scn, RunOptions(mode="replay", side=scn))) == []

@@ -19,12 +19,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from compare.analyse.comparison import landing_agreement
+from compare.analyse.early import landing_agreement
 from compare.run import scenario
 from compare.run.analytic_run import event_records, run_analytic
 from compare.run.mujoco_run import run_mujoco
 from compare.schema import SIGNAL
-from mujoco_model.plant import smooth_modes
+from mujoco_model.contacts import smooth_modes
 
 EDGE = Path(__file__).resolve().parents[1] / "data" / "edge"
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from compare.analyse.comparison import early_agreement, meets_targets, target_ratios
+from compare.analyse.early import early_agreement, meets_targets, target_ratios
 from compare.run import scenario
 from compare.run.analytic_run import event_records, run_analytic
 from compare.run.mujoco_run import run_mujoco

@@ -34,12 +34,15 @@ from analytic import tolerances as tol
 from analytic.contact import Mode, check_modes
 from analytic.dynamics import coriolis, gravity_torque, mass
 from analytic.geometry import contact_geometry, object_velocity, rotation
-from analytic.hybrid import HybridMode, evaluate, guards, resolve
+from analytic.guards import guards
+from analytic.hybrid import HybridMode, evaluate
 from analytic.kinematics import frames
 from analytic.planning import gain_search, run_task
-from analytic.simulate import SimOptions, trajectory
+from analytic.resets import resolve
+from analytic.simulate import SimOptions
 from analytic.state import DPSI, DTHETA, DZETA, STATE, ZETA
 from analytic.system import Task
+from analytic.tabulate import trajectory
 from compare.run import scenario
 from conftest import SYSTEMS
 
@@ -329,10 +332,10 @@ def test_bad_edge_hypotheses_are_refused_by_name():
         (Mode.SLIDE_POS, Mode.SLIDE_NEG), Hypothesis((Link.LOWER,) * 2, (3, 0), (None, 99))
     )
     with pytest.raises(IndexError, match="the object has 5 vertices"):
-        evaluate(system, res.driver, mode, 0.0, res.y[0])
+        evaluate(system, res.driver, mode, 0.0, res.y[:, 0])
     disk = SYSTEMS["disk"]
     with pytest.raises(ValueError, match="only a polygon has edges"):
-        contact_geometry(disk, res.y[0][ZETA], Hypothesis((Link.LOWER,) * 2, (0, 1), (None, 2)))
+        contact_geometry(disk, res.y[ZETA, 0], Hypothesis((Link.LOWER,) * 2, (0, 1), (None, 2)))
 
 
 def test_the_tables_contact_point_of_a_flush_edge_is_its_centre_of_pressure():
@@ -344,7 +347,7 @@ def test_the_tables_contact_point_of_a_flush_edge_is_its_centre_of_pressure():
     flush = cols["edge1"] >= 0
     assert flush.any() and (cols["edge2"] == -1).all()
     for k in np.nonzero(flush)[0][::50]:
-        t, y, mode = cols["t"][k], res.y[k], res.modes[k]
+        t, y, mode = cols["t"][k], res.y[:, k], res.modes[k]
         ins = evaluate(system, res.driver, mode, t, y)
         g = ins.geom
         ref = g.p[0]
@@ -397,7 +400,7 @@ def test_the_gain_search_works_through_a_landing():
     task = dataclasses.replace(scn.task, kp=found.kp, kv=found.kv)
     _, res = run_task(scn.system, task)
     assert "landing" in [e.kind for e in res.events]
-    assert abs(res.y[-1, 4] - scn.task.psid) <= 1e-4  # rad: the search's tol
+    assert abs(res.y[4, -1] - scn.task.psid) <= 1e-4  # rad: the search's tol
 
 
 def test_a_second_flush_edge_ends_the_run_by_name():

@@ -18,34 +18,24 @@ import functools
 import numpy as np
 import pytest
 
-import analytic.hybrid as hybrid_module
 import analytic.simulate as simulate_module
 from analytic import Disk, Hand, Hypothesis, Link, System
 from analytic import tolerances as tol
+from analytic.consistency import InitialModeError, check_consistency, select_initial_mode
 from analytic.contact import Mode
+from analytic.control import PDDriver, TorqueDriver
 from analytic.errors import SingularConfigurationError
 from analytic.geometry import check_validity, contact_geometry, object_velocity
-from analytic.hybrid import (
-    HybridMode,
-    InitialModeError,
-    check_consistency,
-    evaluate,
-    guards,
-    resolve,
-    select_initial_mode,
-)
+from analytic.guards import guards
+from analytic.hybrid import HybridMode, evaluate
+from analytic.impacts import impact
 from analytic.kinematics import finger_joint, frames
 from analytic.planning import gain_search, plan, run_task
-from analytic.simulate import (
-    PDDriver,
-    SimOptions,
-    TorqueDriver,
-    recorded_torque,
-    simulate,
-    trajectory,
-)
+from analytic.resets import resolve
+from analytic.simulate import SimOptions, simulate
 from analytic.state import DPSI, DZETA, PSI, STATE, THETA, ZETA
 from analytic.system import Task
+from analytic.tabulate import recorded_torque, trajectory
 from compare.run import scenario
 from conftest import SYSTEMS
 
@@ -577,7 +567,7 @@ def test_impact_rules_exact_and_paper():
     out = {}
     for variant in ("exact", "paper"):
         sv = dataclasses.replace(system, variant=variant)
-        out[variant] = hybrid_module._impact(sv, mode_b, pivot, i, y_b)
+        out[variant] = impact(sv, mode_b, pivot, i, y_b)
     exact, paper = out["exact"], out["paper"]
     assert exact.info["rule"] == "frictionless plastic impact"
     assert paper.info["rule"] == "paper §IV-C"
@@ -785,7 +775,7 @@ def test_gain_search_converges_on_paper_disk():
     devs = [h[2] for h in found.history[: len(found.history) - found.iterations]]
     assert min(devs) < 0 < max(devs)  # the bracket
     _, rerun = run_task(scn.system, scn.task, kp=found.kp, kv=found.kv)
-    assert rerun.y[-1, PSI] - scn.task.psid == pytest.approx(found.deviation, abs=1e-12)
+    assert rerun.y[PSI, -1] - scn.task.psid == pytest.approx(found.deviation, abs=1e-12)
 
 
 def test_gain_search_without_a_bracket():

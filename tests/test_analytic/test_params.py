@@ -22,7 +22,7 @@ import pytest
 from analytic import Disk, Ellipse, Hand, Polygon, System
 from analytic.errors import ParameterError
 from analytic.params import VARIANTS, describe, range_text
-from analytic.shapes import MASS_DENSITY_RTOL
+from analytic.shapes import MASS_DENSITY_RTOL, SHAPES
 from analytic.system import Task
 from conftest import CONCAVE_HEXAGON, CONVEX_PENTAGON, SYSTEMS
 
@@ -344,11 +344,19 @@ def test_ellipse_axes(axis, value):
         Ellipse(**{axis: value}, density=40.0)
 
 
-SHAPE_FACTORIES = {
-    "Disk": lambda **kw: Disk(radius=0.03, **kw),
-    "Ellipse": lambda **kw: Ellipse(a=0.035, b=0.022, **kw),
-    "Polygon": lambda **kw: Polygon(vertices=CONCAVE_HEXAGON.vertices, **kw),
-}
+#: Each registered shape's first example, built with the given mass fields only.
+SHAPE_FACTORIES = {cls.__name__: next(iter(cls.examples().values())) for cls in SHAPES.values()}
+
+
+def test_every_registered_shape_has_examples():
+    """Each shape in SHAPES gives at least one named example, an instance of itself,
+    and the example names are unique across shapes (they key the fixture systems)."""
+    names = []
+    for cls in SHAPES.values():
+        ex = cls.examples()
+        assert ex and all(type(build(density=40.0)) is cls for build in ex.values()), cls
+        names += list(ex)
+    assert len(names) == len(set(names))
 
 
 @pytest.mark.parametrize("kind", sorted(SHAPE_FACTORIES))

@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from analytic.control import PDDriver
 from analytic.planning import plan
-from analytic.simulate import PDDriver, simulate, trajectory
+from analytic.simulate import simulate
+from analytic.tabulate import trajectory
 from compare.run import scenario
 
 
@@ -42,7 +44,7 @@ def test_failure_before_the_first_step_keeps_the_initial_state():
     driver = _FailingDriver(p.goal.theta, scn.task.kp, scn.task.kv, t_fail=0.0)
     res = simulate(scn.system, driver, p.y0, (0.0, 0.5), hyp=p.start.hyp)
     assert res.status == "failed"
-    assert len(res.t) >= 1 and np.allclose(res.y[0], p.y0)
+    assert len(res.t) >= 1 and np.allclose(res.y[:, 0], p.y0)
 
 
 def test_work_limit_stops_a_run_with_its_partial_trajectory():
@@ -93,9 +95,9 @@ def test_dense_output_at_an_event_is_after_the_reset():
     np.testing.assert_array_equal(res.sol(ev.t), after.sol(ev.t)[:6])
     k = int(np.flatnonzero(res.t == ev.t)[0])
     assert res.modes[k] == after.mode
-    np.testing.assert_array_equal(res.y[k], res.sol(ev.t))
-    np.testing.assert_array_equal(res.sol(-1.0), res.y[0])
-    np.testing.assert_array_equal(res.sol(res.t[-1] + 1.0), res.y[-1])
+    np.testing.assert_array_equal(res.y[:, k], res.sol(ev.t))
+    np.testing.assert_array_equal(res.sol(-1.0), res.y[:, 0])
+    np.testing.assert_array_equal(res.sol(res.t[-1] + 1.0), res.y[:, -1])
 
 
 def test_pd_instant_torque_is_the_pd_law_in_the_mode():
@@ -108,7 +110,7 @@ def test_pd_instant_torque_is_the_pd_law_in_the_mode():
     scn = scenario.load("paper-disk")
     p, res = run_task(scn.system, scn.task)
     for k in range(0, len(res.t), 25):
-        t, y, m = res.t[k], res.y[k], res.modes[k]
+        t, y, m = res.t[k], res.y[:, k], res.modes[k]
         tau = pd_instant_torque(scn.system, res.driver, m, t, y)
         dyn = evaluate(scn.system, res.driver, m, t, y).dyn
         theta_d, task = p.goal.theta, scn.task

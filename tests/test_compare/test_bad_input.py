@@ -14,7 +14,9 @@ import pytest
 
 from analytic.errors import ParameterError
 from compare import cli
+from compare.cli import process
 from compare.run import scenario
+from compare.run.options import RunOptions
 
 BASE = tomllib.loads((scenario.SCENARIO_DIR / "paper-disk.toml").read_text())
 HUGE = 10**309  # an integer literal beyond the float range
@@ -148,11 +150,11 @@ def test_an_internal_error_exits_3_in_one_line(monkeypatch, capsys):
         raise RuntimeError("a bug")
 
     monkeypatch.setattr("compare.run.scenario.load", boom)
-    assert cli.main(["check-scenario", "paper-disk"]) == cli.EXIT_INTERNAL
+    assert cli.main(["check-scenario", "paper-disk"]) == process.EXIT_INTERNAL
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "internal error: RuntimeError: a bug" in err
     assert "--debug" in err
-    assert cli.main(["--debug", "check-scenario", "paper-disk"]) == cli.EXIT_INTERNAL
+    assert cli.main(["--debug", "check-scenario", "paper-disk"]) == process.EXIT_INTERNAL
     assert "Traceback" in capsys.readouterr().err
 
 
@@ -188,8 +190,8 @@ def test_signals_end_cleanly_with_their_code(tmp_path, sig, code):
     ],
 )
 def test_the_python_api_refuses_a_bad_mode_before_running(kwargs, needle, monkeypatch):
-    """compare() names a bad mode or mode source as a ParameterError (a TwofingerError
-    and a ValueError) before any model runs."""
+    """compare()'s options name a bad mode or mode source as a ParameterError (a
+    TwofingerError and a ValueError) before any model runs."""
     from compare.analyse import comparison
 
     def never(*args, **kw):
@@ -198,4 +200,4 @@ def test_the_python_api_refuses_a_bad_mode_before_running(kwargs, needle, monkey
     monkeypatch.setattr(comparison, "run_analytic", never)
     args = {"mode": "kinematic", **kwargs}
     with pytest.raises(ParameterError, match=needle):
-        comparison.compare(scenario.load("paper-disk"), args.pop("mode"), **args)
+        comparison.compare(scenario.load("paper-disk"), RunOptions(**args))

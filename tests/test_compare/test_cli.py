@@ -267,13 +267,13 @@ def test_baseline_check_and_update_name_what_moved(tmp_path, monkeypatch, capsys
     tests/benchmarks/band_study.py."""
     import mujoco
 
-    from compare.analyse import baseline
+    from compare.analyse import baseline_build, baseline_files
 
-    src = baseline.path_for(baseline.default_dir(), "paper-disk", "replay")
-    doc = baseline.load(src)
+    src = baseline_files.path_for(baseline_files.default_dir(), "paper-disk", "replay")
+    doc = baseline_files.load(src)
     old = doc["metrics"]["divergence.theta1.max"]["value"]
     doc["metrics"]["divergence.theta1.max"]["value"] = 2 * old
-    edited = baseline.write(doc, baseline.path_for(tmp_path, "paper-disk", "replay"))
+    edited = baseline_files.write(doc, baseline_files.path_for(tmp_path, "paper-disk", "replay"))
     args = ("paper-disk", "--mode", "replay", "--dir", str(tmp_path))
     proc = run("baseline", "check", *args, "--rrd-dir", str(tmp_path / "fail"))
     assert proc.returncode == 1, proc.stdout + proc.stderr
@@ -285,9 +285,9 @@ def test_baseline_check_and_update_name_what_moved(tmp_path, monkeypatch, capsys
     now, band = float(moved[1]), float(moved[2])
     assert abs(now - old) <= band
     assert (tmp_path / "fail" / "paper-disk--replay.rrd").stat().st_size > 0
-    probes = baseline.probe_scenarios
-    monkeypatch.setattr(baseline, "probe_scenarios", lambda scn: probes(scn)[:2])
-    monkeypatch.setattr(baseline, "PLATFORM_VARIANTS", ())
+    probes = baseline_build.probe_scenarios
+    monkeypatch.setattr(baseline_build, "probe_scenarios", lambda scn: probes(scn)[:2])
+    monkeypatch.setattr(baseline_build, "PLATFORM_VARIANTS", ())
     try:
         assert cli.main(["baseline", "update", *args]) == 0
     finally:
@@ -297,7 +297,7 @@ def test_baseline_check_and_update_name_what_moved(tmp_path, monkeypatch, capsys
     # ≥ 1: on a machine whose bits differ from the committing one, other quantities
     # are rewritten too (within their bands), and the small ensemble moves bands.
     assert int(re.search(r"text diff: (\d+) lines changed", printed)[1]) >= 1
-    written = baseline.load(edited)["metrics"]["divergence.theta1.max"]["value"]
+    written = baseline_files.load(edited)["metrics"]["divergence.theta1.max"]["value"]
     assert written == pytest.approx(now, rel=1e-5)  # the check printed 6 digits
     proc = run("baseline", "check", *args)
     assert proc.returncode == 0 and "agrees with its baseline" in proc.stdout
@@ -317,7 +317,7 @@ def test_version_names_the_engines(capsys):
 
 
 def test_view_serves_on_localhost_and_hints_at_web_without_a_display(tmp_path, monkeypatch, capsys):
-    from compare.output.recording import _stream
+    from compare.output.recording.stream import _stream
 
     rrd = tmp_path / "r.rrd"
     with _stream(rrd, "tiny", "tiny"):  # a readable recording (view verifies it first)
@@ -344,7 +344,9 @@ def test_every_option_has_help_and_states_its_default():
     value says its default ("default …"), or is required."""
     import argparse
 
-    parser = cli.build_parser()
+    from compare.cli.parser import build_parser
+
+    parser = build_parser()
     (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
     for name, command in sub.choices.items():
         assert command.description, name

@@ -24,16 +24,16 @@ def _without_timings(summary: dict) -> str:
 def test_a_comparison_twice_is_bitwise_identical(mode, tmp_path):
     scn = scenario.load("paper-disk")
     first, second = compare(scn, mode), compare(scn, mode)
-    assert _without_timings(first["summary"]) == _without_timings(second["summary"])
+    assert _without_timings(first.summary) == _without_timings(second.summary)
     for model in ("analytic", "mujoco"):
-        a, b = first[model], second[model]
+        a, b = first.table(model), second.table(model)
         assert a.keys() == b.keys()
         for key in a:
             x, y = np.asarray(a[key]), np.asarray(b[key])
             assert x.dtype == y.dtype and x.tobytes() == y.tobytes(), (model, key)
         paths = [tmp_path / f"{model}-{k}.parquet" for k in (1, 2)]
         for path, run in zip(paths, (first, second), strict=True):
-            io.write_parquet(path, run[model], {"twofinger.model": model})
+            io.write_parquet(path, run.table(model), {"twofinger.model": model})
         assert paths[0].read_bytes() == paths[1].read_bytes()
 
 

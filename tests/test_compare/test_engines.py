@@ -44,8 +44,8 @@ def test_both_engines_give_three_comparisons(tmp_path):
     scn = scenario.load("paper-disk")
     scn = dataclasses.replace(scn, task=dataclasses.replace(scn.task, duration=0.05))
     out = compare(scn, "replay", engine="both", local_error=False)
-    s = out["summary"]
-    assert out["mujoco"] is not None and out["drake"] is not None
+    s = out.summary
+    assert out.mujoco is not None and out.drake is not None
     assert s["status"]["mujoco"] == s["status"]["drake"] == "finished"
     signals = set(s["divergence"]["signals"])
     assert set(s["drake"]["divergence"]["signals"]) == signals
@@ -69,15 +69,15 @@ def test_both_engines_give_three_comparisons(tmp_path):
         )
         assert (lab["label"] == "engine-specific") <= drake_ok, name
     _drake_in_the_recording(scn, out, tmp_path)
-    from compare.output import report
+    from compare.output.report.sections import _section
 
-    page = "\n".join(report._section("paper-disk", "replay", out, tmp_path, scn.system.obj.size))
+    page = "\n".join(_section("paper-disk", "replay", out, tmp_path, scn.system.obj.size))
     assert "#### Drake beside MuJoCo" in page and "Drake against the analytic model" in page
     for name in onsets:  # each labelled onset is a row of the report's table
         assert (
             f"| {name} | {onsets[name]['onset']:.3f} | {onsets[name]['engines']['label']} |" in page
         )
-    mujoco_only = compare(scn, "replay", local_error=False)["summary"]
+    mujoco_only = compare(scn, "replay", local_error=False).summary
     assert mujoco_only["run_id"] != s["run_id"]  # the engines are part of what made it
 
 
@@ -86,11 +86,11 @@ def _drake_in_the_recording(scn, out, tmp_path) -> None:
     manifest, and the layout names it in its own colour."""
     from rerun.chunk import RrdReader
 
-    from compare.output.recording import write_recording
+    from compare.output.recording.comparison import write_recording
 
     path = write_recording(
-        tmp_path / "r.rrd", scn, "replay", out["analytic"], out["mujoco"], out["summary"],
-        out["ensemble"], drake=out["drake"],
+        tmp_path / "r.rrd", scn, "replay", out.analytic, out.mujoco, out.summary,
+        out.ensemble, drake=out.drake,
     )  # fmt: skip
     paths = {str(c.entity_path) for c in RrdReader(str(path)).stream()}
     for entity in ("/drake/series/psi", "/modes/contact1/drake", "/scene/drake/object",

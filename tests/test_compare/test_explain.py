@@ -143,7 +143,7 @@ def test_the_cause_and_the_mechanism_name_the_same_contact():
     """The cause is the latest event of the contact the mechanism names: a later
     contact-2 event is not the cause of contact 1's separation (seen in paper-disk's
     replay JSON for ψ); a whole-system event (contact None) may be."""
-    from compare.analyse.comparison import _signal_divergence
+    from compare.analyse.divergence import _signal_divergence
 
     t = T
     err = np.where(t >= 0.05, 1.0, 0.0)

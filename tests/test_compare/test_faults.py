@@ -77,15 +77,16 @@ def test_a_corrupt_baseline_is_bad_input_naming_its_path(tmp_path, capsys):
     the path (it exited 3, an internal error; the folder said "cannot write" for a
     read; /dev/zero hung; the others were accepted)."""
     from compare import cli
-    from compare.analyse import baseline
+    from compare.analyse import baseline_files
 
-    good = baseline.path_for(baseline.default_dir(), "paper-disk", "kinematic").read_text()
+    committed = baseline_files.path_for(baseline_files.default_dir(), "paper-disk", "kinematic")
+    good = committed.read_text()
     cases = _corruptions(good)
     special = [("a folder", None)] + ([("/dev/zero", None)] if Path("/dev/zero").exists() else [])
     for label, text in [*cases.items(), *special]:
         d = tmp_path / label.replace(" ", "-").replace("/", "")
         d.mkdir()
-        target = baseline.path_for(d, "paper-disk", "kinematic")
+        target = baseline_files.path_for(d, "paper-disk", "kinematic")
         if label == "a folder":
             target.mkdir()
         elif label == "/dev/zero":  # was read for ever
@@ -300,7 +301,7 @@ def test_an_interrupted_recording_leaves_no_rerun_warning(tmp_path, capfd):
     import pytest
     import rerun as rr
 
-    from compare.output.recording import _stream
+    from compare.output.recording.stream import _stream
 
     with pytest.raises(KeyboardInterrupt), _stream(tmp_path / "r.rrd", "x", "x") as rec:
         for i in range(20000):
@@ -316,19 +317,20 @@ def test_view_refuses_a_truncated_recording(tmp_path, capsys):
     0; it now has `rerun rrd verify` read the file first and refuses it, exit 2 in one
     line naming the file, before any viewer starts."""
     from compare import cli
-    from compare.output.recording import write_recording
+    from compare.cli import commands_view
+    from compare.output.recording.comparison import write_recording
 
     scn = scenario.load("paper-disk")
     from compare.analyse.comparison import compare
 
     out = compare(scn, "kinematic", local_error=False)
     good = write_recording(
-        tmp_path / "good.rrd", scn, "kinematic", out["analytic"], out["mujoco"], out["summary"]
+        tmp_path / "good.rrd", scn, "kinematic", out.analytic, out.mujoco, out.summary
     )
     data = good.read_bytes()
     bad = tmp_path / "truncated.rrd"
     bad.write_bytes(data[: len(data) // 2])
-    assert cli._unreadable_recording(_rerun(), str(good)) is None
+    assert commands_view._unreadable_recording(_rerun(), str(good)) is None
     empty = tmp_path / "empty.rrd"
     empty.write_bytes(b"")  # rerun rrd verify passes it
     for path in (bad, empty):
@@ -367,7 +369,7 @@ def test_view_starts_a_viewer_of_its_own(tmp_path, monkeypatch, capsys):
 
 
 def _tiny_recording(path) -> None:
-    from compare.output.recording import _stream
+    from compare.output.recording.stream import _stream
 
     with _stream(path, "tiny", "tiny") as rec:
         import rerun as rr
@@ -423,6 +425,7 @@ def test_a_signal_after_the_commit_does_not_report_the_old_set(tmp_path, monkeyp
     import signal
 
     from compare import cli, io
+    from compare.cli import process
 
     real = io._finish
 
@@ -438,7 +441,7 @@ def test_a_signal_after_the_commit_does_not_report_the_old_set(tmp_path, monkeyp
     assert json.loads(out.read_text())["run_id"]
     err = capsys.readouterr().err
     assert "SIGTERM after the outputs were written: they are complete" in err, err
-    assert signal.getsignal(signal.SIGTERM) is not cli._after_commit  # main restored it
+    assert signal.getsignal(signal.SIGTERM) is not process._after_commit  # main restored it
 
 
 def _short_scenario(duration: float) -> str:
@@ -611,9 +614,9 @@ def test_the_cli_prints_a_cache_note_as_one_line(capsys):
     """The CacheWarning reaches the user as one line (Python's default is two, with
     a source line of twofinger's)."""
     from analytic.jit import CacheWarning
-    from compare import cli
+    from compare.cli import process
 
-    cli._show_note(CacheWarning("the cache was broken"), CacheWarning, "x.py", 1)
+    process.show_note(CacheWarning("the cache was broken"), CacheWarning, "x.py", 1)
     assert capsys.readouterr().err == "twofinger: note: the cache was broken\n"
 
 

@@ -16,7 +16,8 @@ from matplotlib.legend import Legend
 
 from compare import schema
 from compare.analyse.comparison import compare
-from compare.output import plots, report
+from compare.output import plots
+from compare.output.report import figures
 from compare.run import scenario
 
 REPORTS = Path(__file__).resolve().parents[2] / "reports"
@@ -32,12 +33,12 @@ def run(request):
 def figs(run):
     """Every figure a report page and the reproduction show, made as they make them."""
     mode, out = run
-    a, b, size = out["analytic"], out["mujoco"], scenario.load("paper-disk").system.obj.size
-    events = out["summary"]["analytic"]["events"]
+    a, b, size = out.analytic, out.mujoco, scenario.load("paper-disk").system.obj.size
+    events = out.summary["analytic"]["events"]
     made = {
         "series": plots.fig_timeseries(b, events, mode, overlay=a, model="mujoco"),
-        "errors": report._errors_figure(a, b, size, mode),
-        "modes": report._modes_figure(a, b, mode),
+        "errors": figures._errors_figure(a, b, size, mode),
+        "modes": figures._modes_figure(a, b, mode),
         "reproduction series": plots.fig_timeseries(a, events, mode),
         "paths": plots.fig_paths(scenario.load("paper-disk").system, a, [0.0, 0.5], mode),
     }
@@ -110,21 +111,21 @@ def test_figures_are_readable(figs, name):
 
 def test_errors_figure_has_a_panel_per_unit(figs):
     fig = figs["errors"]
-    units = {schema.unit(s) for s in report.ERROR_SIGNALS}
+    units = {schema.unit(s) for s in figures.ERROR_SIGNALS}
     assert len(fig.axes) == len(units) == 2
     assert {re.search(r"\(([^)]+)\)$", ax.get_ylabel()).group(1) for ax in fig.axes} == units
     per_panel = [len(ax.lines) for ax in fig.axes]
-    assert sum(per_panel) == len(report.ERROR_SIGNALS)
+    assert sum(per_panel) == len(figures.ERROR_SIGNALS)
 
 
 def test_errors_figure_clips_a_spike_and_survives_nan(run):
     _, out = run
-    a, b = out["analytic"], dict(out["mujoco"])
+    a, b = out.analytic, dict(out.mujoco)
     b["psi"] = b["psi"].copy()
     b["psi"][200] += 5.0  # a one-sample spike of 5 rad
     b["cx"] = b["cx"].copy()
     b["cx"][:40] = np.nan  # undefined samples
-    fig = report._errors_figure(a, b, 0.03, "spike")
+    fig = figures._errors_figure(a, b, 0.03, "spike")
     rad, sizes = fig.axes
     lo, hi = rad.get_ylim()
     assert hi < 1.0 and np.isfinite(lo)  # the spike does not set the scale
@@ -180,7 +181,7 @@ def test_series_colours_and_tau(run, figs):
 
 def test_series_of_a_run_without_tau_says_so(run):
     _, out = run
-    b = dict(out["mujoco"], tau1=np.full(len(out["mujoco"]["t"]), np.nan))
+    b = dict(out.mujoco, tau1=np.full(len(out.mujoco["t"]), np.nan))
     b["tau2"] = b["tau1"]
     fig = plots.fig_timeseries(b, [], "no τ", model="mujoco")
     tau = fig.axes[1]
@@ -206,6 +207,6 @@ def test_modes_figure_styles(figs):
 def test_converge_figure_is_readable():
     """The figure of the convergence study the repository ships (its run takes minutes)."""
     result = json.loads((REPORTS / "converge-paper-disk.json").read_text())
-    fig = report._converge_figure(result)
+    fig = figures._converge_figure(result)
     check_readable(fig)
     plt.close(fig)

@@ -27,9 +27,9 @@ from hypothesis import strategies as st
 from analytic import Disk, Ellipse, Hand, Polygon, System
 from analytic.errors import ParameterError
 from analytic.system import Task
-from compare import cli
+from compare.cli.parser import build_parser
 from compare.run import scenario
-from compare.run.mujoco_run import check_control_rate
+from compare.run.options import check_control_rate
 from mujoco_model.settings import MujocoSettings
 from tests.profiles import examples
 
@@ -230,7 +230,7 @@ def test_cli_option_sets_parse_or_exit_2(command, mode, rate):
         "baseline": ["baseline", "check", "--mode", mode],
     }[command]
     try:
-        args = cli.build_parser().parse_args(argv)
+        args = build_parser().parse_args(argv)
     except SystemExit as exit_:
         assert exit_.code == 2
         return

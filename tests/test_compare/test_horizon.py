@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from compare.analyse import horizon
-from compare.analyse.comparison import compare, psi_sensitivity, verdict
-from compare.output.recording import write_recording
+from compare.analyse.comparison import compare, psi_sensitivity
+from compare.analyse.divergence import verdict
+from compare.output.recording.comparison import write_recording
 from compare.run.analytic_run import event_records, first_change, run_analytic
 from compare.run.scenario import load
 from compare.schema import SIGNAL
@@ -96,7 +97,7 @@ def test_a_torque_driven_summary_carries_the_ensemble(replay_out):
     """Each signal has its horizon, verdict and the largest error before the
     horizon; an onset before a horizon keeps its mechanism; the early window's raw
     modes stop at the modes' horizons."""
-    s = replay_out["summary"]
+    s = replay_out.summary
     assert set(s["ensemble"]["horizon_s"]) >= {"psi", "c", "mode1", "mode2"}
     for name, v in s["divergence"]["signals"].items():
         assert v["verdict"] == verdict(v["onset"], v["horizon"]), name
@@ -112,7 +113,7 @@ def test_a_torque_driven_summary_carries_the_ensemble(replay_out):
 
 
 def test_the_kinematic_summary_has_no_ensemble():
-    s = compare(load("paper-disk"), "kinematic", local_error=False)["summary"]
+    s = compare(load("paper-disk"), "kinematic", local_error=False).summary
     assert "ensemble" not in s
     assert all("verdict" not in v for v in s["divergence"]["signals"].values())
 
@@ -123,11 +124,11 @@ def test_the_recording_draws_the_envelope_and_the_horizons(replay_out, tmp_path)
     scn = load("paper-disk")
     out = replay_out
     path = write_recording(
-        tmp_path / "r.rrd", scn, "replay", out["analytic"], out["mujoco"], out["summary"],
-        out["ensemble"],
+        tmp_path / "r.rrd", scn, "replay", out.analytic, out.mujoco, out.summary,
+        out.ensemble,
     )  # fmt: skip
     entities = {str(ch.entity_path) for ch in RrdReader(str(path)).stream()}
     assert {"/ensemble/series/psi/lo", "/ensemble/series/psi/hi"} <= entities
-    lo, hi = out["ensemble"].envelope["psi"]
-    psi = np.asarray(out["analytic"]["psi"])
+    lo, hi = out.ensemble.envelope["psi"]
+    psi = np.asarray(out.analytic["psi"])
     assert np.all(lo <= psi + 1e-15) and np.all(psi <= hi + 1e-15)

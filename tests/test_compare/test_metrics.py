@@ -62,7 +62,7 @@ def test_confusion_and_transitions():
 
 
 def test_divergence_of_a_run_with_itself_is_nil_and_a_known_shift_is_found():
-    from compare.analyse.comparison import divergence
+    from compare.analyse.divergence import divergence
 
     t = np.linspace(0.0, 1.0, 1001)
     a = {"t": t, "theta1": t, "theta2": -t, "psi": 0.1 * t, "cx": 0 * t, "cy": 0 * t}

@@ -9,6 +9,7 @@ from compare.run import scenario
 from compare.run.analytic_run import run_analytic
 from compare.run.modes import MODES
 from compare.run.mujoco_run import run_mujoco
+from compare.run.options import RunOptions
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +39,7 @@ def test_unknown_mode_is_an_error(disk_ref):
 def test_closed_loop_reaches_near_the_goal(disk_ref, source):
     """The PD law (50) on MuJoCo's state at 1 kHz brings the disk near c_d (measured:
     1.3 mm with the analytic mode prediction; MuJoCo-sensed modes do worse)."""
-    col, _plant, _start = run_mujoco(disk_ref, "closed-loop", mode_source=source)
+    col, _plant, _start = run_mujoco(disk_ref, RunOptions(mode="closed-loop", mode_source=source))
     cd = disk_ref.scenario.task.cd
     err = np.hypot(col["cx"][-1] - cd[0], col["cy"][-1] - cd[1])
     assert np.all(np.isfinite(col["theta1"]))
@@ -48,7 +49,7 @@ def test_closed_loop_reaches_near_the_goal(disk_ref, source):
 
 def test_unknown_mode_source_is_an_error(disk_ref):
     with pytest.raises(ValueError, match="mode_source"):
-        run_mujoco(disk_ref, "closed-loop", mode_source="oracle")
+        run_mujoco(disk_ref, RunOptions(mode="closed-loop", mode_source="oracle"))
 
 
 def test_local_one_step_error_is_small_where_the_open_loop_run_drifts(disk_ref):
@@ -72,7 +73,7 @@ def test_contact_point_and_torque_errors(disk_ref, mode):
     force) and of τ (only when MuJoCo is torque-driven).  In replay MuJoCo applies the
     analytic τ(t) itself, linearly interpolated to its steps: the τ error is the
     interpolation's, ≤ the largest jump across one 1 ms sample interval."""
-    from compare.analyse.comparison import divergence, error_series
+    from compare.analyse.divergence import divergence, error_series
 
     col, _plant, _start = run_mujoco(disk_ref, mode)
     a = disk_ref.columns
@@ -92,7 +93,7 @@ def test_contact_point_and_torque_errors(disk_ref, mode):
     assert 0 < p1["coverage"] <= 1 and p1["max"] == pytest.approx(np.nanmax(err["p1"]))
 
 
-#: Pre-loaded start: Plant.preload's own convergence test (1e-7 relative, above the
+#: Pre-loaded start: mujoco_model.preload.preload's own convergence test (1e-7 relative, above the
 #: ~1e-9 to which MuJoCo's solve of one state repeats), on forces of ~5 N.
 PRELOAD_TOL = 1e-6  # N
 
@@ -105,7 +106,7 @@ def test_the_start_carries_the_analytic_contact_forces(disk_ref, mode):
     the depth their light mass needs: mujoco_model/compliance.py, the law's error ~3e-8
     m a contact, amplified ~3× by the wedge of the links).  Under torque drive each
     soft contact (t_c 7e-3 … 2e-2 s) starts at the static depth its force settles to
-    (Plant.settle, tens of µm), carrying d_min (99 %) of the analytic force or more:
+    (mujoco_model.preload.settle, tens of µm), carrying d_min (99 %) of the analytic force or more:
     the offset is that depth carried through the links' wedge, δc = −N⁻¹ a, with a
     MuJoCo's own penetrations at the start."""
     from analytic.kinematics import link_frames
@@ -123,7 +124,7 @@ def test_the_start_carries_the_analytic_contact_forces(disk_ref, mode):
         assert offset < 1e-6, offset
         return
     links = [1 if a[f"link{n}"][0] == "lower" else 0 for n in (1, 2)]
-    _, mhat = link_frames(disk_ref.scenario.system.hand, disk_ref.result.y[0][:2])
+    _, mhat = link_frames(disk_ref.scenario.system.hand, disk_ref.result.y[:2, 0])
     normals = np.array([mhat[0, links[0]], mhat[1, links[1]]])
     depth = np.array([col["penetration1"][0], col["penetration2"][0]])
     assert np.allclose(depth, start["depth_m"], rtol=1e-6, atol=1e-12)
@@ -140,7 +141,7 @@ def test_the_pad_drive_holds_contact_where_the_rigid_drive_separates(disk_ref):
     they are within reach and slide they separate at a sizeable share of μ|v_t|
     (measured median v_n ≈ 0.2 μ|v_t|).  The thresholds are issue 10's acceptance
     numbers, not fits to the measurement."""
-    from compare.analyse.comparison import early_agreement
+    from compare.analyse.early import early_agreement
     from compare.run.analytic_run import event_records
 
     a, ev = disk_ref.columns, event_records(disk_ref.result)
@@ -167,10 +168,11 @@ def test_a_preload_below_the_touching_force_says_it_did_not_converge(disk_ref):
     that it did not reach the target."""
     from analytic.kinematics import link_frames
     from mujoco_model.plant import Plant
+    from mujoco_model.preload import preload
 
     scn, a = disk_ref.scenario, disk_ref.columns
     plant = Plant(scn.system, scn.mujoco)
-    y0 = disk_ref.result.y[0]
+    y0 = disk_ref.result.y[:, 0]
     plant.set_state(y0[:2], y0[2:4], (a["cx"][0], a["cy"][0]), y0[4])
     _, mhat = link_frames(scn.system.hand, y0[:2])
     tau0 = [a["tau1"][0], a["tau2"][0]]
@@ -178,7 +180,7 @@ def test_a_preload_below_the_touching_force_says_it_did_not_converge(disk_ref):
     def first():
         plant.data.ctrl[:] = tau0
 
-    got = plant.preload([0.1, 0.1], mhat[:, 1], first)
+    got = preload(plant, [0.1, 0.1], mhat[:, 1], first)
     assert not got["converged"] and np.all(np.isfinite(got["f_m"]))
     assert np.all(np.isfinite(got["offset"]))
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from compare import cli, io
+from compare.cli import process
 
 EXE = os.path.join(os.path.dirname(sys.executable), "twofinger")
 
@@ -131,11 +132,11 @@ def test_sigint_keeps_the_old_set_and_removes_the_staged_files(old_set, tmp_path
         time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode in (cli.EXIT_SIGINT, 0) and b"Traceback" not in err, err
+    assert proc.returncode in (process.EXIT_SIGINT, 0) and b"Traceback" not in err, err
     ids = _run_ids(tmp_path)
     assert len(ids) == 4 and len(set(ids.values())) == 1, ids
     if synced:  # inside the run: nothing replaced
-        assert proc.returncode == cli.EXIT_SIGINT and ids == before
+        assert proc.returncode == process.EXIT_SIGINT and ids == before
     assert not list(tmp_path.rglob(".tf-*"))
 
 
@@ -143,7 +144,7 @@ def test_outputs_are_checked_before_the_run(tmp_path, capsys):
     (tmp_path / "s.json").mkdir()
     code = cli.main(["compare", "paper-disk", "--summary", str(tmp_path / "s.json")])
     out, err = capsys.readouterr()
-    assert code == cli.EXIT_BAD_INPUT and "comparing" not in out  # refused before the run
+    assert code == process.EXIT_BAD_INPUT and "comparing" not in out  # refused before the run
     assert "s.json" in err and "folder" in err and ".tf-" not in err
     assert not list(tmp_path.glob(".tf-*"))
 

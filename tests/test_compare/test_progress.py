@@ -6,14 +6,14 @@ from __future__ import annotations
 import io
 import re
 
-from compare import cli
 from compare.analyse import converge
+from compare.cli.progress import Progress
 from compare.run import scenario
 
 
 def test_bar_shows_steps_and_an_eta_on_a_terminal():
     out = io.StringIO()
-    with cli.Progress(3, "report", file=out) as bar:
+    with Progress(3, "report", file=out) as bar:
         for text in ("a / kinematic", "a / replay", "figures"):
             bar(text)
     text = out.getvalue()
@@ -23,7 +23,7 @@ def test_bar_shows_steps_and_an_eta_on_a_terminal():
 
 
 def test_bar_off_in_a_log_prints_each_step(capsys):
-    with cli.Progress(2, "converge") as bar:  # stderr is not a terminal under pytest
+    with Progress(2, "converge") as bar:  # stderr is not a terminal under pytest
         bar("kinematic: default {}")
         bar.write("a result line")
     captured = capsys.readouterr()

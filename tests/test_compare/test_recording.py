@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from compare.analyse.comparison import compare
-from compare.output.recording import write_recording
+from compare.output.recording.comparison import write_recording
 from compare.run import scenario
 
 
@@ -17,7 +17,7 @@ def recorded(tmp_path_factory):
     scn = scenario.load("paper-disk")
     out = compare(scn, "kinematic")
     path = tmp_path_factory.mktemp("rrd") / "pd.rrd"
-    write_recording(path, scn, "kinematic", out["analytic"], out["mujoco"], out["summary"])
+    write_recording(path, scn, "kinematic", out.analytic, out.mujoco, out.summary)
     return path, out
 
 
@@ -39,14 +39,14 @@ def test_recording_holds_both_models_and_the_errors(recorded):
     path, out = recorded
     assert path.stat().st_size > 0
     psi_mj = _scalars(path, "/mujoco/series/psi")
-    np.testing.assert_array_equal(psi_mj, out["mujoco"]["psi"])  # bit-exact round trip
+    np.testing.assert_array_equal(psi_mj, out.mujoco["psi"])  # bit-exact round trip
     psi_an = _scalars(path, "/analytic/series/psi")
-    np.testing.assert_array_equal(psi_an, out["analytic"]["psi"])
-    from compare.output import recording
+    np.testing.assert_array_equal(psi_an, out.analytic["psi"])
+    from compare.output.recording.errors import _errors_of, error_axes
 
     scn = scenario.load("paper-disk")
-    errors = recording._errors_of(scn, out["analytic"], out["mujoco"])
-    factor, unit = recording.error_axes(errors, scn.system.obj.size)["psi"]
+    errors = _errors_of(scn, out.analytic, out.mujoco)
+    factor, unit = error_axes(errors, scn.system.obj.size)["psi"]
     # kinematic: Δψ ~ 2e-4 rad, 2 % of its tolerance (whose lines are left out): in µrad
     assert unit == "µrad" and factor == 1e6
     np.testing.assert_array_equal(_scalars(path, "/diff/psi"), factor * (psi_mj - psi_an))
@@ -86,22 +86,22 @@ def test_failed_write_leaves_no_file(tmp_path):
 def test_physics_residual_series_are_recorded(recorded):
     """Each residual in its view's unit: the values × the factor its name states
     (an energy residual of ~1e-13 J reads in fJ, not as 0.000 000 000 0001 J)."""
-    from compare.output import recording
+    from compare.output.recording.layout import residual_units
 
     path, out = recorded
-    units = recording.residual_units({"analytic": out["analytic"], "mujoco": out["mujoco"]})
+    units = residual_units({"analytic": out.analytic, "mujoco": out.mujoco})
     factor, unit = units["analytic/energy_residual"]
     assert unit != "J" and factor > 1  # a residual this small reads in a prefix
     (name,) = _static(path, "/analytic/residuals/energy_residual", "SeriesLines:names")
     assert name.endswith(f"({unit})")
     np.testing.assert_array_equal(
         _scalars(path, "/analytic/residuals/energy_residual"),
-        factor * out["analytic"]["energy_residual"],
+        factor * out.analytic["energy_residual"],
     )
     for name in ("penetration1", "cone_violation2", "force_at_distance1", "coupling2"):
         factor = units[f"mujoco/{name}"][0]
         np.testing.assert_array_equal(
-            _scalars(path, f"/mujoco/residuals/{name}"), factor * out["mujoco"][name]
+            _scalars(path, f"/mujoco/residuals/{name}"), factor * out.mujoco[name]
         )
 
 
@@ -110,7 +110,7 @@ def test_force_arrows_obey_newton_on_the_analytic_object():
     forces on the object: with gravity they equal m v̇, v̇ by central differences of
     the recorded velocity (1 ms samples; their O(h²) error is ~1e-6 of the forces,
     bound 1e-4)."""
-    from compare.output.recording import _contact_forces
+    from compare.output.recording.scene import _contact_forces
     from compare.run.analytic_run import run_analytic
 
     scn = scenario.load("paper-disk")
@@ -144,13 +144,16 @@ def _rgba(colour) -> int:
 def test_every_series_has_its_models_colour_and_its_unit(recorded):
     """Analytic blue, MuJoCo orange (contact 2 lighter) and the unit in every name."""
     from compare import schema
-    from compare.output import recording, style
+    from compare.output import style
+    from compare.output.recording.common import MODELS, RESIDUALS, SERIES
+    from compare.output.recording.errors import _errors_of, error_axes
+    from compare.output.recording.layout import residual_units
 
     path, out = recorded
-    units = recording.residual_units({m: out[m] for m in recording.MODELS})
-    for model in recording.MODELS:
-        for col in (*recording.SERIES, *recording.RESIDUALS[model]):
-            kind = "residuals" if col in recording.RESIDUALS[model] else "series"
+    units = residual_units({m: out.table(m) for m in MODELS})
+    for model in MODELS:
+        for col in (*SERIES, *RESIDUALS[model]):
+            kind = "residuals" if col in RESIDUALS[model] else "series"
             entity = f"/{model}/{kind}/{col}"
             # finger / contact 2 (theta2, f2m, slip2, penetration2, ...) and c_y: lighter
             second = col == "cy" or col.endswith("2") or col.startswith("f2")
@@ -160,9 +163,9 @@ def test_every_series_has_its_models_colour_and_its_unit(recorded):
             shown = units.get(f"{model}/{col}", (1.0, schema.unit(col)))[1]
             assert name.endswith(f"({shown})"), name
     scn = scenario.load("paper-disk")
-    errors = recording._errors_of(scn, out["analytic"], out["mujoco"])
-    axes = recording.error_axes(errors, scn.system.obj.size)
-    for sig in out["summary"]["divergence"]["signals"]:
+    errors = _errors_of(scn, out.analytic, out.mujoco)
+    axes = error_axes(errors, scn.system.obj.size)
+    for sig in out.summary["divergence"]["signals"]:
         (name,) = _static(path, f"/diff/{sig}", "SeriesLines:names")
         assert name.endswith(f"({axes[schema.SIGNAL[sig].kind][1]})"), name
 
@@ -182,11 +185,11 @@ def test_blueprint_names_units_and_colours_shares_the_scene_frame():
     import rerun.blueprint as rrb
 
     from compare import schema
-    from compare.output import recording
+    from compare.output.recording.layout import blueprint
 
     scn = scenario.load("paper-disk")
     sigs = [s.name for s in schema.SIGNALS]
-    views = list(_views(recording.blueprint(scn.system, sigs).root_container))
+    views = list(_views(blueprint(scn.system, sigs).root_container))
     series = [v for v in views if isinstance(v, rrb.TimeSeriesView)]
     errors = [v for v in series if str(v.name).startswith("error")]
     assert len(errors) == len(schema.KINDS)  # one per kind: each at its own scale
@@ -204,11 +207,11 @@ def test_blueprint_names_units_and_colours_shares_the_scene_frame():
 def test_mode_lanes_are_the_modes_where_they_change(recorded):
     from rerun.chunk import RrdReader
 
-    from mujoco_model.plant import smooth_modes
+    from mujoco_model.contacts import smooth_modes
 
     path, out = recorded
     for model, smooth in (("analytic", False), ("mujoco", True)):
-        raw = out[model]["mode1"]
+        raw = out.table(model)["mode1"]
         modes = [str(m) for m in (smooth_modes(raw) if smooth else raw)]
         want = [m for k, m in enumerate(modes) if k == 0 or m != modes[k - 1]]
         got = []
@@ -231,9 +234,9 @@ def test_recording_ids_differ_between_variants(tmp_path):
     for k, variant in enumerate((scn, other)):
         out = compare(variant, "kinematic")
         path = tmp_path / f"{k}.rrd"
-        write_recording(path, variant, "kinematic", out["analytic"], out["mujoco"], out["summary"])
+        write_recording(path, variant, "kinematic", out.analytic, out.mujoco, out.summary)
         (entry,) = RrdReader(str(path)).recordings()
-        assert entry.recording_id.endswith(out["summary"]["run_id"])
+        assert entry.recording_id.endswith(out.summary["run_id"])
         ids.add(entry.recording_id)
     assert len(ids) == 2
 
@@ -247,9 +250,7 @@ def replayed(tmp_path_factory):
     scn = dataclasses.replace(scn, task=dataclasses.replace(scn.task, duration=0.3))
     out = compare(scn, "replay", local_error=False)
     path = tmp_path_factory.mktemp("rrd") / "replay.rrd"
-    write_recording(
-        path, scn, "replay", out["analytic"], out["mujoco"], out["summary"], out["ensemble"]
-    )
+    write_recording(path, scn, "replay", out.analytic, out.mujoco, out.summary, out.ensemble)
     return path, scn, out
 
 
@@ -289,13 +290,14 @@ def test_onsets_tolerances_and_the_summary_panel_are_the_summarys(replayed):
     mechanism; each kind's tolerance is a ± line; the summary panel names the first
     onset, and says "no divergence" where there is none."""
     from compare import schema
-    from compare.output import recording
+    from compare.output.recording.common import _PLACE
+    from compare.output.recording.errors import _errors_of, error_axes, tolerance_drawn
 
     path, scn, out = replayed
-    s = out["summary"]
-    errors = recording._errors_of(scn, out["analytic"], out["mujoco"])
-    axes = recording.error_axes(errors, scn.system.obj.size)
-    t = np.asarray(out["mujoco"]["t"])
+    s = out.summary
+    errors = _errors_of(scn, out.analytic, out.mujoco)
+    axes = error_axes(errors, scn.system.obj.size)
+    t = np.asarray(out.mujoco["t"])
     onsets = {k: v for k, v in s["divergence"]["signals"].items() if v["onset"] is not None}
     assert onsets  # the replay diverges within 0.3 s
     for sig, v in onsets.items():  # cause and mechanism name the same contact
@@ -316,10 +318,10 @@ def test_onsets_tolerances_and_the_summary_panel_are_the_summarys(replayed):
         if v.get("mechanism"):
             assert v["mechanism"]["mechanism"] in line[0]
         for col in schema.SIGNAL[sig].columns:
-            if col in recording._PLACE:
+            if col in _PLACE:
                 ((tc, vc),) = _points_at(path, f"/onsets/mujoco/{col}")
-                assert tc == pytest.approx(v["onset"], abs=1e-9) and vc == out["mujoco"][col][k]
-    drawn = [k for k in axes if recording.tolerance_drawn(errors, k)]
+                assert tc == pytest.approx(v["onset"], abs=1e-9) and vc == out.mujoco[col][k]
+    drawn = [k for k in axes if tolerance_drawn(errors, k)]
     assert "psi" in drawn and len(drawn) < len(axes)  # ψ diverges; τ stays far below
     for kind in set(axes) - set(drawn):
         assert not _points_at(path, f"/tolerance/{kind}/hi")
@@ -340,7 +342,7 @@ def test_onsets_tolerances_and_the_summary_panel_are_the_summarys(replayed):
 
 def test_the_summary_panel_says_no_divergence(recorded):
     path, out = recorded
-    assert all(v["onset"] is None for v in out["summary"]["divergence"]["signals"].values())
+    assert all(v["onset"] is None for v in out.summary["divergence"]["signals"].values())
     (panel,) = _texts(path, "/info/summary", "TextDocument:text")
     assert panel.startswith("**No divergence.**")
     assert "no divergence: every signal stayed within its tolerance" in panel
@@ -353,12 +355,12 @@ def test_the_exaggerated_scene_draws_k_times_the_error(recorded):
     from rerun.chunk import RrdReader
 
     from analytic.geometry import rotation
-    from compare.output import recording
+    from compare.output.recording.scene import exaggeration
 
     path, out = recorded
     scn = scenario.load("paper-disk")
-    a, b = out["analytic"], out["mujoco"]
-    k_x = recording.exaggeration(scn.system, a, b)
+    a, b = out.analytic, out.mujoco
+    k_x = exaggeration(scn.system, a, b)
     dc = np.hypot(b["cx"] - a["cx"], b["cy"] - a["cy"]).max()
     assert k_x >= 1 and np.log10(k_x) == int(np.log10(k_x))
     assert k_x * dc <= 0.25 * scn.system.obj.size < 10 * k_x * dc
@@ -435,14 +437,14 @@ def test_a_flush_edge_is_drawn_as_its_segment(tmp_path):
     scn = scenario.load(str(case))
     out = compare(scn, "kinematic")
     path = tmp_path / "edge.rrd"
-    write_recording(path, scn, "kinematic", out["analytic"], out["mujoco"], out["summary"])
+    write_recording(path, scn, "kinematic", out.analytic, out.mujoco, out.summary)
     times, strips = [], []
     for ch in RrdReader(str(path)).stream().filter(content="/scene/analytic/edges"):
         rb = ch.to_record_batch()
         times += [v * 1e-9 for v in rb.column("sim_time").cast("int64").to_pylist()]
         strips += rb.column("LineStrips2D:strips").to_pylist()
     assert times
-    a = out["analytic"]
+    a = out.analytic
     for t, s in zip(times, strips, strict=True):
         k = int(np.argmin(np.abs(a["t"] - t)))
         flush = a["edge1"][k] >= 0 or a["edge2"][k] >= 0

@@ -3,7 +3,7 @@ same code over every built-in scenario and mode."""
 
 from __future__ import annotations
 
-from compare.output import report
+from compare.output.report import comparisons, sweeps
 from compare.run import scenario
 
 
@@ -11,11 +11,11 @@ def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
     from compare.run import sweep
 
     monkeypatch.setattr(scenario, "builtin_names", lambda: ["paper-disk"])
-    monkeypatch.setattr(report, "MODES", ("kinematic",))
+    monkeypatch.setattr(comparisons, "MODES", ("kinematic",))
     monkeypatch.setattr(sweep, "builtin_names", list)  # test_report_draws_the_sweeps' maps
     steps = []
-    index = report.write_reports(tmp_path, progress=steps.append)
-    assert len(steps) == report.report_steps() == 2  # the comparison, the reproduction
+    index = comparisons.write_reports(tmp_path, progress=steps.append)
+    assert len(steps) == comparisons.report_steps() == 2  # the comparison, the reproduction
     assert "[Sweeps: maps over parameters and perturbations](sweeps.md)" in index.read_text()
     text = (tmp_path / "paper-disk.md").read_text()
     assert "### kinematic" in text and "| psi |" in text and "| mechanism |" in text
@@ -53,14 +53,14 @@ def test_the_overview_has_a_row_per_engine_with_drakes_labels():
             "goal": {"analytic": goal, "drake": None},
         },
     }
-    mj, dr = report._overview_rows("paper-disk", "replay", s)
+    mj, dr = comparisons._overview_rows("paper-disk", "replay", s)
     assert "| replay | MuJoCo | finished | **fail**: 3 of 3 (first theta1 at 0.100 s) |" in mj
     assert "| 0.100 s / 0.200 s / 0.300 s |" in mj
     assert mj.endswith("| 2 engine-specific, 1 shared |")
     assert "| replay | Drake | failed at 0.500 s | **fail**: 1 of 3 (first psi at 0.400 s) |" in dr
     assert "| — / 0.400 s / — |" in dr
     assert dr.endswith("| 1.00 mm, -0.030 rad | — | — |")
-    assert mj.count("|") == dr.count("|") == report._OVERVIEW_HEAD[-1].count("|")
+    assert mj.count("|") == dr.count("|") == comparisons._OVERVIEW_HEAD[-1].count("|")
 
 
 def test_report_draws_the_built_in_sweeps_maps(tmp_path, monkeypatch):
@@ -79,7 +79,7 @@ def test_report_draws_the_built_in_sweeps_maps(tmp_path, monkeypatch):
     )
     monkeypatch.setattr(sweep, "SWEEP_DIR", specs)
     steps = []
-    page = report.write_sweeps(tmp_path, steps.append, workers=1).read_text()
+    page = sweeps.write_sweeps(tmp_path, steps.append, workers=1).read_text()
     assert len(steps) == 4 and all(s.startswith("sweep tiny: member") for s in steps)
     assert "## Agreement map: `tiny`" in page and "![tiny](sweep-tiny.png)" in page
     assert "4 members over physics.mu from 0.1 to 0.2 (2 values)" in page

@@ -11,7 +11,8 @@ import pytest
 from compare import schema
 from compare.analyse import baseline, explain, metrics
 from compare.analyse.comparison import compare
-from compare.output import recording, report
+from compare.output.recording import common
+from compare.output.report import figures
 from compare.run import modes, scenario
 from compare.run.mujoco_run import DRIVERS
 
@@ -22,15 +23,15 @@ def out(request):
 
 
 def test_both_tables_have_exactly_the_schema_columns(out):
-    assert set(out["analytic"]) == set(schema.columns_of("analytic"))
+    assert set(out.analytic) == set(schema.columns_of("analytic"))
     expected = set(schema.columns_of("mujoco"))
-    if not modes.MODES[out["summary"]["mode"]].pads:  # pad excursions only with pads
+    if not modes.MODES[out.summary["mode"]].pads:  # pad excursions only with pads
         expected -= set(schema.COLUMN["pad1"].names())
-    assert set(out["mujoco"]) == expected
+    assert set(out.mujoco) == expected
 
 
 def test_the_summary_has_the_schema_keys_and_signals(out):
-    s = out["summary"]
+    s = out.summary
     assert set(s) <= set(typing.get_type_hints(schema.Summary))
     ran = {"both": ("mujoco", "drake")}.get(s["engine"], (s["engine"],))
     status = {"analytic", "analytic_message"} | {
@@ -38,7 +39,7 @@ def test_the_summary_has_the_schema_keys_and_signals(out):
     }
     assert set(s["status"]) == status <= set(typing.get_type_hints(schema.Status))
     assert set(s["divergence"]) == set(typing.get_type_hints(schema.Divergence))
-    torque = out["summary"]["mode"] == "replay"
+    torque = out.summary["mode"] == "replay"
     expected = [g.name for g in schema.SIGNALS if torque or not g.torque_driven_only]
     assert list(s["divergence"]["signals"]) == expected
     keys = set(typing.get_type_hints(schema.SignalDivergence))
@@ -50,15 +51,15 @@ def test_the_summary_has_the_schema_keys_and_signals(out):
 
 def test_every_selection_names_a_schema_column_or_signal():
     columns = [
-        *recording.SERIES,
-        *recording.RESIDUALS["analytic"],
-        *recording.RESIDUALS["mujoco"],
+        *common.SERIES,
+        *common.RESIDUALS["analytic"],
+        *common.RESIDUALS["mujoco"],
         *baseline.SERIES,
         *baseline.MEAN_SERIES,
         *schema.POSE,
     ]
     assert set(columns) <= set(schema.COLUMN), set(columns) - set(schema.COLUMN)
-    signals = [*report.ERROR_SIGNALS, *baseline.STATE_SIGNALS]
+    signals = [*figures.ERROR_SIGNALS, *baseline.STATE_SIGNALS]
     assert set(signals) <= set(schema.SIGNAL)
     for sig in schema.SIGNALS:  # a signal is built from columns both models have
         for col in sig.columns:
@@ -156,14 +157,14 @@ def _numbers(obj, path=""):
 def hexagon():
     """A polygon run (its stick event carries the ψ̇ projection; the impact's
     information is checked on an impact run in test_hybrid.py)."""
-    return compare(scenario.load("paper-hexagon"), "kinematic")["summary"]
+    return compare(scenario.load("paper-hexagon"), "kinematic").summary
 
 
 def test_every_number_of_a_summary_has_a_unit(out, hexagon):
     """No number a person reads from the JSON is without its unit: the summary's own
     ``units`` map (schema.SUMMARY_UNITS) covers every number outside the parameters
     (each with its ``unit`` field) and MuJoCo's manifest."""
-    for s in (out["summary"], hexagon):
+    for s in (out.summary, hexagon):
         assert s["units"] == schema.SUMMARY_UNITS
         missing = [
             path

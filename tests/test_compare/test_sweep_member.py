@@ -168,10 +168,11 @@ def test_the_sweep_command_writes_the_table_and_resumes(tmp_path):
 
 def test_a_bad_sweep_spec_exits_2_naming_the_field(tmp_path, capsys):
     from compare import cli
+    from compare.cli import process
 
     spec = tmp_path / "s.toml"
     spec.write_text('base = "paper-disk"\n[axes]\n"physics.mu" = { list = [50.0] }\n')
-    assert cli.main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == cli.EXIT_BAD_INPUT
+    assert cli.main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == process.EXIT_BAD_INPUT
     assert "physics.mu" in capsys.readouterr().err
 
 

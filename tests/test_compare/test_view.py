@@ -18,7 +18,7 @@ import urllib.request
 import pytest
 
 from compare.output import viewer
-from compare.output.recording import _stream
+from compare.output.recording.stream import _stream
 
 #: How long a loaded machine may take to start the web viewer, s (it says so in ~1 s).
 STARTS_WITHIN = viewer.READY_TIMEOUT

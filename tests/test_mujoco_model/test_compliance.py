@@ -9,10 +9,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from compare.analyse.comparison import early_agreement, first_change
+from compare.analyse.early import early_agreement
 from compare.run import scenario
-from compare.run.analytic_run import event_records, run_analytic
+from compare.run.analytic_run import event_records, first_change, run_analytic
 from compare.run.mujoco_run import run_mujoco
+from compare.run.options import RunOptions
 from mujoco_model import compliance
 from mujoco_model.compliance import pad_mass_limit, pad_penetration
 from mujoco_model.settings import MujocoSettings
@@ -57,7 +58,7 @@ def test_the_law_predicts_mujocos_penetration(disk_ref, kw):
     slide, the glide is ~20 % of the penetration at 0.1 m/s).  Three settings, so that
     the law's dependence on m_p and t_c is checked, not one number."""
     side = _side(disk_ref, depth_compensation="none", **kw)
-    mj, _, _ = run_mujoco(disk_ref, "kinematic", side=side, choose=False)
+    mj, _, _ = run_mujoco(disk_ref, RunOptions(mode="kinematic", side=side), choose=False)
     w = _early(disk_ref, mj)
     mu = side.system.mu
     for n in (1, 2):
@@ -82,7 +83,7 @@ def test_compensated_depth_puts_the_object_where_the_rigid_contact_does(disk_ref
     out = {}
     for rest in ("margin", "none"):
         side = _side(disk_ref, depth_compensation=rest)
-        mj, _, start = run_mujoco(disk_ref, "kinematic", side=side, choose=False)
+        mj, _, start = run_mujoco(disk_ref, RunOptions(mode="kinematic", side=side), choose=False)
         out[rest] = (early_agreement(a, mj, ev, mu, 1e-3), np.hypot(*start["offset_m"]))
     (comp, off_c), (face, off_f) = out["margin"], out["none"]
     assert comp["c_m_max"] < 1e-6 < 10e-6 < face["c_m_max"], (comp["c_m_max"], face["c_m_max"])
@@ -118,7 +119,7 @@ def test_the_mobility_limit_is_where_mujoco_loses_the_force(disk_ref):
     no_force = {}
     for factor in (0.7, 1.5):
         side = _side(disk_ref, pad_mass=factor * limit)
-        mj, _, _ = run_mujoco(disk_ref, "kinematic", side=side, choose=False)
+        mj, _, _ = run_mujoco(disk_ref, RunOptions(mode="kinematic", side=side), choose=False)
         w = _early(disk_ref, mj)
         no_force[factor] = max(np.mean(mj[f"mode{n}"][w] == "none") for n in (1, 2))
     assert no_force[0.7] == 0.0 and no_force[1.5] > 0.01, no_force
@@ -207,7 +208,7 @@ def test_the_summary_records_the_choice_beside_what_it_measured():
     reason, the predicted |Δc| and |Δψ|, and the measured ones of the early window."""
     from compare.analyse.comparison import compare
 
-    s = compare(scenario.load("paper-disk"), "kinematic", local_error=False)["summary"]
+    s = compare(scenario.load("paper-disk"), "kinematic", local_error=False).summary
     choice = s["mujoco"]["manifest"]["choice"]
     assert set(choice["fields"]) == set(compliance.CHOSEN) and choice["applied"] == "automatic"
     assert all(f["why"] for f in choice["fields"].values())

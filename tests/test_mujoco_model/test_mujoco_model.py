@@ -20,8 +20,9 @@ from analytic import dynamics, ik
 from analytic.tolerances import GEOMETRY
 from compare.run import scenario
 from mujoco_model.build import build_model, build_spec, prism_samples, to_xml
-from mujoco_model.plant import Indices, finger_contacts, set_state
+from mujoco_model.contacts import finger_contacts
 from mujoco_model.settings import MujocoSettings
+from mujoco_model.state import Indices, set_state
 
 #: MuJoCo's composite-rigid-body algorithm and our closed forms agree to rounding; the
 #: relative error seen is ≤ 2e-14.  1e-9 is the issue's bar.
@@ -480,7 +481,7 @@ def test_contact_free_acceleration_equals_the_analytic_forward_dynamics():
 
 
 def test_smooth_modes_removes_single_step_flicker():
-    from mujoco_model.plant import smooth_modes
+    from mujoco_model.contacts import smooth_modes
 
     raw = np.array(["slide+"] * 10 + ["none"] + ["slide+"] * 5 + ["stick"] * 20)
     out = smooth_modes(raw, window=5)
@@ -549,7 +550,7 @@ def test_feedback_in_rollout_chunks_equals_the_python_stepping_loop():
 
 def _damper(plant, nstep: int):
     """A damper of 50 N s/m at each finger's lower link, at the disk's contact points."""
-    from mujoco_model.plant import Damper, finger_contacts
+    from mujoco_model.prescribe import Damper
 
     mujoco.mj_forward(plant.model, plant.data)
     fc = finger_contacts(plant.model, plant.data)
@@ -572,11 +573,12 @@ def test_the_compiled_kinematic_loop_equals_the_python_loop(pads):
     same record, bit for bit — the same calls in the same order.  300 steps of
     paper-disk's analytic θ(t), with the pads put back every step or without pads, the
     link geoms' margins changing every step (the depth compensation's writes) and a
-    contact damper at both contacts (the locked grasp's, mujoco_model.plant.Damper);
+    contact damper at both contacts (the locked grasp's, mujoco_model.prescribe.Damper);
     the model's margins and applied forces are back afterwards."""
     from compare.run import scenario
     from compare.run.analytic_run import run_analytic
     from mujoco_model.plant import Plant
+    from mujoco_model.prescribe import prescribe
 
     scn = scenario.load("paper-disk")
     res = run_analytic(scn).result
@@ -597,7 +599,7 @@ def test_the_compiled_kinematic_loop_equals_the_python_loop(pads):
     np.testing.assert_array_equal(fast_plant.model.geom_margin, before)
     assert not fast_plant.data.qfrc_applied.any()
     slow_plant = plant()
-    pin = slow_plant.prescribe(*refs, margin, damper)
+    pin = prescribe(slow_plant, *refs, margin, damper)
     slow = slow_plant._record(300, pin, 1, np.full((300, 2), np.nan), margin)
     assert set(fast) == set(slow)
     for key in fast:

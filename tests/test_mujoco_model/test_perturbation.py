@@ -17,6 +17,7 @@ from compare.analyse.comparison import compare
 from compare.run import scenario
 from compare.run.analytic_run import run_analytic
 from compare.run.mujoco_run import run_mujoco
+from compare.run.options import RunOptions
 from compare.run.sweep import from_data as sweep_from_data
 from mujoco_model.plant import Plant
 from mujoco_model.settings import MujocoSettings, Perturbation
@@ -130,7 +131,7 @@ def test_replay_applies_the_torque_of_the_delay_before_plus_seeded_noise():
     and different for another."""
     ref = run_analytic(_short())
     nominal, _, _ = run_mujoco(ref, "replay")
-    delayed, _, _ = run_mujoco(ref, "replay", side=_short(torque_delay=0.002))
+    delayed, _, _ = run_mujoco(ref, RunOptions(mode="replay", side=_short(torque_delay=0.002)))
     t = np.asarray(ref.columns["t"])
     k = int(np.flatnonzero(np.isclose(t, 0.002))[0])  # 1 kHz: 2 samples
     for n in (1, 2):
@@ -139,7 +140,8 @@ def test_replay_applies_the_torque_of_the_delay_before_plus_seeded_noise():
         np.testing.assert_array_equal(delayed[f"tau{n}"][:k], nominal[f"tau{n}"][0])
     sigma = 0.02
     noisy = [
-        run_mujoco(ref, "replay", side=_short(actuator_noise=sigma, seed=s))[0] for s in (3, 3, 4)
+        run_mujoco(ref, RunOptions(mode="replay", side=_short(actuator_noise=sigma, seed=s)))[0]
+        for s in (3, 3, 4)
     ]
     diff = np.stack([noisy[0][f"tau{n}"] - nominal[f"tau{n}"] for n in (1, 2)], axis=1)
     np.testing.assert_array_equal(noisy[0]["tau1"], noisy[1]["tau1"])
@@ -197,7 +199,7 @@ def test_mu_scale_builds_the_plant_with_the_scaled_coefficient():
     analytic run keeps the model's μ."""
     scn = _short(mu_scale=1.5)
     out = compare(scn, "replay")
-    s = out["summary"]
+    s = out.summary
     geoms = s["mujoco"]["manifest"]["geoms"]
     assert geoms["object"]["friction"][0] == pytest.approx(0.3, rel=1e-15)
     assert s["parameters"]["mu"]["value"] == pytest.approx(0.2, rel=1e-15)

@@ -11,10 +11,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from compare.analyse.comparison import early_agreement
+from compare.analyse.early import early_agreement
 from compare.run.analytic_run import event_records, run_analytic
 from compare.run.choice import contact_mobility, torque_load
 from compare.run.mujoco_run import run_mujoco
+from compare.run.options import RunOptions
 from compare.run.scenario import load
 from mujoco_model.compliance import (
     TORQUE_SHARE,
@@ -43,7 +44,7 @@ def _mujoco_closing_mobility(ref) -> np.ndarray:
     direction of contact i's force rows as MuJoCo solved them (normal + friction)."""
     scn = ref.scenario
     plant = Plant(scn.system, scn.mujoco)
-    y0, c = ref.result.y[0], ref.columns
+    y0, c = ref.result.y[:, 0], ref.columns
     plant.set_state(y0[:2], y0[2:4], (c["cx"][0], c["cy"][0]), y0[4], v=(c["vx"][0], c["vy"][0]))
     m, d = plant.model, plant.data
     d.ctrl[:] = [c["tau1"][0], c["tau2"][0]]
@@ -98,7 +99,7 @@ def test_the_rattle_law_predicts_the_share_without_force(tc):
     ref = run_analytic(scn)
     s = dataclasses.replace(scn.mujoco, solref_contact=(tc, 1.0))
     side = dataclasses.replace(scn.plant_side(), mujoco=s)
-    cols, plant, _ = run_mujoco(ref, "closed-loop", side=side, choose=False)
+    cols, plant, _ = run_mujoco(ref, RunOptions(mode="closed-loop", side=side), choose=False)
     e = early_agreement(
         ref.columns, cols, event_records(ref.result), scn.system.mu, plant.thresholds.stick_speed
     )

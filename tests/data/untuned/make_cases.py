@@ -27,8 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from analytic.errors import TwofingerError
-from compare.analyse.comparison import first_change
-from compare.run.analytic_run import event_records, run_analytic
+from compare.run.analytic_run import event_records, first_change, run_analytic
 from compare.run.scenario import loads
 
 SEED = 20240917
