@@ -132,7 +132,8 @@ def short(value: Any) -> str:
 
 
 def validate_fields(obj: Any) -> None:
-    """Validate every field of a dataclass that carries range metadata (in place)."""
+    """Validate every field of a dataclass that carries range metadata (in place): a
+    number becomes a float, an ``integer`` field's an int."""
     owner = type(obj).__name__
     for f in dataclasses.fields(obj):
         if "lo" not in f.metadata:  # no range: not a spec field (or an owned one)
@@ -147,7 +148,8 @@ def validate_fields(obj: Any) -> None:
             )
             object.__setattr__(obj, f.name, tuple(float(x) for x in v))
             continue
-        object.__setattr__(obj, f.name, check_scalar(owner, f.name, value, meta))
+        x = check_scalar(owner, f.name, value, meta)
+        object.__setattr__(obj, f.name, int(x) if meta.get("integer") else x)
 
 
 def describe(obj: Any) -> dict[str, dict[str, Any]]:

@@ -117,7 +117,7 @@ class Tolerance:
 
 #: Divergence tolerances per kind of signal.  An onset is the first time the error
 #: exceeds its tolerance for at least compare.analyse.divergence.ONSET_HOLD.
-KINDS = {
+TOLERANCES = {
     # MuJoCo's pinned fingers track to ~5e-7 rad; the coupling's softness ~1e-6 rad.
     "theta": Tolerance(1e-4, "rad", "well above the prescribed-finger tracking (5e-7 rad)"),
     # The object's orientation: the scale of the analytic run's own rotation (~0.3 rad).
@@ -135,7 +135,6 @@ KINDS = {
     "tau": Tolerance(0.01, "N m", "~1.3 % of the paper-disk's initial torque"),
 }
 #: The same as (value, unit, reason), as the summary and the report state them.
-TOLERANCES = {kind: (t.value, t.unit, t.reason) for kind, t in KINDS.items()}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,17 +143,17 @@ class Signal:
     or — with two columns (x, y) — the distance |Δ(x, y)| in object sizes."""
 
     name: str
-    kind: str  # a key of KINDS
+    kind: str  # a key of TOLERANCES
     columns: tuple[str, ...]
     torque_driven_only: bool = False  # only where MuJoCo's fingers are torque-driven
 
     @property
     def tolerance(self) -> float:
-        return KINDS[self.kind].value
+        return TOLERANCES[self.kind].value
 
     @property
     def unit(self) -> str:
-        return KINDS[self.kind].unit
+        return TOLERANCES[self.kind].unit
 
     def error(self, a: dict, b: dict, size: float) -> np.ndarray:
         """The error series; ``size``: the object's size (m)."""

@@ -1,7 +1,7 @@
 """A small robustness sweep: the PD law on a plant with a torque delay and a friction
 coefficient the controller does not know.
 
-Shows: a sweep spec built in Python (``compare.run.sweep.from_data``: the same keys
+Shows: a sweep spec built in Python (``compare.run.sweep_spec.from_data``: the same keys
 as a spec file), plant-only perturbations as axes (``perturb.torque_delay``,
 ``perturb.mu_scale``: the MuJoCo side alone, the analytic run is the prediction),
 ``sweep(spec, out)`` returning the table by columns (resumable in ``out``), and the
@@ -21,8 +21,8 @@ import tempfile
 from pathlib import Path
 
 from compare.analyse.sweep import sweep
-from compare.output.maps import write_map
-from compare.run.sweep import from_data
+from compare.output.map_figures import write_map
+from compare.run.sweep_spec import from_data
 
 
 def output_dir() -> Path:

@@ -188,7 +188,6 @@ class MujocoSettings:
 
     def __post_init__(self):
         validate_fields(self)
-        object.__setattr__(self, "noslip_iterations", int(self.noslip_iterations))
         if self.integrator not in INTEGRATORS:
             raise ParameterError(
                 f"MujocoSettings.integrator must be one of {', '.join(INTEGRATORS)}, "
@@ -294,7 +293,6 @@ class Perturbation:
 
     def __post_init__(self):
         validate_fields(self)
-        object.__setattr__(self, "seed", int(self.seed))
 
     @property
     def torque_side(self) -> tuple[str, ...]:

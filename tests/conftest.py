@@ -75,3 +75,11 @@ def sample_states(system: System, n: int, seed: int, near_singular: bool = False
         dzeta = rng.normal(size=3) * np.array([1.0, 1.0, 2.0])
         out.append((geom, dzeta))
     return out
+
+
+def pytest_collection_modifyitems(items):
+    """An agreement test runs whole comparisons against their baselines (1–40 s each):
+    it is slow too, so the quick loop (``-m "not slow"``) leaves it to the full suite."""
+    for item in items:
+        if item.get_closest_marker("agreement") and not item.get_closest_marker("slow"):
+            item.add_marker(pytest.mark.slow)

@@ -175,7 +175,7 @@ def _mode_alignment(t, a: dict, b: dict, b_modes: dict, n: int) -> dict:
     ta = metrics.transitions(t, a[f"mode{n}"])
     tb = metrics.transitions(t, b_modes[n])
     conf = metrics.confusion(a[f"mode{n}"], b_modes[n])
-    agree = sum(conf[m][m] for m in metrics.MODES) / len(t)
+    agree = sum(conf[m][m] for m in metrics.CONTACT_MODES) / len(t)
     stick = np.asarray(a[f"mode{n}"]) == "stick"
     creep = float(np.mean(np.abs(b[f"slip{n}"][stick]))) if stick.any() else None
     return {

@@ -159,7 +159,7 @@ def landing_agreement(a: dict, b: dict, a_events: list, b_modes: dict, size: flo
     its hold (to the next analytic event, or the end), when MuJoCo's contact settles
     to the analytic (smoothed) mode, its centre of pressure to within the ``p``
     tolerance and its total normal force to within the ``f_m`` tolerance
-    (:data:`compare.schema.KINDS`), each and all together.
+    (:data:`compare.schema.TOLERANCES`), each and all together.
 
     A settling time (s after the landing) is when every later sample of the hold
     agrees, None when its last one does not.  MuJoCo's landing is a soft impact with

@@ -1,5 +1,5 @@
 """What a sweep's table says over two of its axes (issue 15; paper §VIII): the four
-kinds of map, as arrays (no plotting here: compare/output/maps.py draws them).
+kinds of map, as arrays (no plotting here: compare/output/map_figures.py draws them).
 
 - ``gain-success``: over K_p × K_v, does each model reach the goal (c_d, ψ_d) within
   :data:`SUCCESS` at the run's end?
@@ -26,7 +26,6 @@ import dataclasses
 
 import numpy as np
 
-from compare.run.sweep import MAP_KINDS
 from compare.schema import SIGNAL
 
 #: A run *reaches* its goal when, at its end, ‖c − c_d‖ ≤ ``c`` object sizes and
@@ -45,53 +44,6 @@ OUTCOMES = (
     "no start",  # infeasible: no IK at the start, or no consistent initial mode
     "no IK at goal",
 )
-
-
-@dataclasses.dataclass(frozen=True)
-class MapKind:
-    """One kind of map: its name, a line for the report, and the column(s) it shows."""
-
-    name: str
-    title: str
-    help: str
-
-
-KINDS: dict[str, MapKind] = {
-    k.name: k
-    for k in (
-        MapKind(
-            "gain-success",
-            "Gain-success map",
-            "does each model reach (c_d, ψ_d) within tolerance, over K_p × K_v",
-        ),
-        MapKind(
-            "reachable-goal",
-            "Reachable-goal map",
-            "IK at the goal, a consistent start, success of each model, over c_d",
-        ),
-        MapKind(
-            "robustness",
-            "Robustness map",
-            "closed-loop goal error in MuJoCo under plant perturbations, beside the "
-            "analytic prediction",
-        ),
-        MapKind(
-            "agreement",
-            "Agreement map",
-            "largest |Δc|, |Δψ| before the first mode change, against the divergence "
-            "tolerances, over μ × pose",
-        ),
-        MapKind(
-            "targets",
-            "Agreement atlas",
-            "the early window's targets at the automatic settings, and MuJoCo's wall time",
-        ),
-    )
-}
-
-
-if tuple(KINDS) != MAP_KINDS:  # the spec loader's names are these
-    raise ImportError(f"map kinds {tuple(KINDS)} differ from the spec's {MAP_KINDS}")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -11,7 +11,7 @@ from analytic.contact import Mode
 from compare.schema import ErrorSummary
 
 #: The contact modes, in the order a confusion matrix lists them (the enum's order).
-MODES = tuple(m.value for m in Mode)
+CONTACT_MODES = tuple(m.value for m in Mode)
 
 
 #: The statistics of an error series: defined once, in compare.schema.
@@ -74,7 +74,7 @@ def attribute(t_onset: float | None, events: list[dict], window: float = np.inf)
 
 def confusion(modes_a, modes_b) -> dict[str, dict[str, int]]:
     """Counts of (mode in run a, mode in run b) over the common samples."""
-    out = {ma: {mb: 0 for mb in MODES} for ma in MODES}
+    out = {ma: {mb: 0 for mb in CONTACT_MODES} for ma in CONTACT_MODES}
     for ma, mb in zip(modes_a, modes_b, strict=True):
         out[str(ma)][str(mb)] += 1
     return out

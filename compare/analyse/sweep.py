@@ -1,5 +1,5 @@
 """A sweep's runs (issue 15): one comparison per member of a spec
-(:mod:`compare.run.sweep`), its summary flattened into one row of the sweep table, on
+(:mod:`compare.run.sweep_spec`), its summary flattened into one row of the sweep table, on
 a local process pool.  A member that cannot run or fails is a row with its status and
 message, never an exception out of the sweep.
 
@@ -35,7 +35,7 @@ from analytic.errors import ParameterError, TwofingerError
 from compare import io
 from compare.analyse.comparison import compare
 from compare.analyse.early import target_ratios
-from compare.run.sweep import Member, SweepSpec
+from compare.run.sweep_spec import Member, SweepSpec
 
 #: The sweep table's fixed columns and their units.
 ROW: dict[str, str] = {
@@ -191,7 +191,7 @@ def sweep(
     any spawned pool.
     """
     if not isinstance(spec, SweepSpec):
-        from compare.run.sweep import load
+        from compare.run.sweep_spec import load
 
         spec = load(spec)
     if out is None:

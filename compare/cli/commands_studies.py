@@ -97,7 +97,7 @@ def _check_workers(workers: int) -> None:
 
 def cmd_sweep(args) -> int:
     from compare.analyse.sweep import NoWorkersError, pending, sweep
-    from compare.run import sweep as specs
+    from compare.run import sweep_spec as specs
 
     if args.cluster and args.workers is not None:
         raise ParameterError("--workers sets the local pool: with --cluster the cluster's are used")
@@ -126,7 +126,7 @@ def cmd_sweep(args) -> int:
     counts = {k: int((table["status"] == k).sum()) for k in sorted(set(table["status"]))}
     print(f"  wrote {out / 'sweep.parquet'}: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
     if spec.map:
-        from compare.output.maps import write_map
+        from compare.output.map_figures import write_map
 
         drawn = write_map(spec, table, out, "map")
         print(f"  wrote {drawn['png']} and {drawn['rrd']}: {drawn['text']}")

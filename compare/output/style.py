@@ -9,7 +9,7 @@ matplotlib figures — as 0–255 RGB (plain data: neither rerun nor matplotlib 
   green, a whole-object signal (ψ, c) dark grey.
 - Contact modes: greys, a purple and a green on their own lanes or strips.
 - A sweep's outcome classes: Okabe and Ito's palette, in its map
-  (compare/output/maps.py) and in its recording (compare/output/recording/sweep.py).
+  (compare/output/map_figures.py) and in its recording (compare/output/recording/sweep.py).
 """
 
 from __future__ import annotations

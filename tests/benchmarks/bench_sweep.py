@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from compare.analyse import sweep as runs
-from compare.run import sweep as specs
+from compare.run import sweep_spec as specs
 
 #: The spec's axes: μ where paper-disk starts sliding (above ~0.45 no consistent
 #: initial mode: compare/sweeps/agreement.toml's map), the start's height in metres.

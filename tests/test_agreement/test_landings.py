@@ -3,7 +3,7 @@
 In the kinematic comparison of the drawn polygons of tests/data/edge/ (drawn by its
 make_cases.py, not tuned), every analytic landing is followed by a hold in which
 MuJoCo's contact has the analytic mode, its total normal force is within the f_m
-tolerance and its centre of pressure within the p tolerance (compare.schema.KINDS:
+tolerance and its centre of pressure within the p tolerance (compare.schema.TOLERANCES:
 0.1 N, 1 % of the object's size), from ``settle_s`` after the landing to the next
 analytic event.  The settling is MuJoCo's soft landing with friction, where the
 analytic impact is plastic and frictionless: after a hard landing it takes a share

@@ -63,7 +63,7 @@ sliding contact:
 That is 9 unknowns and equations for two sliding smooth contacts (10 with one
 sticking), 7 (8) for a polygon.  γ''' enters only s̈_i, never the forces (s̈_i and d̈_i
 reach C̈_i only along l̂_i, where the l̂ row fixes d̈_i); for the Disk and Ellipse
-parametrisations γ''' = −γ' (:func:`_gamma3`).
+parametrisations γ''' = −γ', for other smooth shapes a difference of γ'' (:func:`_gamma3`).
 
 Tolerances (relative, ``analytic.tolerances.INDEPENDENT_SOLVE``): the two sides are
 different linear systems (2×2 closed forms against a 7–10 unknown dense solve); both
@@ -184,11 +184,21 @@ def _link_frame(hand, i: int, link: Link, theta: float) -> LinkFrame:
     )
 
 
+#: Step in u of the five-point difference of γ'' that gives γ''' for a smooth shape
+#: without a closed form: its truncation (h⁴/30 |γ⁽⁷⁾|) and rounding (ε|γ''|/h) are
+#: ~1e-13 of |γ'''| on curves a few cm across, far inside RTOL.
+GAMMA3_STEP = 1e-3
+
+
 def _gamma3(shape, u: float) -> np.ndarray:
-    """γ'''(u): for r(cos u, sin u) and (a cos u, b sin u) it is −γ'(u)."""
+    """γ'''(u): for r(cos u, sin u) and (a cos u, b sin u) it is −γ'(u); for any other
+    smooth shape (a newly registered one) the five-point central difference of its
+    γ''(u), which shares nothing with the code under test but γ'' itself."""
     if isinstance(shape, Disk | Ellipse):
         return -np.asarray(shape.d1(u), dtype=float)
-    raise NotImplementedError(f"no third derivative for {type(shape).__name__}")
+    h = GAMMA3_STEP
+    d2 = [np.asarray(shape.d2(u + k * h), dtype=float) for k in (-2, -1, 1, 2)]
+    return (d2[0] - 8 * d2[1] + 8 * d2[2] - d2[3]) / (12 * h)
 
 
 class Contact(NamedTuple):

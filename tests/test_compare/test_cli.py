@@ -163,6 +163,7 @@ def test_simulate_infeasible_start_is_a_clear_error(tmp_path):
         assert not out.exists()
 
 
+@pytest.mark.slow  # every built-in through the CLI, ~9 s
 def test_export_mjcf_for_every_builtin_scenario(tmp_path):
     import mujoco
 
@@ -185,6 +186,7 @@ def test_export_mjcf_rejects_unsafe_settings(tmp_path):
     assert not (tmp_path / "x.xml").exists()
 
 
+@pytest.mark.slow  # a comparison through the CLI, ~3 s each
 @pytest.mark.parametrize("mode", ["kinematic", "replay", "closed-loop"])
 def test_compare_writes_summary_and_trajectories(tmp_path, mode):
     from compare.io import read_parquet

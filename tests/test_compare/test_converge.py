@@ -57,6 +57,7 @@ def test_the_study_of_any_scenario_file_agrees_with_the_automatic_choice(case):
     assert 0 <= r["automatic"]["grid_steps_to_recommended"] <= CHOICE_MARGIN_STEPS
 
 
+@pytest.mark.slow  # a convergence study, ~4 s
 def test_converge_cli_writes_table_plot_and_json(tmp_path, monkeypatch):
     """A reduced study through the CLI (two timesteps, one variant per family, a
     two-evaluation fit) writes the three files, and the table has a row per point."""

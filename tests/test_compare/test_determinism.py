@@ -37,6 +37,7 @@ def test_a_comparison_twice_is_bitwise_identical(mode, tmp_path):
         assert paths[0].read_bytes() == paths[1].read_bytes()
 
 
+@pytest.mark.slow  # two CLI runs in fresh processes, ~20 s
 def test_the_cli_twice_in_fresh_processes_writes_identical_files(tmp_path):
     outs = []
     for k in (1, 2):

@@ -109,7 +109,7 @@ def test_a_sweep_runs_drake_members(tmp_path):
     loads; a MuJoCo spec's member ids are as before there were engines."""
     pytest.importorskip("pydrake", reason=engines.ENGINES["drake"].missing())
     from compare.analyse.sweep import sweep
-    from compare.run import sweep as specs
+    from compare.run import sweep_spec as specs
 
     axes = {"task.duration": {"list": [0.02]}, "physics.mu": {"list": [0.2, 0.25]}}
     spec = specs.from_data({"base": "paper-disk", "modes": ["replay"], "engine": "drake",

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from compare.run import scenario
 from mujoco_model.plant import Plant
@@ -128,7 +129,7 @@ def _refused_specs(tmp_path, cases: dict) -> dict:
     """Each sweep spec text of ``cases`` written to a file and loaded: {label: (path,
     the ParameterError's text)}; AssertionError for one that loads."""
     from analytic.errors import ParameterError
-    from compare.run import sweep as specs
+    from compare.run import sweep_spec as specs
 
     out = {}
     for label, text in cases.items():
@@ -153,7 +154,7 @@ def test_sweep_specs_refuse_huge_counts_and_bounds_before_allocating(tmp_path):
     deep (RecursionError) exited 3; each is now a ParameterError naming the axis or the
     file, checked before any grid is built.  A grid at the limit itself (1e6 points)
     loads: its values are checked at its ends and between, not one scenario each."""
-    from compare.run import sweep as specs
+    from compare.run import sweep_spec as specs
 
     big = "9" * 400
     cases = {
@@ -173,7 +174,7 @@ def test_one_spelling_per_swept_field_and_no_mode_twice(tmp_path):
     """ "task.c0" with "task.c0[0]", or "task.c0[0]" with "task.c0[00]", were both
     accepted (the row recorded both values, only the later applied); a mode listed
     twice gave two rows with one id.  Each is refused naming what repeats."""
-    from compare.run import sweep as specs
+    from compare.run import sweep_spec as specs
 
     cases = {
         "vector and component": _spec(
@@ -224,7 +225,7 @@ def test_bare_cr_line_endings_are_refused(tmp_path):
     check on the text never fired on a file, because read_text() turned every CR
     into a newline first.  Scenario and sweep files are read as bytes now."""
     from analytic.errors import ParameterError
-    from compare.run import sweep as specs
+    from compare.run import sweep_spec as specs
 
     text = scenario.resolve("paper-disk").read_text()
     cases = {
@@ -498,6 +499,7 @@ def _compare_into(folder, timeout: float = 600.0) -> subprocess.CompletedProcess
                           text=True, timeout=timeout, check=False)  # fmt: skip
 
 
+@pytest.mark.slow  # a comparison per output kind, ~13 s
 def test_a_full_disk_fails_each_output_kind_cleanly(tmp_path):
     """On a small tmpfs holding an old set, Rerun's file sink blocked for good in its
     flush (deaf to SIGINT and SIGTERM), and without an old set it exited 3 with four
@@ -569,6 +571,7 @@ print(outer(1.5))
 """
 
 
+@pytest.mark.slow  # recompiles the kernels, ~13 s
 def test_a_corrupt_compiled_code_cache_is_discarded_and_rebuilt(tmp_path):
     """Cut short, emptied or overwritten cache files (a killed compile, a full disk)
     gave UnpicklingError / EOFError from numba's caching on every later run; now the
@@ -620,6 +623,7 @@ def test_the_cli_prints_a_cache_note_as_one_line(capsys):
     assert capsys.readouterr().err == "twofinger: note: the cache was broken\n"
 
 
+@pytest.mark.slow  # waits out the cluster's timeout, ~3 s
 def test_a_cluster_with_no_worker_is_reported_after_a_timeout(tmp_path, monkeypatch):
     """With no Dask worker left, a sweep waited for ever with no message; now it stops
     after NO_WORKER_TIMEOUT with the count of members not run (exit 1 in the CLI),
@@ -628,7 +632,7 @@ def test_a_cluster_with_no_worker_is_reported_after_a_timeout(tmp_path, monkeypa
     from distributed import LocalCluster
 
     from compare.analyse import sweep as runs
-    from compare.run import sweep as specs
+    from compare.run import sweep_spec as specs
 
     monkeypatch.setattr(runs, "NO_WORKER_TIMEOUT", 2.0)
     spec = specs.from_data(

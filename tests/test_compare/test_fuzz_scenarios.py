@@ -220,6 +220,7 @@ rates = st.one_of(numbers.map(str), st.text(max_size=6), st.sampled_from(["nan",
     mode=st.one_of(st.sampled_from(["kinematic", "closed-loop", "replay"]), st.text(max_size=5)),
     rate=rates,
 )
+@pytest.mark.slow  # Hypothesis over the CLI's options, ~16 s in the ci profile
 def test_cli_option_sets_parse_or_exit_2(command, mode, rate):
     """argparse refuses a malformed option with exit 2; a parsed control rate passes
     the rate check or is refused naming control_rate — never an exception."""

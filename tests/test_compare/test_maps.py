@@ -1,4 +1,4 @@
-"""Sweep maps (compare/analyse/maps.py, compare/output/maps.py): members on their
+"""Sweep maps (compare/analyse/maps.py, compare/output/map_figures.py): members on their
 cells, each member's outcome by the stated rule, the early errors in tolerances, the
 [map] table's checks, and the figure, paragraph and recording written from a table
 whose numbers are set here (so every class and value is known in advance)."""
@@ -12,7 +12,7 @@ import pytest
 
 from analytic.errors import ParameterError
 from compare.analyse import maps
-from compare.run import sweep
+from compare.run import sweep_spec
 
 SIZE = 0.03  # m: paper-disk's
 
@@ -129,24 +129,24 @@ def test_a_bad_map_table_names_the_key(chart, match):
     if "psid" in match:  # a third field with two values
         axes |= {"task.kv": {"list": [12.0]}, "task.psid": {"list": [-0.1, -0.2]}}
     with pytest.raises(ParameterError, match=match):
-        sweep.from_data(
+        sweep_spec.from_data(
             {"base": "paper-disk", "modes": ["closed-loop"], "axes": axes, "map": chart}
         )
     if "psid" in match:  # and two modes
         axes["task.psid"] = {"list": [-0.1]}
         spec = {"base": "paper-disk", "modes": ["closed-loop", "replay"], "axes": axes}
         with pytest.raises(ParameterError, match="a map is of one mode, the spec has 2"):
-            sweep.from_data(spec | {"map": chart})
+            sweep_spec.from_data(spec | {"map": chart})
 
 
-@pytest.mark.parametrize("kind", list(maps.KINDS))
+@pytest.mark.parametrize("kind", list(sweep_spec.MAP_KINDS))
 def test_every_kind_of_map_writes_its_figure_paragraph_and_recording(kind, tmp_path):
     """From a 3 × 2 table with one member of each class: a PNG, a paragraph with the
     table's numbers, and an .rrd holding the figure, one point per member and the
     paragraph."""
     from rerun.chunk import RrdReader
 
-    from compare.output.maps import write_map
+    from compare.output.map_figures import write_map
 
     rows = [
         dict(r, x=x, y=y)
@@ -161,7 +161,7 @@ def test_every_kind_of_map_writes_its_figure_paragraph_and_recording(kind, tmp_p
         r.setdefault("mujoco_wall_s", 0.1 * r["y"])
         r.setdefault("timestep", 1e-4)
     table = _table(rows)
-    spec = sweep.from_data(
+    spec = sweep_spec.from_data(
         {
             "base": "paper-disk",
             "modes": ["closed-loop"],

@@ -192,7 +192,7 @@ def test_blueprint_names_units_and_colours_shares_the_scene_frame():
     views = list(_views(blueprint(scn.system, sigs).root_container))
     series = [v for v in views if isinstance(v, rrb.TimeSeriesView)]
     errors = [v for v in series if str(v.name).startswith("error")]
-    assert len(errors) == len(schema.KINDS)  # one per kind: each at its own scale
+    assert len(errors) == len(schema.TOLERANCES)  # one per kind: each at its own scale
     for v in series:
         name = str(v.name)
         assert re.search(r"\((rad|m|N|N m|m/s|J|object sizes)\)", name), name
@@ -331,7 +331,7 @@ def test_onsets_tolerances_and_the_summary_panel_are_the_summarys(replayed):
             _points_at(path, f"/tolerance/{kind}/hi"),
             _points_at(path, f"/tolerance/{kind}/lo"),
         )
-        tol = factor * schema.KINDS[kind].value
+        tol = factor * schema.TOLERANCES[kind].value
         assert [v for _, v in hi] == [tol, tol] and [v for _, v in lo] == [-tol, -tol]
     (panel,) = _texts(path, "/info/summary", "TextDocument:text")
     first, v = min(onsets.items(), key=lambda kv: kv[1]["onset"])
@@ -380,6 +380,7 @@ def test_the_exaggerated_scene_draws_k_times_the_error(recorded):
     np.testing.assert_allclose(outline, want, atol=1e-6)  # float32 in the recording
 
 
+@pytest.mark.slow  # renders MuJoCo's frames, ~3–4 s each
 @pytest.mark.parametrize("gl", [None, "osmesa"])  # the default (EGL here), and another
 def test_render_adds_mujocos_frames_or_says_why_not(tmp_path, gl):
     """`compare --rrd F --render` in a fresh process (MuJoCo reads MUJOCO_GL at

@@ -8,11 +8,11 @@ from compare.run import scenario
 
 
 def test_report_writes_pages_plots_and_index(tmp_path, monkeypatch):
-    from compare.run import sweep
+    from compare.run import sweep_spec
 
     monkeypatch.setattr(scenario, "builtin_names", lambda: ["paper-disk"])
     monkeypatch.setattr(comparisons, "MODES", ("kinematic",))
-    monkeypatch.setattr(sweep, "builtin_names", list)  # test_report_draws_the_sweeps' maps
+    monkeypatch.setattr(sweep_spec, "builtin_names", list)  # test_report_draws_the_sweeps' maps
     steps = []
     index = comparisons.write_reports(tmp_path, progress=steps.append)
     assert len(steps) == comparisons.report_steps() == 2  # the comparison, the reproduction
@@ -67,7 +67,7 @@ def test_report_draws_the_built_in_sweeps_maps(tmp_path, monkeypatch):
     """Each built-in sweep spec becomes a section of sweeps.md with its map, its table
     and its recording beside it; the members run afresh (one progress step each)."""
     from compare.io import read_parquet
-    from compare.run import sweep
+    from compare.run import sweep_spec
 
     specs = tmp_path / "specs"
     specs.mkdir()
@@ -77,7 +77,7 @@ def test_report_draws_the_built_in_sweeps_maps(tmp_path, monkeypatch):
         '[axes]\n"task.duration" = { list = [0.05] }\n'
         '"physics.mu" = { list = [0.1, 0.2] }\n"task.c0[1]" = { list = [-0.13, -0.128] }\n'
     )
-    monkeypatch.setattr(sweep, "SWEEP_DIR", specs)
+    monkeypatch.setattr(sweep_spec, "SWEEP_DIR", specs)
     steps = []
     page = sweeps.write_sweeps(tmp_path, steps.append, workers=1).read_text()
     assert len(steps) == 4 and all(s.startswith("sweep tiny: member") for s in steps)

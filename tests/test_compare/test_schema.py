@@ -130,7 +130,7 @@ def test_no_comparison_mode_name_outside_its_registration():
 
 
 def test_one_contact_mode_vocabulary():
-    assert set(metrics.MODES) == set(schema.MODE_NAMES)
+    assert set(metrics.CONTACT_MODES) == set(schema.MODE_NAMES)
     assert [schema.MODE_CODE[m] for m in ("none", "stick", "slide-", "slide+")] == [0, 1, 2, 3]
 
 

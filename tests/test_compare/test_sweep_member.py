@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from compare.analyse import sweep as runs
-from compare.run import sweep
+from compare.run import sweep_spec
 
 
 def test_members_become_rows_and_an_infeasible_one_a_row_with_its_reason():
     """Two short paper-disk comparisons (50 ms) and one whose start no finger reaches:
     three rows with every column; the reachable ones ran and agree at the goal to what
     the models do over 50 ms; the other says why it did not run."""
-    spec = sweep.from_data(
+    spec = sweep_spec.from_data(
         {
             "base": "paper-disk",
             "axes": {
@@ -43,7 +43,7 @@ def test_members_become_rows_and_an_infeasible_one_a_row_with_its_reason():
 def _short_spec(n: int = 4):
     """n short (50 ms) paper-disk comparisons from different starts."""
     starts = [[-0.02, -0.13 + 0.002 * k] for k in range(n)]
-    return sweep.from_data(
+    return sweep_spec.from_data(
         {
             "base": "paper-disk",
             "axes": {"task.duration": {"list": [0.05]}, "task.c0": {"list": starts}},
@@ -113,12 +113,14 @@ def test_a_killed_sweep_rerun_gives_the_uninterrupted_table(tmp_path):
     assert len(list((out / "members").glob("*.json"))) == 4
 
 
+@pytest.mark.slow  # a spawn pool, ~3 s
 def test_the_pool_gives_the_table_of_one_process(tmp_path):
     spec = _short_spec()
     one = runs.sweep(spec, tmp_path / "one", workers=1)
     _same(one, runs.sweep(spec, tmp_path / "two", workers=2))
 
 
+@pytest.mark.slow  # starts a Dask cluster, ~6 s
 def test_a_local_dask_cluster_gives_the_table_of_the_pool(tmp_path):
     """The same spec on a local Dask cluster of 2 worker processes (``--cluster``'s
     path, by the scheduler's address) and on the local pool: the same table."""

@@ -1,4 +1,4 @@
-"""Sweep specifications (compare/run/sweep.py): axes by dotted scenario field, the
+"""Sweep specifications (compare/run/sweep_spec.py): axes by dotted scenario field, the
 members they make, and field-named errors for bad specs."""
 
 from __future__ import annotations
@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from analytic.errors import ParameterError
-from compare.run import sweep
+from compare.run import sweep_spec
 
 
 def _spec(**kw):
-    return sweep.from_data({"base": "paper-disk", **kw}, "<test>")
+    return sweep_spec.from_data({"base": "paper-disk", **kw}, "<test>")
 
 
 def test_grid_and_list_axes_cross_and_set_their_fields():
@@ -99,7 +99,7 @@ def test_bad_specs_name_the_field_and_the_range(kw, match):
 
 def test_an_unknown_base_is_the_scenarios_own_error():
     with pytest.raises(ParameterError, match="no-such-scenario"):
-        sweep.from_data({"base": "no-such-scenario"})
+        sweep_spec.from_data({"base": "no-such-scenario"})
 
 
 def test_a_spec_file_loads_with_its_base_beside_it(tmp_path):
@@ -110,5 +110,5 @@ def test_a_spec_file_loads_with_its_base_beside_it(tmp_path):
     (tmp_path / "s.toml").write_text(
         'base = "mine.toml"\n[axes]\n"physics.mu" = { list = [0.3, 0.4] }\n'
     )
-    spec = sweep.load(tmp_path / "s.toml")
+    spec = sweep_spec.load(tmp_path / "s.toml")
     assert [spec.scenario(m).system.mu for m in spec.members()] == [0.3, 0.4]

@@ -46,6 +46,7 @@ def _finger_gaps(model, data) -> list[float]:
     return gaps
 
 
+@pytest.mark.slow  # steps each built-in's exported model, ~2 s each
 @pytest.mark.parametrize("name", scenario.builtin_names())
 def test_start_keyframe_holds_the_object(name, tmp_path):
     model = _export(name, tmp_path)
@@ -58,6 +59,7 @@ def test_start_keyframe_holds_the_object(name, tmp_path):
     np.testing.assert_allclose(xy, scn.task.c0, atol=1e-6)  # 6 digits of 0.1 m
 
 
+@pytest.mark.slow  # renders each built-in, ~2–3 s each
 @pytest.mark.parametrize("name", scenario.builtin_names())
 def test_camera_light_and_buffer(name, tmp_path):
     model = _export(name, tmp_path)
@@ -91,6 +93,7 @@ np.save(sys.argv[2], px)
 """
 
 
+@pytest.mark.slow  # renders, ~3 s
 def test_render_at_the_keyframe_shows_the_object(tmp_path):
     """A 1280×960 offscreen render from the grasp camera: the object's blue is at the
     pixel of its centre (skipped where the machine has no OpenGL for MuJoCo)."""

@@ -18,7 +18,7 @@ from compare.run import scenario
 from compare.run.analytic_run import run_analytic
 from compare.run.mujoco_run import run_mujoco
 from compare.run.options import RunOptions
-from compare.run.sweep import from_data as sweep_from_data
+from compare.run.sweep_spec import from_data as sweep_from_data
 from mujoco_model.plant import Plant
 from mujoco_model.settings import MujocoSettings, Perturbation
 

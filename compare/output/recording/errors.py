@@ -44,7 +44,7 @@ def _largest(errors: dict, names) -> float:
 def tolerance_drawn(errors: dict, kind: str) -> bool:
     """Whether ``kind``'s view draws its ± tolerance (:data:`TOLERANCE_SHOWN`)."""
     names = _error_groups(errors)[kind]
-    return _largest(errors, names) >= TOLERANCE_SHOWN * schema.KINDS[kind].value
+    return _largest(errors, names) >= TOLERANCE_SHOWN * schema.TOLERANCES[kind].value
 
 
 def error_axes(errors: dict, size: float) -> dict[str, tuple[float, str]]:
@@ -54,11 +54,11 @@ def error_axes(errors: dict, size: float) -> dict[str, tuple[float, str]]:
     sizes)."""
     out = {}
     for kind, names in _error_groups(errors).items():
-        unit = schema.KINDS[kind].unit
+        unit = schema.TOLERANCES[kind].unit
         to_si = size if unit == "object sizes" else 1.0
         largest = _largest(errors, names)
         if tolerance_drawn(errors, kind):
-            largest = max(largest, schema.KINDS[kind].value)
+            largest = max(largest, schema.TOLERANCES[kind].value)
         factor, printed = style.axis_unit(_SI.get(unit, unit), largest * to_si)
         out[kind] = (factor * to_si, printed)
     return out
@@ -70,11 +70,11 @@ def error_notes(errors: dict, size: float, summary: dict, engine: str | None) ->
     notes = {}
     for kind, names in _error_groups(errors).items():
         if not tolerance_drawn(errors, kind):
-            tol = schema.KINDS[kind].value
+            tol = schema.TOLERANCES[kind].value
             share = _largest(errors, names) / tol
             notes[kind] = (
                 f"; at most {100 * share:.2g} % of its tolerance "
-                f"{style.quantity(tol, schema.KINDS[kind].unit, size)} (not drawn)"
+                f"{style.quantity(tol, schema.TOLERANCES[kind].unit, size)} (not drawn)"
             )
     if engine and "c" in _error_groups(errors):
         notes["c"] = notes.get("c", "") + _preload_note(summary, engine)
@@ -116,7 +116,7 @@ def _errors(rec, scn, analytic: dict, mujoco: dict, axes: dict) -> None:
             _scalars(rec, f"/diff/{sig}", times, factor * errors[sig], colour, text)
         if not tolerance_drawn(errors, kind):
             continue
-        tol = factor * schema.KINDS[kind].value
+        tol = factor * schema.TOLERANCES[kind].value
         ends = _times(t[[0, -1]])
         for side, sign in (("hi", 1.0), ("lo", -1.0)):
             label = f"{'+' if sign > 0 else '−'}tolerance {tol:.3g} {unit}"

@@ -54,7 +54,7 @@ def _error_view(
     drawn) and the onsets (red dots)."""
     colours = _error_colours(names)
     key = ", ".join(f"Δ{_symbol(n)} {colours[n][1]}" for n in names)
-    unit = axis[1] or schema.KINDS[kind].unit
+    unit = axis[1] or schema.TOLERANCES[kind].unit
     tol = "" if "(not drawn)" in note else "; tolerance ± dark grey"
     return rrb.TimeSeriesView(
         name=f"error {style.MODEL_LABELS[engine]} − analytic ({unit}): {key}{tol}, "

@@ -100,9 +100,9 @@ def report_steps() -> int:
     """How many times :func:`write_reports` calls its ``progress``: a comparison per
     built-in scenario and mode, the reproduction of the paper's figures, and one per
     member of the built-in sweeps."""
-    from compare.run import sweep
+    from compare.run import sweep_spec
 
-    members = sum(len(sweep.load(n).members()) for n in sweep.builtin_names())
+    members = sum(len(sweep_spec.load(n).members()) for n in sweep_spec.builtin_names())
     return len(scenario.builtin_names()) * len(MODES) + 1 + members
 
 
@@ -150,7 +150,7 @@ def _index_head(outdir: Path) -> list[str]:
         "section labels MuJoCo's onsets by Drake's error there.",
         "",
         "Divergence tolerances: "
-        + "; ".join(f"{k} {v[0]:g} {v[1]} ({v[2]})" for k, v in TOLERANCES.items())
+        + "; ".join(f"{k} {t.value:g} {t.unit} ({t.reason})" for k, t in TOLERANCES.items())
         + ".",
         "",
         "- [Reproduction of the paper's figures](reproduction.md)",

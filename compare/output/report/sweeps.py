@@ -18,10 +18,9 @@ def write_sweeps(outdir: str | Path = "reports", progress=None, workers: int | N
     import shutil
     import tempfile
 
-    from compare.analyse import maps
     from compare.analyse.sweep import sweep
-    from compare.output.maps import write_map
-    from compare.run import sweep as specs
+    from compare.output.map_figures import write_map
+    from compare.run import sweep_spec as specs
 
     say = progress or (lambda text: None)
     outdir = Path(outdir)
@@ -36,7 +35,7 @@ def write_sweeps(outdir: str | Path = "reports", progress=None, workers: int | N
     ]
     for name in specs.builtin_names():
         spec = specs.load(name)
-        kind = maps.KINDS[spec.map["kind"]]
+        kind = specs.MAP_KINDS[spec.map["kind"]]
         with tempfile.TemporaryDirectory(prefix=f"twofinger-sweep-{name}-") as work:
             table = sweep(spec, work, workers, lambda d, n, what, s=name: say(f"sweep {s}: {what}"))
             shutil.copyfile(Path(work) / "sweep.parquet", outdir / f"sweep-{name}.parquet")

@@ -51,10 +51,10 @@ from compare.run import scenario as scenarios
 
 #: The keys a sweep file may have, and those of one axis.
 SPEC_KEYS = ("base", "modes", "engine", "seed", "samples", "local_error", "axes", "map")
-#: The keys of a spec's [map] table, and its kinds (compare/analyse/maps.py draws them).
+#: The keys of a spec's [map] table.
 MAP_KEYS = ("kind", "x", "y")
-MAP_KINDS = ("gain-success", "reachable-goal", "robustness", "agreement", "targets")
-KINDS = ("grid", "list", "random")
+#: How an axis gives its values.
+AXIS_KINDS = ("grid", "list", "random")
 #: The most members a spec may make (each is one comparison: 1e5 of them are ~5 days
 #: on two cores).  A spec at the limit builds its members in ~7 s and ~80 MB
 #: (measured); at 1e6 it took minutes and 1.5 GB before the first member ran, which
@@ -131,6 +131,51 @@ class SweepSpec:
 
 #: The built-in sweeps (``twofinger sweep NAME``; ``twofinger report`` draws their maps).
 SWEEP_DIR = Path(__file__).resolve().parent.parent / "sweeps"
+
+
+@dataclasses.dataclass(frozen=True)
+class MapKind:
+    """One kind of map (compare/analyse/maps.py computes it, compare/output/map_figures.py
+    draws it): its name, a line for the report, and the column(s) it shows."""
+
+    name: str
+    title: str
+    help: str
+
+
+#: The kinds of map a spec's [map] table may name, by name.
+MAP_KINDS: dict[str, MapKind] = {
+    k.name: k
+    for k in (
+        MapKind(
+            "gain-success",
+            "Gain-success map",
+            "does each model reach (c_d, ψ_d) within tolerance, over K_p × K_v",
+        ),
+        MapKind(
+            "reachable-goal",
+            "Reachable-goal map",
+            "IK at the goal, a consistent start, success of each model, over c_d",
+        ),
+        MapKind(
+            "robustness",
+            "Robustness map",
+            "closed-loop goal error in MuJoCo under plant perturbations, beside the "
+            "analytic prediction",
+        ),
+        MapKind(
+            "agreement",
+            "Agreement map",
+            "largest |Δc|, |Δψ| before the first mode change, against the divergence "
+            "tolerances, over μ × pose",
+        ),
+        MapKind(
+            "targets",
+            "Agreement atlas",
+            "the early window's targets at the automatic settings, and MuJoCo's wall time",
+        ),
+    )
+}
 
 
 def builtin_names() -> list[str]:
@@ -291,12 +336,14 @@ def _axis(field: str, spec, source: str) -> Axis:
             f'{where}: name a scenario field as "table.key" (a vector\'s component as '
             f'"table.key[i]"), table one of {", ".join(scenarios.TABLES)}'
         )
-    if not isinstance(spec, dict) or len(set(spec) & set(KINDS)) != 1:
-        raise ParameterError(f"{where}: give exactly one of {', '.join(KINDS)}, got {short(spec)}")
-    extra = sorted(set(spec) - set(KINDS) - {"log"})
+    if not isinstance(spec, dict) or len(set(spec) & set(AXIS_KINDS)) != 1:
+        raise ParameterError(
+            f"{where}: give exactly one of {', '.join(AXIS_KINDS)}, got {short(spec)}"
+        )
+    extra = sorted(set(spec) - set(AXIS_KINDS) - {"log"})
     if extra:
         raise ParameterError(f"{where}: unknown key(s) {', '.join(extra)}; allowed: kind, log")
-    kind = next(k for k in KINDS if k in spec)
+    kind = next(k for k in AXIS_KINDS if k in spec)
     log = spec.get("log", False)
     if not isinstance(log, bool) or (log and kind == "list"):
         raise ParameterError(f"{where}: log must be true or false, for a grid or random axis")

@@ -379,13 +379,14 @@ def write_map(spec, table: dict, out, name: str) -> dict:
 
     from compare import io
     from compare.output.recording.sweep import write_sweep_recording
-    from compare.run.sweep import field_unit
+    from compare.run.sweep_spec import MAP_KINDS, field_unit
 
     logs = {a.field: a.log for a in spec.axes}
     chart = dict(spec.map, log={k: logs.get(spec.map[k], False) for k in ("x", "y")})
     units = {f: field_unit(f) for f in (chart["x"], chart["y"])}
     chart["scale"] = {k: _axis_factor(chart[k], units) for k in ("x", "y")}
-    title = f"{maps.KINDS[chart['kind']].title}: {spec.base} — {maps.KINDS[chart['kind']].help}"
+    kind = MAP_KINDS[chart["kind"]]
+    title = f"{kind.title}: {spec.base} — {kind.help}"
     out = Path(out)
     fig = figure(table, chart, units, title)
     png = out / f"{name}.png"
