@@ -73,7 +73,7 @@ class Plant:
         self.data = mujoco.MjData(self.model)
         self.ix = Indices.of(self.model)
         self._warnings = np.zeros(len(self.data.warning), dtype=int)
-        self._pins = tuple(self.model.eq(f"f{i}_prescribe").id for i in (1, 2))
+        self.pins = tuple(self.model.eq(f"f{i}_prescribe").id for i in (1, 2))
 
     # -------------------------------------------------------------------- state
     def set_state(self, theta, dtheta, c, psi, v=(0.0, 0.0), dpsi=0.0, t: float = 0.0):
@@ -190,43 +190,43 @@ class Plant:
         from mujoco_model import stepping
 
         m, d = self.model, self.data
-        margin = self._margins(len(theta), margin)
+        margin = self.margins(len(theta), margin)
         damper = damper or Damper.none(self.ix.object_body, len(theta))
-        keep = m.geom_margin[self._link_geoms].copy()
+        keep = m.geom_margin[self.link_geoms].copy()
         try:
             if not stepping.available():
                 pin = prescribe(self, theta, dtheta, ddtheta, margin, damper)
                 nan = np.full((len(theta), 2), np.nan)
-                return self._record(len(theta), pin, 1, nan, margin)
+                return self.record(len(theta), pin, 1, nan, margin)
             first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
-            for e in self._pins:
+            for e in self.pins:
                 d.eq_active[e] = 1
             state, sensors = stepping.prescribed_loop(
                 m,
                 d,
-                self._pins,
+                self.pins,
                 pin_targets(self.settings, theta, dtheta, ddtheta),
                 self.ix.pad_qpos,
                 self.ix.pad_dof,
-                self._link_geoms,
+                self.link_geoms,
                 margin,
                 damper,
             )
         finally:
-            m.geom_margin[self._link_geoms] = keep
+            m.geom_margin[self.link_geoms] = keep
             d.qfrc_applied[:] = 0.0
         return self._finish(state, sensors, first, np.full((len(theta), 2), np.nan), margin)
 
     @functools.cached_property
-    def _link_geoms(self) -> np.ndarray:
+    def link_geoms(self) -> np.ndarray:
         """The link geoms' ids: f1 upper, f1 lower, f2 upper, f2 lower."""
         return np.array([g for pair in self.ix.link_geoms for g in pair], dtype=int)
 
-    def _margins(self, nstep: int, margin) -> np.ndarray:
+    def margins(self, nstep: int, margin) -> np.ndarray:
         """The link geoms' margins of each step (nstep, 4) m: ``margin`` checked, or the
         model's own."""
         if margin is None:
-            return np.tile(self.model.geom_margin[self._link_geoms], (nstep, 1))
+            return np.tile(self.model.geom_margin[self.link_geoms], (nstep, 1))
         margin = np.asarray(margin, dtype=float)
         if margin.shape != (nstep, 4) or not np.all(np.isfinite(margin) & (margin >= 0)):
             raise ValueError(
@@ -325,7 +325,7 @@ class Plant:
                 return self._finish(state[:stop], sensors[:stop], first, ctrl[:stop])
         return self._finish(state, sensors, first, ctrl)
 
-    def _record(self, nstep: int, before, every: int, ctrl, margin=None) -> dict:
+    def record(self, nstep: int, before, every: int, ctrl, margin=None) -> dict:
         """The stepping loop of :meth:`run_prescribed` (and of feedback in Python): the
         bare minimum per step (``before(k)`` every ``every`` steps, ``mj_step``, one
         state and one sensor copy); divergence is detected afterwards from the recorded
@@ -364,7 +364,7 @@ class Plant:
         out = {"t": t, "qpos": qpos, "qvel": qvel, "ctrl": ctrl, **first}
         if ix.pad_qpos.size:
             out["pad"] = qpos[:, ix.pad_qpos].reshape(-1, 2, 2)
-        margin = self._margins(len(t), None if margin is None else margin[: len(t)])
+        margin = self.margins(len(t), None if margin is None else margin[: len(t)])
         out["margin"] = margin.reshape(-1, 2, 2)
         out.update(
             decode_contacts(
@@ -386,13 +386,13 @@ class Plant:
 
     def release(self) -> None:
         """Switch the prescribed-finger equalities off (torque-driven again)."""
-        for e in self._pins:
+        for e in self.pins:
             self.data.eq_active[e] = 0
 
     # -------------------------------------------------------------------- contacts
-    def _decode_now(self) -> dict:
+    def decode_now(self) -> dict:
         """:func:`decode_contacts` of the current sensors, state and margins (one step)."""
-        margin = self.model.geom_margin[self._link_geoms].reshape(1, 2, 2)
+        margin = self.model.geom_margin[self.link_geoms].reshape(1, 2, 2)
         return decode_contacts(
             self.data.sensordata[None],
             self.state().theta[None],
@@ -408,7 +408,7 @@ class Plant:
         After ``mj_step`` they describe the state *before* that step's integration
         (MuJoCo computes contacts and forces, then integrates).
         """
-        r = self._decode_now()
+        r = self.decode_now()
         return [
             ContactReading(
                 None if r["link"][0, i] < 0 else int(r["link"][0, i]),

@@ -47,7 +47,7 @@ def preload(plant: Plant, f_m, normals, prepare=None, tol: float = 1e-7) -> dict
 
 def _moving_object(plant: Plant, normals, prepare=None):
     """(reading, dual, gap) for moving the object's centre from where it is: the
-    contacts' reading (:meth:`mujoco_model.plant.Plant._decode_now`) with c moved by
+    contacts' reading (:meth:`mujoco_model.plant.Plant.decode_now`) with c moved by
     ``dual @ a`` into contact i by a_i (``dual`` the dual basis of the contact normals
     ``normals``, link → object) after ``prepare()`` has set the first step's drive, and
     each contact's gap at a = 0 (0 where it touches or has no reading)."""
@@ -61,7 +61,7 @@ def _moving_object(plant: Plant, normals, prepare=None):
         d.qpos[[qx, qy]] = c0 + dual @ a
         prepare()
         mujoco.mj_forward(m, d)
-        return plant._decode_now()
+        return plant.decode_now()
 
     r0 = reading(np.zeros(2))
     gap = np.where(np.isfinite(r0["dist"][0]), np.maximum(r0["dist"][0], 0.0), 0.0)

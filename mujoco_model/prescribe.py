@@ -73,13 +73,13 @@ def prescribe(plant, theta, dtheta, ddtheta, margin=None, damper=None):
     :meth:`~mujoco_model.plant.Plant.run_prescribed` calls before every step, and what
     a start set up for it calls once."""
     targets = pin_targets(plant.settings, theta, dtheta, ddtheta).tolist()  # floats: cheaper
-    margins = plant._margins(len(targets), margin)
-    e1, e2 = plant._pins
+    margins = plant.margins(len(targets), margin)
+    e1, e2 = plant.pins
     plant.data.eq_active[e1] = plant.data.eq_active[e2] = 1
     # Views bound once (MjData's arrays do not move); the pads' indices as slices
     # where they are evenly spaced: this runs before every one of ~40k steps.
     eq, qpos, qvel = plant.model.eq_data, plant.data.qpos, plant.data.qvel
-    gm, geoms = plant.model.geom_margin, plant._link_geoms
+    gm, geoms = plant.model.geom_margin, plant.link_geoms
     pq, pv = _index(plant.ix.pad_qpos), _index(plant.ix.pad_dof)
     from mujoco_model import stepping
 

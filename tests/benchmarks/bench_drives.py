@@ -81,7 +81,7 @@ def write_through(ref, armature: float = 0.0):
         d.qvel[vup], d.qvel[vlo] = y[k, 2:4], eps * y[k, 2:4]
 
     preload(ref, plant, lambda: write(0))
-    return plant, plant._record(n, write, 1, np.full((n, 2), np.nan))
+    return plant, plant.record(n, write, 1, np.full((n, 2), np.nan))
 
 
 def servo(ref, kp: float = SERVO_KP):
@@ -101,7 +101,7 @@ def servo(ref, kp: float = SERVO_KP):
         d.ctrl[:] = ctrl[k]
 
     preload(ref, plant, lambda: control(0))
-    return plant, plant._record(n, control, 1, ctrl)
+    return plant, plant.record(n, control, 1, ctrl)
 
 
 def measure(ref, label: str, run) -> dict:

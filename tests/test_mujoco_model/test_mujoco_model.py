@@ -428,7 +428,7 @@ def test_prescribed_fingers_track_the_analytic_run():
     assert worst < 1e-5, worst
     assert np.all(np.abs(plant.state().coupling) < 1e-5)
     plant.release()
-    assert not plant.data.eq_active[plant._pins[0]]
+    assert not plant.data.eq_active[plant.pins[0]]
 
 
 def _contact_free_error(solimp_d: float) -> float:
@@ -543,7 +543,7 @@ def test_feedback_in_rollout_chunks_equals_the_python_stepping_loop():
         ref_plant.data.ctrl[:] = policy(ref_plant, ref_plant.state())
         ctrl[k : k + 40] = ref_plant.data.ctrl
 
-    ref = ref_plant._record(400, control, 40, ctrl)
+    ref = ref_plant.record(400, control, 40, ctrl)
     for key in ("t", "qpos", "qvel", "ctrl", "f_m", "slip"):
         np.testing.assert_array_equal(fast[key], ref[key], err_msg=key)
 
@@ -600,7 +600,7 @@ def test_the_compiled_kinematic_loop_equals_the_python_loop(pads):
     assert not fast_plant.data.qfrc_applied.any()
     slow_plant = plant()
     pin = prescribe(slow_plant, *refs, margin, damper)
-    slow = slow_plant._record(300, pin, 1, np.full((300, 2), np.nan), margin)
+    slow = slow_plant.record(300, pin, 1, np.full((300, 2), np.nan), margin)
     assert set(fast) == set(slow)
     for key in fast:
         np.testing.assert_array_equal(fast[key], slow[key], err_msg=key)
