@@ -503,6 +503,11 @@ def _shoelace_about_origin(z: np.ndarray) -> tuple[float, np.ndarray, float]:
     return area, centroid, polar
 
 
+class UncentredPolygonError(ParameterError):
+    """A polygon's vertices whose centroid is not the body origin (the loader names the
+    scenario's ``recentre`` for it)."""
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Polygon(Shape):
     """A simple polygon, convex or concave, vertices z_k CCW in the body frame (m).
@@ -575,7 +580,7 @@ class Polygon(Shape):
             )
         centroid = _shoelace(z)[1]
         if np.linalg.norm(centroid) > 1e-9 * scale:
-            raise ParameterError(
+            raise UncentredPolygonError(
                 f"Polygon.vertices: the centroid {centroid.tolist()} m is not at the body "
                 "origin (the centre of mass, paper §III); use Polygon.centred(...)"
             )

@@ -59,7 +59,8 @@ class RunOptions:
     def __post_init__(self):
         modes.get(self.mode)
         modes.check_source(self.mode_source)
-        check_control_rate(self.control_rate)
+        # a float either way: 1000 and 1000.0 are one run (its content id)
+        object.__setattr__(self, "control_rate", check_control_rate(self.control_rate))
         if self.side is not None and not isinstance(self.side, Scenario):
             raise ParameterError(f"side must be a Scenario or None, got {short(self.side)}")
 

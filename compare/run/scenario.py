@@ -18,7 +18,7 @@ from pathlib import Path
 from analytic import Hand, Polygon, System
 from analytic.errors import ParameterError
 from analytic.params import short
-from analytic.shapes import SHAPES
+from analytic.shapes import SHAPES, UncentredPolygonError
 from analytic.system import Task
 from mujoco_model.settings import MujocoSettings, Perturbation
 
@@ -146,9 +146,7 @@ def _shape(table: dict):
             return Polygon.centred(vertices, **kw)
         try:
             return Polygon(vertices=_vertex_rows(vertices), **kw)
-        except ParameterError as err:
-            if "centroid" not in str(err):
-                raise
+        except UncentredPolygonError as err:
             raise ParameterError(
                 f"{err}: in a scenario, set [object].recentre = true to shift them"
             ) from None

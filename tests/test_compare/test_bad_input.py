@@ -201,3 +201,12 @@ def test_the_python_api_refuses_a_bad_mode_before_running(kwargs, needle, monkey
     args = {"mode": "kinematic", **kwargs}
     with pytest.raises(ParameterError, match=needle):
         comparison.compare(scenario.load("paper-disk"), RunOptions(**args))
+
+
+def test_an_uncentred_polygon_without_recentre_names_recentre():
+    """A polygon whose vertices are not centred, with ``recentre = false``, is refused
+    naming the field that would shift them (the scenario fuzz found it unnamed)."""
+    text = (scenario.SCENARIO_DIR / "pentagon.toml").read_text()
+    assert "recentre = true" in text  # the built-in's vertices are not centred
+    with pytest.raises(ParameterError, match=r"\[object\]\.recentre = true"):
+        scenario.loads(text.replace("recentre = true", "recentre = false"), "<test>")
