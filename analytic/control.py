@@ -65,6 +65,10 @@ class PDDriver(Driver):
             return None
         return self._compiled
 
+    def law(self):
+        """The packed law: θ_d, K_p and K_v do not change over a run."""
+        return self.compiled(0.0, None)
+
     def accelerations(self, t, y, dyn):
         """θ̈ of (51)/(52); ``y`` is one state (6,) or states as columns (6, n)."""
         y = np.asarray(y)

@@ -125,6 +125,11 @@ class Driver:
         None if only its Python methods can say (then they are called on 𝓜, 𝒞, 𝒩)."""
         return None
 
+    def law(self) -> np.ndarray | None:
+        """The compiled parameters if they are the same at every (t, y) — then a run's
+        whole right-hand side is compiled (:mod:`analytic.rk`) —, else None."""
+        return None
+
 
 #: One evaluation in the compiled code: the geometry (:data:`analytic.geometry.GEOM`),
 #: force map (:data:`analytic.contact.FMAP`) and hand dynamics
@@ -408,13 +413,19 @@ def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
         return np.empty((0, INSTANT.size))
     for m in {id(m): m for m in modes}.values():
         gm.check_vertices(system, m.hyp)
-    drv = [driver.compiled(t, y) for t, y in zip(ts, Y, strict=True)]
-    if int(system.packed[jit.P_KIND]) == jit.GENERIC or any(d is None for d in drv):
+    law = driver.law()
+    if law is not None:  # the same at every row
+        drv = np.broadcast_to(law, (len(Y), law.size))
+    else:
+        drv = [driver.compiled(t, y) for t, y in zip(ts, Y, strict=True)]
+    python = law is None and any(d is None for d in drv)
+    if int(system.packed[jit.P_KIND]) == jit.GENERIC or python:
         rows = zip(ts, Y, modes, strict=True)
         return np.array([evaluate(system, driver, m, t, y).buf for t, y, m in rows])
     codes = np.array([m.codes for m in modes]).reshape(len(Y), jit.CODES.size)
     out = np.empty((len(Y), INSTANT.size))
-    row, status = evaluate_many(system.packed, Y, codes, np.array(drv).reshape(len(Y), -1), out)
+    drv = np.ascontiguousarray(drv, dtype=float).reshape(len(Y), -1)
+    row, status = evaluate_many(system.packed, Y, codes, drv, out)
     if row >= 0:
         gm.raise_status(status, out[row], _ERR)
     return out

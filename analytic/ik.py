@@ -18,11 +18,11 @@ an :class:`~analytic.errors.InverseKinematicsError` that lists what was found.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from analytic import jit
 from analytic import tolerances as tol
@@ -35,6 +35,7 @@ from analytic.geometry import (
 )
 from analytic.jit import kernel
 from analytic.kinematics import ROW, Link, finger_row
+from analytic.roots import brentq  # scipy's, ported: scipy.optimize costs ~0.5 s to import
 from analytic.shapes import SUPPORT
 from analytic.support import support_point
 from analytic.system import System
@@ -111,7 +112,7 @@ def finger_roots(system: System, c, psi: float, finger: int) -> list[FingerRoot]
     if int(P[jit.P_KIND]) == jit.GENERIC:
         return _finger_roots_python(system, c, psi, finger)
     cx, cy = (float(x) for x in c)
-    grid = np.linspace(*hand.theta_range, SCAN_SAMPLES)
+    grid = _scan_grid(*hand.theta_range)
     vals = np.empty(SCAN_SAMPLES)
     roots = []
     for link in Link:
@@ -129,6 +130,13 @@ def finger_roots(system: System, c, psi: float, finger: int) -> list[FingerRoot]
             d, vertex = _root_at(P, cx, cy, psi, finger, lower, th)
             roots.append(FingerRoot(finger, link, float(th), None if vertex < 0 else vertex, d))
     return roots
+
+
+@functools.lru_cache(maxsize=8)
+def _scan_grid(lo: float, hi: float) -> np.ndarray:
+    """The SCAN_SAMPLES angles of the scan over [lo, hi], kept per range (writable: a
+    read-only array would be another type to the compiled scan)."""
+    return np.linspace(lo, hi, SCAN_SAMPLES)
 
 
 def _brackets(vals: np.ndarray) -> np.ndarray:

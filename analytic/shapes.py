@@ -352,7 +352,14 @@ class SmoothCurve(Shape):
         return Support(gamma, h, h1, h2, np.asarray(u, dtype=float), 1.0 / (kappa * self.speed(u)))
 
     def outline(self, n: int = 256) -> np.ndarray:
-        return self.point(np.linspace(0.0, self.period, n, endpoint=False))
+        """Made once per n and kept (read-only): the validity check asks for it at
+        every candidate of the inverse kinematics and every reset."""
+        kept = self.__dict__.setdefault("_outlines", {})  # not a field: eq, hash, repr ignore it
+        if n not in kept:
+            pts = self.point(np.linspace(0.0, self.period, n, endpoint=False))
+            pts.setflags(write=False)
+            kept[n] = pts
+        return kept[n]
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

@@ -47,9 +47,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
+from analytic import geometry as gm
+from analytic import jit, rk
 from analytic.consistency import select_initial_mode
 from analytic.errors import ContactValidityError, ParameterError, TwofingerError
 from analytic.geometry import Hypothesis, check_validity
@@ -58,6 +58,7 @@ from analytic.hybrid import INSTANT, Driver, HybridMode, Instant, evaluate
 from analytic.options import SimOptions as SimOptions  # re-exported: the run's options
 from analytic.resets import Reset, resolve
 from analytic.result import Event, HybridSolution, Segment, SimResult
+from analytic.roots import brentq
 from analytic.state import (
     DISSIPATION,
     INTEGRALS,
@@ -180,6 +181,65 @@ class _Run:
             self.cache[key] = hit
         return hit
 
+    def remember(self, m: HybridMode, t: float, y: np.ndarray, buf: np.ndarray, t_last: float):
+        """Keep the compiled integrator's evaluation at (t, y) for the events, which
+        ask for it next (as :meth:`instant` would have kept it)."""
+        key = (t, y[STATE].tobytes(), m.codes.tobytes())
+        if len(self.cache) > 4:
+            self.cache.clear()
+        self.cache[key] = Instant(t, y[STATE].copy(), m, buf.copy())
+        self.last_t = t_last
+
+    def compiled(self, mode: HybridMode):
+        """The compiled right-hand side ``(P, codes, law)`` of ``mode`` for
+        :func:`analytic.rk.solve`, or None where scipy's solve_ivp integrates: a shape
+        whose support is Python's, a driver whose law changes with (t, y) or is
+        Python's, or another ``SimOptions.method`` than DOP853."""
+        law = self.driver.law()
+        P = self.system.packed
+        if law is None or self.options.method != "DOP853" or int(P[jit.P_KIND]) == jit.GENERIC:
+            return None
+        gm.check_vertices(self.system, mode.hyp)  # what every evaluate() checks first
+        return P, mode.codes, law
+
+    def integrate(self, mode, t0, t1, y, events=None):
+        """One segment of flow in ``mode`` from (t0, y) to t1 with its events: compiled
+        (:func:`analytic.rk.solve`) where the right-hand side compiles, else by scipy's
+        solve_ivp; the same algorithm and settings either way."""
+        model = self.compiled(mode)
+        if model is None:
+            return _integrate(functools.partial(self.rhs, mode), t0, t1, y, self.options, events)
+        opts = self.options
+        budget = None if self.salvaging else opts.max_nfev - self.nfev
+        try:
+            witnesses = _Witnesses(self, mode, events or [])
+            seen = functools.partial(self.remember, mode)
+            sol = rk.solve(
+                model, t0, t1, y, opts.rtol, opts.atol, opts.max_step or math.inf,
+                witnesses, budget, seen,
+            )  # fmt: skip
+        except rk.EvaluationError as fail:
+            self.nfev += fail.nfev
+            self.last_t = fail.t_ok
+            raise self._trouble(fail) from None
+        self.nfev += sol.nfev
+        return sol
+
+    def _trouble(self, fail: rk.EvaluationError) -> Exception:
+        """The error the Python right-hand side raises for a failed evaluation."""
+        if fail.status == rk.NONFINITE:
+            return FloatingPointError(f"non-finite accelerations at t = {fail.t_bad:.6g} s")
+        if fail.status == rk.WORK_LIMIT:
+            self.nfev += 1  # the evaluation that would have gone over
+            return WorkLimitError(
+                f"{self.options.max_nfev} right-hand-side evaluations reached (SimOptions.max_nfev)"
+            )
+        try:
+            gm.raise_status(fail.status, fail.buf, INSTANT.offset["err"])
+        except TwofingerError as err:
+            return err
+        return RuntimeError(f"unknown evaluation status {fail.status}")  # pragma: no cover
+
     def rhs(self, m: HybridMode, t: float, y: np.ndarray) -> np.ndarray:
         """d/dt of the augmented state (y, W, D) in mode m."""
         self.nfev += 1
@@ -220,16 +280,15 @@ class _Run:
     def _solve(self, t, y, mode, gs, turns):
         """solve_ivp over [t, t_end] with the guards as terminal and the slip extrema as
         non-terminal events.  On a failure: the status, the flow so far kept, None."""
-        rhs = functools.partial(self.rhs, mode)
         events = [_GuardEvent(self, mode, g, t) for g in gs]
         events += [_TurnEvent(self, mode, i) for i in turns]
         try:
-            sol = _integrate(rhs, t, self.t_end, y, self.options, events)
+            sol = self.integrate(mode, t, self.t_end, y, events)
         except _TROUBLE as err:
             self.status = "failed"
             self.message = f"numerical trouble near t = {self.last_t:.6g} s: {err}"
             self.salvaging = True  # the partial flow may exceed the work limit once
-            partial = _partial_segment(rhs, t, y, self.last_t, mode, self.options)
+            partial = self._partial_segment(t, y, self.last_t, mode)
             if partial is not None:
                 self.segments.append(partial)
             return None
@@ -295,6 +354,18 @@ class _Run:
             return True
         return False
 
+    def _partial_segment(self, t, y, t_fail, mode) -> Segment | None:
+        """The flow up to shortly before a failure at t_fail, so the run keeps its
+        partial trajectory (no events: the failure itself is what ends it)."""
+        t_stop = t + 0.99 * (t_fail - t)
+        if not t_stop > t:
+            return None
+        try:
+            sol = self.integrate(mode, t, t_stop, y)
+        except _TROUBLE:
+            return None
+        return Segment(t, float(sol.t[-1]), mode, sol.sol) if sol.status >= 0 else None
+
 
 class _GuardEvent:
     """A guard of the segment's mode as a terminal scipy event.
@@ -313,8 +384,12 @@ class _GuardEvent:
         self.direction = guard.direction
 
     def __call__(self, t, y):
+        return self.of(self.run.instant(self.mode, t, y), t)
+
+    def of(self, ins: Instant, t: float) -> float:
+        """The guard's value at the instant ``ins`` at time t."""
         g = self.guard
-        value = g.fn(self.run.instant(self.mode, t, y))
+        value = g.fn(ins)
         if t == self.t_start and g.direction:
             value = min(value, 0.0) if g.direction > 0 else max(value, 0.0)
         return value
@@ -332,7 +407,25 @@ class _TurnEvent:
         self.direction = -mode.modes[i].sigma
 
     def __call__(self, t, y):
-        return self.run.instant(self.mode, t, y).slip_accel[self.i]
+        return self.of(self.run.instant(self.mode, t, y), t)
+
+    def of(self, ins: Instant, t: float) -> float:
+        return ins.slip_accel[self.i]
+
+
+class _Witnesses(list):
+    """A segment's events for :func:`analytic.rk.solve`: each callable as for solve_ivp,
+    and all their values from one instant (``values``)."""
+
+    def __init__(self, run: _Run, mode: HybridMode, events: list):
+        super().__init__(events)
+        self.run, self.mode = run, mode
+        self.direction = np.array([e.direction for e in events], dtype=float)
+        self.terminal = np.array([e.terminal for e in events], dtype=bool)
+
+    def values(self, t: float, y: np.ndarray) -> list[float]:
+        ins = self.run.instant(self.mode, t, y)
+        return [e.of(ins, t) for e in self]
 
 
 class WorkLimitError(TwofingerError):
@@ -374,8 +467,12 @@ def _grazing_crossing(system, driver, mode, gs, turns, sol, t0, t_stop, options)
 
 
 def _integrate(rhs, t0, t1, y, options, events=None):
-    """One segment of continuous flow with the run's integrator settings (dense output
-    for :class:`HybridSolution`)."""
+    """One segment of continuous flow by scipy's solve_ivp with the run's integrator
+    settings (dense output for :class:`HybridSolution`), where the right-hand side is
+    Python's (:meth:`_Run.integrate`).  scipy.integrate is imported only then: it costs
+    ~0.5 s and ~50 MB."""
+    from scipy.integrate import solve_ivp
+
     return solve_ivp(
         rhs,
         (t0, t1),
@@ -387,19 +484,6 @@ def _integrate(rhs, t0, t1, y, options, events=None):
         events=events,
         dense_output=True,
     )
-
-
-def _partial_segment(rhs, t, y, t_fail, mode, options) -> Segment | None:
-    """The flow up to shortly before a failure at t_fail, so the run keeps its partial
-    trajectory (no events: the failure itself is what ends it)."""
-    t_stop = t + 0.99 * (t_fail - t)
-    if not t_stop > t:
-        return None
-    try:
-        sol = _integrate(rhs, t, t_stop, y, options)
-    except _TROUBLE:
-        return None
-    return Segment(t, float(sol.t[-1]), mode, sol.sol) if sol.success else None
 
 
 class _Hold:

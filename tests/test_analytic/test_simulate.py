@@ -101,8 +101,10 @@ def test_dense_output_at_an_event_is_after_the_reset():
 
 
 def test_pd_instant_torque_is_the_pd_law_in_the_mode():
-    """τ of :func:`pd_instant_torque` is the run's τ and :func:`pd_torque` with the
-    mode's 𝓜, 𝒞, 𝒩 (bitwise: the closed loop may switch between them)."""
+    """τ of :func:`pd_instant_torque` (the compiled law) is :func:`pd_torque` (numpy's)
+    with the mode's 𝓜, 𝒞, 𝒩, to rounding: the same products and sums, but numpy's
+    2×2 matmul may fuse a multiply-add where the kernel rounds twice, so each element
+    may differ by an ulp of its terms (4 ulp allowed)."""
     from analytic.control import pd_instant_torque, pd_torque
     from analytic.hybrid import evaluate
     from analytic.planning import run_task
@@ -114,4 +116,7 @@ def test_pd_instant_torque_is_the_pd_law_in_the_mode():
         tau = pd_instant_torque(scn.system, res.driver, m, t, y)
         dyn = evaluate(scn.system, res.driver, m, t, y).dyn
         theta_d, task = p.goal.theta, scn.task
-        np.testing.assert_array_equal(tau, pd_torque(dyn, y[:2], y[2:4], theta_d, task.kp, task.kv))
+        ref = pd_torque(dyn, y[:2], y[2:4], theta_d, task.kp, task.kv)
+        ddtheta = np.linalg.solve(dyn.Mc, ref - dyn.Cc - dyn.Nc)
+        terms = np.abs(dyn.Mc) @ np.abs(ddtheta) + np.abs(dyn.Cc) + np.abs(dyn.Nc)
+        assert np.all(np.abs(tau - ref) <= 4 * np.finfo(float).eps * terms)
