@@ -497,12 +497,15 @@ class Validity:
         return not self.problems
 
 
-def check_validity(system: System, geom: Geometry, outline_samples: int = 720) -> Validity:
+def check_validity(
+    system: System, geom: Geometry, outline_samples: int = 720, every: bool = True
+) -> Validity:
     """Check that both contacts lie on their links' contact surfaces, on the right side.
 
     A contact off its contact surface (d_i < 0 or d_i > contact length: the paper's
     unbounded-line links, docs/errata.md) or a link crossing the object
-    is reported, with the finger and the amount.
+    is reported, with the finger and the amount.  ``every=False`` stops at the first
+    kind of problem found (for a yes/no: the clearance is then NaN if not reached).
     """
     lengths = system.hand.contact_lengths
     problems = []
@@ -515,6 +518,8 @@ def check_validity(system: System, geom: Geometry, outline_samples: int = 720) -
                 f"d_{i + 1} = {geom.d[i]:.6g} m, allowed [0, {L:.6g}] m"
             )
     margin = np.zeros(2)
+    if problems and not every:
+        return Validity(geom.d.copy(), np.full((2, 2), np.nan), margin, tuple(problems))
     if isinstance(system.obj, Polygon) and geom.hyp.vertex_array() is not None:
         margin = system.obj.support_margin(geom.vartheta, geom.hyp.vertex_array())
         for i in np.nonzero(margin < -tol.GEOMETRY)[0]:

@@ -179,8 +179,11 @@ def _finger_roots_python(system: System, c, psi: float, finger: int) -> list[Fin
     return roots
 
 
-def solve_all(system: System, c, psi: float) -> tuple[list[IKSolution], list[str]]:
-    """Every valid solution, and why each rejected pair of finger roots was rejected."""
+def solve_all(
+    system: System, c, psi: float, reasons: bool = True
+) -> tuple[list[IKSolution], list[str]]:
+    """Every valid solution, and why each rejected pair of finger roots was rejected
+    (``reasons=False``: the first reason found only, which is quicker)."""
     c = np.asarray(c, dtype=float)
     per_finger = [finger_roots(system, c, psi, i) for i in range(2)]
     valid, rejected = [], []
@@ -192,7 +195,7 @@ def solve_all(system: System, c, psi: float) -> tuple[list[IKSolution], list[str
         except SingularConfigurationError as err:
             rejected.append(f"{_label(r1, r2)}: {err}")
             continue
-        v = check_validity(system, geom)
+        v = check_validity(system, geom, every=reasons)
         if v.ok:
             valid.append(IKSolution(theta, hyp, geom))
         else:
@@ -222,9 +225,10 @@ def solve(system: System, c, psi: float) -> IKSolution:
     c = np.asarray(c, dtype=float)
     if c.shape != (2,) or not np.all(np.isfinite(c)) or not np.isfinite(psi):
         raise InverseKinematicsError(f"IK needs a finite c (2,) in m and ψ in rad, got {c}, {psi}")
-    valid, rejected = solve_all(system, c, psi)
+    valid, rejected = solve_all(system, c, psi, reasons=False)
     where = f"c = {c.tolist()} m, ψ = {psi:g} rad"
     if not valid:
+        _, rejected = solve_all(system, c, psi)  # every reason, for the message
         why = "; ".join(rejected) if rejected else "a finger cannot reach the object"
         raise InverseKinematicsError(f"no IK solution at {where}: {why}")
     if len(valid) > 1:

@@ -14,10 +14,11 @@ In both the object's ψ̈ comes from the contact forces of the mode
 kinematics (31), which keeps that contact's slip at zero), and c from eq. (7).
 
 The state is ``y = (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇)`` (:mod:`analytic.state`), integrated by
-:func:`scipy.integrate.solve_ivp` with the mode's guards (:mod:`analytic.guards`) as
-terminal events; each crossing is resolved by its reset map (:mod:`analytic.resets`)
-and the integration restarts.  Two more integrals ride along for the energy balance:
-the actuator work ``W = ∫ τ·θ̇ dt`` and the friction dissipation
+DOP853 — compiled (:mod:`analytic.rk`) where the right-hand side compiles, else by
+:func:`scipy.integrate.solve_ivp`, the same algorithm — with the mode's guards
+(:mod:`analytic.guards`) as terminal events; each crossing is resolved by its reset map
+(:mod:`analytic.resets`) and the integration restarts.  Two more integrals ride along
+for the energy balance: the actuator work ``W = ∫ τ·θ̇ dt`` and the friction dissipation
 ``D = ∫ −Σ f_il slip_i dt``.  The dense output of the whole run is ``SimResult.sol``
 (:class:`analytic.result.HybridSolution`).
 
@@ -27,7 +28,7 @@ starts strictly inside the cone.  At the start of a segment a guard counts as on
 the side it crosses from, so one that the reset leaves at zero and that crosses at
 once (the old vertex, when an impact reverses the object's rotation on the link)
 fires at once rather than being missed.  A slip that crosses zero and turns back
-within one integrator step is invisible to scipy's step-end sign test; so every
+within one integrator step is invisible to the step-end sign test; so every
 extremum of a sliding contact's slip (its slip acceleration crossing zero as the
 slip turns away from zero) is a non-terminal event, and a slip found past zero
 there by more than ``SimOptions.slip_tol`` is located on the dense output and

@@ -59,12 +59,14 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
         p[:, i] += ((1 - 2 * i) * (cop[:, i] - d[:, i]))[:, None] * lhat[:, i]
     slip, tau, dd = view("vel")[:, _SLIP : _SLIP + 2], view("tau"), view("ddtheta")
     # The mode columns from each distinct mode once (a run has a handful).
-    index, distinct, which = {}, [], np.empty(len(result.modes), dtype=int)
-    for k, m in enumerate(result.modes):
-        if id(m) not in index:
-            index[id(m)] = len(distinct)
-            distinct.append(m)
-        which[k] = index[id(m)]
+    index = {}
+    which = np.array([index.setdefault(id(m), len(index)) for m in result.modes], dtype=int)
+    first = {}
+    for m in result.modes:  # stops early in practice: the first of each, in order
+        first.setdefault(id(m), m)
+        if len(first) == len(index):
+            break
+    distinct = list(first.values())
     for i in (0, 1):
         n = i + 1
         for name, value in (
