@@ -16,6 +16,8 @@ import mujoco
 import numpy as np
 
 from analytic.errors import TwofingerError
+from analytic.geometry import raise_status
+from analytic.state import DPSI, DTHETA, PSI, THETA
 from analytic.system import System
 from mujoco_model.build import VERTEX_GEOM, build_model, vertex_spheres
 from mujoco_model.contacts import ContactReading, ModeThresholds, decode_contacts
@@ -263,11 +265,20 @@ class Plant:
         (:meth:`release` the pins first); it clears the warning counters and stops a
         chunk at a warning, which is then reported with its time and the record so far.
 
+        A policy with a ``compiled(ticks)`` method that returns a
+        :class:`mujoco_model.stepping.PDLaw` (the PD law's data, with the measurement
+        noise of its ``ticks`` calls) runs in the compiled loop instead
+        (:func:`mujoco_model.stepping.feedback_loop`: the law evaluated inside it, the
+        same steps as ``rollout``'s, the same record and errors, bit for bit); None, no
+        such method or ``NUMBA_DISABLE_JIT=1``: the Python loop.
+
         Raises:
             PlantError: a MuJoCo warning or a reset of a diverging state, with its time.
             ValueError: pins on, or applied forces set (``rollout`` would drop them).
         """
         from mujoco import rollout
+
+        from mujoco_model import stepping
 
         m, d = self.model, self.data
         if np.any(d.eq_active != m.eq_active0) or d.qfrc_applied.any() or d.xfrc_applied.any():
@@ -276,6 +287,12 @@ class Plant:
                 "model's defaults and clears qfrc_applied/xfrc_applied: release() the pins "
                 "and clear the applied forces first"
             )
+        self._warnings[:] = 0  # rollout counts each chunk's warnings from zero
+        # (the compiled loop has no mocap bodies to reset at each chunk as rollout does)
+        if stepping.available() and m.nmocap == 0 and hasattr(policy, "compiled"):
+            law = policy.compiled(-(-nstep // every))
+            if law is not None:
+                return self._run_law(law, nstep, every, torque_delay, measure_delay, ctrl_noise)
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         state = np.empty((nstep, mujoco.mj_stateSize(m, spec)))
         sensors = np.empty((nstep, m.nsensordata))
@@ -286,7 +303,6 @@ class Plant:
         nq, nv = m.nq, m.nv
         x0 = np.empty((1, state.shape[1]))
         runner = rollout.Rollout(nthread=0)
-        self._warnings[:] = 0  # rollout counts each chunk's warnings from zero
         for k in range(0, nstep, every):
             n = min(every, nstep - k)
             r = k - 1 - measure_delay  # the row holding the state of measure_delay ago
@@ -315,15 +331,47 @@ class Plant:
                 sensordata=sensors[None, k : k + n],
             )
             if d.warning.number.any():  # (one array: iterating the list costs 0.2 ms)
-                # The chunk stopped stepping at the warning and repeats that state: a
-                # reset (time going back) is named by _finish with its time; another
-                # warning by _check, on the record up to it.
-                dt = np.diff(np.r_[x0[0, 0], state[k : k + n, 0]])
-                stop = k + n
-                if not np.any(dt < 0) and np.any(dt == 0):
-                    stop = k + int(np.argmax(dt == 0))
-                return self._finish(state[:stop], sensors[:stop], first, ctrl[:stop])
+                return self._stopped(state, sensors, first, ctrl, k, n, x0[0, 0])
         return self._finish(state, sensors, first, ctrl)
+
+    def _run_law(self, law, nstep, every, torque_delay, measure_delay, ctrl_noise) -> dict:
+        """:meth:`run_feedback` in the compiled loop (:func:`stepping.feedback_loop`)."""
+        from analytic.hybrid import INSTANT
+        from mujoco_model import stepping
+
+        d = self.data
+        first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
+        state, sensors, ctrl, stop, buf = stepping.feedback_loop(
+            self.model, d, law, nstep, every, torque_delay, measure_delay, ctrl_noise, self._y_at
+        )
+        k, why, status = (int(x) for x in stop)
+        if why == 2:  # the Python policy's evaluation raised this, not a TwofingerError
+            raise_status(status, buf, INSTANT.offset["err"])
+        if why == 1:
+            before = first["t0"] if k == 0 else state[k - 1, 0]
+            return self._stopped(state, sensors, first, ctrl, k, min(every, nstep - k), before)
+        return self._finish(state, sensors, first, ctrl)
+
+    def _stopped(self, state, sensors, first, ctrl, k: int, n: int, before: float) -> dict:
+        """The record of a feedback run whose chunk of the steps k … k + n − 1 (from the
+        time ``before``) a MuJoCo warning stopped: ``rollout`` stopped stepping there
+        and repeats that state for the rest of the chunk.  A reset (time going back) is
+        named by :meth:`_finish` with its time; another warning by :meth:`_check`, on the
+        record up to it."""
+        dt = np.diff(np.r_[before, state[k : k + n, 0]])
+        stop = k + n
+        if not np.any(dt < 0) and np.any(dt == 0):
+            stop = k + int(np.argmax(dt == 0))
+        return self._finish(state[:stop], sensors[:stop], first, ctrl[:stop])
+
+    @functools.cached_property
+    def _y_at(self) -> np.ndarray:
+        """The offsets in MuJoCo's FULLPHYSICS state (time, qpos, qvel, …) of the paper's
+        y = (θ_1, θ_2, θ̇_1, θ̇_2, ψ, ψ̇), as :meth:`state_of` reads them."""
+        q, v = 1 + self._state_qpos, 1 + self.model.nq + self._state_dof
+        y = np.empty(6, dtype=np.int64)
+        y[THETA], y[DTHETA], y[PSI], y[DPSI] = q[0:2], v[0:2], q[6], v[4]
+        return y
 
     def record(self, nstep: int, before, every: int, ctrl, margin=None) -> dict:
         """The stepping loop of :meth:`run_prescribed` (and of feedback in Python): the
@@ -493,10 +541,27 @@ class Plant:
         nb, n = ctrl.shape[:2]
         if nb == 0 or n == 0:  # mujoco.rollout crashes (SIGSEGV) on an empty batch
             return x0.copy()  # no run, or runs of no step: where they start
+        nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        if x0.shape != (nb, nstate) or ctrl.shape != (nb, n, m.nu):
+            raise ValueError(
+                f"run_batch takes x0 ({nb}, {nstate}) and ctrl ({nb}, nstep, {m.nu}), "
+                f"got {x0.shape} and {ctrl.shape}"
+            )
         datas = [mujoco.MjData(m) for _ in range(max(1, min(nthread, nb)))]
+        # The states alone (shapes checked above): rollout's own checks would also fill
+        # every step's sensor data, which nothing reads (nbatch × nstep × nsensordata:
+        # 21 MB for paper-disk's local errors).
+        state = np.empty((nb, n, nstate))
         with rollout.Rollout(nthread=len(datas)) as runner:
-            state, _ = runner.rollout(
-                m, datas, x0, ctrl, initial_warmstart=np.zeros((nb, m.nv)), nstep=n
+            runner.rollout(
+                [m] * nb,
+                datas,
+                x0,
+                ctrl,
+                initial_warmstart=np.zeros((nb, m.nv)),
+                nstep=n,
+                skip_checks=True,
+                state=state,
             )
         end = state[:, -1].copy()
         ok = np.all(np.isfinite(state), axis=(1, 2)) & np.all(

@@ -1,5 +1,5 @@
-"""The kinematic drive's stepping loop compiled: MuJoCo's ``mj_step`` called from
-numba, with the per-step writes the drive needs between steps.
+"""The plant's stepping loops compiled: MuJoCo's ``mj_step`` called from numba, with
+the per-step writes the kinematic drive needs, or the closed loop's PD law, in between.
 
 The kinematic modes pin the upper joints to the analytic θ(t) through equality
 targets (``eq_data``, model data that MuJoCo's ``rollout`` cannot vary per step) and
@@ -13,10 +13,18 @@ addresses of the plant's ``MjModel``/``MjData`` and numpy views of their arrays.
 The numbers are those of the Python loop, bit for bit (tested): same calls, same
 order.  With ``NUMBA_DISABLE_JIT=1`` (:func:`available` is False) the plant runs its
 Python loop.
+
+The closed loop's stepping is compiled the same way (:func:`feedback_loop`): the PD law
+(50) is :func:`analytic.hybrid.evaluate_kernel` called from the loop at every control
+tick, on the measured state, in the hybrid mode the analytic run gives for the time
+(:class:`PDLaw`), with the loop's delays and noises; between ticks the steps of
+MuJoCo's ``rollout`` (its warning checks included), so the record is
+:meth:`mujoco_model.plant.Plant.run_feedback`'s Python path's, bit for bit (tested).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import glob
 import os
@@ -26,6 +34,8 @@ import numba
 import numpy as np
 from numba import types
 
+from analytic import geometry as gm
+from analytic.hybrid import INSTANT, evaluate_kernel
 from analytic.jit import kernel
 
 # mujoco.h: void mj_step(const mjModel*, mjData*); void mj_getState(const mjModel*,
@@ -53,8 +63,15 @@ def damp(jobj, jlink, qvel, xmat, body, mhat, coef, qfrc):
     n0 = r[0] * mhat[0] + r[1] * mhat[1] + r[2] * mhat[2]
     n1 = r[3] * mhat[0] + r[4] * mhat[1] + r[5] * mhat[2]
     n2 = r[6] * mhat[0] + r[7] * mhat[1] + r[8] * mhat[2]
-    # the relative normal velocity's row: vn = g · qvel, and the force's Jᵀ is g
-    g = n0 * (jobj[0] - jlink[0]) + n1 * (jobj[1] - jlink[1]) + n2 * (jobj[2] - jlink[2])
+    # the relative normal velocity's row: vn = g · qvel, and the force's Jᵀ is g (loops,
+    # not array expressions: the same arithmetic, a fraction of the compile time)
+    g = np.empty(qvel.size)
+    for j in range(qvel.size):
+        g[j] = (
+            n0 * (jobj[0, j] - jlink[0, j])
+            + n1 * (jobj[1, j] - jlink[1, j])
+            + n2 * (jobj[2, j] - jlink[2, j])
+        )
     vn = 0.0
     for j in range(qvel.size):
         vn += g[j] * qvel[j]
@@ -185,3 +202,209 @@ def prescribed_loop(
     )
     data.qfrc_applied[:] = 0.0
     return state, sensors
+
+
+@dataclasses.dataclass(frozen=True)
+class PDLaw:
+    """The closed loop's PD law (50) as :func:`feedback_loop` evaluates it at each control
+    tick: :func:`analytic.hybrid.evaluate_kernel` of the packed system ``packed`` under
+    the driver parameters ``driver`` (``PDDriver.compiled``), in the hybrid mode of the
+    analytic run at the tick's time t — the codes ``codes[j]`` of the last segment whose
+    start ``starts[j]`` is at or before min(t, ``t_end``), as ``SimResult.mode_at`` picks
+    it —, at the measured state plus ``noise[tick]`` (ticks, 6) (pack's order).  A
+    status the Python API raises a :class:`analytic.errors.TwofingerError` for holds the
+    last torque (zero before the first), as the Python policy does."""
+
+    packed: np.ndarray
+    driver: np.ndarray
+    starts: np.ndarray
+    codes: np.ndarray
+    t_end: float
+    noise: np.ndarray
+
+
+@functools.cache
+def _held() -> np.ndarray:
+    """held[s]: a compiled evaluation's status s is one the Python API turns into a
+    :class:`analytic.errors.TwofingerError` (the policy then holds its torque); any other
+    non-OK status raises something else, which the loop reproduces by stopping there."""
+    from analytic.errors import TwofingerError
+
+    held = np.zeros(64, dtype=np.bool_)  # past these: raise_status has none (KeyError)
+    buf = np.zeros(INSTANT.size)
+    for s in range(held.size):
+        try:
+            gm.raise_status(s, buf, INSTANT.offset["err"])
+        except TwofingerError:
+            held[s] = True
+        except Exception:  # another error: raised at its tick, as the Python path does
+            pass
+    return held
+
+
+@kernel
+def _feedback(
+    m,
+    d,
+    sig,
+    ctrl_d,
+    warn,
+    sensordata,
+    hist,
+    at,
+    row,
+    sensors,
+    ctrl,
+    command,
+    every,
+    tdelay,
+    mdelay,
+    ctrl_noise,
+    noisy,
+    yidx,
+    P,
+    drv,
+    starts,
+    codes,
+    t_end,
+    mnoise,
+    held,
+    tau_at,
+    B,
+    info,
+):
+    """The loop of :func:`feedback_loop`, compiled.  ``hist`` (nstep + 1, nstate): the
+    start's FULLPHYSICS state, then each step's (``at`` its address, ``row`` a row's
+    bytes)."""
+    nstep = sensors.shape[0]
+    y = np.empty(6)
+    tau0 = 0.0
+    tau1 = 0.0
+    tick = 0
+    for k in range(0, nstep, every):
+        n = min(every, nstep - k)
+        # the policy: the state of mdelay steps ago (the start's before it), now's time,
+        # the analytic run's mode then (bisect_right of the segments' starts)
+        src = hist[max(k - mdelay, 0)]
+        tc = min(hist[k, 0], t_end)
+        lo, hi = 0, starts.size
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if tc < starts[mid]:
+                hi = mid
+            else:
+                lo = mid + 1
+        for i in range(6):
+            y[i] = src[yidx[i]] + mnoise[tick, i]
+        status = evaluate_kernel(P, y, codes[max(lo - 1, 0)], drv, B)
+        if status == gm.OK:
+            tau0 = B[tau_at]
+            tau1 = B[tau_at + 1]
+        elif status < 0 or status >= held.size or not held[status]:
+            info[0], info[1], info[2] = k, 2, status
+            return
+        tick += 1
+        # the command held, applied torque_delay steps late, plus the actuator noise
+        for i in range(k, k + n):
+            command[i, 0] = tau0
+            command[i, 1] = tau1
+        for i in range(k, k + n):
+            a = max(i - tdelay, 0)
+            ctrl[i, 0] = command[a, 0]
+            ctrl[i, 1] = command[a, 1]
+            if noisy:
+                ctrl[i, 0] += ctrl_noise[i, 0]
+                ctrl[i, 1] += ctrl_noise[i, 1]
+        # rollout's chunk: the warning counters cleared; a warning stops the stepping,
+        # the rest of the chunk repeating the state it stopped at
+        for w in range(warn.size):
+            warn[w] = 0
+        for i in range(k, k + n + 1):
+            warned = False
+            for w in range(warn.size):
+                if warn[w] != 0:
+                    warned = True
+            if warned:
+                for f in range(i, k + n):
+                    _MJ_GET_STATE(m, d, at + (f + 1) * row, sig)
+                    for s in range(sensordata.size):
+                        sensors[f, s] = sensordata[s]
+                info[0], info[1], info[2] = k, 1, 0
+                return
+            if i == k + n:
+                break
+            ctrl_d[0] = ctrl[i, 0]
+            ctrl_d[1] = ctrl[i, 1]
+            _MJ_STEP(m, d)
+            _MJ_GET_STATE(m, d, at + (i + 1) * row, sig)
+            for s in range(sensordata.size):
+                sensors[i, s] = sensordata[s]
+    info[0], info[1], info[2] = -1, 0, 0
+
+
+def feedback_loop(
+    model, data, law: PDLaw, nstep, every, torque_delay, measure_delay, ctrl_noise, yidx
+) -> tuple[np.ndarray, ...]:
+    """``nstep`` steps under :class:`PDLaw`, evaluated every ``every`` steps, as
+    :meth:`mujoco_model.plant.Plant.run_feedback`'s Python path (MuJoCo's ``rollout``
+    between its policy calls) steps them: the measured state is that of
+    ``measure_delay`` steps ago (the start's before it; ``yidx``: the FULLPHYSICS
+    offsets of pack's θ, θ̇, ψ, ψ̇), the command is applied ``torque_delay`` steps late
+    plus ``ctrl_noise`` (nstep, 2) N m (None: none), and MuJoCo's FULLPHYSICS state and
+    sensors are recorded after each step.
+
+    Returns (state, sensors, ctrl, stop, buffer): ``stop`` is (−1, 0, 0) for a finished
+    run, (k, 1, 0) when a MuJoCo warning stopped the chunk that starts at step k
+    (rollout's rows: the rest of that chunk repeats the state it stopped at), (k, 2, s)
+    when the evaluation at step k returned a status s for which the Python API raises
+    something other than a :class:`analytic.errors.TwofingerError` (nothing stepped
+    from k on; ``buffer`` is that evaluation's :data:`analytic.hybrid.INSTANT`).
+    """
+    ticks = -(-nstep // every)
+    if law.noise.shape != (ticks, 6) or model.nu != 2:
+        raise ValueError(
+            f"PDLaw.noise must be of shape ({ticks}, 6) (the ticks of {nstep} steps every "
+            f"{every}) and the model have 2 motors, got {law.noise.shape} and {model.nu}"
+        )
+    if ctrl_noise is not None and np.shape(ctrl_noise) != (nstep, 2):
+        raise ValueError(f"ctrl_noise must be of shape ({nstep}, 2), got {np.shape(ctrl_noise)}")
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    hist = np.empty((nstep + 1, mujoco.mj_stateSize(model, spec)))
+    mujoco.mj_getState(model, data, hist[0], spec)
+    sensors = np.empty((nstep, model.nsensordata))
+    ctrl = np.empty((nstep, 2))
+    info = np.zeros(3, dtype=np.int64)
+    buf = np.empty(INSTANT.size)
+    noisy = ctrl_noise is not None
+    _library()
+    _feedback(
+        model._address,
+        data._address,
+        int(spec),
+        data.ctrl,
+        data.warning.number,
+        data.sensordata,
+        hist,
+        hist.ctypes.data,
+        hist.strides[0],
+        sensors,
+        ctrl,
+        np.empty((nstep, 2)),
+        int(every),
+        int(torque_delay),
+        int(measure_delay),
+        np.ascontiguousarray(ctrl_noise, dtype=float) if noisy else np.zeros((1, 2)),
+        noisy,
+        np.ascontiguousarray(yidx, dtype=np.int64),
+        law.packed,
+        law.driver,
+        np.ascontiguousarray(law.starts, dtype=float),
+        np.ascontiguousarray(law.codes, dtype=np.int64),
+        float(law.t_end),
+        np.ascontiguousarray(law.noise, dtype=float),
+        _held(),
+        int(INSTANT.offset["tau"]),
+        buf,
+        info,
+    )
+    return hist[1:], sensors, ctrl, info, buf

@@ -24,10 +24,11 @@ import mujoco
 import numpy as np
 
 import mujoco_model.preload
+from analytic import jit
 from analytic.contact import Mode
-from analytic.control import pd_instant_torque
+from analytic.control import PDDriver, pd_instant_torque
 from analytic.errors import TwofingerError
-from analytic.geometry import Hypothesis
+from analytic.geometry import Hypothesis, check_vertices
 from analytic.hybrid import HybridMode
 from analytic.kinematics import Link, link_frames
 from analytic.state import pack
@@ -209,6 +210,40 @@ class _PDPolicy:
             # torque-driven, analytic.contact.check_modes): the last modes stay
             modes = self.mode.modes
         return HybridMode(modes, hyp)
+
+    def compiled(self, ticks: int):
+        """This policy as the compiled loop's data (:class:`mujoco_model.stepping.PDLaw`)
+        for ``ticks`` calls, its measurement noise drawn now in the calls' order; None
+        where only the Python policy can run it: MuJoCo's mode source (read from the
+        contacts each tick), a shape whose support is Python's, a driver other than the
+        PD law (50) itself, or an analytic mode the evaluation refuses (the Python
+        policy raises that when the tick comes)."""
+        from mujoco_model.stepping import PDLaw
+
+        system, driver, res = self.system, self.res.driver, self.res
+        if self.source != "analytic" or system.obj.kind == jit.GENERIC:
+            return None
+        if type(driver).compiled is not PDDriver.compiled:  # its t, y might matter
+            return None
+        drv = driver.compiled(float(res.t[0]), res.y[:, 0])
+        if drv is None:
+            return None
+        segs = res.segments
+        try:
+            codes = np.array([seg.mode.codes for seg in segs])
+            for seg in segs:
+                check_vertices(system, seg.mode.hyp)
+        except (ValueError, IndexError):
+            return None
+        noise = np.array([self.loop.measurement_noise() for _ in range(ticks)])
+        return PDLaw(
+            system.packed,
+            drv,
+            np.array([seg.t0 for seg in segs], dtype=float),
+            codes,
+            float(res.t[-1]),
+            noise.reshape(ticks, 6),
+        )
 
     def __call__(self, plant: Plant, st) -> np.ndarray:
         t = float(plant.data.time)
@@ -544,6 +579,10 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None
     res, side = ref.result, side or ref.scenario.plant_side()
     cols = ref.columns
     plant = Plant(side.system, side.mujoco)
+    # Only the states are compared: this plant's sensors (the contact readings) are not
+    # computed, ~5–10 % of its steps' cost.  They are outputs of a step, never inputs of
+    # the next: the states stay the same bit for bit (tested).
+    plant.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
     dt = plant.model.opt.timestep
     n = max(1, round(interval / dt))
     ts = np.asarray(cols["t"])

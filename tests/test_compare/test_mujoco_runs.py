@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -223,3 +225,237 @@ def test_the_mujoco_mode_source_reads_a_flush_edge():
     assert (got.vertices[1], got.edges[1]) == (want.vertices[1], None)
     odd = _hypothesis(start, plant.contacts(), [(0, 2), touching[1]], scn.system.obj)
     assert (odd.vertices[0], odd.edges[0]) == (start.vertices[0], None)  # not an edge
+
+
+#: The closed loop's perturbations the compiled loop must apply as the Python path does:
+#: delays of 84 and 52 steps of paper-disk's 25 µs (not whole control intervals),
+#: actuator noise and measurement noise on angles and rates.
+LOOP = {
+    "torque_delay": 0.0021,
+    "measure_delay": 0.0013,
+    "actuator_noise": 0.02,
+    "noise_angle": 1e-4,
+    "noise_rate": 1e-3,
+    "seed": 3,
+}
+
+
+def _closed(ref, side, compiled: bool, monkeypatch, noise=None):
+    """run_mujoco's closed loop on ``side`` (the scenario MuJoCo is built from), stepped by
+    the compiled loop or (``compiled`` False) by the Python policy between rollout's
+    chunks: (columns or the MujocoRunError, the plant record or the PlantError's partial
+    one, the plant's data after the run, whether the compiled loop ran).  ``noise(lp)``
+    may change the run's loop perturbation."""
+    import mujoco
+
+    from compare.run import mujoco_run
+    from mujoco_model import stepping
+    from mujoco_model.plant import Plant
+
+    records, ran = [], []
+    finish, loop, perturbation = Plant._finish, stepping.feedback_loop, mujoco_run.loop_perturbation
+
+    def spy(self, *args, **kwargs):
+        records.append(finish(self, *args, **kwargs))
+        return records[-1]
+
+    def counted(*args, **kwargs):
+        ran.append(True)
+        return loop(*args, **kwargs)
+
+    def perturbed(*args, **kwargs):
+        lp = perturbation(*args, **kwargs)
+        return lp if noise is None else noise(lp)
+
+    with monkeypatch.context() as mp:
+        mp.setattr(Plant, "_finish", spy)
+        mp.setattr(stepping, "feedback_loop", counted)
+        mp.setattr(mujoco_run, "loop_perturbation", perturbed)
+        if not compiled:
+            mp.setattr(stepping, "available", lambda: False)
+        try:
+            cols, plant, _ = run_mujoco(ref, RunOptions(mode="closed-loop", side=side))
+            out, record = cols, records[-1]
+        except mujoco_run.MujocoRunError as err:
+            out, record, plant = err, err.__cause__.partial, err.plant
+    d = plant.data
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    data = np.empty(mujoco.mj_stateSize(plant.model, spec))
+    mujoco.mj_getState(plant.model, d, data, spec)
+    data = np.r_[data, d.qacc_warmstart, d.ctrl, d.warning.number]
+    return out, record, data, bool(ran)
+
+
+def _same(a, b) -> None:
+    """Two records (or columns) equal, key by key, bit for bit (NaN where NaN)."""
+    assert set(a) == set(b)
+    for key in a:
+        np.testing.assert_array_equal(np.asarray(a[key]), np.asarray(b[key]), err_msg=key)
+
+
+@pytest.mark.parametrize(
+    ("name", "duration"), [("paper-disk", None), ("square", 0.15)], ids=["disk", "square"]
+)
+def test_the_compiled_closed_loop_equals_the_python_loop(name, duration, monkeypatch):
+    """The closed loop's compiled stepping loop (mujoco_model.stepping.feedback_loop: the
+    PD law's kernel evaluated inside it) against the Python policy called between
+    rollout's chunks: the whole plant record, the columns and the plant's state after
+    the run are the same, bit for bit, under the loop's delays (not whole control
+    intervals), actuator noise and measurement noise.  paper-disk in full (its mode
+    change at 0.49 s), and a polygon: the square up to and past the landing of its
+    edge flush on finger 1 (0.056 s)."""
+    from mujoco_model.settings import Perturbation
+
+    scn = scenario.load(name)
+    if duration is not None:
+        scn = dataclasses.replace(scn, task=dataclasses.replace(scn.task, duration=duration))
+    ref = run_analytic(scn)
+    assert len(ref.result.segments) == 2  # the run changes mode
+    side = dataclasses.replace(scn, perturb=Perturbation(**LOOP)).plant_side()
+    cols, record, data, ran = _closed(ref, side, True, monkeypatch)
+    assert ran
+    py_cols, py_record, py_data, py_ran = _closed(ref, side, False, monkeypatch)
+    assert not py_ran
+    _same(record, py_record)
+    _same(cols, py_cols)
+    np.testing.assert_array_equal(data, py_data)
+    assert len(record["t"]) == round((ref.result.t[-1] - ref.result.t[0]) / side.mujoco.timestep)
+
+
+def _same_failure(a, b) -> None:
+    """Two failed runs: the same error, time, record so far and columns."""
+    (err, record, data, _), (py_err, py_record, py_data, _) = a, b
+    assert str(err) == str(py_err) and err.t == py_err.t
+    _same(record, py_record)
+    _same(err.columns, py_err.columns)
+    np.testing.assert_array_equal(data, py_data)
+
+
+def test_the_compiled_closed_loop_reports_a_reset_as_the_python_loop(monkeypatch):
+    """A closed loop that diverges (the pentagon started outside a friction-cone edge:
+    MuJoCo resets its state): the compiled loop raises the Python path's error, at its
+    time, with its record up to the reset and its columns."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "data" / "pentagon-cone-edge.toml"
+    scn = scenario.load(str(path))
+    ref = run_analytic(scn)
+    side = scn.plant_side()
+    got = _closed(ref, side, True, monkeypatch)
+    assert got[3] and "reset a diverging state" in str(got[0])
+    _same_failure(got, _closed(ref, side, False, monkeypatch))
+
+
+@pytest.mark.parametrize("at", [7, 39], ids=["mid-interval", "interval-end"])
+def test_the_compiled_closed_loop_reports_a_warning_as_the_python_loop(disk_ref, at, monkeypatch):
+    """A NaN actuator noise in step ``at`` of the third control interval (MuJoCo's
+    BADCTRL warning; within an interval rollout stops there and repeats the state, at
+    its end the check after the chunk sees it): the compiled loop raises the Python
+    path's error, at its time, with its record up to the warning."""
+
+    def nan(lp):
+        noise = np.zeros((37200, 2))
+        noise[2 * lp.per + at, 0] = np.nan
+        assert lp.per == 40  # 1 kHz at 25 µs
+        return dataclasses.replace(lp, ctrl_noise=noise)
+
+    side = disk_ref.scenario.plant_side()
+    got = _closed(disk_ref, side, True, monkeypatch, nan)
+    assert got[3] and "mjWARN_BADCTRL" in str(got[0])
+    assert len(got[1]["t"]) == 2 * 40 + at + 1  # up to the step that warned
+    _same_failure(got, _closed(disk_ref, side, False, monkeypatch, nan))
+
+
+def test_the_compiled_closed_loop_holds_the_torque_where_the_law_has_no_answer(
+    disk_ref, monkeypatch
+):
+    """Where the analytic dynamics have no answer at the measured state (here the
+    measurement's noise puts the contact links parallel: eq. (7) is singular) the
+    Python policy holds its last torque, zero before the first; the compiled loop does
+    the same, bit for bit.  Measured 100 steps late, the first three ticks see the
+    start's state: the first and the third get the singular noise.  A status the Python
+    API would not hold (none does today; here all are taken as such) stops the
+    compiled loop at its tick with the Python API's error."""
+    from scipy.optimize import brentq
+
+    from analytic.control import pd_instant_torque
+    from analytic.errors import SingularConfigurationError
+    from analytic.kinematics import link_frames
+    from analytic.state import pack
+    from compare.run.mujoco_run import _PDPolicy
+    from mujoco_model import stepping
+    from mujoco_model.plant import Plant
+
+    scn, res = disk_ref.scenario, disk_ref.result
+
+    def plant():
+        p = Plant(scn.system, scn.mujoco)
+        p.place(scn.task.c0, scn.task.psi0)
+        return p
+
+    st = plant().state()
+    y = pack(st.theta, st.dtheta, st.psi, st.dpsi)
+
+    def parallel(theta2):  # l̂_1·m̂_2 of the lower links, the determinant of eq. (7)
+        lhat, mhat = link_frames(scn.system.hand, [y[0], theta2])
+        return float(lhat[0, 1] @ mhat[1, 1])
+
+    grid = y[1] + np.linspace(-np.pi, np.pi, 2001)
+    f = np.array([parallel(x) for x in grid])
+    k = np.flatnonzero(np.sign(f[:-1]) != np.sign(f[1:]))
+    k = k[np.argmin(np.abs(grid[k] - y[1]))]
+    sing = np.zeros(6)
+    sing[1] = brentq(parallel, grid[k], grid[k + 1], xtol=1e-14) - y[1]
+    with pytest.raises(SingularConfigurationError, match=r"eq\. \(7\) is singular"):
+        pd_instant_torque(scn.system, res.driver, res.mode_at(0.0), 0.0, y + sing)
+    zero = np.zeros(6)
+
+    class Noise:  # the loop perturbation's measurement noise: these rows in turn
+        def __init__(self, *rows):
+            self.rows = iter([*rows, *[zero] * 10])
+
+        def measurement_noise(self):
+            return next(self.rows)
+
+    ran = []
+    loop = stepping.feedback_loop
+
+    def counted(*args):
+        ran.append(True)
+        return loop(*args)
+
+    def run(compiled: bool, p=None, *rows):
+        with monkeypatch.context() as mp:
+            mp.setattr(stepping, "feedback_loop", counted)
+            if not compiled:
+                mp.setattr(stepping, "available", lambda: False)
+            policy = _PDPolicy(disk_ref, "analytic", Noise(*rows))
+            return (p or plant()).run_feedback(policy, 400, 40, measure_delay=100)
+
+    fast = run(True, None, sing, zero, sing)
+    assert ran == [True]
+    _same(fast, run(False, None, sing, zero, sing))
+    assert ran == [True]
+    ctrl = fast["ctrl"]
+    assert not ctrl[:40].any() and ctrl[40:80].all()  # none yet, then the law's
+    np.testing.assert_array_equal(ctrl[80:120], ctrl[40:80])  # held
+    assert not np.array_equal(ctrl[120:160], ctrl[40:80])
+    monkeypatch.setattr(stepping, "_held", lambda: np.zeros(64, dtype=bool))
+    p = plant()
+    with pytest.raises(SingularConfigurationError, match=r"eq\. \(7\) is singular"):
+        run(True, p, zero, zero, sing)
+    assert p.data.time == pytest.approx(80 * p.timestep, abs=1e-12)  # stopped at its tick
+
+
+def test_the_mujoco_mode_source_runs_the_python_policy(disk_ref):
+    """The closed loop with MuJoCo's mode source reads MuJoCo's contacts every tick: it
+    has no compiled law (the Python policy runs it); the analytic source's law has the
+    noise of every tick (none here)."""
+    from compare.run.mujoco_run import _PDPolicy, loop_perturbation
+    from mujoco_model.settings import Perturbation
+
+    lp = loop_perturbation(Perturbation(), 2.5e-5, 400, 1000.0)
+    assert _PDPolicy(disk_ref, "mujoco", lp).compiled(10) is None
+    law = _PDPolicy(disk_ref, "analytic", lp).compiled(10)
+    assert law.noise.shape == (10, 6) and not law.noise.any()
+    np.testing.assert_array_equal(law.starts, [seg.t0 for seg in disk_ref.result.segments])
