@@ -165,7 +165,20 @@ _DDT, _DDPSI = INSTANT.offset["ddtheta"], INSTANT.offset["ddpsi"]
 _POW, _FRIC = INSTANT.offset["power"], INSTANT.offset["friction"]
 
 
-@kernel
+def _inline(fn):
+    """Compiled into the kernel that calls it (numba inlines it there: no compile of
+    its own); from Python, as written (``_py``)."""
+    import numba
+
+    return numba.njit(inline="always", nogil=True, error_model="numpy")(fn)
+
+
+def _py(fn):
+    """The Python function of an :func:`_inline` one (itself with numba's JIT off)."""
+    return getattr(fn, "py_func", fn)
+
+
+@_inline
 def derivative(P, codes, drv, Bf, t, y, out):
     """d/dt of the augmented state y (8,) into out (8,): θ̇, θ̈, ψ̇, ψ̈ of one
     evaluation into Bf (:data:`analytic.hybrid.INSTANT`), the actuator power and the
@@ -181,50 +194,43 @@ def derivative(P, codes, drv, Bf, t, y, out):
     return gm.OK
 
 
-@kernel
-def _rms(x, scale):
+def _rms(x, scale) -> float:
     """scipy's ``norm(x / scale)``: the root mean square."""
     s = 0.0
     for i in range(x.size):
-        q = x[i] / scale[i]
+        q = float(x[i] / scale[i])
         s += q * q
     return math.sqrt(s) / x.size**0.5
 
 
-@kernel
-def start(P, codes, drv, Bf, B2, t0, t_bound, y0, f0, work, max_step, rtol, atol, budget):
+def start(P, codes, drv, Bf, B2, t0, t_bound, y0, f0, max_step, rtol, atol, budget):
     """f0 = f(t0, y0) (Bf then holds the evaluation at the start) and the first step:
-    Hairer's rule, as scipy's ``select_initial_step`` (one more evaluation, into B2;
-    work (4, 8) scratch).
+    Hairer's rule, as scipy's ``select_initial_step`` (one more evaluation, into B2).
+    Python around two compiled evaluations (its arithmetic is a few dozen floats).
 
     Returns (status, |h|, evaluations, time of the last good evaluation, time of the
     evaluation that failed); on a failure Bf holds the failing evaluation."""
+    f = _py(derivative)
     if budget < 1:
         return WORK_LIMIT, 0.0, 0, t0, t0
-    status = derivative(P, codes, drv, Bf, t0, y0, f0)
+    status = f(P, codes, drv, Bf, t0, y0, f0)
     if status != gm.OK:
         return status, 0.0, 1, t0, t0
     length = abs(t_bound - t0)
     if length == 0.0:
         return gm.OK, 0.0, 1, t0, t0
-    scale, y1, f1, df = work[0], work[1], work[2], work[3]
-    for i in range(N):
-        scale[i] = atol + abs(y0[i]) * rtol
+    scale = atol + np.abs(y0) * rtol
     d0, d1 = _rms(y0, scale), _rms(f0, scale)
     h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
     h0 = min(h0, length)
-    for i in range(N):
-        y1[i] = y0[i] + h0 * f0[i]
+    y1, f1 = y0 + h0 * f0, np.empty(N)
     if budget < 2:
         return WORK_LIMIT, 0.0, 1, t0, t0 + h0
-    status = derivative(P, codes, drv, B2, t0 + h0, y1, f1)
+    status = f(P, codes, drv, B2, t0 + h0, y1, f1)
     if status != gm.OK:
-        for k in range(Bf.size):
-            Bf[k] = B2[k]
+        Bf[:] = B2
         return status, 0.0, 2, t0, t0 + h0
-    for i in range(N):
-        df[i] = f1[i] - f0[i]
-    d2 = _rms(df, scale) / h0
+    d2 = _rms(f1 - f0, scale) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
@@ -232,7 +238,7 @@ def start(P, codes, drv, Bf, B2, t0, t_bound, y0, f0, work, max_step, rtol, atol
     return gm.OK, min(100.0 * h0, h1, length, max_step), 2, t0 + h0, t0 + h0
 
 
-@kernel
+@_inline
 def _stage(P, codes, drv, Bf, K, s, t, h, y, ytmp):
     """Stage s: K[s] = f(t + c_s h, y + h Σ_j a_sj K[j]); the status."""
     for i in range(N):
@@ -255,7 +261,7 @@ def step(P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budge
     evaluation, time of the evaluation that failed); on a failure Bf holds the failing
     evaluation."""
     nfev, t_ok = 0, t
-    min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+    min_step = 10.0 * abs(math.nextafter(t, math.inf) - t)
     if h_abs > max_step:
         h_abs = max_step
     elif h_abs < min_step:
@@ -445,20 +451,7 @@ def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=(), budget=None, 
     f = np.empty(N)
     Bf, Bend = np.empty(INSTANT.size), np.empty(INSTANT.size)
     status, h_abs, nfev, t_ok, t_bad = start(
-        P,
-        codes,
-        drv,
-        Bf,
-        Bend,
-        t0,
-        t_bound,
-        y,
-        f,
-        np.empty((4, N)),
-        max_step,
-        rtol,
-        atol,
-        budget,
+        P, codes, drv, Bf, Bend, t0, t_bound, y, f, max_step, rtol, atol, budget
     )
     if status != gm.OK:
         raise EvaluationError(status, t_bad, Bf, t_ok, nfev)
