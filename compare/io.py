@@ -14,7 +14,6 @@ import signal
 import sys
 import tempfile
 import uuid
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +31,11 @@ def versions() -> dict[str, str]:
 
 @functools.cache
 def _versions() -> tuple[tuple[str, str], ...]:
-    """:func:`versions`, read once per process (the package metadata costs ~10 ms each)."""
+    """:func:`versions`, read once per process (the package metadata costs ~10 ms each;
+    importlib.metadata ~15 ms to import, which the commands that print no versions,
+    such as ``list``, skip)."""
+    from importlib import metadata
+
     out = {"python": sys.version.split()[0], "platform": platform.platform()}
     for dist in ("twofinger", "numpy", "scipy", "numba", "mujoco", "rerun-sdk"):
         try:

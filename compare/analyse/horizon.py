@@ -44,7 +44,6 @@ import dataclasses
 import itertools
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from analytic.control import TorqueDriver
 from analytic.errors import TwofingerError
@@ -130,6 +129,11 @@ def _table_torque(ref: AnalyticRun, linear: bool):
     tau = np.stack([np.asarray(ref.columns[f"tau{n}"], dtype=float) for n in (1, 2)])
     if linear:
         return lambda t: np.array([np.interp(t, ts, tau[0]), np.interp(t, ts, tau[1])])
+    # here, not at the top: only a replay ensemble fits a spline, and scipy.interpolate
+    # as the first scipy package (it loads scipy's special, linalg, sparse, optimize)
+    # cost every comparison ~0.3 s and ~45 MB to import
+    from scipy.interpolate import CubicSpline
+
     cuts = np.r_[0, np.nonzero(np.diff(ts) <= 0)[0] + 1, ts.size]  # repeated event times
     pieces = []
     for a, b in itertools.pairwise(cuts):

@@ -335,11 +335,20 @@ def build_parser() -> argparse.ArgumentParser:
         "130 interrupted; 143 terminated.",
     )
     p.add_argument("--debug", action="store_true", help="on an internal error, print the traceback")
-    p.add_argument("--version", action="version", version=_version())
+    p.add_argument("--version", action=_Version)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for add in SUBCOMMANDS:
         add(sub)
     return p
+
+
+class _Version(argparse._VersionAction):
+    """``--version``, its text read only when asked: the package metadata cost ~40 ms at
+    the start of every command while the parser was built."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        self.version = _version()
+        super().__call__(parser, namespace, values, option_string)
 
 
 def _version() -> str:
