@@ -287,7 +287,8 @@ def evaluate_kernel(P, y, codes, drv, B):
     zeta[0], zeta[1], zeta[2] = y[0], y[1], y[4]
     status = gm.geometry_kernel(P, zeta, codes, B[_G0 : _G1 + gm.ERR])
     if status != gm.OK:
-        B[_ERR : _ERR + gm.ERR] = B[_G1 : _G1 + gm.ERR]
+        for k in range(gm.ERR):  # a loop: an array copy compiles a shape check's message
+            B[_ERR + k] = B[_G1 + k]
         return status
     status = dynamics_kernel(P, y, codes, B)
     if status != gm.OK or int(drv[0]) == DYNAMICS_ONLY:

@@ -13,7 +13,8 @@ hash of this package's sources: ``~/.cache/twofinger/numba-<hash>`` (under
 a cached function against its own file only, while a kernel inlines the kernels of
 other modules: naming the folder after every source means no edit anywhere in
 ``analytic`` can leave a stale kernel in use.  Only the first run after an install or
-a change compiles (~30 s on a 2-core machine).  ``NUMBA_DISABLE_JIT=1``
+a change compiles (~15 s for ``twofinger compare paper-disk`` on a 2-core machine; the
+command line says so on stderr through :data:`on_compile`).  ``NUMBA_DISABLE_JIT=1``
 runs the same source as plain Python (tested to agree), e.g. for a debugger.
 Constants the kernels read (``analytic.tolerances``) are fixed when they compile.
 
@@ -34,6 +35,7 @@ import hashlib
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -81,6 +83,7 @@ def kernel(fn):
 
     if not _CONFIGURED:  # before the first cached function: numba reads it then
         numba.config.CACHE_DIR = str(cache_dir())
+        _watch_compiles()
         _CONFIGURED.append(True)
     dispatcher = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
     if not hasattr(dispatcher, "py_func"):  # NUMBA_DISABLE_JIT=1: the plain function
@@ -89,7 +92,69 @@ def kernel(fn):
     dispatcher._compile_for_args = _signals_deferred(
         _cache_faults_recovered(dispatcher, dispatcher._compile_for_args)
     )
+    dispatcher.get_call_template = _unliteral(dispatcher.get_call_template)
     return dispatcher
+
+
+def _unliteral(get_call_template):
+    """A dispatcher's ``get_call_template`` (how a call from compiled code is typed,
+    compiling the callee's specialisation if need be) on the arguments' plain types.
+
+    numba types an int constant argument as a literal and compiled the callee once per
+    constant (``fail(G, 225, …)``, ``finger_row(P, 0, …)``) besides its int64 version:
+    each one the front end's typing and lowering of the whole callee again (~3 s of a
+    first run).  The constant is passed as an argument either way, to the same
+    arithmetic: one int64 specialisation serves every call site, with the same results
+    bit for bit (checked on every kernel output of the test systems' states)."""
+    from numba.core.types import unliteral
+
+    def wrapped(args, kws):
+        args = tuple(unliteral(a) for a in args)
+        return get_call_template(args, {k: unliteral(v) for k, v in kws.items()})
+
+    return wrapped
+
+
+#: Set by a front end (the command line) to hear when kernels compile (the first run
+#: after an install or an edit of analytic/; a cache load is not a compile): called
+#: with the cache folder as each outermost compile starts.  analytic prints nothing.
+on_compile: Callable[[Path], None] | None = None
+
+#: The outermost compile under way: its depth and start; the seconds of those done.
+_COMPILES = {"depth": 0, "started": 0.0, "seconds": 0.0}
+
+
+def compile_seconds() -> float:
+    """Seconds this process has spent compiling kernels so far (0.0: every kernel it
+    used came from the cache)."""
+    return _COMPILES["seconds"]
+
+
+def _watch_compiles() -> None:
+    """Listen to numba's "numba:compile" events (fired around a compile, not around a
+    cache load): the outermost ones call :data:`on_compile` and add their duration to
+    :func:`compile_seconds`.  Compiles hold numba's global lock: the events nest."""
+    import time
+
+    import numba
+    from numba.core import event
+
+    class Watch(event.Listener):
+        def on_start(self, ev):
+            c = _COMPILES
+            c["depth"] += 1
+            if c["depth"] == 1:
+                c["started"] = time.perf_counter()
+                if on_compile is not None:
+                    on_compile(Path(numba.config.CACHE_DIR))
+
+        def on_end(self, ev):
+            c = _COMPILES
+            c["depth"] -= 1
+            if c["depth"] == 0:
+                c["seconds"] += time.perf_counter() - c["started"]
+
+    event.register("numba:compile", Watch())
 
 
 class CacheWarning(UserWarning):

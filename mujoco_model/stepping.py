@@ -141,7 +141,8 @@ def _loop(
                 damp(jobj, jlink, qvel, xmat, dbody[k, c], dmhat[k, c], dcoef[k, c], qfrc)
         _MJ_STEP(m, d)
         _MJ_GET_STATE(m, d, state[k].ctypes.data, sig)
-        sensors[k, :] = sensordata
+        for j in range(sensordata.size):  # a loop: an array copy compiles a shape check's message
+            sensors[k, j] = sensordata[j]
 
 
 def available() -> bool:

@@ -22,6 +22,7 @@ from compare.cli.commands_baseline import cmd_baseline
 from compare.cli.commands_studies import cmd_converge, cmd_report
 from compare.cli.parser import build_parser
 from compare.cli.process import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM
+from compare.cli.progress import CompileNote
 
 
 def _runs_mujoco(func) -> bool:
@@ -48,7 +49,10 @@ def main(argv=None) -> int:
             prepare_gl()  # before anything imports MuJoCo, which reads MUJOCO_GL then
         if _runs_mujoco(args.func):
             process.route_mujoco_warnings()
-        return args.func(args)
+        with CompileNote() as compiling:
+            code = args.func(args)
+            compiling.done()
+        return code
     except ParameterError as err:
         print(f"twofinger: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -1,4 +1,5 @@
-"""The progress bar of the long commands (report, baseline, converge, sweep)."""
+"""The progress bar of the long commands (report, baseline, converge, sweep), and the
+note of a first run that compiles the model's equations."""
 
 from __future__ import annotations
 
@@ -49,3 +50,50 @@ class Progress:
         if self.started and exc[0] is None:
             self.bar.update(1)
         self.bar.close()
+
+
+#: How long a first run compiles, quoted in its note: ``twofinger compare paper-disk``
+#: on an empty cache took 15–18 s end to end on a 2-core x86_64 machine with one other
+#: busy process (medians of three, 2026-12-25), the compiling all but ~2.5 s of it.
+FIRST_RUN_COMPILE = "15 s"
+
+
+class CompileNote:
+    """While a command runs: a line on stderr when it starts compiling the model's
+    kernels (the first run after an install or an edit of analytic/: numba's compile,
+    not a cache load), saying where the compiled code is kept and how long it takes;
+    :meth:`done`, at the command's end, says how long it took.  A run whose kernels all
+    come from the cache prints nothing.  analytic prints nothing itself: this is the
+    hook it calls (:data:`analytic.jit.on_compile`)."""
+
+    def __enter__(self) -> CompileNote:
+        from analytic import jit
+
+        self.jit, self.previous, self.cache = jit, jit.on_compile, None
+        self.before = jit.compile_seconds()
+        jit.on_compile = self._started
+        return self
+
+    def _started(self, cache) -> None:
+        if self.cache is None:
+            self.cache = cache
+            _note(
+                f"compiling the model's equations, first run only … (~{FIRST_RUN_COMPILE} on "
+                f"a 2-core machine; kept in {cache})"
+            )
+
+    def done(self) -> None:
+        """The closing line, if the command compiled."""
+        if self.cache is not None:
+            seconds = self.jit.compile_seconds() - self.before
+            _note(f"compiled in {seconds:.1f} s, once: later runs load it from the cache")
+
+    def __exit__(self, *exc) -> None:
+        self.jit.on_compile = self.previous
+
+
+def _note(text: str) -> None:
+    try:
+        print(f"twofinger: {text}", file=sys.stderr, flush=True)
+    except OSError:  # a closed stderr: the note is not worth failing the run
+        pass

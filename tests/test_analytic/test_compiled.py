@@ -157,6 +157,87 @@ def test_every_kernel_defers_the_signals_while_it_compiles():
         assert fn._compile_for_args.__qualname__.startswith("_signals_deferred")
 
 
+_KERNELS = """
+from analytic.jit import kernel
+
+
+@kernel
+def put(out, k, x):
+    out[k] = x
+    return k
+
+
+@kernel
+def fill(out):
+    put(out, 0, 1.5)
+    put(out, 1, 2.5)
+    return put(out, 2, 3.5)
+"""
+
+
+def _kernels(tmp_path, monkeypatch, name: str):
+    """The two kernels above, as a module of their own compiled into a cache folder of
+    their own (a fresh import: new dispatchers, as in a new process)."""
+    import importlib.util
+
+    import numba
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cache"))
+    path = tmp_path / "two_kernels.py"
+    if not path.exists():
+        path.write_text(_KERNELS)
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_constant_argument_compiles_no_specialisation_of_its_own(tmp_path, monkeypatch):
+    """numba types an int constant passed from compiled code as a literal and compiled
+    the callee once per constant (geometry.fail ×4, kinematics.finger_row ×3, … ~3 s
+    of a first run): calls from compiled code now resolve on the plain types, so one
+    int64 specialisation serves every call site, with the same results."""
+    module = _kernels(tmp_path, monkeypatch, "two_kernels_literal")
+    out = np.zeros(3)
+    assert module.fill(out) == 2
+    assert out.tolist() == [1.5, 2.5, 3.5]
+    assert [tuple(str(t) for t in sig) for sig in module.put.signatures] == [
+        ("array(float64, 1d, C)", "int64", "float64")
+    ]
+
+
+def test_every_kernel_types_its_callers_arguments_plainly():
+    """The wiring of the test above, for the model's kernels (whether they come from the
+    cache or not): each one's typing of a call from compiled code is the unliteral
+    wrapper."""
+    from analytic import contact, geometry, hybrid, kinematics, support
+
+    kernels = (geometry.fail, kinematics.finger_row, support.support_point,
+               contact.rolling_kernel, hybrid.evaluate_kernel)  # fmt: skip
+    for fn in kernels:
+        assert fn.get_call_template.__qualname__.startswith("_unliteral"), fn
+
+
+def test_the_compile_hook_hears_compiles_and_not_cache_loads(tmp_path, monkeypatch):
+    """jit.on_compile (the command line's first-run note) is called with the cache
+    folder as each outermost compile starts — once for a kernel and the callee it
+    compiles — and compile_seconds grows; the same kernels in a new import load from
+    the cache: no call, no seconds."""
+    calls = []
+    monkeypatch.setattr(jit, "on_compile", calls.append)
+    before = jit.compile_seconds()
+    module = _kernels(tmp_path, monkeypatch, "two_kernels_hook_a")
+    module.fill(np.zeros(3))
+    assert calls == [tmp_path / "cache"]
+    compiled = jit.compile_seconds()
+    assert compiled > before
+    again = _kernels(tmp_path, monkeypatch, "two_kernels_hook_b")
+    out = np.zeros(3)
+    again.fill(out)
+    assert out.tolist() == [1.5, 2.5, 3.5]
+    assert calls == [tmp_path / "cache"] and jit.compile_seconds() == compiled
+
+
 def test_the_same_source_runs_as_plain_python():
     """NUMBA_DISABLE_JIT=1 runs the kernels' source as Python (for a debugger): the
     same evaluation, to the rounding of LLVM's against CPython's float operations and

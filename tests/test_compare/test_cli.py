@@ -14,9 +14,13 @@ from compare import cli
 from compare.run import scenario
 
 
-def run(*args, cwd=None):
+def run(*args, cwd=None, env=None):
     return subprocess.run(
-        [sys.executable, "-m", "compare.cli", *args], capture_output=True, text=True, cwd=cwd
+        [sys.executable, "-m", "compare.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
     )
 
 
@@ -47,6 +51,28 @@ def test_evaluate_paper_disk_writes_summary(tmp_path):
 def test_every_builtin_scenario_evaluates(name):
     proc = run("evaluate", name)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+@pytest.mark.slow  # compiles the kernels `evaluate` uses into an empty cache, ~10 s
+def test_a_first_run_says_it_compiles_and_a_warm_one_says_nothing(tmp_path):
+    """On an empty compiled-code cache the command says on stderr, once, that it
+    compiles (and where the code is kept), and at its end how long that took; the next
+    run loads everything from the cache and says nothing of it."""
+    import os
+
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    env.pop("NUMBA_CACHE_DIR", None)  # it would take precedence over XDG_CACHE_HOME
+    cold = run("evaluate", "paper-disk", env=env)
+    assert cold.returncode == 0, cold.stderr
+    notes = [ln for ln in cold.stderr.splitlines() if "compil" in ln]
+    assert len(notes) == 2, cold.stderr
+    assert "compiling the model's equations, first run only" in notes[0]
+    assert str(tmp_path / "twofinger" / "numba-") in notes[0]
+    assert re.match(r"twofinger: compiled in \d+\.\d s", notes[1]), notes[1]
+    warm = run("evaluate", "paper-disk", env=env)
+    assert warm.returncode == 0, warm.stderr
+    assert "compil" not in warm.stderr, warm.stderr
+    assert warm.stdout == cold.stdout  # the same evaluation
 
 
 def test_list_and_check_scenario():

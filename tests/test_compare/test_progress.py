@@ -1,5 +1,6 @@
 """The progress bars of the long commands (report, baseline, converge): an ETA on a
-terminal, plain lines in a log, and step counts that match the work."""
+terminal, plain lines in a log, and step counts that match the work; the first run's
+note that the model's equations compile."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import io
 import re
 
 from compare.analyse import converge
-from compare.cli.progress import Progress
+from compare.cli.progress import CompileNote, Progress
 from compare.run import scenario
 
 
@@ -47,3 +48,31 @@ def test_study_steps_match_the_points_it_runs(monkeypatch):
         calls = []
         converge.study(scn, with_fit=with_fit, progress=calls.append)
         assert len(calls) == converge.study_steps(scn, with_fit=with_fit) > 10
+
+
+def test_a_compile_is_noted_once_with_its_time_and_a_cached_run_says_nothing(
+    capsys, monkeypatch, tmp_path
+):
+    """CompileNote, as the command line wraps each command: nothing when no kernel
+    compiles; when some do (analytic.jit.on_compile, here called as numba's compile
+    events call it), one line at the first with the cache folder, and at the end how
+    long the command's compiles took (jit.compile_seconds: 12 s added here); the hook
+    is put back after."""
+    from analytic import jit
+
+    previous = jit.on_compile
+    with CompileNote() as note:
+        note.done()
+    assert capsys.readouterr().err == ""
+    with CompileNote() as note:
+        assert jit.on_compile is not previous
+        for _ in range(3):  # three outermost compiles
+            jit.on_compile(tmp_path / "numba-x")
+        monkeypatch.setitem(jit._COMPILES, "seconds", jit.compile_seconds() + 12.0)
+        note.done()
+    assert jit.on_compile is previous
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 2, lines
+    assert lines[0].startswith("twofinger: compiling the model's equations, first run only")
+    assert str(tmp_path / "numba-x") in lines[0]
+    assert lines[1].startswith("twofinger: compiled in 12.0 s"), lines[1]
