@@ -55,7 +55,7 @@ class Progress:
 #: How long a first run compiles, quoted in its note: ``twofinger compare paper-disk``
 #: on an empty cache took 15–18 s end to end on a 2-core x86_64 machine with one other
 #: busy process (medians of three, 2026-12-25), the compiling all but ~2.5 s of it.
-FIRST_RUN_COMPILE = "15 s"
+FIRST_RUN_COMPILE = "15–20 s"
 
 
 class CompileNote:

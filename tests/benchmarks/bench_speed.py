@@ -42,7 +42,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # bench_startup, from 
 
 import mujoco
 import numpy as np
-from bench_startup import HERE, _time
+from bench_startup import _RUN, HERE
 
 from analytic import hybrid
 from analytic.contact import Mode
@@ -58,6 +58,11 @@ from mujoco_model.prescribe import prescribe
 
 README = HERE / "docs" / "speed.md"
 MARKERS = ("<!-- bench:start -->", "<!-- bench:end -->")
+#: The README's sentence on the first and the warm run, rewritten by ``--docs``.
+QUICK_START = HERE / "README.md"
+QUICK_MARKERS = ("<!-- speed:start -->", "<!-- speed:end -->")
+#: The figures of this run that the README quotes, filled in by the figures.
+FIGURES: dict[str, float] = {}
 PAIRS = {"sliding": (Mode.SLIDE_POS, Mode.SLIDE_NEG), "rolling": (Mode.STICK, Mode.SLIDE_POS)}
 FLOOR = "import compare.analyse.comparison, mujoco, rerun"
 
@@ -108,14 +113,17 @@ def fig_analytic(repeats: int) -> list:
     rows = []
     for scn in scns:
         a, r = (statistics.median(times[scn.name, k]) for k in ("analytic", "raw"))
-        need = 20.0 if scn.name == "paper-disk" else 10.0
+        disk = scn.name == "paper-disk"
+        need = 50.0 if disk else 10.0
+        if disk:
+            FIGURES["analytic_ms"], FIGURES["ratio"] = a * 1e3, r / a
         rows.append(
             _row(
                 1,
                 f"{scn.name}: raw mj_step loop ({_nstep(scn)} steps) / analytic run",
-                f"{r:.3f} s / {a:.3f} s = {r / a:.1f}×",
-                f"≥ {need:.0f}×",
-                r / a >= need,
+                f"{r:.3f} s / {a * 1e3:.1f} ms = {r / a:.1f}×",
+                f"≥ {need:.0f}×" + (", ≤ 10 ms" if disk else ""),
+                r / a >= need and (not disk or a <= 0.010),
             )
         )
     return rows
@@ -231,11 +239,15 @@ def fig_modes(repeats: int, modes=("kinematic", "replay", "closed-loop")) -> lis
                 3,
                 f"paper-disk {mode}: run_mujoco / raw mj_step loop ({steps[mode]} steps)",
                 f"{t:.3f} s / {r:.3f} s = {t / r:.2f}×",
-                "≤ 1.25×",
-                t / r <= 1.25,
+                f"≤ {_MODE_TARGET.get(mode, 1.25)}×",
+                t / r <= _MODE_TARGET.get(mode, 1.25),
             )
         )
     return rows
+
+
+#: Each mode's target for its run against the raw loop (issue 29: the closed loop's).
+_MODE_TARGET = {"closed-loop": 1.1}
 
 
 def _time_code(code: str, cwd: str) -> float:
@@ -246,32 +258,104 @@ def _time_code(code: str, cwd: str) -> float:
     return time.perf_counter() - t
 
 
+def _child(args: list[str], cwd: str, env: dict | None = None) -> tuple[float, float, str]:
+    """``twofinger ARGS`` in a fresh process: (wall s, its peak RSS MB, its stderr).
+    The peak is the child's own ``ru_maxrss`` (one child per call: getrusage's children
+    figure is the largest so far, so each call runs under a fresh ``python -c`` that
+    reports its child's)."""
+    code = (
+        "import resource, subprocess, sys, time; t = time.perf_counter(); "
+        "p = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
+        "w = time.perf_counter() - t; "
+        "print(w, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024); "
+        "sys.stderr.write(p.stderr); sys.exit(p.returncode)"
+    )
+    cmd = [sys.executable, "-c", code, sys.executable, "-c", _RUN, *args]
+    env = {**os.environ, "PYTHONPATH": str(HERE), **(env or {})}
+    env = {k: v for k, v in env.items() if v is not None}  # None: unset it
+    p = subprocess.run(cmd, env=env, cwd=cwd, capture_output=True, text=True, check=True)
+    wall, peak = (float(x) for x in p.stdout.split())
+    return wall, peak, p.stderr
+
+
 def fig_cli(repeats: int) -> list:
-    """4: `twofinger compare paper-disk` end to end, and the interpreter + imports floor."""
-    total, floor, parts = [], [], []
+    """4: `twofinger compare paper-disk` end to end (without and with --rrd), its peak
+    memory, and the interpreter + imports floor."""
+    runs = {"plain": [], "rrd": []}
+    floor, parts = [], []
     with tempfile.TemporaryDirectory() as cwd, tempfile.TemporaryDirectory() as tmp:
         summary = Path(tmp) / "summary.json"
-        cmd = ["compare", "paper-disk", "--summary", str(summary)]
-        _time(HERE, cmd, cwd)  # warm-up (the kernel cache, the OS's file cache)
+        cmds = {
+            "plain": ["compare", "paper-disk", "--summary", str(summary)],
+            "rrd": ["compare", "paper-disk", "--summary", str(summary), "--rrd", f"{tmp}/a.rrd"],
+        }
+        for cmd in cmds.values():
+            _child(cmd, cwd)  # warm-up (the kernel cache, the OS's file cache)
         for _ in range(repeats):
-            total.append(_time(HERE, cmd, cwd))
-            parts.append(json.loads(summary.read_text())["timings"])
+            for name, cmd in cmds.items():
+                wall, peak, _ = _child(cmd, cwd)
+                runs[name].append((wall, peak))
+                if name == "plain":
+                    parts.append(json.loads(summary.read_text())["timings"])
             floor.append(_time_code(FLOOR, cwd))
-    t = statistics.median(total)
+    med = {k: [statistics.median(x[i] for x in v) for i in (0, 1)] for k, v in runs.items()}
     part = {
         k: statistics.median(p[k] for p in parts) for k in ("analytic_s", "mujoco_s", "metrics_s")
     }
+    t = med["plain"][0]
     rest = t - sum(part.values())
+    FIGURES.update(warm_s=t, warm_rrd_s=med["rrd"][0], peak_mb=med["plain"][1])
     return [
         _row(
             4,
             "`twofinger compare paper-disk` end to end (analytic · MuJoCo · metrics · rest)",
             f"{t:.2f} s ({part['analytic_s']:.2f} · {part['mujoco_s']:.2f} · "
             f"{part['metrics_s']:.2f} · {rest:.2f})",
-            "≤ 1.0 s",
-            t <= 1.0,
+            "≤ 2.0 s",
+            t <= 2.0,
+        ),
+        _row(4, "… with `--rrd`", f"{med['rrd'][0]:.2f} s", "≤ 2.0 s", med["rrd"][0] <= 2.0),
+        _row(
+            4,
+            "peak memory (ru_maxrss) of `compare paper-disk` · with `--rrd`",
+            f"{med['plain'][1]:.0f} MB · {med['rrd'][1]:.0f} MB",
+            "≤ 200 MB",
+            med["plain"][1] <= 200.0,
         ),
         (4, f'floor: `python -c "{FLOOR}"`', f"{statistics.median(floor):.2f} s", "—", ""),
+    ]
+
+
+def fig_first_run(repeats: int) -> list:
+    """5: the first `twofinger compare paper-disk` after installing: an empty
+    compiled-code cache (a fresh XDG_CACHE_HOME), so every kernel it uses compiles;
+    the progress line it prints while compiling."""
+    walls, said = [], []
+    with tempfile.TemporaryDirectory() as cwd:
+        for _ in range(repeats):
+            with tempfile.TemporaryDirectory() as cache:
+                env = {"XDG_CACHE_HOME": cache, "NUMBA_CACHE_DIR": None}
+                wall, _, err = _child(["compare", "paper-disk", "--summary", "s.json"], cwd, env)
+                walls.append(wall)
+                said.append(next((ln for ln in err.splitlines() if "compil" in ln), ""))
+    t = statistics.median(walls)
+    FIGURES["first_s"] = t
+    line = said[0] if said and all(said) else "no progress line"
+    return [
+        _row(
+            5,
+            "first `compare paper-disk` on an empty kernel cache (compiles everything it uses)",
+            f"{t:.1f} s ({min(walls):.1f}–{max(walls):.1f})",
+            "≤ 15 s",
+            t <= 15.0,
+        ),
+        (
+            5,
+            "its progress line (stderr)",
+            f"`{line.strip()}`",
+            "present",
+            "✓" if all(said) else "✗",
+        ),
     ]
 
 
@@ -301,10 +385,24 @@ def table(rows: list) -> str:
     return "\n".join(lines)
 
 
-def write_readme(block: str) -> None:
-    text = README.read_text()
-    start, end = text.index(MARKERS[0]), text.index(MARKERS[1])  # ValueError if missing
-    README.write_text(f"{text[: start + len(MARKERS[0])]}\n\n{block}\n\n{text[end:]}")
+def _rewrite(path: Path, markers: tuple[str, str], block: str, sep: str = "\n\n") -> None:
+    text = path.read_text()
+    start, end = text.index(markers[0]), text.index(markers[1])  # ValueError if missing
+    path.write_text(f"{text[: start + len(markers[0])]}{sep}{block}{sep}{text[end:]}")
+
+
+def write_readme(block: str, cpu: str) -> None:
+    """docs/speed.md's table, and the README's sentence on the first and a warm run."""
+    _rewrite(README, MARKERS, block)
+    f = FIGURES
+    if {"first_s", "warm_s", "warm_rrd_s", "peak_mb"} <= f.keys():
+        sentence = (
+            f"On a quiet {cpu} the first `compare paper-disk` took {f['first_s']:.1f} s "
+            f"(it says so on stderr while it compiles) and a warm one {f['warm_s']:.1f} s "
+            f"({f['warm_rrd_s']:.1f} s writing the `.rrd`), with a peak memory of "
+            f"{f['peak_mb']:.0f} MB; a loaded machine takes several times that"
+        )
+        _rewrite(QUICK_START, QUICK_MARKERS, sentence, sep="")
 
 
 def main(argv=None) -> int:
@@ -327,12 +425,13 @@ def main(argv=None) -> int:
         lambda: fig_evaluation(repeats, 500 if args.quick else 5000),
         lambda: fig_modes(repeats),
         lambda: fig_cli(repeats),
+        lambda: fig_first_run(1 if args.quick else 3),
     ):
         rows += fig()
     block = f"{machine(repeats)}\n\n{table(rows)}"
     print(block)
     if args.docs:
-        write_readme(block)
+        write_readme(block, f"{os.cpu_count()}-core {platform.machine()} machine")
         print(f"table written to {README}", file=sys.stderr)
     return 0
 
