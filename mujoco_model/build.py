@@ -402,13 +402,13 @@ CAMERA = "grasp"
 CAMERA_FOVY = 45.0  # degrees (MuJoCo's default)
 
 
-def _add_view(spec, centre, half_extent: float, half_height: float) -> None:
+def _add_view(spec, centre, half_extent: float, half_height: float, sky: bool = True) -> None:
     """What a viewer needs, after Menagerie's models: an offscreen buffer of
     :data:`OFFSCREEN`, a headlight, a directional light from the viewer's side, the
     :data:`CAMERA` framing a square of ``half_extent`` (m) about ``centre`` and the
     free camera's start on the same view (``statistic`` and the global azimuth and
-    elevation), a skybox and a 1 cm grid behind the plane (:func:`_add_backdrop`).
-    None of it acts on the physics."""
+    elevation), a skybox (``sky``) and a 1 cm grid behind the plane
+    (:func:`_add_backdrop`).  None of it acts on the physics."""
     vis = spec.visual
     vis.global_.offwidth, vis.global_.offheight = OFFSCREEN
     vis.global_.azimuth, vis.global_.elevation = 90.0, -90.0  # look along −z, y up
@@ -418,7 +418,7 @@ def _add_view(spec, centre, half_extent: float, half_height: float) -> None:
     distance = half_extent / math.tan(math.radians(0.5 * CAMERA_FOVY))
     spec.stat.center = [centre[0], centre[1], 0.0]
     spec.stat.extent = 2.0 * half_extent
-    _add_backdrop(spec, centre, 4.0 * half_extent, z=-2.0 * half_height)
+    _add_backdrop(spec, centre, 4.0 * half_extent, -2.0 * half_height, sky)
     light = spec.worldbody.add_light(name="key", pos=[centre[0], centre[1], 2 * distance])
     light.dir = [0.0, 0.0, -1.0]
     light.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
@@ -430,12 +430,17 @@ def _add_view(spec, centre, half_extent: float, half_height: float) -> None:
 GRID = 0.01  # m, the backdrop's grid spacing
 
 
-def _add_backdrop(spec, centre, half: float, z: float) -> None:
-    """Menagerie's gradient skybox, and a visual-only plane at depth ``z`` (m) behind
-    the model's plane with a :data:`GRID` grid, so that a render shows the scale."""
-    sky = spec.add_texture(name="skybox", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX)
-    sky.builtin = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
-    sky.rgb1, sky.rgb2, sky.width, sky.height = [0.3, 0.5, 0.7], [0.0, 0.0, 0.0], 512, 3072
+def _add_backdrop(spec, centre, half: float, z: float, sky: bool = True) -> None:
+    """Menagerie's gradient skybox (``sky``), and a visual-only plane at depth ``z`` (m)
+    behind the model's plane with a :data:`GRID` grid, so that a render shows the scale.
+
+    MuJoCo makes the 512×3072 skybox at every compile: 13.7 of the model's 14.3 ms, and
+    4.7 MB.  A plant that only steps (a comparison's) goes without it: a texture acts on
+    no physics (its records are the same bit for bit, tested)."""
+    if sky:
+        box = spec.add_texture(name="skybox", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX)
+        box.builtin = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
+        box.rgb1, box.rgb2, box.width, box.height = [0.3, 0.5, 0.7], [0.0] * 3, 512, 3072
     grid = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D)
     grid.builtin, grid.mark = mujoco.mjtBuiltin.mjBUILTIN_CHECKER, mujoco.mjtMark.mjMARK_EDGE
     grid.rgb1 = grid.rgb2 = [0.62, 0.62, 0.6]
@@ -447,17 +452,19 @@ def _add_backdrop(spec, centre, half: float, z: float) -> None:
 
 
 def build_spec(
-    system: System, settings: MujocoSettings | None = None, pads: bool = False
+    system: System, settings: MujocoSettings | None = None, pads: bool = False, sky: bool = True
 ) -> mujoco.MjSpec:
     """The MjSpec of the hand and object of ``system`` (MJCF via ``spec.to_xml()``).
 
     ``pads``: put each link's contact box on a normal-only pad (:func:`_add_link`), for
     the compliant kinematic drive; the torque-driven comparisons use the plain model.
+    ``sky``: with the viewer's skybox (:func:`_add_backdrop`; a plant that only steps
+    goes without).
     """
     settings = settings or MujocoSettings()
     spec = mujoco.MjSpec()
     _set_options(spec, system, settings)
-    _add_view(spec, *view_box(system.hand), settings.half_height)
+    _add_view(spec, *view_box(system.hand), settings.half_height, sky)
     _visual(
         spec.worldbody,
         mujoco.mjtGeom.mjGEOM_BOX,
@@ -472,10 +479,10 @@ def build_spec(
 
 
 def build_model(
-    system: System, settings: MujocoSettings | None = None, pads: bool = False
+    system: System, settings: MujocoSettings | None = None, pads: bool = False, sky: bool = True
 ) -> mujoco.MjModel:
     """Compile :func:`build_spec`."""
-    return build_spec(system, settings, pads).compile()
+    return build_spec(system, settings, pads, sky).compile()
 
 
 def to_xml(

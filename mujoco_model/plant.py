@@ -59,11 +59,14 @@ class Plant:
         thresholds: ModeThresholds | None = None,
         pads: bool = False,
         choice: dict | None = None,
+        sky: bool = True,
     ):
         """``pads``: build the model with the kinematic drive's normal-only pads
         (:func:`mujoco_model.build.build_spec`); they are held at the link faces
         between steps by :meth:`run_prescribed`.  ``choice``: how ``settings`` were
-        chosen (:func:`mujoco_model.compliance.choose`), for the manifest."""
+        chosen (:func:`mujoco_model.compliance.choose`), for the manifest.  ``sky``:
+        with the viewer's skybox (a plant that is not rendered goes without: MuJoCo
+        makes it at every build, ~14 ms)."""
         self.system = system
         self.choice = choice
         self.settings = settings or MujocoSettings()
@@ -71,7 +74,7 @@ class Plant:
         # A polygon's vertex spheres touch the link faces their radius behind the
         # analytic link lines: the readings move their points back onto the lines.
         self._shift = vertex_spheres(system, self.settings)
-        self.model = build_model(system, self.settings, pads)
+        self.model = build_model(system, self.settings, pads, sky)
         self.data = mujoco.MjData(self.model)
         self.ix = Indices.of(self.model)
         self._warnings = np.zeros(len(self.data.warning), dtype=int)

@@ -357,7 +357,7 @@ def run_mujoco(
     if choose:
         side, choice = mode_settings(ref, side, spec)
     options.check(side)  # the chosen step bounds the control rate
-    plant = Plant(side.system, side.mujoco, pads=spec.pads, choice=choice)
+    plant = Plant(side.system, side.mujoco, pads=spec.pads, choice=choice, sky=False)
     y0 = res.y[:, 0]
     plant.set_state(
         y0[:2],
@@ -578,7 +578,7 @@ def local_errors(ref: AnalyticRun, interval: float = 0.01, side: Scenario | None
     """
     res, side = ref.result, side or ref.scenario.plant_side()
     cols = ref.columns
-    plant = Plant(side.system, side.mujoco)
+    plant = Plant(side.system, side.mujoco, sky=False)
     # Only the states are compared: this plant's sensors (the contact readings) are not
     # computed, ~5–10 % of its steps' cost.  They are outputs of a step, never inputs of
     # the next: the states stay the same bit for bit (tested).

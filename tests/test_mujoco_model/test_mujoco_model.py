@@ -668,3 +668,31 @@ def test_feedback_refuses_pins_that_rollout_would_drop():
     p.data.eq_active[:] = 1
     with pytest.raises(ValueError, match="release"):
         p.run_feedback(lambda plant, measured: np.zeros(2), 40, 40)
+
+
+@pytest.mark.parametrize("name", ["paper-disk", "square"])
+def test_a_plant_without_the_skybox_steps_the_same_bit_for_bit(name):
+    """The comparisons' plants go without the viewer's skybox (MuJoCo generates it at
+    every build: ~14 ms); a texture acts on no physics, so the records of a pinned
+    drive and of a torque-driven run are the same, bit for bit."""
+    from mujoco_model.plant import Plant
+
+    scn = scenario.load(name)
+    records = []
+    for sky in (True, False):
+        plant = Plant(scn.system, scn.mujoco, pads=True, sky=sky)
+        plant.place(scn.task.c0, scn.task.psi0)
+        theta = np.tile(plant.state().theta, (200, 1)) + np.linspace(0.0, 0.02, 200)[:, None]
+        pinned = plant.run_prescribed(theta, np.zeros_like(theta), np.zeros_like(theta))
+        free = Plant(scn.system, scn.mujoco, sky=sky)
+        free.place(scn.task.c0, scn.task.psi0)
+        torque = free.run(np.full((300, 2), 0.3))
+        records.append((pinned, torque, plant.model.ntex))
+    (p1, t1, n1), (p2, t2, n2) = records
+    assert n1 == n2 + 1  # the skybox is the one texture less
+    for a, b in ((p1, p2), (t1, t2)):
+        assert a.keys() == b.keys()
+        for k in a:
+            if isinstance(a[k], np.ndarray):
+                nan = a[k].dtype.kind == "f"  # NaN where no reading: equal as NaN
+                assert np.array_equal(a[k], b[k], equal_nan=nan), k
