@@ -191,13 +191,13 @@ def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:
     P = system.packed
     check_vertices(system, hyp)
     G = np.empty(GEOM.size + ERR)
-    status = frames_stage(P, zeta, hyp.codes, G)
-    if status == OK:
-        if int(P[jit.P_KIND]) == jit.GENERIC:
+    if int(P[jit.P_KIND]) != jit.GENERIC:  # one compiled call (the one evaluate_kernel makes)
+        status = geometry_kernel(P, zeta, hyp.codes, G)
+    else:  # the stages around the support Python computes
+        status = frames_stage(P, zeta, hyp.codes, G)
+        if status == OK:
             supported(system, hyp, G)
-        else:
-            support_stage(P, hyp.codes, G)
-        partials_stage(P, G)
+            partials_stage(P, G)
     raise_status(status, G, GEOM.size)
     return Geometry.view(G[: GEOM.size], hyp)
 
