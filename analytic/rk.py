@@ -249,6 +249,23 @@ def _stage(P, codes, drv, Bf, K, s, t, h, y, ytmp):
     return derivative(P, codes, drv, Bf, t + C[s] * h, ytmp, K[s])
 
 
+@_inline
+def _stages(P, codes, drv, Bf, K, lo, hi, t, h, y, ytmp, budget, nfev, t_ok):
+    """Stages lo … hi − 1 in turn (:func:`_stage`) within the evaluation budget: (status,
+    evaluations so far, time of the last good evaluation, time of the one that
+    failed)."""
+    for s in range(lo, hi):
+        t_s = t + C[s] * h
+        if nfev >= budget:
+            return WORK_LIMIT, nfev, t_ok, t_s
+        status = _stage(P, codes, drv, Bf, K, s, t, h, y, ytmp)
+        nfev += 1
+        if status != gm.OK:
+            return status, nfev, t_ok, t_s
+        t_ok = t_s
+    return gm.OK, nfev, t_ok, t_ok
+
+
 @kernel
 def step(P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget, y, f, K, F, out):
     """One accepted step from (t, y) with f = f(t, y): the stages, the error estimate
@@ -278,14 +295,11 @@ def step(P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budge
         h_abs = abs(h)
         for i in range(N):
             K[0, i] = f[i]
-        for s in range(1, N_STAGES):
-            if nfev >= budget:
-                return WORK_LIMIT, t, h_abs, nfev, t_ok, t + C[s] * h
-            status = _stage(P, codes, drv, Bf, K, s, t, h, y, ytmp)
-            nfev += 1
-            if status != gm.OK:
-                return status, t, h_abs, nfev, t_ok, t + C[s] * h
-            t_ok = t + C[s] * h
+        status, nfev, t_ok, t_bad = _stages(
+            P, codes, drv, Bf, K, 1, N_STAGES, t, h, y, ytmp, budget, nfev, t_ok
+        )
+        if status != gm.OK:
+            return status, t, h_abs, nfev, t_ok, t_bad
         for i in range(N):
             acc = 0.0
             for j in range(N_STAGES):
@@ -327,14 +341,11 @@ def step(P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budge
             break
         h_abs *= max(MIN_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
         rejected = True
-    for s in range(N_STAGES + 1, N_EXTENDED):  # the dense output's extra stages
-        if nfev >= budget:
-            return WORK_LIMIT, t, h_abs, nfev, t_ok, t + C[s] * h
-        status = _stage(P, codes, drv, Bf, K, s, t, h, y, ytmp)
-        nfev += 1
-        if status != gm.OK:
-            return status, t, h_abs, nfev, t_ok, t + C[s] * h
-        t_ok = t + C[s] * h
+    status, nfev, t_ok, t_bad = _stages(  # the dense output's extra stages
+        P, codes, drv, Bf, K, N_STAGES + 1, N_EXTENDED, t, h, y, ytmp, budget, nfev, t_ok
+    )
+    if status != gm.OK:
+        return status, t, h_abs, nfev, t_ok, t_bad
     for i in range(N):
         dy = out[i] - y[i]
         F[0, i] = dy
