@@ -412,7 +412,7 @@ def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
     Y = np.ascontiguousarray(Y, dtype=float).reshape(-1, 6)
     if not len(Y):
         return np.empty((0, INSTANT.size))
-    for m in {id(m): m for m in modes}.values():
+    for m in dict(zip(map(id, modes), modes, strict=True)).values():
         gm.check_vertices(system, m.hyp)
     law = driver.law()
     if law is not None:  # the same at every row

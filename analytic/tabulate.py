@@ -59,14 +59,11 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
         p[:, i] += ((1 - 2 * i) * (cop[:, i] - d[:, i]))[:, None] * lhat[:, i]
     slip, tau, dd = view("vel")[:, _SLIP : _SLIP + 2], view("tau"), view("ddtheta")
     # The mode columns from each distinct mode once (a run has a handful).
-    index = {}
-    which = np.array([index.setdefault(id(m), len(index)) for m in result.modes], dtype=int)
-    first = {}
-    for m in result.modes:  # stops early in practice: the first of each, in order
-        first.setdefault(id(m), m)
-        if len(first) == len(index):
-            break
-    distinct = list(first.values())
+    ids = list(map(id, result.modes))
+    order = {key: j for j, key in enumerate(dict.fromkeys(ids))}  # first appearance
+    which = np.fromiter(map(order.__getitem__, ids), dtype=int, count=len(ids))
+    by_id = dict(zip(ids, result.modes, strict=True))
+    distinct = [by_id[key] for key in order]
     for i in (0, 1):
         n = i + 1
         for name, value in (
