@@ -176,19 +176,20 @@ class _Run:
             hit = evaluate(self.system, self.driver, m, t, y[STATE])
             b = hit.buf
             if not all(math.isfinite(b[k]) for k in (_DDT, _DDT + 1, _DDPSI)):
-                raise FloatingPointError(f"non-finite accelerations at t = {t:.6g} s")
-            if len(self.cache) > 4:
-                self.cache.clear()
-            self.cache[key] = hit
+                raise _nonfinite(t)
+            self._keep(key, hit)
         return hit
+
+    def _keep(self, key: tuple, ins: Instant) -> None:
+        if len(self.cache) > 4:
+            self.cache.clear()
+        self.cache[key] = ins
 
     def remember(self, m: HybridMode, t: float, y: np.ndarray, buf: np.ndarray, t_last: float):
         """Keep the compiled integrator's evaluation at (t, y) for the events, which
         ask for it next (as :meth:`instant` would have kept it)."""
         key = (t, y[STATE].tobytes(), m.codes.tobytes())
-        if len(self.cache) > 4:
-            self.cache.clear()
-        self.cache[key] = Instant(t, y[STATE].copy(), m, buf.copy())
+        self._keep(key, Instant(t, y[STATE].copy(), m, buf.copy()))
         self.last_t = t_last
 
     def compiled(self, mode: HybridMode):
@@ -229,12 +230,10 @@ class _Run:
     def _trouble(self, fail: rk.EvaluationError) -> Exception:
         """The error the Python right-hand side raises for a failed evaluation."""
         if fail.status == rk.NONFINITE:
-            return FloatingPointError(f"non-finite accelerations at t = {fail.t_bad:.6g} s")
+            return _nonfinite(fail.t_bad)
         if fail.status == rk.WORK_LIMIT:
             self.nfev += 1  # the evaluation that would have gone over
-            return WorkLimitError(
-                f"{self.options.max_nfev} right-hand-side evaluations reached (SimOptions.max_nfev)"
-            )
+            return _work_limit(self.options)
         try:
             gm.raise_status(fail.status, fail.buf, INSTANT.offset["err"])
         except TwofingerError as err:
@@ -245,9 +244,7 @@ class _Run:
         """d/dt of the augmented state (y, W, D) in mode m."""
         self.nfev += 1
         if self.nfev > self.options.max_nfev and not self.salvaging:
-            raise WorkLimitError(
-                f"{self.options.max_nfev} right-hand-side evaluations reached (SimOptions.max_nfev)"
-            )
+            raise _work_limit(self.options)
         b = self.instant(m, t, y).buf
         self.last_t = t
         return np.array([y[2], y[3], b[_DDT], b[_DDT + 1], y[5], b[_DDPSI], b[_POW], b[_FRIC]])
@@ -279,8 +276,9 @@ class _Run:
         return crossing
 
     def _solve(self, t, y, mode, gs, turns):
-        """solve_ivp over [t, t_end] with the guards as terminal and the slip extrema as
-        non-terminal events.  On a failure: the status, the flow so far kept, None."""
+        """The flow over [t, t_end] (:meth:`integrate`) with the guards as terminal and
+        the slip extrema as non-terminal events.  On a failure: the status, the flow so
+        far kept, None."""
         events = [_GuardEvent(self, mode, g, t) for g in gs]
         events += [_TurnEvent(self, mode, i) for i in turns]
         try:
@@ -431,6 +429,16 @@ class _Witnesses(list):
 
 class WorkLimitError(TwofingerError):
     """The run used more right-hand-side evaluations than ``SimOptions.max_nfev``."""
+
+
+def _work_limit(options: SimOptions) -> WorkLimitError:
+    return WorkLimitError(
+        f"{options.max_nfev} right-hand-side evaluations reached (SimOptions.max_nfev)"
+    )
+
+
+def _nonfinite(t: float) -> FloatingPointError:
+    return FloatingPointError(f"non-finite accelerations at t = {t:.6g} s")
 
 
 _TROUBLE = (TwofingerError, FloatingPointError, np.linalg.LinAlgError)
