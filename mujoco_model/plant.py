@@ -348,9 +348,9 @@ class Plant:
             self.model, d, law, nstep, every, torque_delay, measure_delay, ctrl_noise, self._y_at
         )
         k, why, status = (int(x) for x in stop)
-        if why == 2:  # the Python policy's evaluation raised this, not a TwofingerError
+        if why == stepping.RAISED:  # the Python policy raised this: not a TwofingerError
             raise_status(status, buf, INSTANT.offset["err"])
-        if why == 1:
+        if why == stepping.WARNED:
             before = first["t0"] if k == 0 else state[k - 1, 0]
             return self._stopped(state, sensors, first, ctrl, k, min(every, nstep - k), before)
         return self._finish(state, sensors, first, ctrl)

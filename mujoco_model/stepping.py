@@ -52,6 +52,10 @@ _MJ_JAC = types.ExternalFunction(
 )
 
 
+#: How the compiled closed loop ended (:func:`feedback_loop`'s ``stop``).
+FINISHED, WARNED, RAISED = 0, 1, 2
+
+
 @kernel
 def damp(jobj, jlink, qvel, xmat, body, mhat, coef, qfrc):
     """The kinematic drive's contact damper, added to ``qfrc`` (nv,): the object's
@@ -302,7 +306,7 @@ def _feedback(
             tau0 = B[tau_at]
             tau1 = B[tau_at + 1]
         elif status < 0 or status >= held.size or not held[status]:
-            info[0], info[1], info[2] = k, 2, status
+            info[0], info[1], info[2] = k, RAISED, status
             return
         tick += 1
         # the command held, applied torque_delay steps late, plus the actuator noise
@@ -330,7 +334,7 @@ def _feedback(
                     _MJ_GET_STATE(m, d, at + (f + 1) * row, sig)
                     for s in range(sensordata.size):
                         sensors[f, s] = sensordata[s]
-                info[0], info[1], info[2] = k, 1, 0
+                info[0], info[1], info[2] = k, WARNED, 0
                 return
             if i == k + n:
                 break
@@ -340,7 +344,7 @@ def _feedback(
             _MJ_GET_STATE(m, d, at + (i + 1) * row, sig)
             for s in range(sensordata.size):
                 sensors[i, s] = sensordata[s]
-    info[0], info[1], info[2] = -1, 0, 0
+    info[0], info[1], info[2] = -1, FINISHED, 0
 
 
 def feedback_loop(
@@ -354,9 +358,10 @@ def feedback_loop(
     plus ``ctrl_noise`` (nstep, 2) N m (None: none), and MuJoCo's FULLPHYSICS state and
     sensors are recorded after each step.
 
-    Returns (state, sensors, ctrl, stop, buffer): ``stop`` is (−1, 0, 0) for a finished
-    run, (k, 1, 0) when a MuJoCo warning stopped the chunk that starts at step k
-    (rollout's rows: the rest of that chunk repeats the state it stopped at), (k, 2, s)
+    Returns (state, sensors, ctrl, stop, buffer): ``stop`` is (−1, FINISHED, 0) for a
+    finished run, (k, WARNED, 0) when a MuJoCo warning stopped the chunk that starts at
+    step k (rollout's rows: the rest of that chunk repeats the state it stopped at),
+    (k, RAISED, s)
     when the evaluation at step k returned a status s for which the Python API raises
     something other than a :class:`analytic.errors.TwofingerError` (nothing stepped
     from k on; ``buffer`` is that evaluation's :data:`analytic.hybrid.INSTANT`).
