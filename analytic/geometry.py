@@ -301,6 +301,31 @@ def support_stage(P, codes, G):
     support_point(P, G[_VT + 1], v1, G[_SUP2 : _SUP2 + _NSUP])
 
 
+@jit.inline
+def _support_terms(F, i, h, h1, h2):
+    """Contact i's a_i = δ_i·m̂_i + r_i of (6), (δ_i·m̂_i)' and (δ_i·m̂_i)'', and ∂r_i/∂θ_i =
+    ±η_i h', ∂²r_i/∂θ_i² = η_i² h'', ∂²r_i/∂θ_i∂ψ = ∓η_i h'' from its finger row F and
+    its support h, h', h''."""
+    se, eta = (1.0 - 2.0 * i) * F[1], F[1]
+    a = (F[20] * F[4] + F[21] * F[5]) + h
+    ga1 = (F[22] * F[4] + F[23] * F[5]) + (F[20] * F[16] + F[21] * F[17])
+    ga2 = (
+        (F[24] * F[4] + F[25] * F[5])
+        + 2.0 * (F[22] * F[16] + F[23] * F[17])
+        + (F[20] * F[18] + F[21] * F[19])
+    )
+    return a, ga1, ga2, se * h1, eta * eta * h2, -se * h2
+
+
+@jit.inline
+def _second_terms(F, ga2, r_tt, r_tp, ct0, ct1, cx, cy, cpx, cpy, n0, n1):
+    """∂²c/∂θ_i² and ∂²c/∂θ_i∂ψ (each x, y) from contact i's row F and terms: column i
+    of N⁻¹ (n0, n1) times a scalar."""
+    x = ga2 + r_tt - 2.0 * (F[16] * ct0 + F[17] * ct1) - (F[18] * cx + F[19] * cy)
+    y = r_tp - (F[16] * cpx + F[17] * cpy)
+    return n0 * x, n1 * x, n0 * y, n1 * y
+
+
 @kernel
 def partials_stage(P, G):
     """c of eq. (7), its first and second partials, r_i's, the contact points and
@@ -313,55 +338,31 @@ def partials_stage(P, G):
     h1, h1_1, h2_1 = G[_SUP2 + 2], G[_SUP2 + 3], G[_SUP2 + 4]
 
     # Per contact: a_i = δ_i·m̂_i + r_i of (6) and its θ_i-derivatives, r_i's derivatives.
-    a = np.empty(2)
-    ga1, ga2, r_t, r_tt, r_tp = np.empty(2), np.empty(2), np.empty(2), np.empty(2), np.empty(2)
-    hs, h1s, h2s = (h0, h1), (h1_0, h1_1), (h2_0, h2_1)
-    for i in range(2):
-        F = G[_ROWS + i * ROW : _ROWS + (i + 1) * ROW]
-        se, eta = (1.0 - 2.0 * i) * F[1], F[1]
-        r_t[i] = se * h1s[i]  # ∂r_i/∂θ_i = ±η_i h'
-        r_tt[i] = eta * eta * h2s[i]  # ∂²r_i/∂θ_i² = η_i² h''
-        r_tp[i] = -se * h2s[i]  # ∂²r_i/∂θ_i∂ψ = ∓η_i h''
-        a[i] = (F[20] * F[4] + F[21] * F[5]) + hs[i]  # eq. (6): a_i = δ_i·m̂_i + r_i
-        # (δ_i·m̂_i)' and (δ_i·m̂_i)''
-        ga1[i] = (F[22] * F[4] + F[23] * F[5]) + (F[20] * F[16] + F[21] * F[17])
-        ga2[i] = (
-            (F[24] * F[4] + F[25] * F[5])
-            + 2.0 * (F[22] * F[16] + F[23] * F[17])
-            + (F[20] * F[18] + F[21] * F[19])
-        )
+    a0, ga1_0, ga2_0, rt0, rtt0, rtp0 = _support_terms(F1, 0, h0, h1_0, h2_0)
+    a1, ga1_1, ga2_1, rt1, rtt1, rtp1 = _support_terms(F2, 1, h1, h1_1, h2_1)
 
     # N c = a (7); N c_q = a_q − N_q c, N c_qp = a_qp − N_q c_p − N_p c_q − N_qp c; row i
     # of N_θi is m̂_i', so ∂c/∂θ_i is column i of N⁻¹ times a scalar.
-    cx, cy = n00 * a[0] + n10 * a[1], n01 * a[0] + n11 * a[1]
+    cx, cy = n00 * a0 + n10 * a1, n01 * a0 + n11 * a1
     G[_C], G[_C + 1] = cx, cy
-    ct = np.empty((2, 2))  # ∂c/∂θ_i (row i)
-    for i in range(2):
-        F = G[_ROWS + i * ROW : _ROWS + (i + 1) * ROW]
-        x = ga1[i] + r_t[i] - (F[16] * cx + F[17] * cy)
-        ct[i, 0], ct[i, 1] = (n00 * x, n01 * x) if i == 0 else (n10 * x, n11 * x)
+    x = ga1_0 + rt0 - (F1[16] * cx + F1[17] * cy)  # ∂c/∂θ_i (row i)
+    ct00, ct01 = n00 * x, n01 * x
+    x = ga1_1 + rt1 - (F2[16] * cx + F2[17] * cy)
+    ct10, ct11 = n10 * x, n11 * x
     cpx, cpy = n00 * -h1_0 + n10 * -h1_1, n01 * -h1_0 + n11 * -h1_1  # ∂c/∂ψ
-    ctt, ctp = np.empty((2, 2)), np.empty((2, 2))
-    for i in range(2):
-        F = G[_ROWS + i * ROW : _ROWS + (i + 1) * ROW]
-        x = (
-            ga2[i]
-            + r_tt[i]
-            - 2.0 * (F[16] * ct[i, 0] + F[17] * ct[i, 1])
-            - (F[18] * cx + F[19] * cy)
-        )
-        y = r_tp[i] - (F[16] * cpx + F[17] * cpy)
-        if i == 0:
-            ctt[i, 0], ctt[i, 1], ctp[i, 0], ctp[i, 1] = n00 * x, n01 * x, n00 * y, n01 * y
-        else:
-            ctt[i, 0], ctt[i, 1], ctp[i, 0], ctp[i, 1] = n10 * x, n11 * x, n10 * y, n11 * y
-    w0 = -(F1[16] * ct[1, 0] + F1[17] * ct[1, 1])
-    w1 = -(F2[16] * ct[0, 0] + F2[17] * ct[0, 1])
+    ctt00, ctt01, ctp00, ctp01 = _second_terms(
+        F1, ga2_0, rtt0, rtp0, ct00, ct01, cx, cy, cpx, cpy, n00, n01
+    )
+    ctt10, ctt11, ctp10, ctp11 = _second_terms(
+        F2, ga2_1, rtt1, rtp1, ct10, ct11, cx, cy, cpx, cpy, n10, n11
+    )
+    w0 = -(F1[16] * ct10 + F1[17] * ct11)
+    w1 = -(F2[16] * ct00 + F2[17] * ct01)
     c12x, c12y = n00 * w0 + n10 * w1, n01 * w0 + n11 * w1
     cppx, cppy = n00 * h2_0 + n10 * h2_1, n01 * h2_0 + n11 * h2_1
     comps = (
-        (ct[0, 0], ct[1, 0], cpx, ctt[0, 0], c12x, ctp[0, 0], ctt[1, 0], ctp[1, 0], cppx),
-        (ct[0, 1], ct[1, 1], cpy, ctt[0, 1], c12y, ctp[0, 1], ctt[1, 1], ctp[1, 1], cppy),
+        (ct00, ct10, cpx, ctt00, c12x, ctp00, ctt10, ctp10, cppx),
+        (ct01, ct11, cpy, ctt01, c12y, ctp01, ctt11, ctp11, cppy),
     )
     for k in range(2):
         t1, t2, p, tt1, t12, tp1, tt2, tp2, pp = comps[k]
@@ -374,12 +375,14 @@ def partials_stage(P, G):
     # ∂r_i/∂ζ, ∂²r_i/∂ζ² (the module docstring).
     G[_RZ : _RZ + 6] = 0.0
     G[_RZZ : _RZZ + 18] = 0.0
+    terms = ((rt0, h1_0, rtt0, rtp0, h2_0), (rt1, h1_1, rtt1, rtp1, h2_1))
     for i in range(2):
-        G[_RZ + 3 * i + i], G[_RZ + 3 * i + 2] = r_t[i], -h1s[i]
+        r_t, h1s, r_tt, r_tp, h2s = terms[i]
+        G[_RZ + 3 * i + i], G[_RZ + 3 * i + 2] = r_t, -h1s
         z = _RZZ + 9 * i
-        G[z + 4 * i] = r_tt[i]
-        G[z + 3 * i + 2], G[z + 6 + i] = r_tp[i], r_tp[i]
-        G[z + 8] = h2s[i]
+        G[z + 4 * i] = r_tt
+        G[z + 3 * i + 2], G[z + 6 + i] = r_tp, r_tp
+        G[z + 8] = h2s
 
     # R(ψ)γ_i = p_i − c, the contact points p_i of eq. (5), d_i = ±(p_i − δ_i)·l̂_i.
     psi = G[_ZETA + 2]
@@ -421,14 +424,16 @@ def object_velocity_k(G, dz):
 @kernel
 def accel_bias_k(G, dz):
     """a(ζ, ζ̇) = Σ ∂²c/∂ζ_k∂ζ_l ζ̇_k ζ̇_l, eq. (10), m/s²."""
-    a = np.empty(2)
-    for k in range(2):
-        z = _CZZ + 9 * k
-        r0 = G[z] * dz[0] + G[z + 1] * dz[1] + G[z + 2] * dz[2]
-        r1 = G[z + 3] * dz[0] + G[z + 4] * dz[1] + G[z + 5] * dz[2]
-        r2 = G[z + 6] * dz[0] + G[z + 7] * dz[1] + G[z + 8] * dz[2]
-        a[k] = r0 * dz[0] + r1 * dz[1] + r2 * dz[2]
-    return a[0], a[1]
+    return _bias_row(G, _CZZ, dz), _bias_row(G, _CZZ + 9, dz)
+
+
+@jit.inline
+def _bias_row(G, z, dz):
+    """ζ̇ᵀ (∂²c_k/∂ζ²) ζ̇ for the Hessian of c_k stored at G[z:z + 9]."""
+    r0 = G[z] * dz[0] + G[z + 1] * dz[1] + G[z + 2] * dz[2]
+    r1 = G[z + 3] * dz[0] + G[z + 4] * dz[1] + G[z + 5] * dz[2]
+    r2 = G[z + 6] * dz[0] + G[z + 7] * dz[1] + G[z + 8] * dz[2]
+    return r0 * dz[0] + r1 * dz[1] + r2 * dz[2]
 
 
 @kernel

@@ -6,19 +6,80 @@ friction cone's edge, a normal force falling to zero, a contact reaching the end
 surface, a polygon's edge coming flush, a flush edge's centre of pressure reaching one
 of its ends, the links becoming parallel.  The reset each crossing takes is in
 :mod:`analytic.resets`, with a table of both.
+
+Each guard is data, a :class:`Witness`: a form and where in one evaluation's buffer
+(:data:`analytic.hybrid.INSTANT`) it reads, with up to three coefficients.  Its value
+is :func:`witness_value` of that buffer, which the compiled integrator
+(:mod:`analytic.rk`) compiles as it stands, so the guards are written once for the
+Python and the compiled run.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
 
 from analytic import tolerances as tol
-from analytic.contact import Mode
-from analytic.hybrid import HybridMode, Instant
+from analytic.contact import VELOCITY, Mode
+from analytic.geometry import GEOM
+from analytic.hybrid import INSTANT, HybridMode, Instant
 from analytic.shapes import Polygon
 from analytic.system import System
+
+#: The forms of a witness's value v from the buffer B at offsets i, j, coefficients
+#: a, b, c: B[i]; B[i] − c; a B[i] + b B[j] (b = ±1: the friction cone's edges);
+#: min(B[i], B[i] + B[j]) and max(B[i], B[i] + B[j]) − c (a flush edge's two ends);
+#: |B[i]| − c; a cos B[i] + b sin B[i] − c (a polygon's neighbour vertex).
+VALUE, SHIFTED, CONE, EDGE_LOW, EDGE_HIGH, MAGNITUDE, VERTEX = range(7)
+
+
+def witness_value(form, i, j, a, b, c, B):
+    """A witness's value (see :data:`VALUE` …) from the evaluation buffer B; plain
+    Python that numba compiles as it stands.  Each form is the expression it replaces,
+    operation for operation: b B[j] with b = ±1 is exact, and x + (−y) is x − y."""
+    if form == VALUE:
+        return B[i]
+    if form == SHIFTED:
+        return B[i] - c
+    if form == CONE:
+        return a * B[i] + b * B[j]
+    if form == EDGE_LOW or form == EDGE_HIGH:
+        x, y = B[i], B[i] + B[j]
+        if form == EDGE_LOW:
+            return y if y < x else x  # Python's min(x, y)
+        return (y if y > x else x) - c  # max(x, y) − c
+    if form == MAGNITUDE:
+        return abs(B[i]) - c
+    return a * math.cos(B[i]) + b * math.sin(B[i]) - c  # VERTEX
+
+
+@dataclasses.dataclass(frozen=True)
+class Witness:
+    """What a guard's value is made of: its form, offsets and coefficients."""
+
+    form: int
+    i: int
+    j: int = 0
+    a: float = 0.0
+    b: float = 0.0
+    c: float = 0.0
+
+    def __call__(self, ins: Instant) -> float:
+        return float(witness_value(self.form, self.i, self.j, self.a, self.b, self.c, ins.buf))
+
+
+# Where the witnesses read, in the INSTANT buffer: contact i's force (f_il, f_im), slip,
+# slip acceleration, d, outward normal ϑ, flush edge length and edge-end forces; l̂_1·m̂_2.
+_G = INSTANT.offset["geom"]
+_FL, _SA = INSTANT.offset["f_local"], INSTANT.offset["slip_accel"]
+_SLIP = INSTANT.offset["vel"] + VELOCITY.offset["slip"]
+_D, _VT, _L1M2 = (_G + GEOM.offset[k] for k in ("d", "vartheta", "l1m2"))
+_EDGE, _ENDS = INSTANT.offset["edge"], INSTANT.offset["ends"]
+
+
+def slip_accel_witness(i: int) -> Witness:
+    """Contact i's slip acceleration (the slip's extrema, :mod:`analytic.simulate`)."""
+    return Witness(VALUE, _SA + i)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,10 +90,10 @@ class Guard:
     """
 
     name: str
-    kind: str  # "slip", "cone", "normal", "surface", "vertex", "singular"
+    kind: str  # "slip", "cone", "normal", "surface", "vertex", "singular", "tip"
     contact: int | None
     direction: int
-    fn: Callable[[Instant], float]
+    fn: Witness
     data: object = None  # kind-specific (new σ, surface end, new vertex)
 
 
@@ -45,37 +106,22 @@ def guards(system: System, mode: HybridMode) -> list[Guard]:
         if mode.hyp.edges[i] is not None:
             out.extend(_edge_guards(system, mode, i))
             continue
-        if m == Mode.STICK:
-            out.append(
-                Guard(
-                    f"cone{i + 1}+",
-                    "cone",
-                    i,
-                    -1,
-                    lambda s, i=i: mu * s.f_local[i, 1] - s.f_local[i, 0],
-                    1.0,
-                )
-            )
-            out.append(
-                Guard(
-                    f"cone{i + 1}-",
-                    "cone",
-                    i,
-                    -1,
-                    lambda s, i=i: mu * s.f_local[i, 1] + s.f_local[i, 0],
-                    -1.0,
-                )
-            )
+        fl, fm = _FL + 2 * i, _FL + 2 * i + 1
+        if m == Mode.STICK:  # μ f_im ∓ f_il
+            out.append(Guard(f"cone{i + 1}+", "cone", i, -1, Witness(CONE, fm, fl, mu, -1.0), 1.0))
+            out.append(Guard(f"cone{i + 1}-", "cone", i, -1, Witness(CONE, fm, fl, mu, 1.0), -1.0))
         else:  # slip of sign −σ returns to zero
-            out.append(Guard(f"slip{i + 1}", "slip", i, int(m.sigma), lambda s, i=i: s.slip[i]))
-        out.append(Guard(f"normal{i + 1}", "normal", i, -1, lambda s, i=i: s.f_local[i, 1]))
-        L = lengths[mode.hyp.links[i]]
-        out.append(Guard(f"surface{i + 1}0", "surface", i, -1, lambda s, i=i: s.d[i], 0))
-        out.append(Guard(f"surface{i + 1}L", "surface", i, +1, lambda s, i=i, L=L: s.d[i] - L, 1))
+            out.append(Guard(f"slip{i + 1}", "slip", i, int(m.sigma), Witness(VALUE, _SLIP + i)))
+        out.append(Guard(f"normal{i + 1}", "normal", i, -1, Witness(VALUE, fm)))
+        L = float(lengths[mode.hyp.links[i]])
+        out.append(Guard(f"surface{i + 1}0", "surface", i, -1, Witness(VALUE, _D + i), 0))
+        out.append(Guard(f"surface{i + 1}L", "surface", i, +1, Witness(SHIFTED, _D + i, c=L), 1))
         if isinstance(system.obj, Polygon):
             out.extend(_vertex_guards(system.obj, mode, i))
     out.append(
-        Guard("singular", "singular", None, -1, lambda s: abs(s.l1m2) - 2.0 * tol.SINGULAR_LINKS)
+        Guard(
+            "singular", "singular", None, -1, Witness(MAGNITUDE, _L1M2, c=2.0 * tol.SINGULAR_LINKS)
+        )
     )
     return out
 
@@ -88,19 +134,13 @@ def _edge_guards(system: System, mode: HybridMode, i: int) -> list[Guard]:
     m, L = mode.modes[i], system.hand.contact_lengths[mode.hyp.links[i]]
     ref, far = mode.hyp.vertices[i], mode.hyp.edges[i]
     n = i + 1
+    L = float(L)
     return [
-        Guard(f"slip{n}", "slip", i, int(m.sigma), lambda s, i=i: s.slip[i]),
-        Guard(f"tip{n}>{far}", "tip", i, -1, lambda s, i=i: s.ends[i, 0], far),
-        Guard(f"tip{n}>{ref}", "tip", i, -1, lambda s, i=i: s.ends[i, 1], ref),
-        Guard(f"surface{n}0", "surface", i, -1, lambda s, i=i: min(s.d[i], s.d[i] + s.edge[i]), 0),
-        Guard(
-            f"surface{n}L",
-            "surface",
-            i,
-            +1,
-            lambda s, i=i, L=L: max(s.d[i], s.d[i] + s.edge[i]) - L,
-            1,
-        ),
+        Guard(f"slip{n}", "slip", i, int(m.sigma), Witness(VALUE, _SLIP + i)),
+        Guard(f"tip{n}>{far}", "tip", i, -1, Witness(VALUE, _ENDS + 2 * i), far),
+        Guard(f"tip{n}>{ref}", "tip", i, -1, Witness(VALUE, _ENDS + 2 * i + 1), ref),
+        Guard(f"surface{n}0", "surface", i, -1, Witness(EDGE_LOW, _D + i, _EDGE + i), 0),
+        Guard(f"surface{n}L", "surface", i, +1, Witness(EDGE_HIGH, _D + i, _EDGE + i, c=L), 1),
     ]
 
 
@@ -114,11 +154,7 @@ def _vertex_guards(poly: Polygon, mode: HybridMode, i: int) -> list[Guard]:
     out = []
     for step, tag in ((1, "+"), (-1, "-")):
         nb = int(hull[(pos + step) % len(hull)])
-        dz = poly.z[nb] - poly.z[k]
-
-        def fn(s, i=i, dz=dz):
-            th = s.vartheta[i]
-            return dz[0] * math.cos(th) + dz[1] * math.sin(th) - tol.VERTEX_SLACK
-
+        dz = poly.z[nb] - poly.z[k]  # (dz·e(ϑ_i)) − slack
+        fn = Witness(VERTEX, _VT + i, a=float(dz[0]), b=float(dz[1]), c=tol.VERTEX_SLACK)
         out.append(Guard(f"vertex{i + 1}{tag}", "vertex", i, +1, fn, nb))
     return out

@@ -139,7 +139,8 @@ class Driver:
 #: τ·θ̇ and the friction dissipation rate −Σ f_il slip_i; the signed length along the
 #: link of a flush edge (d of its far vertex minus d_i; 0 at a point contact), the
 #: centre of pressure's d and the normal force at the edge's two ends (reference
-#: vertex, far vertex; (f_im, 0) at a point contact); then the status's trouble.
+#: vertex, far vertex; (f_im, 0) at a point contact); ζ̇ = (θ̇_1, θ̇_2, ψ̇) as the stages
+#: take it; then the status's trouble.
 INSTANT = jit.Layout(
     geom=GEOM.size,
     fmap=FMAP.size,
@@ -157,6 +158,7 @@ INSTANT = jit.Layout(
     edge=2,
     cop=2,
     ends=(2, 2),
+    dzeta=3,
     err=gm.ERR,
 )
 _G0, _F0, _H0 = (INSTANT.offset[k] for k in ("geom", "fmap", "dyn"))
@@ -177,6 +179,15 @@ _GD, _GVT = _G0 + GEOM.offset["d"], _G0 + GEOM.offset["vartheta"]
 _GL1M2 = _G0 + GEOM.offset["l1m2"]
 _ROW, _NVEL = gm.ROW, VELOCITY.size
 _GPSI, _GROWS = GEOM.offset["zeta"] + 2, GEOM.offset["rows"]  # within a geometry block
+_GZETA, _DZ = _G0 + GEOM.offset["zeta"], INSTANT.offset["dzeta"]
+
+
+@jit.inline
+def _dzeta(y, B):
+    """ζ̇ = (θ̇_1, θ̇_2, ψ̇) of the state y into B's block, and that block (a view: no
+    array is made per evaluation)."""
+    B[_DZ], B[_DZ + 1], B[_DZ + 2] = y[2], y[3], y[5]
+    return B[_DZ : _DZ + 3]
 
 
 @kernel
@@ -184,8 +195,7 @@ def dynamics_kernel(P, y, codes, B):
     """The force map and 𝓜, 𝒞, 𝒩 at the state y (6,) in the mode ``codes``, into the
     instant buffer B whose geometry block is filled; the status."""
     G, F = B[_G0:_G1], B[_F0:_F1]
-    dz = np.empty(3)
-    dz[0], dz[1], dz[2] = y[2], y[3], y[5]
+    dz = _dzeta(y, B)
     x0, x1 = codes[jit.C_EDGES], codes[jit.C_EDGES + 1]
     status = force_map_kernel(
         P, G, dz, codes[jit.C_MODES], codes[jit.C_MODES + 1], x0, x1, F,
@@ -266,8 +276,7 @@ def instant_kernel(P, y, drv, B):
         far = u / length if length != 0.0 else 0.0
         B[_ENDS + 2 * k], B[_ENDS + 2 * k + 1] = fm - far, far
         B[_COP + k] = B[_GD + k] + (u / fm if fm != 0.0 else 0.0)
-    dz = np.empty(3)
-    dz[0], dz[1], dz[2] = y[2], y[3], y[5]
+    dz = _dzeta(y, B)
     velocity_kernel(P, G, dz, B[_VEL : _VEL + _NVEL])
     B[_V], B[_V + 1] = gm.object_velocity_k(G, dz)
     for k in range(2):
@@ -283,9 +292,8 @@ def evaluate_kernel(P, y, codes, drv, B):
     """One full evaluation at the state y (6,) in the mode ``codes`` under the driver
     ``drv`` into the instant buffer B (:data:`INSTANT`), for a shape with a compiled
     support; the status."""
-    zeta = np.empty(3)
-    zeta[0], zeta[1], zeta[2] = y[0], y[1], y[4]
-    status = gm.geometry_kernel(P, zeta, codes, B[_G0 : _G1 + gm.ERR])
+    B[_GZETA], B[_GZETA + 1], B[_GZETA + 2] = y[0], y[1], y[4]  # ζ, where the geometry keeps it
+    status = gm.geometry_kernel(P, B[_GZETA : _GZETA + 3], codes, B[_G0 : _G1 + gm.ERR])
     if status != gm.OK:
         for k in range(gm.ERR):  # a loop: an array copy compiles a shape check's message
             B[_ERR + k] = B[_G1 + k]

@@ -96,6 +96,21 @@ def kernel(fn):
     return dispatcher
 
 
+def inline(fn):
+    """Compiled into each kernel that calls it (numba inlines it there, with no compile
+    or cache entry of its own: for small helpers and for a kernel's inner loop); from
+    Python, the function as written runs (:func:`python`)."""
+    import numba
+
+    return numba.njit(inline="always", nogil=True, error_model="numpy")(fn)
+
+
+def python(fn):
+    """The Python function of an :func:`inline` one or a kernel (itself with numba's
+    JIT off)."""
+    return getattr(fn, "py_func", fn)
+
+
 def _unliteral(get_call_template):
     """A dispatcher's ``get_call_template`` (how a call from compiled code is typed,
     compiling the callee's specialisation if need be) on the arguments' plain types.

@@ -7,7 +7,7 @@ It is the algorithm of scipy's ``solve_ivp(method="DOP853", dense_output=True,
 events=...)`` step for step: the same initial step (Hairer's §II.4 rule), the same
 error norm, step-size factor bounds (0.2–10, safety 0.9) and rejection rule, the same
 dense output, the same test for an event at each step's end (a sign change in the
-event's direction, :func:`active_events`) and the same root on the step's dense
+event's direction, :func:`_active`) and the same root on the step's dense
 output (Brent's method to 4 ulp).  What differs is where the right-hand side runs: one
 compiled call (:func:`step`) takes a whole step — its twelve stages, the error
 estimate, any rejections, the three extra stages of the dense output — on the model's
@@ -37,8 +37,11 @@ from typing import NamedTuple
 import numpy as np
 
 from analytic import geometry as gm
+from analytic import jit
+from analytic.guards import witness_value
 from analytic.hybrid import INSTANT, evaluate_kernel
 from analytic.jit import kernel
+from analytic.roots import FOUND, MAXITER, brent, failure
 
 # ----------------------------------------------------------------- the coefficients
 # fmt: off
@@ -165,17 +168,7 @@ _DDT, _DDPSI = INSTANT.offset["ddtheta"], INSTANT.offset["ddpsi"]
 _POW, _FRIC = INSTANT.offset["power"], INSTANT.offset["friction"]
 
 
-def _inline(fn):
-    """Compiled into the kernel that calls it (numba inlines it there: no compile of
-    its own); from Python, as written (``_py``)."""
-    import numba
-
-    return numba.njit(inline="always", nogil=True, error_model="numpy")(fn)
-
-
-def _py(fn):
-    """The Python function of an :func:`_inline` one (itself with numba's JIT off)."""
-    return getattr(fn, "py_func", fn)
+_inline, _py = jit.inline, jit.python
 
 
 @_inline
@@ -428,31 +421,208 @@ class Solution(NamedTuple):
     nfev: int
 
 
-def active_events(g, g_new, direction) -> np.ndarray:
-    """The events whose value changed sign over a step in their direction (+1 rising,
-    −1 falling, 0 either), as scipy's ``find_active_events``: a value at zero counts on
+@_inline
+def _active(a, b, d):
+    """Whether an event went from a to b across zero in its direction d (+1 rising, −1
+    falling, 0 either), as scipy's ``find_active_events``: a value at zero counts on
     both sides."""
-    out = []
-    for k, (a, b, d) in enumerate(zip(g, g_new, direction, strict=True)):
-        up, down = a <= 0 <= b, a >= 0 >= b
-        if (up and d > 0) or (down and d < 0) or ((up or down) and d == 0):
-            out.append(k)
-    return np.array(out, dtype=np.int64)
+    up, down = a <= 0 <= b, a >= 0 >= b
+    return (up and d > 0) or (down and d < 0) or ((up or down) and d == 0)
 
 
-def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=(), budget=None, seen=None):
+# An event as the compiled loop takes it, a row of floats: the witness
+# (analytic.guards.witness_value: form, i, j, a, b, c), its direction, whether it is
+# terminal, and whether at the segment's start it counts as on the side it crosses
+# from (a guard of analytic.simulate: then its value there is min(v, 0) rising,
+# max(v, 0) falling).
+EVENT_SIZE = 9
+_DIRECTION, _TERMINAL, _CLAMP = 6, 7, 8
+# A step as the loop keeps it, a row: t_old, h, the step's end (a terminal event's
+# time at the last step), y_old (8), F (7 × 8).
+_T_OLD, _H, _END, _Y_OLD, _F = 0, 1, 2, 3, 3 + N
+STEP_SIZE = _F + N_DENSE * N
+# A located event: its index, its time and the state there (8).
+FOUND_SIZE = 2 + N
+#: Statuses of a root search on a step's dense output (:func:`analytic.roots.brent`'s
+#: outcomes offset past these; an evaluation's own status is kept as it is).
+ROOT_STATUS = 200
+
+_witness_value = _inline(witness_value)
+_brent = _inline(brent)
+
+
+@_inline
+def _value(events, e, t, t_start, B):
+    """Event e's value at time t from the evaluation B (clamped at the segment's start
+    as :class:`analytic.simulate._GuardEvent` does)."""
+    r = events[e]
+    v = _witness_value(int(r[0]), int(r[1]), int(r[2]), r[3], r[4], r[5], B)
+    d = r[_DIRECTION]
+    if r[_CLAMP] != 0.0 and t == t_start and d != 0.0:
+        if d > 0.0:
+            v = 0.0 if 0.0 < v else v  # min(v, 0.0)
+        else:
+            v = 0.0 if 0.0 > v else v  # max(v, 0.0)
+    return v
+
+
+@_inline
+def _interpolate(row, t, out):
+    """The state (8,) at t on the dense output of the step ``row`` into out:
+    :func:`_polynomial`'s operations, element by element."""
+    x = (t - row[_T_OLD]) / row[_H]
+    for i in range(N):
+        y = row[_F + (N_DENSE - 1) * N + i] * x
+        for k in range(1, N_DENSE):
+            y = (y + row[_F + (N_DENSE - 1 - k) * N + i]) * (x if k % 2 == 0 else 1 - x)
+        out[i] = y + row[_Y_OLD + i]
+
+
+@kernel
+def event_value(t, P, codes, drv, B, ytmp, row, events, e, t_start, trouble):
+    """Event e at time t on the step ``row``'s dense output: one evaluation into B; NaN
+    with (status, t) in ``trouble`` if the evaluation fails or its accelerations are
+    not finite (the run's :meth:`_Run.instant` raises there)."""
+    _interpolate(row, t, ytmp)
+    status = evaluate_kernel(P, ytmp[:6], codes, drv, B)
+    if status == gm.OK and not (
+        math.isfinite(B[_DDT]) and math.isfinite(B[_DDT + 1]) and math.isfinite(B[_DDPSI])
+    ):
+        status = NONFINITE
+    if status != gm.OK:
+        trouble[0], trouble[1] = status, t
+        return math.nan
+    return _value(events, e, t, t_start, B)
+
+
+@_inline
+def _grown(a, n):
+    """a (rows, width) with room for at least n rows (doubled, rows copied)."""
+    if n <= a.shape[0]:
+        return a
+    b = np.empty((2 * n, a.shape[1]))
+    for r in range(a.shape[0]):
+        for c in range(a.shape[1]):
+            b[r, c] = a[r, c]
+    return b
+
+
+@kernel
+def advance(
+    P, codes, drv, Bf, Bend, t0, t_bound, h_abs, max_step, rtol, atol, budget, y0, f0,
+    events, t_start, nfev, t_ok,
+):  # fmt: skip
+    """The loop of scipy's ``solve_ivp`` compiled, from (t0, y0) with f0 = f(t0, y0)
+    in Bf: step after step (:func:`step`) to t_bound, each step's end tested for the
+    ``events`` (rows of EVENT_SIZE) changing sign in their direction (:func:`_active`),
+    each active one located on the step's dense output by Brent's method to 4 ulp
+    (:func:`analytic.roots.brent` on :func:`event_value`), as scipy's
+    ``handle_events``: a terminal one ends the integration and the events after it are
+    dropped.  ``nfev``, ``t_ok``: the evaluations and the latest good one's time so far.
+
+    Returns (status, result, steps (rows of STEP_SIZE), step count, located events
+    (rows of FOUND_SIZE), their count, evaluations, time of the last good evaluation,
+    time of the failing one).  result: 0 reached t_bound, 1 a terminal event, −1 the
+    step fell below 10 ulp.  On a failure (status not OK) Bf holds the failing
+    evaluation; a root search that found no root has status ROOT_STATUS + outcome."""
+    n_ev = events.shape[0]
+    steps, found = np.empty((16, STEP_SIZE)), np.empty((max(n_ev, 1), FOUND_SIZE))
+    n_steps, n_found = 0, 0
+    K, F = np.empty((N_EXTENDED, N)), np.empty((N_DENSE, N))
+    y, f, y_new, ytmp = y0.copy(), f0.copy(), np.empty(N), np.empty(N)
+    g, g_new, roots = np.empty(n_ev), np.empty(n_ev), np.empty(n_ev)
+    active, trouble = np.empty(n_ev, dtype=np.int64), np.empty(2)
+    for e in range(n_ev):
+        g[e] = _value(events, e, t0, t_start, Bf)
+    t, result = t0, -2
+    while result == -2:
+        status, t_new, h_abs, n, t_ok, t_bad = step(
+            P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget - nfev,
+            y, f, K, F, y_new,
+        )  # fmt: skip
+        nfev += n
+        if status == TOO_SMALL_STEP:
+            result = -1
+            break
+        if status != gm.OK:
+            return status, result, steps, n_steps, found, n_found, nfev, t_ok, t_bad
+        steps = _grown(steps, n_steps + 1)
+        row = steps[n_steps]
+        row[_T_OLD], row[_H], row[_END] = t, t_new - t, t_new
+        for i in range(N):
+            row[_Y_OLD + i] = y[i]
+            for k in range(N_DENSE):
+                row[_F + k * N + i] = F[k, i]
+        n_steps += 1
+        t_prev, t = t, t_new
+        for i in range(N):
+            y[i], f[i] = y_new[i], K[N_STAGES, i]
+        if t - t_bound >= 0:
+            result = 0
+        n_active = 0
+        for e in range(n_ev):
+            g_new[e] = _value(events, e, t, t_start, Bend)
+            if _active(g[e], g_new[e], events[e, _DIRECTION]):
+                active[n_active] = e
+                n_active += 1
+        for a in range(n_active):
+            trouble[0] = gm.OK
+            outcome, roots[a] = _brent(
+                event_value, (P, codes, drv, Bf, ytmp, row, events, active[a], t_start, trouble),
+                t_prev, t, 4 * _EPS, 4 * _EPS, MAXITER,
+            )  # fmt: skip
+            if trouble[0] != gm.OK or outcome != FOUND:
+                code = int(trouble[0]) if trouble[0] != gm.OK else ROOT_STATUS + outcome
+                t_bad = trouble[1] if trouble[0] != gm.OK else roots[a]
+                return code, result, steps, n_steps, found, n_found, nfev, t_ok, t_bad
+        n_keep = n_active
+        first = -1
+        for a in range(n_active):
+            if events[active[a], _TERMINAL] != 0.0:
+                first = a
+        if first >= 0:  # sorted by time (stable), up to the first terminal one
+            for a in range(1, n_active):
+                e, r = active[a], roots[a]
+                b = a
+                while b > 0 and roots[b - 1] > r:
+                    active[b], roots[b] = active[b - 1], roots[b - 1]
+                    b -= 1
+                active[b], roots[b] = e, r
+            n_keep = 0
+            while events[active[n_keep], _TERMINAL] == 0.0:
+                n_keep += 1
+            n_keep += 1
+            result = 1
+            t = roots[n_keep - 1]
+        found = _grown(found, n_found + n_keep)
+        for a in range(n_keep):
+            out = found[n_found]
+            out[0], out[1] = active[a], roots[a]
+            _interpolate(row, roots[a], ytmp)
+            for i in range(N):
+                out[2 + i] = ytmp[i]
+            n_found += 1
+        for e in range(n_ev):
+            g[e] = g_new[e]
+        if n_steps > 1 and steps[n_steps - 2, _END] == t:  # a terminal event at the step's start
+            n_steps -= 1
+        else:
+            row[_END] = t
+    return gm.OK, result, steps, n_steps, found, n_found, nfev, t_ok, t
+
+
+def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=None, t_start=None, budget=None):
     """Integrate the augmented state from (t0, y0) to t_bound (> t0) with the compiled
     right-hand side ``model = (P, codes, drv)``, locating ``events`` on each step's
-    dense output: a sequence of event functions of (t, y) as solve_ivp's, with the
-    arrays ``direction`` and ``terminal`` and ``values(t, y)``, all of them at once.
+    dense output: rows of EVENT_SIZE (see :func:`advance`; None: none), clamped at
+    ``t_start`` (default t0).  ``budget``: the most evaluations (None: no limit).
 
-    ``budget``: the most evaluations (None: no limit).  ``seen(t, y, buf, t_last)`` is
-    called with every evaluation the events will ask for first (the start and each
-    step's end), so they need not evaluate again, and the time of the latest
-    evaluation made.
+    Returns the :class:`Solution` and the time of the latest evaluation.
 
     Raises:
-        EvaluationError: an evaluation failed (the caller makes the error of its status).
+        EvaluationError: an evaluation failed (the caller makes the error of its status),
+            also one on a step's dense output while an event is located.
+        ValueError, RuntimeError: an event's root search failed, as scipy's brentq.
     """
     P, codes, drv = model
     if not t_bound > t0:
@@ -466,92 +636,26 @@ def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=(), budget=None, 
     )
     if status != gm.OK:
         raise EvaluationError(status, t_bad, Bf, t_ok, nfev)
-    if seen is not None:
-        seen(t0, y, Bf, t_ok)
-    events = events or ()
-    direction = [float(d) for d in getattr(events, "direction", ())]
-    terminal = np.asarray(getattr(events, "terminal", ()), dtype=bool)
-    g = events.values(t0, y) if events else []
-    t_events = [[] for _ in events]
-    y_events = [[] for _ in events]
-    ts, t_old, hs, y_old, Fs = [t0], [], [], [], []
-    K = np.empty((N_EXTENDED, N))
-    t, result, message = t0, None, "The solver successfully reached the end of the interval."
-    while result is None:
-        F, y_new = np.empty((N_DENSE, N)), np.empty(N)
-        status, t_new, h_abs, n, t_ok, t_bad = step(
-            P,
-            codes,
-            drv,
-            Bf,
-            Bend,
-            t,
-            t_bound,
-            h_abs,
-            max_step,
-            rtol,
-            atol,
-            budget - nfev,
-            y,
-            f,
-            K,
-            F,
-            y_new,
-        )
-        nfev += n
-        if status == TOO_SMALL_STEP:
-            result, message = -1, TOO_SMALL_MESSAGE
-            break
-        if status != gm.OK:
-            raise EvaluationError(status, t_bad, Bf, t_ok, nfev)
-        for stack, item in ((t_old, t), (hs, t_new - t), (y_old, y), (Fs, F)):
-            stack.append(item)
-        t_prev, t, y, f = t, t_new, y_new, K[N_STAGES].copy()
-        if t - t_bound >= 0:
-            result = 0
-        if seen is not None:
-            seen(t, y, Bend, t_ok)
-        if events:
-            g_new = events.values(t, y)
-            active = active_events(g, g_new, direction)
-            if active.size:
-                interp = Dense([t_prev, t], [t_prev], [t - t_prev], y_old[-1], F)
-                idx, roots, stop = _locate(events, terminal, active, interp, t_prev, t)
-                for e, te in zip(idx, roots, strict=True):
-                    t_events[e].append(te)
-                    y_events[e].append(interp(te))
-                if stop:
-                    result, message = 1, "A termination event occurred."
-                    t = float(roots[-1])
-            g = g_new
-        if len(ts) > 1 and ts[-1] == t:  # a terminal event at the step's start
-            for stack in (t_old, hs, y_old, Fs):
-                stack.pop()
-        else:
-            ts.append(t)
-    sol = Dense(ts, t_old, hs, y_old, Fs)  # no step (failed at once): no interval
-    t_events = [np.asarray(te) for te in t_events]
-    y_events = [np.asarray(ye) for ye in y_events]
-    return Solution(np.array(ts), sol, t_events, y_events, result, message, nfev)
-
-
-def _locate(events, terminal, active, interp, t_old, t):
-    """The roots of the active events on the step's dense output, and whether a
-    terminal one ends the integration (then the events after it are dropped), as
-    scipy's ``handle_events`` with each terminal event allowed once."""
-    from analytic.roots import brentq
-
-    roots = np.array(
-        [
-            brentq(
-                lambda tt, e=e: events[e](tt, interp(tt)), t_old, t, xtol=4 * _EPS, rtol=4 * _EPS
-            )
-            for e in active
-        ]
-    )
-    if not terminal[active].any():
-        return active, roots, False
-    order = np.argsort(roots)
-    active, roots = active[order], roots[order]
-    first = int(np.nonzero(terminal[active])[0][0])
-    return active[: first + 1], roots[: first + 1], True
+    events = np.zeros((0, EVENT_SIZE)) if events is None else np.asarray(events, dtype=float)
+    events = np.ascontiguousarray(events.reshape(-1, EVENT_SIZE))
+    t_start = t0 if t_start is None else float(t_start)
+    status, result, steps, n, found, n_found, nfev, t_ok, t_bad = advance(
+        P, codes, drv, Bf, Bend, t0, t_bound, h_abs, max_step, rtol, atol, budget, y, f,
+        events, t_start, nfev, t_ok,
+    )  # fmt: skip
+    if status >= ROOT_STATUS:
+        raise failure(status - ROOT_STATUS, t_bad, MAXITER)
+    if status != gm.OK:
+        raise EvaluationError(status, t_bad, Bf, t_ok, nfev)
+    steps, found = steps[:n], found[:n_found]
+    ts = np.concatenate([[t0], steps[:, _END]])
+    sol = Dense(ts, steps[:, _T_OLD], steps[:, _H], steps[:, _Y_OLD:_F], steps[:, _F:])
+    which = found[:, 0].astype(np.int64)
+    t_events = [found[which == e, 1] for e in range(len(events))]
+    y_events = [found[which == e, 2:] for e in range(len(events))]
+    message = {
+        0: "The solver successfully reached the end of the interval.",
+        1: "A termination event occurred.",
+        -1: TOO_SMALL_MESSAGE,
+    }[result]
+    return Solution(ts, sol, t_events, y_events, result, message, nfev), t_ok

@@ -54,7 +54,7 @@ from analytic import jit, rk
 from analytic.consistency import select_initial_mode
 from analytic.errors import ContactValidityError, ParameterError, TwofingerError
 from analytic.geometry import Hypothesis, check_validity
-from analytic.guards import Guard, guards
+from analytic.guards import Guard, guards, slip_accel_witness
 from analytic.hybrid import INSTANT, Driver, HybridMode, Instant, evaluate
 from analytic.options import SimOptions as SimOptions  # re-exported: the run's options
 from analytic.resets import Reset, resolve
@@ -185,13 +185,6 @@ class _Run:
             self.cache.clear()
         self.cache[key] = ins
 
-    def remember(self, m: HybridMode, t: float, y: np.ndarray, buf: np.ndarray, t_last: float):
-        """Keep the compiled integrator's evaluation at (t, y) for the events, which
-        ask for it next (as :meth:`instant` would have kept it)."""
-        key = (t, y[STATE].tobytes(), m.codes.tobytes())
-        self._keep(key, Instant(t, y[STATE].copy(), m, buf.copy()))
-        self.last_t = t_last
-
     def compiled(self, mode: HybridMode):
         """The compiled right-hand side ``(P, codes, law)`` of ``mode`` for
         :func:`analytic.rk.solve`, or None where scipy's solve_ivp integrates: a shape
@@ -213,12 +206,11 @@ class _Run:
             return _integrate(functools.partial(self.rhs, mode), t0, t1, y, self.options, events)
         opts = self.options
         budget = None if self.salvaging else opts.max_nfev - self.nfev
+        rows = [e.row() for e in events or ()]
         try:
-            witnesses = _Witnesses(self, mode, events or [])
-            seen = functools.partial(self.remember, mode)
-            sol = rk.solve(
+            sol, self.last_t = rk.solve(
                 model, t0, t1, y, opts.rtol, opts.atol, opts.max_step or math.inf,
-                witnesses, budget, seen,
+                rows or None, t0, budget,
             )  # fmt: skip
         except rk.EvaluationError as fail:
             self.nfev += fail.nfev
@@ -385,6 +377,12 @@ class _GuardEvent:
     def __call__(self, t, y):
         return self.of(self.run.instant(self.mode, t, y), t)
 
+    def row(self) -> list[float]:
+        """The event for the compiled loop (:data:`analytic.rk.EVENT_SIZE`); it starts
+        at the integration's start."""
+        w = self.guard.fn
+        return [w.form, w.i, w.j, w.a, w.b, w.c, self.direction, 1.0, 1.0]
+
     def of(self, ins: Instant, t: float) -> float:
         """The guard's value at the instant ``ins`` at time t."""
         g = self.guard
@@ -402,29 +400,16 @@ class _TurnEvent:
     terminal = False
 
     def __init__(self, run: _Run, mode: HybridMode, i: int):
-        self.run, self.mode, self.i = run, mode, i
+        self.run, self.mode, self.witness = run, mode, slip_accel_witness(i)
         self.direction = -mode.modes[i].sigma
 
     def __call__(self, t, y):
-        return self.of(self.run.instant(self.mode, t, y), t)
+        return self.witness(self.run.instant(self.mode, t, y))
 
-    def of(self, ins: Instant, t: float) -> float:
-        return ins.slip_accel[self.i]
-
-
-class _Witnesses(list):
-    """A segment's events for :func:`analytic.rk.solve`: each callable as for solve_ivp,
-    and all their values from one instant (``values``)."""
-
-    def __init__(self, run: _Run, mode: HybridMode, events: list):
-        super().__init__(events)
-        self.run, self.mode = run, mode
-        self.direction = np.array([e.direction for e in events], dtype=float)
-        self.terminal = np.array([e.terminal for e in events], dtype=bool)
-
-    def values(self, t: float, y: np.ndarray) -> list[float]:
-        ins = self.run.instant(self.mode, t, y)
-        return [e.of(ins, t) for e in self]
+    def row(self) -> list[float]:
+        """The event for the compiled loop (:data:`analytic.rk.EVENT_SIZE`)."""
+        w = self.witness
+        return [w.form, w.i, w.j, w.a, w.b, w.c, self.direction, 0.0, 0.0]
 
 
 class WorkLimitError(TwofingerError):
