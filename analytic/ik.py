@@ -35,7 +35,7 @@ from analytic.geometry import (
 )
 from analytic.jit import kernel
 from analytic.kinematics import ROW, Link, finger_row
-from analytic.roots import brentq  # scipy's, ported: scipy.optimize costs ~0.5 s to import
+from analytic.roots import FOUND, MAXITER, brent, brentq, failure  # scipy's, ported
 from analytic.shapes import SUPPORT
 from analytic.support import support_point
 from analytic.system import System
@@ -43,6 +43,7 @@ from analytic.system import System
 #: Samples of the θ range in the scan for sign changes (the range is ~π: 4.4 mrad apart;
 #: two roots closer than that — a grazing tangency — are not resolved).
 SCAN_SAMPLES = 721
+_RTOL = 4 * np.finfo(float).eps  # Brent's relative tolerance: its least, 4 ulp
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,17 +80,45 @@ def _gap_k(P, cx, cy, psi, finger, lower, th, row, sup):
 
 
 @kernel
-def _gap_scan(P, cx, cy, psi, finger, lower, grid, out):
-    """g_i at every θ of ``grid`` into ``out``."""
-    row, sup = np.empty(ROW), np.empty(_NSUP)
-    for n in range(grid.size):
-        out[n] = _gap_k(P, cx, cy, psi, finger, lower, grid[n], row, sup)
-
-
-@kernel
 def _gap_at(th, P, cx, cy, psi, finger, lower):
     """g_i(θ_i), θ_i first (as Brent's method calls it)."""
     return _gap_k(P, cx, cy, psi, finger, lower, th, np.empty(ROW), np.empty(_NSUP))
+
+
+_brent = jit.inline(brent)
+
+
+@kernel
+def _roots_k(P, cx, cy, psi, finger, lower, grid, vals, out):
+    """Finger i's roots on one link: g_i at every θ of ``grid`` (into ``vals``), the
+    brackets where it changes sign or vanishes (a run of zeros counts once), each
+    refined by Brent's method (:func:`analytic.roots.brent`, compiled) into rows (θ_i,
+    d_i, the supporting vertex or −1) of ``out``.  Returns (outcome, rows): FOUND, or
+    Brent's failure (then row ``rows`` holds its θ)."""
+    row, sup = np.empty(ROW), np.empty(_NSUP)
+    for n in range(grid.size):
+        vals[n] = _gap_k(P, cx, cy, psi, finger, lower, grid[n], row, sup)
+    n = 0
+    for k in range(grid.size - 1):
+        a, b = vals[k], vals[k + 1]
+        if not _sign(a) * _sign(b) <= 0.0 or (a == 0.0 and k > 0 and vals[k - 1] == 0.0):
+            continue
+        outcome, th = _brent(
+            _gap_at, (P, cx, cy, psi, finger, lower), grid[k], grid[k + 1],
+            tol.IK_XTOL, _RTOL, MAXITER,
+        )  # fmt: skip
+        out[n, 0] = th
+        if outcome != FOUND:
+            return outcome, n
+        out[n, 1], out[n, 2] = _root_at(P, cx, cy, psi, finger, lower, th)
+        n += 1
+    return FOUND, n
+
+
+@jit.inline
+def _sign(x):
+    """numpy's sign: −1, 0 or 1 (x itself for 0 and NaN)."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else x)
 
 
 @kernel
@@ -113,22 +142,14 @@ def finger_roots(system: System, c, psi: float, finger: int) -> list[FingerRoot]
         return _finger_roots_python(system, c, psi, finger)
     cx, cy = (float(x) for x in c)
     grid = _scan_grid(*hand.theta_range)
-    vals = np.empty(SCAN_SAMPLES)
+    vals, found = np.empty(SCAN_SAMPLES), np.empty((SCAN_SAMPLES, 3))
     roots = []
     for link in Link:
-        lower = link == Link.LOWER
-        _gap_scan(P, cx, cy, psi, finger, lower, grid, vals)
-        for k in _brackets(vals):
-            th = brentq(
-                _gap_at,
-                grid[k],
-                grid[k + 1],
-                args=(P, cx, cy, psi, finger, lower),
-                xtol=tol.IK_XTOL,
-                rtol=4 * np.finfo(float).eps,
-            )
-            d, vertex = _root_at(P, cx, cy, psi, finger, lower, th)
-            roots.append(FingerRoot(finger, link, float(th), None if vertex < 0 else vertex, d))
+        outcome, n = _roots_k(P, cx, cy, psi, finger, link == Link.LOWER, grid, vals, found)
+        if outcome != FOUND:
+            raise failure(outcome, float(found[n, 0]), MAXITER)
+        for th, d, vertex in found[:n].tolist():
+            roots.append(FingerRoot(finger, link, th, None if vertex < 0 else int(vertex), d))
     return roots
 
 

@@ -129,10 +129,13 @@ def test_same_errors(call):
 
 
 def test_inverse_kinematics_finds_scipys_roots(system, monkeypatch):
-    """analytic.ik with the port finds the roots it found with scipy's brentq: every
-    root of both fingers on both links, bit for bit, at seeded valid states of every
-    fixture system (compiled scan and, for a generic curve, the Python one)."""
-    from analytic import ik
+    """analytic.ik finds the roots scipy's brentq finds: every root of both fingers on
+    both links, bit for bit, at seeded valid states of every fixture system.  For a
+    compiled shape the reference is scipy's brentq on the compiled gap g_i over the
+    brackets of the same scan (ik finds them in compiled code, Brent compiled from the
+    port's source); for a generic curve, the Python scan with scipy's brentq."""
+    from analytic import ik, jit
+    from analytic.kinematics import Link
     from conftest import sample_states
 
     states = [(geom.c.copy(), float(geom.zeta[2])) for geom, _ in sample_states(system, 6, 29)]
@@ -140,8 +143,27 @@ def test_inverse_kinematics_finds_scipys_roots(system, monkeypatch):
     def roots():
         return [ik.finger_roots(system, c, psi, finger) for c, psi in states for finger in (0, 1)]
 
+    def scipys(c, psi, finger):
+        P = system.packed
+        cx, cy = (float(x) for x in c)
+        grid = ik._scan_grid(*system.hand.theta_range)
+        out = []
+        for link in Link:
+            args = (P, cx, cy, psi, finger, link == Link.LOWER)
+            vals = np.array([ik._gap_at(th, *args) for th in grid])
+            for k in ik._brackets(vals):
+                th = scipy_brentq(
+                    ik._gap_at, grid[k], grid[k + 1], args=args, xtol=ik.tol.IK_XTOL, rtol=ik._RTOL
+                )
+                d, vertex = ik._root_at(*args, th)
+                out.append(ik.FingerRoot(finger, link, th, None if vertex < 0 else vertex, d))
+        return out
+
     ours = roots()
-    monkeypatch.setattr(ik, "brentq", scipy_brentq)
-    theirs = roots()
+    if int(system.packed[jit.P_KIND]) == jit.GENERIC:
+        monkeypatch.setattr(ik, "brentq", scipy_brentq)
+        theirs = roots()
+    else:
+        theirs = [scipys(c, psi, finger) for c, psi in states for finger in (0, 1)]
     assert sum(len(r) for r in theirs) >= len(states)  # roots were found to compare
     assert ours == theirs
