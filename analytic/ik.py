@@ -35,7 +35,9 @@ from analytic.geometry import (
 )
 from analytic.jit import kernel
 from analytic.kinematics import ROW, Link, finger_row
-from analytic.roots import FOUND, MAXITER, brent, brentq, failure  # scipy's, ported
+from analytic.roots import CONTINUE, FOUND, MAXITER, STATE_SIZE, brentq, failure  # scipy's
+from analytic.roots import brent_begin_k as brent_begin
+from analytic.roots import brent_next_k as brent_next
 from analytic.shapes import SUPPORT
 from analytic.support import support_point
 from analytic.system import System
@@ -85,17 +87,14 @@ def _gap_at(th, P, cx, cy, psi, finger, lower):
     return _gap_k(P, cx, cy, psi, finger, lower, th, np.empty(ROW), np.empty(_NSUP))
 
 
-_brent = jit.inline(brent)
-
-
 @kernel
 def _roots_k(P, cx, cy, psi, finger, lower, grid, vals, out):
     """Finger i's roots on one link: g_i at every θ of ``grid`` (into ``vals``), the
     brackets where it changes sign or vanishes (a run of zeros counts once), each
-    refined by Brent's method (:func:`analytic.roots.brent`, compiled) into rows (θ_i,
-    d_i, the supporting vertex or −1) of ``out``.  Returns (outcome, rows): FOUND, or
-    Brent's failure (then row ``rows`` holds its θ)."""
-    row, sup = np.empty(ROW), np.empty(_NSUP)
+    refined by Brent's method (:func:`analytic.roots.brent_next`, compiled) into rows
+    (θ_i, d_i, the supporting vertex or −1) of ``out``.  Returns (outcome, rows):
+    FOUND, or Brent's failure (then row ``rows`` holds its θ)."""
+    row, sup, search = np.empty(ROW), np.empty(_NSUP), np.empty(STATE_SIZE)
     for n in range(grid.size):
         vals[n] = _gap_k(P, cx, cy, psi, finger, lower, grid[n], row, sup)
     n = 0
@@ -103,10 +102,10 @@ def _roots_k(P, cx, cy, psi, finger, lower, grid, vals, out):
         a, b = vals[k], vals[k + 1]
         if not _sign(a) * _sign(b) <= 0.0 or (a == 0.0 and k > 0 and vals[k - 1] == 0.0):
             continue
-        outcome, th = _brent(
-            _gap_at, (P, cx, cy, psi, finger, lower), grid[k], grid[k + 1],
-            tol.IK_XTOL, _RTOL, MAXITER,
-        )  # fmt: skip
+        outcome, th = brent_begin(search, grid[k], grid[k + 1], tol.IK_XTOL, _RTOL, MAXITER)
+        while outcome == CONTINUE:
+            gap = _gap_k(P, cx, cy, psi, finger, lower, th, row, sup)
+            outcome, th = brent_next(search, gap)
         out[n, 0] = th
         if outcome != FOUND:
             return outcome, n

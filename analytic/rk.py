@@ -30,7 +30,6 @@ method's order conditions.
 
 from __future__ import annotations
 
-import bisect
 import math
 from typing import NamedTuple
 
@@ -41,7 +40,9 @@ from analytic import jit
 from analytic.guards import witness_value
 from analytic.hybrid import INSTANT, evaluate_kernel
 from analytic.jit import kernel
-from analytic.roots import FOUND, MAXITER, brent, failure
+from analytic.roots import CONTINUE, FOUND, MAXITER, STATE_SIZE, failure
+from analytic.roots import brent_begin_k as brent_begin
+from analytic.roots import brent_next_k as brent_next
 
 # ----------------------------------------------------------------- the coefficients
 # fmt: off
@@ -355,40 +356,62 @@ def step(P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budge
 # ------------------------------------------------------------ the dense output
 
 
+# A step as the dense output keeps it, a row: t_old, h, the step's end (a terminal
+# event's time at the last step), y_old (8), F (7 × 8).
+_T_OLD, _H, _END, _Y_OLD, _F = 0, 1, 2, 3, 3 + N
+STEP_SIZE = _F + N_DENSE * N
+
+
 class Dense:
     """The dense output of a segment's steps, as scipy's ``OdeSolution`` of
     ``Dop853DenseOutput`` interpolants: ``sol(t)`` is the augmented state (8,) at a
     scalar t or (8, n) at the times t (n,); ``ts`` the step ends (the last one the
-    segment's end).  A time between two steps' ends is served by the step it falls in
-    (at a step's end, the one that ends there); outside, by the first or last step's
-    polynomial."""
+    segment's end), ``steps`` the steps' rows.  A time between two steps' ends is
+    served by the step it falls in (at a step's end, the one that ends there);
+    outside, by the first or last step's polynomial (:func:`dense_at`)."""
 
-    def __init__(self, ts, t_old, h, y_old, F):
+    def __init__(self, ts, steps):
         self.ts = np.asarray(ts, dtype=float)
-        self.t_old, self.h = np.asarray(t_old, dtype=float), np.asarray(h, dtype=float)
-        self.y_old = np.asarray(y_old, dtype=float).reshape(-1, N)
-        self.F = np.asarray(F, dtype=float).reshape(-1, N_DENSE, N)
-        self._ts = self.ts.tolist()  # for the scalar calls (events, roots): bisect
+        self.steps = np.ascontiguousarray(steps, dtype=float).reshape(-1, STEP_SIZE)
 
     def __call__(self, t):
-        if np.ndim(t) == 0:
-            t = float(t)
-            k = min(max(bisect.bisect_left(self._ts, t) - 1, 0), len(self.h) - 1)
-            return _polynomial(self.F[k], self.y_old[k], (t - self.t_old[k]) / self.h[k])
-        t = np.asarray(t, dtype=float)
-        k = np.searchsorted(self.ts, t, side="left") - 1
-        k = np.minimum(np.maximum(k, 0), len(self.h) - 1)
-        x = (t - self.t_old[k]) / self.h[k]
-        return _polynomial(self.F[k], self.y_old[k], x[:, None]).T
+        if not len(self.steps):
+            raise IndexError("a dense output of no step has nothing to interpolate")
+        scalar = np.ndim(t) == 0
+        t = np.ascontiguousarray(np.atleast_1d(t), dtype=float)
+        out = np.empty((t.size, N))
+        dense_at(self.steps, self.ts, t, out)
+        return out[0] if scalar else out.T
 
 
-def _polynomial(F, y_old, x):
-    """DOP853's dense output at x = (t − t_old)/h, in scipy's order of operations:
-    the rows of F from the last, times x and (1 − x) in turn."""
-    y = F[..., N_DENSE - 1, :] * x
-    for i in range(1, N_DENSE):
-        y = (y + F[..., N_DENSE - 1 - i, :]) * (x if i % 2 == 0 else 1 - x)
-    return y + y_old
+@jit.inline
+def _interpolate(row, t, out):
+    """DOP853's dense output of the step ``row`` at time t into out (8,), in scipy's
+    order of operations: x = (t − t_old)/h, the rows of F from the last, times x and
+    (1 − x) in turn, plus y_old."""
+    x = (t - row[_T_OLD]) / row[_H]
+    for i in range(N):
+        y = row[_F + (N_DENSE - 1) * N + i] * x
+        for k in range(1, N_DENSE):
+            y = (y + row[_F + (N_DENSE - 1 - k) * N + i]) * (x if k % 2 == 0 else 1 - x)
+        out[i] = y + row[_Y_OLD + i]
+
+
+@kernel
+def dense_at(steps, ts, t, out):
+    """The dense output of the steps (rows) with ends ts at the times t into out (n, 8):
+    each time by the step it falls in (bisect_left in ts, clipped to the steps)."""
+    last = steps.shape[0] - 1
+    for j in range(t.size):
+        lo, hi = 0, ts.size
+        while lo < hi:  # bisect_left
+            mid = (lo + hi) // 2
+            if ts[mid] < t[j]:
+                lo = mid + 1
+            else:
+                hi = mid
+        k = min(max(lo - 1, 0), last)
+        _interpolate(steps[k], t[j], out[j])
 
 
 # ------------------------------------------------------------------ the loop
@@ -437,21 +460,16 @@ def _active(a, b, d):
 # max(v, 0) falling).
 EVENT_SIZE = 9
 _DIRECTION, _TERMINAL, _CLAMP = 6, 7, 8
-# A step as the loop keeps it, a row: t_old, h, the step's end (a terminal event's
-# time at the last step), y_old (8), F (7 × 8).
-_T_OLD, _H, _END, _Y_OLD, _F = 0, 1, 2, 3, 3 + N
-STEP_SIZE = _F + N_DENSE * N
 # A located event: its index, its time and the state there (8).
 FOUND_SIZE = 2 + N
-#: Statuses of a root search on a step's dense output (:func:`analytic.roots.brent`'s
-#: outcomes offset past these; an evaluation's own status is kept as it is).
+#: Statuses of a root search on a step's dense output: its outcome
+#: (:data:`analytic.roots.SAME_SIGN` …) offset past the evaluation's own statuses.
 ROOT_STATUS = 200
 
-_witness_value = _inline(witness_value)
-_brent = _inline(brent)
+_witness_value = jit.inline(witness_value)
 
 
-@_inline
+@kernel
 def _value(events, e, t, t_start, B):
     """Event e's value at time t from the evaluation B (clamped at the segment's start
     as :class:`analytic.simulate._GuardEvent` does)."""
@@ -466,87 +484,68 @@ def _value(events, e, t, t_start, B):
     return v
 
 
-@_inline
-def _interpolate(row, t, out):
-    """The state (8,) at t on the dense output of the step ``row`` into out:
-    :func:`_polynomial`'s operations, element by element."""
-    x = (t - row[_T_OLD]) / row[_H]
-    for i in range(N):
-        y = row[_F + (N_DENSE - 1) * N + i] * x
-        for k in range(1, N_DENSE):
-            y = (y + row[_F + (N_DENSE - 1 - k) * N + i]) * (x if k % 2 == 0 else 1 - x)
-        out[i] = y + row[_Y_OLD + i]
-
-
 @kernel
-def event_value(t, P, codes, drv, B, ytmp, row, events, e, t_start, trouble):
-    """Event e at time t on the step ``row``'s dense output: one evaluation into B; NaN
-    with (status, t) in ``trouble`` if the evaluation fails or its accelerations are
-    not finite (the run's :meth:`_Run.instant` raises there)."""
-    _interpolate(row, t, ytmp)
-    status = evaluate_kernel(P, ytmp[:6], codes, drv, B)
+def event_value(t, y, P, codes, drv, B, events, e, t_start, trouble):
+    """Event e at (t, y): one evaluation into B, then :func:`_value`; NaN with the
+    status in ``trouble`` if the evaluation fails or its accelerations are not finite
+    (the Python run's :meth:`analytic.simulate._Run.instant` raises there)."""
+    status = evaluate_kernel(P, y[:6], codes, drv, B)
     if status == gm.OK and not (
         math.isfinite(B[_DDT]) and math.isfinite(B[_DDT + 1]) and math.isfinite(B[_DDPSI])
     ):
         status = NONFINITE
     if status != gm.OK:
-        trouble[0], trouble[1] = status, t
+        trouble[0] = status
         return math.nan
     return _value(events, e, t, t_start, B)
 
 
-@_inline
-def _grown(a, n):
-    """a (rows, width) with room for at least n rows (doubled, rows copied)."""
-    if n <= a.shape[0]:
-        return a
-    b = np.empty((2 * n, a.shape[1]))
-    for r in range(a.shape[0]):
-        for c in range(a.shape[1]):
-            b[r, c] = a[r, c]
-    return b
-
-
 @kernel
 def advance(
-    P, codes, drv, Bf, Bend, t0, t_bound, h_abs, max_step, rtol, atol, budget, y0, f0,
-    events, t_start, nfev, t_ok,
+    P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget, y, f,
+    events, t_start, g, steps, n_steps, found,
 ):  # fmt: skip
-    """The loop of scipy's ``solve_ivp`` compiled, from (t0, y0) with f0 = f(t0, y0)
-    in Bf: step after step (:func:`step`) to t_bound, each step's end tested for the
-    ``events`` (rows of EVENT_SIZE) changing sign in their direction (:func:`_active`),
-    each active one located on the step's dense output by Brent's method to 4 ulp
-    (:func:`analytic.roots.brent` on :func:`event_value`), as scipy's
-    ``handle_events``: a terminal one ends the integration and the events after it are
-    dropped.  ``nfev``, ``t_ok``: the evaluations and the latest good one's time so far.
+    """The loop of scipy's ``solve_ivp`` compiled, from (t, y) with f = f(t, y): step
+    after step (:func:`step`, each kept as a row of ``steps``, grown as need be), each
+    step's end tested for the ``events`` (rows of EVENT_SIZE) changing sign from their
+    values ``g`` in their direction (:func:`_active`), each active one located on the
+    step's dense output by Brent's method to 4 ulp (:func:`analytic.roots.brent_next`
+    on :func:`event_value`), as scipy's ``handle_events``: a terminal one ends the
+    integration and the events after it are dropped.  Runs to t_bound, a terminal
+    event, a step too small, a failure, or a step with more located events than
+    ``found`` (rows of FOUND_SIZE: event, time, state) has room for past those it
+    holds (then the caller makes room and calls again).  y, f and g are left at the
+    last step's end.
 
-    Returns (status, result, steps (rows of STEP_SIZE), step count, located events
-    (rows of FOUND_SIZE), their count, evaluations, time of the last good evaluation,
-    time of the failing one).  result: 0 reached t_bound, 1 a terminal event, −1 the
-    step fell below 10 ulp.  On a failure (status not OK) Bf holds the failing
-    evaluation; a root search that found no root has status ROOT_STATUS + outcome."""
+    Returns (status, result, t, |h| for the next step, steps, their count, located
+    events, the evaluations, time of the last good evaluation, time of the failing
+    one).  result: None yet (−2), 0 t_bound reached, 1 a terminal event, −1 the step
+    fell below 10 ulp.  On a failure (status not OK) Bf holds the failing evaluation;
+    a root search that found no root has status ROOT_STATUS + its outcome."""
+    K, F, y_new = np.empty((N_EXTENDED, N)), np.empty((N_DENSE, N)), np.empty(N)
     n_ev = events.shape[0]
-    steps, found = np.empty((16, STEP_SIZE)), np.empty((max(n_ev, 1), FOUND_SIZE))
-    n_steps, n_found = 0, 0
-    K, F = np.empty((N_EXTENDED, N)), np.empty((N_DENSE, N))
-    y, f, y_new, ytmp = y0.copy(), f0.copy(), np.empty(N), np.empty(N)
-    g, g_new, roots = np.empty(n_ev), np.empty(n_ev), np.empty(n_ev)
-    active, trouble = np.empty(n_ev, dtype=np.int64), np.empty(2)
-    for e in range(n_ev):
-        g[e] = _value(events, e, t0, t_start, Bf)
-    t, result = t0, -2
-    while result == -2:
+    active, roots, ytmp = np.empty(n_ev, dtype=np.int64), np.empty(n_ev), np.empty(N)
+    search, trouble = np.empty(STATE_SIZE), np.zeros(1, dtype=np.int64)
+    n_found = int(found[0, 0])  # row 0: the count
+    nfev, t_ok = 0, t
+    while True:
+        if n_found + n_ev >= found.shape[0]:
+            return gm.OK, -2, t, h_abs, steps, n_steps, nfev, t_ok, t
         status, t_new, h_abs, n, t_ok, t_bad = step(
             P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget - nfev,
             y, f, K, F, y_new,
         )  # fmt: skip
         nfev += n
         if status == TOO_SMALL_STEP:
-            result = -1
-            break
+            return gm.OK, -1, t, h_abs, steps, n_steps, nfev, t_ok, t
         if status != gm.OK:
-            return status, result, steps, n_steps, found, n_found, nfev, t_ok, t_bad
-        steps = _grown(steps, n_steps + 1)
+            return status, -2, t, h_abs, steps, n_steps, nfev, t_ok, t_bad
+        if n_steps == steps.shape[0]:  # room for twice as many
+            grown = np.empty((2 * n_steps, STEP_SIZE))
+            for r in range(n_steps):
+                for c in range(STEP_SIZE):
+                    grown[r, c] = steps[r, c]
+            steps = grown
         row = steps[n_steps]
         row[_T_OLD], row[_H], row[_END] = t, t_new - t, t_new
         for i in range(N):
@@ -557,71 +556,68 @@ def advance(
         t_prev, t = t, t_new
         for i in range(N):
             y[i], f[i] = y_new[i], K[N_STAGES, i]
-        if t - t_bound >= 0:
-            result = 0
+        result = 0 if t - t_bound >= 0 else -2
         n_active = 0
         for e in range(n_ev):
-            g_new[e] = _value(events, e, t, t_start, Bend)
-            if _active(g[e], g_new[e], events[e, _DIRECTION]):
+            v = _value(events, e, t, t_start, Bend)
+            if _active(g[e], v, events[e, _DIRECTION]):
                 active[n_active] = e
                 n_active += 1
+            g[e] = v
+        for a in range(n_active):  # each root, on this step's dense output
+            outcome, x = brent_begin(search, t_prev, t, 4 * _EPS, 4 * _EPS, MAXITER)
+            while outcome == CONTINUE:
+                _interpolate(row, x, ytmp)
+                fx = event_value(x, ytmp, P, codes, drv, Bf, events, active[a], t_start, trouble)
+                if trouble[0] != gm.OK:
+                    return trouble[0], -2, t, h_abs, steps, n_steps, nfev, t_ok, x
+                outcome, x = brent_next(search, fx)
+            if outcome != FOUND:
+                return ROOT_STATUS + outcome, -2, t, h_abs, steps, n_steps, nfev, t_ok, x
+            roots[a] = x
+        n_keep, stop = n_active, False
         for a in range(n_active):
-            trouble[0] = gm.OK
-            outcome, roots[a] = _brent(
-                event_value, (P, codes, drv, Bf, ytmp, row, events, active[a], t_start, trouble),
-                t_prev, t, 4 * _EPS, 4 * _EPS, MAXITER,
-            )  # fmt: skip
-            if trouble[0] != gm.OK or outcome != FOUND:
-                code = int(trouble[0]) if trouble[0] != gm.OK else ROOT_STATUS + outcome
-                t_bad = trouble[1] if trouble[0] != gm.OK else roots[a]
-                return code, result, steps, n_steps, found, n_found, nfev, t_ok, t_bad
-        n_keep = n_active
-        first = -1
-        for a in range(n_active):
-            if events[active[a], _TERMINAL] != 0.0:
-                first = a
-        if first >= 0:  # sorted by time (stable), up to the first terminal one
+            stop = stop or events[active[a], _TERMINAL] != 0.0
+        if stop:  # in time order (a stable sort), up to the first terminal one
             for a in range(1, n_active):
-                e, r = active[a], roots[a]
-                b = a
+                e, r, b = active[a], roots[a], a
                 while b > 0 and roots[b - 1] > r:
                     active[b], roots[b] = active[b - 1], roots[b - 1]
                     b -= 1
                 active[b], roots[b] = e, r
-            n_keep = 0
-            while events[active[n_keep], _TERMINAL] == 0.0:
+            n_keep = 1
+            while events[active[n_keep - 1], _TERMINAL] == 0.0:
                 n_keep += 1
-            n_keep += 1
-            result = 1
-            t = roots[n_keep - 1]
-        found = _grown(found, n_found + n_keep)
         for a in range(n_keep):
+            n_found += 1
             out = found[n_found]
             out[0], out[1] = active[a], roots[a]
             _interpolate(row, roots[a], ytmp)
             for i in range(N):
                 out[2 + i] = ytmp[i]
-            n_found += 1
-        for e in range(n_ev):
-            g[e] = g_new[e]
-        if n_steps > 1 and steps[n_steps - 2, _END] == t:  # a terminal event at the step's start
-            n_steps -= 1
-        else:
-            row[_END] = t
-    return gm.OK, result, steps, n_steps, found, n_found, nfev, t_ok, t
+        found[0, 0] = n_found
+        if stop:
+            t = roots[n_keep - 1]
+            if n_steps > 1 and steps[n_steps - 2, _END] == t:  # at the step's start
+                n_steps -= 1
+            else:
+                row[_END] = t
+            return gm.OK, 1, t, h_abs, steps, n_steps, nfev, t_ok, t
+        if result == 0:
+            return gm.OK, 0, t, h_abs, steps, n_steps, nfev, t_ok, t
 
 
-def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=None, t_start=None, budget=None):
+def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=None, budget=None):
     """Integrate the augmented state from (t0, y0) to t_bound (> t0) with the compiled
-    right-hand side ``model = (P, codes, drv)``, locating ``events`` on each step's
-    dense output: rows of EVENT_SIZE (see :func:`advance`; None: none), clamped at
-    ``t_start`` (default t0).  ``budget``: the most evaluations (None: no limit).
+    right-hand side ``model = (P, codes, drv)``, locating ``events`` (rows of
+    EVENT_SIZE, None: none; clamped at t0) on each step's dense output
+    (:func:`advance`).  ``budget``: the most evaluations (None: no limit).
 
     Returns the :class:`Solution` and the time of the latest evaluation.
 
     Raises:
         EvaluationError: an evaluation failed (the caller makes the error of its status),
-            also one on a step's dense output while an event is located.
+            also one while an event is located.
         ValueError, RuntimeError: an event's root search failed, as scipy's brentq.
     """
     P, codes, drv = model
@@ -638,24 +634,31 @@ def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=None, t_start=Non
         raise EvaluationError(status, t_bad, Bf, t_ok, nfev)
     events = np.zeros((0, EVENT_SIZE)) if events is None else np.asarray(events, dtype=float)
     events = np.ascontiguousarray(events.reshape(-1, EVENT_SIZE))
-    t_start = t0 if t_start is None else float(t_start)
-    status, result, steps, n, found, n_found, nfev, t_ok, t_bad = advance(
-        P, codes, drv, Bf, Bend, t0, t_bound, h_abs, max_step, rtol, atol, budget, y, f,
-        events, t_start, nfev, t_ok,
-    )  # fmt: skip
-    if status >= ROOT_STATUS:
-        raise failure(status - ROOT_STATUS, t_bad, MAXITER)
-    if status != gm.OK:
-        raise EvaluationError(status, t_bad, Bf, t_ok, nfev)
-    steps, found = steps[:n], found[:n_found]
+    g = np.array([_value(events, e, t0, t0, Bf) for e in range(len(events))])
+    steps, n = np.empty((16, STEP_SIZE)), 0
+    found = np.zeros((1 + 4 * max(len(events), 1), FOUND_SIZE))  # row 0: the count
+    t, result = t0, -2
+    while result == -2:
+        status, result, t, h_abs, steps, n, k, t_ok, t_bad = advance(
+            P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol,
+            budget - nfev, y, f, events, t0, g, steps, n, found,
+        )  # fmt: skip
+        nfev += k
+        if status >= ROOT_STATUS:
+            raise failure(status - ROOT_STATUS, t_bad, MAXITER)
+        if status != gm.OK:
+            raise EvaluationError(status, t_bad, Bf, t_ok, nfev)
+        if result == -2:  # more room for the located events
+            found = np.concatenate([found, np.zeros_like(found)])
+    steps = steps[:n]
     ts = np.concatenate([[t0], steps[:, _END]])
-    sol = Dense(ts, steps[:, _T_OLD], steps[:, _H], steps[:, _Y_OLD:_F], steps[:, _F:])
-    which = found[:, 0].astype(np.int64)
-    t_events = [found[which == e, 1] for e in range(len(events))]
-    y_events = [found[which == e, 2:] for e in range(len(events))]
+    located = found[1 : 1 + int(found[0, 0])]
+    which = located[:, 0].astype(np.int64)
+    t_events = [located[which == e, 1] for e in range(len(events))]
+    y_events = [located[which == e, 2:] for e in range(len(events))]
     message = {
         0: "The solver successfully reached the end of the interval.",
         1: "A termination event occurred.",
         -1: TOO_SMALL_MESSAGE,
     }[result]
-    return Solution(ts, sol, t_events, y_events, result, message, nfev), t_ok
+    return Solution(ts, Dense(ts, steps), t_events, y_events, result, message, nfev), t_ok

@@ -210,7 +210,7 @@ class _Run:
         try:
             sol, self.last_t = rk.solve(
                 model, t0, t1, y, opts.rtol, opts.atol, opts.max_step or math.inf,
-                rows or None, t0, budget,
+                rows or None, budget,
             )  # fmt: skip
         except rk.EvaluationError as fail:
             self.nfev += fail.nfev
