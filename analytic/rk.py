@@ -485,22 +485,6 @@ def _value(events, e, t, t_start, B):
 
 
 @kernel
-def event_value(t, y, P, codes, drv, B, events, e, t_start, trouble):
-    """Event e at (t, y): one evaluation into B, then :func:`_value`; NaN with the
-    status in ``trouble`` if the evaluation fails or its accelerations are not finite
-    (the Python run's :meth:`analytic.simulate._Run.instant` raises there)."""
-    status = evaluate_kernel(P, y[:6], codes, drv, B)
-    if status == gm.OK and not (
-        math.isfinite(B[_DDT]) and math.isfinite(B[_DDT + 1]) and math.isfinite(B[_DDPSI])
-    ):
-        status = NONFINITE
-    if status != gm.OK:
-        trouble[0] = status
-        return math.nan
-    return _value(events, e, t, t_start, B)
-
-
-@kernel
 def advance(
     P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget, y, f,
     events, t_start, g, steps, n_steps, found,
@@ -510,8 +494,9 @@ def advance(
     step's end tested for the ``events`` (rows of EVENT_SIZE) changing sign from their
     values ``g`` in their direction (:func:`_active`), each active one located on the
     step's dense output by Brent's method to 4 ulp (:func:`analytic.roots.brent_next`
-    on :func:`event_value`), as scipy's ``handle_events``: a terminal one ends the
-    integration and the events after it are dropped.  Runs to t_bound, a terminal
+    on the event's value there, :func:`_value` of one evaluation), as scipy's
+    ``handle_events``: a terminal one ends the integration and the events after it
+    are dropped.  Runs to t_bound, a terminal
     event, a step too small, a failure, or a step with more located events than
     ``found`` (rows of FOUND_SIZE: event, time, state) has room for past those it
     holds (then the caller makes room and calls again).  y, f and g are left at the
@@ -525,7 +510,7 @@ def advance(
     K, F, y_new = np.empty((N_EXTENDED, N)), np.empty((N_DENSE, N)), np.empty(N)
     n_ev = events.shape[0]
     active, roots, ytmp = np.empty(n_ev, dtype=np.int64), np.empty(n_ev), np.empty(N)
-    search, trouble = np.empty(STATE_SIZE), np.zeros(1, dtype=np.int64)
+    search, dtmp = np.empty(STATE_SIZE), np.empty(N)
     n_found = int(found[0, 0])  # row 0: the count
     nfev, t_ok = 0, t
     while True:
@@ -567,11 +552,11 @@ def advance(
         for a in range(n_active):  # each root, on this step's dense output
             outcome, x = brent_begin(search, t_prev, t, 4 * _EPS, 4 * _EPS, MAXITER)
             while outcome == CONTINUE:
-                _interpolate(row, x, ytmp)
-                fx = event_value(x, ytmp, P, codes, drv, Bf, events, active[a], t_start, trouble)
-                if trouble[0] != gm.OK:
-                    return trouble[0], -2, t, h_abs, steps, n_steps, nfev, t_ok, x
-                outcome, x = brent_next(search, fx)
+                _interpolate(row, x, ytmp)  # one evaluation there, as the Python run's
+                status = derivative(P, codes, drv, Bf, x, ytmp, dtmp)  # instant() makes
+                if status != gm.OK:
+                    return status, -2, t, h_abs, steps, n_steps, nfev, t_ok, x
+                outcome, x = brent_next(search, _value(events, active[a], x, t_start, Bf))
             if outcome != FOUND:
                 return ROOT_STATUS + outcome, -2, t, h_abs, steps, n_steps, nfev, t_ok, x
             roots[a] = x
