@@ -28,7 +28,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from typing import NamedTuple
 
 import numpy as np
 
@@ -141,43 +140,68 @@ OK, SINGULAR_LINKS, SINGULAR_A, SINGULAR_L, ROLLING_PSI, ROLLING_DEN, SINGULAR_M
 ERR = 3
 
 
-class Geometry(NamedTuple):
+def _block(name: str, doc: str):
+    """A :class:`Geometry` attribute: the :data:`GEOM` block ``name`` of its buffer,
+    made on first use (a view)."""
+    prop = functools.cached_property(lambda self: GEOM.view(self.buf, name))
+    prop.__doc__ = doc
+    return prop
+
+
+class Geometry:
     """Contact geometry at one configuration ζ under one hypothesis.
 
     Index order of ζ: (θ_1, θ_2, ψ).  Arrays over contacts have the finger first.
-    Every array is a view of ``buf``, the compiled code's :data:`GEOM` block.
+    Every array is a view of ``buf``, the compiled code's :data:`GEOM` block, made when
+    it is first read (most geometries, the IK's candidates, are read for d alone).
     """
 
-    zeta: np.ndarray  # (3,) (θ_1, θ_2, ψ), rad
-    hyp: Hypothesis
-    fr: Frames  # link frames, eqs. (1)–(4)
-    sup: Support  # support data in the body frame, eq. (11)–(12)
-    vartheta: np.ndarray  # (2,) body-frame angle of the object's outward normal, rad
-    r: np.ndarray  # (2,) eq. (12), m
-    r_z: np.ndarray  # (2, 3) ∂r_i/∂ζ, m/rad
-    r_zz: np.ndarray  # (2, 3, 3) ∂²r_i/∂ζ², m/rad²
-    q: np.ndarray  # (2,) γ_i·t̂_i, the tangential lever arm of contact i, m
-    c: np.ndarray  # (2,) eq. (7), m
-    c_z: np.ndarray  # (2, 3) ∂c/∂ζ, m/rad  (eq. (8): v = c_z ζ̇)
-    c_zz: np.ndarray  # (2, 3, 3) ∂²c/∂ζ², m/rad²  (eq. (10))
-    gamma_w: np.ndarray  # (2, 2) R(ψ) γ_i = p_i − c, m
-    p: np.ndarray  # (2, 2) contact points, eq. (5), m
-    d: np.ndarray  # (2,) distance from δ_i to p_i along the link, eq. (5), m
-    s_z: np.ndarray  # (2, 3) ∂s_i/∂ζ (curve parameter; NaN at a vertex)
-    l1m2: float  # l̂_1·m̂_2, the determinant of eq. (7)
-    buf: np.ndarray  # (GEOM.size,) the compiled code's geometry buffer
+    def __init__(self, buf: np.ndarray, hyp: Hypothesis):
+        self.buf = buf  # (GEOM.size,) the compiled code's geometry buffer
+        self.hyp = hyp
 
     @classmethod
     def view(cls, buf: np.ndarray, hyp: Hypothesis) -> Geometry:
         """The geometry held in the buffer ``buf`` (a :data:`GEOM` block)."""
-        sup = GEOM.view(buf, "sup")
-        support = Support(sup[:, 0:2], sup[:, 2], sup[:, 3], sup[:, 4], sup[:, 5], sup[:, 6])
-        v = functools.partial(GEOM.view, buf)
-        return cls(
-            v("zeta"), hyp, frames(None, None, None, v("rows")), support, v("vartheta"),
-            support.h, v("r_z"), v("r_zz"), support.h1, v("c"), v("c_z"), v("c_zz"),
-            v("gamma_w"), v("p"), v("d"), v("s_z"), float(buf[_L1M2]), buf,
-        )  # fmt: skip
+        return cls(buf, hyp)
+
+    zeta = _block("zeta", "(3,) (θ_1, θ_2, ψ), rad")
+    vartheta = _block("vartheta", "(2,) body-frame angle of the object's outward normal, rad")
+    r_z = _block("r_z", "(2, 3) ∂r_i/∂ζ, m/rad")
+    r_zz = _block("r_zz", "(2, 3, 3) ∂²r_i/∂ζ², m/rad²")
+    c = _block("c", "(2,) eq. (7), m")
+    c_z = _block("c_z", "(2, 3) ∂c/∂ζ, m/rad  (eq. (8): v = c_z ζ̇)")
+    c_zz = _block("c_zz", "(2, 3, 3) ∂²c/∂ζ², m/rad²  (eq. (10))")
+    gamma_w = _block("gamma_w", "(2, 2) R(ψ) γ_i = p_i − c, m")
+    p = _block("p", "(2, 2) contact points, eq. (5), m")
+    d = _block("d", "(2,) distance from δ_i to p_i along the link, eq. (5), m")
+    s_z = _block("s_z", "(2, 3) ∂s_i/∂ζ (curve parameter; NaN at a vertex)")
+
+    @functools.cached_property
+    def fr(self) -> Frames:
+        """Link frames, eqs. (1)–(4)."""
+        return frames(None, None, None, GEOM.view(self.buf, "rows"))
+
+    @functools.cached_property
+    def sup(self) -> Support:
+        """Support data in the body frame, eqs. (11)–(12)."""
+        sup = GEOM.view(self.buf, "sup")
+        return Support(sup[:, 0:2], sup[:, 2], sup[:, 3], sup[:, 4], sup[:, 5], sup[:, 6])
+
+    @property
+    def r(self) -> np.ndarray:
+        """(2,) eq. (12), m."""
+        return self.sup.h
+
+    @property
+    def q(self) -> np.ndarray:
+        """(2,) γ_i·t̂_i, the tangential lever arm of contact i, m."""
+        return self.sup.h1
+
+    @property
+    def l1m2(self) -> float:
+        """l̂_1·m̂_2, the determinant of eq. (7)."""
+        return float(self.buf[_L1M2])
 
 
 def contact_geometry(system: System, zeta, hyp: Hypothesis) -> Geometry:

@@ -420,7 +420,9 @@ def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
     Y = np.ascontiguousarray(Y, dtype=float).reshape(-1, 6)
     if not len(Y):
         return np.empty((0, INSTANT.size))
-    for m in dict(zip(map(id, modes), modes, strict=True)).values():
+    ids = list(map(id, modes))
+    distinct = dict(zip(ids, modes, strict=True))  # a run has a handful of modes
+    for m in distinct.values():
         gm.check_vertices(system, m.hyp)
     law = driver.law()
     if law is not None:  # the same at every row
@@ -431,7 +433,9 @@ def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
     if int(system.packed[jit.P_KIND]) == jit.GENERIC or python:
         rows = zip(ts, Y, modes, strict=True)
         return np.array([evaluate(system, driver, m, t, y).buf for t, y, m in rows])
-    codes = np.array([m.codes for m in modes]).reshape(len(Y), jit.CODES.size)
+    index = {key: j for j, key in enumerate(distinct)}
+    which = np.fromiter(map(index.__getitem__, ids), dtype=np.int64, count=len(ids))
+    codes = np.array([m.codes for m in distinct.values()]).reshape(-1, jit.CODES.size)[which]
     out = np.empty((len(Y), INSTANT.size))
     drv = np.ascontiguousarray(drv, dtype=float).reshape(len(Y), -1)
     row, status = evaluate_many(system.packed, Y, codes, drv, out)
