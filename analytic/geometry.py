@@ -233,19 +233,18 @@ def check_vertices(system: System, hyp: Hypothesis) -> None:
     Raises:
         IndexError: a vertex index outside the polygon's.
     """
-    v = hyp.codes[jit.C_VERTICES : jit.C_VERTICES + 2]
-    e = hyp.codes[jit.C_EDGES : jit.C_EDGES + 2]
+    codes = hyp.codes  # checks the vertex indices' form (made once per hypothesis)
     if system.obj.kind != jit.POLYGON:
-        if (e >= 0).any():
+        if hyp.edges != (None, None):
             raise ValueError(f"Hypothesis.edges {hyp.edges}: only a polygon has edges")
         return
+    v, e = codes[jit.C_VERTICES : jit.C_VERTICES + 2].tolist(), hyp.edges
     if v[0] < 0:
         return
     n = int(system.packed[jit.P_NV])
-    if not (v[0] < n and v[1] < n and e.max() < n):
+    if not (v[0] < n and v[1] < n and all(x is None or x < n for x in e)):
         raise IndexError(
-            f"Hypothesis.vertices {tuple(v.tolist())}, edges {hyp.edges}: the object has "
-            f"{n} vertices"
+            f"Hypothesis.vertices {tuple(v)}, edges {hyp.edges}: the object has {n} vertices"
         )
 
 
