@@ -84,6 +84,7 @@ def kernel(fn):
     if not _CONFIGURED:  # before the first cached function: numba reads it then
         numba.config.CACHE_DIR = str(cache_dir())
         _watch_compiles()
+        _blas_check_deferred()
         _CONFIGURED.append(True)
     dispatcher = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
     if not hasattr(dispatcher, "py_func"):  # NUMBA_DISABLE_JIT=1: the plain function
@@ -109,6 +110,37 @@ def python(fn):
     """The Python function of an :func:`inline` one or a kernel (itself with numba's
     JIT off)."""
     return getattr(fn, "py_func", fn)
+
+
+def _blas_check_deferred() -> None:
+    """Import numba's array implementations (``numba.np.arraymath``) now, with the BLAS
+    check its import makes answered without importing ``scipy.linalg``.
+
+    numba's first compile or cache load of any function imports them, and that import
+    asks whether BLAS is there by importing ``scipy.linalg.cython_blas``: all of
+    ``scipy.linalg`` (~13 MB resident, ~0.1 s) on every run, for kernels none of which
+    calls BLAS.  The answer only picks ``np.dot``'s implementation when a kernel that
+    calls it compiles (``_HAVE_BLAS``), and scipy is a dependency: it is True, as the
+    check would find.  numba's own ``ensure_blas`` stays for everything else (its BLAS
+    and LAPACK functions call it when they compile, importing scipy.linalg then), so no
+    compiled code changes.  Where numba's names differ (another version), nothing is
+    done: the check runs as numba ships it."""
+    import sys
+
+    try:
+        from numba.np import linalg
+    except ImportError:
+        return
+    real = getattr(linalg, "ensure_blas", None)
+    if real is None or "numba.np.arraymath" in sys.modules:
+        return
+    linalg.ensure_blas = lambda: None
+    try:
+        from numba.np import arraymath
+    finally:
+        linalg.ensure_blas = real
+    if getattr(arraymath, "ensure_blas", real) is not real:
+        arraymath.ensure_blas = real
 
 
 def _unliteral(get_call_template):

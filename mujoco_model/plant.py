@@ -26,6 +26,14 @@ from mujoco_model.prescribe import Damper, pin_targets, prescribe
 from mujoco_model.settings import MujocoSettings
 from mujoco_model.state import Indices, PlantState, set_state
 
+#: The sensor rows the kinematic drive's compiled loop records before it decodes them
+#: (:meth:`Plant.run_prescribed`), bytes: a run is stepped in chunks of this many rows'
+#: steps (910 at 72 sensor numbers a step), not all its steps' sensors held at once.
+#: Each chunk costs one call of the loop and of the decoding (~0.1 ms, ~1 % of its
+#: steps' time); a larger one holds more at once (1 MiB: ~2 MB more at paper-disk's
+#: peak, measured), a smaller one costs more calls (256 KiB: no less memory).
+RECORD_CHUNK_BYTES = 2**19
+
 
 class PlantError(TwofingerError):
     """A MuJoCo warning or a non-finite state during a run (message has the time).
@@ -196,31 +204,67 @@ class Plant:
 
         m, d = self.model, self.data
         margin = self.margins(len(theta), margin)
-        damper = damper or Damper.none(self.ix.object_body, len(theta))
         keep = m.geom_margin[self.link_geoms].copy()
         try:
             if not stepping.available():
+                damper = damper or Damper.none(self.ix.object_body, len(theta))
                 pin = prescribe(self, theta, dtheta, ddtheta, margin, damper)
                 nan = np.full((len(theta), 2), np.nan)
                 return self.record(len(theta), pin, 1, nan, margin)
             first = {"t0": float(d.time), "qpos0": d.qpos.copy(), "qvel0": d.qvel.copy()}
             for e in self.pins:
                 d.eq_active[e] = 1
-            state, sensors = stepping.prescribed_loop(
-                m,
-                d,
-                self.pins,
-                pin_targets(self.settings, theta, dtheta, ddtheta),
-                self.ix.pad_qpos,
-                self.ix.pad_dof,
-                self.link_geoms,
-                margin,
-                damper,
+            state, readings = self._prescribed_chunks(
+                first, pin_targets(self.settings, theta, dtheta, ddtheta), margin, damper
             )
         finally:
             m.geom_margin[self.link_geoms] = keep
             d.qfrc_applied[:] = 0.0
-        return self._finish(state, sensors, first, np.full((len(theta), 2), np.nan), margin)
+        nan = np.full((len(theta), 2), np.nan)
+        return self._finish(state, None, first, nan, margin, readings)
+
+    def _prescribed_chunks(self, first, targets, margin, damper) -> tuple[np.ndarray, dict]:
+        """:meth:`run_prescribed`'s compiled loop, :data:`RECORD_CHUNK_BYTES` of sensor
+        rows at a time: each chunk of steps stepped (:func:`stepping.prescribed_loop`,
+        continuing from the data where the last chunk left it: the same steps as one
+        call) and its sensors decoded at once, so that the run's sensors (paper-disk:
+        18,600 steps × 72 numbers, 10.7 MB) are never all held, nor the decoding's
+        working arrays of every step.  The decoding is row by
+        row (:func:`decode_contacts`), so the readings are those of the whole record,
+        bit for bit (tested).  Returns (FULLPHYSICS states, readings) of every step."""
+        from mujoco_model import stepping
+
+        m, d, ix = self.model, self.data, self.ix
+        n = len(targets)
+        rows = max(1, RECORD_CHUNK_BYTES // (8 * max(m.nsensordata, 1)))
+        state = np.empty((n, mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+        ups = np.array([ix.qpos["f1_upper"], ix.qpos["f2_upper"]])  # (in state: 1 + …)
+        # no damper: one chunk's worth of zero rows, shared by every chunk
+        zero = None if damper is not None else Damper.none(ix.object_body, min(n, rows))
+        readings: dict = {}
+        for k0 in range(0, max(n, 1), rows):  # (no step: one empty chunk, as one call)
+            k1 = min(n, k0 + rows)
+            part = damper.rows(k0, k1) if zero is None else zero.rows(0, k1 - k0)
+            st, sensors = stepping.prescribed_loop(
+                m, d, self.pins, targets[k0:k1], ix.pad_qpos, ix.pad_dof, self.link_geoms,
+                margin[k0:k1], part,
+            )  # fmt: skip
+            state[k0:k1] = st
+            before = first["qpos0"][ups] if k0 == 0 else state[k0 - 1, 1 + ups]
+            got = self._decode(sensors, np.vstack([before, st[:-1, 1 + ups]]), margin[k0:k1])
+            for key, val in got.items():
+                if key not in readings:
+                    readings[key] = np.empty((n, *val.shape[1:]), dtype=val.dtype)
+                readings[key][k0:k1] = val
+        return state, readings
+
+    def _decode(self, sensors, theta_before, margin) -> dict:
+        """:func:`decode_contacts` of recorded sensor rows, the joint angles before each
+        step (T, 2) and the link geoms' margins of each step (T, 4)."""
+        return decode_contacts(
+            sensors, theta_before, self.system, self.thresholds, margin.reshape(-1, 2, 2),
+            self._shift,
+        )  # fmt: skip
 
     @functools.cached_property
     def link_geoms(self) -> np.ndarray:
@@ -402,26 +446,24 @@ class Plant:
             sensors[k] = sensordata
         return self._finish(state, sensors, first, ctrl, margin)
 
-    def _finish(self, state, sensors, first, ctrl, margin=None) -> dict:
+    def _finish(self, state, sensors, first, ctrl, margin=None, readings=None) -> dict:
         """Decode a stepped record (FULLPHYSICS states after each step, sensors before
-        it; ``margin`` the link geoms' margins of each step (nstep, 4), the model's
-        without); a reset of a diverging state inside it raises :class:`PlantError`
-        with the time and the record up to that step."""
+        it, or their ``readings`` decoded already; ``margin`` the link geoms' margins of
+        each step (nstep, 4), the model's without); a reset of a diverging state inside
+        it raises :class:`PlantError` with the time and the record up to that step."""
         m, d, ix = self.model, self.data, self.ix
         nq, nv = m.nq, m.nv
         t, qpos, qvel = state[:, 0], state[:, 1 : 1 + nq], state[:, 1 + nq : 1 + nq + nv]
-        ups = [ix.qpos["f1_upper"], ix.qpos["f2_upper"]]
-        theta_before = np.vstack([first["qpos0"][ups], qpos[:-1, ups]])
         out = {"t": t, "qpos": qpos, "qvel": qvel, "ctrl": ctrl, **first}
         if ix.pad_qpos.size:
             out["pad"] = qpos[:, ix.pad_qpos].reshape(-1, 2, 2)
         margin = self.margins(len(t), None if margin is None else margin[: len(t)])
         out["margin"] = margin.reshape(-1, 2, 2)
-        out.update(
-            decode_contacts(
-                sensors, theta_before, self.system, self.thresholds, out["margin"], self._shift
-            )
-        )
+        if readings is None:
+            ups = [ix.qpos["f1_upper"], ix.qpos["f2_upper"]]
+            theta_before = np.vstack([first["qpos0"][ups], qpos[:-1, ups]])
+            readings = self._decode(sensors, theta_before, margin)
+        out.update(readings)
         steps = np.diff(np.r_[first["t0"], t])
         if np.any(steps <= 0):  # MuJoCo reset a diverging state
             k = int(np.argmax(steps <= 0))

@@ -26,9 +26,11 @@ def preload(plant: Plant, f_m, normals, prepare=None, tol: float = 1e-7) -> dict
     ``normals`` (2, 2) (m̂_i, link → object): δc = −N⁻¹ a moves the object by a_i
     into contact i alone, so each a_i starts at contact i's gap (a contact a hair
     apart carries no force and has no gradient, a prism's facet may sit 0.1 µm
-    inside the curve).  First a common depth for the mean force (scipy's brentq on
-    a bracket grown from 1 µm), then both a_i for both forces (scipy's
-    least_squares).  Only c moves: ψ, the velocities and the fingers stay.
+    inside the curve).  First a common depth for the mean force (Brent's method on
+    a bracket grown from 1 µm), then both a_i for both forces (a bounded least-squares
+    solve): scipy's brentq and least_squares, ported (the same iterates, bit for bit),
+    so that a run does not import ``scipy.optimize`` (~21 MB, ~0.2 s).  Only c moves:
+    ψ, the velocities and the fingers stay.
 
     Returns ``{"offset": δc, "f_m": reached (2,), "target": f_m, "converged"}``.
     """
@@ -121,14 +123,15 @@ def _normal_diagonals(plant: Plant) -> np.ndarray:
 
 def _mean_depth(mean) -> float:
     """The common depth s (m) into both contacts at which ``mean(s)``, the mean normal
-    force's excess over the target, vanishes: scipy's brentq on a bracket grown from
-    1 µm (×4, up to 1 cm); 0 when no bracket is found.
+    force's excess over the target, vanishes: Brent's method (scipy's brentq ported,
+    :func:`analytic.roots.brentq`: the same iterates) on a bracket grown from 1 µm (×4,
+    up to 1 cm); 0 when no bracket is found.
 
     Touching may already carry more than the target (MuJoCo's force at zero
     penetration is its impedance d times the rigid solve's): then no depth helps the
     mean, and the plane search starts at the gaps.
     """
-    from scipy.optimize import brentq
+    from analytic.roots import brentq
 
     s0, hi = 0.0, 1e-6
     if mean(0.0) < 0:
@@ -139,23 +142,25 @@ def _mean_depth(mean) -> float:
     return s0
 
 
-def _plane_depths(residual, a0, gap=None) -> np.ndarray:
+def _plane_depths(residual, a0, gap) -> np.ndarray:
     """Depths a (2,) m into each contact with ``residual(a)`` (2,) N = 0, from ``a0``:
-    scipy's least_squares, in units of the depth, so that the finite-difference steps
-    (scipy's diff_step, relative to max(1, |z|)) are 1e-3 of it: pm on fixed faces,
-    tens of nm on the pads — the force is smooth in penetration on that scale.  Each
-    a_i stays at least its contact's ``gap`` (m): short of it the contact is open,
-    carries no force and has no gradient, where a soft contact's search could stall
-    (a torque-driven start at t_c 1.3e-2 s did, with one contact at zero force)."""
-    from scipy.optimize import least_squares
+    scipy's least_squares (its bounded TRF, ported: :func:`mujoco_model.lsq.least_squares`),
+    in units of the depth, so that the finite-difference steps (diff_step, relative to
+    |z|) are 1e-3 of it: pm on fixed faces, tens of nm on the pads — the force is
+    smooth in penetration on that scale.  Each a_i stays at least its contact's
+    ``gap`` (m): short of it the contact is open, carries no force and has no
+    gradient, where a soft contact's search could stall (a torque-driven start at t_c
+    1.3e-2 s did, with one contact at zero force)."""
+    from mujoco_model.lsq import least_squares
 
     scale = max(float(np.max(a0)), 1e-12)
-    lo = -np.inf if gap is None else np.asarray(gap, dtype=float) / scale
-    x0 = a0 / scale if gap is None else np.maximum(a0 / scale, lo)
+    lo = np.asarray(gap, dtype=float) / scale
+    x0 = np.maximum(a0 / scale, lo)
     sol = least_squares(
         lambda z: residual(z * scale),
         x0,
-        bounds=(lo, np.inf),
+        lo,
+        np.inf,
         diff_step=1e-3,
         xtol=1e-12,
         ftol=1e-12,

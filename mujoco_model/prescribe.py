@@ -46,6 +46,12 @@ class Damper:
             np.zeros((nstep, 2)),
         )  # fmt: skip
 
+    def rows(self, k0: int, k1: int) -> Damper:
+        """The dampers of steps k0 … k1 − 1 (views)."""
+        return Damper(
+            self.obj, self.body[k0:k1], self.point[k0:k1], self.mhat[k0:k1], self.coef[k0:k1]
+        )
+
 
 def pin_targets(settings: MujocoSettings, theta, dtheta, ddtheta):
     """Equality targets that make the pinned upper joints follow θ_ref; arrays

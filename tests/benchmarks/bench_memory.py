@@ -7,7 +7,10 @@ run, the MuJoCo run, the local one-step errors, the rest of the metrics, Rerun's
 import and the ``.rrd``.  Not a test: nothing is asserted.
 
     python tests/benchmarks/bench_memory.py [--repeats 5] [--against OTHER_CHECKOUT ...]
-        [--scenario paper-disk] [--mode kinematic] [--no-stages]
+        [--scenario paper-disk] [--mode MODE] [--no-stages]
+
+Without ``--mode`` the command is the README's quick start as it stands (no ``--mode``:
+the CLI's default, ``compare.run.modes.DEFAULT``), and the stage table runs that mode.
 
 ``--against`` (repeatable) puts that checkout first on PYTHONPATH for its runs (e.g. a
 ``git worktree add /tmp/old <commit>``), so all use this environment's packages; each
@@ -15,7 +18,11 @@ is labelled by its folder's name.
 
 RSS is resident memory as Linux counts it (``VmRSS``; the peak is ``ru_maxrss``):
 shared library pages that were touched count, file-backed or not (numba's
-libllvmlite.so is ~70 MB of it once a compiled function is loaded).  The stages are
+libllvmlite.so is ~70 MB of it once a compiled function is loaded).  The stage table
+splits it as ``/proc/self/smaps_rollup`` does: anonymous (the heap, numpy's arrays,
+Python's objects, the libraries' private writes) and file-backed (the libraries' code
+and read-only data as they are touched).  It also names the first importer of each
+scipy subpackage the run loads.  The stages are
 marked by wrapping the names ``compare.analyse.comparison`` calls (``run_analytic``,
 ``run_mujoco``, ``local_errors``); a stage whose name is gone is reported as such.
 """
@@ -44,19 +51,59 @@ def _rss_mb() -> float:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
+def _split_mb() -> tuple[float, float]:
+    """(anonymous, file-backed) parts of this process's resident set now, MB."""
+    got = {}
+    with open("/proc/self/smaps_rollup") as f:
+        for line in f:
+            key, _, rest = line.partition(":")
+            if key in ("Rss", "Anonymous"):
+                got[key] = int(rest.split()[0]) / 1024
+    return got["Anonymous"], got["Rss"] - got["Anonymous"]
+
+
+def _first_importers() -> dict:
+    """{scipy subpackage: the frame outside scipy and the import machinery that first
+    imported it}, filled as the run imports them (an import hook)."""
+    import importlib.abc
+    import traceback
+
+    seen: dict = {}
+
+    class Hook(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path, target=None):
+            parts = name.split(".")
+            if parts[0] == "scipy" and len(parts) == 2 and name not in seen:
+                frames = [
+                    f
+                    for f in traceback.extract_stack()[:-1]
+                    if "importlib" not in f.filename
+                    and "<frozen" not in f.filename
+                    and "/scipy/" not in f.filename
+                ]
+                f = frames[-1] if frames else None
+                where = "/".join(Path(f.filename).parts[-2:]) if f else "?"
+                seen[name] = f"{where}:{f.lineno} {f.name}" if f else "?"
+            return None
+
+    sys.meta_path.insert(0, Hook())
+    return seen
+
+
 def _peak_mb() -> float:
     """This process's peak resident set so far, MB (ru_maxrss is in KiB on Linux)."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def _stages(scenario_name: str, mode: str, rrd: bool) -> list[tuple[str, float, float, float]]:
-    """In this (fresh) process: (stage, RSS MB, peak RSS MB, wall s since start) after
-    each stage."""
+def _stages(scenario_name: str, mode: str | None, rrd: bool) -> list[tuple]:
+    """In this (fresh) process: (stage, RSS MB, peak RSS MB, wall s since start,
+    anonymous MB, file-backed MB) after each stage."""
     t0 = time.perf_counter()
     out = []
+    importers = _first_importers()
 
     def mark(name):
-        out.append((name, _rss_mb(), _peak_mb(), time.perf_counter() - t0))
+        out.append((name, _rss_mb(), _peak_mb(), time.perf_counter() - t0, *_split_mb()))
 
     mark("interpreter")
     import numpy  # noqa: F401
@@ -72,9 +119,10 @@ def _stages(scenario_name: str, mode: str, rrd: bool) -> list[tuple[str, float, 
 
     mark("compare.cli")
     from compare.analyse import comparison
-    from compare.run import scenario
+    from compare.run import modes, scenario
 
     mark("compare.analyse.comparison")
+    mode = mode or modes.DEFAULT
     scn = scenario.load(scenario_name)
     seen = set()
 
@@ -120,8 +168,10 @@ def _stages(scenario_name: str, mode: str, rrd: bool) -> list[tuple[str, float, 
             )
         mark(".rrd written")
     scipy = sorted(m for m in sys.modules if m.split(".")[0] == "scipy" and m.count(".") == 1)
-    out.append(("scipy subpackages loaded: " + (", ".join(scipy) or "none"), 0.0, 0.0, 0.0))
-    out.append((f"the package from {Path(comparison.__file__).parents[2]}", 0.0, 0.0, 0.0))
+    out.append(("scipy subpackages loaded: " + (", ".join(scipy) or "none"),))
+    for name, where in sorted(importers.items()):
+        out.append((f"  {name} first imported from {where}",))
+    out.append((f"mode {mode}; the package from {Path(comparison.__file__).parents[2]}",))
     return out
 
 
@@ -155,7 +205,7 @@ def main(argv=None) -> int:
         "--against", type=Path, action="append", default=[], help="another checkout, run beside"
     )
     ap.add_argument("--scenario", default="paper-disk")
-    ap.add_argument("--mode", default="kinematic")
+    ap.add_argument("--mode", help="default: none given, the CLI's own default mode")
     ap.add_argument("--no-stages", action="store_true", help="only the end-to-end runs")
     ap.add_argument("--child-stages", choices=("plain", "rrd"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -163,7 +213,7 @@ def main(argv=None) -> int:
         print(json.dumps(_stages(args.scenario, args.mode, args.child_stages == "rrd")))
         return 0
     trees = {"this": HERE} | {p.resolve().name: p.resolve() for p in args.against}
-    base = ["compare", args.scenario, "--mode", args.mode]
+    base = ["compare", args.scenario, *(["--mode", args.mode] if args.mode else [])]
     commands = {
         "without --rrd": [*base, "--summary", "s.json"],
         "with --rrd": [*base, "--summary", "s.json", "--rrd", "a.rrd"],
@@ -193,19 +243,22 @@ def main(argv=None) -> int:
         return 0
     for label, tree in trees.items():
         env = {**os.environ, "PYTHONPATH": str(tree)}
-        cmd = [sys.executable, __file__, "--child-stages", "rrd"]
-        cmd += ["--scenario", args.scenario, "--mode", args.mode]
+        cmd = [sys.executable, __file__, "--child-stages", "rrd", "--scenario", args.scenario]
+        cmd += ["--mode", args.mode] if args.mode else []
         got = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
         stages = json.loads(got.stdout.strip().splitlines()[-1])
         print(f"\nRSS by stage ({label}: {tree}), one fresh process:")
-        print(f"  {'stage':48s} {'RSS MB':>7s} {'+MB':>6s} {'peak MB':>8s} {'at s':>6s}")
-        prev = 0.0
-        for name, rss, peak, at in stages:
-            if not rss:
-                print(f"  {name}")
+        head = f"{'stage':48s} {'RSS MB':>7s} {'+MB':>6s} {'+anon':>6s} {'+file':>6s}"
+        print(f"  {head} {'peak MB':>8s} {'at s':>6s}")
+        prev = (0.0, 0.0, 0.0)
+        for row in stages:
+            if len(row) == 1:
+                print(f"  {row[0]}")
                 continue
-            print(f"  {name:48s} {rss:7.1f} {rss - prev:+6.1f} {peak:8.1f} {at:6.2f}")
-            prev = rss
+            name, rss, peak, at, anon, file = row
+            d = " ".join(f"{x:+6.1f}" for x in (rss - prev[0], anon - prev[1], file - prev[2]))
+            print(f"  {name:48s} {rss:7.1f} {d} {peak:8.1f} {at:6.2f}")
+            prev = (rss, anon, file)
     return 0
 
 

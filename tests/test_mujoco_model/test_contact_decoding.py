@@ -152,7 +152,8 @@ def refs():
 )
 def test_a_run_decodes_as_the_numpy_decoding_did(refs, name, mode, monkeypatch):
     """Every decoding of a comparison's MuJoCo run (the pre-load's single steps and the
-    whole record) gives the reference's record, bit for bit."""
+    whole record, in the chunks the kinematic drive decodes it in) gives the
+    reference's record, bit for bit."""
     calls = []
 
     def spy(*args):  # (the single steps' sensors are views of MuJoCo's live data)
@@ -162,13 +163,14 @@ def test_a_run_decodes_as_the_numpy_decoding_did(refs, name, mode, monkeypatch):
 
     monkeypatch.setattr(mujoco_model.plant, "decode_contacts", spy)
     run_mujoco(refs[name], mode)
-    whole = max(calls, key=lambda c: len(c[1]["link"]))
-    assert len(whole[1]["link"]) > 1000 and len(calls) > 1  # the record and single steps
+    record = [c for c in calls if len(c[1]["link"]) > 1]  # the record, chunk by chunk
+    whole = record[0]
+    assert sum(len(c[1]["link"]) for c in record) > 1000 and len(calls) > len(record)
     for _, out, want in calls:
         _assert_same_record(out, want)
     # the run reached what the decoding distinguishes: both links or fingers in
     # contact, several modes; the square's vertex spheres (points moved by their radius)
-    rec = whole[1]
+    rec = {key: np.concatenate([c[1][key] for c in record]) for key in ("link", "mode")}
     assert (rec["link"] >= 0).any() and len(set(rec["mode"].ravel())) >= 2
     if name == "square":
         assert whole[0][5] > 0
