@@ -233,6 +233,11 @@ def cmd_compare(args) -> int:
         raise ParameterError("--render adds to the recording: give --rrd FILE.rrd too")
     scn = scenario.load(args.scenario)
     ran = engines.resolve(args.engine, args.mode)  # before anything runs
+    if "mujoco" in ran:
+        from compare.cli.progress import compile_ahead
+        from compare.run import ahead
+
+        compile_ahead(lambda: ahead.start(scn.name))  # on an empty kernel cache only
     outputs = io.OutputSet(io.new_run_id())
     try:
         staged = _stage_compare_outputs(args, outputs)

@@ -66,9 +66,15 @@ class CompileNote:
     come from the cache prints nothing.  analytic prints nothing itself: this is the
     hook it calls (:data:`analytic.jit.on_compile`)."""
 
+    def __init__(self):
+        #: What to start in another process at the first compile (a command adds it:
+        #: callables returning a ``subprocess.Popen`` or None), and what was started.
+        self.ahead, self.started = [], []
+
     def __enter__(self) -> CompileNote:
         from analytic import jit
 
+        _ACTIVE.append(self)
         self.jit, self.previous, self.cache = jit, jit.on_compile, None
         self.before = jit.compile_seconds()
         jit.on_compile = self._started
@@ -77,9 +83,11 @@ class CompileNote:
     def _started(self, cache) -> None:
         if self.cache is None:
             self.cache = cache
+            self.started = [p for p in (start() for start in self.ahead) if p is not None]
+            also = ", the MuJoCo side's in a second process" if self.started else ""
             _note(
-                f"compiling the model's equations, first run only … (~{FIRST_RUN_COMPILE} on "
-                f"a 2-core machine; kept in {cache})"
+                f"compiling the model's equations, first run only … (~{FIRST_RUN_COMPILE} "
+                f"on a 2-core machine{also}; kept in {cache})"
             )
 
     def done(self) -> None:
@@ -89,7 +97,23 @@ class CompileNote:
             _note(f"compiled in {seconds:.1f} s, once: later runs load it from the cache")
 
     def __exit__(self, *exc) -> None:
+        _ACTIVE.remove(self)
         self.jit.on_compile = self.previous
+        for proc in self.started:  # not needed any more: done, or the command ended
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait()
+
+
+_ACTIVE: list[CompileNote] = []
+
+
+def compile_ahead(start) -> None:
+    """Have the command's :class:`CompileNote` call ``start`` at its first compile (a
+    callable returning a started ``subprocess.Popen`` or None: kernels that another
+    process can compile meanwhile, :mod:`compare.run.ahead`); nothing outside one."""
+    if _ACTIVE:
+        _ACTIVE[-1].ahead.append(start)
 
 
 def _note(text: str) -> None:

@@ -76,3 +76,66 @@ def test_a_compile_is_noted_once_with_its_time_and_a_cached_run_says_nothing(
     assert lines[0].startswith("twofinger: compiling the model's equations, first run only")
     assert str(tmp_path / "numba-x") in lines[0]
     assert lines[1].startswith("twofinger: compiled in 12.0 s"), lines[1]
+
+
+def test_what_compiles_ahead_starts_at_the_first_compile_and_ends_with_the_command(
+    capsys, tmp_path
+):
+    """compile_ahead: started once, at the command's first compile (not before, not
+    again), named in the note; still running when the command ends, it is stopped."""
+    import subprocess
+    import sys
+
+    from analytic import jit
+    from compare.cli.progress import compile_ahead
+
+    started = []
+
+    def start():  # a process that runs until it is stopped (it waits on its stdin)
+        waits = [sys.executable, "-c", "import sys; sys.stdin.read()"]
+        started.append(subprocess.Popen(waits, stdin=subprocess.PIPE))
+        return started[-1]
+
+    compile_ahead(start)  # outside a command: nothing
+    with CompileNote() as note:
+        compile_ahead(start)
+        assert not started
+        jit.on_compile(tmp_path / "numba-x")
+        jit.on_compile(tmp_path / "numba-x")
+        assert len(started) == 1 and started[0].poll() is None
+        note.done()
+    assert started[0].poll() is not None  # stopped with the command
+    assert "the MuJoCo side's in a second process" in capsys.readouterr().err
+
+
+def test_the_kernels_compiled_ahead_are_the_ones_a_comparison_calls():
+    """compare.run.ahead compiles each kernel with the types a comparison calls it with:
+    the signatures a process running the MuJoCo side's kinematic run ends up with are
+    those the ahead process made, on another scenario (each process fresh, so each
+    lists only what it called)."""
+    import json
+    import subprocess
+    import sys
+
+    ahead = (
+        "import json; from compare.run import ahead; "
+        "print(json.dumps(ahead.compile_mujoco_side('square')))"
+    )
+    real = (
+        "import json; from compare.run import ahead, scenario; "
+        "from compare.run.analytic_run import run_analytic; "
+        "from compare.run.mujoco_run import run_mujoco; "
+        "run_mujoco(run_analytic(scenario.load('paper-disk')), 'kinematic'); "
+        "print(json.dumps(ahead.signatures()))"
+    )
+    got = [
+        json.loads(
+            subprocess.run(
+                [sys.executable, "-c", code], capture_output=True, text=True, check=True
+            ).stdout.splitlines()[-1]
+        )
+        for code in (ahead, real)
+    ]
+    assert set(got[0]) == set(got[1])
+    for name, sigs in got[1].items():
+        assert sigs and sigs == got[0][name], name
