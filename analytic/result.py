@@ -86,7 +86,8 @@ class HybridSolution:
     def modes_at(self, t) -> list[HybridMode]:
         """The hybrid modes at the times t (n,)."""
         k = np.searchsorted(np.array(self._starts), np.asarray(t, dtype=float), side="right") - 1
-        return [self.segments[j].mode for j in np.clip(k, 0, len(self.segments) - 1)]
+        modes = [seg.mode for seg in self.segments]
+        return [modes[j] for j in np.clip(k, 0, len(self.segments) - 1).tolist()]
 
 
 @dataclasses.dataclass
