@@ -19,7 +19,7 @@ from analytic import tolerances as tol
 from analytic.contact import Mode
 from analytic.errors import SingularConfigurationError, TwofingerError
 from analytic.geometry import Hypothesis
-from analytic.hybrid import MODE_PAIRS, Driver, HybridMode, evaluate
+from analytic.hybrid import MODE_PAIRS, Driver, HybridMode, Instant, evaluate, evaluate_batch
 from analytic.system import System
 
 
@@ -54,18 +54,21 @@ def check_consistency(
     y,
     slip_tol: float,
     onset: int | None = None,
+    ins: Instant | None = None,
 ) -> Verdict:
     """Is ``mode`` consistent at (t, y)?  See the module docstring for the rules.
 
     ``slip_tol`` (m/s) is the slip speed below which a contact counts as not slipping,
     so that its sliding direction is read from the slip acceleration.  ``onset``: a
     contact that starts sliding at its friction cone's edge; its slip acceleration is
-    zero up to rounding there, so its direction is not read from it.
+    zero up to rounding there, so its direction is not read from it.  ``ins``: the
+    evaluation of ``mode`` at (t, y), if made already.
     """
-    try:
-        ins = evaluate(system, driver, mode, t, y)
-    except SingularConfigurationError as err:
-        return Verdict(mode.modes, False, (str(err),))
+    if ins is None:
+        try:
+            ins = evaluate(system, driver, mode, t, y)
+        except SingularConfigurationError as err:
+            return Verdict(mode.modes, False, (str(err),))
     reasons = []
     mu = system.mu
     acc = ins.slip_accel
@@ -110,8 +113,11 @@ def select_initial_mode(
     Raises:
         InitialModeError: none or several are consistent; lists every verdict.
     """
+    modes = [HybridMode(mp, hyp) for mp in MODE_PAIRS]
+    instants = _evaluated(system, driver, modes, t, y)
     verdicts = [
-        check_consistency(system, driver, HybridMode(mp, hyp), t, y, slip_tol) for mp in MODE_PAIRS
+        check_consistency(system, driver, m, t, y, slip_tol, ins=ins)
+        for m, ins in zip(modes, instants, strict=True)
     ]
     good = [v for v in verdicts if v.ok]
     listing = "\n  ".join(v.text() for v in verdicts)
@@ -121,3 +127,17 @@ def select_initial_mode(
             f"{what} consistent initial contact modes at t = {t:g} s:\n  {listing}", verdicts
         )
     return HybridMode(good[0].modes, hyp), verdicts
+
+
+def _evaluated(system: System, driver: Driver, modes: list, t: float, y) -> list:
+    """Each mode's evaluation at (t, y) in one compiled pass (:func:`evaluate_batch`),
+    or Nones where that pass cannot serve (a mode the batch refuses, or one whose
+    evaluation fails: :func:`check_consistency` then evaluates each and says why)."""
+    y = np.asarray(y, dtype=float)
+    try:
+        rows = evaluate_batch(
+            system, driver, modes, np.full(len(modes), t), np.tile(y, (len(modes), 1))
+        )
+    except (TwofingerError, ValueError, IndexError):
+        return [None] * len(modes)
+    return [Instant(t, y, m, row) for m, row in zip(modes, rows, strict=True)]
