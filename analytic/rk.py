@@ -500,7 +500,8 @@ def advance(
     event, a step too small, a failure, or a step with more located events than
     ``found`` (rows of FOUND_SIZE: event, time, state) has room for past those it
     holds (then the caller makes room and calls again).  y, f and g are left at the
-    last step's end.
+    last step's end; the first call (no step yet) sets g from the start's evaluation,
+    which Bf holds then.
 
     Returns (status, result, t, |h| for the next step, steps, their count, located
     events, the evaluations, time of the last good evaluation, time of the failing
@@ -513,6 +514,9 @@ def advance(
     search, dtmp = np.empty(STATE_SIZE), np.empty(N)
     n_found = int(found[0, 0])  # row 0: the count
     nfev, t_ok = 0, t
+    if n_steps == 0:  # the first call: the events at the start, from its evaluation in Bf
+        for e in range(n_ev):
+            g[e] = _value(events, e, t, t_start, Bf)
     while True:
         if n_found + n_ev >= found.shape[0]:
             return gm.OK, -2, t, h_abs, steps, n_steps, nfev, t_ok, t
@@ -619,7 +623,7 @@ def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=None, budget=None
         raise EvaluationError(status, t_bad, Bf, t_ok, nfev)
     events = np.zeros((0, EVENT_SIZE)) if events is None else np.asarray(events, dtype=float)
     events = np.ascontiguousarray(events.reshape(-1, EVENT_SIZE))
-    g = np.array([_value(events, e, t0, t0, Bf) for e in range(len(events))])
+    g = np.empty(len(events))  # the events' values, from the start on (advance)
     steps, n = np.empty((16, STEP_SIZE)), 0
     found = np.zeros((1 + 4 * max(len(events), 1), FOUND_SIZE))  # row 0: the count
     t, result = t0, -2
