@@ -55,16 +55,20 @@ def signatures() -> dict[str, list[str]]:
 
 def start(name: str) -> subprocess.Popen | None:
     """:func:`compile_mujoco_side` in a second process, silent, with this one's
-    environment (so the same cache); None where this process has one core only."""
+    environment (so the same cache); None where this process has one core only, or
+    where no process can be started (the run then compiles everything itself)."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     if (cores or 1) < 2:
         return None
-    return subprocess.Popen(
-        [sys.executable, "-m", "compare.run.ahead", name],
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-m", "compare.run.ahead", name],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    except OSError:  # no process to spare (a limit, no executable): nothing lost
+        return None
 
 
 if __name__ == "__main__":
