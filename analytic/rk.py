@@ -1,26 +1,28 @@
 """The analytic run's integrator compiled: Dormand and Prince's explicit Runge–Kutta
 method of order 8 with its 5th- and 3rd-order error estimates and 7th-order dense
 output (DOP853; Hairer, Nørsett and Wanner, *Solving Ordinary Differential Equations I*,
-§II.10), with the event location of :mod:`analytic.simulate` around it.
+§II.10), with scipy's event location, all in compiled code.
 
 It is the algorithm of scipy's ``solve_ivp(method="DOP853", dense_output=True,
 events=...)`` step for step: the same initial step (Hairer's §II.4 rule), the same
 error norm, step-size factor bounds (0.2–10, safety 0.9) and rejection rule, the same
 dense output, the same test for an event at each step's end (a sign change in the
-event's direction, :func:`_active`) and the same root on the step's dense
-output (Brent's method to 4 ulp).  What differs is where the right-hand side runs: one
-compiled call (:func:`step`) takes a whole step — its twelve stages, the error
-estimate, any rejections, the three extra stages of the dense output — on the model's
-compiled evaluation (:func:`analytic.hybrid.evaluate_kernel`), where scipy made twelve
-to fifteen Python calls of the right-hand side and its own Python arithmetic between
-them.  So the run's cost is the model's, not the integrator's
-(``tests/benchmarks/bench_speed.py``).  The results agree with scipy's to rounding:
-sums are taken in loop order where scipy calls BLAS (``tests/test_analytic/test_rk.py``
-compares whole runs).
+event's direction, :func:`_active`) and the same root on the step's dense output
+(Brent's method to 4 ulp, :mod:`analytic.roots`' state machine).  What differs is
+where it runs: one compiled call (:func:`advance`) takes step after step
+(:func:`step`: twelve stages, the error estimate, any rejections, the three extra
+stages of the dense output) on the model's compiled evaluation
+(:func:`analytic.hybrid.evaluate_kernel`), tests the events (their values from the
+evaluation at each step's end: :class:`analytic.guards.Witness`) and locates their
+roots, where scipy made twelve to fifteen Python calls of the right-hand side a step
+and its own Python arithmetic and event handling between them.  So the run's cost is
+the model's, not the integrator's (``tests/benchmarks/bench_speed.py``).  The results
+agree with scipy's to rounding: sums are taken in loop order where scipy calls BLAS
+(``tests/test_analytic/test_rk.py`` compares whole runs).
 
 It serves a run whose right-hand side compiles: a shape with a compiled support and a
-driver whose compiled law does not change with time (:meth:`Driver.constant_law`).
-Anything else (a Python support, a torque table given as a Python function, another
+driver whose compiled law does not change with time (:meth:`Driver.law`).  Anything
+else (a Python support, a torque table given as a Python function, another
 ``SimOptions.method``) is integrated by scipy's ``solve_ivp``, imported only then.
 
 The coefficients are Hairer's (his ``dop853.f``, as scipy's ``dop853_coefficients``
