@@ -53,6 +53,18 @@ def witness_value(form, i, j, a, b, c, B):
     return a * math.cos(B[i]) + b * math.sin(B[i]) - c  # VERTEX
 
 
+def at_start(v, direction):
+    """A guard's value v at its segment's start, counted on the side it crosses from:
+    min(v, 0) rising, max(v, 0) falling (a reset may leave it at zero with a sign of
+    rounding; :class:`analytic.simulate._GuardEvent`).  Plain Python that numba compiles
+    as it stands (:mod:`analytic.rk`), Python's min and max operation for operation."""
+    if direction > 0:
+        return 0.0 if 0.0 < v else v  # min(v, 0.0)
+    if direction < 0:
+        return 0.0 if 0.0 > v else v  # max(v, 0.0)
+    return v
+
+
 @dataclasses.dataclass(frozen=True)
 class Witness:
     """What a guard's value is made of: its form, offsets and coefficients."""
@@ -66,6 +78,12 @@ class Witness:
 
     def __call__(self, ins: Instant) -> float:
         return float(witness_value(self.form, self.i, self.j, self.a, self.b, self.c, ins.buf))
+
+    def event(self, direction: float, guard: bool) -> list[float]:
+        """This witness as an event of the compiled loop (:data:`analytic.rk.EVENT_SIZE`):
+        a guard is terminal and counts at its segment's start as :func:`at_start` says."""
+        g = 1.0 if guard else 0.0
+        return [self.form, self.i, self.j, self.a, self.b, self.c, direction, g, g]
 
 
 # Where the witnesses read, in the INSTANT buffer: contact i's force (f_il, f_im), slip,

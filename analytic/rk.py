@@ -39,7 +39,7 @@ import numpy as np
 
 from analytic import geometry as gm
 from analytic import jit
-from analytic.guards import witness_value
+from analytic.guards import at_start, witness_value
 from analytic.hybrid import INSTANT, evaluate_kernel
 from analytic.jit import kernel
 from analytic.roots import CONTINUE, FOUND, MAXITER, STATE_SIZE, failure
@@ -468,7 +468,7 @@ FOUND_SIZE = 2 + N
 #: (:data:`analytic.roots.SAME_SIGN` …) offset past the evaluation's own statuses.
 ROOT_STATUS = 200
 
-_witness_value = jit.inline(witness_value)
+_witness_value, _at_start = jit.inline(witness_value), jit.inline(at_start)
 
 
 @kernel
@@ -477,12 +477,8 @@ def _value(events, e, t, t_start, B):
     as :class:`analytic.simulate._GuardEvent` does)."""
     r = events[e]
     v = _witness_value(int(r[0]), int(r[1]), int(r[2]), r[3], r[4], r[5], B)
-    d = r[_DIRECTION]
-    if r[_CLAMP] != 0.0 and t == t_start and d != 0.0:
-        if d > 0.0:
-            v = 0.0 if 0.0 < v else v  # min(v, 0.0)
-        else:
-            v = 0.0 if 0.0 > v else v  # max(v, 0.0)
+    if r[_CLAMP] != 0.0 and t == t_start:
+        v = _at_start(v, r[_DIRECTION])
     return v
 
 
@@ -498,8 +494,8 @@ def advance(
     step's dense output by Brent's method to 4 ulp (:func:`analytic.roots.brent_next`
     on the event's value there, :func:`_value` of one evaluation), as scipy's
     ``handle_events``: a terminal one ends the integration and the events after it
-    are dropped.  Runs to t_bound, a terminal
-    event, a step too small, a failure, or a step with more located events than
+    are dropped.  Runs to t_bound, a terminal event, a step too small, a failure, or a
+    step with more located events than
     ``found`` (rows of FOUND_SIZE: event, time, state) has room for past those it
     holds (then the caller makes room and calls again).  y, f and g are left at the
     last step's end; the first call (no step yet) sets g from the start's evaluation,

@@ -54,7 +54,7 @@ from analytic import jit, rk
 from analytic.consistency import select_initial_mode
 from analytic.errors import ContactValidityError, ParameterError, TwofingerError
 from analytic.geometry import Hypothesis, check_validity
-from analytic.guards import Guard, guards, slip_accel_witness
+from analytic.guards import Guard, at_start, guards, slip_accel_witness
 from analytic.hybrid import INSTANT, Driver, HybridMode, Instant, evaluate
 from analytic.options import SimOptions as SimOptions  # re-exported: the run's options
 from analytic.resets import Reset, resolve
@@ -378,18 +378,13 @@ class _GuardEvent:
         return self.of(self.run.instant(self.mode, t, y), t)
 
     def row(self) -> list[float]:
-        """The event for the compiled loop (:data:`analytic.rk.EVENT_SIZE`); it starts
-        at the integration's start."""
-        w = self.guard.fn
-        return [w.form, w.i, w.j, w.a, w.b, w.c, self.direction, 1.0, 1.0]
+        """The event for the compiled loop; it starts at the integration's start."""
+        return self.guard.fn.event(self.direction, guard=True)
 
     def of(self, ins: Instant, t: float) -> float:
         """The guard's value at the instant ``ins`` at time t."""
-        g = self.guard
-        value = g.fn(ins)
-        if t == self.t_start and g.direction:
-            value = min(value, 0.0) if g.direction > 0 else max(value, 0.0)
-        return value
+        value = self.guard.fn(ins)
+        return at_start(value, self.direction) if t == self.t_start else value
 
 
 class _TurnEvent:
@@ -407,9 +402,8 @@ class _TurnEvent:
         return self.witness(self.run.instant(self.mode, t, y))
 
     def row(self) -> list[float]:
-        """The event for the compiled loop (:data:`analytic.rk.EVENT_SIZE`)."""
-        w = self.witness
-        return [w.form, w.i, w.j, w.a, w.b, w.c, self.direction, 0.0, 0.0]
+        """The event for the compiled loop."""
+        return self.witness.event(self.direction, guard=False)
 
 
 class WorkLimitError(TwofingerError):
