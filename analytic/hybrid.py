@@ -409,6 +409,17 @@ _DYNAMICS_ONLY = np.zeros(DRIVER_SIZE)
 _DYNAMICS_ONLY[0] = DYNAMICS_ONLY
 
 
+def distinct_modes(modes) -> tuple[list[HybridMode], np.ndarray]:
+    """The distinct modes of a sequence (a run's samples share a handful of mode
+    objects), in order of first appearance, and each item's index among them (n,), both
+    by identity at C speed."""
+    ids = list(map(id, modes))
+    order = {key: j for j, key in enumerate(dict.fromkeys(ids))}
+    by_id = dict(zip(ids, modes, strict=True))
+    which = np.fromiter(map(order.__getitem__, ids), dtype=np.int64, count=len(ids))
+    return [by_id[key] for key in order], which
+
+
 def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
     """(n, INSTANT.size) :func:`evaluate` at the times ts (n,), states Y (n, 6) and
     hybrid modes ``modes`` (n,), in one compiled pass where the shape's support and the
@@ -420,9 +431,8 @@ def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
     Y = np.ascontiguousarray(Y, dtype=float).reshape(-1, 6)
     if not len(Y):
         return np.empty((0, INSTANT.size))
-    ids = list(map(id, modes))
-    distinct = dict(zip(ids, modes, strict=True))  # a run has a handful of modes
-    for m in distinct.values():
+    distinct, which = distinct_modes(modes)
+    for m in distinct:
         gm.check_vertices(system, m.hyp)
     law = driver.law()
     if law is not None:  # the same at every row
@@ -433,9 +443,7 @@ def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
     if int(system.packed[jit.P_KIND]) == jit.GENERIC or python:
         rows = zip(ts, Y, modes, strict=True)
         return np.array([evaluate(system, driver, m, t, y).buf for t, y, m in rows])
-    index = {key: j for j, key in enumerate(distinct)}
-    which = np.fromiter(map(index.__getitem__, ids), dtype=np.int64, count=len(ids))
-    codes = np.array([m.codes for m in distinct.values()]).reshape(-1, jit.CODES.size)[which]
+    codes = np.array([m.codes for m in distinct]).reshape(-1, jit.CODES.size)[which]
     out = np.empty((len(Y), INSTANT.size))
     drv = np.ascontiguousarray(drv, dtype=float).reshape(len(Y), -1)
     row, status = evaluate_many(system.packed, Y, codes, drv, out)

@@ -11,7 +11,7 @@ import numpy as np
 
 from analytic.contact import VELOCITY
 from analytic.geometry import GEOM
-from analytic.hybrid import INSTANT, evaluate, evaluate_batch
+from analytic.hybrid import INSTANT, distinct_modes, evaluate, evaluate_batch
 from analytic.result import SimResult
 from analytic.state import NAMES
 from analytic.system import System
@@ -59,11 +59,7 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
         p[:, i] += ((1 - 2 * i) * (cop[:, i] - d[:, i]))[:, None] * lhat[:, i]
     slip, tau, dd = view("vel")[:, _SLIP : _SLIP + 2], view("tau"), view("ddtheta")
     # The mode columns from each distinct mode once (a run has a handful).
-    ids = list(map(id, result.modes))
-    order = {key: j for j, key in enumerate(dict.fromkeys(ids))}  # first appearance
-    which = np.fromiter(map(order.__getitem__, ids), dtype=int, count=len(ids))
-    by_id = dict(zip(ids, result.modes, strict=True))
-    distinct = [by_id[key] for key in order]
+    distinct, which = distinct_modes(result.modes)
     for i in (0, 1):
         n = i + 1
         for name, value in (
