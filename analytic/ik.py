@@ -99,8 +99,7 @@ def _roots_k(P, cx, cy, psi, finger, lower, grid, vals, out):
         vals[n] = _gap_k(P, cx, cy, psi, finger, lower, grid[n], row, sup)
     n = 0
     for k in range(grid.size - 1):
-        a, b = vals[k], vals[k + 1]
-        if not _sign(a) * _sign(b) <= 0.0 or (a == 0.0 and k > 0 and vals[k - 1] == 0.0):
+        if not _bracketed(vals, k):
             continue
         outcome, th = brent_begin(search, grid[k], grid[k + 1], tol.IK_XTOL, _RTOL, MAXITER)
         while outcome == CONTINUE:
@@ -114,10 +113,18 @@ def _roots_k(P, cx, cy, psi, finger, lower, grid, vals, out):
     return FOUND, n
 
 
-@jit.inline
-def _sign(x):
-    """numpy's sign: −1, 0 or 1 (x itself for 0 and NaN)."""
-    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else x)
+def bracketed(vals, k: int) -> bool:
+    """Whether the scanned g_i changes sign or vanishes over [k, k + 1] (a run of zeros
+    counts once): the product of numpy's signs (−1, 0, 1; NaN for NaN) is ≤ 0.  Plain
+    Python that numba compiles as it stands (:func:`_roots_k`); the Python scan of a
+    shape without a compiled support calls it as it is (:func:`_brackets`)."""
+    a, b = vals[k], vals[k + 1]
+    sa = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else a)
+    sb = 1.0 if b > 0.0 else (-1.0 if b < 0.0 else b)
+    return sa * sb <= 0.0 and not (a == 0.0 and k > 0 and vals[k - 1] == 0.0)
+
+
+_bracketed = jit.inline(bracketed)
 
 
 @kernel
@@ -159,11 +166,10 @@ def _scan_grid(lo: float, hi: float) -> np.ndarray:
     return np.linspace(lo, hi, SCAN_SAMPLES)
 
 
-def _brackets(vals: np.ndarray) -> np.ndarray:
-    """Indices k of the scan where g_i changes sign (or vanishes) over [k, k + 1]; a
-    run of zeros counts once."""
-    ks = np.nonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0.0)[0]
-    return [k for k in ks if not (vals[k] == 0.0 and k > 0 and vals[k - 1] == 0.0)]
+def _brackets(vals: np.ndarray) -> list[int]:
+    """Indices k of the scan where g_i changes sign or vanishes over [k, k + 1]
+    (:func:`bracketed`)."""
+    return [k for k in range(len(vals) - 1) if bracketed(vals, k)]
 
 
 def _finger_roots_python(system: System, c, psi: float, finger: int) -> list[FingerRoot]:

@@ -132,8 +132,9 @@ def test_inverse_kinematics_finds_scipys_roots(system, monkeypatch):
     """analytic.ik finds the roots scipy's brentq finds: every root of both fingers on
     both links, bit for bit, at seeded valid states of every fixture system.  For a
     compiled shape the reference is scipy's brentq on the compiled gap g_i over the
-    brackets of the same scan (ik finds them in compiled code, Brent compiled from the
-    port's source); for a generic curve, the Python scan with scipy's brentq."""
+    brackets numpy's sign rule finds in the same scan (ik finds them, and runs Brent
+    from the port's source, in compiled code); for a generic curve, the Python scan
+    with scipy's brentq."""
     from analytic import ik, jit
     from analytic.kinematics import Link
     from conftest import sample_states
@@ -151,7 +152,9 @@ def test_inverse_kinematics_finds_scipys_roots(system, monkeypatch):
         for link in Link:
             args = (P, cx, cy, psi, finger, link == Link.LOWER)
             vals = np.array([ik._gap_at(th, *args) for th in grid])
-            for k in ik._brackets(vals):
+            sign_change = np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0.0  # numpy's own rule
+            repeat = np.r_[False, (vals[1:-1] == 0.0) & (vals[:-2] == 0.0)]  # a zero run once
+            for k in np.nonzero(sign_change & ~repeat)[0]:
                 th = scipy_brentq(
                     ik._gap_at, grid[k], grid[k + 1], args=args, xtol=ik.tol.IK_XTOL, rtol=ik._RTOL
                 )
