@@ -85,15 +85,18 @@ def kernel(fn):
         numba.config.CACHE_DIR = str(cache_dir())
         _watch_compiles()
         _blas_check_deferred()
+        _typing_trimmed()
         _CONFIGURED.append(True)
     dispatcher = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
     if not hasattr(dispatcher, "py_func"):  # NUMBA_DISABLE_JIT=1: the plain function
         fn.py_func = fn
         return fn
-    dispatcher._compile_for_args = _signals_deferred(
-        _cache_faults_recovered(dispatcher, dispatcher._compile_for_args)
+    name = f"{fn.__module__}.{fn.__qualname__}"
+    dispatcher._compile_for_args = _awaited(
+        name,
+        _signals_deferred(_cache_faults_recovered(dispatcher, dispatcher._compile_for_args)),
     )
-    dispatcher.get_call_template = _unliteral(dispatcher.get_call_template)
+    dispatcher.get_call_template = _awaited(name, _unliteral(dispatcher.get_call_template))
     return dispatcher
 
 
@@ -143,6 +146,77 @@ def _blas_check_deferred() -> None:
         arraymath.ensure_blas = real
 
 
+def _typing_trimmed() -> None:
+    """Two costs of numba's typing cut, every answer the same (numba 0.68: ~19 % of a
+    first run's Python calls, cProfile of a cold paper-disk analytic run, 55.2 M → 44.8 M).
+
+    - Typing a call to an overloaded function looks its implementation up under a key
+      that holds the compile's flags (a ``TargetConfig``), whose hash and equality
+      rebuild a dict of all ~25 options, each read through a property, every time
+      (~40 000 look-ups a first run).  The hash stays what numba's is (a hash of the
+      sorted option names: one number per class, so it is computed once) and equality
+      compares the options set in either, the defaults standing for the others.
+    - Typing a scalar operator first tries numpy's rules for it: they match the
+      ufunc's loops and only then decline, for want of an array argument.  They now
+      decline first (their answer without an array argument is None either way).
+
+    Checked here on sample flags (else numba's own methods are put back) and in
+    tests/test_analytic/test_jit.py; where numba's names differ, nothing is
+    changed."""
+    try:
+        from numba.core import targetconfig as tc
+        from numba.core import types
+        from numba.core.compiler import Flags
+        from numba.core.typing import npydecl
+    except ImportError:
+        return
+    cls, op = tc.TargetConfig, getattr(npydecl, "NumpyRulesArrayOperator", None)
+    if "_values" not in getattr(cls, "__slots__", ()) or op is None or "generic" not in vars(op):
+        return
+    original = cls.values, cls.__hash__, cls.__eq__
+    hashes: dict[type, int] = {}
+
+    def values(self):
+        get = self._values.get
+        return {k: get(k, opt.default) for k, opt in self.options.items()}
+
+    def hash_(self):
+        kind = type(self)
+        if kind not in hashes:
+            hashes[kind] = hash(tuple(sorted(self.options)))
+        return hashes[kind]
+
+    def eq(self, other):
+        if not isinstance(other, cls):
+            return NotImplemented
+        opts = self.options
+        if opts is not type(other).options:
+            return values(self) == values(other)
+        a, b = self._values, other._values
+        if a == b:
+            return True
+        return all(a.get(k, opts[k].default) == b.get(k, opts[k].default) for k in a | b)
+
+    samples = [Flags() for _ in range(4)]
+    samples[1].nrt = True
+    samples[2].nrt, samples[2].no_cpython_wrapper = True, True
+    samples[3].nrt = False  # set, to its default
+    before = [(original[1](a), [original[2](a, b) for b in samples]) for a in samples]
+    cls.values, cls.__hash__, cls.__eq__ = values, hash_, eq
+    after = [(hash(a), [a == b for b in samples]) for a in samples]
+    if after != before or any(a.values() != original[0](a) for a in samples):
+        cls.values, cls.__hash__, cls.__eq__ = original
+    generic = op.generic
+
+    def declined_first(self, args, kws):
+        if not any(isinstance(a, types.ArrayCompatible) for a in args):
+            return None
+        return generic(self, args, kws)
+
+    declined_first.__wrapped__ = generic
+    op.generic = declined_first
+
+
 def _unliteral(get_call_template):
     """A dispatcher's ``get_call_template`` (how a call from compiled code is typed,
     compiling the callee's specialisation if need be) on the arguments' plain types.
@@ -166,6 +240,28 @@ def _unliteral(get_call_template):
 #: after an install or an edit of analytic/; a cache load is not a compile): called
 #: with the cache folder as each outermost compile starts.  analytic prints nothing.
 on_compile: Callable[[Path], None] | None = None
+
+#: Set by a front end whose other process compiles some kernels into the same cache
+#: (compare.run.ahead): called with a kernel's name (``module.qualname``) before a call
+#: from Python, or the typing of a call from a kernel being compiled, compiles it or
+#: loads it from the cache, to wait there until that process is done with it (then the
+#: cache has it).  analytic starts no process itself.
+before_compile: Callable[[str], None] | None = None
+
+
+def _awaited(name: str, compile_):
+    """``compile_`` (a dispatcher's first-call compile or cache load, or the typing of a
+    call to it from compiled code) after :data:`before_compile`, if set, has had its
+    say on the kernel ``name``."""
+
+    def wrapped(*args, **kwargs):
+        if before_compile is not None:
+            before_compile(name)
+        return compile_(*args, **kwargs)
+
+    wrapped.__wrapped__ = compile_
+    return wrapped
+
 
 #: The outermost compile under way: its depth and start; the seconds of those done.
 _COMPILES = {"depth": 0, "started": 0.0, "seconds": 0.0}

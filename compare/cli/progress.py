@@ -68,7 +68,8 @@ class CompileNote:
 
     def __init__(self):
         #: What to start in another process at the first compile (a command adds it:
-        #: callables returning a ``subprocess.Popen`` or None), and what was started.
+        #: callables returning a :class:`compare.run.ahead.Ahead` or None), and what was
+        #: started; while any is, :data:`analytic.jit.before_compile` waits on it.
         self.ahead, self.started = [], []
 
     def __enter__(self) -> CompileNote:
@@ -76,6 +77,7 @@ class CompileNote:
 
         _ACTIVE.append(self)
         self.jit, self.previous, self.cache = jit, jit.on_compile, None
+        self.awaited = jit.before_compile
         self.before = jit.compile_seconds()
         jit.on_compile = self._started
         return self
@@ -84,7 +86,9 @@ class CompileNote:
         if self.cache is None:
             self.cache = cache
             self.started = [p for p in (start() for start in self.ahead) if p is not None]
-            also = ", the MuJoCo side's in a second process" if self.started else ""
+            if self.started:  # a kernel one of them compiles: wait for it, then load it
+                self.jit.before_compile = self._await
+            also = ", part of it in a second process" if self.started else ""
             _note(
                 f"compiling the model's equations, first run only … (~{FIRST_RUN_COMPILE} "
                 f"on a 2-core machine{also}; kept in {cache})"
@@ -96,13 +100,15 @@ class CompileNote:
             seconds = self.jit.compile_seconds() - self.before
             _note(f"compiled in {seconds:.1f} s, once: later runs load it from the cache")
 
+    def _await(self, kernel: str) -> None:
+        for ahead in self.started:
+            ahead.wait_for(kernel)
+
     def __exit__(self, *exc) -> None:
         _ACTIVE.remove(self)
-        self.jit.on_compile = self.previous
-        for proc in self.started:  # not needed any more: done, or the command ended
-            if proc.poll() is None:
-                proc.kill()
-            proc.wait()
+        self.jit.on_compile, self.jit.before_compile = self.previous, self.awaited
+        for ahead in self.started:  # not needed any more: done, or the command ended
+            ahead.stop()
 
 
 _ACTIVE: list[CompileNote] = []
@@ -110,8 +116,8 @@ _ACTIVE: list[CompileNote] = []
 
 def compile_ahead(start) -> None:
     """Have the command's :class:`CompileNote` call ``start`` at its first compile (a
-    callable returning a started ``subprocess.Popen`` or None: kernels that another
-    process can compile meanwhile, :mod:`compare.run.ahead`); nothing outside one."""
+    callable returning a started :class:`compare.run.ahead.Ahead` or None: kernels that
+    another process compiles meanwhile, and reports); nothing outside a command."""
     if _ACTIVE:
         _ACTIVE[-1].ahead.append(start)
 

@@ -1,21 +1,27 @@
-"""The MuJoCo side's kernels compiled ahead, in a second process, while a first run
-compiles the analytic model's.
+"""Kernels compiled in a second process while a first run compiles the others.
 
 On an empty kernel cache the first ``twofinger compare`` spends most of its time in
-numba typing and lowering the model's kernels, one after another on one core.  The
-MuJoCo side's (the kinematic drive's stepping loop, ``mujoco_model.stepping._loop``,
-and the contact decoding's two passes, ``mujoco_model.contacts._choose`` and
-``_link_readings``: ~2.5 s of it) are needed only once the analytic run is done, and
-they call no analytic kernel.  The command line starts this module in a second
-process as its first compile starts (:class:`compare.cli.progress.CompileNote`); it
-compiles them into the same cache on another core meanwhile (~2 s, imports included),
-and the run loads them from there (numba looks in the cache when a kernel is first
-called; had the run got there first, it would compile them itself, as without this).
-Measured side by side on a 2-core machine: the first ``compare paper-disk`` took
-15.5–20.0 s against 17.6–20.7 s without it (four pairs, interleaved; docs/speed.md).
-Compiling the 1 kHz table's kernels ahead too (they call the evaluation: the second
-process then compiles it as well) made the first run no faster there: the two
-processes compete.  On one core this one would only compete: it is not started there.
+numba typing and lowering the model's kernels, one after another on one core.  Most
+of that work is one chain, each kernel needing the types of those it calls: the
+inverse kinematics' scan, the geometry, the evaluation of the equations, the
+integrator's step and loop.  But some kernels hang off that chain without needing
+anything of it: the force map with the sliding, rolling and edge contact forces it
+calls, the hand's dynamics, the evaluation's velocities, slip accelerations and
+energies, the integrator's event values and dense output, and the MuJoCo side's
+stepping loop and contact decoding (``KERNELS``: ~⅓ of the work).  The types they
+are called with are fixed by the flat buffers they take, not by the run's results.
+
+The command line starts ``python -m compare.run.ahead SCENARIO`` as its first compile
+starts (:class:`compare.cli.progress.CompileNote`).  That process compiles those
+kernels into the run's cache, each with the types the run calls it with, and reports
+each one when it is done (``ready NAME`` on stdout, or ``failed NAME: why``).  The
+run, on reaching one of them (:data:`analytic.jit.before_compile`: from Python or
+from a kernel it compiles), waits for its report, then loads it from the cache.  A
+process that ended without reporting a kernel, or failed on it, leaves the run to
+compile it itself, as without this.  On one core the two would only compete: no
+process is started there.
+
+Measured side by side on a 2-core machine: docs/speed.md.
 
     python -m compare.run.ahead SCENARIO
 """
@@ -25,15 +31,69 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from collections.abc import Callable
 
 import numpy as np
 
+_F1, _F2, _I, _F = "float64[::1]", "float64[:, ::1]", "int64", "float64"
 
-def compile_mujoco_side(name: str) -> dict[str, list[str]]:
+#: The kernels the second process compiles, in the order the run reaches them, by
+#: the name :data:`analytic.jit.before_compile` is called with, and the argument
+#: types the run's kernels call them with (numba's notation; the MuJoCo side's come
+#: from a few steps of its drive, :func:`compile_mujoco_side`).
+KERNELS = {
+    "analytic.contact.force_map_kernel": (_F1, _F1, _F1, _I, _I, _I, _I, _F1, _F1),
+    "analytic.hybrid.edge_length_k": (_F1, _F1, _I, _I, _I),
+    "analytic.dynamics.hand_kernel": (_F1, _F1, _F1, _F, _F, _F1),
+    "analytic.contact.velocity_kernel": (_F1, _F1, _F1, _F1),
+    "analytic.contact.slip_acceleration_k": (_F1, _F1, _F, _F, _F, _I),
+    "analytic.dynamics.hand_energy_k": (_F1, _F1, _F, _F),
+    "analytic.geometry.object_energy_k": (_F1, _F1, _F1),
+    "analytic.rk._value": (_F2, _I, _F, _F, _F1),
+    "analytic.rk.dense_at": (_F2, _F1, _F1, _F2),
+    "mujoco_model.stepping._loop": None,
+    "mujoco_model.contacts._choose": None,
+    "mujoco_model.contacts._link_readings": None,
+}
+
+
+def _kernel(name: str):
+    import importlib
+
+    module, _, attr = name.rpartition(".")
+    return getattr(importlib.import_module(module), attr)
+
+
+def compile_ahead(name: str, report: Callable[[str], None] = print) -> None:
+    """Compile (or load) every kernel of ``KERNELS`` for the scenario ``name``, in
+    turn, telling ``report`` of each (``ready NAME`` or ``failed NAME: why``: the run
+    then compiles it itself)."""
+    from numba.core import sigutils
+
+    for kernel, types in KERNELS.items():
+        if types is None:
+            continue
+        try:
+            _kernel(kernel).compile(sigutils.normalize_signature(f"({', '.join(types)},)")[0])
+        except Exception as err:  # this process's only job: say so and go on
+            report(f"failed {kernel}: {type(err).__name__}: {err}")
+        else:
+            report(f"ready {kernel}")
+    mujoco = [k for k, types in KERNELS.items() if types is None]
+    try:
+        compile_mujoco_side(name)
+    except Exception as err:
+        for kernel in mujoco:
+            report(f"failed {kernel}: {type(err).__name__}: {err}")
+    else:
+        for kernel in mujoco:
+            report(f"ready {kernel}")
+
+
+def compile_mujoco_side(name: str) -> None:
     """A few steps of the kinematic drive on the scenario's plant, built as a
     comparison builds it (pads, no skybox), from its model's initial state: the loop
-    and the decoding compile, or load, with the types a comparison calls them with.
-    Returns each kernel's signatures (:func:`signatures`)."""
+    and the decoding compile, or load, with the types a comparison calls them with."""
     from compare.run import scenario
     from mujoco_model.plant import Plant
 
@@ -42,34 +102,58 @@ def compile_mujoco_side(name: str) -> dict[str, list[str]]:
     n, ix = 3, plant.ix
     theta = np.tile(plant.data.qpos[[ix.qpos["f1_upper"], ix.qpos["f2_upper"]]], (n, 1))
     plant.run_prescribed(theta, np.zeros((n, 2)), np.zeros((n, 2)))
-    return signatures()
 
 
-def signatures() -> dict[str, list[str]]:
-    """The signatures this process has of the kernels compiled ahead."""
-    from mujoco_model import contacts, stepping
-
-    kernels = (stepping._loop, contacts._choose, contacts._link_readings)
-    return {k.py_func.__name__: sorted(str(s) for s in k.signatures) for k in kernels}
+def signatures(names=KERNELS) -> dict[str, list[str]]:
+    """The signatures this process has of the kernels ``names``."""
+    return {name: sorted(str(s) for s in _kernel(name).signatures) for name in names}
 
 
-def start(name: str) -> subprocess.Popen | None:
-    """:func:`compile_mujoco_side` in a second process, silent, with this one's
-    environment (so the same cache); None where this process has one core only, or
-    where no process can be started (the run then compiles everything itself)."""
+class Ahead:
+    """A started process of this module and what it has reported."""
+
+    def __init__(self, proc: subprocess.Popen):
+        self.proc, self.pending = proc, set(KERNELS)
+
+    def wait_for(self, kernel: str) -> None:
+        """Return once the process has reported ``kernel`` (or ended, or never was to
+        compile it): what it reports is read as it comes."""
+        while kernel in self.pending:
+            line = self.proc.stdout.readline() if self.proc.stdout else ""
+            if not line:  # it ended: the run compiles what is left itself
+                self.pending.clear()
+                return
+            _, _, rest = line.partition(" ")  # "ready NAME" or "failed NAME: why"
+            self.pending.discard(rest.split(":")[0].strip())
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+        if self.proc.stdout:
+            self.proc.stdout.close()
+
+
+def start(name: str) -> Ahead | None:
+    """``python -m compare.run.ahead NAME`` in another process, with this one's
+    environment (so the same cache), its reports piped back; None where this process
+    has one core only, or where no process can be started (the run then compiles
+    everything itself)."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     if (cores or 1) < 2:
         return None
     try:
-        return subprocess.Popen(
+        proc = subprocess.Popen(
             [sys.executable, "-m", "compare.run.ahead", name],
             stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL,
+            text=True,
         )
     except OSError:  # no process to spare (a limit, no executable): nothing lost
         return None
+    return Ahead(proc)
 
 
 if __name__ == "__main__":
-    compile_mujoco_side(sys.argv[1])
+    compile_ahead(sys.argv[1], report=lambda line: print(line, flush=True))

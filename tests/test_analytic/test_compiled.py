@@ -154,7 +154,18 @@ def test_every_kernel_defers_the_signals_while_it_compiles():
     from analytic import geometry, hybrid
 
     for fn in (geometry.frames_stage, hybrid.evaluate_kernel, hybrid.evaluate_many):
-        assert fn._compile_for_args.__qualname__.startswith("_signals_deferred")
+        assert "_signals_deferred" in _wrappers(fn._compile_for_args), fn
+        assert "_awaited" in _wrappers(fn._compile_for_args), fn  # and the wait hook
+
+
+def _wrappers(fn) -> list[str]:
+    """The functions a wrapper of analytic.jit wraps, outermost first, by what made
+    them (``_unliteral``, ``_signals_deferred`` …): their ``__wrapped__`` chain."""
+    out = []
+    while fn is not None:
+        out.append(fn.__qualname__.split(".")[0])
+        fn = getattr(fn, "__wrapped__", None)
+    return out
 
 
 _KERNELS = """
@@ -215,7 +226,8 @@ def test_every_kernel_types_its_callers_arguments_plainly():
     kernels = (geometry.fail, kinematics.finger_row, support.support_point,
                contact.rolling_kernel, hybrid.evaluate_kernel)  # fmt: skip
     for fn in kernels:
-        assert fn.get_call_template.__qualname__.startswith("_unliteral"), fn
+        assert "_unliteral" in _wrappers(fn.get_call_template), fn
+        assert "_awaited" in _wrappers(fn.get_call_template), fn  # and the wait hook
 
 
 def test_the_compile_hook_hears_compiles_and_not_cache_loads(tmp_path, monkeypatch):

@@ -78,48 +78,130 @@ def test_a_compile_is_noted_once_with_its_time_and_a_cached_run_says_nothing(
     assert lines[1].startswith("twofinger: compiled in 12.0 s"), lines[1]
 
 
+def _reporter(*lines: str) -> list[str]:
+    """A process that prints each of ``lines`` after reading one line of its stdin,
+    then waits for its stdin to close: the test says when it reports."""
+    import sys
+
+    code = (
+        "import sys\n"
+        f"for line in {list(lines)!r}:\n"
+        "    sys.stdin.readline(); print(line, flush=True)\n"
+        "sys.stdin.read()\n"
+    )
+    return [sys.executable, "-c", code]
+
+
+def _ahead(*lines: str):
+    import subprocess
+
+    from compare.run import ahead
+
+    proc = subprocess.Popen(
+        _reporter(*lines), stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    )
+    return ahead.Ahead(proc)
+
+
 def test_what_compiles_ahead_starts_at_the_first_compile_and_ends_with_the_command(
     capsys, tmp_path
 ):
     """compile_ahead: started once, at the command's first compile (not before, not
-    again), named in the note; still running when the command ends, it is stopped."""
-    import subprocess
-    import sys
-
+    again), named in the note; still running when the command ends, it is stopped,
+    and the wait on it is taken down."""
     from analytic import jit
     from compare.cli.progress import compile_ahead
 
     started = []
 
-    def start():  # a process that runs until it is stopped (it waits on its stdin)
-        waits = [sys.executable, "-c", "import sys; sys.stdin.read()"]
-        started.append(subprocess.Popen(waits, stdin=subprocess.PIPE))
+    def start():
+        started.append(_ahead())
         return started[-1]
 
     compile_ahead(start)  # outside a command: nothing
     with CompileNote() as note:
         compile_ahead(start)
-        assert not started
+        assert not started and jit.before_compile is None
         jit.on_compile(tmp_path / "numba-x")
         jit.on_compile(tmp_path / "numba-x")
-        assert len(started) == 1 and started[0].poll() is None
+        assert len(started) == 1 and started[0].proc.poll() is None
+        assert jit.before_compile is not None
         note.done()
-    assert started[0].poll() is not None  # stopped with the command
-    assert "the MuJoCo side's in a second process" in capsys.readouterr().err
+    assert started[0].proc.poll() is not None  # stopped with the command
+    assert jit.before_compile is None
+    assert "part of it in a second process" in capsys.readouterr().err
+
+
+def test_the_run_waits_for_what_the_other_process_reports():
+    """A kernel the other process compiles is waited for until it is reported (ready
+    or failed), read as the process says it; one it does not compile, or once it has
+    ended, is not waited for."""
+    from compare.run import ahead
+
+    first, second = list(ahead.KERNELS)[:2]
+    other = _ahead(f"failed {first}: TypingError: why", f"ready {second}")
+    try:
+        other.wait_for("analytic.somewhere.else")  # not its: returns at once
+        other.proc.stdin.write("go\n")
+        other.proc.stdin.flush()
+        other.wait_for(first)  # returns on the report: it was written after "go"
+        assert first not in other.pending and second in other.pending
+        other.proc.stdin.write("go\n")
+        other.proc.stdin.flush()
+        other.wait_for(second)
+        assert second not in other.pending
+    finally:
+        other.stop()
+    ended = _ahead()
+    ended.proc.stdin.close()  # it ends without a report: nothing is left to wait for
+    ended.wait_for(first)
+    assert not ended.pending
+    ended.stop()
+
+
+def test_the_wait_is_asked_for_before_a_kernel_compiles_from_python_and_from_a_kernel(
+    tmp_path,
+):
+    """analytic.jit.before_compile is called with the kernel's name before a Python
+    call compiles it and before a kernel being compiled types a call to another (a
+    fresh process on an empty cache: both compile there)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import json; from analytic import jit; seen = []; "
+        "jit.before_compile = seen.append; "
+        "from compare.run import scenario; from analytic import geometry as gm; "
+        "from analytic.planning import plan; scn = scenario.load('paper-disk'); "
+        "p = plan(scn.system, scn.task); gm.contact_geometry(scn.system, "
+        "p.y0[[0, 1, 4]], p.start.hyp); print(json.dumps(sorted(set(seen))))"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    seen = json.loads(out.stdout.splitlines()[-1])
+    assert "analytic.geometry.geometry_kernel" in seen  # called from Python
+    assert "analytic.geometry.partials_stage" in seen  # typed in geometry_kernel
 
 
 def test_the_kernels_compiled_ahead_are_the_ones_a_comparison_calls():
     """compare.run.ahead compiles each kernel with the types a comparison calls it with:
-    the signatures a process running the MuJoCo side's kinematic run ends up with are
-    those the ahead process made, on another scenario (each process fresh, so each
-    lists only what it called)."""
+    the signatures a process running paper-disk's kinematic comparison ends up with
+    are those the other process made, on another scenario (each process fresh, so each
+    lists only what it called; each on its own empty cache, so each compiles)."""
     import json
+    import os
     import subprocess
     import sys
+    import tempfile
 
     ahead = (
         "import json; from compare.run import ahead; "
-        "print(json.dumps(ahead.compile_mujoco_side('square')))"
+        "ahead.compile_ahead('square', report=lambda line: None); "
+        "print(json.dumps(ahead.signatures()))"
     )
     real = (
         "import json; from compare.run import ahead, scenario; "
@@ -128,14 +210,15 @@ def test_the_kernels_compiled_ahead_are_the_ones_a_comparison_calls():
         "run_mujoco(run_analytic(scenario.load('paper-disk')), 'kinematic'); "
         "print(json.dumps(ahead.signatures()))"
     )
-    got = [
-        json.loads(
-            subprocess.run(
-                [sys.executable, "-c", code], capture_output=True, text=True, check=True
-            ).stdout.splitlines()[-1]
-        )
-        for code in (ahead, real)
-    ]
+    got = []
+    for code in (ahead, real):
+        with tempfile.TemporaryDirectory() as cache:
+            env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+            out = subprocess.run(
+                [sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                check=True,
+            )  # fmt: skip
+            got.append(json.loads(out.stdout.splitlines()[-1]))
     assert set(got[0]) == set(got[1])
     for name, sigs in got[1].items():
         assert sigs and sigs == got[0][name], name
