@@ -147,21 +147,23 @@ def _blas_check_deferred() -> None:
 
 
 def _typing_trimmed() -> None:
-    """Two costs of numba's typing cut, every answer the same (numba 0.68: ~19 % of a
-    first run's Python calls, cProfile of a cold paper-disk analytic run, 55.2 M → 44.8 M).
+    """Two costs of numba's typing cut, every answer the same (numba 0.68: ~0.8 s of a
+    cold paper-disk analytic compile, per-call times × counts; docs/speed.md).
 
     - Typing a call to an overloaded function looks its implementation up under a key
       that holds the compile's flags (a ``TargetConfig``), whose hash and equality
-      rebuild a dict of all ~25 options, each read through a property, every time
-      (~40 000 look-ups a first run).  The hash stays what numba's is (a hash of the
+      rebuild a dict of all 22 options, each read through a property, every time
+      (~41 000 look-ups, 12.0 µs each).  The hash stays what numba's is (a hash of the
       sorted option names: one number per class, so it is computed once) and equality
-      compares the options set in either, the defaults standing for the others.
+      compares the options set in either, the defaults standing for the others
+      (1.2 µs a look-up).
     - Typing a scalar operator first tries numpy's rules for it: they match the
-      ufunc's loops and only then decline, for want of an array argument.  They now
-      decline first (their answer without an array argument is None either way).
+      ufunc's loops and only then decline, for want of an array argument (~10 900
+      times, 32.7 µs each).  They now decline first (0.6 µs; their answer without an
+      array argument is None either way).
 
     Checked here on sample flags (else numba's own methods are put back) and in
-    tests/test_analytic/test_jit.py; where numba's names differ, nothing is
+    tests/test_analytic/test_typing_trimmed.py; where numba's names differ, nothing is
     changed."""
     try:
         from numba.core import targetconfig as tc
