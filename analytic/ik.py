@@ -88,15 +88,29 @@ def _gap_at(th, P, cx, cy, psi, finger, lower):
 
 
 @kernel
-def _roots_k(P, cx, cy, psi, finger, lower, grid, vals, out):
-    """Finger i's roots on one link: g_i at every θ of ``grid`` (into ``vals``), the
+def _roots_k(P, cx, cy, psi, finger, lower, lip, grid, vals, out):
+    """Finger i's roots on one link: g_i on the θ of ``grid`` (into ``vals``), the
     brackets where it changes sign or vanishes (a run of zeros counts once), each
     refined by Brent's method (:func:`analytic.roots.brent_next`, compiled) into rows
     (θ_i, d_i, the supporting vertex or −1) of ``out``.  Returns (outcome, rows):
-    FOUND, or Brent's failure (then row ``rows`` holds its θ)."""
+    FOUND, or Brent's failure (then row ``rows`` holds its θ).
+
+    ``lip`` bounds |dg_i/dθ_i| (:func:`scan_bound`): from a scanned θ_n, g_i keeps its
+    sign, nonzero, while lip·(θ − θ_n) < |g_i(θ_n)|/2, so the scan steps on to the last
+    grid point within that reach and leaves the points it passes NaN (no bracket, as
+    the signs it proved give none).  The brackets, and so the roots, are those of the
+    scan of every point, bit for bit; ``lip = inf`` scans every point."""
     row, sup, search = np.empty(ROW), np.empty(_NSUP), np.empty(STATE_SIZE)
-    for n in range(grid.size):
-        vals[n] = _gap_k(P, cx, cy, psi, finger, lower, grid[n], row, sup)
+    n = 0
+    while n < grid.size:
+        g = _gap_k(P, cx, cy, psi, finger, lower, grid[n], row, sup)
+        vals[n] = g
+        reach = 0.5 * abs(g)  # NaN for a NaN g: no step
+        m = n + 1
+        while m + 1 < grid.size and lip * (grid[m + 1] - grid[n]) < reach:
+            vals[m] = math.nan
+            m += 1
+        n = m
     n = 0
     for k in range(grid.size - 1):
         if not _bracketed(vals, k):
@@ -139,6 +153,25 @@ def _root_at(P, cx, cy, psi, finger, lower, th):
     return d, int(sup[5]) if int(P[jit.P_KIND]) == jit.POLYGON else -1
 
 
+def scan_bound(system: System, cx: float, cy: float, finger: int, lower: bool) -> float:
+    """A bound on |dg_i/dθ_i| over the whole θ range at the object centre (cx, cy), m/rad.
+
+    With g_i = (c − δ_i)·m̂_i − h(ϑ_i) (:func:`_gap_k`), dm̂_i/dθ_i = ∓η_i l̂_i and
+    dϑ_i/dθ_i = ±η_i (eqs. (1)–(2)), dδ_i/dθ_i = ℓ_u m̂_i^(u) on a lower link and 0 on
+    an upper one (eq. (3)), and |h′| = |γ·t̂| ≤ max|γ| (eq. (12); the shape's size, the
+    radius about c that holds it):
+
+        |g_i′| ≤ |δ_i′| + |η_i| (|c − o_i| + |δ_i − o_i| + max|γ|).
+
+    Derived here, not in the paper; checked against finite differences of g_i in
+    tests/test_analytic/test_ik.py."""
+    hand = system.hand
+    lu = hand.l_u if lower else 0.0
+    eta = abs(1.0 + hand.epsilon) if lower else 1.0
+    ox = (2.0 * finger - 1.0) * 0.5 * hand.palm_width  # o_1 = (−w/2, 0), o_2 = (w/2, 0)
+    return lu + eta * (math.hypot(cx - ox, cy) + lu + system.obj.size)
+
+
 def finger_roots(system: System, c, psi: float, finger: int) -> list[FingerRoot]:
     """All roots of g_i on both links of finger ``finger`` (0 or 1), any d_i: the sign
     changes of g_i on a compiled scan of SCAN_SAMPLES points of the θ range, each
@@ -151,7 +184,9 @@ def finger_roots(system: System, c, psi: float, finger: int) -> list[FingerRoot]
     vals, found = np.empty(SCAN_SAMPLES), np.empty((SCAN_SAMPLES, 3))
     roots = []
     for link in Link:
-        outcome, n = _roots_k(P, cx, cy, psi, finger, link == Link.LOWER, grid, vals, found)
+        lower = link == Link.LOWER
+        lip = scan_bound(system, cx, cy, finger, lower)
+        outcome, n = _roots_k(P, cx, cy, psi, finger, lower, lip, grid, vals, found)
         if outcome != FOUND:
             raise failure(outcome, float(found[n, 0]), MAXITER)
         for th, d, vertex in found[:n].tolist():

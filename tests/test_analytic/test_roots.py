@@ -170,3 +170,72 @@ def test_inverse_kinematics_finds_scipys_roots(system, monkeypatch):
         theirs = [scipys(c, psi, finger) for c, psi in states for finger in (0, 1)]
     assert sum(len(r) for r in theirs) >= len(states)  # roots were found to compare
     assert ours == theirs
+
+
+def _far_states(system, n: int, seed: int):
+    """Seeded object placements anywhere in front of the palm (most of them neither
+    held nor reachable), for the scan's tests: c within 0.25 m of the palm's centre
+    below it, ψ uniform.  Chosen wider than the hand's workspace so that the scan
+    meets large gaps, roots on both links and ranges without any."""
+    rng = np.random.default_rng(seed)
+    return [
+        ((float(rng.uniform(-0.2, 0.2)), float(rng.uniform(-0.25, 0.0))), float(rng.uniform(-np.pi, np.pi)))
+        for _ in range(n)
+    ]
+
+
+def test_scan_bound_bounds_the_gaps_slope(system):
+    """ik.scan_bound bounds |dg_i/dθ_i| over the whole θ range: central differences of
+    the compiled g_i (h = 1e-6 rad: truncation ~h²·g‴ ~ 1e-12, rounding ~1e-16/h ~
+    1e-10 m/rad) at 2001 angles stay below it, at seeded placements of every fixture
+    system, both fingers and links.  The bound is not vacuous: the largest slope is
+    within 10× of it."""
+    from analytic import ik, jit
+    from analytic.kinematics import Link
+
+    if int(system.packed[jit.P_KIND]) == jit.GENERIC:
+        pytest.skip("a generic curve's scan runs in Python, every point")
+    P, (lo, hi) = system.packed, system.hand.theta_range
+    th, h = np.linspace(lo, hi, 2001), 1e-6
+    tight = []
+    for c, psi in _far_states(system, 8, 31):
+        for finger in (0, 1):
+            for link in Link:
+                args = (P, *c, psi, finger, link == Link.LOWER)
+                slope = np.array([(ik._gap_at(t + h, *args) - ik._gap_at(t - h, *args)) / (2 * h) for t in th])
+                lip = ik.scan_bound(system, *c, finger, link == Link.LOWER)
+                assert np.abs(slope).max() <= lip, (c, psi, finger, link)
+                tight.append(np.abs(slope).max() / lip)
+    assert max(tight) > 0.1
+
+
+def test_scan_steps_find_the_brackets_of_every_point(system):
+    """The scan that steps by the slope bound finds the roots of the scan of every point
+    (``lip = inf``), bit for bit, and evaluates g_i at the same angles wherever it
+    evaluates it; it evaluates fewer (the point of it) — at placements anywhere in
+    front of the palm, not only held ones."""
+    from analytic import ik, jit
+    from analytic.kinematics import Link
+
+    if int(system.packed[jit.P_KIND]) == jit.GENERIC:
+        pytest.skip("a generic curve's scan runs in Python, every point")
+    P, grid = system.packed, ik._scan_grid(*system.hand.theta_range)
+    found = 0
+    evaluated = []
+    for c, psi in _far_states(system, 40, 37):
+        for finger in (0, 1):
+            for lower in (False, True):
+                runs = []
+                for lip in (ik.scan_bound(system, *c, finger, lower), math.inf):
+                    vals, out = np.empty(grid.size), np.empty((grid.size, 3))
+                    outcome, n = ik._roots_k(P, *c, psi, finger, lower, lip, grid, vals, out)
+                    runs.append((outcome, out[:n].tolist(), vals))
+                (o1, r1, v1), (o2, r2, v2) = runs
+                assert (o1, r1) == (o2, r2)
+                seen = ~np.isnan(v1)
+                assert np.array_equal(v1[seen], v2[seen])
+                assert seen[0] and seen[-1]
+                found += len(r1)
+                evaluated.append(seen.mean())
+    assert found > 40  # roots were found to compare
+    assert np.median(evaluated) < 0.5
