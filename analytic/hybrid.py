@@ -410,20 +410,28 @@ _DYNAMICS_ONLY[0] = DYNAMICS_ONLY
 
 
 def distinct_modes(modes) -> tuple[list[HybridMode], np.ndarray]:
-    """The distinct modes of a sequence (a run's samples share a handful of mode
-    objects), in order of first appearance, and each item's index among them (n,), both
-    by identity at C speed."""
-    ids = list(map(id, modes))
-    order = {key: j for j, key in enumerate(dict.fromkeys(ids))}
-    by_id = dict(zip(ids, modes, strict=True))
-    which = np.fromiter(map(order.__getitem__, ids), dtype=np.int64, count=len(ids))
-    return [by_id[key] for key in order], which
+    """The distinct modes of a sequence (a run's samples hold a handful of mode objects,
+    in runs of the same one), in order of first appearance, and each item's index among
+    them (n,), both by identity: numpy finds where the runs begin, Python looks at the
+    first item of each run only."""
+    n = len(modes)
+    if not n:
+        return [], np.empty(0, dtype=np.int64)
+    ids = np.fromiter(map(id, modes), dtype=np.intp, count=n)
+    starts = [0, *(np.flatnonzero(ids[1:] != ids[:-1]) + 1).tolist()]
+    order, firsts = {}, {}
+    index = np.empty(len(starts), dtype=np.int64)
+    for j, s in enumerate(starts):
+        index[j] = order.setdefault(id(modes[s]), len(order))
+        firsts.setdefault(id(modes[s]), modes[s])
+    return list(firsts.values()), np.repeat(index, np.diff([*starts, n]))
 
 
-def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
+def evaluate_batch(system: System, driver: Driver, modes, ts, Y, grouped=None) -> np.ndarray:
     """(n, INSTANT.size) :func:`evaluate` at the times ts (n,), states Y (n, 6) and
     hybrid modes ``modes`` (n,), in one compiled pass where the shape's support and the
-    driver are compiled (else one :func:`evaluate` per row).
+    driver are compiled (else one :func:`evaluate` per row).  ``grouped``: the modes'
+    :func:`distinct_modes`, if the caller has it.
 
     Raises:
         the errors of :func:`evaluate`, for the first row that has one.
@@ -431,7 +439,7 @@ def evaluate_batch(system: System, driver: Driver, modes, ts, Y) -> np.ndarray:
     Y = np.ascontiguousarray(Y, dtype=float).reshape(-1, 6)
     if not len(Y):
         return np.empty((0, INSTANT.size))
-    distinct, which = distinct_modes(modes)
+    distinct, which = grouped or distinct_modes(modes)
     for m in distinct:
         gm.check_vertices(system, m.hyp)
     law = driver.law()

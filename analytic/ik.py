@@ -247,6 +247,8 @@ def solve_all(
     (``reasons=False``: the first reason found only, which is quicker)."""
     c = np.asarray(c, dtype=float)
     per_finger = [finger_roots(system, c, psi, i) for i in range(2)]
+    if not reasons:  # for a yes/no, drop first each root whose contact is off its link
+        per_finger = [[r for r in roots if _on_link(system, r)] for roots in per_finger]
     valid, rejected = [], []
     for r1, r2 in itertools.product(*per_finger):
         hyp = Hypothesis((r1.link, r2.link), (r1.vertex, r2.vertex))
@@ -262,6 +264,16 @@ def solve_all(
         else:
             rejected.append(f"{_label(r1, r2)}: " + "; ".join(v.problems))
     return valid, rejected
+
+
+def _on_link(system: System, root: FingerRoot) -> bool:
+    """Whether a root's contact may lie on its link's contact surface: d_i within it up
+    to twice the slack of :func:`~analytic.geometry.check_validity`.  The root's d_i is
+    at the given c, the geometry's at the c of eq. (7) from both roots; they differ by
+    the roots' tolerance (~1e-13 m), far inside the second slack, so a root dropped
+    here fails that check in every pair."""
+    L = system.hand.contact_lengths[root.link]
+    return -2.0 * tol.GEOMETRY <= root.d <= L + 2.0 * tol.GEOMETRY
 
 
 def _label(r1: FingerRoot, r2: FingerRoot) -> str:

@@ -43,7 +43,8 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
     ddpsi``, and the energy balance ``energy, work, dissipation, impact_loss,
     energy_residual`` (J).
     """
-    rows = evaluate_batch(system, result.driver, result.modes, result.t, result.y.T)
+    grouped = distinct_modes(result.modes)  # a run has a handful
+    rows = evaluate_batch(system, result.driver, result.modes, result.t, result.y.T, grouped)
     view = functools.partial(INSTANT.view, rows)
     geom = functools.partial(GEOM.view, view("geom"))
     col = {"t": result.t}
@@ -58,8 +59,8 @@ def trajectory(system: System, result: SimResult) -> dict[str, np.ndarray]:
     for i in (0, 1):
         p[:, i] += ((1 - 2 * i) * (cop[:, i] - d[:, i]))[:, None] * lhat[:, i]
     slip, tau, dd = view("vel")[:, _SLIP : _SLIP + 2], view("tau"), view("ddtheta")
-    # The mode columns from each distinct mode once (a run has a handful).
-    distinct, which = distinct_modes(result.modes)
+    # The mode columns from each distinct mode once.
+    distinct, which = grouped
     for i in (0, 1):
         n = i + 1
         for name, value in (

@@ -808,3 +808,25 @@ def test_impact_event_numbers_have_summary_units():
     assert {"energy_lost", "impulses"} <= {p.split(".")[-1].removesuffix("[]") for p in paths}
     for path in paths:
         assert schema.summary_unit(path), path
+
+
+def test_distinct_modes_by_identity_in_order_of_first_appearance():
+    """hybrid.distinct_modes against a plain dictionary walk over every item: the same
+    distinct objects (by identity, not equality: two equal modes stay two) in order of
+    first appearance and the same indices, on seeded sequences of runs that come back
+    (a run that returns to an earlier mode), single items and the empty sequence."""
+    from analytic.hybrid import distinct_modes
+
+    pool = [HybridMode((Mode.STICK, Mode.STICK), Hypothesis()) for _ in range(4)]  # equal, not identical
+    rng = np.random.default_rng(53)
+    cases = [[], [pool[0]], [pool[1]] * 5]
+    for _ in range(30):
+        runs = rng.integers(0, 4, size=rng.integers(1, 9))
+        cases.append([pool[j] for j in runs for _ in range(int(rng.integers(1, 6)))])
+    for modes in cases:
+        first: dict = {}
+        for m in modes:
+            first.setdefault(id(m), len(first))
+        distinct, which = distinct_modes(modes)
+        assert [id(m) for m in distinct] == list(first)
+        assert which.tolist() == [first[id(m)] for m in modes]

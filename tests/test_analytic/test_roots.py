@@ -239,3 +239,22 @@ def test_scan_steps_find_the_brackets_of_every_point(system):
                 evaluated.append(seen.mean())
     assert found > 40  # roots were found to compare
     assert np.median(evaluated) < 0.5
+
+
+def test_the_quick_ik_keeps_every_valid_pair(system):
+    """ik.solve_all's yes/no pass (``reasons=False``), which drops each root off its
+    link before pairing, keeps the valid solutions of the full pass, the same ones in
+    the same order — at held states (one valid pair, of many roots) and at placements
+    anywhere in front of the palm (mostly none) of every fixture system."""
+    from analytic import ik
+    from conftest import sample_states
+
+    states = [(geom.c.copy(), float(geom.zeta[2])) for geom, _ in sample_states(system, 4, 41)]
+    states += [(np.array(c), psi) for c, psi in _far_states(system, 12, 43)]
+    kept = 0
+    for c, psi in states:
+        quick, _ = ik.solve_all(system, c, psi, reasons=False)
+        full, _ = ik.solve_all(system, c, psi, reasons=True)
+        assert [(s.theta.tolist(), s.hyp) for s in quick] == [(s.theta.tolist(), s.hyp) for s in full]
+        kept += len(full)
+    assert kept >= 4  # the held states' solutions were compared
