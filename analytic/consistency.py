@@ -120,8 +120,8 @@ def select_initial_mode(
         for m, ins in zip(modes, instants, strict=True)
     ]
     good = [v for v in verdicts if v.ok]
-    listing = "\n  ".join(v.text() for v in verdicts)
     if len(good) != 1:
+        listing = "\n  ".join(v.text() for v in verdicts)
         what = "no" if not good else f"{len(good)}"
         raise InitialModeError(
             f"{what} consistent initial contact modes at t = {t:g} s:\n  {listing}", verdicts
