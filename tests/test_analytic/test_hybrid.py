@@ -817,7 +817,8 @@ def test_distinct_modes_by_identity_in_order_of_first_appearance():
     (a run that returns to an earlier mode), single items and the empty sequence."""
     from analytic.hybrid import distinct_modes
 
-    pool = [HybridMode((Mode.STICK, Mode.STICK), Hypothesis()) for _ in range(4)]  # equal, not identical
+    # equal, not identical
+    pool = [HybridMode((Mode.STICK, Mode.STICK), Hypothesis()) for _ in range(4)]
     rng = np.random.default_rng(53)
     cases = [[], [pool[0]], [pool[1]] * 5]
     for _ in range(30):

@@ -179,7 +179,10 @@ def _far_states(system, n: int, seed: int):
     meets large gaps, roots on both links and ranges without any."""
     rng = np.random.default_rng(seed)
     return [
-        ((float(rng.uniform(-0.2, 0.2)), float(rng.uniform(-0.25, 0.0))), float(rng.uniform(-np.pi, np.pi)))
+        (
+            (float(rng.uniform(-0.2, 0.2)), float(rng.uniform(-0.25, 0.0))),
+            float(rng.uniform(-np.pi, np.pi)),
+        )
         for _ in range(n)
     ]
 
@@ -202,7 +205,9 @@ def test_scan_bound_bounds_the_gaps_slope(system):
         for finger in (0, 1):
             for link in Link:
                 args = (P, *c, psi, finger, link == Link.LOWER)
-                slope = np.array([(ik._gap_at(t + h, *args) - ik._gap_at(t - h, *args)) / (2 * h) for t in th])
+                slope = np.array(
+                    [(ik._gap_at(t + h, *args) - ik._gap_at(t - h, *args)) / (2 * h) for t in th]
+                )
                 lip = ik.scan_bound(system, *c, finger, link == Link.LOWER)
                 assert np.abs(slope).max() <= lip, (c, psi, finger, link)
                 tight.append(np.abs(slope).max() / lip)
@@ -215,7 +220,6 @@ def test_scan_steps_find_the_brackets_of_every_point(system):
     evaluates it; it evaluates fewer (the point of it) — at placements anywhere in
     front of the palm, not only held ones."""
     from analytic import ik, jit
-    from analytic.kinematics import Link
 
     if int(system.packed[jit.P_KIND]) == jit.GENERIC:
         pytest.skip("a generic curve's scan runs in Python, every point")
@@ -255,6 +259,8 @@ def test_the_quick_ik_keeps_every_valid_pair(system):
     for c, psi in states:
         quick, _ = ik.solve_all(system, c, psi, reasons=False)
         full, _ = ik.solve_all(system, c, psi, reasons=True)
-        assert [(s.theta.tolist(), s.hyp) for s in quick] == [(s.theta.tolist(), s.hyp) for s in full]
+        assert [(s.theta.tolist(), s.hyp) for s in quick] == [
+            (s.theta.tolist(), s.hyp) for s in full
+        ]
         kept += len(full)
     assert kept >= 4  # the held states' solutions were compared
