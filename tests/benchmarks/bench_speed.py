@@ -397,10 +397,11 @@ def write_readme(block: str, cpu: str) -> None:
     f = FIGURES
     if {"first_s", "warm_s", "warm_rrd_s", "peak_mb"} <= f.keys():
         sentence = (
-            f"On a quiet {cpu} the first `compare paper-disk` took {f['first_s']:.1f} s "
-            f"(it says so on stderr while it compiles) and a warm one {f['warm_s']:.1f} s "
-            f"({f['warm_rrd_s']:.1f} s writing the `.rrd`), with a peak memory of "
-            f"{f['peak_mb']:.0f} MB; a loaded machine takes several times that"
+            f"In the benchmark's run on a {cpu} the first `compare paper-disk` took "
+            f"{f['first_s']:.1f} s (it says so on stderr while it compiles) and a warm one "
+            f"{f['warm_s']:.1f} s ({f['warm_rrd_s']:.1f} s writing the `.rrd`), with a peak "
+            f"memory of {f['peak_mb']:.0f} MB; that shared machine's speed moves by ~1.5× "
+            f"from run to run, and a loaded machine takes several times that"
         )
         _rewrite(QUICK_START, QUICK_MARKERS, sentence, sep="")
 
