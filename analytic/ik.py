@@ -163,8 +163,8 @@ def scan_bound(system: System, cx: float, cy: float, finger: int, lower: bool) -
 
         |g_i′| ≤ |δ_i′| + |η_i| (|c − o_i| + |δ_i − o_i| + max|γ|).
 
-    Derived here, not in the paper; checked against finite differences of g_i in
-    tests/test_analytic/test_ik.py."""
+    Derived here, not in the paper; checked against central differences of g_i in
+    tests/test_analytic/test_roots.py."""
     hand = system.hand
     lu = hand.l_u if lower else 0.0
     eta = abs(1.0 + hand.epsilon) if lower else 1.0
