@@ -41,6 +41,15 @@ from pathlib import Path
 import numpy as np
 
 
+def cache_empty() -> bool:
+    """Whether no kernel is cached yet for these sources (:func:`cache_dir`): the first
+    run after an install or an edit of analytic/."""
+    try:
+        return not any(cache_dir().iterdir())
+    except OSError:
+        return False
+
+
 def cache_dir() -> Path:
     """Where the compiled kernels are cached: a folder named after a hash of this
     package's sources (see the module docstring), created if need be; under the

@@ -35,7 +35,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numba.experimental.function_type  # noqa: F401  (numba types EVALUATE by it)
 import numpy as np
+from numba.core import types as nbt
+from numba.core.types import WrapperAddressProtocol
 
 from analytic import geometry as gm
 from analytic import jit
@@ -174,12 +177,44 @@ _POW, _FRIC = INSTANT.offset["power"], INSTANT.offset["friction"]
 _inline, _py = jit.inline, jit.python
 
 
+class _Evaluation(WrapperAddressProtocol):
+    """:func:`analytic.hybrid.evaluate_kernel` as a first-class function (numba's
+    ``FunctionType``, :data:`EVALUATION`): the integrator's kernels take it as their
+    first argument and call it through its address.
+
+    So they compile without it.  A kernel that calls another compiles the callee's
+    whole tree first, then links it into its own library and optimizes and emits it
+    again (docs/architecture.md, "What a kernel costs to compile"); called through an
+    address, the evaluation is compiled once, by the run's own chain (the initial
+    mode's verdicts, :func:`analytic.hybrid.evaluate_many`), and the step and the
+    loop are compiled beside it, in a second process on a first run
+    (:mod:`compare.run.ahead`).  From Python it is the kernel itself.  Each call costs
+    ~4 ns more than a linked one (measured: an evaluation is ~700 ns)."""
+
+    def __wrapper_address__(self) -> int:
+        cres = evaluate_kernel.get_compile_result(EVALUATION.signature)
+        return cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
+
+    def signature(self):
+        return EVALUATION.signature
+
+    def __call__(self, P, y, codes, drv, B):
+        return evaluate_kernel(P, y, codes, drv, B)
+
+
+_F1 = nbt.float64[::1]
+#: The type of :data:`EVALUATE`: evaluate_kernel's, status = f(P, y, codes, drv, B).
+EVALUATION = nbt.FunctionType(nbt.int64(_F1, _F1, nbt.int64[::1], _F1, _F1))
+EVALUATE = _Evaluation()
+
+
 @_inline
-def derivative(P, codes, drv, Bf, t, y, out):
+def derivative(ev, P, codes, drv, Bf, t, y, out):
     """d/dt of the augmented state y (8,) into out (8,): θ̇, θ̈, ψ̇, ψ̈ of one
-    evaluation into Bf (:data:`analytic.hybrid.INSTANT`), the actuator power and the
-    friction dissipation rate; the evaluation's status, or NONFINITE."""
-    status = evaluate_kernel(P, y[:6], codes, drv, Bf)
+    evaluation ``ev`` (:data:`EVALUATE`) into Bf (:data:`analytic.hybrid.INSTANT`),
+    the actuator power and the friction dissipation rate; the evaluation's status, or
+    NONFINITE."""
+    status = ev(P, y[:6], codes, drv, Bf)
     if status != gm.OK:
         return status
     a0, a1, a2 = Bf[_DDT], Bf[_DDT + 1], Bf[_DDPSI]
@@ -199,7 +234,7 @@ def _rms(x, scale) -> float:
     return math.sqrt(s) / x.size**0.5
 
 
-def start(P, codes, drv, Bf, B2, t0, t_bound, y0, f0, max_step, rtol, atol, budget):
+def start(ev, P, codes, drv, Bf, B2, t0, t_bound, y0, f0, max_step, rtol, atol, budget):
     """f0 = f(t0, y0) (Bf then holds the evaluation at the start) and the first step:
     Hairer's rule, as scipy's ``select_initial_step`` (one more evaluation, into B2).
     Python around two compiled evaluations (its arithmetic is a few dozen floats).
@@ -209,7 +244,7 @@ def start(P, codes, drv, Bf, B2, t0, t_bound, y0, f0, max_step, rtol, atol, budg
     f = _py(derivative)
     if budget < 1:
         return WORK_LIMIT, 0.0, 0, t0, t0
-    status = f(P, codes, drv, Bf, t0, y0, f0)
+    status = f(ev, P, codes, drv, Bf, t0, y0, f0)
     if status != gm.OK:
         return status, 0.0, 1, t0, t0
     length = abs(t_bound - t0)
@@ -222,7 +257,7 @@ def start(P, codes, drv, Bf, B2, t0, t_bound, y0, f0, max_step, rtol, atol, budg
     y1, f1 = y0 + h0 * f0, np.empty(N)
     if budget < 2:
         return WORK_LIMIT, 0.0, 1, t0, t0 + h0
-    status = f(P, codes, drv, B2, t0 + h0, y1, f1)
+    status = f(ev, P, codes, drv, B2, t0 + h0, y1, f1)
     if status != gm.OK:
         Bf[:] = B2
         return status, 0.0, 2, t0, t0 + h0
@@ -235,18 +270,18 @@ def start(P, codes, drv, Bf, B2, t0, t_bound, y0, f0, max_step, rtol, atol, budg
 
 
 @_inline
-def _stage(P, codes, drv, Bf, K, s, t, h, y, ytmp):
+def _stage(ev, P, codes, drv, Bf, K, s, t, h, y, ytmp):
     """Stage s: K[s] = f(t + c_s h, y + h Σ_j a_sj K[j]); the status."""
     for i in range(N):
         acc = 0.0
         for j in range(s):
             acc += K[j, i] * A[s, j]
         ytmp[i] = y[i] + acc * h
-    return derivative(P, codes, drv, Bf, t + C[s] * h, ytmp, K[s])
+    return derivative(ev, P, codes, drv, Bf, t + C[s] * h, ytmp, K[s])
 
 
 @_inline
-def _stages(P, codes, drv, Bf, K, lo, hi, t, h, y, ytmp, budget, nfev, t_ok):
+def _stages(ev, P, codes, drv, Bf, K, lo, hi, t, h, y, ytmp, budget, nfev, t_ok):
     """Stages lo … hi − 1 in turn (:func:`_stage`) within the evaluation budget: (status,
     evaluations so far, time of the last good evaluation, time of the one that
     failed)."""
@@ -254,7 +289,7 @@ def _stages(P, codes, drv, Bf, K, lo, hi, t, h, y, ytmp, budget, nfev, t_ok):
         t_s = t + C[s] * h
         if nfev >= budget:
             return WORK_LIMIT, nfev, t_ok, t_s
-        status = _stage(P, codes, drv, Bf, K, s, t, h, y, ytmp)
+        status = _stage(ev, P, codes, drv, Bf, K, s, t, h, y, ytmp)
         nfev += 1
         if status != gm.OK:
             return status, nfev, t_ok, t_s
@@ -263,7 +298,9 @@ def _stages(P, codes, drv, Bf, K, lo, hi, t, h, y, ytmp, budget, nfev, t_ok):
 
 
 @kernel
-def step(P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget, y, f, K, F, out):
+def step(
+    ev, P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget, y, f, K, F, out
+):
     """One accepted step from (t, y) with f = f(t, y): the stages, the error estimate
     and its rejections as scipy's ``RungeKutta._step_impl`` with DOP853's error norm;
     then the dense output's extra stages and its coefficients F (7, 8) as scipy's
@@ -292,7 +329,7 @@ def step(P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budge
         for i in range(N):
             K[0, i] = f[i]
         status, nfev, t_ok, t_bad = _stages(
-            P, codes, drv, Bf, K, 1, N_STAGES, t, h, y, ytmp, budget, nfev, t_ok
+            ev, P, codes, drv, Bf, K, 1, N_STAGES, t, h, y, ytmp, budget, nfev, t_ok
         )
         if status != gm.OK:
             return status, t, h_abs, nfev, t_ok, t_bad
@@ -303,7 +340,7 @@ def step(P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budge
             out[i] = y[i] + h * acc
         if nfev >= budget:
             return WORK_LIMIT, t, h_abs, nfev, t_ok, t_new
-        status = derivative(P, codes, drv, Bend, t_new, out, K[N_STAGES])
+        status = derivative(ev, P, codes, drv, Bend, t_new, out, K[N_STAGES])
         nfev += 1
         if status != gm.OK:
             for k in range(Bf.size):  # the failing evaluation, for its message
@@ -338,7 +375,7 @@ def step(P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budge
         h_abs *= max(MIN_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
         rejected = True
     status, nfev, t_ok, t_bad = _stages(  # the dense output's extra stages
-        P, codes, drv, Bf, K, N_STAGES + 1, N_EXTENDED, t, h, y, ytmp, budget, nfev, t_ok
+        ev, P, codes, drv, Bf, K, N_STAGES + 1, N_EXTENDED, t, h, y, ytmp, budget, nfev, t_ok
     )
     if status != gm.OK:
         return status, t, h_abs, nfev, t_ok, t_bad
@@ -484,7 +521,7 @@ def _value(events, e, t, t_start, B):
 
 @kernel
 def advance(
-    P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget, y, f,
+    ev, P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget, y, f,
     events, t_start, g, steps, n_steps, found,
 ):  # fmt: skip
     """The loop of scipy's ``solve_ivp`` compiled, from (t, y) with f = f(t, y): step
@@ -519,7 +556,7 @@ def advance(
         if n_found + n_ev >= found.shape[0]:
             return gm.OK, -2, t, h_abs, steps, n_steps, nfev, t_ok, t
         status, t_new, h_abs, n, t_ok, t_bad = step(
-            P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget - nfev,
+            ev, P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol, budget - nfev,
             y, f, K, F, y_new,
         )  # fmt: skip
         nfev += n
@@ -555,7 +592,7 @@ def advance(
             outcome, x = brent_begin(search, t_prev, t, 4 * _EPS, 4 * _EPS, MAXITER)
             while outcome == CONTINUE:
                 _interpolate(row, x, ytmp)  # one evaluation there, as the Python run's
-                status = derivative(P, codes, drv, Bf, x, ytmp, dtmp)  # instant() makes
+                status = derivative(ev, P, codes, drv, Bf, x, ytmp, dtmp)  # instant() makes
                 if status != gm.OK:
                     return status, -2, t, h_abs, steps, n_steps, nfev, t_ok, x
                 outcome, x = brent_next(search, _value(events, active[a], x, t_start, Bf))
@@ -615,7 +652,7 @@ def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=None, budget=None
     f = np.empty(N)
     Bf, Bend = np.empty(INSTANT.size), np.empty(INSTANT.size)
     status, h_abs, nfev, t_ok, t_bad = start(
-        P, codes, drv, Bf, Bend, t0, t_bound, y, f, max_step, rtol, atol, budget
+        EVALUATE, P, codes, drv, Bf, Bend, t0, t_bound, y, f, max_step, rtol, atol, budget
     )
     if status != gm.OK:
         raise EvaluationError(status, t_bad, Bf, t_ok, nfev)
@@ -627,7 +664,7 @@ def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=None, budget=None
     t, result = t0, -2
     while result == -2:
         status, result, t, h_abs, steps, n, k, t_ok, t_bad = advance(
-            P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol,
+            EVALUATE, P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol,
             budget - nfev, y, f, events, t0, g, steps, n, found,
         )  # fmt: skip
         nfev += k

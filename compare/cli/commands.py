@@ -234,10 +234,14 @@ def cmd_compare(args) -> int:
     scn = scenario.load(args.scenario)
     ran = engines.resolve(args.engine, args.mode)  # before anything runs
     if "mujoco" in ran:
+        from analytic import jit
         from compare.cli.progress import compile_ahead
         from compare.run import ahead
 
-        compile_ahead(lambda: ahead.start(scn.name))  # on an empty kernel cache only
+        # At the first compile, or at once on an empty kernel cache (a first run: its
+        # first compile would start ~0.5 s from now, and the other process is what the
+        # run ends up waiting for).
+        compile_ahead(lambda: ahead.start(scn.name), now=jit.cache_empty())
     outputs = io.OutputSet(io.new_run_id())
     try:
         staged = _stage_compare_outputs(args, outputs)

@@ -53,9 +53,10 @@ class Progress:
 
 
 #: How long a first run compiles, quoted in its note: ``twofinger compare paper-disk``
-#: on an empty cache took 15–18 s end to end on a 2-core x86_64 machine with one other
-#: busy process (medians of three, 2026-12-25), the compiling all but ~2.5 s of it.
-FIRST_RUN_COMPILE = "15–20 s"
+#: on an empty cache took 9.7–14.6 s end to end on a 2-core x86_64 machine (eight
+#: runs in its quicker and slower spells, 2026-12-25, docs/speed.md), the compiling
+#: all but ~1 s of it.
+FIRST_RUN_COMPILE = "10–15 s"
 
 
 class CompileNote:
@@ -70,7 +71,7 @@ class CompileNote:
         #: What to start in another process at the first compile (a command adds it:
         #: callables returning a :class:`compare.run.ahead.Ahead` or None), and what was
         #: started; while any is, :data:`analytic.jit.before_compile` waits on it.
-        self.ahead, self.started = [], []
+        self.ahead, self.started, self.launched = [], [], False
 
     def __enter__(self) -> CompileNote:
         from analytic import jit
@@ -82,12 +83,19 @@ class CompileNote:
         jit.on_compile = self._started
         return self
 
-    def _started(self, cache) -> None:
-        if self.cache is None:
-            self.cache = cache
+    def launch(self) -> None:
+        """Start what is to run in another process (at the first compile, or sooner:
+        :func:`compile_ahead`), once."""
+        if not self.launched:
+            self.launched = True
             self.started = [p for p in (start() for start in self.ahead) if p is not None]
             if self.started:  # a kernel one of them compiles: wait for it, then load it
                 self.jit.before_compile = self._await
+
+    def _started(self, cache) -> None:
+        if self.cache is None:
+            self.cache = cache
+            self.launch()
             also = ", part of it in a second process" if self.started else ""
             _note(
                 f"compiling the model's equations, first run only … (~{FIRST_RUN_COMPILE} "
@@ -114,12 +122,16 @@ class CompileNote:
 _ACTIVE: list[CompileNote] = []
 
 
-def compile_ahead(start) -> None:
+def compile_ahead(start, now: bool = False) -> None:
     """Have the command's :class:`CompileNote` call ``start`` at its first compile (a
     callable returning a started :class:`compare.run.ahead.Ahead` or None: kernels that
-    another process compiles meanwhile, and reports); nothing outside a command."""
+    another process compiles meanwhile, and reports), or at once with ``now`` (where
+    the command knows it will compile: an empty kernel cache); nothing outside a
+    command.  Called once per command."""
     if _ACTIVE:
         _ACTIVE[-1].ahead.append(start)
+        if now:
+            _ACTIVE[-1].launch()
 
 
 def _note(text: str) -> None:

@@ -1,15 +1,15 @@
 """Kernels compiled in a second process while a first run compiles the others.
 
 On an empty kernel cache the first ``twofinger compare`` spends most of its time in
-numba typing and lowering the model's kernels, one after another on one core.  Most
-of that work is one chain, each kernel needing the types of those it calls: the
-inverse kinematics' scan, the geometry, the evaluation of the equations, the
-integrator's step and loop.  But some kernels hang off that chain without needing
-anything of it: the force map with the sliding, rolling and edge contact forces it
-calls, the hand's dynamics, the evaluation's velocities, slip accelerations and
-energies, the integrator's event values and dense output, and the MuJoCo side's
-stepping loop and contact decoding (``KERNELS``: ~⅓ of the work).  The types they
-are called with are fixed by the flat buffers they take, not by the run's results.
+numba typing and lowering the model's kernels.  Most of that work is one chain in the
+run, each kernel needing the types of those it calls: the inverse kinematics' scan,
+the geometry, the evaluation of the equations.  But some kernels need nothing of it:
+the force map with the sliding, rolling and edge contact forces it calls, the hand's
+dynamics, the evaluation's velocities, slip accelerations and energies, the
+integrator's event values and dense output, and the integrator's step and loop, which
+call the evaluation through its address (:data:`analytic.rk.EVALUATE`) and so
+compile without it (``KERNELS``).  The types they are called with are fixed by the
+flat buffers they take, not by the run's results.
 
 The command line starts ``python -m compare.run.ahead SCENARIO`` as its first compile
 starts (:class:`compare.cli.progress.CompileNote`).  That process compiles those
@@ -18,8 +18,10 @@ each one when it is done (``ready NAME`` on stdout, or ``failed NAME: why``).  T
 run, on reaching one of them (:data:`analytic.jit.before_compile`: from Python or
 from a kernel it compiles), waits for its report, then loads it from the cache.  A
 process that ended without reporting a kernel, or failed on it, leaves the run to
-compile it itself, as without this.  On one core the two would only compete: no
-process is started there.
+compile it itself, as without this.  The run, done with its own chain before the
+other process is done with the integrator (``MEANWHILE_AT``), compiles the MuJoCo
+side's kernels while it waits (``MUJOCO_SIDE``, :func:`compile_mujoco_side`).  On one
+core the two would only compete: no process is started there.
 
 Measured side by side on a 2-core machine: docs/speed.md.
 
@@ -36,11 +38,11 @@ from collections.abc import Callable
 import numpy as np
 
 _F1, _F2, _I, _F = "float64[::1]", "float64[:, ::1]", "int64", "float64"
+_I1, _EV = "int64[::1]", "evaluation"  # _EV: analytic.rk.EVALUATION, the evaluation's type
 
 #: The kernels the second process compiles, in the order the run reaches them, by
 #: the name :data:`analytic.jit.before_compile` is called with, and the argument
-#: types the run's kernels call them with (numba's notation; the MuJoCo side's come
-#: from a few steps of its drive, :func:`compile_mujoco_side`).
+#: types the run's kernels call them with (numba's notation).
 KERNELS = {
     "analytic.contact.force_map_kernel": (_F1, _F1, _F1, _I, _I, _I, _I, _F1, _F1),
     "analytic.hybrid.edge_length_k": (_F1, _F1, _I, _I, _I),
@@ -50,11 +52,42 @@ KERNELS = {
     "analytic.dynamics.hand_energy_k": (_F1, _F1, _F, _F),
     "analytic.geometry.object_energy_k": (_F1, _F1, _F1),
     "analytic.rk._value": (_F2, _I, _F, _F, _F1),
-    "analytic.rk.dense_at": (_F2, _F1, _F1, _F2),
-    "mujoco_model.stepping._loop": None,
-    "mujoco_model.contacts._choose": None,
-    "mujoco_model.contacts._link_readings": None,
+    "analytic.rk.advance": (
+        _EV,
+        _F1,
+        _I1,
+        _F1,
+        _F1,
+        _F1,
+        _F,
+        _F,
+        _F,
+        _F,
+        _F,
+        _F,
+        _I,
+        _F1,
+        _F1,
+        _F2,
+        _F,
+        _F1,
+        _F2,
+        _I,
+        _F2,
+    ),
 }
+#: What the run compiles itself while it waits for ``MEANWHILE_AT``: the dense output
+#: (which it calls next, sampling the run: :func:`compile_meanwhile`) and the MuJoCo
+#: side's kernels (their types from a few steps of its drive).
+DENSE = ("analytic.rk.dense_at", (_F2, _F1, _F1, _F2))
+MUJOCO_SIDE = (
+    "mujoco_model.stepping._loop",
+    "mujoco_model.contacts._choose",
+    "mujoco_model.contacts._link_readings",
+)
+#: The kernel the run reaches after its own chain of compiles, from Python: while the
+#: other process is still on it, the run compiles ``MUJOCO_SIDE``.
+MEANWHILE_AT = "analytic.rk.advance"
 
 
 def _kernel(name: str):
@@ -65,29 +98,33 @@ def _kernel(name: str):
 
 
 def compile_ahead(name: str, report: Callable[[str], None] = print) -> None:
-    """Compile (or load) every kernel of ``KERNELS`` for the scenario ``name``, in
-    turn, telling ``report`` of each (``ready NAME`` or ``failed NAME: why``: the run
-    then compiles it itself)."""
-    from numba.core import sigutils
-
+    """Compile (or load) every kernel of ``KERNELS``, in turn, telling ``report`` of
+    each (``ready NAME`` or ``failed NAME: why``: the run then compiles it itself).
+    ``name``, the scenario, is the run's (the types do not depend on it)."""
     for kernel, types in KERNELS.items():
-        if types is None:
-            continue
         try:
-            _kernel(kernel).compile(sigutils.normalize_signature(f"({', '.join(types)},)")[0])
+            _kernel(kernel).compile(argument_types(types))
         except Exception as err:  # this process's only job: say so and go on
             report(f"failed {kernel}: {type(err).__name__}: {err}")
         else:
             report(f"ready {kernel}")
-    mujoco = [k for k, types in KERNELS.items() if types is None]
-    try:
-        compile_mujoco_side(name)
-    except Exception as err:
-        for kernel in mujoco:
-            report(f"failed {kernel}: {type(err).__name__}: {err}")
-    else:
-        for kernel in mujoco:
-            report(f"ready {kernel}")
+
+
+def argument_types(types: tuple[str, ...]) -> tuple:
+    """numba's types of a ``KERNELS`` entry."""
+    from numba.core import sigutils
+
+    from analytic import rk
+
+    return tuple(
+        rk.EVALUATION if t == _EV else sigutils.normalize_signature(f"({t},)")[0][0] for t in types
+    )
+
+
+def compile_meanwhile(name: str) -> None:
+    """What the run compiles while it waits (``DENSE``, ``MUJOCO_SIDE``), in that order."""
+    _kernel(DENSE[0]).compile(argument_types(DENSE[1]))
+    compile_mujoco_side(name)
 
 
 def compile_mujoco_side(name: str) -> None:
@@ -104,20 +141,27 @@ def compile_mujoco_side(name: str) -> None:
     plant.run_prescribed(theta, np.zeros((n, 2)), np.zeros((n, 2)))
 
 
-def signatures(names=KERNELS) -> dict[str, list[str]]:
+def signatures(names=(*KERNELS, DENSE[0], *MUJOCO_SIDE)) -> dict[str, list[str]]:
     """The signatures this process has of the kernels ``names``."""
     return {name: sorted(str(s) for s in _kernel(name).signatures) for name in names}
 
 
 class Ahead:
-    """A started process of this module and what it has reported."""
+    """A started process of this module and what it has reported; ``meanwhile``, what
+    the run does while it waits for ``MEANWHILE_AT`` (once)."""
 
-    def __init__(self, proc: subprocess.Popen):
-        self.proc, self.pending = proc, set(KERNELS)
+    def __init__(self, proc: subprocess.Popen, meanwhile: Callable[[], None] | None = None):
+        self.proc, self.pending, self.meanwhile = proc, set(KERNELS), meanwhile
 
     def wait_for(self, kernel: str) -> None:
         """Return once the process has reported ``kernel`` (or ended, or never was to
         compile it): what it reports is read as it comes."""
+        if kernel == MEANWHILE_AT and kernel in self.pending and self.meanwhile is not None:
+            work, self.meanwhile = self.meanwhile, None
+            try:
+                work()
+            except Exception:  # only a head start: the run compiles it later itself
+                pass
         while kernel in self.pending:
             line = self.proc.stdout.readline() if self.proc.stdout else ""
             if not line:  # it ended: the run compiles what is left itself
@@ -152,7 +196,7 @@ def start(name: str) -> Ahead | None:
         )
     except OSError:  # no process to spare (a limit, no executable): nothing lost
         return None
-    return Ahead(proc)
+    return Ahead(proc, meanwhile=lambda: compile_meanwhile(name))
 
 
 if __name__ == "__main__":

@@ -190,8 +190,9 @@ def test_the_wait_is_asked_for_before_a_kernel_compiles_from_python_and_from_a_k
 def test_the_kernels_compiled_ahead_are_the_ones_a_comparison_calls():
     """compare.run.ahead compiles each kernel with the types a comparison calls it with:
     the signatures a process running paper-disk's kinematic comparison ends up with
-    are those the other process made, on another scenario (each process fresh, so each
-    lists only what it called; each on its own empty cache, so each compiles)."""
+    are those the other process and the run's work while it waits made, on another
+    scenario (each process fresh, so each lists only what it called; each on its own
+    empty cache, so each compiles)."""
     import json
     import os
     import subprocess
@@ -201,6 +202,7 @@ def test_the_kernels_compiled_ahead_are_the_ones_a_comparison_calls():
     ahead = (
         "import json; from compare.run import ahead; "
         "ahead.compile_ahead('square', report=lambda line: None); "
+        "ahead.compile_meanwhile('square'); "
         "print(json.dumps(ahead.signatures()))"
     )
     real = (
@@ -222,3 +224,100 @@ def test_the_kernels_compiled_ahead_are_the_ones_a_comparison_calls():
     assert set(got[0]) == set(got[1])
     for name, sigs in got[1].items():
         assert sigs and sigs == got[0][name], name
+
+
+def test_the_run_does_its_own_share_while_it_waits_for_the_integrator():
+    """Ahead.wait_for runs ``meanwhile`` once, on the first wait for MEANWHILE_AT while
+    the other process has not reported it (not for another kernel, not again, not once
+    it is reported); a failing share does not stop the wait (the run compiles it
+    later itself).  Synchronised on the reporter's stdin, not on a sleep."""
+    from compare.run import ahead
+
+    first = next(k for k in ahead.KERNELS if k != ahead.MEANWHILE_AT)
+    done = []
+
+    def share():
+        done.append(len(done))
+        other.proc.stdin.write("go\n")  # the report comes after the share, as in a run
+        other.proc.stdin.flush()
+        raise RuntimeError("a share that fails")
+
+    other = _ahead(f"ready {ahead.MEANWHILE_AT}", f"ready {first}")
+    other.meanwhile = share
+    try:
+        other.wait_for("analytic.somewhere.else")
+        assert done == []
+        other.wait_for(ahead.MEANWHILE_AT)
+        assert done == [0] and ahead.MEANWHILE_AT not in other.pending
+        other.wait_for(ahead.MEANWHILE_AT)  # reported: nothing more
+        other.proc.stdin.write("go\n")
+        other.proc.stdin.flush()
+        other.wait_for(first)
+        assert done == [0]
+    finally:
+        other.stop()
+    reported = _ahead(f"ready {ahead.MEANWHILE_AT}", f"ready {first}")
+    reported.meanwhile = lambda: done.append("late")
+    try:
+        reported.proc.stdin.write("go\ngo\n")
+        reported.proc.stdin.flush()
+        reported.wait_for(first)  # reads both reports
+        reported.wait_for(ahead.MEANWHILE_AT)  # reported already: no share
+        assert done == [0]
+    finally:
+        reported.stop()
+
+
+def test_a_command_on_an_empty_cache_starts_the_other_process_at_once(tmp_path, capsys):
+    """compile_ahead(now=True) starts the other process at once (a first run: before
+    its first compile), and the first compile does not start it again."""
+    from analytic import jit
+    from compare.cli.progress import compile_ahead
+
+    started = []
+
+    def start():
+        started.append(_ahead())
+        return started[-1]
+
+    with CompileNote() as note:
+        compile_ahead(start, now=True)
+        assert len(started) == 1 and jit.before_compile is not None
+        jit.on_compile(tmp_path / "numba-x")
+        assert len(started) == 1
+        note.done()
+    assert started[0].proc.poll() is not None
+    assert "part of it in a second process" in capsys.readouterr().err
+
+
+def test_an_empty_kernel_cache_is_told_apart(tmp_path, monkeypatch):
+    """analytic.jit.cache_empty: true for a new cache folder, false once it holds a
+    file."""
+    from analytic import jit
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    assert jit.cache_empty()
+    (jit.cache_dir() / "kernel.nbi").write_bytes(b"")
+    assert not jit.cache_empty()
+
+
+def test_the_integrator_compiles_without_the_evaluation(tmp_path):
+    """analytic.rk.advance, compiled for its types (the evaluation a first-class
+    function, rk.EVALUATION), compiles neither the evaluation nor anything under it (a
+    fresh process on an empty cache); from Python, rk.EVALUATE is the evaluation."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import json; from compare.run import ahead; from analytic import hybrid, geometry; "
+        "k = 'analytic.rk.advance'; ahead._kernel(k).compile(ahead.argument_types("
+        "ahead.KERNELS[k])); print(json.dumps([len(hybrid.evaluate_kernel.signatures), "
+        "len(geometry.geometry_kernel.signatures), len(ahead._kernel(k).signatures)]))"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    assert json.loads(out.stdout.splitlines()[-1]) == [0, 0, 1]
