@@ -22,6 +22,9 @@ import functools
 import math
 
 import numpy as np
+from numba.core import cgutils
+from numba.core import types as nbt
+from numba.extending import intrinsic, overload
 
 from analytic import geometry as gm
 from analytic import jit
@@ -304,13 +307,75 @@ def evaluate_kernel(P, y, codes, drv, B):
     return instant_kernel(P, y, drv, B)
 
 
+#: evaluate_kernel's signature: status = f(P, y, codes, drv, B).
+_EVALUATION = nbt.int64(nbt.float64[::1], nbt.float64[::1], nbt.int64[::1], nbt.float64[::1],
+                        nbt.float64[::1])  # fmt: skip
+_ADDRESS = [0]
+
+
+def evaluation_address() -> int:
+    """The address of the compiled :func:`evaluate_kernel` (compiled or loaded first if
+    need be), for the kernels that evaluate many times: they take it as an argument
+    and call the evaluation through it (:func:`evaluate_at`).
+
+    So they compile without it.  A kernel that calls another compiles the callee's
+    whole tree first, then links it into its own library and optimizes and emits it
+    again (docs/architecture.md, "What a kernel costs to compile"); called through an
+    address, the evaluation is compiled once, by the run's own chain, and the kernels
+    that call it — :func:`evaluate_many`, the integrator's step and loop — compile
+    beside it (in a second process on a first run, :mod:`compare.run.ahead`) and run
+    its one copy of the code.  A caller asks for the address before the kernel it
+    passes it to compiles or loads: so the evaluation compiles here while another
+    process may be compiling that kernel.  The address holds for this process (the
+    dispatcher keeps the code); it is an int, so passing it costs nothing (numba's
+    first-class function type took ~7 µs to unbox warm, ~140 µs cold)."""
+    if not _ADDRESS[0]:
+        cres = evaluate_kernel.get_compile_result(_EVALUATION)
+        _ADDRESS[0] = cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
+    return _ADDRESS[0]
+
+
+def evaluate_at(address, P, y, codes, drv, B):
+    """:func:`evaluate_kernel` through its address (:func:`evaluation_address`) in
+    compiled code; from Python, the kernel itself.  Each compiled call costs ~4 ns
+    more than a linked one (an evaluation is ~700 ns)."""
+    return evaluate_kernel(P, y, codes, drv, B)
+
+
+@intrinsic
+def _call_evaluation(typingctx, address, P, y, codes, drv, B):
+    """A call of the function at ``address`` with evaluate_kernel's signature and numba's
+    calling convention (as numba's own call of a first-class function's jit address)."""
+    sig = nbt.int64(address, *_EVALUATION.args)
+
+    def codegen(context, builder, signature, args):
+        fnty = context.call_conv.get_function_type(_EVALUATION.return_type, _EVALUATION.args)
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        status, res = context.call_conv.call_function(
+            builder, fn, _EVALUATION.return_type, _EVALUATION.args, args[1:]
+        )
+        with cgutils.if_unlikely(builder, status.is_error):
+            context.call_conv.return_status_propagate(builder, status)
+        return res
+
+    return sig, codegen
+
+
+@overload(evaluate_at, jit_options={"cache": True})
+def _evaluate_at_compiled(address, P, y, codes, drv, B):
+    def impl(address, P, y, codes, drv, B):
+        return _call_evaluation(address, P, y, codes, drv, B)
+
+    return impl
+
+
 @kernel
-def evaluate_many(P, Y, codes, drv, out):
-    """:func:`evaluate_kernel` on the states Y (n, 6), modes codes (n, ·) and drivers
-    drv (n, ·) into out (n, INSTANT.size): (the first failing row, its status), or
-    (−1, OK)."""
+def evaluate_many(ev, P, Y, codes, drv, out):
+    """The evaluation at ``ev`` (:func:`evaluation_address`) on the states Y (n, 6),
+    modes codes (n, ·) and drivers drv (n, ·) into out (n, INSTANT.size): (the first
+    failing row, its status), or (−1, OK)."""
     for n in range(Y.shape[0]):
-        status = evaluate_kernel(P, Y[n], codes[n], drv[n], out[n])
+        status = evaluate_at(ev, P, Y[n], codes[n], drv[n], out[n])
         if status != gm.OK:
             return n, status
     return -1, gm.OK
@@ -454,7 +519,8 @@ def evaluate_batch(system: System, driver: Driver, modes, ts, Y, grouped=None) -
     codes = np.array([m.codes for m in distinct]).reshape(-1, jit.CODES.size)[which]
     out = np.empty((len(Y), INSTANT.size))
     drv = np.ascontiguousarray(drv, dtype=float).reshape(len(Y), -1)
-    row, status = evaluate_many(system.packed, Y, codes, drv, out)
+    ev = evaluation_address()  # the evaluation first (see there), then the batch
+    row, status = evaluate_many(ev, system.packed, Y, codes, drv, out)
     if row >= 0:
         gm.raise_status(status, out[row], _ERR)
     return out

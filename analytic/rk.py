@@ -35,15 +35,12 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba.experimental.function_type  # noqa: F401  (numba types EVALUATE by it)
 import numpy as np
-from numba.core import types as nbt
-from numba.core.types import WrapperAddressProtocol
 
 from analytic import geometry as gm
 from analytic import jit
 from analytic.guards import at_start, witness_value
-from analytic.hybrid import INSTANT, evaluate_kernel
+from analytic.hybrid import INSTANT, evaluate_at, evaluation_address
 from analytic.jit import kernel
 from analytic.roots import CONTINUE, FOUND, MAXITER, STATE_SIZE, failure
 from analytic.roots import brent_begin_k as brent_begin
@@ -177,44 +174,13 @@ _POW, _FRIC = INSTANT.offset["power"], INSTANT.offset["friction"]
 _inline, _py = jit.inline, jit.python
 
 
-class _Evaluation(WrapperAddressProtocol):
-    """:func:`analytic.hybrid.evaluate_kernel` as a first-class function (numba's
-    ``FunctionType``, :data:`EVALUATION`): the integrator's kernels take it as their
-    first argument and call it through its address.
-
-    So they compile without it.  A kernel that calls another compiles the callee's
-    whole tree first, then links it into its own library and optimizes and emits it
-    again (docs/architecture.md, "What a kernel costs to compile"); called through an
-    address, the evaluation is compiled once, by the run's own chain (the initial
-    mode's verdicts, :func:`analytic.hybrid.evaluate_many`), and the step and the
-    loop are compiled beside it, in a second process on a first run
-    (:mod:`compare.run.ahead`).  From Python it is the kernel itself.  Each call costs
-    ~4 ns more than a linked one (measured: an evaluation is ~700 ns)."""
-
-    def __wrapper_address__(self) -> int:
-        cres = evaluate_kernel.get_compile_result(EVALUATION.signature)
-        return cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
-
-    def signature(self):
-        return EVALUATION.signature
-
-    def __call__(self, P, y, codes, drv, B):
-        return evaluate_kernel(P, y, codes, drv, B)
-
-
-_F1 = nbt.float64[::1]
-#: The type of :data:`EVALUATE`: evaluate_kernel's, status = f(P, y, codes, drv, B).
-EVALUATION = nbt.FunctionType(nbt.int64(_F1, _F1, nbt.int64[::1], _F1, _F1))
-EVALUATE = _Evaluation()
-
-
 @_inline
 def derivative(ev, P, codes, drv, Bf, t, y, out):
     """d/dt of the augmented state y (8,) into out (8,): θ̇, θ̈, ψ̇, ψ̈ of one
-    evaluation ``ev`` (:data:`EVALUATE`) into Bf (:data:`analytic.hybrid.INSTANT`),
-    the actuator power and the friction dissipation rate; the evaluation's status, or
-    NONFINITE."""
-    status = ev(P, y[:6], codes, drv, Bf)
+    evaluation (at the address ``ev``, :func:`analytic.hybrid.evaluation_address`) into
+    Bf (:data:`analytic.hybrid.INSTANT`), the actuator power and the friction
+    dissipation rate; the evaluation's status, or NONFINITE."""
+    status = evaluate_at(ev, P, y[:6], codes, drv, Bf)
     if status != gm.OK:
         return status
     a0, a1, a2 = Bf[_DDT], Bf[_DDT + 1], Bf[_DDPSI]
@@ -651,8 +617,9 @@ def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=None, budget=None
     y = np.array(y0, dtype=float)
     f = np.empty(N)
     Bf, Bend = np.empty(INSTANT.size), np.empty(INSTANT.size)
+    ev = evaluation_address()
     status, h_abs, nfev, t_ok, t_bad = start(
-        EVALUATE, P, codes, drv, Bf, Bend, t0, t_bound, y, f, max_step, rtol, atol, budget
+        ev, P, codes, drv, Bf, Bend, t0, t_bound, y, f, max_step, rtol, atol, budget
     )
     if status != gm.OK:
         raise EvaluationError(status, t_bad, Bf, t_ok, nfev)
@@ -664,7 +631,7 @@ def solve(model, t0, t_bound, y0, rtol, atol, max_step, events=None, budget=None
     t, result = t0, -2
     while result == -2:
         status, result, t, h_abs, steps, n, k, t_ok, t_bad = advance(
-            EVALUATE, P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol,
+            ev, P, codes, drv, Bf, Bend, t, t_bound, h_abs, max_step, rtol, atol,
             budget - nfev, y, f, events, t0, g, steps, n, found,
         )  # fmt: skip
         nfev += k

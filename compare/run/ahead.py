@@ -5,23 +5,25 @@ numba typing and lowering the model's kernels.  Most of that work is one chain i
 run, each kernel needing the types of those it calls: the inverse kinematics' scan,
 the geometry, the evaluation of the equations.  But some kernels need nothing of it:
 the force map with the sliding, rolling and edge contact forces it calls, the hand's
-dynamics, the evaluation's velocities, slip accelerations and energies, the
-integrator's event values and dense output, and the integrator's step and loop, which
-call the evaluation through its address (:data:`analytic.rk.EVALUATE`) and so
-compile without it (``KERNELS``).  The types they are called with are fixed by the
-flat buffers they take, not by the run's results.
+dynamics, the integrator's event values, and the integrator's step and loop, which
+call the evaluation through its address (:func:`analytic.hybrid.evaluation_address`)
+and so compile without it (``KERNELS``).  The types they are called with are fixed by
+the flat buffers they take, not by the run's results.
 
-The command line starts ``python -m compare.run.ahead SCENARIO`` as its first compile
-starts (:class:`compare.cli.progress.CompileNote`).  That process compiles those
-kernels into the run's cache, each with the types the run calls it with, and reports
-each one when it is done (``ready NAME`` on stdout, or ``failed NAME: why``).  The
-run, on reaching one of them (:data:`analytic.jit.before_compile`: from Python or
-from a kernel it compiles), waits for its report, then loads it from the cache.  A
-process that ended without reporting a kernel, or failed on it, leaves the run to
-compile it itself, as without this.  The run, done with its own chain before the
-other process is done with the integrator (``MEANWHILE_AT``), compiles the MuJoCo
-side's kernels while it waits (``MUJOCO_SIDE``, :func:`compile_mujoco_side`).  On one
-core the two would only compete: no process is started there.
+The command line starts ``python -m compare.run.ahead SCENARIO`` at once on an empty
+kernel cache, else at its first compile (:class:`compare.cli.progress.CompileNote`).
+That process compiles those kernels into the run's cache, each with the types the run
+calls it with, and reports each one when it is done (``ready NAME`` on stdout, or
+``failed NAME: why``).  The run, on reaching one of them
+(:data:`analytic.jit.before_compile`: from Python or from a kernel it compiles),
+waits for its report, then loads it from the cache.  A process that ended without
+reporting a kernel, or failed on it, leaves the run to compile it itself, as without
+this.  The run, done with its own chain before the other process is done with the
+integrator (``MEANWHILE_AT``), compiles the dense output and the MuJoCo side's
+kernels while it waits (:func:`compile_meanwhile`).  The shares are balanced by
+measurement (docs/speed.md): the evaluation's rates and energies, which could go
+either way, the run compiles itself.  On one core the two would only compete: no
+process is started there.
 
 Measured side by side on a 2-core machine: docs/speed.md.
 
@@ -38,7 +40,9 @@ from collections.abc import Callable
 import numpy as np
 
 _F1, _F2, _I, _F = "float64[::1]", "float64[:, ::1]", "int64", "float64"
-_I1, _EV = "int64[::1]", "evaluation"  # _EV: analytic.rk.EVALUATION, the evaluation's type
+_I1 = "int64[::1]"
+#: rk.advance's arguments after the evaluation's address (an int64).
+_ADVANCE = (_F1, _I1, _F1, _F1, _F1, *(_F,) * 6, _I, _F1, _F1, _F2, _F, _F1, _F2, _I, _F2)
 
 #: The kernels the second process compiles, in the order the run reaches them, by
 #: the name :data:`analytic.jit.before_compile` is called with, and the argument
@@ -47,34 +51,8 @@ KERNELS = {
     "analytic.contact.force_map_kernel": (_F1, _F1, _F1, _I, _I, _I, _I, _F1, _F1),
     "analytic.hybrid.edge_length_k": (_F1, _F1, _I, _I, _I),
     "analytic.dynamics.hand_kernel": (_F1, _F1, _F1, _F, _F, _F1),
-    "analytic.contact.velocity_kernel": (_F1, _F1, _F1, _F1),
-    "analytic.contact.slip_acceleration_k": (_F1, _F1, _F, _F, _F, _I),
-    "analytic.dynamics.hand_energy_k": (_F1, _F1, _F, _F),
-    "analytic.geometry.object_energy_k": (_F1, _F1, _F1),
     "analytic.rk._value": (_F2, _I, _F, _F, _F1),
-    "analytic.rk.advance": (
-        _EV,
-        _F1,
-        _I1,
-        _F1,
-        _F1,
-        _F1,
-        _F,
-        _F,
-        _F,
-        _F,
-        _F,
-        _F,
-        _I,
-        _F1,
-        _F1,
-        _F2,
-        _F,
-        _F1,
-        _F2,
-        _I,
-        _F2,
-    ),
+    "analytic.rk.advance": (_I, *_ADVANCE),
 }
 #: What the run compiles itself while it waits for ``MEANWHILE_AT``: the dense output
 #: (which it calls next, sampling the run: :func:`compile_meanwhile`) and the MuJoCo
@@ -114,11 +92,7 @@ def argument_types(types: tuple[str, ...]) -> tuple:
     """numba's types of a ``KERNELS`` entry."""
     from numba.core import sigutils
 
-    from analytic import rk
-
-    return tuple(
-        rk.EVALUATION if t == _EV else sigutils.normalize_signature(f"({t},)")[0][0] for t in types
-    )
+    return sigutils.normalize_signature(f"({', '.join(types)},)")[0]
 
 
 def compile_meanwhile(name: str) -> None:

@@ -140,7 +140,7 @@ def _evaluations(system, driver, mode, y, buf, batch, number: int) -> dict:
         hybrid.evaluate(system, driver, mode, 0.0, y)
 
     def many():
-        hybrid.evaluate_many(system.packed, Y, codes, drv, out)
+        hybrid.evaluate_many(hybrid.evaluation_address(), system.packed, Y, codes, drv, out)
 
     return {
         "kernel": (kernel, number, 1),
@@ -164,7 +164,9 @@ def fig_evaluation(repeats: int, number: int) -> list:
         for pair, modes in PAIRS.items():
             mode = hybrid.HybridMode(modes, geom.hyp)
             codes = np.array([hybrid.HybridMode(modes, g.hyp).codes for g, _ in states])
-            row, status = hybrid.evaluate_many(system.packed, Y, codes, drv, out)
+            row, status = hybrid.evaluate_many(
+                hybrid.evaluation_address(), system.packed, Y, codes, drv, out
+            )
             if row >= 0:  # the batch would stop there: its time would mean nothing
                 raise RuntimeError(f"{shape} {pair}: sample state {row} fails ({status})")
             batch = (Y, codes, drv, out)

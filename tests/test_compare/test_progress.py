@@ -301,23 +301,39 @@ def test_an_empty_kernel_cache_is_told_apart(tmp_path, monkeypatch):
     assert not jit.cache_empty()
 
 
-def test_the_integrator_compiles_without_the_evaluation(tmp_path):
-    """analytic.rk.advance, compiled for its types (the evaluation a first-class
-    function, rk.EVALUATION), compiles neither the evaluation nor anything under it (a
-    fresh process on an empty cache); from Python, rk.EVALUATE is the evaluation."""
+def test_the_batch_and_the_integrator_compile_without_the_evaluation(tmp_path):
+    """analytic.hybrid.evaluate_many and analytic.rk.advance, compiled for their types
+    (the evaluation's address an int), compile neither the
+    evaluation nor anything under it (a fresh process on an empty cache); once given
+    it, the batch's rows are the evaluation's."""
     import json
     import os
     import subprocess
     import sys
 
     code = (
-        "import json; from compare.run import ahead; from analytic import hybrid, geometry; "
-        "k = 'analytic.rk.advance'; ahead._kernel(k).compile(ahead.argument_types("
-        "ahead.KERNELS[k])); print(json.dumps([len(hybrid.evaluate_kernel.signatures), "
-        "len(geometry.geometry_kernel.signatures), len(ahead._kernel(k).signatures)]))"
+        "import json; import numpy as np; from compare.run import ahead, scenario; "
+        "from analytic import hybrid, geometry\n"
+        "hybrid.evaluate_many.compile(ahead.argument_types(('int64', "
+        "'float64[::1]', 'float64[:, ::1]', 'int64[:, ::1]', 'float64[:, ::1]', "
+        "'float64[:, ::1]')))\n"
+        "k = 'analytic.rk.advance'\n"
+        "ahead._kernel(k).compile(ahead.argument_types(ahead.KERNELS[k]))\n"
+        "before = [len(hybrid.evaluate_kernel.signatures), "
+        "len(geometry.geometry_kernel.signatures)]\n"
+        "from analytic.planning import plan; from analytic.control import PDDriver\n"
+        "scn = scenario.load('paper-disk'); p = plan(scn.system, scn.task)\n"
+        "mode = hybrid.HybridMode((hybrid.Mode.STICK, hybrid.Mode.SLIDE_POS), p.start.hyp)\n"
+        "drv = PDDriver(p.goal.theta, 36.0, 12.0).law()\n"
+        "Y = np.array([p.y0[:6], p.y0[:6] + 0.01]); out = np.full((2, hybrid.INSTANT.size), 7.0)\n"
+        "hybrid.evaluate_many(hybrid.evaluation_address(), scn.system.packed, Y, "
+        "np.array([mode.codes] * 2), np.array([drv] * 2), out)\n"
+        "one = np.full(hybrid.INSTANT.size, 7.0)\n"  # what neither writes stays 7
+        "hybrid.evaluate_kernel(scn.system.packed, Y[1].copy(), mode.codes, drv, one)\n"
+        "print(json.dumps(before + [np.array_equal(one, out[1], equal_nan=True)]))"
     )
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     out = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
     )
-    assert json.loads(out.stdout.splitlines()[-1]) == [0, 0, 1]
+    assert json.loads(out.stdout.splitlines()[-1]) == [0, 0, True]
