@@ -237,11 +237,13 @@ def cmd_compare(args) -> int:
         from analytic import jit
         from compare.cli.progress import compile_ahead
         from compare.run import ahead
+        from compare.run.modes import MODES
 
         # At the first compile, or at once on an empty kernel cache (a first run: its
         # first compile would start ~0.5 s from now, and the other process is what the
         # run ends up waiting for).
-        compile_ahead(lambda: ahead.start(scn.name), now=jit.cache_empty())
+        drive = MODES[args.mode].kinematic  # the kinematic drive's kernels, meanwhile
+        compile_ahead(lambda: ahead.start(scn.name, drive), now=jit.cache_empty())
     outputs = io.OutputSet(io.new_run_id())
     try:
         staged = _stage_compare_outputs(args, outputs)

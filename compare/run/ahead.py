@@ -95,10 +95,12 @@ def argument_types(types: tuple[str, ...]) -> tuple:
     return sigutils.normalize_signature(f"({', '.join(types)},)")[0]
 
 
-def compile_meanwhile(name: str) -> None:
-    """What the run compiles while it waits (``DENSE``, ``MUJOCO_SIDE``), in that order."""
+def compile_meanwhile(name: str, drive: bool = True) -> None:
+    """What the run compiles while it waits: ``DENSE``, then, for a comparison whose
+    MuJoCo side follows the analytic θ(t) (``drive``), ``MUJOCO_SIDE``."""
     _kernel(DENSE[0]).compile(argument_types(DENSE[1]))
-    compile_mujoco_side(name)
+    if drive:
+        compile_mujoco_side(name)
 
 
 def compile_mujoco_side(name: str) -> None:
@@ -152,11 +154,12 @@ class Ahead:
             self.proc.stdout.close()
 
 
-def start(name: str) -> Ahead | None:
+def start(name: str, drive: bool = True) -> Ahead | None:
     """``python -m compare.run.ahead NAME`` in another process, with this one's
-    environment (so the same cache), its reports piped back; None where this process
-    has one core only, or where no process can be started (the run then compiles
-    everything itself)."""
+    environment (so the same cache), its reports piped back, and the run's share while
+    it waits (:func:`compile_meanwhile`; ``drive``: the comparison's MuJoCo side follows
+    the analytic θ(t)); None where this process has one core only, or where no process
+    can be started (the run then compiles everything itself)."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     if (cores or 1) < 2:
         return None
@@ -170,7 +173,7 @@ def start(name: str) -> Ahead | None:
         )
     except OSError:  # no process to spare (a limit, no executable): nothing lost
         return None
-    return Ahead(proc, meanwhile=lambda: compile_meanwhile(name))
+    return Ahead(proc, meanwhile=lambda: compile_meanwhile(name, drive))
 
 
 if __name__ == "__main__":
