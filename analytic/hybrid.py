@@ -329,6 +329,8 @@ def evaluation_address() -> int:
     process may be compiling that kernel.  The address holds for this process (the
     dispatcher keeps the code); it is an int, so passing it costs nothing (numba's
     first-class function type took ~7 µs to unbox warm, ~140 µs cold)."""
+    if not hasattr(evaluate_kernel, "get_compile_result"):  # NUMBA_DISABLE_JIT=1: Python
+        return 0  # (evaluate_at, as Python, calls the function itself)
     if not _ADDRESS[0]:
         cres = evaluate_kernel.get_compile_result(_EVALUATION)
         _ADDRESS[0] = cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)

@@ -284,6 +284,35 @@ def test_the_same_source_runs_as_plain_python():
     np.testing.assert_allclose(plain, compiled, rtol=1e-12, atol=1e-12 * scale)
 
 
+def test_a_whole_run_runs_as_plain_python():
+    """NUMBA_DISABLE_JIT=1 runs a whole analytic run as Python too — the kernels that
+    call the evaluation through its address (hybrid.evaluation_address) call the
+    function itself there: the same status, evaluations and events as compiled, the
+    end state to 1e-9 relative (LLVM's against CPython's rounding, ~1e-13 an
+    evaluation, grown over 421 evaluations and one event)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import json; from compare.run import scenario; "
+        "from compare.run.analytic_run import run_analytic; "
+        "r = run_analytic(scenario.load('paper-disk')).result; "
+        "print(json.dumps([r.status, r.nfev, [e.kind for e in r.events], r.y[:, -1].tolist()]))"
+    )
+    runs = []
+    for disable in ("1", "0"):
+        env = {**os.environ, "NUMBA_DISABLE_JIT": disable}
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
+        runs.append(json.loads(out.stdout.splitlines()[-1]))
+    (plain, compiled) = runs
+    assert plain[:3] == compiled[:3] and compiled[0] == "finished"
+    np.testing.assert_allclose(plain[3], compiled[3], rtol=1e-9, atol=1e-12)
+
+
 def test_polygon_vertices_outside_the_polygon_are_refused():
     """The kernels read vertex indices unchecked: the Python API refuses an index past
     the polygon's vertices, or a negative one, instead of reading past its block."""
