@@ -12,12 +12,14 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The project's documents: not what a tool left in a hidden folder (pytest's
+#: ``.pytest_cache/README.md``: the tests collected must not depend on an earlier run).
 DOCS = sorted(
     {
         ROOT / "README.md",
         *(ROOT / "docs").glob("*.md"),
         *(ROOT / "reports").glob("*.md"),
-        *ROOT.glob("*/README.md"),
+        *(p for p in ROOT.glob("*/README.md") if not p.parent.name.startswith(".")),
     }
 )
 #: A path: folders and a file with an extension, or a folder in backticks ending in /.
