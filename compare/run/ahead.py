@@ -10,7 +10,7 @@ call the evaluation through its address (:func:`analytic.hybrid.evaluation_addre
 and so compile without it (``KERNELS``).  The types they are called with are fixed by
 the flat buffers they take, not by the run's results.
 
-The command line starts ``python -m compare.run.ahead SCENARIO`` at once on an empty
+The command line starts ``python -m compare.run.ahead`` at once on an empty
 kernel cache, else at its first compile (:class:`compare.cli.progress.CompileNote`).
 That process compiles those kernels into the run's cache, each with the types the run
 calls it with, and reports each one when it is done (``ready NAME`` on stdout, or
@@ -27,7 +27,7 @@ process is started there.
 
 Measured side by side on a 2-core machine: docs/speed.md.
 
-    python -m compare.run.ahead SCENARIO
+    python -m compare.run.ahead
 """
 
 from __future__ import annotations
@@ -75,10 +75,10 @@ def _kernel(name: str):
     return getattr(importlib.import_module(module), attr)
 
 
-def compile_ahead(name: str, report: Callable[[str], None] = print) -> None:
+def compile_ahead(report: Callable[[str], None] = print) -> None:
     """Compile (or load) every kernel of ``KERNELS``, in turn, telling ``report`` of
     each (``ready NAME`` or ``failed NAME: why``: the run then compiles it itself).
-    ``name``, the scenario, is the run's (the types do not depend on it)."""
+    Their types do not depend on the scenario."""
     for kernel, types in KERNELS.items():
         try:
             _kernel(kernel).compile(argument_types(types))
@@ -155,17 +155,18 @@ class Ahead:
 
 
 def start(name: str, drive: bool = True) -> Ahead | None:
-    """``python -m compare.run.ahead NAME`` in another process, with this one's
+    """``python -m compare.run.ahead`` in another process, with this one's
     environment (so the same cache), its reports piped back, and the run's share while
-    it waits (:func:`compile_meanwhile`; ``drive``: the comparison's MuJoCo side follows
-    the analytic θ(t)); None where this process has one core only, or where no process
-    can be started (the run then compiles everything itself)."""
+    it waits (:func:`compile_meanwhile` on the scenario ``name``; ``drive``: the
+    comparison's MuJoCo side follows the analytic θ(t)); None where this process has one
+    core only, or where no process can be started (the run then compiles everything
+    itself)."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     if (cores or 1) < 2:
         return None
     try:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "compare.run.ahead", name],
+            [sys.executable, "-m", "compare.run.ahead"],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL,
@@ -177,4 +178,4 @@ def start(name: str, drive: bool = True) -> Ahead | None:
 
 
 if __name__ == "__main__":
-    compile_ahead(sys.argv[1], report=lambda line: print(line, flush=True))
+    compile_ahead(report=lambda line: print(line, flush=True))

@@ -201,7 +201,7 @@ def test_the_kernels_compiled_ahead_are_the_ones_a_comparison_calls():
 
     ahead = (
         "import json; from compare.run import ahead; "
-        "ahead.compile_ahead('square', report=lambda line: None); "
+        "ahead.compile_ahead(report=lambda line: None); "
         "ahead.compile_meanwhile('square'); "
         "print(json.dumps(ahead.signatures()))"
     )
